@@ -1,0 +1,274 @@
+"""The `hillmt` console script.
+
+Bad input gets one line on stderr naming the parameter, the value and what is
+allowed, and exit status 2; never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import pathlib
+import sys
+
+EXIT_USAGE = 2
+
+
+class UsageError(Exception):
+    """Bad input: printed as one line, exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise UsageError(message)
+
+
+def positive_float(name):
+    def parse(text):
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+        if not math.isfinite(value) or value <= 0.0:
+            raise argparse.ArgumentTypeError(f"{name} must be a finite number > 0, got {text!r}")
+        return value
+
+    return parse
+
+
+def nonnegative_float(name):
+    def parse(text):
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+        if not math.isfinite(value) or value < 0.0:
+            raise argparse.ArgumentTypeError(f"{name} must be a finite number >= 0, got {text!r}")
+        return value
+
+    return parse
+
+
+def ema_ratio(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--ema must be a number, got {text!r}") from None
+    if not math.isfinite(value) or not 0.0 < value <= 1.0:
+        raise argparse.ArgumentTypeError(f"--ema must be in (0, 1], got {text!r}")
+    return value
+
+
+def _add_condition_options(parser, *, load_required: bool):
+    group = parser.add_argument_group("condition (SI units)")
+    group.add_argument(
+        "--mass",
+        type=positive_float("--mass"),
+        required=load_required,
+        metavar="KG",
+        help="plate virtual mass m (kg)",
+    )
+    group.add_argument(
+        "--beta",
+        type=positive_float("--beta"),
+        required=load_required,
+        metavar="KG_PER_M",
+        help="drag multiplier beta (kg/m)",
+    )
+    group.add_argument(
+        "--ema",
+        type=ema_ratio,
+        required=load_required,
+        metavar="RATIO",
+        help="effective mechanical advantage r/R, in (0, 1]",
+    )
+    group.add_argument(
+        "--stiffness",
+        type=positive_float("--stiffness"),
+        default=1250.0,
+        metavar="N_PER_M",
+        help="SEE stiffness k (N/m; default 1250)",
+    )
+    group.add_argument(
+        "--f-max",
+        type=positive_float("--f-max"),
+        default=10.0,
+        metavar="N",
+        help="CE max isometric force (N; default 10)",
+    )
+    group.add_argument(
+        "--v-max",
+        type=positive_float("--v-max"),
+        default=0.18,
+        metavar="M_PER_S",
+        help="CE max shortening velocity (m/s; default 0.18)",
+    )
+    group.add_argument(
+        "--onset",
+        type=nonnegative_float("--onset"),
+        default=0.1,
+        metavar="S",
+        help="excitation onset (s; default 0.1)",
+    )
+    group.add_argument(
+        "--duration",
+        type=positive_float("--duration"),
+        default=0.1,
+        metavar="S",
+        help="excitation duration (s; default 0.1)",
+    )
+    group.add_argument(
+        "--t-end",
+        type=positive_float("--t-end"),
+        default=0.6,
+        metavar="S",
+        help="simulated time (s; default 0.6)",
+    )
+
+
+def _engine_option(parser):
+    parser.add_argument("--engine", default="mujoco", help="mujoco (default) or reference")
+    parser.add_argument(
+        "--dt",
+        type=positive_float("--dt"),
+        default=None,
+        metavar="SECONDS",
+        help="engine timestep and sample interval (s; default 1e-4)",
+    )
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="hillmt", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    sim = sub.add_parser("simulate", help="run one condition and print its summary metrics")
+    _add_condition_options(sim, load_required=True)
+    _engine_option(sim)
+    sim.add_argument("--json", action="store_true", help="print one JSON object")
+    sim.add_argument("--trace", metavar="FILE.csv", help="write the time traces as CSV")
+    sim.add_argument("--plot", metavar="FILE.png", help="plot the Fig. 2/5/6-style panels")
+    return parser
+
+
+def _check_engine(name):
+    from hillmt_mj.runs import ENGINES
+
+    if name not in ENGINES:
+        raise UsageError(f"--engine must be one of {', '.join(ENGINES)}, got {name!r}")
+
+
+def _check_writable(option, path):
+    if path is None:
+        return
+    parent = pathlib.Path(path).resolve().parent
+    if not parent.is_dir():
+        raise UsageError(f"{option}: directory {str(parent)!r} does not exist")
+    if not _can_write(parent):
+        raise UsageError(f"{option}: directory {str(parent)!r} is not writable")
+
+
+def _can_write(directory: pathlib.Path) -> bool:
+    import os
+
+    return os.access(directory, os.W_OK | os.X_OK)
+
+
+def _params(args):
+    from hillmt_mj.params import Params
+
+    try:
+        return Params(
+            mass_kg=args.mass,
+            beta_kg_per_m=args.beta,
+            ema=args.ema,
+            stiffness_N_per_m=args.stiffness,
+            f_max_N=args.f_max,
+            v_max_m_per_s=args.v_max,
+            onset_s=args.onset,
+            duration_s=args.duration,
+            t_end_s=args.t_end,
+        )
+    except ValueError as err:
+        raise UsageError(str(err)) from None
+
+
+def _timestep(args):
+    from hillmt_mj.engine import DEFAULT_TIMESTEP_S
+    from hillmt_mj.states import steps_in
+
+    dt = args.dt if args.dt is not None else DEFAULT_TIMESTEP_S
+    for option, value in (("--onset", args.onset), ("--duration", args.duration), ("--t-end", args.t_end)):
+        try:
+            steps_in(value, dt, option)
+        except ValueError:
+            raise UsageError(f"{option}={value!r} s must be a whole number of --dt={dt!r} s steps") from None
+    return dt
+
+
+def cmd_simulate(args) -> int:
+    _check_engine(args.engine)
+    params = _params(args)
+    dt = _timestep(args)
+    _check_writable("--trace", args.trace)
+    _check_writable("--plot", args.plot)
+
+    from hillmt_mj import muscle
+    from hillmt_mj.runs import run
+
+    result = run(params, engine_name=args.engine, timestep_s=dt)
+    metrics = result.metrics.as_dict()
+    inputs = {
+        "mass_kg": params.mass_kg,
+        "beta_kg_per_m": params.beta_kg_per_m,
+        "ema": params.ema,
+        "stiffness_N_per_m": params.stiffness_N_per_m,
+        "f_max_N": params.f_max_N,
+        "v_max_m_per_s": params.v_max_m_per_s,
+        "onset_s": params.onset_s,
+        "duration_s": params.duration_s,
+        "t_end_s": params.t_end_s,
+        "engine": args.engine,
+        "timestep_s": dt,
+    }
+    if args.json:
+        print(json.dumps({**inputs, **metrics}, allow_nan=False))
+    else:
+        for name, value in {**inputs, **metrics}.items():
+            print(f"{name:24s} {value:.6g}" if isinstance(value, float) else f"{name:24s} {value}")
+    if args.trace:
+        result.trace.to_frame().to_csv(args.trace, index=False, float_format="%.10g")
+    if args.plot:
+        from hillmt_mj import plotting
+
+        limit_W, _ = muscle.ce_power_limit(f_max_N=params.f_max_N, v_max_m_per_s=params.v_max_m_per_s)
+        title = (
+            f"{args.engine}: m = {params.mass_kg * 1e3:g} g, beta = {params.beta_kg_per_m:g} kg/m,"
+            f" EMA = {params.ema:g}"
+        )
+        plotting.save(
+            plotting.trace_panels(result.trace.to_frame(), title=title, power_limit_W=limit_W), args.plot
+        )
+    return 0
+
+
+COMMANDS = {"simulate": cmd_simulate}
+
+
+def main(argv=None) -> int:
+    try:
+        args = build_parser().parse_args(argv)
+        return COMMANDS[args.command](args)
+    except UsageError as err:
+        print(f"hillmt: error: {err}", file=sys.stderr)
+        return EXIT_USAGE
+    except RuntimeError as err:  # SimulationError, ReferenceError
+        print(f"hillmt: run failed: {err}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("hillmt: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,104 @@
+"""Parameters of one muscle-tendon-load simulation, in SI units.
+
+Defaults are the paper's (Richards & Sawicki 2012, sections 2.1-2.2) and its
+Xenopus condition: 3 g, beta = 0.25 kg/m, EMA = 0.1.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+#: The paper's factorial grid (section 2.2).
+PAPER_MASSES_KG = (0.3e-3, 3e-3, 30e-3)
+PAPER_BETAS_KG_PER_M = (2.5e-4, 2.5e-3, 2.5e-2, 2.5e-1, 2.5)
+PAPER_EMAS = (0.1, 0.05, 0.025)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class Params:
+    """One condition of the muscle-tendon-load model.
+
+    Attributes:
+        mass_kg: plate (virtual) mass m (kg).
+        beta_kg_per_m: drag multiplier beta of F_drag = beta v^2 (kg/m).
+        ema: effective mechanical advantage r / R (dimensionless, in (0, 1]).
+        f_max_N: CE maximum isometric force F_max (N).
+        v_max_m_per_s: CE maximum shortening velocity V_max (m/s).
+        stiffness_N_per_m: SEE stiffness k (N/m).
+        act_a_s: Eq. 7's coefficient a (s).
+        act_b: Eq. 7's coefficient b (dimensionless).
+        in_lever_m: in-lever radius r (m); the out-lever is R = r / ema. Only
+            the ratio enters the dynamics.
+        onset_s: time the square-wave excitation switches on (s).
+        duration_s: how long the excitation stays on (s).
+        t_end_s: simulated time (s).
+    """
+
+    mass_kg: float = 3e-3
+    beta_kg_per_m: float = 0.25
+    ema: float = 0.1
+    f_max_N: float = 10.0
+    v_max_m_per_s: float = 0.18
+    stiffness_N_per_m: float = 1250.0
+    act_a_s: float = 0.0625
+    act_b: float = 0.625
+    in_lever_m: float = 0.005
+    onset_s: float = 0.1
+    duration_s: float = 0.1
+    t_end_s: float = 0.6
+
+    def __post_init__(self):
+        positive = (
+            "mass_kg",
+            "beta_kg_per_m",
+            "f_max_N",
+            "v_max_m_per_s",
+            "stiffness_N_per_m",
+            "act_a_s",
+            "act_b",
+            "in_lever_m",
+            "duration_s",
+            "t_end_s",
+        )
+        for name in positive:
+            value = getattr(self, name)
+            if not _is_real(value) or not value > 0.0:
+                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+        if not _is_real(self.ema) or not 0.0 < self.ema <= 1.0:
+            raise ValueError(f"ema must be in (0, 1], got {self.ema!r}")
+        if not _is_real(self.onset_s) or self.onset_s < 0.0:
+            raise ValueError(f"onset_s must be a finite number >= 0, got {self.onset_s!r}")
+        if self.onset_s + self.duration_s > self.t_end_s:
+            raise ValueError(
+                f"the excitation (onset_s={self.onset_s!r} + duration_s={self.duration_s!r})"
+                f" must end within t_end_s={self.t_end_s!r}"
+            )
+
+    @property
+    def out_lever_m(self) -> float:
+        """Out-lever radius R = r / EMA (m)."""
+        return self.in_lever_m / self.ema
+
+    @property
+    def offset_s(self) -> float:
+        """Time the excitation switches off (s)."""
+        return self.onset_s + self.duration_s
+
+    def replace(self, **changes) -> Params:
+        """A copy with some fields changed."""
+        return dataclasses.replace(self, **changes)
+
+
+def _is_real(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def paper_grid(**common) -> list[Params]:
+    """The 45 conditions of the paper's factorial study, mass-major order."""
+    return [
+        Params(mass_kg=m, beta_kg_per_m=beta, ema=ema, **common)
+        for m in PAPER_MASSES_KG
+        for beta in PAPER_BETAS_KG_PER_M
+        for ema in PAPER_EMAS
+    ]

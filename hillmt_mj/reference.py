@@ -1,0 +1,126 @@
+"""The reference: the paper's equations as an ODE solved by scipy.
+
+State y = [act, l_ce, x, v]: activation, CE length change (m), plate position
+(m) and velocity (m/s). The MT length change is -EMA x (Eq. 11), the SEE
+force k (L_mt - l_ce) (Eqs. 9-10), and the plate obeys m x'' = EMA F - beta
+v |v| (Eq. 1). The integration restarts at the excitation's edges so that the
+solver never steps across a discontinuity.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from hillmt_mj import muscle
+from hillmt_mj.params import Params
+from hillmt_mj.states import States, excitation, sample_times, steps_in
+
+#: Tolerances at which the reference is taken as the truth for the engine.
+DEFAULT_RTOL = 1e-10
+DEFAULT_ATOL = (1e-12, 1e-14, 1e-13, 1e-12)  # act (1), l_ce (m), x (m), v (m/s)
+#: Sample interval of the reference's traces (s), the engine's default step.
+DEFAULT_SAMPLE_DT_S = 1e-4
+
+
+class ReferenceError(RuntimeError):
+    """The ODE solver failed."""
+
+
+def rhs(t: float, y: np.ndarray, params: Params, u: float) -> np.ndarray:
+    """dy/dt of the muscle-tendon-load ODE under a constant excitation u.
+
+    Args:
+        t: time (s), unused: the system is autonomous between edges.
+        y: [act, l_ce (m), x (m), v (m/s)], shape (4,) or (4, n).
+        params: the condition.
+        u: excitation over this segment.
+    """
+    del t
+    act, l_ce, x, v = y
+    force = muscle.see_force(-params.ema * x - l_ce, stiffness_N_per_m=params.stiffness_N_per_m)
+    return np.array(
+        [
+            muscle.activation_rate(u, act, a=params.act_a_s, b=params.act_b),
+            -muscle.ce_shortening_velocity(
+                force, act, f_max_N=params.f_max_N, v_max_m_per_s=params.v_max_m_per_s
+            ),
+            v,
+            (params.ema * force + muscle.drag_force(v, beta_kg_per_m=params.beta_kg_per_m)) / params.mass_kg,
+        ]
+    )
+
+
+#: How long after the onset the implicit solve starts (s); see `_leave_rest`.
+ONSET_STEP_S = 1e-9
+
+
+def _leave_rest(params: Params, t0: float, y: np.ndarray, u: float):
+    """Step the resting state across the singular point at the excitation onset.
+
+    At rest act = 0 and F = 0, where the CE velocity is 0/0: the law gives 0
+    at act = 0 and V_max for any act > 0. An implicit solver's Newton
+    iteration cannot start on that jump, so the activation is advanced
+    analytically (Eq. 7 under constant u) by ONSET_STEP_S, over which the
+    other states move at most V_max * ONSET_STEP_S (< 1 nm).
+    """
+    rate = params.act_b / params.act_a_s
+    act = (u / params.act_b) * -np.expm1(-rate * ONSET_STEP_S)
+    return t0 + ONSET_STEP_S, np.array([act, *y[1:]])
+
+
+def simulate(
+    params: Params,
+    *,
+    sample_dt_s: float = DEFAULT_SAMPLE_DT_S,
+    method: str = "Radau",
+    rtol: float = DEFAULT_RTOL,
+    atol=DEFAULT_ATOL,
+) -> States:
+    """Solve one condition and sample it on the common time base.
+
+    Args:
+        params: the condition.
+        sample_dt_s: sample interval (s); onset, duration and end time must be
+            whole numbers of it.
+        method: a stiff-capable `solve_ivp` method ("Radau", "BDF", "LSODA").
+        rtol, atol: solver tolerances; atol per state (see DEFAULT_ATOL).
+
+    Raises:
+        ReferenceError: the solver failed on a segment.
+    """
+    time_s = sample_times(params, sample_dt_s)
+    steps_in(params.onset_s, sample_dt_s, "onset_s")
+    steps_in(params.duration_s, sample_dt_s, "duration_s")
+    edges = [0.0, params.onset_s, params.offset_s, params.t_end_s]
+    y = np.zeros(4)
+    out = np.empty((4, time_s.size))
+    out[:, 0] = y
+    tol = 1e-9 * sample_dt_s
+    for t0, t1, u in zip(edges[:-1], edges[1:], (0.0, 1.0, 0.0), strict=True):
+        if t1 <= t0:
+            continue
+        mask = (time_s > t0 + tol) & (time_s <= t1 + tol)
+        t_eval = np.clip(time_s[mask], t0, t1)
+        if u > 0.0 and y[0] == 0.0:
+            t0, y = _leave_rest(params, t0, y, u)
+        sol = solve_ivp(
+            rhs, (t0, t1), y, method=method, t_eval=t_eval, args=(params, u), rtol=rtol, atol=atol
+        )
+        if sol.status != 0:
+            raise ReferenceError(f"{method} failed on [{t0}, {t1}] s: {sol.message}")
+        out[:, mask] = sol.y
+        y = sol.y[:, -1]  # t1 is a sample time, so the last one
+    return States(
+        params=params,
+        time_s=time_s,
+        excitation=excitation(params, time_s),
+        activation=out[0],
+        ce_length_m=out[1],
+        mt_length_m=-params.ema * out[2],
+        mt_velocity_m_per_s=-params.ema * out[3],
+        load_position_m=out[2],
+        load_velocity_m_per_s=out[3],
+        engine="reference",
+        timestep_s=float("nan"),
+    )

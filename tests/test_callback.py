@@ -1,0 +1,56 @@
+"""The control callback is installed only for a run and always restored."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from hillmt_mj import engine
+from hillmt_mj.params import Params
+
+SHORT = Params(mass_kg=3e-3, beta_kg_per_m=0.25, ema=0.05, t_end_s=0.25)
+
+
+def _sentinel(m, d):
+    pass
+
+
+def test_installed_restores_the_previous_callback_even_when_raising():
+    mujoco.set_mjcb_control(_sentinel)
+    try:
+        with pytest.raises(RuntimeError, match="boom"):
+            with engine.installed(lambda m, d: None):
+                assert mujoco.get_mjcb_control() is not _sentinel
+                raise RuntimeError("boom")
+        assert mujoco.get_mjcb_control() is _sentinel
+    finally:
+        mujoco.set_mjcb_control(None)
+
+
+def test_runs_are_identical_before_and_after_a_run_that_raised():
+    first = engine.simulate([SHORT])[0]
+    # A timestep far too large for the lightest load blows the state up.
+    with pytest.raises(engine.SimulationError):
+        engine.simulate([Params(mass_kg=0.3e-3, beta_kg_per_m=2.5e-4, ema=0.1)], timestep_s=0.05)
+    assert mujoco.get_mjcb_control() is None
+    second = engine.simulate([SHORT])[0]
+    for name in ("activation", "ce_length_m", "mt_length_m", "load_position_m", "load_velocity_m_per_s"):
+        np.testing.assert_array_equal(getattr(first, name), getattr(second, name))
+
+
+def test_whole_state_is_in_mjdata():
+    from hillmt_mj import model
+
+    m = model.build_model(SHORT)
+    d = mujoco.MjData(m)
+    spec = mujoco.mjtState.mjSTATE_INTEGRATION
+    with engine.installed(engine.Controller(m)):
+        d.ctrl[m.actuator("hillmt_excitation").id] = 1.0
+        mujoco.mj_step(m, d, 500)
+        saved = np.empty(mujoco.mj_stateSize(m, spec))
+        mujoco.mj_getState(m, d, saved, spec)
+        mujoco.mj_step(m, d, 300)
+        after = d.qpos.copy()
+        restored = mujoco.MjData(m)
+        mujoco.mj_setState(m, restored, saved, spec)
+        mujoco.mj_step(m, restored, 300)
+    np.testing.assert_array_equal(restored.qpos, after)

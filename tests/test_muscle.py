@@ -1,0 +1,68 @@
+"""The constitutive laws: force-velocity, its inverse, activation, power limit."""
+
+import numpy as np
+import pytest
+
+from hillmt_mj import muscle
+from hillmt_mj.params import Params
+from hillmt_mj.runs import run
+
+
+def test_force_velocity_is_one_at_rest_and_continuous():
+    assert muscle.force_velocity(0.0) == 1.0
+    eps = 1e-9
+    assert muscle.force_velocity(eps) == pytest.approx(1.0, abs=1e-7)
+    assert muscle.force_velocity(-eps) == pytest.approx(1.0, abs=1e-7)
+    assert muscle.force_velocity(1.0) == pytest.approx(0.0, abs=1e-15)
+
+
+def test_force_velocity_tends_to_lengthening_asymptote():
+    f = muscle.force_velocity(-1e9)
+    assert f == pytest.approx(muscle.LENGTHENING_FORCE_ASYMPTOTE, rel=1e-8)
+    assert muscle.LENGTHENING_FORCE_ASYMPTOTE == pytest.approx(1.826, abs=5e-4)
+
+
+def test_force_velocity_is_monotone_decreasing():
+    x = np.linspace(-muscle.MAX_LENGTHENING_SPEED, 1.0, 20001)
+    assert np.all(np.diff(muscle.force_velocity(x)) < 0.0)
+
+
+def test_inverse_inverts_within_the_cap():
+    x = np.concatenate([np.linspace(-muscle.MAX_LENGTHENING_SPEED, 0.0, 5001), np.linspace(0.0, 1.0, 5001)])
+    back = muscle.inverse_force_velocity(muscle.force_velocity(x))
+    np.testing.assert_allclose(back, x, rtol=0, atol=1e-9)
+
+
+def test_inverse_caps_lengthening_at_and_past_the_asymptote():
+    f = np.array([muscle.LENGTHENING_FORCE_ASYMPTOTE, 2.0, 100.0])
+    np.testing.assert_array_equal(muscle.inverse_force_velocity(f), -muscle.MAX_LENGTHENING_SPEED)
+
+
+def test_ce_velocity_singular_points():
+    v = muscle.ce_shortening_velocity([0.0, 1.0, 0.0], [0.0, 0.0, 0.5], f_max_N=10.0, v_max_m_per_s=0.18)
+    # At rest (0/0): no motion. Force without activation: yields. No force: V_max.
+    np.testing.assert_allclose(v, [0.0, -0.18 * muscle.MAX_LENGTHENING_SPEED, 0.18])
+    assert np.all(np.isfinite(v))
+
+
+def test_power_limit_is_171_9_mW_at_0_309_vmax():
+    power, x = muscle.ce_power_limit(f_max_N=10.0, v_max_m_per_s=0.18)
+    grid = np.linspace(0.0, 1.0, 1_000_001)
+    brute = np.max(10.0 * 0.18 * grid * muscle.force_velocity(grid))
+    assert power == pytest.approx(brute, rel=1e-9)
+    assert power * 1e3 == pytest.approx(171.9, abs=0.05)
+    assert x == pytest.approx(0.309, abs=5e-4)
+
+
+def test_activation_rate_settles_at_u_over_b():
+    assert muscle.activation_rate(1.0, 1.6, a=0.0625, b=0.625) == pytest.approx(0.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("engine_name", ["mujoco", "reference"])
+def test_activation_reaches_one_at_100_ms(engine_name):
+    params = Params(mass_kg=3e-3, beta_kg_per_m=0.25, ema=0.1, t_end_s=0.3)
+    trace = run(params, engine_name=engine_name).trace
+    i = int(np.argmin(np.abs(trace.time_s - (params.onset_s + 0.1))))
+    assert trace.activation[i] == pytest.approx(1.0, rel=0.02)
+    # The paper's Eq. 7 without rescaling: 1.6 (1 - e^-1) = 1.0114.
+    assert trace.activation[i] == pytest.approx(1.6 * (1.0 - np.exp(-1.0)), rel=1e-6)
