@@ -148,6 +148,26 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--json", action="store_true", help="print one JSON object")
     sim.add_argument("--trace", metavar="FILE.csv", help="write the time traces as CSV")
     sim.add_argument("--plot", metavar="FILE.png", help="plot the Fig. 2/5/6-style panels")
+
+    sw = sub.add_parser("sweep", help="run a grid of conditions and write its table")
+    sw.add_argument(
+        "--grid",
+        default="paper",
+        metavar="paper|FILE.toml",
+        help="the paper's 3x5x3 grid (default) or a TOML grid file",
+    )
+    sw.add_argument(
+        "--sensitivity",
+        action="store_true",
+        help="add one run per grid point with each of mass, beta, EMA raised by 10%%",
+    )
+    _engine_option(sw)
+    sw.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    sw.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+
+    rep = sub.add_parser("replicate", help="reproduce the paper's results: sweeps, figures, REPLICATION.md")
+    rep.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    rep.add_argument("--no-progress", action="store_true", help="hide the progress bars")
     return parser
 
 
@@ -252,7 +272,81 @@ def cmd_simulate(args) -> int:
     return 0
 
 
-COMMANDS = {"simulate": cmd_simulate}
+def _grid(option_value):
+    from hillmt_mj import sweep
+
+    if option_value == "paper":
+        return sweep.paper_grid_values()
+    if not option_value.endswith(".toml") and not pathlib.Path(option_value).exists():
+        raise UsageError(f"--grid must be 'paper' or a TOML grid file, got {option_value!r}")
+    try:
+        return sweep.read_grid(option_value)
+    except sweep.GridError as err:
+        raise UsageError(f"--grid: {err}") from None
+
+
+def _out_dir(option, path):
+    out = pathlib.Path(path)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise UsageError(f"{option}: cannot create directory {path!r}: {err.strerror}") from None
+    if not _can_write(out):
+        raise UsageError(f"{option}: directory {path!r} is not writable")
+    return out
+
+
+def cmd_sweep(args) -> int:
+    from hillmt_mj import sweep
+    from hillmt_mj.engine import DEFAULT_TIMESTEP_S
+
+    _check_engine(args.engine)
+    values = _grid(args.grid)
+    try:
+        jobs = sweep.grid_jobs(values, sensitivity=args.sensitivity)
+    except ValueError as err:
+        raise UsageError(f"--grid: {err}") from None
+    dt = args.dt if args.dt is not None else DEFAULT_TIMESTEP_S
+    _check_steps(jobs[0].params, dt)
+    out = _out_dir("--out", args.out)
+    table = sweep.run_sweep(
+        jobs,
+        out,
+        engine_name=args.engine,
+        timestep_s=dt,
+        grid=values,
+        command=["hillmt", *sys.argv[1:]],
+        progress=not args.no_progress,
+    )
+    failed = int((table["status"] != "ok").sum())
+    print(f"{len(table)} runs, {failed} failed: {out / f'sweep_{args.engine}.csv'}")
+    return 1 if failed else 0
+
+
+def _check_steps(params, dt):
+    from hillmt_mj.states import steps_in
+
+    for option, value in (
+        ("onset", params.onset_s),
+        ("duration", params.duration_s),
+        ("t_end", params.t_end_s),
+    ):
+        try:
+            steps_in(value, dt, option)
+        except ValueError:
+            raise UsageError(f"{option}={value!r} s must be a whole number of --dt={dt!r} s steps") from None
+
+
+def cmd_replicate(args) -> int:
+    from hillmt_mj import replicate
+
+    out = _out_dir("--out", args.out)
+    failed = replicate.replicate(out, progress=not args.no_progress, command=["hillmt", *sys.argv[1:]])
+    print(f"wrote {out / 'REPLICATION.md'}" + (f"; {failed} runs failed" if failed else ""))
+    return 1 if failed else 0
+
+
+COMMANDS = {"simulate": cmd_simulate, "sweep": cmd_sweep, "replicate": cmd_replicate}
 
 
 def main(argv=None) -> int:

@@ -1,0 +1,397 @@
+"""Parameter sweeps: grids, the sensitivity analysis, and their tables.
+
+A sweep is a list of `Job`s (a condition plus where it sits in the study); it
+runs on one integrator and gives one table row per job: the inputs, every
+summary metric, the engine and its timestep, and the run's status.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import json
+import math
+import pathlib
+import platform
+import subprocess
+import sys
+import tomllib
+
+import numpy as np
+import pandas as pd
+
+from hillmt_mj import engine, model, reference
+from hillmt_mj.metrics import NAMES, summarize
+from hillmt_mj.params import PAPER_BETAS_KG_PER_M, PAPER_EMAS, PAPER_MASSES_KG, Params
+from hillmt_mj.traces import derive
+
+#: Parameters a grid may vary, in the order the grid's product runs.
+GRID_PARAMETERS = (
+    "mass_kg",
+    "beta_kg_per_m",
+    "ema",
+    "stiffness_N_per_m",
+    "f_max_N",
+    "v_max_m_per_s",
+)
+#: The paper's sensitivity analysis (section 2.2): each raised by 10%.
+SENSITIVITY_PARAMETERS = ("mass_kg", "beta_kg_per_m", "ema")
+SENSITIVITY_STEP = 0.10
+#: The paper's other stiffnesses (section 4.4), N/m.
+OTHER_STIFFNESSES_N_PER_M = (1667.0, 2500.0, 5000.0)
+
+INPUT_COLUMNS = (
+    "mass_kg",
+    "beta_kg_per_m",
+    "ema",
+    "stiffness_N_per_m",
+    "f_max_N",
+    "v_max_m_per_s",
+    "onset_s",
+    "duration_s",
+    "t_end_s",
+)
+COLUMNS = (
+    ("run", "set", "base_run")
+    + INPUT_COLUMNS
+    + ("engine", "timestep_s", "status", "error")
+    + NAMES
+    + ("mt_power_change_pct",)
+)
+
+
+class GridError(ValueError):
+    """A grid file that cannot be read or describes no valid grid."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Job:
+    """One run of a sweep.
+
+    Attributes:
+        run: its row index in the table.
+        set: "grid", "sensitivity_<parameter>" or "stiffness".
+        base_run: the grid run it perturbs (itself for grid runs).
+        params: the condition.
+    """
+
+    run: int
+    set: str
+    base_run: int
+    params: Params
+
+
+def paper_grid_values() -> dict[str, list[float]]:
+    """The paper's 3 x 5 x 3 grid (section 2.2)."""
+    return {
+        "mass_kg": list(PAPER_MASSES_KG),
+        "beta_kg_per_m": list(PAPER_BETAS_KG_PER_M),
+        "ema": list(PAPER_EMAS),
+    }
+
+
+def read_grid(path: str | pathlib.Path) -> dict[str, list[float]]:
+    """Read a TOML grid file.
+
+    The file's [grid] table names each parameter's values, as a list or as a
+    log-spaced range::
+
+        [grid]
+        mass_kg = [0.0003, 0.003, 0.03]
+        beta_kg_per_m = {logspace = [2.5e-4, 2.5, 9]}   # start, stop, count
+        ema = [0.1, 0.05, 0.025]
+
+    Parameters it leaves out keep their defaults.
+
+    Raises:
+        GridError: the file is missing, unreadable, malformed, names an
+            unknown parameter or gives an empty list.
+    """
+    path = pathlib.Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise GridError(f"grid file {str(path)!r} does not exist") from None
+    except OSError as err:
+        raise GridError(f"grid file {str(path)!r} cannot be read: {err.strerror}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise GridError(f"grid file {str(path)!r} is not valid TOML: {err}") from None
+    grid = data.get("grid")
+    if not isinstance(grid, dict) or not grid:
+        raise GridError(f"grid file {str(path)!r} has no [grid] table of parameters")
+    values = {}
+    for name, spec in grid.items():
+        if name not in GRID_PARAMETERS:
+            raise GridError(
+                f"grid file {str(path)!r}: unknown parameter {name!r}; allowed: {', '.join(GRID_PARAMETERS)}"
+            )
+        values[name] = _grid_values(path, name, spec)
+    return values
+
+
+def _grid_values(path, name, spec) -> list[float]:
+    where = f"grid file {str(path)!r}: {name}"
+    if isinstance(spec, dict):
+        if set(spec) != {"logspace"} or not isinstance(spec["logspace"], list) or len(spec["logspace"]) != 3:
+            raise GridError(f"{where} must be a list or {{logspace = [start, stop, count]}}")
+        start, stop, count = spec["logspace"]
+        if not all(_is_number(v) for v in (start, stop)) or start <= 0 or stop <= 0:
+            raise GridError(f"{where}: logspace start and stop must be numbers > 0")
+        if not isinstance(count, int) or count < 1:
+            raise GridError(f"{where}: logspace count must be an integer >= 1")
+        return [float(v) for v in np.geomspace(start, stop, count)]
+    if not isinstance(spec, list):
+        raise GridError(f"{where} must be a list of numbers")
+    if not spec:
+        raise GridError(f"{where} is an empty list")
+    if not all(_is_number(v) for v in spec):
+        raise GridError(f"{where} must hold only numbers, got {spec!r}")
+    return [float(v) for v in spec]
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def grid_jobs(
+    values: dict[str, list[float]],
+    *,
+    sensitivity: bool = False,
+    stiffnesses: tuple[float, ...] = (),
+    base: Params | None = None,
+) -> list[Job]:
+    """The jobs of a grid, then its sensitivity and stiffness runs.
+
+    Args:
+        values: parameter name -> values; the product runs in GRID_PARAMETERS
+            order (mass-major, as the paper's tables).
+        sensitivity: add, for each grid point, one run per parameter of
+            SENSITIVITY_PARAMETERS raised by 10%.
+        stiffnesses: repeat the grid at each of these SEE stiffnesses (N/m).
+        base: the defaults of the parameters the grid leaves out.
+
+    Raises:
+        ValueError: a grid point is not a valid condition.
+    """
+    base = base or Params()
+    names = [n for n in GRID_PARAMETERS if n in values]
+    points = [
+        dict(zip(names, combo, strict=True)) for combo in itertools.product(*(values[n] for n in names))
+    ]
+    jobs = [Job(i, "grid", i, base.replace(**point)) for i, point in enumerate(points)]
+    grid = list(jobs)
+    if sensitivity:
+        for job in grid:
+            for name in SENSITIVITY_PARAMETERS:
+                raised = getattr(job.params, name) * (1.0 + SENSITIVITY_STEP)
+                jobs.append(
+                    Job(len(jobs), f"sensitivity_{name}", job.run, job.params.replace(**{name: raised}))
+                )
+    for k in stiffnesses:
+        for job in grid:
+            jobs.append(Job(len(jobs), "stiffness", job.run, job.params.replace(stiffness_N_per_m=k)))
+    return jobs
+
+
+def run_jobs(
+    jobs: list[Job],
+    *,
+    engine_name: str = "mujoco",
+    timestep_s: float = engine.DEFAULT_TIMESTEP_S,
+    batch_size: int = 64,
+    progress: bool = True,
+    keep_traces: dict[int, str] | None = None,
+) -> tuple[pd.DataFrame, dict[str, pd.DataFrame]]:
+    """Run every job and tabulate them.
+
+    Args:
+        jobs: the sweep.
+        engine_name: "mujoco" (runs in batches of `batch_size` copies in one
+            model) or "reference".
+        timestep_s: the engine's step and the sample interval of both (s).
+        batch_size: conditions per engine batch.
+        progress: show a progress bar (runs done, rate, time left) on stderr.
+        keep_traces: run index -> name, for the runs whose traces to return.
+
+    Returns:
+        (table, traces): one row per job in job order, with COLUMNS; and the
+        kept traces by name.
+    """
+    from tqdm import tqdm
+
+    keep_traces = keep_traces or {}
+    rows, traces = [], {}
+    bar = tqdm(
+        total=len(jobs), desc=f"{engine_name} sweep", unit="run", disable=not progress, file=sys.stderr
+    )
+    with bar:
+        for chunk in _chunks(jobs, batch_size if engine_name == "mujoco" else 1):
+            for job, outcome in zip(chunk, _run_chunk(chunk, engine_name, timestep_s), strict=True):
+                rows.append(_row(job, engine_name, timestep_s, outcome))
+                if job.run in keep_traces and not isinstance(outcome, str):
+                    traces[keep_traces[job.run]] = outcome.to_frame()
+            bar.update(len(chunk))
+    table = pd.DataFrame(rows, columns=list(COLUMNS))
+    _add_sensitivity(table)
+    return table, traces
+
+
+def _chunks(jobs, size):
+    for i in range(0, len(jobs), size):
+        yield jobs[i : i + size]
+
+
+def _run_chunk(chunk: list[Job], engine_name: str, timestep_s: float) -> list:
+    """Traces of the chunk's runs, or for a failed run its reason (str)."""
+    if engine_name == "reference":
+        out = []
+        for job in chunk:
+            try:
+                out.append(derive(reference.simulate(job.params, sample_dt_s=timestep_s)))
+            except reference.ReferenceError as err:
+                out.append(str(err))
+        return out
+    try:
+        return [derive(s) for s in engine.simulate([j.params for j in chunk], timestep_s=timestep_s)]
+    except engine.SimulationError as err:
+        if len(chunk) == 1:
+            return [str(err)]
+        # Find which runs failed: a warning or a NaN in one copy fails the batch.
+        return [o for job in chunk for o in _run_chunk([job], engine_name, timestep_s)]
+
+
+def _row(job: Job, engine_name: str, timestep_s: float, outcome) -> dict:
+    row = {"run": job.run, "set": job.set, "base_run": job.base_run}
+    row.update({c: getattr(job.params, c) for c in INPUT_COLUMNS})
+    row.update({"engine": engine_name, "timestep_s": timestep_s})
+    if isinstance(outcome, str):
+        row.update({"status": "failed", "error": outcome})
+        return row
+    metrics = summarize(outcome).as_dict()
+    bad = [k for k, v in metrics.items() if isinstance(v, float) and math.isnan(v)]
+    if bad:
+        row.update({"status": "failed", "error": f"NaN in {', '.join(bad)}"})
+        return row
+    row.update({"status": "ok", "error": "", **metrics})
+    return row
+
+
+def _add_sensitivity(table: pd.DataFrame) -> None:
+    """Percent change of peak MT power of each sensitivity run vs its grid run."""
+    base = table.set_index("run")["peak_mt_power_W"]
+    sens = table["set"].str.startswith("sensitivity_")
+    ref = base.reindex(table.loc[sens, "base_run"]).to_numpy(dtype=float)
+    table["mt_power_change_pct"] = np.nan
+    table.loc[sens, "mt_power_change_pct"] = 100.0 * (
+        table.loc[sens, "peak_mt_power_W"].to_numpy(float) / ref - 1.0
+    )
+
+
+def write_table(table: pd.DataFrame, path: str | pathlib.Path) -> list[str]:
+    """Write a sweep table as CSV, and as Parquet beside it where pyarrow is installed."""
+    path = pathlib.Path(path)
+    table.to_csv(path, index=False, float_format="%.12g")
+    written = [str(path)]
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError:
+        return written
+    table.to_parquet(path.with_suffix(".parquet"), index=False)
+    return written + [str(path.with_suffix(".parquet"))]
+
+
+def metadata(*, grid: dict, timestep_s: float, command: list[str], engines: list[str]) -> dict:
+    """What a reader needs to know how a table was made."""
+    import mujoco
+    import scipy
+
+    import hillmt_mj
+
+    return {
+        "package": "hillmt_mj",
+        "package_version": hillmt_mj.__version__,
+        "mujoco_version": mujoco.__version__,
+        "numpy_version": np.__version__,
+        "scipy_version": scipy.__version__,
+        "pandas_version": pd.__version__,
+        "python_version": platform.python_version(),
+        "git_commit": _git_commit(),
+        "mjcf_sha256": model.model_hash(),
+        "timestep_s": timestep_s,
+        "integrator": "RK4",
+        "reference_method": "Radau",
+        "reference_rtol": reference.DEFAULT_RTOL,
+        "engines": engines,
+        "grid": grid,
+        "command": command,
+    }
+
+
+def write_metadata(meta: dict, path: str | pathlib.Path) -> None:
+    pathlib.Path(path).write_text(json.dumps(meta, indent=2, sort_keys=True) + "\n")
+
+
+def _git_commit() -> str | None:
+    root = pathlib.Path(__file__).resolve().parent.parent
+    try:
+        out = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=10, check=True
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None
+
+
+#: The runs whose traces the paper's Figs. 2, 5 and 6 show: (m kg, beta kg/m, EMA).
+FIGURE_RUNS = {
+    "fig2": (3e-3, 0.25, 0.1),
+    "fig5a": (0.3e-3, 2.5e-4, 0.1),
+    "fig5b": (30e-3, 2.5, 0.025),
+    "fig6a": (3e-3, 2.5e-4, 0.05),
+    "fig6b": (3e-3, 2.5e-4, 0.025),
+}
+
+
+def figure_runs(jobs: list[Job]) -> dict[int, str]:
+    """Run index -> figure key for the grid runs the figures trace."""
+    found = {}
+    for job in jobs:
+        if job.set != "grid":
+            continue
+        p = job.params
+        for key, (m, beta, ema) in FIGURE_RUNS.items():
+            if np.allclose((p.mass_kg, p.beta_kg_per_m, p.ema), (m, beta, ema), rtol=1e-9):
+                found[job.run] = key
+    return found
+
+
+def run_sweep(
+    jobs: list[Job],
+    out_dir: str | pathlib.Path,
+    *,
+    engine_name: str,
+    timestep_s: float,
+    grid: dict,
+    command: list[str],
+    progress: bool = True,
+) -> pd.DataFrame:
+    """Run a sweep and write its table, its figure traces and metadata.json into out_dir."""
+    out = pathlib.Path(out_dir)
+    (out / "traces").mkdir(parents=True, exist_ok=True)
+    table, traces = run_jobs(
+        jobs, engine_name=engine_name, timestep_s=timestep_s, progress=progress, keep_traces=figure_runs(jobs)
+    )
+    write_table(table, out / f"sweep_{engine_name}.csv")
+    for key, frame in traces.items():
+        frame.to_csv(out / "traces" / f"{engine_name}_{key}.csv", index=False, float_format="%.10g")
+    meta_path = out / "metadata.json"
+    engines = [engine_name]
+    if meta_path.exists():
+        try:
+            engines = sorted(set(json.loads(meta_path.read_text()).get("engines", [])) | {engine_name})
+        except json.JSONDecodeError:
+            pass
+    write_metadata(metadata(grid=grid, timestep_s=timestep_s, command=command, engines=engines), meta_path)
+    return table
