@@ -7,8 +7,10 @@ REPLICATION.md with a row per quantitative claim.
 
 from __future__ import annotations
 
+import importlib
 import importlib.util
 import pathlib
+import sys
 
 import numpy as np
 import pandas as pd
@@ -46,20 +48,37 @@ def replicate(out_dir: str | pathlib.Path, *, progress: bool = True, command: li
             progress=progress,
         )
     figures = draw_figures(out, out / "figures")
-    (out / "REPLICATION.md").write_text(render(tables["mujoco"], tables["reference"], figures))
+    # Report from the saved tables, as the figures do.
+    saved = {name: read_table(out / f"sweep_{name}.csv") for name in tables}
+    (out / "REPLICATION.md").write_text(render(saved["mujoco"], saved["reference"], figures))
     return int(sum((t["status"] != "ok").sum() for t in tables.values()))
+
+
+def read_table(path: str | pathlib.Path) -> pd.DataFrame:
+    """Read a sweep table back, with empty cells as NaN and strings kept."""
+    return pd.read_csv(path, keep_default_na=False, na_values=[""])
 
 
 def draw_figures(tables_dir: pathlib.Path, figures_dir: pathlib.Path) -> list[str]:
     """Run every analysis/figN.py's make() on the saved tables."""
     figures_dir.mkdir(parents=True, exist_ok=True)
+    _import_analysis()
     written = []
     for name in FIGURES:
-        spec = importlib.util.spec_from_file_location(f"hillmt_analysis_{name}", ANALYSIS_DIR / f"{name}.py")
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-        written += module.make(tables_dir, figures_dir)
+        written += importlib.import_module(f"analysis.{name}").make(tables_dir, figures_dir)
     return written
+
+
+def _import_analysis() -> None:
+    """Make the repository's analysis/ scripts importable as the package `analysis`."""
+    if "analysis" in sys.modules:
+        return
+    spec = importlib.util.spec_from_file_location(
+        "analysis", ANALYSIS_DIR / "__init__.py", submodule_search_locations=[str(ANALYSIS_DIR)]
+    )
+    package = importlib.util.module_from_spec(spec)
+    sys.modules["analysis"] = package
+    spec.loader.exec_module(package)
 
 
 def tolerance_evidence(params: Params) -> pd.DataFrame:
@@ -72,22 +91,68 @@ def tolerance_evidence(params: Params) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+#: Agreement tolerance of the engine: 0.5% relative, or these floors near zero.
+AGREEMENT_RTOL = 5e-3
+AGREEMENT_FLOORS = {
+    "peak_mt_power_W": 1e-4,
+    "peak_ce_power_W": 1e-4,
+    "peak_see_power_W": 1e-4,
+    "peak_force_N": 0.0,
+    "peak_elastic_energy_J": 1e-6,
+}
+
+
 def _agreement(e: pd.DataFrame, r: pd.DataFrame) -> pd.DataFrame:
-    names = [
-        "peak_mt_power_W",
-        "peak_ce_power_W",
-        "peak_see_power_W",
-        "peak_force_N",
-        "peak_elastic_energy_J",
-    ]
     ok = (e.status == "ok") & (r.status == "ok")
     rows = []
-    for n in names:
-        rel = np.abs(e.loc[ok, n] - r.loc[ok, n]) / np.abs(r.loc[ok, n])
-        rows.append({"metric": n, "max relative difference": f"{rel.max():.2e}"})
+    for n, floor in AGREEMENT_FLOORS.items():
+        diff = np.abs(e.loc[ok, n] - r.loc[ok, n])
+        rel = diff / np.abs(r.loc[ok, n])
+        scaled = diff / np.maximum(AGREEMENT_RTOL * np.abs(r.loc[ok, n]), floor)
+        rows.append(
+            {
+                "metric": n,
+                "max relative difference": f"{rel.max():.2e}",
+                "max error / tolerance (<= 1 passes)": f"{scaled.max():.2f}",
+            }
+        )
     same = (e.loc[ok, "classification"] == r.loc[ok, "classification"]).all()
-    rows.append({"metric": "classification", "max relative difference": "identical" if same else "differs"})
+    rows.append(
+        {
+            "metric": "classification",
+            "max relative difference": "identical" if same else "differs",
+            "max error / tolerance (<= 1 passes)": "",
+        }
+    )
     return pd.DataFrame(rows)
+
+
+def _stiffness_effects(t: pd.DataFrame) -> pd.DataFrame:
+    """Change of peak MT power with k over the grid: of its largest value, and per point."""
+    grid = t[(t["set"] == "grid") & (t.status == "ok")].set_index("run").peak_mt_power_W
+    rows = []
+    for k in sweep.OTHER_STIFFNESSES_N_PER_M:
+        s = t[(t["set"] == "stiffness") & np.isclose(t.stiffness_N_per_m, k) & (t.status == "ok")]
+        per_point = 100.0 * (s.peak_mt_power_W.to_numpy() / grid.reindex(s.base_run).to_numpy() - 1.0)
+        rows.append(
+            {
+                "k (N/m)": f"{k:g}",
+                "largest peak MT power (%)": f"{100.0 * (s.peak_mt_power_W.max() / grid.max() - 1.0):+.2f}",
+                "median over the 45 points (%)": f"{np.median(per_point):+.2f}",
+                "range over the 45 points (%)": f"{per_point.min():+.1f} to {per_point.max():+.1f}",
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def _claims_gap(claims: pd.DataFrame) -> float:
+    """Largest engine-reference difference over the numeric claims (%)."""
+    gaps = []
+    for e, r in zip(claims["engine_value"], claims["reference_value"], strict=True):
+        for a, b in zip(np.atleast_1d(e), np.atleast_1d(r), strict=True):
+            if isinstance(a, float) and np.isfinite(a) and b:
+                gaps.append(abs(100.0 * (a / b - 1.0)))
+    return max(gaps)
 
 
 def _markdown(frame: pd.DataFrame) -> str:
@@ -129,16 +194,22 @@ def render(engine_table: pd.DataFrame, reference_table: pd.DataFrame, figures: l
             "",
             "## Why some claims are not reproduced",
             "",
-            "The engine and the reference agree on every claim to far better than the 5% band (column",
-            "'engine - reference'), so a difference from the paper is the model's as written in section",
-            "2.1, not either integrator's. The reference does not move with its tolerance either: the",
+            f"The engine and the reference differ by at most {_claims_gap(claims):.2g}% on any numeric claim",
+            "(column 'engine - reference'), so a difference from the paper is the model's as written in",
+            "section 2.1, not either integrator's. The reference does not move with its tolerance: the",
             "lowest-power run (0.3 g, beta 2.5e-4, EMA 0.1) at four tolerances gives peak MT powers",
             f"within {spread:.2g} mW of each other:",
             "",
             _markdown(evidence.assign(peak_mt_power_mW=evidence.peak_mt_power_mW.map(lambda v: f"{v:.5f}"))),
             "",
-            "Where the paper's numbers and ours part, likely causes are details the paper does not",
-            "state: how Simulink sampled and differentiated its traces (its Fig. 2 notes velocities",
+            "The stiffness claim (section 4.4: ~1% smaller peak powers at k = 1667, 2500 and 5000 N/m)",
+            "is not reproduced for the largest power of the grid; over the grid's points the change of",
+            "peak MT power spreads as follows (engine):",
+            "",
+            _markdown(_stiffness_effects(engine_table)),
+            "",
+            "Where the paper's numbers and ours part, possible causes (not verified) are details the",
+            "paper does not state: how Simulink sampled and differentiated its traces (its Fig. 2 notes velocities",
             "were differentiated from displacements), its solver settings, and the paper's rounding of",
             "beta to orders of magnitude in its text. The model was not tuned to close any gap.",
             "",

@@ -167,6 +167,14 @@ CLAIMS = (
         1e3,
     ),
     Claim(
+        "MT power of the paper's lowest-power run (0.3 g, beta 2.5e-4, EMA 0.1)",
+        "3.3",
+        0.025,
+        lambda t: float(_at(t, 0.3, 2.5e-4, 0.1).peak_mt_power_W),
+        "mW",
+        1e3,
+    ),
+    Claim(
         "Where the lowest MT power occurs",
         "3.3",
         "0.3 g, beta 0.00025, EMA 0.1",
@@ -277,7 +285,7 @@ CLAIMS = (
     ),
     Claim("Most influential parameter in the sensitivity analysis", "3.5", "ema", _most_influential),
     Claim(
-        "Largest |effect| of a +10% change on peak MT power (within Fig. 7's 14.2% cells)",
+        "Largest absolute effect of a +10% change on peak MT power (within Fig. 7's 14.2% cells)",
         "3.5",
         (0.0, 14.2),
         _largest_effect,
@@ -352,6 +360,8 @@ def evaluate(engine_table: pd.DataFrame, reference_table: pd.DataFrame) -> pd.Da
                 "engine - reference": diff,
                 "reproduced": ok,
                 "how": how,
+                "engine_value": e,
+                "reference_value": r,
             }
         )
     return pd.DataFrame(rows)

@@ -1,0 +1,1 @@
+"""Figure scripts of the paper replication: `python -m analysis.fig2 --tables DIR`."""
