@@ -127,14 +127,53 @@ def _add_condition_options(parser, *, load_required: bool):
     )
 
 
-def _engine_option(parser):
+def timestep_option(text):
+    return "auto" if text == "auto" else positive_float("--dt")(text)
+
+
+def positive_int(name):
+    def parse(text):
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a whole number, got {text!r}") from None
+        if value < 1:
+            raise argparse.ArgumentTypeError(f"{name} must be >= 1, got {text!r}")
+        return value
+
+    return parse
+
+
+def _engine_option(parser, *, auto: bool):
     parser.add_argument("--engine", default="mujoco", help="mujoco (default) or reference")
+    if auto:
+        parser.add_argument(
+            "--dt",
+            type=timestep_option,
+            default="auto",
+            metavar="SECONDS|auto",
+            help="engine timestep and sample interval (s), or auto (default): the largest step"
+            " accurate to 0.5%% against the reference on the grid's corners",
+        )
+    else:
+        parser.add_argument(
+            "--dt",
+            type=positive_float("--dt"),
+            default=None,
+            metavar="SECONDS",
+            help="engine timestep and sample interval (s; default 1e-4)",
+        )
+
+
+def _parallel_options(parser):
     parser.add_argument(
-        "--dt",
-        type=positive_float("--dt"),
-        default=None,
-        metavar="SECONDS",
-        help="engine timestep and sample interval (s; default 1e-4)",
+        "--jobs", type=positive_int("--jobs"), default=1, metavar="N", help="worker processes (default 1)"
+    )
+    parser.add_argument(
+        "--scheduler", default=None, metavar="ADDRESS", help="run the batches on the Dask cluster at ADDRESS"
+    )
+    parser.add_argument(
+        "--resume", action="store_true", help="keep what an interrupted run of the same command finished"
     )
 
 
@@ -144,7 +183,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     sim = sub.add_parser("simulate", help="run one condition and print its summary metrics")
     _add_condition_options(sim, load_required=True)
-    _engine_option(sim)
+    _engine_option(sim, auto=False)
     sim.add_argument("--json", action="store_true", help="print one JSON object")
     sim.add_argument("--trace", metavar="FILE.csv", help="write the time traces as CSV")
     sim.add_argument("--plot", metavar="FILE.png", help="plot the Fig. 2/5/6-style panels")
@@ -161,13 +200,18 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="add one run per grid point with each of mass, beta, EMA raised by 10%%",
     )
-    _engine_option(sw)
+    _engine_option(sw, auto=True)
+    _parallel_options(sw)
     sw.add_argument("--out", required=True, metavar="DIR", help="output directory")
     sw.add_argument("--no-progress", action="store_true", help="hide the progress bar")
 
     rep = sub.add_parser("replicate", help="reproduce the paper's results: sweeps, figures, REPLICATION.md")
     rep.add_argument("--out", required=True, metavar="DIR", help="output directory")
     rep.add_argument("--no-progress", action="store_true", help="hide the progress bars")
+    _parallel_options(rep)
+
+    bench = sub.add_parser("bench", help="time the engine against LSODA and native MuJoCo stepping")
+    bench.add_argument("--json", action="store_true", help="print one JSON object")
     return parser
 
 
@@ -297,8 +341,7 @@ def _out_dir(option, path):
 
 
 def cmd_sweep(args) -> int:
-    from hillmt_mj import sweep
-    from hillmt_mj.engine import DEFAULT_TIMESTEP_S
+    from hillmt_mj import execute, sweep
 
     _check_engine(args.engine)
     values = _grid(args.grid)
@@ -306,21 +349,37 @@ def cmd_sweep(args) -> int:
         jobs = sweep.grid_jobs(values, sensitivity=args.sensitivity)
     except ValueError as err:
         raise UsageError(f"--grid: {err}") from None
-    dt = args.dt if args.dt is not None else DEFAULT_TIMESTEP_S
-    _check_steps(jobs[0].params, dt)
+    if args.dt != "auto":
+        _check_steps(jobs[0].params, args.dt)
+    _check_scheduler(args.scheduler)
     out = _out_dir("--out", args.out)
-    table = sweep.run_sweep(
-        jobs,
-        out,
-        engine_name=args.engine,
-        timestep_s=dt,
-        grid=values,
-        command=["hillmt", *sys.argv[1:]],
-        progress=not args.no_progress,
-    )
-    failed = int((table["status"] != "ok").sum())
-    print(f"{len(table)} runs, {failed} failed: {out / f'sweep_{args.engine}.csv'}")
-    return 1 if failed else 0
+    try:
+        outcome = execute.run_sweep(
+            jobs,
+            out,
+            engine_name=args.engine,
+            timestep_s=args.dt,
+            grid=values,
+            command=["hillmt", *sys.argv[1:]],
+            n_jobs=args.jobs,
+            scheduler=args.scheduler,
+            resume=args.resume,
+            progress=not args.no_progress,
+        )
+    except execute.ResumeError as err:
+        raise UsageError(str(err)) from None
+    resumed = f", {outcome.skipped} kept from before" if outcome.skipped else ""
+    print(f"{outcome.runs} runs, {outcome.failed} failed{resumed}: {outcome.table_path}")
+    return 1 if outcome.failed else 0
+
+
+def _check_scheduler(address):
+    if address is None:
+        return
+    import importlib.util
+
+    if importlib.util.find_spec("distributed") is None:
+        raise UsageError("--scheduler needs Dask distributed: pip install -e '.[distributed]'")
 
 
 def _check_steps(params, dt):
@@ -338,15 +397,34 @@ def _check_steps(params, dt):
 
 
 def cmd_replicate(args) -> int:
-    from hillmt_mj import replicate
+    from hillmt_mj import execute, replicate
 
+    _check_scheduler(args.scheduler)
     out = _out_dir("--out", args.out)
-    failed = replicate.replicate(out, progress=not args.no_progress, command=["hillmt", *sys.argv[1:]])
+    try:
+        failed = replicate.replicate(
+            out,
+            progress=not args.no_progress,
+            command=["hillmt", *sys.argv[1:]],
+            n_jobs=args.jobs,
+            scheduler=args.scheduler,
+            resume=args.resume,
+        )
+    except execute.ResumeError as err:
+        raise UsageError(str(err)) from None
     print(f"wrote {out / 'REPLICATION.md'}" + (f"; {failed} runs failed" if failed else ""))
     return 1 if failed else 0
 
 
-COMMANDS = {"simulate": cmd_simulate, "sweep": cmd_sweep, "replicate": cmd_replicate}
+def cmd_bench(args) -> int:
+    from hillmt_mj import bench
+
+    result = bench.run_all()
+    print(json.dumps(result, indent=2) if args.json else bench.format_text(result))
+    return 0
+
+
+COMMANDS = {"simulate": cmd_simulate, "sweep": cmd_sweep, "replicate": cmd_replicate, "bench": cmd_bench}
 
 
 def main(argv=None) -> int:

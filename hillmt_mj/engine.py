@@ -42,13 +42,15 @@ class Controller:
         def values(field):
             return np.array([getattr(u.params, field) for u in units], dtype=float)
 
-        self._excitation = ids("excitation")
-        self._activation = ids("activation")
-        self._ce = ids("ce")
-        self._activation_adr = ids("activation_adr")
-        self._ce_adr = ids("ce_adr")
-        self._plate_body = ids("plate_body")
-        self._plate_dof = ids("plate_dof")
+        # Copies attached in order sit at regular strides: slices are views,
+        # far cheaper than fancy indexing at four calls per step.
+        self._excitation = _as_index(ids("excitation"))
+        self._activation = _as_index(ids("activation"))
+        self._ce = _as_index(ids("ce"))
+        self._activation_adr = _as_index(ids("activation_adr"))
+        self._ce_adr = _as_index(ids("ce_adr"))
+        self._plate_body = _as_index(ids("plate_body"))
+        self._plate_dof = _as_index(ids("plate_dof"))
         self._f_max = values("f_max_N")
         self._v_max = values("v_max_m_per_s")
         self._k = values("stiffness_N_per_m")
@@ -70,6 +72,16 @@ class Controller:
         d.xfrc_applied[self._plate_body, 0] = muscle.drag_force(
             d.qvel[self._plate_dof], beta_kg_per_m=self._beta
         )
+
+
+def _as_index(ids: np.ndarray) -> slice | np.ndarray:
+    """A slice when ids form an arithmetic progression, else the ids."""
+    if ids.size == 1:
+        return slice(int(ids[0]), int(ids[0]) + 1)
+    step = int(ids[1] - ids[0])
+    if step > 0 and np.all(np.diff(ids) == step):
+        return slice(int(ids[0]), int(ids[-1]) + 1, step)
+    return ids
 
 
 @contextlib.contextmanager

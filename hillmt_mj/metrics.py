@@ -55,6 +55,29 @@ class Metrics:
 #: Metric names in table order.
 NAMES = tuple(f.name for f in dataclasses.fields(Metrics))
 
+#: Engine-vs-reference tolerance: 0.5% relative, or these absolute floors for
+#: values near zero (W for powers, N, J).
+AGREEMENT_RTOL = 5e-3
+AGREEMENT_FLOORS = {
+    "peak_mt_power_W": 1e-4,
+    "peak_ce_power_W": 1e-4,
+    "peak_see_power_W": 1e-4,
+    "peak_force_N": 0.0,
+    "peak_elastic_energy_J": 1e-6,
+}
+
+
+def scaled_error(value: float, truth: float, floor: float) -> float:
+    """|value - truth| over its tolerance, max(AGREEMENT_RTOL |truth|, floor): <= 1 agrees."""
+    return abs(value - truth) / max(AGREEMENT_RTOL * abs(truth), floor)
+
+
+def worst_scaled_error(metrics: Metrics, truth: Metrics) -> float:
+    """The largest `scaled_error` over the peak metrics of AGREEMENT_FLOORS."""
+    return max(
+        scaled_error(getattr(metrics, n), getattr(truth, n), floor) for n, floor in AGREEMENT_FLOORS.items()
+    )
+
 
 def summarize(trace: Trace) -> Metrics:
     """The summary metrics of one run's traces."""

@@ -238,6 +238,10 @@ def build_batch(
     parent.option.integrator = template.option.integrator
     parent.option.gravity = template.option.gravity
     parent.compiler.autolimits = True
+    # The copies' constraints are independent: a sparse Jacobian keeps the
+    # solver's cost per copy flat as N grows (dense: 2.5 -> 12 us/copy/step
+    # from N = 45 to 500; sparse: 2.4 us).
+    parent.option.jacobian = mujoco.mjtJacobian.mjJAC_SPARSE
     for i, params in enumerate(conditions):
         child = load_spec(path)
         apply_params(child, params)

@@ -58,13 +58,11 @@ def inverse_force_velocity(force_ratio):
     """
     f = np.asarray(force_ratio, dtype=float)
     shortening = (1.0 - f) / (1.0 + _SHORTENING_CURVATURE * f)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        lengthening = (1.0 - f) / (0.8 + _LENGTHENING_CURVATURE * (1.8 - f))
-    lengthening = np.where(
-        f < LENGTHENING_FORCE_ASYMPTOTE,
-        np.maximum(lengthening, -MAX_LENGTHENING_SPEED),
-        -MAX_LENGTHENING_SPEED,
-    )
+    # Past the asymptote the denominator is <= 0: flooring it sends the ratio
+    # to -inf, which the cap then clips. (No np.errstate: it costs more than
+    # the arithmetic at four callback calls per step.)
+    denominator = np.maximum(0.8 + _LENGTHENING_CURVATURE * (1.8 - f), 1e-300)
+    lengthening = np.maximum((1.0 - f) / denominator, -MAX_LENGTHENING_SPEED)
     return np.where(f <= 1.0, shortening, lengthening)
 
 
@@ -85,12 +83,9 @@ def ce_shortening_velocity(force_N, activation, *, f_max_N, v_max_m_per_s):
         CE shortening velocity (m/s); negative when the CE lengthens.
     """
     force = np.asarray(force_N, dtype=float)
-    act = np.asarray(activation, dtype=float)
-    capacity = f_max_N * act
+    capacity = f_max_N * np.asarray(activation, dtype=float)
     active = capacity > 0.0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.where(active, force / np.where(active, capacity, 1.0), 0.0)
-    speed = inverse_force_velocity(ratio)
+    speed = inverse_force_velocity(force / np.where(active, capacity, 1.0))
     passive = np.where(force > 0.0, -MAX_LENGTHENING_SPEED, 0.0)
     return v_max_m_per_s * np.where(active, speed, passive)
 

@@ -16,6 +16,10 @@ from hillmt_mj import muscle
 from hillmt_mj.params import Params
 from hillmt_mj.states import States, excitation, sample_times, steps_in
 
+#: The solver: LSODA switches to BDF where the problem is stiff. On the 45
+#: paper conditions it agrees with Radau at the same tolerance to 2e-6 of the
+#: engine's 0.5% tolerance, and is 12 times faster (docs/performance.md).
+DEFAULT_METHOD = "LSODA"
 #: Tolerances at which the reference is taken as the truth for the engine.
 DEFAULT_RTOL = 1e-10
 DEFAULT_ATOL = (1e-12, 1e-14, 1e-13, 1e-12)  # act (1), l_ce (m), x (m), v (m/s)
@@ -73,7 +77,7 @@ def simulate(
     params: Params,
     *,
     sample_dt_s: float = DEFAULT_SAMPLE_DT_S,
-    method: str = "Radau",
+    method: str = DEFAULT_METHOD,
     rtol: float = DEFAULT_RTOL,
     atol=DEFAULT_ATOL,
 ) -> States:
@@ -83,7 +87,7 @@ def simulate(
         params: the condition.
         sample_dt_s: sample interval (s); onset, duration and end time must be
             whole numbers of it.
-        method: a stiff-capable `solve_ivp` method ("Radau", "BDF", "LSODA").
+        method: a stiff-capable `solve_ivp` method ("LSODA", "Radau", "BDF").
         rtol, atol: solver tolerances; atol per state (see DEFAULT_ATOL).
 
     Raises:

@@ -14,16 +14,14 @@ import math
 import pathlib
 import platform
 import subprocess
-import sys
 import tomllib
 
 import numpy as np
 import pandas as pd
 
-from hillmt_mj import engine, model, reference
-from hillmt_mj.metrics import NAMES, summarize
+from hillmt_mj import model, reference
+from hillmt_mj.metrics import NAMES
 from hillmt_mj.params import PAPER_BETAS_KG_PER_M, PAPER_EMAS, PAPER_MASSES_KG, Params
-from hillmt_mj.traces import derive
 
 #: Parameters a grid may vary, in the order the grid's product runs.
 GRID_PARAMETERS = (
@@ -195,111 +193,21 @@ def grid_jobs(
     return jobs
 
 
-def run_jobs(
-    jobs: list[Job],
-    *,
-    engine_name: str = "mujoco",
-    timestep_s: float = engine.DEFAULT_TIMESTEP_S,
-    batch_size: int = 64,
-    progress: bool = True,
-    keep_traces: dict[int, str] | None = None,
-) -> tuple[pd.DataFrame, dict[str, pd.DataFrame]]:
-    """Run every job and tabulate them.
+def fingerprint(*, grid: dict, engine_name: str, timestep_s: float, n_runs: int) -> dict:
+    """What identifies a sweep's results: a resume must match it exactly."""
+    import mujoco
 
-    Args:
-        jobs: the sweep.
-        engine_name: "mujoco" (runs in batches of `batch_size` copies in one
-            model) or "reference".
-        timestep_s: the engine's step and the sample interval of both (s).
-        batch_size: conditions per engine batch.
-        progress: show a progress bar (runs done, rate, time left) on stderr.
-        keep_traces: run index -> name, for the runs whose traces to return.
+    import hillmt_mj
 
-    Returns:
-        (table, traces): one row per job in job order, with COLUMNS; and the
-        kept traces by name.
-    """
-    from tqdm import tqdm
-
-    keep_traces = keep_traces or {}
-    rows, traces = [], {}
-    bar = tqdm(
-        total=len(jobs), desc=f"{engine_name} sweep", unit="run", disable=not progress, file=sys.stderr
-    )
-    with bar:
-        for chunk in _chunks(jobs, batch_size if engine_name == "mujoco" else 1):
-            for job, outcome in zip(chunk, _run_chunk(chunk, engine_name, timestep_s), strict=True):
-                rows.append(_row(job, engine_name, timestep_s, outcome))
-                if job.run in keep_traces and not isinstance(outcome, str):
-                    traces[keep_traces[job.run]] = outcome.to_frame()
-            bar.update(len(chunk))
-    table = pd.DataFrame(rows, columns=list(COLUMNS))
-    _add_sensitivity(table)
-    return table, traces
-
-
-def _chunks(jobs, size):
-    for i in range(0, len(jobs), size):
-        yield jobs[i : i + size]
-
-
-def _run_chunk(chunk: list[Job], engine_name: str, timestep_s: float) -> list:
-    """Traces of the chunk's runs, or for a failed run its reason (str)."""
-    if engine_name == "reference":
-        out = []
-        for job in chunk:
-            try:
-                out.append(derive(reference.simulate(job.params, sample_dt_s=timestep_s)))
-            except reference.ReferenceError as err:
-                out.append(str(err))
-        return out
-    try:
-        return [derive(s) for s in engine.simulate([j.params for j in chunk], timestep_s=timestep_s)]
-    except engine.SimulationError as err:
-        if len(chunk) == 1:
-            return [str(err)]
-        # Find which runs failed: a warning or a NaN in one copy fails the batch.
-        return [o for job in chunk for o in _run_chunk([job], engine_name, timestep_s)]
-
-
-def _row(job: Job, engine_name: str, timestep_s: float, outcome) -> dict:
-    row = {"run": job.run, "set": job.set, "base_run": job.base_run}
-    row.update({c: getattr(job.params, c) for c in INPUT_COLUMNS})
-    row.update({"engine": engine_name, "timestep_s": timestep_s})
-    if isinstance(outcome, str):
-        row.update({"status": "failed", "error": outcome})
-        return row
-    metrics = summarize(outcome).as_dict()
-    bad = [k for k, v in metrics.items() if isinstance(v, float) and math.isnan(v)]
-    if bad:
-        row.update({"status": "failed", "error": f"NaN in {', '.join(bad)}"})
-        return row
-    row.update({"status": "ok", "error": "", **metrics})
-    return row
-
-
-def _add_sensitivity(table: pd.DataFrame) -> None:
-    """Percent change of peak MT power of each sensitivity run vs its grid run."""
-    base = table.set_index("run")["peak_mt_power_W"]
-    sens = table["set"].str.startswith("sensitivity_")
-    ref = base.reindex(table.loc[sens, "base_run"]).to_numpy(dtype=float)
-    table["mt_power_change_pct"] = np.nan
-    table.loc[sens, "mt_power_change_pct"] = 100.0 * (
-        table.loc[sens, "peak_mt_power_W"].to_numpy(float) / ref - 1.0
-    )
-
-
-def write_table(table: pd.DataFrame, path: str | pathlib.Path) -> list[str]:
-    """Write a sweep table as CSV, and as Parquet beside it where pyarrow is installed."""
-    path = pathlib.Path(path)
-    table.to_csv(path, index=False, float_format="%.12g")
-    written = [str(path)]
-    try:
-        import pyarrow  # noqa: F401
-    except ImportError:
-        return written
-    table.to_parquet(path.with_suffix(".parquet"), index=False)
-    return written + [str(path.with_suffix(".parquet"))]
+    return {
+        "package_version": hillmt_mj.__version__,
+        "mujoco_version": mujoco.__version__,
+        "mjcf_sha256": model.model_hash(),
+        "grid": grid,
+        "engine": engine_name,
+        "timestep_s": timestep_s,
+        "runs": n_runs,
+    }
 
 
 def metadata(*, grid: dict, timestep_s: float, command: list[str], engines: list[str]) -> dict:
@@ -321,7 +229,7 @@ def metadata(*, grid: dict, timestep_s: float, command: list[str], engines: list
         "mjcf_sha256": model.model_hash(),
         "timestep_s": timestep_s,
         "integrator": "RK4",
-        "reference_method": "Radau",
+        "reference_method": reference.DEFAULT_METHOD,
         "reference_rtol": reference.DEFAULT_RTOL,
         "engines": engines,
         "grid": grid,
@@ -365,33 +273,3 @@ def figure_runs(jobs: list[Job]) -> dict[int, str]:
             if np.allclose((p.mass_kg, p.beta_kg_per_m, p.ema), (m, beta, ema), rtol=1e-9):
                 found[job.run] = key
     return found
-
-
-def run_sweep(
-    jobs: list[Job],
-    out_dir: str | pathlib.Path,
-    *,
-    engine_name: str,
-    timestep_s: float,
-    grid: dict,
-    command: list[str],
-    progress: bool = True,
-) -> pd.DataFrame:
-    """Run a sweep and write its table, its figure traces and metadata.json into out_dir."""
-    out = pathlib.Path(out_dir)
-    (out / "traces").mkdir(parents=True, exist_ok=True)
-    table, traces = run_jobs(
-        jobs, engine_name=engine_name, timestep_s=timestep_s, progress=progress, keep_traces=figure_runs(jobs)
-    )
-    write_table(table, out / f"sweep_{engine_name}.csv")
-    for key, frame in traces.items():
-        frame.to_csv(out / "traces" / f"{engine_name}_{key}.csv", index=False, float_format="%.10g")
-    meta_path = out / "metadata.json"
-    engines = [engine_name]
-    if meta_path.exists():
-        try:
-            engines = sorted(set(json.loads(meta_path.read_text()).get("engines", [])) | {engine_name})
-        except json.JSONDecodeError:
-            pass
-    write_metadata(metadata(grid=grid, timestep_s=timestep_s, command=command, engines=engines), meta_path)
-    return table

@@ -9,34 +9,21 @@ import numpy as np
 import pytest
 
 from hillmt_mj import engine, reference
-from hillmt_mj.metrics import summarize
+from hillmt_mj.metrics import AGREEMENT_FLOORS, scaled_error, summarize
 from hillmt_mj.params import Params
 from hillmt_mj.traces import derive
 
-RTOL = 5e-3
-FLOORS = {
-    "peak_mt_power_W": 1e-4,
-    "peak_ce_power_W": 1e-4,
-    "peak_see_power_W": 1e-4,
-    "peak_force_N": 0.0,
-    "peak_elastic_energy_J": 1e-6,
-}
-
 pytestmark = pytest.mark.slow
-
-
-def _scaled_error(a, b, floor):
-    return abs(a - b) / max(RTOL * abs(b), floor)
 
 
 def test_metrics_agree_on_all_45(paper_conditions, paper_engine, paper_reference):
     worst = {}
     for params, e, r in zip(paper_conditions, paper_engine, paper_reference, strict=True):
-        for name, floor in FLOORS.items():
-            err = _scaled_error(getattr(e.metrics, name), getattr(r.metrics, name), floor)
+        for name, floor in AGREEMENT_FLOORS.items():
+            err = scaled_error(getattr(e.metrics, name), getattr(r.metrics, name), floor)
             worst[name] = max(worst.get(name, 0.0), err)
             assert err <= 1.0, f"{name} at {params}: scaled error {err:.3f}"
-    assert set(worst) == set(FLOORS)
+    assert set(worst) == set(AGREEMENT_FLOORS)
 
 
 def test_mt_power_traces_agree_on_all_45(paper_engine, paper_reference):
@@ -68,7 +55,9 @@ def test_halving_the_timestep_approaches_the_reference(params):
     for dt in (4e-4, 2e-4, 1e-4):
         states = engine.simulate([params], timestep_s=dt, sample_every=round(sample_dt / dt))[0]
         m = summarize(derive(states))
-        errors.append(max(abs(getattr(m, n) - getattr(ref, n)) / abs(getattr(ref, n)) for n in FLOORS))
+        errors.append(
+            max(abs(getattr(m, n) - getattr(ref, n)) / abs(getattr(ref, n)) for n in AGREEMENT_FLOORS)
+        )
     assert errors[0] > errors[1] > errors[2], errors
 
 

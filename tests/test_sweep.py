@@ -1,5 +1,6 @@
 """Sweeps through the real console script, grid files, and the claims report."""
 
+import json
 import pathlib
 
 import pandas as pd
@@ -19,10 +20,13 @@ def test_paper_sweep_writes_45_rows_with_the_documented_columns(tmp_path):
     table = _read(tmp_path / "sweep_mujoco.csv")
     assert list(table.columns) == list(sweep.COLUMNS)
     assert len(table) == 45 and (table.status == "ok").all()
-    assert (table.timestep_s == 1e-4).all()
-    meta = (tmp_path / "metadata.json").read_text()
+    meta = json.loads((tmp_path / "metadata.json").read_text())
     for key in ("mujoco_version", "scipy_version", "mjcf_sha256", "git_commit", "grid", "command"):
         assert key in meta
+    # The automatic step is recorded with every row and explained in the metadata.
+    chosen = meta["sweeps"]["mujoco"]["timestep_choice"]
+    assert (table.timestep_s == chosen["timestep_s"]).all()
+    assert chosen["worst_scaled_error"] <= 0.5
     assert sorted(p.name for p in (tmp_path / "traces").iterdir()) == [
         f"mujoco_{k}.csv" for k in sorted(sweep.FIGURE_RUNS)
     ]
