@@ -146,6 +146,9 @@ def positive_int(name):
 
 def _engine_option(parser, *, auto: bool):
     parser.add_argument("--engine", default="mujoco", help="mujoco (default) or reference")
+    parser.add_argument(
+        "--model", default=None, metavar="FILE.xml", help="the MJCF to build from (default: the package's)"
+    )
     if auto:
         parser.add_argument(
             "--dt",
@@ -174,6 +177,13 @@ def _parallel_options(parser):
     )
     parser.add_argument(
         "--resume", action="store_true", help="keep what an interrupted run of the same command finished"
+    )
+    parser.add_argument(
+        "--batch-size",
+        type=positive_int("--batch-size"),
+        default=None,
+        metavar="N",
+        help="conditions per batch (default: up to 256; a batch is the unit of work a kill can lose)",
     )
 
 
@@ -220,6 +230,19 @@ def _check_engine(name):
 
     if name not in ENGINES:
         raise UsageError(f"--engine must be one of {', '.join(ENGINES)}, got {name!r}")
+
+
+def _check_model(path):
+    """Refuse an MJCF that is missing or not a muscle-tendon model of this package."""
+    if path is None:
+        return None
+    from hillmt_mj import model
+
+    try:
+        model.build_model(path=path)
+    except (model.ModelError, ValueError) as err:
+        raise UsageError(f"--model: {err}") from None
+    return str(pathlib.Path(path).resolve())
 
 
 def _check_writable(option, path):
@@ -274,13 +297,14 @@ def cmd_simulate(args) -> int:
     _check_engine(args.engine)
     params = _params(args)
     dt = _timestep(args)
+    model_path = _check_model(args.model)
     _check_writable("--trace", args.trace)
     _check_writable("--plot", args.plot)
 
     from hillmt_mj import muscle
     from hillmt_mj.runs import run
 
-    result = run(params, engine_name=args.engine, timestep_s=dt)
+    result = run(params, engine_name=args.engine, timestep_s=dt, model_path=model_path)
     metrics = result.metrics.as_dict()
     inputs = {
         "mass_kg": params.mass_kg,
@@ -351,6 +375,7 @@ def cmd_sweep(args) -> int:
         raise UsageError(f"--grid: {err}") from None
     if args.dt != "auto":
         _check_steps(jobs[0].params, args.dt)
+    model_path = _check_model(args.model)
     _check_scheduler(args.scheduler)
     out = _out_dir("--out", args.out)
     try:
@@ -365,6 +390,8 @@ def cmd_sweep(args) -> int:
             scheduler=args.scheduler,
             resume=args.resume,
             progress=not args.no_progress,
+            model_path=model_path,
+            batch_size=args.batch_size,
         )
     except execute.ResumeError as err:
         raise UsageError(str(err)) from None
@@ -409,6 +436,7 @@ def cmd_replicate(args) -> int:
             n_jobs=args.jobs,
             scheduler=args.scheduler,
             resume=args.resume,
+            batch_size=args.batch_size,
         )
     except execute.ResumeError as err:
         raise UsageError(str(err)) from None
@@ -438,7 +466,11 @@ def main(argv=None) -> int:
         print(f"hillmt: run failed: {err}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print("hillmt: interrupted", file=sys.stderr)
+        print(
+            "hillmt: interrupted; a sweep keeps every batch it finished:"
+            " rerun the same command with --resume",
+            file=sys.stderr,
+        )
         return 130
 
 

@@ -107,6 +107,7 @@ def simulate(
     *,
     timestep_s: float = DEFAULT_TIMESTEP_S,
     sample_every: int = 1,
+    model_path: str | None = None,
 ) -> list[States]:
     """Run conditions side by side in one batched model.
 
@@ -118,6 +119,7 @@ def simulate(
         timestep_s: integration step (s); onset, duration and end time must be
             whole numbers of it.
         sample_every: record every this many steps.
+        model_path: the MJCF each copy is built from; default: the package's.
 
     Returns:
         N `States`, sampled every `sample_every * timestep_s` seconds.
@@ -132,7 +134,7 @@ def simulate(
     if n_steps % sample_every:
         raise ValueError(f"sample_every={sample_every} does not divide the {n_steps} steps")
 
-    model = model_lib.build_batch(list(conditions), timestep_s=timestep_s)
+    model = model_lib.build_batch(list(conditions), path=model_path, timestep_s=timestep_s)
     data = mujoco.MjData(model)
     controller = Controller(model)
     units = controller.units

@@ -45,7 +45,9 @@ class Outcome:
     skipped: int
 
 
-def run_batch(jobs: list[Job], engine_name: str, timestep_s: float, keep: dict[int, str]):
+def run_batch(
+    jobs: list[Job], engine_name: str, timestep_s: float, keep: dict[int, str], model_path: str | None = None
+):
     """Run one batch where it is sent: a worker process, a Dask worker or here.
 
     Returns:
@@ -53,14 +55,14 @@ def run_batch(jobs: list[Job], engine_name: str, timestep_s: float, keep: dict[i
         of the jobs named in `keep` (run -> name).
     """
     rows, traces = [], {}
-    for job, outcome in zip(jobs, _outcomes(jobs, engine_name, timestep_s), strict=True):
+    for job, outcome in zip(jobs, _outcomes(jobs, engine_name, timestep_s, model_path), strict=True):
         rows.append(_row(job, engine_name, timestep_s, outcome))
         if job.run in keep and not isinstance(outcome, str):
             traces[keep[job.run]] = outcome.to_frame()
     return rows, traces
 
 
-def _outcomes(jobs: list[Job], engine_name: str, timestep_s: float) -> list:
+def _outcomes(jobs: list[Job], engine_name: str, timestep_s: float, model_path: str | None) -> list:
     """The traces of each job's run, or the reason (str) it failed."""
     if engine_name == "reference":
         out = []
@@ -71,12 +73,13 @@ def _outcomes(jobs: list[Job], engine_name: str, timestep_s: float) -> list:
                 out.append(str(err))
         return out
     try:
-        return [derive(s) for s in engine.simulate([j.params for j in jobs], timestep_s=timestep_s)]
+        states = engine.simulate([j.params for j in jobs], timestep_s=timestep_s, model_path=model_path)
+        return [derive(s) for s in states]
     except (engine.SimulationError, FloatingPointError) as err:
         if len(jobs) == 1:
             return [str(err)]
         # One copy's warning or NaN fails its batch: rerun singly to find which.
-        return [o for job in jobs for o in _outcomes([job], engine_name, timestep_s)]
+        return [o for job in jobs for o in _outcomes([job], engine_name, timestep_s, model_path)]
 
 
 def _row(job: Job, engine_name: str, timestep_s: float, outcome) -> dict:
@@ -110,6 +113,7 @@ def execute(
     keep: dict[int, str] | None = None,
     resume: bool = False,
     progress: bool = True,
+    model_path: str | None = None,
 ) -> Outcome:
     """Run jobs, write their parts and then the table `sweep_{engine}.csv`.
 
@@ -127,6 +131,7 @@ def execute(
         keep: run -> name of the runs whose traces to write to traces/.
         resume: keep the parts already written by the same sweep.
         progress: a progress bar on stderr (runs done, rate, time left).
+        model_path: the MJCF the engine builds from; default: the package's.
 
     Raises:
         ResumeError: `resume` with parts of a different sweep.
@@ -155,7 +160,9 @@ def execute(
     )
     with bar:
         for batch, (rows, traces) in zip(
-            pending, _dispatch(pending, engine_name, timestep_s, keep, workers, scheduler), strict=True
+            pending,
+            _dispatch(pending, engine_name, timestep_s, keep, workers, scheduler, model_path),
+            strict=True,
         ):
             for name, frame in traces.items():
                 _write_atomically(out / "traces" / f"{engine_name}_{name}.csv", frame)
@@ -166,9 +173,12 @@ def execute(
     return Outcome(table_path=table_path, runs=runs, failed=failed, skipped=skipped)
 
 
-def _dispatch(pending, engine_name, timestep_s, keep, workers, scheduler):
+def _dispatch(pending, engine_name, timestep_s, keep, workers, scheduler, model_path):
     """Yield each batch's (rows, traces) in batch order."""
-    args = [(b, engine_name, timestep_s, {j.run: keep[j.run] for j in b if j.run in keep}) for b in pending]
+    args = [
+        (b, engine_name, timestep_s, {j.run: keep[j.run] for j in b if j.run in keep}, model_path)
+        for b in pending
+    ]
     if scheduler is not None:
         from hillmt_mj import cluster
 
@@ -181,7 +191,9 @@ def _dispatch(pending, engine_name, timestep_s, keep, workers, scheduler):
         import multiprocessing
 
         context = multiprocessing.get_context("spawn")
-        with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        with concurrent.futures.ProcessPoolExecutor(
+            max_workers=workers, mp_context=context, initializer=_ignore_sigint
+        ) as pool:
             futures = [pool.submit(run_batch, *a) for a in args]
             try:
                 for f in futures:
@@ -189,6 +201,13 @@ def _dispatch(pending, engine_name, timestep_s, keep, workers, scheduler):
             finally:
                 for f in futures:
                     f.cancel()
+
+
+def _ignore_sigint() -> None:
+    """Workers leave Ctrl-C to the parent, which stops the sweep cleanly."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _part_name(batch: list[Job]) -> str:
@@ -271,6 +290,8 @@ def run_sweep(
     scheduler: str | None = None,
     resume: bool = False,
     progress: bool = True,
+    model_path: str | None = None,
+    batch_size: int | None = None,
 ) -> Outcome:
     """Run a sweep into out_dir: its table, its figure traces and metadata.json.
 
@@ -282,23 +303,30 @@ def run_sweep(
     """
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    choice = timestep.choose([j.params for j in jobs]) if timestep_s == "auto" else timestep_s
+    if timestep_s == "auto":
+        choice = timestep.choose([j.params for j in jobs], model_path=model_path)
+    else:
+        choice = timestep_s
     if isinstance(choice, timestep.Choice):
         timestep_s = choice.timestep_s
     else:
         choice = None
-    print_fp = sweep.fingerprint(grid=grid, engine_name=engine_name, timestep_s=timestep_s, n_runs=len(jobs))
+    stamp = sweep.fingerprint(
+        grid=grid, engine_name=engine_name, timestep_s=timestep_s, n_runs=len(jobs), model_path=model_path
+    )
     outcome = execute(
         jobs,
         out,
         engine_name=engine_name,
         timestep_s=timestep_s,
-        fingerprint=print_fp,
+        fingerprint=stamp,
         n_jobs=n_jobs,
         scheduler=scheduler,
         keep=sweep.figure_runs(jobs),
         resume=resume,
         progress=progress,
+        model_path=model_path,
+        batch_size=batch_size,
     )
     meta_path = out / "metadata.json"
     meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
@@ -310,7 +338,9 @@ def run_sweep(
         "failed": outcome.failed,
         "table": outcome.table_path.name,
     }
-    common = sweep.metadata(grid=grid, timestep_s=timestep_s, command=command, engines=sorted(sweeps))
+    common = sweep.metadata(
+        grid=grid, timestep_s=timestep_s, command=command, engines=sorted(sweeps), model_path=model_path
+    )
     del common["timestep_s"]
     _write_atomically(meta_path, json.dumps({**common, "sweeps": sweeps}, indent=2, sort_keys=True) + "\n")
     return outcome

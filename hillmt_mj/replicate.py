@@ -35,6 +35,7 @@ def replicate(
     n_jobs: int = 1,
     scheduler: str | None = None,
     resume: bool = False,
+    batch_size: int | None = None,
 ) -> int:
     """Write the tables, traces, figures and REPLICATION.md into out_dir.
 
@@ -61,6 +62,7 @@ def replicate(
             scheduler=scheduler,
             resume=resume,
             progress=progress,
+            batch_size=batch_size,
         )
         failed += outcome.failed
     figures = draw_figures(out, out / "figures")

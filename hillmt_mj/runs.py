@@ -25,6 +25,7 @@ def run_many(
     *,
     engine_name: str = "mujoco",
     timestep_s: float = engine.DEFAULT_TIMESTEP_S,
+    model_path: str | None = None,
 ) -> list[Result]:
     """Run conditions on one integrator; the engine runs them as one batch.
 
@@ -33,9 +34,10 @@ def run_many(
             excitation timing and end time.
         engine_name: "mujoco" or "reference".
         timestep_s: the engine's step, and the sample interval of both (s).
+        model_path: the MJCF the engine builds from; default: the package's.
     """
     if engine_name == "mujoco":
-        states = engine.simulate(conditions, timestep_s=timestep_s)
+        states = engine.simulate(conditions, timestep_s=timestep_s, model_path=model_path)
     elif engine_name == "reference":
         states = [reference.simulate(p, sample_dt_s=timestep_s) for p in conditions]
     else:

@@ -193,7 +193,9 @@ def grid_jobs(
     return jobs
 
 
-def fingerprint(*, grid: dict, engine_name: str, timestep_s: float, n_runs: int) -> dict:
+def fingerprint(
+    *, grid: dict, engine_name: str, timestep_s: float, n_runs: int, model_path: str | None = None
+) -> dict:
     """What identifies a sweep's results: a resume must match it exactly."""
     import mujoco
 
@@ -202,7 +204,7 @@ def fingerprint(*, grid: dict, engine_name: str, timestep_s: float, n_runs: int)
     return {
         "package_version": hillmt_mj.__version__,
         "mujoco_version": mujoco.__version__,
-        "mjcf_sha256": model.model_hash(),
+        "mjcf_sha256": model.model_hash(model_path),
         "grid": grid,
         "engine": engine_name,
         "timestep_s": timestep_s,
@@ -210,7 +212,9 @@ def fingerprint(*, grid: dict, engine_name: str, timestep_s: float, n_runs: int)
     }
 
 
-def metadata(*, grid: dict, timestep_s: float, command: list[str], engines: list[str]) -> dict:
+def metadata(
+    *, grid: dict, timestep_s: float, command: list[str], engines: list[str], model_path: str | None = None
+) -> dict:
     """What a reader needs to know how a table was made."""
     import mujoco
     import scipy
@@ -226,7 +230,8 @@ def metadata(*, grid: dict, timestep_s: float, command: list[str], engines: list
         "pandas_version": pd.__version__,
         "python_version": platform.python_version(),
         "git_commit": _git_commit(),
-        "mjcf_sha256": model.model_hash(),
+        "mjcf": str(model_path or model.MODEL_XML),
+        "mjcf_sha256": model.model_hash(model_path),
         "timestep_s": timestep_s,
         "integrator": "RK4",
         "reference_method": reference.DEFAULT_METHOD,

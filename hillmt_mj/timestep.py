@@ -66,7 +66,9 @@ def corners(conditions: list[Params]) -> list[Params]:
     return out
 
 
-def choose(conditions: list[Params], *, ladder: tuple[float, ...] = LADDER_S) -> Choice:
+def choose(
+    conditions: list[Params], *, ladder: tuple[float, ...] = LADDER_S, model_path: str | None = None
+) -> Choice:
     """The largest step of `ladder` that is accurate on the conditions' corners.
 
     Raises:
@@ -88,7 +90,9 @@ def choose(conditions: list[Params], *, ladder: tuple[float, ...] = LADDER_S) ->
     tried = []
     for dt in ladder:
         try:
-            states = engine.simulate(box, timestep_s=dt, sample_every=round(sample_dt / dt))
+            states = engine.simulate(
+                box, timestep_s=dt, sample_every=round(sample_dt / dt), model_path=model_path
+            )
         except engine.SimulationError:
             tried.append((dt, float("inf")))
             continue

@@ -1,0 +1,188 @@
+"""Bad input, failed runs, interruption and resumption, through the real console script."""
+
+import hashlib
+import os
+import signal
+import subprocess
+import time
+
+import mujoco
+import numpy as np
+import pandas as pd
+import pytest
+
+from hillmt_mj import engine, model
+from hillmt_mj.params import Params
+from tests.test_cli import HILLMT, hillmt
+
+LOAD = ["--mass", "0.003", "--beta", "0.25", "--ema", "0.1"]
+
+
+def _one_line_error(out, *needles):
+    assert out.returncode == 2, (out.returncode, out.stderr)
+    assert "Traceback" not in out.stderr
+    lines = [line for line in out.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, out.stderr
+    for needle in needles:
+        assert needle in lines[0], lines[0]
+
+
+@pytest.mark.parametrize(
+    ("args", "needles"),
+    [
+        (["--mass", "-1", "--beta", "0.25", "--ema", "0.1"], ["--mass", "-1", "> 0"]),
+        (["--mass", "inf", "--beta", "0.25", "--ema", "0.1"], ["--mass", "inf"]),
+        (["--mass", "0.003", "--beta", "0", "--ema", "0.1"], ["--beta", "'0'"]),
+        (["--mass", "0.003", "--beta", "0.25", "--ema", "0"], ["--ema", "(0, 1]"]),
+        (["--mass", "0.003", "--beta", "0.25", "--ema", "nan"], ["--ema"]),
+        ([*LOAD, "--stiffness", "-5"], ["--stiffness", "-5"]),
+        ([*LOAD, "--f-max", "ten"], ["--f-max", "'ten'", "number"]),
+        ([*LOAD, "--v-max", "0"], ["--v-max"]),
+        ([*LOAD, "--dt", "nan"], ["--dt", "nan"]),
+        ([*LOAD, "--dt", "0.0003"], ["--dt", "whole number"]),
+        ([*LOAD, "--duration", "-0.1"], ["--duration"]),
+        ([*LOAD, "--onset", "nan"], ["--onset"]),
+        ([*LOAD, "--duration", "0.7"], ["t_end_s", "duration_s"]),
+        ([*LOAD, "--engine", "ode45"], ["--engine", "mujoco", "reference"]),
+        ([*LOAD, "--model", "/no/such/model.xml"], ["--model", "does not exist"]),
+        ([*LOAD, "--plot", "/etc/passwd/p.png"], ["--plot"]),
+    ],
+)
+def test_simulate_refuses_bad_input(args, needles):
+    _one_line_error(hillmt("simulate", *args), *needles)
+
+
+def test_simulate_refuses_a_model_of_another_kind(tmp_path):
+    other = tmp_path / "arm.xml"
+    other.write_text("<mujoco><worldbody><body><joint/><geom size='0.1'/></body></worldbody></mujoco>")
+    _one_line_error(hillmt("simulate", *LOAD, "--model", str(other)), "--model", "not a hillmt_mj")
+
+
+@pytest.mark.parametrize(
+    ("args", "needles"),
+    [
+        (["--grid", "fine"], ["--grid", "'fine'"]),
+        (["--grid", "/no/such/grid.toml"], ["--grid", "does not exist"]),
+        (["--engine", "euler"], ["--engine"]),
+        (["--dt", "-1"], ["--dt"]),
+        (["--jobs", "0"], ["--jobs"]),
+        (["--batch-size", "many"], ["--batch-size"]),
+    ],
+)
+def test_sweep_refuses_bad_input(tmp_path, args, needles):
+    _one_line_error(hillmt("sweep", *args, "--out", str(tmp_path)), *needles)
+
+
+def test_sweep_refuses_an_unwritable_or_unreadable_place(tmp_path):
+    _one_line_error(hillmt("sweep", "--out", "/etc/passwd/out"), "--out", "cannot create")
+    # A directory where the grid file should be cannot be read as one.
+    _one_line_error(hillmt("sweep", "--grid", str(tmp_path) + ".toml", "--out", str(tmp_path)), "--grid")
+    (tmp_path / "dir.toml").mkdir()
+    _one_line_error(
+        hillmt("sweep", "--grid", str(tmp_path / "dir.toml"), "--out", str(tmp_path)), "cannot be read"
+    )
+
+
+def _grid(tmp_path, text):
+    path = tmp_path / "grid.toml"
+    path.write_text(text)
+    return str(path)
+
+
+def test_failed_runs_are_flagged_and_the_sweep_goes_on(tmp_path):
+    grid = _grid(tmp_path, "[grid]\nmass_kg = [0.0003, 0.03]\nbeta_kg_per_m = [2.5e-4]\nema = [0.1]\n")
+    # 0.05 s steps are far too long for the 0.3 g plate; the 30 g one survives them.
+    out = hillmt("sweep", "--grid", grid, "--dt", "0.05", "--out", str(tmp_path / "o"), "--no-progress")
+    assert out.returncode == 1, out.stderr
+    assert "2 runs, 1 failed" in out.stdout
+    assert "Traceback" not in out.stderr
+    table = pd.read_csv(tmp_path / "o" / "sweep_mujoco.csv", keep_default_na=False, na_values=[""])
+    failed, ok = table.iloc[0], table.iloc[1]
+    assert failed.status == "failed" and "MuJoCo warned" in failed.error
+    assert np.isnan(failed.peak_mt_power_W) and pd.isna(failed.classification)  # empty cells
+    assert ok.status == "ok" and np.isfinite(ok.peak_mt_power_W)
+
+
+def _sha256(path):
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+RESUME_GRID = (
+    "[grid]\nmass_kg = [0.0003, 0.003, 0.03]\n"
+    "beta_kg_per_m = {logspace = [2.5e-4, 2.5, 8]}\nema = [0.1, 0.025]\n"
+)
+
+
+def _sweep_args(grid, out):
+    return ["sweep", "--grid", grid, "--dt", "2e-4", "--batch-size", "4", "--out", str(out), "--no-progress"]
+
+
+def test_same_command_gives_a_bit_identical_table(tmp_path):
+    grid = _grid(tmp_path, RESUME_GRID)
+    for name in ("a", "b"):
+        assert hillmt(*_sweep_args(grid, tmp_path / name)).returncode == 0
+    assert _sha256(tmp_path / "a" / "sweep_mujoco.csv") == _sha256(tmp_path / "b" / "sweep_mujoco.csv")
+    table = pd.read_csv(tmp_path / "a" / "sweep_mujoco.csv")
+    assert list(table.run) == list(range(48))
+
+
+def _start(args):
+    return subprocess.Popen([HILLMT, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _wait_for_parts(out, count, proc, timeout=120):
+    parts = out / "parts" / "mujoco"
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if len(list(parts.glob("runs_*.csv"))) >= count:
+            return
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.05)
+    raise AssertionError("the sweep wrote no parts in time")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
+def test_killed_sweep_resumes_to_the_same_table(tmp_path, sig):
+    grid = _grid(tmp_path, RESUME_GRID)
+    whole = tmp_path / "whole"
+    assert hillmt(*_sweep_args(grid, whole)).returncode == 0
+
+    out = tmp_path / "killed"
+    proc = _start(_sweep_args(grid, out))
+    _wait_for_parts(out, 2, proc)
+    os.kill(proc.pid, sig)
+    _, stderr = proc.communicate(timeout=60)
+    if sig == signal.SIGINT:
+        assert proc.returncode == 130 and "--resume" in stderr and "Traceback" not in stderr
+    assert not (out / "sweep_mujoco.csv").exists()
+    kept = list((out / "parts" / "mujoco").glob("runs_*.csv"))
+    assert 2 <= len(kept) < 12
+    for part in kept:  # every part on disk is whole
+        assert len(pd.read_csv(part)) == 4
+
+    resumed = hillmt(*_sweep_args(grid, out), "--resume")
+    assert resumed.returncode == 0, resumed.stderr
+    assert "kept from before" in resumed.stdout
+    assert _sha256(out / "sweep_mujoco.csv") == _sha256(whole / "sweep_mujoco.csv")
+
+
+def test_resume_refuses_a_different_sweep(tmp_path):
+    grid = _grid(tmp_path, "[grid]\nmass_kg = [0.003]\nbeta_kg_per_m = [0.25]\nema = [0.1]\n")
+    out = tmp_path / "o"
+    assert hillmt("sweep", "--grid", grid, "--dt", "2e-4", "--out", str(out)).returncode == 0
+    other = _grid(tmp_path, "[grid]\nmass_kg = [0.03]\nbeta_kg_per_m = [0.25]\nema = [0.1]\n")
+    _one_line_error(
+        hillmt("sweep", "--grid", other, "--dt", "2e-4", "--out", str(out), "--resume"), "--resume", "grid"
+    )
+
+
+def test_plain_model_afterwards_is_untouched():
+    engine.simulate([Params(t_end_s=0.25)])
+    assert mujoco.get_mjcb_control() is None
+    plain = mujoco.MjModel.from_xml_path(str(model.MODEL_XML))
+    d = mujoco.MjData(plain)
+    d.ctrl[:] = [1.0, 2.0, 3.0]
+    mujoco.mj_step(plain, d, 10)
+    np.testing.assert_array_equal(d.ctrl, [1.0, 2.0, 3.0])
+    np.testing.assert_array_equal(d.xfrc_applied, 0.0)
