@@ -21,6 +21,8 @@ from hillmt_mj.traces import derive
 
 #: The LSODA baseline's tolerance (issue: "scipy's LSODA at rtol = 1e-8").
 BASELINE_RTOL = 1e-8
+#: Timings are the best of this many interleaved repeats.
+REPEATS = 3
 #: The dense grid of the scaling measurement: 10 x 20 x 10 = 2,000 conditions.
 DENSE_GRID = {
     "mass_kg": [float(v) for v in np.geomspace(0.3e-3, 30e-3, 10)],
@@ -40,12 +42,12 @@ def paper_grid_vs_lsoda() -> dict:
     conditions = paper_grid()
     choice, choose_s = _timed(lambda: timestep.choose(conditions))
     dt = choice.timestep_s
-    ours, engine_s = _timed(
-        lambda: [summarize(derive(s)) for s in engine.simulate(conditions, timestep_s=dt)]
-    )
     atol = tuple(a * BASELINE_RTOL / reference.DEFAULT_RTOL for a in reference.DEFAULT_ATOL)
 
-    def lsoda():
+    def ours_run():
+        return [summarize(derive(s)) for s in engine.simulate(conditions, timestep_s=dt)]
+
+    def lsoda_run():
         return [
             summarize(
                 derive(reference.simulate(p, sample_dt_s=dt, method="LSODA", rtol=BASELINE_RTOL, atol=atol))
@@ -53,7 +55,14 @@ def paper_grid_vs_lsoda() -> dict:
             for p in conditions
         ]
 
-    baseline, lsoda_s = _timed(lsoda)
+    # Interleaved, best of REPEATS: the least disturbed time of each.
+    engine_times, lsoda_times = [], []
+    for _ in range(REPEATS):
+        ours, seconds = _timed(ours_run)
+        engine_times.append(seconds)
+        baseline, seconds = _timed(lsoda_run)
+        lsoda_times.append(seconds)
+    engine_s, lsoda_s = min(engine_times), min(lsoda_times)
     truth = [summarize(derive(reference.simulate(p, sample_dt_s=dt))) for p in conditions]
     engine_error = max(worst_scaled_error(o, t) for o, t in zip(ours, truth, strict=True))
     lsoda_error = max(worst_scaled_error(b, t) for b, t in zip(baseline, truth, strict=True))

@@ -24,107 +24,57 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(message)
 
 
-def positive_float(name):
+def number(name, *, check, allowed):
+    """An argparse type: a finite float that passes `check`, else an error naming `allowed`."""
+
     def parse(text):
         try:
             value = float(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not math.isfinite(value) or value <= 0.0:
-            raise argparse.ArgumentTypeError(f"{name} must be a finite number > 0, got {text!r}")
+        if not math.isfinite(value) or not check(value):
+            raise argparse.ArgumentTypeError(f"{name} must be {allowed}, got {text!r}")
         return value
 
     return parse
+
+
+def positive_float(name):
+    return number(name, check=lambda v: v > 0.0, allowed="a finite number > 0")
 
 
 def nonnegative_float(name):
-    def parse(text):
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not math.isfinite(value) or value < 0.0:
-            raise argparse.ArgumentTypeError(f"{name} must be a finite number >= 0, got {text!r}")
-        return value
-
-    return parse
+    return number(name, check=lambda v: v >= 0.0, allowed="a finite number >= 0")
 
 
-def ema_ratio(text):
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--ema must be a number, got {text!r}") from None
-    if not math.isfinite(value) or not 0.0 < value <= 1.0:
-        raise argparse.ArgumentTypeError(f"--ema must be in (0, 1], got {text!r}")
-    return value
+ema_ratio = number("--ema", check=lambda v: 0.0 < v <= 1.0, allowed="in (0, 1]")
 
 
 def _add_condition_options(parser, *, load_required: bool):
     group = parser.add_argument_group("condition (SI units)")
-    group.add_argument(
-        "--mass",
-        type=positive_float("--mass"),
-        required=load_required,
-        metavar="KG",
-        help="plate virtual mass m (kg)",
-    )
-    group.add_argument(
-        "--beta",
-        type=positive_float("--beta"),
-        required=load_required,
-        metavar="KG_PER_M",
-        help="drag multiplier beta (kg/m)",
-    )
-    group.add_argument(
-        "--ema",
-        type=ema_ratio,
-        required=load_required,
-        metavar="RATIO",
-        help="effective mechanical advantage r/R, in (0, 1]",
-    )
-    group.add_argument(
-        "--stiffness",
-        type=positive_float("--stiffness"),
-        default=1250.0,
-        metavar="N_PER_M",
-        help="SEE stiffness k (N/m; default 1250)",
-    )
-    group.add_argument(
-        "--f-max",
-        type=positive_float("--f-max"),
-        default=10.0,
-        metavar="N",
-        help="CE max isometric force (N; default 10)",
-    )
-    group.add_argument(
-        "--v-max",
-        type=positive_float("--v-max"),
-        default=0.18,
-        metavar="M_PER_S",
-        help="CE max shortening velocity (m/s; default 0.18)",
-    )
-    group.add_argument(
-        "--onset",
-        type=nonnegative_float("--onset"),
-        default=0.1,
-        metavar="S",
-        help="excitation onset (s; default 0.1)",
-    )
-    group.add_argument(
-        "--duration",
-        type=positive_float("--duration"),
-        default=0.1,
-        metavar="S",
-        help="excitation duration (s; default 0.1)",
-    )
-    group.add_argument(
-        "--t-end",
-        type=positive_float("--t-end"),
-        default=0.6,
-        metavar="S",
-        help="simulated time (s; default 0.6)",
-    )
+    for option, parse, metavar, what in _LOAD_OPTIONS:
+        group.add_argument(option, type=parse, required=load_required, metavar=metavar, help=what)
+    for option, parse, default, metavar, what in _MODEL_OPTIONS:
+        group.add_argument(
+            option, type=parse(option), default=default, metavar=metavar, help=f"{what}; default {default:g}"
+        )
+
+
+#: The load's options: (option, parser, metavar, help).
+_LOAD_OPTIONS = (
+    ("--mass", positive_float("--mass"), "KG", "plate virtual mass m (kg)"),
+    ("--beta", positive_float("--beta"), "KG_PER_M", "drag multiplier beta (kg/m)"),
+    ("--ema", ema_ratio, "RATIO", "effective mechanical advantage r/R, in (0, 1]"),
+)
+#: Options with defaults: (option, parser, default, metavar, help).
+_MODEL_OPTIONS = (
+    ("--stiffness", positive_float, 1250.0, "N_PER_M", "SEE stiffness k (N/m)"),
+    ("--f-max", positive_float, 10.0, "N", "CE max isometric force (N)"),
+    ("--v-max", positive_float, 0.18, "M_PER_S", "CE max shortening velocity (m/s)"),
+    ("--onset", nonnegative_float, 0.1, "S", "excitation onset (s)"),
+    ("--duration", positive_float, 0.1, "S", "excitation duration (s)"),
+    ("--t-end", positive_float, 0.6, "S", "simulated time (s)"),
+)
 
 
 def timestep_option(text):

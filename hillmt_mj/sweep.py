@@ -38,17 +38,7 @@ SENSITIVITY_STEP = 0.10
 #: The paper's other stiffnesses (section 4.4), N/m.
 OTHER_STIFFNESSES_N_PER_M = (1667.0, 2500.0, 5000.0)
 
-INPUT_COLUMNS = (
-    "mass_kg",
-    "beta_kg_per_m",
-    "ema",
-    "stiffness_N_per_m",
-    "f_max_N",
-    "v_max_m_per_s",
-    "onset_s",
-    "duration_s",
-    "t_end_s",
-)
+INPUT_COLUMNS = GRID_PARAMETERS + ("onset_s", "duration_s", "t_end_s")
 COLUMNS = (
     ("run", "set", "base_run")
     + INPUT_COLUMNS

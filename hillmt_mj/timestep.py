@@ -4,9 +4,10 @@ The massless CE is stiff where activation is low: its relaxation rate is
 about k V_max |dv/df| / (F_max act), which grows as act decays after the
 excitation and with the SEE stiffness k. So no one step suits every
 condition. `choose` takes the largest step of a halving ladder at which the
-engine meets half the 0.5% agreement tolerance against the reference on the
-corners of the conditions' parameter box (where the stiffest condition lies,
-since the stiffness is monotone in each parameter).
+engine meets the 0.5% agreement tolerance against the reference on every
+checked condition: the corners of the conditions' parameter box (where the
+stiffest condition lies, since the stiffness is monotone in each parameter)
+and SPREAD conditions taken evenly through the sweep itself.
 """
 
 from __future__ import annotations
@@ -18,15 +19,17 @@ from hillmt_mj import engine, reference
 from hillmt_mj.metrics import summarize, worst_scaled_error
 from hillmt_mj.params import Params
 from hillmt_mj.states import steps_in
+from hillmt_mj.sweep import GRID_PARAMETERS
 from hillmt_mj.traces import derive
 
 #: Candidate steps (s), largest first; each halves the one before.
 LADDER_S = tuple(5e-4 / 2**i for i in range(7))
-#: Accept a step when its worst scaled error on the corners is at most this:
-#: half the tolerance, because corners are a sample of the box.
-SAFETY = 0.5
-#: Parameters whose range spans the box.
-BOX_PARAMETERS = ("mass_kg", "beta_kg_per_m", "ema", "stiffness_N_per_m", "f_max_N", "v_max_m_per_s")
+#: Accept a step when its worst error over tolerance is at most this.
+SAFETY = 1.0
+#: How many of the sweep's own conditions are checked besides the corners.
+SPREAD = 16
+#: Parameters whose range spans the box: those a grid may vary.
+BOX_PARAMETERS = GRID_PARAMETERS
 
 
 @dataclasses.dataclass(frozen=True)
@@ -35,20 +38,20 @@ class Choice:
 
     Attributes:
         timestep_s: the step (s).
-        worst_scaled_error: the corners' largest error over its tolerance.
-        corners: how many corner conditions were checked.
+        worst_scaled_error: the checked conditions' largest error over tolerance.
+        checked: how many conditions were checked (corners and spread).
         tried: (step s, worst scaled error) for every step tried, largest first.
     """
 
     timestep_s: float
     worst_scaled_error: float
-    corners: int
+    checked: int
     tried: tuple[tuple[float, float], ...]
 
     def as_dict(self) -> dict:
         return {
             "rule": f"largest of {len(LADDER_S)} halving steps from {LADDER_S[0]:g} s whose worst error"
-            f" on the corners is <= {SAFETY:g} of the 0.5% tolerance",
+            f" is <= {SAFETY:g} x the 0.5% tolerance on the box's corners and {SPREAD} spread conditions",
             **dataclasses.asdict(self),
         }
 
@@ -69,13 +72,15 @@ def corners(conditions: list[Params]) -> list[Params]:
 def choose(
     conditions: list[Params], *, ladder: tuple[float, ...] = LADDER_S, model_path: str | None = None
 ) -> Choice:
-    """The largest step of `ladder` that is accurate on the conditions' corners.
+    """The largest step of `ladder` that is accurate on the checked conditions.
 
     Raises:
         ValueError: the excitation's timing is not a whole number of the
             ladder's largest step, or no step is accurate enough.
     """
+    stride = max(1, len(conditions) // SPREAD)
     box = corners(conditions)
+    box += [p for p in conditions[::stride][:SPREAD] if p not in box]
     sample_dt = ladder[0]
     for p in box[:1]:
         for what, value in (("onset_s", p.onset_s), ("duration_s", p.duration_s), ("t_end_s", p.t_end_s)):
@@ -99,7 +104,7 @@ def choose(
         worst = max(worst_scaled_error(summarize(derive(s)), t) for s, t in zip(states, truth, strict=True))
         tried.append((dt, worst))
         if worst <= SAFETY:
-            return Choice(timestep_s=dt, worst_scaled_error=worst, corners=len(box), tried=tuple(tried))
+            return Choice(timestep_s=dt, worst_scaled_error=worst, checked=len(box), tried=tuple(tried))
     raise ValueError(
-        f"automatic timestep: no step down to {ladder[-1]:g} s is accurate on the corners; give a timestep"
+        f"automatic timestep: no step down to {ladder[-1]:g} s is accurate enough; give a timestep"
     )

@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from hillmt_mj import sweep
 from hillmt_mj.metrics import NAMES
 from hillmt_mj.params import paper_grid
 from hillmt_mj.runs import run_many
@@ -23,17 +24,7 @@ from hillmt_mj.runs import run_many
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 FIGURES = ("fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8")
 T_END_S = 0.3
-PARAM_COLUMNS = (
-    "mass_kg",
-    "beta_kg_per_m",
-    "ema",
-    "stiffness_N_per_m",
-    "f_max_N",
-    "v_max_m_per_s",
-    "onset_s",
-    "duration_s",
-    "t_end_s",
-)
+PARAM_COLUMNS = sweep.INPUT_COLUMNS
 PERTURBED = {"sensitivity_mass": "mass_kg", "sensitivity_beta": "beta_kg_per_m", "sensitivity_ema": "ema"}
 
 

@@ -26,7 +26,7 @@ def test_paper_sweep_writes_45_rows_with_the_documented_columns(tmp_path):
     # The automatic step is recorded with every row and explained in the metadata.
     chosen = meta["sweeps"]["mujoco"]["timestep_choice"]
     assert (table.timestep_s == chosen["timestep_s"]).all()
-    assert chosen["worst_scaled_error"] <= 0.5
+    assert chosen["worst_scaled_error"] <= 1.0
     assert sorted(p.name for p in (tmp_path / "traces").iterdir()) == [
         f"mujoco_{k}.csv" for k in sorted(sweep.FIGURE_RUNS)
     ]
