@@ -127,7 +127,9 @@ def execute(
         n_jobs: worker processes (spawned); 1 runs here.
         scheduler: address of a Dask scheduler; overrides n_jobs.
         batch_size: conditions per batch; default: DEFAULT_BATCH_SIZE, or
-            fewer so that every worker gets at least four batches.
+            an eighth of the sweep if that is less, so that two workers get
+            four batches each. It depends on the sweep alone, so a resume with
+            other --jobs finds the same parts.
         keep: run -> name of the runs whose traces to write to traces/.
         resume: keep the parts already written by the same sweep.
         progress: a progress bar on stderr (runs done, rate, time left).
@@ -141,8 +143,8 @@ def execute(
     out = pathlib.Path(out_dir)
     parts = out / "parts" / engine_name
     keep = keep or {}
-    workers = 1 if scheduler is None and n_jobs <= 1 else max(n_jobs, 1)
-    size = batch_size or max(1, min(DEFAULT_BATCH_SIZE, math.ceil(len(jobs) / (4 * workers))))
+    workers = max(n_jobs, 1)
+    size = batch_size or max(1, min(DEFAULT_BATCH_SIZE, math.ceil(len(jobs) / 8)))
     todo = batches(jobs, size)
     done = _prepare_parts(parts, fingerprint, resume)
     pending = [b for b in todo if _part_name(b) not in done]

@@ -173,7 +173,6 @@ def _check_native(model: mujoco.MjModel, name: str, params: Params) -> None:
     m, k, r, big_r = params.mass_kg, params.stiffness_N_per_m, params.in_lever_m, params.out_lever_m
     pulley = model.body(name + "pulley").id
     plate = model.body(name + "plate").id
-    hinge = model.joint(name + "pulley_hinge").id
     tendon = model.tendon(name + "mt").id
     ce = model.actuator(name + "ce").id
     belt = model.equality(name + "belt").id
@@ -187,7 +186,6 @@ def _check_native(model: mujoco.MjModel, name: str, params: Params) -> None:
         "the SEE stiffness in the CE actuator's gain (N/m)": (model.actuator_gainprm[ce, 0], k),
         "the SEE stiffness in the CE actuator's bias (N/m)": (-model.actuator_biasprm[ce, 1], k),
     }
-    del hinge
     for what, (native, numeric) in checks.items():
         if not np.isclose(native, numeric, rtol=1e-9, atol=0.0):
             raise ModelError(
