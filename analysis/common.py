@@ -27,7 +27,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from hillmt_mj import muscle  # noqa: E402
+from hillmt_mj import muscle, sweep  # noqa: E402
 from hillmt_mj.plotting import COLORS, LIMIT_STYLE, STYLE, draw_trace_rows, save  # noqa: E402
 from hillmt_mj.sweep import FIGURE_RUNS  # noqa: E402
 
@@ -58,9 +58,9 @@ EMA_LINES = {
 MASS_COLORS = {0.3e-3: "#2c7bb6", 3e-3: "#fd8d3c", 30e-3: COLORS["ce"]}
 #: Fig. 7's bar colours per perturbed parameter (paper: mass brown, beta blue, EMA green).
 SENSITIVITY_SETS = {
-    "sensitivity_mass": ("mass", COLORS["ce"]),
-    "sensitivity_beta": ("β", "#2b83ba"),
-    "sensitivity_ema": ("EMA", "#1a9641"),
+    sweep.SENSITIVITY_SETS["mass_kg"]: ("mass", COLORS["ce"]),
+    sweep.SENSITIVITY_SETS["beta_kg_per_m"]: ("β", "#2b83ba"),
+    sweep.SENSITIVITY_SETS["ema"]: ("EMA", "#1a9641"),
 }
 #: Fig. 8's amplification region.
 AMPLIFICATION_FILL = {"color": "#a6d96a", "alpha": 0.35, "linewidth": 0}

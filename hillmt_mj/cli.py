@@ -106,7 +106,7 @@ def _engine_option(parser, *, auto: bool):
             default="auto",
             metavar="SECONDS|auto",
             help="engine timestep and sample interval (s), or auto (default): the largest step"
-            " accurate to 0.5%% against the reference on the grid's corners",
+            " accurate to 0.5%% against the reference on the grid's corners and a spread of its points",
         )
     else:
         parser.add_argument(

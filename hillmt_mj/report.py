@@ -13,7 +13,7 @@ from collections.abc import Callable
 import numpy as np
 import pandas as pd
 
-from hillmt_mj import muscle
+from hillmt_mj import muscle, sweep
 
 REL_TOL = 0.05
 G = 1e-3  # kg per gram
@@ -104,7 +104,7 @@ def _largest_effect(t) -> tuple[float, float]:
 def _beta_effect_low_mass(t) -> float:
     """Change of peak MT power for +10% beta at 0.3 g, beta 2.5e-3, EMA 0.05 (%)."""
     base = _at(t, 0.3, 2.5e-3, 0.05)
-    return float(_sensitivity(t).loc[base.run, "sensitivity_beta_kg_per_m"])
+    return float(_sensitivity(t).loc[base.run, sweep.SENSITIVITY_SETS["beta_kg_per_m"]])
 
 
 CLAIMS = (

@@ -32,8 +32,14 @@ GRID_PARAMETERS = (
     "f_max_N",
     "v_max_m_per_s",
 )
-#: The paper's sensitivity analysis (section 2.2): each raised by 10%.
-SENSITIVITY_PARAMETERS = ("mass_kg", "beta_kg_per_m", "ema")
+#: The paper's sensitivity analysis (section 2.2): each raised by 10%, and
+#: the `set` its runs carry in the table.
+SENSITIVITY_SETS = {
+    "mass_kg": "sensitivity_mass",
+    "beta_kg_per_m": "sensitivity_beta",
+    "ema": "sensitivity_ema",
+}
+SENSITIVITY_PARAMETERS = tuple(SENSITIVITY_SETS)
 SENSITIVITY_STEP = 0.10
 #: The paper's other stiffnesses (section 4.4), N/m.
 OTHER_STIFFNESSES_N_PER_M = (1667.0, 2500.0, 5000.0)
@@ -58,7 +64,7 @@ class Job:
 
     Attributes:
         run: its row index in the table.
-        set: "grid", "sensitivity_<parameter>" or "stiffness".
+        set: "grid", one of SENSITIVITY_SETS' values, or "stiffness".
         base_run: the grid run it perturbs (itself for grid runs).
         params: the condition.
     """
@@ -175,7 +181,7 @@ def grid_jobs(
             for name in SENSITIVITY_PARAMETERS:
                 raised = getattr(job.params, name) * (1.0 + SENSITIVITY_STEP)
                 jobs.append(
-                    Job(len(jobs), f"sensitivity_{name}", job.run, job.params.replace(**{name: raised}))
+                    Job(len(jobs), SENSITIVITY_SETS[name], job.run, job.params.replace(**{name: raised}))
                 )
     for k in stiffnesses:
         for job in grid:

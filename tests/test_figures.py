@@ -25,7 +25,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 FIGURES = ("fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8")
 T_END_S = 0.3
 PARAM_COLUMNS = sweep.INPUT_COLUMNS
-PERTURBED = {"sensitivity_mass": "mass_kg", "sensitivity_beta": "beta_kg_per_m", "sensitivity_ema": "ema"}
+PERTURBED = {name: parameter for parameter, name in sweep.SENSITIVITY_SETS.items()}
 
 
 def _script(name: str):
