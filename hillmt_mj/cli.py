@@ -230,23 +230,18 @@ def _params(args):
         raise UsageError(str(err)) from None
 
 
-def _timestep(args):
+def _timestep(args, params):
     from hillmt_mj.engine import DEFAULT_TIMESTEP_S
-    from hillmt_mj.states import steps_in
 
     dt = args.dt if args.dt is not None else DEFAULT_TIMESTEP_S
-    for option, value in (("--onset", args.onset), ("--duration", args.duration), ("--t-end", args.t_end)):
-        try:
-            steps_in(value, dt, option)
-        except ValueError:
-            raise UsageError(f"{option}={value!r} s must be a whole number of --dt={dt!r} s steps") from None
+    _check_steps(params, dt)
     return dt
 
 
 def cmd_simulate(args) -> int:
     _check_engine(args.engine)
     params = _params(args)
-    dt = _timestep(args)
+    dt = _timestep(args, params)
     model_path = _check_model(args.model)
     _check_writable("--trace", args.trace)
     _check_writable("--plot", args.plot)
@@ -363,9 +358,9 @@ def _check_steps(params, dt):
     from hillmt_mj.states import steps_in
 
     for option, value in (
-        ("onset", params.onset_s),
-        ("duration", params.duration_s),
-        ("t_end", params.t_end_s),
+        ("--onset", params.onset_s),
+        ("--duration", params.duration_s),
+        ("--t-end", params.t_end_s),
     ):
         try:
             steps_in(value, dt, option)

@@ -167,11 +167,12 @@ def execute(
             strict=True,
         ):
             for name, frame in traces.items():
-                _write_atomically(out / "traces" / f"{engine_name}_{name}.csv", frame)
+                _write_atomically(out / "traces" / f"{engine_name}_{name}.csv", frame, float_format="%.10g")
             _write_atomically(parts / _part_name(batch), pd.DataFrame(rows, columns=list(COLUMNS[:-1])))
             bar.update(len(batch))
     table_path = out / f"sweep_{engine_name}.csv"
     runs, failed = _assemble(parts, [_part_name(b) for b in todo], table_path)
+    _write_parquet(table_path)
     return Outcome(table_path=table_path, runs=runs, failed=failed, skipped=skipped)
 
 
@@ -265,14 +266,24 @@ def _assemble(parts: pathlib.Path, names: list[str], table_path: pathlib.Path) -
     return runs, failed
 
 
-def _write_atomically(path: pathlib.Path, content) -> None:
+def _write_parquet(table_path: pathlib.Path) -> None:
+    """A Parquet copy of the table beside it, where pyarrow is installed."""
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError:
+        return
+    table = pd.read_csv(table_path, keep_default_na=False, na_values=[""])
+    tmp = table_path.with_suffix(".parquet.tmp")
+    table.to_parquet(tmp, index=False)
+    os.replace(tmp, table_path.with_suffix(".parquet"))
+
+
+def _write_atomically(path: pathlib.Path, content, *, float_format: str = FLOAT_FORMAT) -> None:
     """Write a file whole or not at all: to a temporary name, fsync, rename."""
     tmp = path.with_name(path.name + ".tmp")
     with open(tmp, "w") as f:
         if isinstance(content, pd.DataFrame):
-            content.to_csv(
-                f, index=False, float_format=FLOAT_FORMAT if path.parent.name != "traces" else "%.10g"
-            )
+            content.to_csv(f, index=False, float_format=float_format)
         else:
             f.write(content)
         f.flush()
@@ -340,9 +351,6 @@ def run_sweep(
         "failed": outcome.failed,
         "table": outcome.table_path.name,
     }
-    common = sweep.metadata(
-        grid=grid, timestep_s=timestep_s, command=command, engines=sorted(sweeps), model_path=model_path
-    )
-    del common["timestep_s"]
+    common = sweep.metadata(grid=grid, command=command, engines=sorted(sweeps), model_path=model_path)
     _write_atomically(meta_path, json.dumps({**common, "sweeps": sweeps}, indent=2, sort_keys=True) + "\n")
     return outcome

@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 
 from hillmt_mj import execute, reference, report, sweep, timestep
-from hillmt_mj.metrics import AGREEMENT_FLOORS, AGREEMENT_RTOL, summarize
+from hillmt_mj.metrics import AGREEMENT_FLOORS, scaled_error, summarize
 from hillmt_mj.params import Params
 from hillmt_mj.traces import derive
 
@@ -112,14 +112,14 @@ def _agreement(e: pd.DataFrame, r: pd.DataFrame) -> pd.DataFrame:
     ok = (e.status == "ok") & (r.status == "ok")
     rows = []
     for n, floor in AGREEMENT_FLOORS.items():
-        diff = np.abs(e.loc[ok, n] - r.loc[ok, n])
-        rel = diff / np.abs(r.loc[ok, n])
-        scaled = diff / np.maximum(AGREEMENT_RTOL * np.abs(r.loc[ok, n]), floor)
+        pairs = list(zip(e.loc[ok, n], r.loc[ok, n], strict=True))
+        rel = max(abs(a - b) / abs(b) for a, b in pairs)
+        scaled = max(scaled_error(a, b, floor) for a, b in pairs)
         rows.append(
             {
                 "metric": n,
-                "max relative difference": f"{rel.max():.2e}",
-                "max error / tolerance (<= 1 passes)": f"{scaled.max():.2f}",
+                "max relative difference": f"{rel:.2e}",
+                "max error / tolerance (<= 1 passes)": f"{scaled:.2f}",
             }
         )
     same = (e.loc[ok, "classification"] == r.loc[ok, "classification"]).all()

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
-import json
 import math
 import pathlib
 import platform
@@ -208,10 +207,8 @@ def fingerprint(
     }
 
 
-def metadata(
-    *, grid: dict, timestep_s: float, command: list[str], engines: list[str], model_path: str | None = None
-) -> dict:
-    """What a reader needs to know how a table was made."""
+def metadata(*, grid: dict, command: list[str], engines: list[str], model_path: str | None = None) -> dict:
+    """What a reader needs to know how a table was made (each sweep's step is beside it)."""
     import mujoco
     import scipy
 
@@ -228,7 +225,6 @@ def metadata(
         "git_commit": _git_commit(),
         "mjcf": str(model_path or model.MODEL_XML),
         "mjcf_sha256": model.model_hash(model_path),
-        "timestep_s": timestep_s,
         "integrator": "RK4",
         "reference_method": reference.DEFAULT_METHOD,
         "reference_rtol": reference.DEFAULT_RTOL,
@@ -236,10 +232,6 @@ def metadata(
         "grid": grid,
         "command": command,
     }
-
-
-def write_metadata(meta: dict, path: str | pathlib.Path) -> None:
-    pathlib.Path(path).write_text(json.dumps(meta, indent=2, sort_keys=True) + "\n")
 
 
 def _git_commit() -> str | None:

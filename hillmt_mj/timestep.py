@@ -82,15 +82,15 @@ def choose(
     box = corners(conditions)
     box += [p for p in conditions[::stride][:SPREAD] if p not in box]
     sample_dt = ladder[0]
-    for p in box[:1]:
-        for what, value in (("onset_s", p.onset_s), ("duration_s", p.duration_s), ("t_end_s", p.t_end_s)):
-            try:
-                steps_in(value, sample_dt, what)
-            except ValueError:
-                raise ValueError(
-                    f"automatic timestep: {what}={value!r} s must be a whole number of {sample_dt:g} s;"
-                    " or give the timestep"
-                ) from None
+    p = box[0]  # the batch shares one clock, so one condition's timing speaks for all
+    for what, value in (("onset_s", p.onset_s), ("duration_s", p.duration_s), ("t_end_s", p.t_end_s)):
+        try:
+            steps_in(value, sample_dt, what)
+        except ValueError:
+            raise ValueError(
+                f"automatic timestep: {what}={value!r} s must be a whole number of {sample_dt:g} s;"
+                " or give the timestep"
+            ) from None
     truth = [summarize(derive(reference.simulate(p, sample_dt_s=sample_dt))) for p in box]
     tried = []
     for dt in ladder:
