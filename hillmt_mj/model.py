@@ -1,42 +1,62 @@
-"""The MJCF model: loading it, writing parameters into it, batching copies.
+"""The MJCF models, and `attach` and `add_drag`: the one way to build them.
 
-mjcf/hillmt.xml is the single source of truth. A batch of N conditions is N
-copies of it attached into one model with MjSpec, each under the prefix
-``c{i}/``, so one `mj_step` advances them all.
+Two model files, each the model alone (Menagerie style):
+
+- mjcf/hillmt_muscle.xml, the muscle-tendon unit: excitation, activation,
+  CE and SEE as three actuators on a fixed tendon ``hillmt_mt``.
+- mjcf/hillmt.xml, the paper's load: a pulley pair, a plate in a fluid, and
+  the muscle file included, spanning the pulley.
+
+`attach` copies a unit into any host spec under a prefix: the paper unit
+(pulley, plate, drag) at a frame, or the muscle alone on one of the host's
+joints. `add_drag` puts the paper's quadratic drag on any site. The
+standalone paper model (`build_model`) and the batch of N copies
+(`build_batch`) are built with `attach` too; `find_units` and `find_drags`
+read back what a compiled model holds, for the control callback.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import hashlib
+import math
 import pathlib
+import re
+import warnings
 
 import mujoco
 import numpy as np
 
-from hillmt_mj.params import Params
+from hillmt_mj.params import MUSCLE_FIELDS, Muscle, Params
 
-#: The package's model file and its scene.
+#: The package's model files.
 MJCF_DIR = pathlib.Path(__file__).resolve().parent.parent / "mjcf"
 MODEL_XML = MJCF_DIR / "hillmt.xml"
+MUSCLE_XML = MJCF_DIR / "hillmt_muscle.xml"
 SCENE_XML = MJCF_DIR / "scene.xml"
 
-#: Every name in the model file starts with this.
+#: Every name in the model files starts with this.
 PREFIX = "hillmt_"
 
-#: Numeric name (after PREFIX) -> Params field.
-NUMERICS = {
+#: Muscle numeric name (after PREFIX) -> Muscle/Params field.
+MUSCLE_NUMERICS = {
     "f_max": "f_max_N",
     "v_max": "v_max_m_per_s",
     "stiffness": "stiffness_N_per_m",
     "act_a": "act_a_s",
     "act_b": "act_b",
-    "in_lever": "in_lever_m",
-    "mass": "mass_kg",
-    "beta": "beta_kg_per_m",
 }
-# The out-lever is stored as its own numeric, R; Params carries EMA = r / R.
+assert tuple(MUSCLE_NUMERICS.values()) == MUSCLE_FIELDS
+#: The paper load's numerics (after PREFIX) -> Params field. The out-lever is
+#: stored as its own numeric, R; Params carries EMA = r / R.
+LOAD_NUMERICS = {"in_lever": "in_lever_m", "mass": "mass_kg"}
 OUT_LEVER = "out_lever"
+
+#: A drag element is a numeric DRAG_MARK + site name holding beta (kg/m). An
+#: attach prefix lands before both, so the site's name is what surrounds it.
+DRAG_MARK = PREFIX + "drag:"
+#: The paper plate's drag site (after the unit's prefix).
+PLATE_SITE = PREFIX + "plate_site"
 
 #: Share of the virtual mass m carried by the pulley as inertia (share m R^2);
 #: the plate carries the rest. Why: docs/model.md, "The pulley coupling".
@@ -47,22 +67,23 @@ BELT_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
 
 
 class ModelError(ValueError):
-    """A model file that is missing or is not a muscle-tendon model of this package."""
+    """A model file or spec that is missing or is not what hillmt_mj needs."""
 
 
 @dataclasses.dataclass(frozen=True)
 class Unit:
-    """Where one muscle-tendon copy lives inside a compiled model.
+    """Where one muscle-tendon unit lives inside a compiled model.
 
     Attributes:
-        prefix: the name prefix of the copy ("" for the plain model file).
+        prefix: the unit's attach prefix ("" for the plain model file).
         excitation, activation, ce: actuator ids.
         activation_adr, ce_adr: their addresses in mjData.act.
         tendon: id of the MT tendon.
-        plate_body: body id of the plate.
-        plate_dof: dof address of the plate's slide joint.
-        plate_qpos: qpos address of the plate's slide joint.
-        params: the condition's parameters, read from the numerics.
+        muscle: the unit's parameters, read from its numerics.
+        params: the paper load's condition, for a unit that drives the
+            paper's pulley and plate; None for a unit on a host's own joint.
+        plate_body, plate_dof, plate_qpos: the plate's body id and its slide
+            joint's dof and qpos addresses; None without the paper load.
     """
 
     prefix: str
@@ -72,14 +93,34 @@ class Unit:
     activation_adr: int
     ce_adr: int
     tendon: int
-    plate_body: int
-    plate_dof: int
-    plate_qpos: int
-    params: Params
+    muscle: Muscle
+    params: Params | None = None
+    plate_body: int | None = None
+    plate_dof: int | None = None
+    plate_qpos: int | None = None
+
+
+@dataclasses.dataclass(frozen=True)
+class Drag:
+    """One drag element of a compiled model: F = -beta |v| v at a site.
+
+    Attributes:
+        site: site id; v is its velocity in the world frame.
+        body: the site's body, whose xfrc_applied row carries the force.
+        beta_kg_per_m: the drag multiplier (kg/m).
+    """
+
+    site: int
+    body: int
+    beta_kg_per_m: float
 
 
 def load_spec(path: str | pathlib.Path | None = None) -> mujoco.MjSpec:
-    """Parse a model file into an MjSpec (default: the package's model)."""
+    """Parse a unit's model file into an MjSpec (default: the paper unit's).
+
+    Raises:
+        ModelError: the file is missing, does not parse, or holds no unit.
+    """
     path = pathlib.Path(path) if path is not None else MODEL_XML
     if not path.is_file():
         raise ModelError(f"model file {str(path)!r} does not exist")
@@ -96,50 +137,164 @@ def load_spec(path: str | pathlib.Path | None = None) -> mujoco.MjSpec:
 
 
 def model_hash(path: str | pathlib.Path | None = None) -> str:
-    """SHA-256 of a model file's bytes (default: the package's model)."""
+    """SHA-256 of a model file's bytes and of the files it includes (default: the paper unit's)."""
     path = pathlib.Path(path) if path is not None else MODEL_XML
-    return hashlib.sha256(path.read_bytes()).hexdigest()
+    digest = hashlib.sha256(path.read_bytes())
+    for name in re.findall(r'<include\s+file="([^"]+)"', path.read_text()):
+        digest.update((path.parent / name).read_bytes())
+    return digest.hexdigest()
 
 
-def apply_params(spec: mujoco.MjSpec, params: Params, *, prefix: str = "") -> None:
-    """Write a condition into a spec: its numerics and the native values they set.
+def attach(
+    spec: mujoco.MjSpec,
+    *,
+    prefix: str,
+    params: Params | Muscle | None = None,
+    joint: str | None = None,
+    moment_arm_m: float | None = None,
+    frame: mujoco.MjsFrame | mujoco.MjsBody | None = None,
+    path: str | pathlib.Path | None = None,
+) -> None:
+    """Attach a muscle-tendon unit to a host spec, every name under `prefix`.
+
+    The unit keeps its file's names after the prefix: drive it through ctrl
+    of ``prefix + "hillmt_excitation"`` (0 to 1), and read the MT force (N,
+    negative: tension) from actuator_force of ``prefix + "hillmt_ce"``. The
+    host keeps its own options (timestep, integrator); `engine.Controller`
+    warns where they lie outside what the unit was validated for.
 
     Args:
-        spec: a spec holding a muscle-tendon unit whose names start with
-            ``prefix + PREFIX``.
-        params: the condition.
-        prefix: the attach prefix of the unit ("" for a plain model file).
-    """
-    name = prefix + PREFIX
-    for numeric, field in NUMERICS.items():
-        spec.numeric(name + numeric).data = [float(getattr(params, field))]
-    r, big_r, m, k = params.in_lever_m, params.out_lever_m, params.mass_kg, params.stiffness_N_per_m
-    spec.numeric(name + OUT_LEVER).data = [big_r]
+        spec: the host, changed in place.
+        prefix: the name prefix of the unit's elements, e.g. "left/".
+        params: with joint=None, the paper condition (`Params`); with a
+            joint, the muscle's parameters (`Muscle`, or a `Params` whose
+            muscle fields are used). Default: the file's numerics.
+        joint: None attaches the paper unit: pulley pair, plate and its drag.
+            A hinge or slide joint of the host attaches the muscle alone,
+            its MT tendon spanning that joint: the host's bodies are the load.
+        moment_arm_m: with a joint, the tendon's moment arm r (m for a hinge;
+            1 for a slide): MT length change = -r q. Positive: shortening
+            turns the joint in its positive sense.
+        frame: the host frame or body the paper unit is placed at; default:
+            the world. Unused with a joint.
+        path: the unit's model file; default: mjcf/hillmt.xml, or with a
+            joint the muscle-only mjcf/hillmt_muscle.xml.
 
-    pulley = spec.body(name + "pulley")
+    Raises:
+        ModelError: the prefix is taken, or the joint is not the host's.
+        ValueError: a parameter is out of range.
+    """
+    if not isinstance(prefix, str):
+        raise ValueError(f"prefix must be a string, got {prefix!r}")
+    if spec.numeric(prefix + PREFIX + "f_max") is not None:
+        raise ModelError(f"the prefix {prefix!r} is already taken by a muscle-tendon unit of this spec")
+    if joint is None:
+        if moment_arm_m is not None:
+            raise ValueError("moment_arm_m goes with joint=: the paper unit's lever arms come from params")
+        if isinstance(params, Muscle):
+            raise ValueError("the paper unit needs Params (its load's mass, beta and EMA), not Muscle")
+        child = load_spec(path)
+        if child.body(PREFIX + "plate") is None or child.numeric(PREFIX + "mass") is None:
+            raise ModelError(
+                f"model file {str(path or MODEL_XML)!r} holds no paper load (pulley and plate);"
+                " a muscle-only file goes with joint="
+            )
+        apply_params(child, params if params is not None else _params_from_spec(child))
+    else:
+        muscle = params.muscle if isinstance(params, Params) else params
+        child = load_spec(path if path is not None else MUSCLE_XML)
+        if child.worldbody.first_body() is not None:
+            raise ModelError("with joint=, the unit's model file must hold the muscle alone (no bodies)")
+        if muscle is not None:
+            _apply_muscle(child, muscle)
+        _span_joint(spec, name=prefix + PREFIX + "mt", joint=joint, moment_arm_m=moment_arm_m)
+        frame = None
+    if isinstance(frame, mujoco.MjsBody):
+        frame = frame.add_frame()
+    spec.attach(child, prefix=prefix, frame=frame if frame is not None else spec.worldbody.add_frame())
+
+
+def _span_joint(spec: mujoco.MjSpec, *, name: str, joint: str, moment_arm_m: float | None) -> None:
+    """Add the fixed MT tendon over a host joint, before the unit that uses it.
+
+    It goes in first, in the host, because `MjSpec.attach` drops actuators
+    whose tendon the attached spec itself lacks.
+    """
+    host_joint = spec.joint(joint)
+    if host_joint is None:
+        raise ModelError(f"the host has no joint {joint!r} for the unit to span")
+    if host_joint.type not in (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE):
+        raise ModelError(f"joint {joint!r} is not a hinge or a slide; a unit spans one degree of freedom")
+    if not isinstance(moment_arm_m, (int, float)) or not math.isfinite(moment_arm_m) or moment_arm_m == 0:
+        raise ValueError(f"moment_arm_m must be a finite, nonzero number (m), got {moment_arm_m!r}")
+    spec.add_tendon(name=name).wrap_joint(joint, -float(moment_arm_m))
+
+
+def add_drag(spec: mujoco.MjSpec, *, site: str, beta_kg_per_m: float) -> None:
+    """Put quadratic drag F = -beta |v| v on a site of a spec.
+
+    v is the site's velocity in the world frame: the fluid is still, and the
+    drag is right under any rotation, mirroring or motion of the bodies
+    above it. `engine.Controller` applies it through xfrc_applied: the force
+    at the site, i.e. that force and its moment about the body's centre of
+    mass. The element is stored as a numeric, so it survives `attach`.
+
+    Args:
+        spec: the model, changed in place.
+        site: the site's name.
+        beta_kg_per_m: beta = Cd rho A / 2 (kg/m), > 0.
+
+    Raises:
+        ModelError: no such site, or it has drag already.
+        ValueError: beta is not a finite number > 0.
+    """
+    if spec.site(site) is None:
+        raise ModelError(f"the spec has no site {site!r} to put drag on")
+    if not isinstance(beta_kg_per_m, (int, float)) or not math.isfinite(beta_kg_per_m) or beta_kg_per_m <= 0:
+        raise ValueError(f"beta_kg_per_m must be a finite number > 0, got {beta_kg_per_m!r}")
+    if spec.numeric(DRAG_MARK + site) is not None:
+        raise ModelError(f"site {site!r} has drag already")
+    spec.add_numeric(name=DRAG_MARK + site, data=[float(beta_kg_per_m)])
+
+
+def apply_params(spec: mujoco.MjSpec, params: Params) -> None:
+    """Write a paper condition into a paper unit's spec: numerics and native values."""
+    _apply_muscle(spec, params.muscle)
+    for numeric, field in LOAD_NUMERICS.items():
+        spec.numeric(PREFIX + numeric).data = [float(getattr(params, field))]
+    r, big_r, m = params.in_lever_m, params.out_lever_m, params.mass_kg
+    spec.numeric(PREFIX + OUT_LEVER).data = [big_r]
+    spec.numeric(DRAG_MARK + PLATE_SITE).data = [float(params.beta_kg_per_m)]
+
+    pulley = spec.body(PREFIX + "pulley")
     pulley.mass = PULLEY_MASS_SHARE * m
     pulley.inertia = [PULLEY_MASS_SHARE * m * big_r**2] * 3
-    spec.geom(name + "wheel_in").size = [r, spec.geom(name + "wheel_in").size[1], 0.0]
-    spec.geom(name + "wheel_out").size = [big_r, spec.geom(name + "wheel_out").size[1], 0.0]
-    spec.body(name + "plate").pos = [0.0, -big_r, 0.0]
-    spec.geom(name + "plate_geom").mass = (1.0 - PULLEY_MASS_SHARE) * m
-    belt = spec.equality(name + "belt")
+    spec.geom(PREFIX + "wheel_in").size = [r, spec.geom(PREFIX + "wheel_in").size[1], 0.0]
+    spec.geom(PREFIX + "wheel_out").size = [big_r, spec.geom(PREFIX + "wheel_out").size[1], 0.0]
+    spec.body(PREFIX + "plate").pos = [0.0, -big_r, 0.0]
+    spec.geom(PREFIX + "plate_geom").mass = (1.0 - PULLEY_MASS_SHARE) * m
+    belt = spec.equality(PREFIX + "belt")
     belt.data[:5] = [0.0, big_r, 0.0, 0.0, 0.0]
-    _set_tendon_coef(spec, name, -r)
-    ce = spec.actuator(name + "ce")
+    # MjsWrap.coef is read-only: rebuild the tendon. Deleting it would take
+    # its actuators along, so the new one goes in under the name first.
+    old = spec.tendon(PREFIX + "mt")
+    old.name = PREFIX + "mt_old"
+    spec.add_tendon(name=PREFIX + "mt").wrap_joint(PREFIX + "pulley_hinge", -r)
+    spec.delete(old)
+
+
+def _apply_muscle(spec: mujoco.MjSpec, muscle: Muscle) -> None:
+    """Write a unit's muscle parameters into its spec (numerics and the SEE's gains)."""
+    for numeric, field in MUSCLE_NUMERICS.items():
+        spec.numeric(PREFIX + numeric).data = [float(getattr(muscle, field))]
+    k = muscle.stiffness_N_per_m
+    ce = spec.actuator(PREFIX + "ce")
     ce.gainprm[0] = k
     ce.biasprm[:3] = [0.0, -k, 0.0]
 
 
-def _set_tendon_coef(spec: mujoco.MjSpec, name: str, coef: float) -> None:
-    """Rebuild the MT tendon with a new coefficient (MjsWrap.coef is read-only)."""
-    old = spec.tendon(name + "mt")
-    spec.delete(old)
-    spec.add_tendon(name=name + "mt").wrap_joint(name + "pulley_hinge", coef)
-
-
 def read_params(model: mujoco.MjModel, *, prefix: str = "", template: Params | None = None) -> Params:
-    """Read a unit's parameters from a compiled model's numerics.
+    """Read a paper unit's condition from a compiled model's numerics.
 
     Args:
         model: the compiled model.
@@ -151,14 +306,20 @@ def read_params(model: mujoco.MjModel, *, prefix: str = "", template: Params | N
         ModelError: a numeric is missing or the native values disagree with it.
     """
     name = prefix + PREFIX
-    values = {}
-    for numeric, field in NUMERICS.items():
-        values[field] = _numeric(model, name + numeric)
-    big_r = _numeric(model, name + OUT_LEVER)
-    values["ema"] = values["in_lever_m"] / big_r
+    values = {field: _numeric(model, name + n) for n, field in (MUSCLE_NUMERICS | LOAD_NUMERICS).items()}
+    values["beta_kg_per_m"] = _numeric(model, prefix + DRAG_MARK + PLATE_SITE)
+    values["ema"] = values["in_lever_m"] / _numeric(model, name + OUT_LEVER)
     params = (template or Params()).replace(**values)
     _check_native(model, name, params)
     return params
+
+
+def read_muscle(model: mujoco.MjModel, *, prefix: str = "") -> Muscle:
+    """Read a unit's muscle parameters from a compiled model's numerics."""
+    name = prefix + PREFIX
+    muscle = Muscle(**{field: _numeric(model, name + n) for n, field in MUSCLE_NUMERICS.items()})
+    _check_see(model, name, muscle.stiffness_N_per_m)
+    return muscle
 
 
 def _numeric(model: mujoco.MjModel, name: str) -> float:
@@ -168,30 +329,43 @@ def _numeric(model: mujoco.MjModel, name: str) -> float:
         raise ModelError(f"the model has no numeric {name!r}") from None
 
 
+def _refuse(what: str, native: float, numeric: float, name: str) -> None:
+    if not np.isclose(native, numeric, rtol=1e-9, atol=0.0):
+        raise ModelError(
+            f"{what} is {native:.6g} in the model but its {name}* numerics give {numeric:.6g};"
+            " build it through hillmt_mj.attach or hillmt_mj.model.build_model to apply the numerics"
+        )
+
+
+def _check_see(model: mujoco.MjModel, name: str, k: float) -> None:
+    ce = model.actuator(name + "ce").id
+    _refuse("the SEE stiffness in the CE actuator's gain (N/m)", model.actuator_gainprm[ce, 0], k, name)
+    _refuse("the SEE stiffness in the CE actuator's bias (N/m)", -model.actuator_biasprm[ce, 1], k, name)
+
+
 def _check_native(model: mujoco.MjModel, name: str, params: Params) -> None:
-    """Refuse a model whose native values contradict its numerics."""
-    m, k, r, big_r = params.mass_kg, params.stiffness_N_per_m, params.in_lever_m, params.out_lever_m
+    """Refuse a paper unit whose native values contradict its numerics."""
+    m, r, big_r = params.mass_kg, params.in_lever_m, params.out_lever_m
     pulley = model.body(name + "pulley").id
     plate = model.body(name + "plate").id
     tendon = model.tendon(name + "mt").id
-    ce = model.actuator(name + "ce").id
     belt = model.equality(name + "belt").id
-    checks = {
-        "the mass carried by plate and pulley (kg)": (
-            model.body_mass[plate] + model.body_inertia[pulley, 2] / big_r**2,
-            m,
-        ),
-        "the belt's out-lever R (m)": (model.eq_data[belt, 1], big_r),
-        "the MT tendon's in-lever r (m)": (-model.wrap_prm[model.tendon_adr[tendon]], r),
-        "the SEE stiffness in the CE actuator's gain (N/m)": (model.actuator_gainprm[ce, 0], k),
-        "the SEE stiffness in the CE actuator's bias (N/m)": (-model.actuator_biasprm[ce, 1], k),
-    }
-    for what, (native, numeric) in checks.items():
-        if not np.isclose(native, numeric, rtol=1e-9, atol=0.0):
-            raise ModelError(
-                f"{what} is {native:.6g} in the model but its {name}* numerics give {numeric:.6g};"
-                " load the file through hillmt_mj.model.build_model to apply the numerics"
-            )
+    carried = model.body_mass[plate] + model.body_inertia[pulley, 2] / big_r**2
+    _refuse("the mass carried by plate and pulley (kg)", carried, m, name)
+    _refuse("the belt's out-lever R (m)", model.eq_data[belt, 1], big_r, name)
+    _refuse("the MT tendon's in-lever r (m)", -model.wrap_prm[model.tendon_adr[tendon]], r, name)
+    _check_see(model, name, params.stiffness_N_per_m)
+
+
+def _host(path: str | pathlib.Path | None) -> mujoco.MjSpec:
+    """An empty host with the unit file's options, so that attach meets no conflict."""
+    template = load_spec(path)
+    host = mujoco.MjSpec()
+    host.option.timestep = template.option.timestep
+    host.option.integrator = template.option.integrator
+    host.option.gravity = template.option.gravity
+    host.compiler.autolimits = True
+    return host
 
 
 def build_model(
@@ -200,19 +374,21 @@ def build_model(
     path: str | pathlib.Path | None = None,
     timestep_s: float | None = None,
 ) -> mujoco.MjModel:
-    """Compile one muscle-tendon unit.
+    """Compile one paper unit, its names unprefixed.
 
     Args:
         params: the condition; default: the numerics in the file.
         path: the model file; default: the package's.
         timestep_s: integration step (s); default: the file's.
     """
-    spec = load_spec(path)
-    if params is None:
-        params = _params_from_spec(spec)
-    apply_params(spec, params)
-    _set_timestep(spec, timestep_s)
-    return spec.compile()
+    host = _host(path)
+    host.modelname = "hillmt"
+    attach(host, prefix="", params=params, path=path)
+    _set_timestep(host, timestep_s)
+    with warnings.catch_warnings():
+        # Unprefixed names are the point here: the model is the file's own.
+        warnings.filterwarnings("ignore", message="Attaching a spec with an empty prefix")
+        return host.compile()
 
 
 def build_batch(
@@ -221,7 +397,7 @@ def build_batch(
     path: str | pathlib.Path | None = None,
     timestep_s: float | None = None,
 ) -> mujoco.MjModel:
-    """Compile N copies of the model file into one model, one per condition.
+    """Compile N paper units into one model, one per condition.
 
     Copy i is attached under the prefix ``c{i}/`` and carries conditions[i].
     The copies share no element, so they evolve independently within one
@@ -229,38 +405,32 @@ def build_batch(
     """
     if not conditions:
         raise ValueError("a batch needs at least one condition")
-    template = load_spec(path)
-    parent = mujoco.MjSpec()
-    parent.modelname = "hillmt_batch"
-    parent.option.timestep = template.option.timestep
-    parent.option.integrator = template.option.integrator
-    parent.option.gravity = template.option.gravity
-    parent.compiler.autolimits = True
+    host = _host(path)
+    host.modelname = "hillmt_batch"
     # The copies' constraints are independent: a sparse Jacobian keeps the
     # solver's cost per copy flat as N grows (dense: 2.5 -> 12 us/copy/step
     # from N = 45 to 500; sparse: 2.4 us).
-    parent.option.jacobian = mujoco.mjtJacobian.mjJAC_SPARSE
+    host.option.jacobian = mujoco.mjtJacobian.mjJAC_SPARSE
     for i, params in enumerate(conditions):
-        child = load_spec(path)
-        apply_params(child, params)
-        parent.attach(child, prefix=f"c{i}/", frame=parent.worldbody.add_frame())
-    _set_timestep(parent, timestep_s)
-    return parent.compile()
+        attach(host, prefix=f"c{i}/", params=params, path=path)
+    _set_timestep(host, timestep_s)
+    return host.compile()
 
 
 def _set_timestep(spec: mujoco.MjSpec, timestep_s: float | None) -> None:
-    if timestep_s is None:
-        return
-    spec.option.timestep = timestep_s
-    # As stiff as refsafe allows: a time constant of two steps.
-    for eq in spec.equalities:
-        if eq.name.endswith(PREFIX + "belt"):
-            eq.solref = [2.0 * timestep_s, 1.0]
+    # After attaching, so that attach sees the unit's own step. The belt's
+    # solref follows by itself: refsafe holds it at two steps of the model.
+    if timestep_s is not None:
+        spec.option.timestep = timestep_s
 
 
 def _params_from_spec(spec: mujoco.MjSpec) -> Params:
-    values = {field: float(spec.numeric(PREFIX + n).data[0]) for n, field in NUMERICS.items()}
-    values["ema"] = values["in_lever_m"] / float(spec.numeric(PREFIX + OUT_LEVER).data[0])
+    def value(name):
+        return float(spec.numeric(name).data[0])
+
+    values = {field: value(PREFIX + n) for n, field in (MUSCLE_NUMERICS | LOAD_NUMERICS).items()}
+    values["beta_kg_per_m"] = value(DRAG_MARK + PLATE_SITE)
+    values["ema"] = values["in_lever_m"] / value(PREFIX + OUT_LEVER)
     return Params(**values)
 
 
@@ -268,7 +438,12 @@ def find_units(model: mujoco.MjModel, *, template: Params | None = None) -> list
     """Every muscle-tendon unit in a compiled model, in id order.
 
     A unit is found by its ``*hillmt_f_max`` numeric; a model with none (any
-    other MuJoCo model) gives an empty list.
+    other MuJoCo model) gives an empty list. A unit with a body
+    ``PREFIX hillmt_plate`` drives the paper load.
+
+    Raises:
+        ModelError: a unit lacks an element, or its native values contradict
+            its numerics.
     """
     units = []
     marker = PREFIX + "f_max"
@@ -284,20 +459,58 @@ def find_units(model: mujoco.MjModel, *, template: Params | None = None) -> list
                 "activation": model.actuator(name + "activation").id,
                 "ce": model.actuator(name + "ce").id,
                 "tendon": model.tendon(name + "mt").id,
-                "plate_body": model.body(name + "plate").id,
             }
-            slide = model.joint(name + "plate_slide")
         except KeyError as err:
             raise ModelError(f"muscle-tendon unit {prefix!r} lacks an element: {err}") from None
+        load = {}
+        try:
+            plate = model.body(name + "plate")
+        except KeyError:
+            plate = None
+        if plate is not None:
+            try:
+                slide = model.joint(name + "plate_slide")
+            except KeyError as err:
+                raise ModelError(f"muscle-tendon unit {prefix!r} lacks an element: {err}") from None
+            load = {
+                "params": read_params(model, prefix=prefix, template=template),
+                "plate_body": int(plate.id),
+                "plate_dof": int(slide.dofadr[0]),
+                "plate_qpos": int(slide.qposadr[0]),
+            }
         units.append(
             Unit(
                 prefix=prefix,
                 activation_adr=int(model.actuator_actadr[ids["activation"]]),
                 ce_adr=int(model.actuator_actadr[ids["ce"]]),
-                plate_dof=int(slide.dofadr[0]),
-                plate_qpos=int(slide.qposadr[0]),
-                params=read_params(model, prefix=prefix, template=template),
+                muscle=read_muscle(model, prefix=prefix),
                 **ids,
+                **load,
             )
         )
     return units
+
+
+def find_drags(model: mujoco.MjModel) -> list[Drag]:
+    """Every drag element (`add_drag`) in a compiled model, in numeric order.
+
+    Raises:
+        ModelError: a drag element names a site the model lacks, or its beta
+            is not a finite number > 0.
+    """
+    drags = []
+    for i in range(model.nnumeric):
+        numeric = model.numeric(i)
+        head, mark, tail = numeric.name.partition(DRAG_MARK)
+        if not mark:
+            continue
+        site_name = head + tail
+        try:
+            site = model.site(site_name).id
+        except KeyError:
+            raise ModelError(f"drag element {numeric.name!r} names no site of the model") from None
+        beta = float(numeric.data[0])
+        if not math.isfinite(beta) or beta <= 0.0:
+            raise ModelError(f"drag element {numeric.name!r} has beta {beta!r}; it must be > 0 (kg/m)")
+        drags.append(Drag(site=int(site), body=int(model.site_bodyid[site]), beta_kg_per_m=beta))
+    return drags

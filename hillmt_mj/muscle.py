@@ -118,18 +118,27 @@ def see_force(stretch_m, *, stiffness_N_per_m):
     return stiffness_N_per_m * np.maximum(np.asarray(stretch_m, dtype=float), 0.0)
 
 
-def drag_force(velocity_m_per_s, *, beta_kg_per_m):
-    """Quadratic fluid drag on the plate, Eq. 2, signed to oppose motion.
+def drag_force(velocity_m_per_s, *, beta_kg_per_m, axis=None):
+    """Quadratic fluid drag, Eq. 2, opposing motion: F = -beta |v| v.
 
     Args:
-        velocity_m_per_s: plate velocity (m/s).
-        beta_kg_per_m: drag multiplier beta = Cd rho A / 2 (kg/m).
+        velocity_m_per_s: velocity through still fluid (m/s): along a line
+            (axis=None, any shape), or vectors along `axis` (e.g. shape (n, 3)
+            with axis=-1).
+        beta_kg_per_m: drag multiplier beta = Cd rho A / 2 (kg/m), broadcast
+            against the velocity (one per vector when axis is given).
+        axis: the axis holding vector components; None for motion along a line.
 
     Returns:
-        Drag force on the plate along its direction of travel (N).
+        Drag force (N), the velocity's shape: along the line of travel, or the
+        force vectors.
     """
     v = np.asarray(velocity_m_per_s, dtype=float)
-    return -beta_kg_per_m * v * np.abs(v)
+    if axis is None:
+        return -beta_kg_per_m * v * np.abs(v)
+    speed = np.sqrt(np.sum(v * v, axis=axis, keepdims=True))
+    # (-beta v) |v|, in the line form's order: along one axis both are bit-equal.
+    return (-np.expand_dims(np.asarray(beta_kg_per_m, dtype=float), axis) * v) * speed
 
 
 def ce_power_limit(*, f_max_N, v_max_m_per_s):

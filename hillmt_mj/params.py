@@ -85,9 +85,39 @@ class Params:
         """Time the excitation switches off (s)."""
         return self.onset_s + self.duration_s
 
+    @property
+    def muscle(self) -> Muscle:
+        """The muscle-tendon unit's own parameters, without the load's."""
+        return Muscle(**{f: getattr(self, f) for f in MUSCLE_FIELDS})
+
     def replace(self, **changes) -> Params:
         """A copy with some fields changed."""
         return dataclasses.replace(self, **changes)
+
+
+#: The fields of Params that belong to the muscle-tendon unit, not its load.
+MUSCLE_FIELDS = ("f_max_N", "v_max_m_per_s", "stiffness_N_per_m", "act_a_s", "act_b")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class Muscle:
+    """The parameters of a muscle-tendon unit alone (SI units; see `Params`).
+
+    This is what a unit attached to a host's own joint carries: there the
+    host's bodies are the load, so mass, drag and EMA do not apply.
+    """
+
+    f_max_N: float = 10.0
+    v_max_m_per_s: float = 0.18
+    stiffness_N_per_m: float = 1250.0
+    act_a_s: float = 0.0625
+    act_b: float = 0.625
+
+    def __post_init__(self):
+        for name in MUSCLE_FIELDS:
+            value = getattr(self, name)
+            if not _is_real(value) or not value > 0.0:
+                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
 
 
 def _is_real(value) -> bool:

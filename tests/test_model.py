@@ -46,6 +46,7 @@ def test_edited_numerics_change_the_simulation(tmp_path):
     )
     path = tmp_path / "heavy.xml"
     path.write_text(text)
+    (tmp_path / model.MUSCLE_XML.name).write_bytes(model.MUSCLE_XML.read_bytes())  # its include
     m = model.build_model(path=path)
     assert model.read_params(m).mass_kg == pytest.approx(0.03)
     # Plain loading of the edited file is refused: native masses disagree.
@@ -62,15 +63,15 @@ def test_not_a_muscle_tendon_model(tmp_path):
         model.load_spec(tmp_path / "missing.xml")
 
 
-def test_callback_leaves_other_models_alone():
+def test_callback_drives_another_model_by_structure():
     ours = mujoco.MjModel.from_xml_path(str(model.MODEL_XML))
     other = mujoco.MjModel.from_xml_path(str(model.MODEL_XML))
     d = mujoco.MjData(other)
     d.ctrl[:] = [1.0, 5.0, 7.0]
     with engine.installed(engine.Controller(ours)):
         mujoco.mj_forward(other, d)
-    np.testing.assert_array_equal(d.ctrl, [1.0, 5.0, 7.0])
-    np.testing.assert_array_equal(d.xfrc_applied, 0.0)
+    # Eq. 7 at act = 0, u = 1: d act/dt = u / a = 16 /s; at rest the CE does not move.
+    np.testing.assert_array_equal(d.ctrl, [1.0, 1.0 / 0.0625, 0.0])
 
 
 def test_batch_copies_carry_their_own_conditions():

@@ -1,0 +1,45 @@
+<!--
+  The muscle-tendon unit alone: excitation input, activation, contractile
+  element (CE) and series elastic element (SEE) of Richards & Sawicki (2012),
+  Eqs. 5-10. It holds no body and no joint: its three actuators act on the
+  fixed tendon hillmt_mt, which whoever attaches the unit supplies.
+  hillmt_mj.attach(spec, prefix=..., joint=NAME, moment_arm_m=r) spans the
+  host's joint NAME with it (length change -r q, m); mjcf/hillmt.xml, the
+  paper's pulley-and-plate unit, includes this file and spans its pulley.
+
+  Units: SI throughout (m, kg, s, N). The Hill law (Eq. 8) and the activation
+  law (Eq. 7) come from the control callback in hillmt_mj/engine.py, which
+  reads the hillmt_* numerics below.
+-->
+<mujoco model="hillmt_muscle">
+  <custom>
+    <numeric name="hillmt_f_max" data="10"/>          <!-- CE max isometric force F_max (N) -->
+    <numeric name="hillmt_v_max" data="0.18"/>        <!-- CE max shortening velocity V_max (m/s) -->
+    <numeric name="hillmt_stiffness" data="1250"/>    <!-- SEE stiffness k (N/m) -->
+    <numeric name="hillmt_act_a" data="0.0625"/>      <!-- Eq. 7 coefficient a (s) -->
+    <numeric name="hillmt_act_b" data="0.625"/>       <!-- Eq. 7 coefficient b (1) -->
+  </custom>
+
+  <default>
+    <default class="hillmt_muscle">
+      <general ctrllimited="false" actlimited="false"/>
+      <default class="hillmt_state">
+        <!-- An integrator state that applies no force: d(act)/dt = ctrl. -->
+        <general dyntype="integrator" gaintype="fixed" gainprm="0" biastype="none"/>
+      </default>
+    </default>
+  </default>
+
+  <actuator>
+    <!-- Neural excitation u(t) (1): an input, held over each step by the driver. -->
+    <general name="hillmt_excitation" class="hillmt_muscle" tendon="hillmt_mt" gainprm="0" ctrlrange="0 1" ctrllimited="true"/>
+    <!-- CE activation act (1); its rate d(act)/dt (1/s) is set by the callback (Eq. 7). -->
+    <general name="hillmt_activation" class="hillmt_state" tendon="hillmt_mt"/>
+    <!-- CE length change l_ce (m), rate (m/s) set by the callback (Eq. 8).
+         The SEE in series: force (N) = k l_ce - k L_mt = -k * stretch, with
+         k = 1250 N/m; forcerange makes it tension-only (Eq. 10). -->
+    <general name="hillmt_ce" class="hillmt_muscle" tendon="hillmt_mt" dyntype="integrator"
+             gaintype="fixed" gainprm="1250" biastype="affine" biasprm="0 -1250 0"
+             forcelimited="true" forcerange="-inf 0"/>
+  </actuator>
+</mujoco>
