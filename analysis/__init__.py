@@ -1,1 +1,1 @@
-"""Figure scripts of the paper replication: `python -m analysis.fig2 --tables DIR`."""
+"""Figure scripts of the paper replication: `python -m hillmt_mj.analysis.fig2 --tables DIR`."""

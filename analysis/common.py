@@ -1,6 +1,6 @@
 """Shared helpers of the figure scripts: table loading, condition styles, the CLI.
 
-Every figure script (`python -m analysis.fig2 --tables DIR [--out DIR] [--engine reference]`)
+Every figure script (`python -m hillmt_mj.analysis.fig2 --tables DIR [--out DIR] [--engine reference]`)
 reads only saved tables in a tables directory and never simulates:
 
 - `sweep_{engine}.csv`: one row per run, with the run's parameters (`set`, `base_run`,

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import matplotlib.pyplot as plt
 
-from analysis import common
+from hillmt_mj.analysis import common
 from hillmt_mj.plotting import COLORS, STYLE
 
 KEY = "fig2"

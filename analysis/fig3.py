@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import matplotlib.pyplot as plt
 
-from analysis import common
+from hillmt_mj.analysis import common
 from hillmt_mj.plotting import STYLE
 
 

@@ -6,7 +6,7 @@ drag and SEE power. Conditions: `common.TRACE_CONDITIONS["fig5a"/"fig5b"]`.
 
 from __future__ import annotations
 
-from analysis import common
+from hillmt_mj.analysis import common
 
 
 def make(tables_dir, out_dir, *, engine: str = common.DEFAULT_ENGINE) -> list[str]:

@@ -6,7 +6,7 @@ sweep table) dashed on the power panels. Conditions: `common.TRACE_CONDITIONS["f
 
 from __future__ import annotations
 
-from analysis import common
+from hillmt_mj.analysis import common
 
 
 def make(tables_dir, out_dir, *, engine: str = common.DEFAULT_ENGINE) -> list[str]:

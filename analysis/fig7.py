@@ -12,7 +12,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Patch
 
-from analysis import common
+from hillmt_mj.analysis import common
 from hillmt_mj.plotting import STYLE
 
 BAR_W = 0.26

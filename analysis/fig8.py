@@ -15,7 +15,7 @@ import math
 import matplotlib.pyplot as plt
 from matplotlib.lines import Line2D
 
-from analysis import common
+from hillmt_mj.analysis import common
 from hillmt_mj.plotting import STYLE
 
 PANELS = (

@@ -12,6 +12,8 @@ import math
 import pathlib
 import sys
 
+from hillmt_mj import __version__
+
 EXIT_USAGE = 2
 
 
@@ -139,6 +141,7 @@ def _parallel_options(parser):
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="hillmt", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     sim = sub.add_parser("simulate", help="run one condition and print its summary metrics")
@@ -397,6 +400,13 @@ def cmd_bench(args) -> int:
     return 0
 
 
+def _is_model_error(err: BaseException) -> bool:
+    # hillmt_mj.model is imported lazily (it pulls in MuJoCo); no ModelError
+    # can have been raised before it was.
+    model = sys.modules.get("hillmt_mj.model")
+    return model is not None and isinstance(err, model.ModelError)
+
+
 COMMANDS = {"simulate": cmd_simulate, "sweep": cmd_sweep, "replicate": cmd_replicate, "bench": cmd_bench}
 
 
@@ -405,6 +415,13 @@ def main(argv=None) -> int:
         args = build_parser().parse_args(argv)
         return COMMANDS[args.command](args)
     except UsageError as err:
+        print(f"hillmt: error: {err}", file=sys.stderr)
+        return EXIT_USAGE
+    except ValueError as err:
+        if not _is_model_error(err):
+            raise
+        # The package's own model file (or a --model) missing or unreadable,
+        # found wherever the model is first loaded.
         print(f"hillmt: error: {err}", file=sys.stderr)
         return EXIT_USAGE
     except RuntimeError as err:  # SimulationError, ReferenceError

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import importlib.resources
 import pathlib
 
 import mujoco
@@ -16,8 +17,19 @@ import numpy as np
 
 from hillmt_mj.params import Params
 
+
+def _package_mjcf_dir() -> pathlib.Path:
+    """The package data folder `hillmt_mj.mjcf` (the repository's mjcf/, mapped in by the build)."""
+    try:
+        return pathlib.Path(str(importlib.resources.files("hillmt_mj.mjcf")))
+    except ModuleNotFoundError:
+        # Not installed (a bare checkout on PYTHONPATH): load_spec then names the
+        # missing file in one line instead of failing at import.
+        return pathlib.Path(__file__).resolve().parent / "mjcf"
+
+
 #: The package's model file and its scene.
-MJCF_DIR = pathlib.Path(__file__).resolve().parent.parent / "mjcf"
+MJCF_DIR = _package_mjcf_dir()
 MODEL_XML = MJCF_DIR / "hillmt.xml"
 SCENE_XML = MJCF_DIR / "scene.xml"
 
@@ -80,9 +92,7 @@ class Unit:
 
 def load_spec(path: str | pathlib.Path | None = None) -> mujoco.MjSpec:
     """Parse a model file into an MjSpec (default: the package's model)."""
-    path = pathlib.Path(path) if path is not None else MODEL_XML
-    if not path.is_file():
-        raise ModelError(f"model file {str(path)!r} does not exist")
+    path = _readable(path)
     try:
         spec = mujoco.MjSpec.from_file(str(path))
     except ValueError as err:
@@ -97,8 +107,29 @@ def load_spec(path: str | pathlib.Path | None = None) -> mujoco.MjSpec:
 
 def model_hash(path: str | pathlib.Path | None = None) -> str:
     """SHA-256 of a model file's bytes (default: the package's model)."""
-    path = pathlib.Path(path) if path is not None else MODEL_XML
-    return hashlib.sha256(path.read_bytes()).hexdigest()
+    path = _readable(path)
+    try:
+        return hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError as err:
+        raise ModelError(f"model file {str(path)!r} cannot be read: {err.strerror}") from None
+
+
+def _readable(path: str | pathlib.Path | None) -> pathlib.Path:
+    """The model file's path, or a one-line ModelError if it is missing or unreadable."""
+    if path is None:
+        path, hint = MODEL_XML, " (the package's model file: reinstall hillmt_mj, e.g. pip install .)"
+    else:
+        path, hint = pathlib.Path(path), ""
+    if not path.exists():
+        raise ModelError(f"model file {str(path)!r} does not exist{hint}")
+    if not path.is_file():
+        raise ModelError(f"model file {str(path)!r} is not a file{hint}")
+    try:
+        with path.open("rb"):
+            pass
+    except OSError as err:
+        raise ModelError(f"model file {str(path)!r} cannot be read: {err.strerror}{hint}") from None
+    return path
 
 
 def apply_params(spec: mujoco.MjSpec, params: Params, *, prefix: str = "") -> None:

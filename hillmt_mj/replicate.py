@@ -8,9 +8,7 @@ REPLICATION.md with a row per quantitative claim.
 from __future__ import annotations
 
 import importlib
-import importlib.util
 import pathlib
-import sys
 
 import numpy as np
 import pandas as pd
@@ -20,7 +18,6 @@ from hillmt_mj.metrics import AGREEMENT_FLOORS, scaled_error, summarize
 from hillmt_mj.params import Params
 from hillmt_mj.traces import derive
 
-ANALYSIS_DIR = pathlib.Path(__file__).resolve().parent.parent / "analysis"
 FIGURES = ("fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8")
 #: Tolerances at which the reference is re-run to show a difference from the
 #: paper is not the solver's.
@@ -77,25 +74,16 @@ def read_table(path: str | pathlib.Path) -> pd.DataFrame:
 
 
 def draw_figures(tables_dir: pathlib.Path, figures_dir: pathlib.Path) -> list[str]:
-    """Run every analysis/figN.py's make() on the saved tables."""
+    """Run every figure script's make() on the saved tables.
+
+    The scripts are the repository's analysis/figN.py, which the build maps
+    into the package as `hillmt_mj.analysis` (pyproject.toml).
+    """
     figures_dir.mkdir(parents=True, exist_ok=True)
-    _import_analysis()
     written = []
     for name in FIGURES:
-        written += importlib.import_module(f"analysis.{name}").make(tables_dir, figures_dir)
+        written += importlib.import_module(f"hillmt_mj.analysis.{name}").make(tables_dir, figures_dir)
     return written
-
-
-def _import_analysis() -> None:
-    """Make the repository's analysis/ scripts importable as the package `analysis`."""
-    if "analysis" in sys.modules:
-        return
-    spec = importlib.util.spec_from_file_location(
-        "analysis", ANALYSIS_DIR / "__init__.py", submodule_search_locations=[str(ANALYSIS_DIR)]
-    )
-    package = importlib.util.module_from_spec(spec)
-    sys.modules["analysis"] = package
-    spec.loader.exec_module(package)
 
 
 def tolerance_evidence(params: Params) -> pd.DataFrame:

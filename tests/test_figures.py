@@ -10,7 +10,6 @@ from __future__ import annotations
 import importlib
 import math
 import pathlib
-import sys
 
 import numpy as np
 import pandas as pd
@@ -21,7 +20,6 @@ from hillmt_mj.metrics import NAMES
 from hillmt_mj.params import paper_grid
 from hillmt_mj.runs import run_many
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
 FIGURES = ("fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8")
 T_END_S = 0.3
 PARAM_COLUMNS = sweep.INPUT_COLUMNS
@@ -29,9 +27,7 @@ PERTURBED = {name: parameter for parameter, name in sweep.SENSITIVITY_SETS.items
 
 
 def _script(name: str):
-    if str(ROOT) not in sys.path:
-        sys.path.insert(0, str(ROOT))
-    return importlib.import_module(f"analysis.{name}")
+    return importlib.import_module(f"hillmt_mj.analysis.{name}")
 
 
 def _row(run: int, set_name: str, base_run: int, result, *, change_pct: float = math.nan) -> dict:

@@ -42,10 +42,7 @@ def test_sensitivity_sweep_writes_180_rows(tmp_path):
     sens = table[table.set.str.startswith("sensitivity_")]
     assert len(sens) == 135 and sens.mt_power_change_pct.notna().all()
     # Fig. 7 draws a bar for each of the table's sensitivity sets.
-    from hillmt_mj.replicate import _import_analysis
-
-    _import_analysis()
-    from analysis import common
+    from hillmt_mj.analysis import common
 
     assert set(sens.set) == set(common.SENSITIVITY_SETS)
     assert table[table.set == "grid"].mt_power_change_pct.isna().all()
