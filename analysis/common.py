@@ -235,8 +235,8 @@ def main_for(make, description: str, argv=None) -> list[str]:
 # Figs. 5 and 6.
 
 
-def trace_figure(tables_dir, out_dir, *, name: str, keys, captions, engine: str, with_limit: bool):
-    """Figs. 5/6: two trace runs side by side, three rows each."""
+def trace_figure(tables_dir, *, name: str, keys, captions, engine: str, with_limit: bool):
+    """Figs. 5/6: two trace runs side by side, three rows each; returns the Figure."""
     sweep = load_sweep(tables_dir, engine) if with_limit else None
     with plt.rc_context(STYLE):
         fig, axes = plt.subplots(3, len(keys), figsize=(5.0 * len(keys), 8.0), sharex="col", squeeze=False)
@@ -250,4 +250,4 @@ def trace_figure(tables_dir, out_dir, *, name: str, keys, captions, engine: str,
             ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
         fig.suptitle(f"{name.replace('fig', 'Fig. ')}: traces ({engine})")
         fig.tight_layout()
-    return save_figure(fig, out_dir, name, engine)
+    return fig

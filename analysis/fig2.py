@@ -14,7 +14,8 @@ from hillmt_mj.plotting import COLORS, STYLE
 KEY = "fig2"
 
 
-def make(tables_dir, out_dir, *, engine: str = common.DEFAULT_ENGINE) -> list[str]:
+def draw(tables_dir, *, engine: str = common.DEFAULT_ENGINE):
+    """The figure, drawn from the tables in tables_dir; returns the matplotlib Figure."""
     frame = common.load_trace(tables_dir, KEY, engine)
     cond = common.TRACE_CONDITIONS[KEY]
     t_ms = frame["time_s"] * 1e3
@@ -65,7 +66,12 @@ def make(tables_dir, out_dir, *, engine: str = common.DEFAULT_ENGINE) -> list[st
             ax.set_title(letter, loc="left", fontweight="bold")
         fig.suptitle(f"Fig. 2: raw output ({common.condition_title(cond)}; {engine})")
         fig.tight_layout()
-    return common.save_figure(fig, out_dir, "fig2", engine)
+    return fig
+
+
+def make(tables_dir, out_dir, *, engine: str = common.DEFAULT_ENGINE) -> list[str]:
+    """Draw the figure and save it as PNG and PDF in out_dir; returns the paths."""
+    return common.save_figure(draw(tables_dir, engine=engine), out_dir, "fig2", engine)
 
 
 def main(argv=None) -> list[str]:

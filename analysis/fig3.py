@@ -8,7 +8,8 @@ from analysis import common
 from hillmt_mj.plotting import STYLE
 
 
-def make(tables_dir, out_dir, *, engine: str = common.DEFAULT_ENGINE) -> list[str]:
+def draw(tables_dir, *, engine: str = common.DEFAULT_ENGINE):
+    """The figure, drawn from the tables in tables_dir; returns the matplotlib Figure."""
     rows = common.grid(common.load_sweep(tables_dir, engine))
     masses, emas = common.values(rows, "mass_kg"), common.values(rows, "ema")[::-1]
     with plt.rc_context(STYLE):
@@ -35,7 +36,12 @@ def make(tables_dir, out_dir, *, engine: str = common.DEFAULT_ENGINE) -> list[st
         axes[-1].set_xlabel("drag multiplier β (kg/m)")
         fig.suptitle(f"Fig. 3: peak MT force ({engine})")
         fig.tight_layout()
-    return common.save_figure(fig, out_dir, "fig3", engine)
+    return fig
+
+
+def make(tables_dir, out_dir, *, engine: str = common.DEFAULT_ENGINE) -> list[str]:
+    """Draw the figure and save it as PNG and PDF in out_dir; returns the paths."""
+    return common.save_figure(draw(tables_dir, engine=engine), out_dir, "fig3", engine)
 
 
 def main(argv=None) -> list[str]:

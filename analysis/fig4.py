@@ -17,7 +17,8 @@ from hillmt_mj.plotting import STYLE
 COLUMNS = (("peak_mt_power_W", "MT"), ("peak_ce_power_W", "CE"), ("peak_see_power_W", "SEE"))
 
 
-def make(tables_dir, out_dir, *, engine: str = common.DEFAULT_ENGINE) -> list[str]:
+def draw(tables_dir, *, engine: str = common.DEFAULT_ENGINE):
+    """The figure, drawn from the tables in tables_dir; returns the matplotlib Figure."""
     rows = common.grid(common.load_sweep(tables_dir, engine))
     masses, emas = common.values(rows, "mass_kg"), common.values(rows, "ema")[::-1]
     lowest = rows.loc[rows["peak_mt_power_W"].idxmin()] if len(rows) else None
@@ -94,7 +95,12 @@ def make(tables_dir, out_dir, *, engine: str = common.DEFAULT_ENGINE) -> list[st
             ax.set_xlabel("drag multiplier β (kg/m)")
         fig.suptitle(f"Fig. 4: components of peak MT power ({engine})")
         fig.tight_layout(rect=(0, 0.04, 1, 1))
-    return common.save_figure(fig, out_dir, "fig4", engine)
+    return fig
+
+
+def make(tables_dir, out_dir, *, engine: str = common.DEFAULT_ENGINE) -> list[str]:
+    """Draw the figure and save it as PNG and PDF in out_dir; returns the paths."""
+    return common.save_figure(draw(tables_dir, engine=engine), out_dir, "fig4", engine)
 
 
 def main(argv=None) -> list[str]:

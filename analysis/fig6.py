@@ -9,16 +9,21 @@ from __future__ import annotations
 from analysis import common
 
 
-def make(tables_dir, out_dir, *, engine: str = common.DEFAULT_ENGINE) -> list[str]:
+def draw(tables_dir, *, engine: str = common.DEFAULT_ENGINE):
+    """The figure, drawn from the tables in tables_dir; returns the matplotlib Figure."""
     return common.trace_figure(
         tables_dir,
-        out_dir,
         name="fig6",
         keys=("fig6a", "fig6b"),
         captions=("power enhancing", "power amplifying"),
         engine=engine,
         with_limit=True,
     )
+
+
+def make(tables_dir, out_dir, *, engine: str = common.DEFAULT_ENGINE) -> list[str]:
+    """Draw the figure and save it as PNG and PDF in out_dir; returns the paths."""
+    return common.save_figure(draw(tables_dir, engine=engine), out_dir, "fig6", engine)
 
 
 def main(argv=None) -> list[str]:

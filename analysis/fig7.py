@@ -30,7 +30,8 @@ def _layout(betas, emas):
     return positions
 
 
-def make(tables_dir, out_dir, *, engine: str = common.DEFAULT_ENGINE) -> list[str]:
+def draw(tables_dir, *, engine: str = common.DEFAULT_ENGINE):
+    """The figure, drawn from the tables in tables_dir; returns the matplotlib Figure."""
     table = common.load_sweep(tables_dir, engine)
     rows = common.grid(table)
     base = rows.set_index("run")
@@ -86,7 +87,12 @@ def make(tables_dir, out_dir, *, engine: str = common.DEFAULT_ENGINE) -> list[st
         axes[0].legend(handles=legend, loc="upper right", ncol=3)
         fig.suptitle(f"Fig. 7: sensitivity of peak MT power ({engine})")
         fig.tight_layout()
-    return common.save_figure(fig, out_dir, "fig7", engine)
+    return fig
+
+
+def make(tables_dir, out_dir, *, engine: str = common.DEFAULT_ENGINE) -> list[str]:
+    """Draw the figure and save it as PNG and PDF in out_dir; returns the paths."""
+    return common.save_figure(draw(tables_dir, engine=engine), out_dir, "fig7", engine)
 
 
 def _position(positions, beta, ema):

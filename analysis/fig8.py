@@ -40,7 +40,8 @@ def _series(ax, series, column, scale, color, line):
         )
 
 
-def make(tables_dir, out_dir, *, engine: str = common.DEFAULT_ENGINE) -> list[str]:
+def draw(tables_dir, *, engine: str = common.DEFAULT_ENGINE):
+    """The figure, drawn from the tables in tables_dir; returns the matplotlib Figure."""
     rows = common.grid(common.load_sweep(tables_dir, engine))
     masses, emas = common.values(rows, "mass_kg"), common.values(rows, "ema")[::-1]
     amplifying = rows[rows["classification"] == "amplifying"]
@@ -92,7 +93,12 @@ def make(tables_dir, out_dir, *, engine: str = common.DEFAULT_ENGINE) -> list[st
         fig.legend(handles, labels, loc="lower center", ncol=len(labels), bbox_to_anchor=(0.5, 0.0))
         fig.suptitle(f"Fig. 8: power and recoil timing vs stored elastic energy ({engine})")
         fig.tight_layout(rect=(0, 0.07, 1, 1))
-    return common.save_figure(fig, out_dir, "fig8", engine)
+    return fig
+
+
+def make(tables_dir, out_dir, *, engine: str = common.DEFAULT_ENGINE) -> list[str]:
+    """Draw the figure and save it as PNG and PDF in out_dir; returns the paths."""
+    return common.save_figure(draw(tables_dir, engine=engine), out_dir, "fig8", engine)
 
 
 def main(argv=None) -> list[str]:

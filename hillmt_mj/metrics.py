@@ -34,6 +34,9 @@ class Metrics:
             power negative during recoil) or "between" (paper, section 2.2).
         recoil_onset_s: time of peak MT force after excitation onset.
         inertial_drag_ratio: peak |m a| over peak beta v^2 at the load.
+        ce_shortening_at_peak_ce_power_per_v_max: CE shortening velocity at
+            the time of peak CE power, over V_max (1): 1/3 at the power limit's
+            velocity (paper: ~1/3 in amplifying runs).
     """
 
     peak_mt_power_W: float
@@ -47,6 +50,7 @@ class Metrics:
     classification: str
     recoil_onset_s: float
     inertial_drag_ratio: float
+    ce_shortening_at_peak_ce_power_per_v_max: float
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -110,4 +114,7 @@ def summarize(trace: Trace) -> Metrics:
         inertial_drag_ratio=float(np.max(np.abs(trace.inertial_force_N))) / peak_drag
         if peak_drag > 0.0
         else float("inf"),
+        ce_shortening_at_peak_ce_power_per_v_max=float(
+            -trace.ce_velocity_m_per_s[int(np.argmax(trace.ce_power_W))] / p.v_max_m_per_s
+        ),
     )

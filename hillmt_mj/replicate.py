@@ -133,24 +133,6 @@ def _agreement(e: pd.DataFrame, r: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _stiffness_effects(t: pd.DataFrame) -> pd.DataFrame:
-    """Change of peak MT power with k over the grid: of its largest value, and per point."""
-    grid = t[(t["set"] == "grid") & (t.status == "ok")].set_index("run").peak_mt_power_W
-    rows = []
-    for k in sweep.OTHER_STIFFNESSES_N_PER_M:
-        s = t[(t["set"] == "stiffness") & np.isclose(t.stiffness_N_per_m, k) & (t.status == "ok")]
-        per_point = 100.0 * (s.peak_mt_power_W.to_numpy() / grid.reindex(s.base_run).to_numpy() - 1.0)
-        rows.append(
-            {
-                "k (N/m)": f"{k:g}",
-                "largest peak MT power (%)": f"{100.0 * (s.peak_mt_power_W.max() / grid.max() - 1.0):+.2f}",
-                "median over the 45 points (%)": f"{np.median(per_point):+.2f}",
-                "range over the 45 points (%)": f"{per_point.min():+.1f} to {per_point.max():+.1f}",
-            }
-        )
-    return pd.DataFrame(rows)
-
-
 def _claims_gap(claims: pd.DataFrame) -> float:
     """Largest engine-reference difference over the numeric claims (%)."""
     gaps = []
@@ -159,14 +141,6 @@ def _claims_gap(claims: pd.DataFrame) -> float:
             if isinstance(a, float) and np.isfinite(a) and b:
                 gaps.append(abs(100.0 * (a / b - 1.0)))
     return max(gaps)
-
-
-def _markdown(frame: pd.DataFrame) -> str:
-    cols = list(frame.columns)
-    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    for _, row in frame.iterrows():
-        lines.append("| " + " | ".join(str(row[c]) for c in cols) + " |")
-    return "\n".join(lines)
 
 
 def render(engine_table: pd.DataFrame, reference_table: pd.DataFrame, figures: list[str]) -> str:
@@ -192,14 +166,15 @@ def render(engine_table: pd.DataFrame, reference_table: pd.DataFrame, figures: l
             f"the grid at k = 1667, 2500 and 5000 N/m), by the MuJoCo engine (RK4, dt = {dt:g} s, the",
             "largest step accurate on the grid's corners: metadata.json) and by the scipy reference",
             f"({reference.DEFAULT_METHOD}, rtol = {reference.DEFAULT_RTOL:g}, sampled at the same times).",
-            "A claim is reproduced when the engine's value is within 5% of the paper's (a count or a",
-            "place: equal; a range: inside it, with 5% slack).",
+            "A claim is reproduced when the engine's value is within 5% of a value the paper states",
+            "(with or without '~'; for a set of runs, every run's value), inside a range or bound the",
+            "paper states with no slack, or equal to a place or name it states.",
             "",
             f"**{n_ok} of {len(claims)} claims reproduced.**",
             "",
             "## Claims",
             "",
-            _markdown(shown),
+            report.markdown(shown),
             "",
             "## Why some claims are not reproduced",
             "",
@@ -209,22 +184,28 @@ def render(engine_table: pd.DataFrame, reference_table: pd.DataFrame, figures: l
             "lowest-power run (0.3 g, beta 2.5e-4, EMA 0.1) at four tolerances gives peak MT powers",
             f"within {spread:.2g} mW of each other:",
             "",
-            _markdown(evidence.assign(peak_mt_power_mW=evidence.peak_mt_power_mW.map(lambda v: f"{v:.5f}"))),
+            report.markdown(
+                evidence.assign(peak_mt_power_mW=evidence.peak_mt_power_mW.map(lambda v: f"{v:.5f}"))
+            ),
             "",
-            "The stiffness claim (section 4.4: ~1% smaller peak powers at k = 1667, 2500 and 5000 N/m)",
-            "is not reproduced for the largest power of the grid; over the grid's points the change of",
-            "peak MT power spreads as follows (engine):",
+            "Each claim not reproduced, with its evidence from the engine's table:",
             "",
-            _markdown(_stiffness_effects(engine_table)),
-            "",
+            *report.explanations(engine_table, claims),
             "Where the paper's numbers and ours part, possible causes (not verified) are details the",
             "paper does not state: how Simulink sampled and differentiated its traces (its Fig. 2 notes",
             "velocities were differentiated from displacements), its solver settings, and the paper's",
             "rounding of beta to orders of magnitude in its text. The model was not tuned to close any gap.",
             "",
+            "## Not checked",
+            "",
+            "Fig. 7's caption says 'the height of each cell in the grid represents an increase or",
+            "decrease of 14.2%': the scale of the figure's grid, not a bound on the effects, so it is",
+            "not a claim to check. The largest effect of a +10% change here is",
+            f"{report.largest_effect_pct(engine_table):.1f}% (engine).",
+            "",
             "## Engine against reference over all runs",
             "",
-            _markdown(_agreement(engine_table, reference_table)),
+            report.markdown(_agreement(engine_table, reference_table)),
             "",
             "## Figures",
             "",
