@@ -172,6 +172,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     bench = sub.add_parser("bench", help="time the engine against LSODA and native MuJoCo stepping")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
+    bench.add_argument(
+        "--quick",
+        action="store_true",
+        help="a check that the benchmark runs, in seconds: not figures to quote",
+    )
     return parser
 
 
@@ -392,7 +397,7 @@ def cmd_replicate(args) -> int:
 def cmd_bench(args) -> int:
     from hillmt_mj import bench
 
-    result = bench.run_all()
+    result = bench.run_all(quick=args.quick)
     print(json.dumps(result, indent=2) if args.json else bench.format_text(result))
     return 0
 
