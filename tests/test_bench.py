@@ -1,0 +1,60 @@
+"""`hillmt bench --quick` and `hillmt sweep --scheduler`, through the console script."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pandas as pd
+import pytest
+
+from tests.test_cli import hillmt
+
+
+def test_bench_quick_runs_every_quick_measurement():
+    out = hillmt("bench", "--quick", "--json")
+    assert out.returncode == 0, out.stderr
+    result = json.loads(out.stdout)
+    assert result["quick"] is True
+    assert "dense_grid" not in result and "whole_process" not in result
+    g, s = result["paper_grid"], result["step_cost"]
+    for value in (
+        g["engine_s"],
+        g["engine_steps_only_s"],
+        g["lsoda_s"],
+        g["timestep_choice_s"],
+        g["timestep_s"],
+    ):
+        assert math.isfinite(value) and value > 0.0
+    assert g["engine_over_lsoda"] == pytest.approx(g["engine_s"] / g["lsoda_s"])
+    # The step it times is accurate: the engine within the 0.5% tolerance of the reference.
+    assert g["engine_worst_error_over_tolerance"] <= 1.0
+    assert g["lsoda_worst_error_over_tolerance"] <= 1.0
+    assert s["copies"] == 45 and s["native_us_per_step"] > 0.0 and s["engine_us_per_step"] > 0.0
+
+
+@pytest.mark.slow
+def test_bench_quick_text_says_it_is_quick():
+    out = hillmt("bench", "--quick")
+    assert out.returncode == 0, out.stderr
+    assert "(1) paper grid" in out.stdout and "with its step choice" in out.stdout
+    assert "quick" in out.stdout.splitlines()[-1]
+
+
+@pytest.mark.slow
+def test_sweep_on_a_dask_scheduler_gives_the_local_table(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    grid = tmp_path / "grid.toml"
+    grid.write_text("[grid]\nmass_kg = [0.003]\nbeta_kg_per_m = [2.5e-4, 0.25]\nema = [0.1, 0.025]\n")
+    args = ("sweep", "--grid", str(grid), "--dt", "2e-4", "--batch-size", "2", "--no-progress")
+    local = hillmt(*args, "--out", str(tmp_path / "local"))
+    assert local.returncode == 0, local.stderr
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
+        assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
+        remote = hillmt(*args, "--scheduler", cluster.scheduler_address, "--out", str(tmp_path / "dask"))
+    assert remote.returncode == 0, remote.stderr
+    table = (tmp_path / "dask" / "sweep_mujoco.csv").read_bytes()
+    assert table == (tmp_path / "local" / "sweep_mujoco.csv").read_bytes()
+    assert len(pd.read_csv(tmp_path / "dask" / "sweep_mujoco.csv")) == 4
