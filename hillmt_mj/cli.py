@@ -310,7 +310,7 @@ def _out_dir(option, path):
 
 
 def cmd_sweep(args) -> int:
-    from hillmt_mj import execute, sweep
+    from hillmt_mj import execute, lock, sweep
 
     _check_engine(args.engine)
     values = _grid(args.grid)
@@ -324,21 +324,22 @@ def cmd_sweep(args) -> int:
     _check_scheduler(args.scheduler)
     out = _out_dir("--out", args.out)
     try:
-        outcome = execute.run_sweep(
-            jobs,
-            out,
-            engine_name=args.engine,
-            timestep_s=args.dt,
-            grid=values,
-            command=["hillmt", *sys.argv[1:]],
-            n_jobs=args.jobs,
-            scheduler=args.scheduler,
-            resume=args.resume,
-            progress=not args.no_progress,
-            model_path=model_path,
-            batch_size=args.batch_size,
-        )
-    except execute.ResumeError as err:
+        with lock.hold(out):  # refuse a folder in use before any work
+            outcome = execute.run_sweep(
+                jobs,
+                out,
+                engine_name=args.engine,
+                timestep_s=args.dt,
+                grid=values,
+                command=["hillmt", *sys.argv[1:]],
+                n_jobs=args.jobs,
+                scheduler=args.scheduler,
+                resume=args.resume,
+                progress=not args.no_progress,
+                model_path=model_path,
+                batch_size=args.batch_size,
+            )
+    except (execute.ResumeError, lock.FolderInUseError) as err:
         raise UsageError(str(err)) from None
     resumed = f", {outcome.skipped} kept from before" if outcome.skipped else ""
     print(f"{outcome.runs} runs, {outcome.failed} failed{resumed}: {outcome.table_path}")
@@ -369,21 +370,22 @@ def _check_steps(params, dt):
 
 
 def cmd_replicate(args) -> int:
-    from hillmt_mj import execute, replicate
+    from hillmt_mj import execute, lock, replicate
 
     _check_scheduler(args.scheduler)
     out = _out_dir("--out", args.out)
     try:
-        failed = replicate.replicate(
-            out,
-            progress=not args.no_progress,
-            command=["hillmt", *sys.argv[1:]],
-            n_jobs=args.jobs,
-            scheduler=args.scheduler,
-            resume=args.resume,
-            batch_size=args.batch_size,
-        )
-    except execute.ResumeError as err:
+        with lock.hold(out):  # refuse a folder in use before any work
+            failed = replicate.replicate(
+                out,
+                progress=not args.no_progress,
+                command=["hillmt", *sys.argv[1:]],
+                n_jobs=args.jobs,
+                scheduler=args.scheduler,
+                resume=args.resume,
+                batch_size=args.batch_size,
+            )
+    except (execute.ResumeError, lock.FolderInUseError) as err:
         raise UsageError(str(err)) from None
     print(f"wrote {out / 'REPLICATION.md'}" + (f"; {failed} runs failed" if failed else ""))
     return 1 if failed else 0

@@ -2,15 +2,17 @@
 
 A sweep's jobs are cut into batches. Each batch runs as one MuJoCo model of
 N copies (or N reference solves) wherever it is sent, and comes back as table
-rows. Each finished batch is written to its own part file, renamed into place
-so that a killed sweep leaves only whole parts; the table is assembled from
-the parts, in job order, once all are done. `resume` skips the parts already
-written, after checking they belong to the same sweep.
+rows. Each finished batch is written to its own part file (`parts`): renamed
+into place, so that a killed sweep leaves only whole parts, and recorded with
+its checksum in a manifest. The table is assembled from the verified parts, in
+job order, once all are done. `resume` reruns any part that fails
+verification. One process at a time writes a folder (`lock`).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import math
 import os
@@ -19,20 +21,18 @@ import sys
 
 import pandas as pd
 
-from hillmt_mj import engine, reference, sweep, timestep
+from hillmt_mj import engine, lock, parts, reference, sweep, timestep
 from hillmt_mj.metrics import summarize
-from hillmt_mj.sweep import COLUMNS, INPUT_COLUMNS, Job
+from hillmt_mj.parts import IncompleteTableError, ResumeError, write_atomically
+from hillmt_mj.sweep import INPUT_COLUMNS, Job
 from hillmt_mj.traces import derive
+
+__all__ = ["IncompleteTableError", "Outcome", "ResumeError", "execute", "run_batch", "run_sweep"]
 
 #: Most conditions per batch when none is given. The callback's numpy cost is
 #: per call, not per copy, so larger batches cost less per run (about 34 ms
 #: per 0.6 s run at 64 copies and 29 ms at 256, dt = 1.25e-4 s).
 DEFAULT_BATCH_SIZE = 256
-FLOAT_FORMAT = "%.12g"
-
-
-class ResumeError(ValueError):
-    """A --resume against parts written by a different sweep."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -114,12 +114,13 @@ def execute(
     resume: bool = False,
     progress: bool = True,
     model_path: str | None = None,
+    warn=None,
 ) -> Outcome:
-    """Run jobs, write their parts and then the table `sweep_{engine}.csv`.
+    """Run jobs, write their parts and then the tables `sweep_{engine}.csv` and `.parquet`.
 
     Args:
         jobs: the sweep, in table order.
-        out_dir: the sweep's directory.
+        out_dir: the sweep's directory; held locked (`lock.hold`) throughout.
         engine_name: "mujoco" or "reference".
         timestep_s: the engine's step and the sample interval (s).
         fingerprint: what identifies the sweep (grid, model, versions, step);
@@ -131,49 +132,61 @@ def execute(
             four batches each. It depends on the sweep alone, so a resume with
             other --jobs finds the same parts.
         keep: run -> name of the runs whose traces to write to traces/.
-        resume: keep the parts already written by the same sweep.
+        resume: keep the parts already written by the same sweep that pass
+            verification; rerun the others.
         progress: a progress bar on stderr (runs done, rate, time left).
         model_path: the MJCF the engine builds from; default: the package's.
+        warn: called with each one-line notice (a part rerun); default:
+            printed to stderr.
 
     Raises:
         ResumeError: `resume` with parts of a different sweep.
+        lock.FolderInUseError: another process is writing out_dir.
+        IncompleteTableError: the parts do not give one verified row per job.
     """
     from tqdm import tqdm
 
     out = pathlib.Path(out_dir)
-    parts = out / "parts" / engine_name
-    keep = keep or {}
-    workers = max(n_jobs, 1)
-    size = batch_size or max(1, min(DEFAULT_BATCH_SIZE, math.ceil(len(jobs) / 8)))
-    todo = batches(jobs, size)
-    done = _prepare_parts(parts, fingerprint, resume)
-    pending = [b for b in todo if _part_name(b) not in done]
-    skipped = len(jobs) - sum(len(b) for b in pending)
-    (out / "traces").mkdir(parents=True, exist_ok=True)
+    out.mkdir(parents=True, exist_ok=True)
+    warn = warn or _warn
+    with lock.hold(out):
+        folder = out / "parts" / engine_name
+        keep = keep or {}
+        size = batch_size or max(1, min(DEFAULT_BATCH_SIZE, math.ceil(len(jobs) / 8)))
+        todo = batches(jobs, size)
+        manifest = parts.prepare(folder, fingerprint=fingerprint, resume=resume, batches=todo, warn=warn)
+        pending = [b for b in todo if parts.name(b) not in manifest]
+        skipped = len(jobs) - sum(len(b) for b in pending)
+        (out / "traces").mkdir(parents=True, exist_ok=True)
 
-    bar = tqdm(
-        total=len(jobs),
-        initial=skipped,
-        desc=f"{engine_name} sweep",
-        unit="run",
-        disable=not progress,
-        file=sys.stderr,
-        smoothing=0.1,
-    )
-    with bar:
-        for batch, (rows, traces) in zip(
-            pending,
-            _dispatch(pending, engine_name, timestep_s, keep, workers, scheduler, model_path),
-            strict=True,
-        ):
-            for name, frame in traces.items():
-                _write_atomically(out / "traces" / f"{engine_name}_{name}.csv", frame, float_format="%.10g")
-            _write_atomically(parts / _part_name(batch), pd.DataFrame(rows, columns=list(COLUMNS[:-1])))
-            bar.update(len(batch))
-    table_path = out / f"sweep_{engine_name}.csv"
-    runs, failed = _assemble(parts, [_part_name(b) for b in todo], table_path)
-    _write_parquet(table_path)
+        bar = tqdm(
+            total=len(jobs),
+            initial=skipped,
+            desc=f"{engine_name} sweep",
+            unit="run",
+            disable=not progress,
+            file=sys.stderr,
+            smoothing=0.1,
+        )
+        with bar:
+            for batch, (rows, traces) in zip(
+                pending,
+                _dispatch(pending, engine_name, timestep_s, keep, max(n_jobs, 1), scheduler, model_path),
+                strict=True,
+            ):
+                for name, frame in traces.items():
+                    text = frame.to_csv(index=False, float_format="%.10g")
+                    write_atomically(out / "traces" / f"{engine_name}_{name}.csv", text)
+                parts.write(folder, batch, rows, manifest)
+                bar.update(len(batch))
+        table_path = out / f"sweep_{engine_name}.csv"
+        runs, failed = parts.assemble(folder, todo, manifest, table_path)
+        _write_parquet(table_path)
     return Outcome(table_path=table_path, runs=runs, failed=failed, skipped=skipped)
+
+
+def _warn(message: str) -> None:
+    print(f"hillmt: {message}", file=sys.stderr)
 
 
 def _dispatch(pending, engine_name, timestep_s, keep, workers, scheduler, model_path):
@@ -213,82 +226,12 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _part_name(batch: list[Job]) -> str:
-    return f"runs_{batch[0].run:08d}_{batch[-1].run:08d}.csv"
-
-
-def _prepare_parts(parts: pathlib.Path, fingerprint: dict, resume: bool) -> set[str]:
-    """Check or start the parts directory; return the part files already done."""
-    stamp = parts / "fingerprint.json"
-    if resume and stamp.exists():
-        old = json.loads(stamp.read_text())
-        if old != fingerprint:
-            changed = sorted(k for k in set(old) | set(fingerprint) if old.get(k) != fingerprint.get(k))
-            raise ResumeError(
-                f"--resume: the parts in {str(parts)!r} were written by a different sweep"
-                f" ({', '.join(changed)} differ); use a new --out or drop --resume"
-            )
-        return {p.name for p in parts.glob("runs_*.csv")}
-    if parts.exists():
-        for p in parts.glob("*"):
-            p.unlink()
-    parts.mkdir(parents=True, exist_ok=True)
-    _write_atomically(stamp, json.dumps(fingerprint, indent=2, sort_keys=True) + "\n")
-    return set()
-
-
-def _assemble(parts: pathlib.Path, names: list[str], table_path: pathlib.Path) -> tuple[int, int]:
-    """Concatenate the parts in order into the table, adding the sensitivity column.
-
-    Reads one part at a time, so memory stays flat as the sweep grows. The
-    grid's runs come first in job order, so each sensitivity run's base is
-    known when it is reached.
-    """
-    base_power: dict[int, float] = {}
-    runs = failed = 0
-    tmp = table_path.with_name(table_path.name + ".tmp")
-    with open(tmp, "w") as f:
-        for i, name in enumerate(names):
-            part = pd.read_csv(parts / name, keep_default_na=False, na_values=[""])
-            grid = part["set"] == "grid"
-            base_power.update(zip(part.loc[grid, "run"], part.loc[grid, "peak_mt_power_W"], strict=True))
-            sens = part["set"].str.startswith("sensitivity_")
-            base = part.loc[sens, "base_run"].map(base_power).astype(float)
-            part["mt_power_change_pct"] = float("nan")
-            part.loc[sens, "mt_power_change_pct"] = 100.0 * (part.loc[sens, "peak_mt_power_W"] / base - 1.0)
-            part = part.reindex(columns=list(COLUMNS))
-            part.to_csv(f, index=False, header=i == 0, float_format=FLOAT_FORMAT)
-            runs += len(part)
-            failed += int((part["status"] != "ok").sum())
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, table_path)
-    return runs, failed
-
-
 def _write_parquet(table_path: pathlib.Path) -> None:
-    """A Parquet copy of the table beside it, where pyarrow is installed."""
-    try:
-        import pyarrow  # noqa: F401
-    except ImportError:
-        return
+    """The Parquet copy of the table beside it, read back from the CSV so the two agree."""
     table = pd.read_csv(table_path, keep_default_na=False, na_values=[""])
     tmp = table_path.with_suffix(".parquet.tmp")
     table.to_parquet(tmp, index=False)
     os.replace(tmp, table_path.with_suffix(".parquet"))
-
-
-def _write_atomically(path: pathlib.Path, content, *, float_format: str = FLOAT_FORMAT) -> None:
-    """Write a file whole or not at all: to a temporary name, fsync, rename."""
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w") as f:
-        if isinstance(content, pd.DataFrame):
-            content.to_csv(f, index=False, float_format=float_format)
-        else:
-            f.write(content)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
 
 
 def run_sweep(
@@ -316,41 +259,81 @@ def run_sweep(
     """
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    if timestep_s == "auto":
-        choice = timestep.choose([j.params for j in jobs], model_path=model_path)
-    else:
-        choice = timestep_s
-    if isinstance(choice, timestep.Choice):
-        timestep_s = choice.timestep_s
-    else:
-        choice = None
-    stamp = sweep.fingerprint(
-        grid=grid, engine_name=engine_name, timestep_s=timestep_s, n_runs=len(jobs), model_path=model_path
-    )
-    outcome = execute(
-        jobs,
-        out,
-        engine_name=engine_name,
-        timestep_s=timestep_s,
-        fingerprint=stamp,
-        n_jobs=n_jobs,
-        scheduler=scheduler,
-        keep=sweep.figure_runs(jobs),
-        resume=resume,
-        progress=progress,
-        model_path=model_path,
-        batch_size=batch_size,
-    )
-    meta_path = out / "metadata.json"
-    meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
-    sweeps = meta.get("sweeps", {})
-    sweeps[engine_name] = {
-        "timestep_s": timestep_s,
-        "timestep_choice": choice.as_dict() if choice else "given",
-        "runs": outcome.runs,
-        "failed": outcome.failed,
-        "table": outcome.table_path.name,
-    }
-    common = sweep.metadata(grid=grid, command=command, engines=sorted(sweeps), model_path=model_path)
-    _write_atomically(meta_path, json.dumps({**common, "sweeps": sweeps}, indent=2, sort_keys=True) + "\n")
+    with lock.hold(out):
+        sweep.provenance()  # before anything is written, so our own writes do not count as changes
+        if timestep_s == "auto":
+            choice = timestep.choose([j.params for j in jobs], model_path=model_path)
+        else:
+            choice = timestep_s
+        if isinstance(choice, timestep.Choice):
+            timestep_s = choice.timestep_s
+        else:
+            choice = None
+        stamp = sweep.fingerprint(
+            grid=grid, engine_name=engine_name, timestep_s=timestep_s, n_runs=len(jobs), model_path=model_path
+        )
+        outcome = execute(
+            jobs,
+            out,
+            engine_name=engine_name,
+            timestep_s=timestep_s,
+            fingerprint=stamp,
+            n_jobs=n_jobs,
+            scheduler=scheduler,
+            keep=sweep.figure_runs(jobs),
+            resume=resume,
+            progress=progress,
+            model_path=model_path,
+            batch_size=batch_size,
+        )
+        entry = {
+            **stamp,
+            "timestep_choice": choice.as_dict() if choice else "given",
+            "failed": outcome.failed,
+            "table": outcome.table_path.name,
+            "table_sha256": _sha256(outcome.table_path),
+            "parquet": outcome.table_path.with_suffix(".parquet").name,
+            "command": command,
+            **sweep.provenance(),
+        }
+        _write_metadata(out, engine_name, entry, grid=grid, command=command, model_path=model_path)
     return outcome
+
+
+def _write_metadata(out: pathlib.Path, engine_name: str, entry: dict, **common) -> None:
+    """Rewrite metadata.json: this sweep's entry, and the others' whose tables are unchanged.
+
+    Each entry under "sweeps" describes its table alone (grid, step, runs,
+    versions, command); the top-level fields describe the command that wrote
+    the file last. An entry whose table is gone or has changed since is dropped.
+    """
+    path = out / "metadata.json"
+    try:
+        old = json.loads(path.read_text()).get("sweeps", {})
+        if not isinstance(old, dict):
+            raise ValueError("its sweeps are not a JSON object")
+    except FileNotFoundError:
+        old = {}
+    except (OSError, ValueError, AttributeError) as err:
+        _warn(f"{path} cannot be read ({getattr(err, 'strerror', None) or err}); rewriting it")
+        old = {}
+    sweeps = {}
+    for name, other in old.items():
+        if name == engine_name:
+            continue
+        table = out / str(other.get("table", "")) if isinstance(other, dict) else None
+        if table is not None and table.is_file() and other.get("table_sha256") == _sha256(table):
+            sweeps[name] = other
+        else:
+            _warn(f"{path}: dropping the {name} entry, whose table is missing or has changed since")
+    sweeps[engine_name] = entry
+    meta = {**sweep.metadata(engines=sorted(sweeps), **common), "sweeps": sweeps}
+    write_atomically(path, json.dumps(meta, indent=2, sort_keys=True) + "\n")
+
+
+def _sha256(path: pathlib.Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()

@@ -15,7 +15,7 @@ import sys
 import numpy as np
 import pandas as pd
 
-from hillmt_mj import execute, reference, report, sweep, timestep
+from hillmt_mj import execute, lock, reference, report, sweep, timestep
 from hillmt_mj.metrics import AGREEMENT_FLOORS, scaled_error, summarize
 from hillmt_mj.params import Params
 from hillmt_mj.traces import derive
@@ -44,30 +44,37 @@ def replicate(
 
     Returns:
         How many runs failed, over both integrators.
+
+    Raises:
+        lock.FolderInUseError: another process is writing out_dir.
     """
     out = pathlib.Path(out_dir)
-    values = sweep.paper_grid_values()
-    jobs = sweep.grid_jobs(values, sensitivity=True, stiffnesses=sweep.OTHER_STIFFNESSES_N_PER_M)
-    choice = timestep.choose([j.params for j in jobs])
-    failed = 0
-    for name in ("mujoco", "reference"):
-        outcome = execute.run_sweep(
-            jobs,
-            out,
-            engine_name=name,
-            timestep_s=choice,
-            grid=values,
-            command=command or ["hillmt", "replicate", "--out", str(out)],
-            n_jobs=n_jobs,
-            scheduler=scheduler,
-            resume=resume,
-            progress=progress,
-            batch_size=batch_size,
-        )
-        failed += outcome.failed
-    figures = draw_figures(out, out / "figures")
-    saved = {name: read_table(out / f"sweep_{name}.csv") for name in ("mujoco", "reference")}
-    (out / "REPLICATION.md").write_text(render(saved["mujoco"], saved["reference"], figures))
+    out.mkdir(parents=True, exist_ok=True)
+    # One writer for the whole folder: both sweeps, the figures and the report.
+    with lock.hold(out):
+        sweep.provenance()  # before anything in the folder changes
+        values = sweep.paper_grid_values()
+        jobs = sweep.grid_jobs(values, sensitivity=True, stiffnesses=sweep.OTHER_STIFFNESSES_N_PER_M)
+        choice = timestep.choose([j.params for j in jobs])
+        failed = 0
+        for name in ("mujoco", "reference"):
+            outcome = execute.run_sweep(
+                jobs,
+                out,
+                engine_name=name,
+                timestep_s=choice,
+                grid=values,
+                command=command or ["hillmt", "replicate", "--out", str(out)],
+                n_jobs=n_jobs,
+                scheduler=scheduler,
+                resume=resume,
+                progress=progress,
+                batch_size=batch_size,
+            )
+            failed += outcome.failed
+        figures = draw_figures(out, out / "figures")
+        saved = {name: read_table(out / f"sweep_{name}.csv") for name in ("mujoco", "reference")}
+        (out / "REPLICATION.md").write_text(render(saved["mujoco"], saved["reference"], figures))
     return failed
 
 

@@ -8,6 +8,7 @@ summary metric, the engine and its timestep, and the run's status.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 import math
 import pathlib
@@ -222,7 +223,7 @@ def metadata(*, grid: dict, command: list[str], engines: list[str], model_path: 
         "scipy_version": scipy.__version__,
         "pandas_version": pd.__version__,
         "python_version": platform.python_version(),
-        "git_commit": _git_commit(),
+        **provenance(),
         "mjcf": str(model_path or model.MODEL_XML),
         "mjcf_sha256": model.model_hash(model_path),
         "integrator": "RK4",
@@ -234,15 +235,39 @@ def metadata(*, grid: dict, command: list[str], engines: list[str], model_path: 
     }
 
 
-def _git_commit() -> str | None:
-    root = pathlib.Path(__file__).resolve().parent.parent
+@functools.cache
+def provenance() -> dict:
+    """The git commit the package runs from and whether its tracked files differ from it.
+
+    Computed once per process, before the command writes anything, so a
+    folder inside the checkout (docs/replication) does not make its own
+    tree look changed. Both are None where the package is not a tracked
+    file of a git checkout (an installed wheel, a copy, no git).
+    """
+    unknown = {"git_commit": None, "git_dirty": None}
+    package = pathlib.Path(__file__).resolve()
+    top = _git(package.parent, "rev-parse", "--show-toplevel")
+    if top is None:
+        return unknown
+    root = pathlib.Path(top).resolve()
+    inside = root / "hillmt_mj" / package.name
+    # A wheel in a venv inside some checkout is not that checkout's code.
+    if inside.resolve() != package or _git(root, "ls-files", "--error-unmatch", str(inside)) is None:
+        return unknown
+    commit = _git(root, "rev-parse", "HEAD")
+    status = _git(root, "status", "--porcelain", "--untracked-files=no")
+    if commit is None or status is None:
+        return unknown
+    return {"git_commit": commit, "git_dirty": bool(status)}
+
+
+def _git(cwd: pathlib.Path, *args: str) -> str | None:
+    """git's stdout, stripped; None where git is missing or fails."""
     try:
-        out = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=10, check=True
-        )
+        out = subprocess.run(["git", *args], cwd=cwd, capture_output=True, text=True, timeout=10, check=True)
     except (OSError, subprocess.SubprocessError):
         return None
-    return out.stdout.strip() or None
+    return out.stdout.strip()
 
 
 #: The runs whose traces the paper's Figs. 2, 5 and 6 show: (m kg, beta kg/m, EMA).

@@ -115,8 +115,7 @@ def test_paper_claims_that_the_report_marks_reproduced_hold():
     assert (grid.classification == "amplifying").sum() == 6
 
 
-def test_parquet_copy_where_pyarrow_is_installed(tmp_path):
-    pytest.importorskip("pyarrow")
+def test_parquet_copy_equals_the_csv(tmp_path):
     assert hillmt("sweep", "--dt", "2.5e-4", "--out", str(tmp_path), "--no-progress").returncode == 0
     pd.testing.assert_frame_equal(
         pd.read_parquet(tmp_path / "sweep_mujoco.parquet"), _read(tmp_path / "sweep_mujoco.csv")
