@@ -169,12 +169,16 @@ def _content_problem(data: bytes, batch: list[Job]) -> str | None:
     if list(frame.columns) != PART_COLUMNS:
         return "not a part table (unexpected columns)"
     if not data.endswith(b"\n"):
-        return f"cut off mid-row ({len(frame) - 1} whole rows of {expected})"
+        return f"cut off mid-row ({len(frame) - 1} of {expected} rows whole)"
     if len(frame) != expected:
-        return f"{len(frame)} rows of {expected}"
+        return f"{_rows(len(frame))} of {expected}"
     if frame["run"].astype(str).tolist() != [str(j.run) for j in batch]:
         return f"its rows are not runs {batch[0].run}-{batch[-1].run}"
     return None
+
+
+def _rows(n: int) -> str:
+    return f"{n} row" if n == 1 else f"{n} rows"
 
 
 def _parse(data: bytes) -> pd.DataFrame:

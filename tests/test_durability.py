@@ -94,7 +94,7 @@ def _damage_then_resume(undisturbed, tmp_path, damage):
 
 def test_a_part_cut_mid_row_is_rerun(undisturbed, tmp_path):
     line = _damage_then_resume(undisturbed, tmp_path, lambda data: data[: len(data) - 25])
-    assert "cut off mid-row (2 whole rows of 3)" in line
+    assert "cut off mid-row (2 of 3 rows whole)" in line
 
 
 def test_a_part_with_rows_deleted_is_rerun(undisturbed, tmp_path):
@@ -102,7 +102,7 @@ def test_a_part_with_rows_deleted_is_rerun(undisturbed, tmp_path):
     line = _damage_then_resume(
         undisturbed, tmp_path, lambda data: b"".join(data.splitlines(keepends=True)[:2])
     )
-    assert ": 1 rows of 3, rerunning" in line
+    assert ": 1 row of 3, rerunning" in line
 
 
 def test_a_part_replaced_by_garbage_is_rerun(undisturbed, tmp_path):

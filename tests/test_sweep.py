@@ -93,6 +93,21 @@ def test_committed_report_lists_every_claim():
         assert claim.claim in text
 
 
+#: metadata.json fields that differ between the committed replication and a rerun of the same
+#: code: where it ran, from which commit, in which tree (and the tables' hashes: the tables
+#: themselves are compared).
+RUN_SPECIFIC = ("git_commit", "git_dirty", "command", "mjcf", "table_sha256")
+
+
+def _without_provenance(meta):
+    kept = {k: v for k, v in meta.items() if k not in RUN_SPECIFIC}
+    kept["sweeps"] = {
+        name: {k: v for k, v in entry.items() if k not in RUN_SPECIFIC}
+        for name, entry in meta["sweeps"].items()
+    }
+    return kept
+
+
 @pytest.mark.slow
 def test_committed_replication_is_what_the_code_produces(tmp_path):
     out = hillmt("replicate", "--out", str(tmp_path), "--no-progress")
@@ -100,6 +115,8 @@ def test_committed_replication_is_what_the_code_produces(tmp_path):
     for name in ("sweep_mujoco.csv", "sweep_reference.csv"):
         pd.testing.assert_frame_equal(_read(tmp_path / name), _read(COMMITTED / name))
     assert (tmp_path / "REPLICATION.md").read_text() == (COMMITTED / "REPLICATION.md").read_text()
+    made, committed = (json.loads((d / "metadata.json").read_text()) for d in (tmp_path, COMMITTED))
+    assert _without_provenance(made) == _without_provenance(committed)
     for png in (COMMITTED / "figures").glob("*.png"):
         assert (tmp_path / "figures" / png.name).stat().st_size > 10_000
 
