@@ -17,7 +17,7 @@ def run(args: list[tuple], address: str):
     """Yield each batch's result in order, run on the cluster at `address`.
 
     Args:
-        args: one (jobs, engine_name, timestep_s, keep) tuple per batch.
+        args: one (jobs, engine_name, timestep_s, keep, model_path) tuple per batch.
         address: a Dask scheduler address ("tcp://host:8786"), or a
             `distributed.LocalCluster` / `Client`-compatible address object.
     """
