@@ -325,7 +325,7 @@ def _write_metadata(out: pathlib.Path, engine_name: str, entry: dict, **common) 
         if table is not None and table.is_file() and other.get("table_sha256") == _sha256(table):
             sweeps[name] = other
         else:
-            _warn(f"{path}: dropping the {name} entry, whose table is missing or has changed since")
+            _warn(f"{path}: dropping the {name} entry: its table is missing, changed or unrecorded")
     sweeps[engine_name] = entry
     meta = {**sweep.metadata(engines=sorted(sweeps), **common), "sweeps": sweeps}
     write_atomically(path, json.dumps(meta, indent=2, sort_keys=True) + "\n")

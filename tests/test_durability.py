@@ -256,7 +256,7 @@ def test_metadata_describes_each_table_beside_it(undisturbed, tmp_path):
     # A table changed behind the folder's back loses its description.
     (out / "sweep_reference.csv").write_text("edited\n")
     done = _resume(grid, out)
-    assert "dropping the reference entry" in done.stderr
+    assert "dropping the reference entry: its table" in done.stderr
     assert sorted(json.loads((out / "metadata.json").read_text())["sweeps"]) == ["mujoco"]
 
 
