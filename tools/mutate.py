@@ -1,0 +1,303 @@
+"""Mutation testing of the physics code against the fast test tier.
+
+Each mutant is one small change to one source file: an arithmetic operator
+swapped (+ -, * /, ** *), a unary minus dropped, a comparison flipped or
+loosened (< <=, > >=, == !=), a number changed (x -> 1.1 x, 0 -> 1, n -> n + 1),
+a numpy reduction or clamp swapped (maximum minimum, max min, argmax argmin),
+np.abs dropped, `and`/`or` swapped or a `not` dropped. Strings and docstrings
+are left alone. Only the regions listed in TARGETS are mutated: whole modules
+for the laws, traces, metrics and reference; the transmission's functions for
+model.py and engine.py.
+
+Every mutant is written into a fresh copy of the package (the working tree is
+never touched) and the fast tests chosen for that file run against it with
+`pytest -x -m "not slow"`: a failing test kills the mutant, a pass lets it
+survive, and a run over the time limit counts as killed (timeout).
+
+Usage, from the repository root:
+
+    .venv/bin/python tools/mutate.py                      # every target
+    .venv/bin/python tools/mutate.py hillmt_mj/muscle.py  # one file
+    .venv/bin/python tools/mutate.py --list               # the mutants, not run
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import copy
+import dataclasses
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+
+LAWS_TESTS = [
+    "tests/test_laws.py",
+    "tests/test_muscle.py",
+    "tests/test_traces.py",
+    "tests/test_transmission.py",
+]
+#: file -> (regions to mutate (None: the whole module), tests that judge it).
+#: A region is a function or method qualname, or "name=" for a module constant.
+TARGETS = {
+    "hillmt_mj/muscle.py": (None, [*LAWS_TESTS, "tests/test_metrics.py", "tests/test_paper_values.py"]),
+    "hillmt_mj/traces.py": (None, ["tests/test_traces.py", "tests/test_paper_values.py"]),
+    "hillmt_mj/metrics.py": (None, ["tests/test_metrics.py", "tests/test_paper_values.py"]),
+    "hillmt_mj/reference.py": (
+        None,
+        [
+            "tests/test_transmission.py",
+            "tests/test_traces.py",
+            "tests/test_muscle.py",
+            "tests/test_paper_values.py",
+        ],
+    ),
+    "hillmt_mj/model.py": (
+        ["PULLEY_MASS_SHARE=", "apply_params", "_set_tendon_coef", "_set_timestep"],
+        ["tests/test_transmission.py", "tests/test_paper_values.py", "tests/test_model.py"],
+    ),
+    "hillmt_mj/engine.py": (
+        ["Controller.__call__", "_tendon_joints", "simulate"],
+        ["tests/test_transmission.py", "tests/test_paper_values.py", "tests/test_callback.py"],
+    ),
+}
+
+BINOPS = {ast.Add: ast.Sub, ast.Sub: ast.Add, ast.Mult: ast.Div, ast.Div: ast.Mult, ast.Pow: ast.Mult}
+CMPOPS = {
+    ast.Lt: ast.LtE,
+    ast.LtE: ast.Lt,
+    ast.Gt: ast.GtE,
+    ast.GtE: ast.Gt,
+    ast.Eq: ast.NotEq,
+    ast.NotEq: ast.Eq,
+    ast.Is: ast.IsNot,
+    ast.IsNot: ast.Is,
+}
+SWAPS = {
+    "maximum": "minimum",
+    "minimum": "maximum",
+    "max": "min",
+    "min": "max",
+    "argmax": "argmin",
+    "argmin": "argmax",
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class Mutant:
+    file: str
+    index: int  # position of the node in ast.walk order
+    kind: str
+    line: int
+    before: str
+    after: str
+
+
+def _regions(tree: ast.Module, names: list[str] | None) -> list[ast.AST]:
+    if names is None:
+        return [tree]
+    found = {}
+    for node in tree.body:
+        if isinstance(node, ast.Assign) and isinstance(node.targets[0], ast.Name):
+            found[node.targets[0].id + "="] = node
+        if isinstance(node, ast.FunctionDef):
+            found[node.name] = node
+        if isinstance(node, ast.ClassDef):
+            for sub in node.body:
+                if isinstance(sub, ast.FunctionDef):
+                    found[f"{node.name}.{sub.name}"] = sub
+    missing = [n for n in names if n not in found]
+    if missing:
+        raise SystemExit(f"mutate: no region {missing} in the target")
+    return [found[n] for n in names]
+
+
+def _skipped(tree: ast.Module) -> set[int]:
+    """ids of nodes never mutated: docstrings, f-strings, and the arguments of raise."""
+    skip = set()
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.JoinedStr, ast.Raise)) or (
+            isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant)
+        ):
+            skip.update(id(n) for n in ast.walk(node))
+    return skip
+
+
+def _mutations(node: ast.AST) -> list[tuple[str, object]]:
+    """(kind, how) pairs for one node; `how` is applied by `_apply`."""
+    out = []
+    if isinstance(node, ast.BinOp) and type(node.op) in BINOPS:
+        out.append(("binop", BINOPS[type(node.op)]))
+    elif isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.Not)):
+        out.append(("unary", None))
+    elif isinstance(node, ast.Compare):
+        for i, op in enumerate(node.ops):
+            if type(op) in CMPOPS:
+                out.append(("compare", (i, CMPOPS[type(op)])))
+    elif isinstance(node, ast.BoolOp):
+        out.append(("boolop", ast.Or if isinstance(node.op, ast.And) else ast.And))
+    elif isinstance(node, ast.Constant) and type(node.value) in (int, float):
+        v = node.value
+        if isinstance(v, int):
+            out.append(("number", v + 1))
+        else:
+            out.append(("number", 1.0 if v == 0.0 else v * 1.1))
+    elif isinstance(node, ast.Attribute) and node.attr in SWAPS:
+        out.append(("swap", SWAPS[node.attr]))
+    elif (
+        isinstance(node, ast.Call)
+        and isinstance(node.func, ast.Attribute)
+        and node.func.attr == "abs"
+        and len(node.args) == 1
+    ):
+        out.append(("drop_abs", None))
+    return out
+
+
+def _apply(node: ast.AST, kind: str, how) -> ast.AST:
+    """The mutated replacement of `node` (a new node or `node` changed in place)."""
+    if kind == "binop":
+        node.op = how()
+    elif kind == "unary":
+        return node.operand
+    elif kind == "compare":
+        i, op = how
+        node.ops[i] = op()
+    elif kind == "boolop":
+        node.op = how()
+    elif kind == "number":
+        node.value = how
+    elif kind == "swap":
+        node.attr = how
+    elif kind == "drop_abs":
+        return node.args[0]
+    return node
+
+
+class _Replace(ast.NodeTransformer):
+    def __init__(self, target: ast.AST, kind: str, how):
+        self.target, self.kind, self.how = target, kind, how
+
+    def visit(self, node):
+        if node is self.target:
+            return _apply(node, self.kind, self.how)
+        return self.generic_visit(node)
+
+
+def enumerate_mutants(file: str) -> list[tuple[Mutant, ast.Module]]:
+    """Every mutant of one target file, with its mutated module."""
+    source = (ROOT / file).read_text()
+    tree = ast.parse(source)
+    names, _ = TARGETS[file]
+    skip = _skipped(tree)
+    nodes = list(ast.walk(tree))
+    in_region = {id(n) for r in _regions(tree, names) for n in ast.walk(r)}
+    out = []
+    for index, node in enumerate(nodes):
+        if id(node) not in in_region or id(node) in skip:
+            continue
+        for kind, how in _mutations(node):
+            mutated = copy.deepcopy(tree)
+            target = list(ast.walk(mutated))[index]
+            before = ast.unparse(target)
+            new = _Replace(target, kind, how).visit(mutated)
+            after_node = (
+                target if kind not in ("unary", "drop_abs") else target.operand if kind == "unary" else None
+            )
+            after = ast.unparse(after_node) if after_node is not None else ast.unparse(target.args[0])
+            ast.fix_missing_locations(new)
+            out.append((Mutant(file, index, kind, node.lineno, before, after), new))
+    return out
+
+
+def _copy_tree(dest: pathlib.Path) -> None:
+    for name in ("hillmt_mj", "mjcf", "tests"):
+        shutil.copytree(ROOT / name, dest / name, ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copy(ROOT / "pyproject.toml", dest / "pyproject.toml")
+
+
+def _pytest(workdir: pathlib.Path, tests: list[str], timeout_s: float) -> tuple[str, float]:
+    env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
+    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-m", "not slow", "-p", "no:cacheprovider", *tests]
+    start = time.monotonic()
+    try:
+        done = subprocess.run(cmd, cwd=workdir, env=env, capture_output=True, timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        return "timeout", time.monotonic() - start
+    return ("survived" if done.returncode == 0 else "killed"), time.monotonic() - start
+
+
+def run_file(file: str, *, workdir: pathlib.Path, log) -> list[tuple[Mutant, str]]:
+    names, tests = TARGETS[file]
+    mutants = enumerate_mutants(file)
+    original = (ROOT / file).read_text()
+    verdict, base_s = _pytest(workdir, tests, 600)
+    if verdict != "survived":
+        raise SystemExit(f"mutate: the tests for {file} fail on the unmutated code")
+    timeout_s = max(30.0, 5.0 * base_s)
+    log(f"{file}: {len(mutants)} mutants, tests {' '.join(tests)} ({base_s:.1f} s unmutated)")
+    results = []
+    try:
+        for i, (mutant, tree) in enumerate(mutants, 1):
+            (workdir / file).write_text(ast.unparse(tree) + "\n")
+            verdict, _ = _pytest(workdir, tests, timeout_s)
+            results.append((mutant, verdict))
+            mark = "SURVIVED" if verdict == "survived" else verdict
+            log(f"  [{i}/{len(mutants)}] {mark:8} line {mutant.line}: {mutant.before}  ->  {mutant.after}")
+    finally:
+        (workdir / file).write_text(original)
+    return results
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("files", nargs="*", help="target files (default: all of TARGETS)")
+    parser.add_argument("--list", action="store_true", help="list the mutants without running them")
+    args = parser.parse_args(argv)
+    files = args.files or list(TARGETS)
+    unknown = [f for f in files if f not in TARGETS]
+    if unknown:
+        print(
+            f"mutate: not a target: {', '.join(unknown)}; choose from {', '.join(TARGETS)}", file=sys.stderr
+        )
+        return 2
+    if args.list:
+        for f in files:
+            for m, _ in enumerate_mutants(f):
+                print(f"{f}:{m.line} {m.kind}: {m.before}  ->  {m.after}")
+        return 0
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True)
+    print(f"mutation run on commit {commit.stdout.strip()}", flush=True)
+    summary = []
+    with tempfile.TemporaryDirectory(prefix="hillmt-mutate-") as tmp:
+        workdir = pathlib.Path(tmp)
+        _copy_tree(workdir)
+        check = subprocess.run(
+            [sys.executable, "-c", "import hillmt_mj; print(hillmt_mj.__file__)"],
+            cwd=workdir,
+            capture_output=True,
+            text=True,
+        )
+        if not check.stdout.strip().startswith(str(workdir)):
+            raise SystemExit(f"mutate: the copy is not what Python imports ({check.stdout.strip()})")
+        for f in files:
+            results = run_file(f, workdir=workdir, log=lambda s: print(s, flush=True))
+            killed = sum(v != "survived" for _, v in results)
+            summary.append((f, killed, len(results), [m for m, v in results if v == "survived"]))
+    print("\n| file | killed | mutants | score |\n|---|---|---|---|")
+    for f, killed, n, _ in summary:
+        print(f"| {f} | {killed} | {n} | {100.0 * killed / max(n, 1):.1f}% |")
+    for f, _, _, survivors in summary:
+        for m in survivors:
+            print(f"survived: {f}:{m.line} {m.kind}: {m.before}  ->  {m.after}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
