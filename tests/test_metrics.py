@@ -85,6 +85,7 @@ def test_amplifying_means_above_the_limit(ratio, expected):
     [
         (1.01e-6, 0.25, "attenuating"),  # just past the 1 uW tolerance, after peak force
         (0.99e-6, 0.25, "between"),  # within it
+        (1e-6, 0.25, "between"),  # exactly at it: absorption must exceed the tolerance
         (1e-3, 0.15, "between"),  # absorption before the peak force is not recoil
         (1e-3, 0.2, "attenuating"),  # at the peak force sample: the window starts there
         (1e-3, 0.399, "attenuating"),  # ... and runs to the end

@@ -179,3 +179,32 @@ def test_activation_trace_is_eq_7_closed_form(states, engine_name):
     expected = rise * np.exp(-B * np.maximum(t - off, 0.0) / A_S)
     np.testing.assert_allclose(s.activation, expected, rtol=1e-6, atol=1e-9)
     np.testing.assert_array_equal(s.excitation, ((t >= on - 1e-12) & (t < off - 1e-12)).astype(float))
+
+
+def test_reference_samples_at_the_engines_default_step_by_default():
+    s = reference.simulate(Params(t_end_s=0.3))
+    np.testing.assert_allclose(np.diff(s.time_s), engine.DEFAULT_TIMESTEP_S, rtol=1e-9)
+    assert engine.DEFAULT_TIMESTEP_S == 1e-4
+    assert s.engine == "reference" and np.isnan(s.timestep_s)
+
+
+def _activation_closed_form(p, t):
+    rise = (1.0 / p.act_b) * (
+        1.0 - np.exp(-p.act_b * (np.clip(t, p.onset_s, p.offset_s) - p.onset_s) / p.act_a_s)
+    )
+    return rise * np.exp(-p.act_b * np.maximum(t - p.offset_s, 0.0) / p.act_a_s)
+
+
+@pytest.mark.parametrize(
+    ("params", "sample_dt_s"),
+    [
+        (Params(onset_s=0.0, duration_s=0.05, t_end_s=0.1), 1e-4),  # no rest before the onset
+        (Params(onset_s=0.02, duration_s=0.03, t_end_s=0.05), 1e-4),  # the run ends at the offset
+        (Params(onset_s=0.01, duration_s=0.01, t_end_s=0.03), 2e-5),  # samples finer than the edge tolerance
+    ],
+)
+def test_reference_segments_at_the_excitation_edges(params, sample_dt_s):
+    s = reference.simulate(params, sample_dt_s=sample_dt_s)
+    assert s.time_s[-1] == pytest.approx(params.t_end_s, rel=1e-12)
+    np.testing.assert_allclose(s.activation, _activation_closed_form(params, s.time_s), rtol=1e-6, atol=1e-9)
+    assert np.all(np.diff(s.ce_length_m[s.time_s > params.onset_s]) < 0.0)  # the CE shortens from the onset
