@@ -64,7 +64,12 @@ TARGETS = {
     ),
     "hillmt_mj/engine.py": (
         ["Controller.__call__", "_tendon_joints", "simulate"],
-        ["tests/test_transmission.py", "tests/test_paper_values.py", "tests/test_callback.py"],
+        [
+            "tests/test_transmission.py",
+            "tests/test_paper_values.py",
+            "tests/test_callback.py",
+            "tests/test_model.py",
+        ],
     ),
 }
 
