@@ -35,8 +35,8 @@ class Metrics:
         recoil_onset_s: time of peak MT force after excitation onset.
         inertial_drag_ratio: peak |m a| over peak beta v^2 at the load.
         ce_shortening_at_peak_ce_power_per_v_max: CE shortening velocity at
-            the time of peak CE power, over V_max (1): 1/3 at the power limit's
-            velocity (paper: ~1/3 in amplifying runs).
+            the time of peak CE power, over V_max (1): 0.309 at the power
+            limit's velocity (the paper says ~1/3 in amplifying runs).
     """
 
     peak_mt_power_W: float

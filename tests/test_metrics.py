@@ -124,8 +124,17 @@ def test_names_and_as_dict():
     m = metrics.summarize(make_trace(mt_force_N=triangle(5.0, 0.1, 0.2, 0.3)))
     d = m.as_dict()
     assert tuple(d) == metrics.NAMES
-    assert metrics.NAMES[0] == "peak_mt_power_W" and len(metrics.NAMES) == 11
+    assert metrics.NAMES[0] == "peak_mt_power_W" and len(metrics.NAMES) == 12
     assert d["classification"] == "between" and metrics.CLASSES == ("amplifying", "between", "attenuating")
+
+
+def test_ce_shortening_at_peak_ce_power_is_read_at_the_power_peak():
+    # CE power peaks at 0.2 s; the CE shortens at 0.09 m/s there (velocity -0.09),
+    # faster elsewhere: 0.09 / V_max = 0.3 of V_max.
+    velocity = -triangle(0.2, 0.1, 0.25, 0.35)
+    velocity[200] = -0.09
+    m = metrics.summarize(make_trace(ce_power_W=triangle(0.15, 0.1, 0.2, 0.3), ce_velocity_m_per_s=velocity))
+    assert m.ce_shortening_at_peak_ce_power_per_v_max == pytest.approx(0.09 / 0.3, rel=1e-12)
 
 
 def test_scaled_error_is_over_half_a_percent_or_the_floor():
