@@ -59,16 +59,22 @@ TARGETS = {
         ],
     ),
     "hillmt_mj/model.py": (
-        ["PULLEY_MASS_SHARE=", "apply_params", "_set_tendon_coef", "_set_timestep"],
-        ["tests/test_transmission.py", "tests/test_paper_values.py", "tests/test_model.py"],
+        ["PULLEY_MASS_SHARE=", "apply_params", "_apply_muscle", "_span_joint", "_set_timestep"],
+        [
+            "tests/test_transmission.py",
+            "tests/test_paper_values.py",
+            "tests/test_model.py",
+            "tests/test_reuse.py",
+        ],
     ),
     "hillmt_mj/engine.py": (
-        ["Controller.__call__", "_tendon_joints", "simulate"],
+        ["_Plan.__call__", "_tendon_joints", "simulate"],
         [
             "tests/test_transmission.py",
             "tests/test_paper_values.py",
             "tests/test_callback.py",
             "tests/test_model.py",
+            "tests/test_reuse.py",
         ],
     ),
 }
