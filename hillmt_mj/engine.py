@@ -117,18 +117,20 @@ class Controller:
     Args:
         model: the model it is built for: read now, so that errors show here.
         then: a control callback ``then(m, d)`` of the user's, called after.
+        warn_unvalidated: warn (once) where a model's integrator or timestep
+            lies outside what the units were validated for.
 
     Raises:
         ModelError: a unit or drag element of the model is malformed.
     """
 
-    def __init__(self, model: mujoco.MjModel, *, then=None):
+    def __init__(self, model: mujoco.MjModel, *, then=None, warn_unvalidated: bool = True):
         self.model = model
         self.then = then
         self._plan = _Plan(model)
         self._plans: dict[int, tuple[mujoco.MjModel, _Plan]] = {}
         self._written: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-        self._warned = False
+        self._warned = not warn_unvalidated
         self._warn_if_unvalidated(model, self._plan)
 
     @property
@@ -231,6 +233,7 @@ def simulate(
     timestep_s: float = DEFAULT_TIMESTEP_S,
     sample_every: int = 1,
     model_path: str | None = None,
+    warn_unvalidated: bool = True,
 ) -> list[States]:
     """Run conditions side by side in one batched model.
 
@@ -243,6 +246,9 @@ def simulate(
             whole numbers of it.
         sample_every: record every this many steps.
         model_path: the MJCF each copy is built from; default: the package's.
+        warn_unvalidated: warn where the step lies outside the validated
+            range; False where the caller checks the step itself against the
+            reference (the automatic timestep, and the sweeps that use it).
 
     Returns:
         N `States`, sampled every `sample_every * timestep_s` seconds.
@@ -259,7 +265,7 @@ def simulate(
 
     model = model_lib.build_batch(list(conditions), path=model_path, timestep_s=timestep_s)
     data = mujoco.MjData(model)
-    controller = Controller(model)
+    controller = Controller(model, warn_unvalidated=warn_unvalidated)
     units = controller.units
     hinge_qpos, hinge_dof, hinge_coef = _tendon_joints(model, units)
 

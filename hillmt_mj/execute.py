@@ -73,7 +73,11 @@ def _outcomes(jobs: list[Job], engine_name: str, timestep_s: float, model_path: 
                 out.append(str(err))
         return out
     try:
-        states = engine.simulate([j.params for j in jobs], timestep_s=timestep_s, model_path=model_path)
+        # A sweep's step is checked against the reference on its own grid
+        # (--dt auto) or is the user's explicit --dt, recorded in every row.
+        states = engine.simulate(
+            [j.params for j in jobs], timestep_s=timestep_s, model_path=model_path, warn_unvalidated=False
+        )
         return [derive(s) for s in states]
     except (engine.SimulationError, FloatingPointError) as err:
         if len(jobs) == 1:

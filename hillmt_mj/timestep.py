@@ -95,8 +95,13 @@ def choose(
     tried = []
     for dt in ladder:
         try:
+            # Each step is checked against the reference right here.
             states = engine.simulate(
-                box, timestep_s=dt, sample_every=round(sample_dt / dt), model_path=model_path
+                box,
+                timestep_s=dt,
+                sample_every=round(sample_dt / dt),
+                model_path=model_path,
+                warn_unvalidated=False,
             )
         except engine.SimulationError:
             tried.append((dt, float("inf")))

@@ -253,7 +253,10 @@ def test_installed_package_runs_outside_the_checkout(installed):
     assert len(table) == 45 and (table.status == "ok").all()
     meta = json.loads((installed.work / "sweep" / "metadata.json").read_text())
     assert pathlib.Path(meta["mjcf"]).resolve() == pathlib.Path(where["model"]).resolve()
-    assert meta["mjcf_sha256"] == hashlib.sha256((ROOT / "mjcf" / "hillmt.xml").read_bytes()).hexdigest()
+    # The model file's bytes and those of the muscle file it includes.
+    digest = hashlib.sha256((ROOT / "mjcf" / "hillmt.xml").read_bytes())
+    digest.update((ROOT / "mjcf" / "hillmt_muscle.xml").read_bytes())
+    assert meta["mjcf_sha256"] == digest.hexdigest()
 
     # replicate: tables, figures and REPLICATION.md as committed.
     rep = installed.run(
