@@ -15,6 +15,28 @@ PAPER_BETAS_KG_PER_M = (2.5e-4, 2.5e-3, 2.5e-2, 2.5e-1, 2.5)
 PAPER_EMAS = (0.1, 0.05, 0.025)
 
 
+#: The fields of Params that belong to the muscle-tendon unit, not its load.
+MUSCLE_FIELDS = ("f_max_N", "v_max_m_per_s", "stiffness_N_per_m", "act_a_s", "act_b")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class Muscle:
+    """The parameters of a muscle-tendon unit alone (SI units; see `Params`).
+
+    This is what a unit attached to a host's own joint carries: there the
+    host's bodies are the load, so mass, drag and EMA do not apply.
+    """
+
+    f_max_N: float = 10.0
+    v_max_m_per_s: float = 0.18
+    stiffness_N_per_m: float = 1250.0
+    act_a_s: float = 0.0625
+    act_b: float = 0.625
+
+    def __post_init__(self):
+        _require_positive(self, MUSCLE_FIELDS)
+
+
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class Params:
     """One condition of the muscle-tendon-load model.
@@ -38,33 +60,21 @@ class Params:
     mass_kg: float = 3e-3
     beta_kg_per_m: float = 0.25
     ema: float = 0.1
-    f_max_N: float = 10.0
-    v_max_m_per_s: float = 0.18
-    stiffness_N_per_m: float = 1250.0
-    act_a_s: float = 0.0625
-    act_b: float = 0.625
+    # The muscle's defaults are Muscle's: one source for both.
+    f_max_N: float = Muscle.f_max_N
+    v_max_m_per_s: float = Muscle.v_max_m_per_s
+    stiffness_N_per_m: float = Muscle.stiffness_N_per_m
+    act_a_s: float = Muscle.act_a_s
+    act_b: float = Muscle.act_b
     in_lever_m: float = 0.005
     onset_s: float = 0.1
     duration_s: float = 0.1
     t_end_s: float = 0.6
 
     def __post_init__(self):
-        positive = (
-            "mass_kg",
-            "beta_kg_per_m",
-            "f_max_N",
-            "v_max_m_per_s",
-            "stiffness_N_per_m",
-            "act_a_s",
-            "act_b",
-            "in_lever_m",
-            "duration_s",
-            "t_end_s",
+        _require_positive(
+            self, ("mass_kg", "beta_kg_per_m", *MUSCLE_FIELDS, "in_lever_m", "duration_s", "t_end_s")
         )
-        for name in positive:
-            value = getattr(self, name)
-            if not _is_real(value) or not value > 0.0:
-                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
         if not _is_real(self.ema) or not 0.0 < self.ema <= 1.0:
             raise ValueError(f"ema must be in (0, 1], got {self.ema!r}")
         if not _is_real(self.onset_s) or self.onset_s < 0.0:
@@ -95,29 +105,11 @@ class Params:
         return dataclasses.replace(self, **changes)
 
 
-#: The fields of Params that belong to the muscle-tendon unit, not its load.
-MUSCLE_FIELDS = ("f_max_N", "v_max_m_per_s", "stiffness_N_per_m", "act_a_s", "act_b")
-
-
-@dataclasses.dataclass(frozen=True, kw_only=True)
-class Muscle:
-    """The parameters of a muscle-tendon unit alone (SI units; see `Params`).
-
-    This is what a unit attached to a host's own joint carries: there the
-    host's bodies are the load, so mass, drag and EMA do not apply.
-    """
-
-    f_max_N: float = 10.0
-    v_max_m_per_s: float = 0.18
-    stiffness_N_per_m: float = 1250.0
-    act_a_s: float = 0.0625
-    act_b: float = 0.625
-
-    def __post_init__(self):
-        for name in MUSCLE_FIELDS:
-            value = getattr(self, name)
-            if not _is_real(value) or not value > 0.0:
-                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+def _require_positive(obj, names) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        if not _is_real(value) or not value > 0.0:
+            raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
 
 
 def _is_real(value) -> bool:
