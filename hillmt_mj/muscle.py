@@ -1,16 +1,26 @@
 """The constitutive laws of the muscle-tendon unit, written once.
 
-Richards & Sawicki (2012), Eqs. 2, 6-8 and 10. Both the MuJoCo engine's control
-callback and the scipy reference call these functions, so the two paths share
-their physics and differ only in how they integrate it.
+Richards & Sawicki (2012), Eqs. 2, 6-8 and 10. Each law is written once, as a
+scalar kernel (`*_kernel`) that numba compiles to native code (`numba.njit`,
+cached on disk, no GIL). Three callers share these kernels, so every path has
+the same physics and differs only in how it integrates it:
 
-Every function takes floats or numpy arrays (broadcast elementwise). Velocities
-of the contractile element (CE) are *shortening* velocities: positive when the
-CE shortens, as in the paper's Eq. 8.
+- the public functions below, which call a kernel on floats (the scipy
+  reference's right-hand side) or a compiled loop of it over numpy arrays
+  (the numpy Controller, the traces);
+- the compiled control callback (`hillmt_mj.compiled`), which calls the
+  kernels directly, one unit and one drag site at a time.
+
+Every public function takes floats or numpy arrays (broadcast elementwise).
+Velocities of the contractile element (CE) are *shortening* velocities:
+positive when the CE shortens, as in the paper's Eq. 8.
 """
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 
 #: Force ratio f(v) that the lengthening branch (Eq. 8b) tends to as the
@@ -27,6 +37,112 @@ _LENGTHENING_CURVATURE = 7.56 / 0.25
 # Eq. 8a's 1 / 0.25: Hill's a/F_max = 0.25.
 _SHORTENING_CURVATURE = 1.0 / 0.25
 
+# Native scalar kernels: IEEE division semantics (inf, nan) rather than
+# Python's ZeroDivisionError, and no fast-math, so that results are the bits
+# numpy's own arithmetic gives.
+_kernel = numba.njit(cache=True, nogil=True, error_model="numpy")
+
+
+@_kernel
+def maximum_kernel(x, y):
+    """np.maximum on two floats: x if x is NaN, else the larger; y on ties (numpy's 0.0 for -0.0, 0.0)."""
+    return x if (x > y or x != x) else y
+
+
+@_kernel
+def force_velocity_kernel(x):
+    """Eq. 8a (x >= 0) and 8b (x < 0): f(v) at speed ratio x = v / V_max."""
+    if x >= 0.0:
+        return (1.0 - x) / (1.0 + _SHORTENING_CURVATURE * x)
+    return 1.8 - 0.8 * (1.0 + x) / (1.0 - _LENGTHENING_CURVATURE * x)
+
+
+@_kernel
+def inverse_force_velocity_kernel(f):
+    """The speed ratio at which the CE gives force ratio f (see `inverse_force_velocity`)."""
+    if f <= 1.0:
+        return (1.0 - f) / (1.0 + _SHORTENING_CURVATURE * f)
+    # Past the asymptote the denominator is <= 0: flooring it sends the ratio
+    # to -inf, which the cap then clips.
+    denominator = maximum_kernel(0.8 + _LENGTHENING_CURVATURE * (1.8 - f), 1e-300)
+    return maximum_kernel((1.0 - f) / denominator, -MAX_LENGTHENING_SPEED)
+
+
+@_kernel
+def ce_shortening_velocity_kernel(force, activation, f_max, v_max):
+    """CE shortening velocity (m/s) of a massless CE (see `ce_shortening_velocity`)."""
+    capacity = f_max * activation
+    if capacity > 0.0:
+        return v_max * inverse_force_velocity_kernel(force / capacity)
+    return v_max * (-MAX_LENGTHENING_SPEED if force > 0.0 else 0.0)
+
+
+@_kernel
+def activation_rate_kernel(excitation, activation, a, b):
+    """Eq. 7's d act / dt (1/s)."""
+    return (excitation - b * activation) / a
+
+
+@_kernel
+def see_force_kernel(stretch, stiffness):
+    """Eq. 10's tension-only SEE force (N)."""
+    return stiffness * maximum_kernel(stretch, 0.0)
+
+
+@_kernel
+def drag_kernel(velocity, speed, beta):
+    """One component of Eq. 2's drag, (-beta v) |v| (N), given the speed |v| (m/s)."""
+    return (-beta * velocity) * speed
+
+
+# The array forms: one loop per law over flat float64 arrays, compiled on
+# first use (and cached), calling the same kernels.
+@_kernel
+def _force_velocity_loop(out, x):
+    for i in range(out.size):
+        out[i] = force_velocity_kernel(x[i])
+
+
+@_kernel
+def _inverse_force_velocity_loop(out, f):
+    for i in range(out.size):
+        out[i] = inverse_force_velocity_kernel(f[i])
+
+
+@_kernel
+def _ce_shortening_velocity_loop(out, force, activation, f_max, v_max):
+    for i in range(out.size):
+        out[i] = ce_shortening_velocity_kernel(force[i], activation[i], f_max[i], v_max[i])
+
+
+@_kernel
+def _activation_rate_loop(out, excitation, activation, a, b):
+    for i in range(out.size):
+        out[i] = activation_rate_kernel(excitation[i], activation[i], a[i], b[i])
+
+
+@_kernel
+def _see_force_loop(out, stretch, stiffness):
+    for i in range(out.size):
+        out[i] = see_force_kernel(stretch[i], stiffness[i])
+
+
+@_kernel
+def _drag_loop(out, velocity, speed, beta):
+    for i in range(out.size):
+        out[i] = drag_kernel(velocity[i], speed[i], beta[i])
+
+
+def _apply(kernel, loop, *args):
+    """kernel on floats (a numpy float64), or loop over the broadcast arrays (an array)."""
+    if all(isinstance(a, float | int) for a in args):  # the reference's scalar calls: no arrays made
+        return np.float64(kernel(*map(float, args)))
+    arrays = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in args))
+    out = np.empty(arrays[0].shape)
+    if out.size:
+        loop(out.reshape(-1), *(np.ascontiguousarray(a).reshape(-1) for a in arrays))
+    return out[()] if out.ndim == 0 else out  # a numpy float64 for 0-d input, as numpy gives
+
 
 def force_velocity(speed_ratio):
     """Hill's force-velocity law, Eq. 8a (shortening) and 8b (lengthening).
@@ -39,11 +155,7 @@ def force_velocity(speed_ratio):
         f(v): CE force over F_max * activation (dimensionless); 1 at v = 0,
         0 at v = V_max, rising to 1.8265 as lengthening grows without bound.
     """
-    x = np.asarray(speed_ratio, dtype=float)
-    with np.errstate(divide="ignore", invalid="ignore"):  # each branch off its domain
-        shortening = (1.0 - x) / (1.0 + _SHORTENING_CURVATURE * x)
-        lengthening = 1.8 - 0.8 * (1.0 + x) / (1.0 - _LENGTHENING_CURVATURE * x)
-    return np.where(x >= 0.0, shortening, lengthening)
+    return _apply(force_velocity_kernel, _force_velocity_loop, speed_ratio)
 
 
 def inverse_force_velocity(force_ratio):
@@ -56,14 +168,7 @@ def inverse_force_velocity(force_ratio):
         CE shortening velocity over V_max (dimensionless), in
         [-MAX_LENGTHENING_SPEED, 1].
     """
-    f = np.asarray(force_ratio, dtype=float)
-    shortening = (1.0 - f) / (1.0 + _SHORTENING_CURVATURE * f)
-    # Past the asymptote the denominator is <= 0: flooring it sends the ratio
-    # to -inf, which the cap then clips. (No np.errstate: it costs more than
-    # the arithmetic at four callback calls per step.)
-    denominator = np.maximum(0.8 + _LENGTHENING_CURVATURE * (1.8 - f), 1e-300)
-    lengthening = np.maximum((1.0 - f) / denominator, -MAX_LENGTHENING_SPEED)
-    return np.where(f <= 1.0, shortening, lengthening)
+    return _apply(inverse_force_velocity_kernel, _inverse_force_velocity_loop, force_ratio)
 
 
 def ce_shortening_velocity(force_N, activation, *, f_max_N, v_max_m_per_s):
@@ -82,12 +187,14 @@ def ce_shortening_velocity(force_N, activation, *, f_max_N, v_max_m_per_s):
     Returns:
         CE shortening velocity (m/s); negative when the CE lengthens.
     """
-    force = np.asarray(force_N, dtype=float)
-    capacity = f_max_N * np.asarray(activation, dtype=float)
-    active = capacity > 0.0
-    speed = inverse_force_velocity(force / np.where(active, capacity, 1.0))
-    passive = np.where(force > 0.0, -MAX_LENGTHENING_SPEED, 0.0)
-    return v_max_m_per_s * np.where(active, speed, passive)
+    return _apply(
+        ce_shortening_velocity_kernel,
+        _ce_shortening_velocity_loop,
+        force_N,
+        activation,
+        f_max_N,
+        v_max_m_per_s,
+    )
 
 
 def activation_rate(excitation, activation, *, a, b):
@@ -102,7 +209,7 @@ def activation_rate(excitation, activation, *, a, b):
     Returns:
         d act / dt (1/s).
     """
-    return (np.asarray(excitation, dtype=float) - b * np.asarray(activation)) / a
+    return _apply(activation_rate_kernel, _activation_rate_loop, excitation, activation, a, b)
 
 
 def see_force(stretch_m, *, stiffness_N_per_m):
@@ -115,7 +222,7 @@ def see_force(stretch_m, *, stiffness_N_per_m):
     Returns:
         SEE tension (N, >= 0); zero while the SEE is slack.
     """
-    return stiffness_N_per_m * np.maximum(np.asarray(stretch_m, dtype=float), 0.0)
+    return _apply(see_force_kernel, _see_force_loop, stretch_m, stiffness_N_per_m)
 
 
 def drag_force(velocity_m_per_s, *, beta_kg_per_m, axis=None):
@@ -133,12 +240,15 @@ def drag_force(velocity_m_per_s, *, beta_kg_per_m, axis=None):
         Drag force (N), the velocity's shape: along the line of travel, or the
         force vectors.
     """
-    v = np.asarray(velocity_m_per_s, dtype=float)
+    v = velocity_m_per_s
+    if not isinstance(v, float | int):
+        v = np.asarray(v, dtype=float)
     if axis is None:
-        return -beta_kg_per_m * v * np.abs(v)
+        return _apply(drag_kernel, _drag_loop, v, abs(v), beta_kg_per_m)
     speed = np.sqrt(np.sum(v * v, axis=axis, keepdims=True))
-    # (-beta v) |v|, in the line form's order: along one axis both are bit-equal.
-    return (-np.expand_dims(np.asarray(beta_kg_per_m, dtype=float), axis) * v) * speed
+    return _apply(
+        drag_kernel, _drag_loop, v, speed, np.expand_dims(np.asarray(beta_kg_per_m, dtype=float), axis)
+    )
 
 
 def ce_power_limit(*, f_max_N, v_max_m_per_s):
@@ -153,6 +263,6 @@ def ce_power_limit(*, f_max_N, v_max_m_per_s):
         occurs, (sqrt(5) - 1) / 4 = 0.309.
     """
     # d/dx [x (1 - x) / (1 + 4x)] = 0  <=>  4x^2 + 2x - 1 = 0.
-    x = (np.sqrt(5.0) - 1.0) / 4.0
+    x = (math.sqrt(5.0) - 1.0) / 4.0
     power = f_max_N * v_max_m_per_s * x * float(force_velocity(x))
     return float(power), float(x)
