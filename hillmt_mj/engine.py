@@ -5,8 +5,17 @@ law (Eq. 7), the massless CE's force-velocity law (Eq. 8) and the fluid drag
 (Eq. 2, at every drag site). It is stateless: every state lives in mjData
 (qpos, qvel, act, and the excitation in ctrl), so `mj_getState`/`mj_setState`
 capture a whole run. It finds its units and drag sites by name in whatever
-model it is called with, acts on every one of them at once with numpy, and
-touches no other actuator, ctrl or xfrc_applied row.
+model it is called with, acts on every one of them, and touches no other
+actuator, ctrl or xfrc_applied row.
+
+Two paths, the same laws (`muscle`'s kernels) and the same bits:
+
+- the plain path (`Controller(compiled=False)`, the default): a Python
+  callback acting on every unit at once with numpy;
+- the compiled path (`Controller(compiled=True)`, which `simulate` uses):
+  `hillmt_mj.compiled`, installed by `installed` as a native function pointer
+  that MuJoCo calls with no Python and no GIL. With a user's `then`, it falls
+  back to a Python callback that runs the compiled plan and then `then`.
 """
 
 from __future__ import annotations
@@ -72,6 +81,15 @@ class _Plan:
         # Sites that share a body add up; unique bodies are simply assigned.
         self.drag_shared = len(set(body.tolist())) < len(drags)
         self.drag_rows = np.unique(body)
+        self._packed = None
+
+    def packed(self, model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
+        """The plan as the compiled callback reads it (`compiled.pack`), built once."""
+        if self._packed is None:
+            from hillmt_mj import compiled
+
+            self._packed = compiled.pack(self, model)
+        return self._packed
 
     def __call__(self, d: mujoco.MjData) -> None:
         if self.units:
@@ -114,17 +132,30 @@ class Controller:
     another model works too, each read once and remembered. On a model with
     no units and no drag it does nothing.
 
+    Compiled (``compiled=True``), `installed` puts it in place as a native
+    function pointer (`hillmt_mj.compiled`): every mjData of its model and of
+    the models it has read (`plan(m)`, before the block) is driven, in any
+    thread. It cannot read a model it meets for the first time inside MuJoCo:
+    such calls do nothing and `installed` raises `UnknownModelError` after the
+    block, so call `plan(m)` for each copy first, or use the plain path. With
+    `then`, or called as a Python callable, it runs the compiled plan from
+    Python (any model, read on first sight) and then `then`: the slower path,
+    a Python call per control call as on the plain path.
+
     Args:
         model: the model it is built for: read now, so that errors show here.
         then: a control callback ``then(m, d)`` of the user's, called after.
+        compiled: run the compiled callback rather than the numpy one.
 
     Raises:
         ModelError: a unit or drag element of the model is malformed.
     """
 
-    def __init__(self, model: mujoco.MjModel, *, then=None):
+    def __init__(self, model: mujoco.MjModel, *, then=None, compiled: bool = False):
         self.model = model
         self.then = then
+        self.compiled = compiled
+        self._registered = None
         self._plan = _Plan(model)
         self._plans: dict[int, tuple[mujoco.MjModel, _Plan]] = {}
         self._written: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
@@ -157,11 +188,66 @@ class Controller:
 
     def __call__(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
         plan = self.plan(m)
-        plan(d)
+        if self.compiled:
+            from hillmt_mj import compiled
+
+            compiled.apply(*plan.packed(m), d)
+        else:
+            plan(d)
         if plan.drags and d not in self._written:
             self._written[d] = plan
         if self.then is not None:
             self.then(m, d)
+
+    def bind(self, d: mujoco.MjData, m: mujoco.MjModel | None = None) -> None:
+        """Tell the compiled callback of an mjData (of model m, default its own) to release."""
+        if self.compiled:
+            from hillmt_mj import compiled
+
+            compiled.check_data(d)
+        plan = self.plan(m if m is not None else self.model)
+        if plan.drags:
+            self._written[d] = plan
+
+    def _install(self):
+        """What `installed` sets: the native pointer (compiled, no `then`) or self."""
+        if not self.compiled or self.then is not None:
+            return self
+        from hillmt_mj import compiled
+
+        pointer = compiled.native_callback()
+        self._registered = [self.model] + [held[0] for held in self._plans.values()]
+        for m in self._registered:
+            compiled.register(m, *self.plan(m).packed(m))
+        compiled.reset_counters()
+        return pointer
+
+    def _uninstall(self) -> UnknownModelError | None:
+        """Unregister what `_install` registered; the error to raise if it met a model it lacked."""
+        registered = self._registered
+        if registered is None:
+            return None
+        from hillmt_mj import compiled
+
+        for m in registered:
+            compiled.unregister(m)
+        self._registered = None
+        written, unrecorded = compiled.written_data()
+        strays = written - {d._address for d in self._written}
+        unknown = compiled.unknown_calls()
+        if strays or unrecorded:
+            warnings.warn(
+                f"hillmt_mj: the compiled Controller wrote drag to {len(strays) + unrecorded} mjData it was"
+                " not given (Controller.bind); their xfrc_applied keep the last drag",
+                stacklevel=4,
+            )
+        if unknown:
+            return UnknownModelError(
+                f"the compiled Controller was called {unknown} times with a model it had not read, and did"
+                " nothing for it; call controller.plan(m) for each model before installing it, or use"
+                " compiled=False"
+            )
+        return None
 
     def release(self) -> None:
         """Take the drag forces it wrote out of every mjData it wrote them to."""
@@ -190,6 +276,10 @@ class Controller:
             )
 
 
+class UnknownModelError(RuntimeError):
+    """The compiled callback was called with a model it had not read."""
+
+
 def _as_index(ids: np.ndarray) -> slice | np.ndarray:
     """A slice when ids form an arithmetic progression, else the ids."""
     if ids.size == 0:
@@ -208,17 +298,23 @@ def installed(callback):
 
     The previous callback comes back even when the block raises, and a
     callback with a ``release()`` (a `Controller`) takes its drag forces out
-    of xfrc_applied, so that none is left behind.
+    of xfrc_applied, so that none is left behind. A compiled `Controller`
+    goes in as its native function pointer, and raises `UnknownModelError`
+    after the block if that met a model it had not read.
     """
+    install = getattr(callback, "_install", None)
     previous = mujoco.get_mjcb_control()
-    mujoco.set_mjcb_control(callback)
+    mujoco.set_mjcb_control(install() if install is not None else callback)
     try:
         yield callback
     finally:
         mujoco.set_mjcb_control(previous)
+        problem = callback._uninstall() if install is not None else None
         release = getattr(callback, "release", None)
         if release is not None:
             release()
+        if problem is not None:
+            raise problem
 
 
 class SimulationError(RuntimeError):
@@ -231,6 +327,7 @@ def simulate(
     timestep_s: float = DEFAULT_TIMESTEP_S,
     sample_every: int = 1,
     model_path: str | None = None,
+    compiled: bool = True,
 ) -> list[States]:
     """Run conditions side by side in one batched model.
 
@@ -243,6 +340,8 @@ def simulate(
             whole numbers of it.
         sample_every: record every this many steps.
         model_path: the MJCF each copy is built from; default: the package's.
+        compiled: drive it with the compiled callback (a native function
+            pointer); False: the numpy one. Their states are bit-identical.
 
     Returns:
         N `States`, sampled every `sample_every * timestep_s` seconds.
@@ -259,7 +358,8 @@ def simulate(
 
     model = model_lib.build_batch(list(conditions), path=model_path, timestep_s=timestep_s)
     data = mujoco.MjData(model)
-    controller = Controller(model)
+    controller = Controller(model, compiled=compiled)
+    controller.bind(data)
     units = controller.units
     hinge_qpos, hinge_dof, hinge_coef = _tendon_joints(model, units)
 
