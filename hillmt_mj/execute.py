@@ -127,10 +127,13 @@ def execute(
             a resume refuses parts written under another.
         n_jobs: worker processes (spawned); 1 runs here.
         scheduler: address of a Dask scheduler; overrides n_jobs.
-        batch_size: conditions per batch; default: DEFAULT_BATCH_SIZE, or
-            an eighth of the sweep if that is less, so that two workers get
-            four batches each. It depends on the sweep alone, so a resume with
-            other --jobs finds the same parts.
+        batch_size: conditions per batch; default: at n_jobs 1 (and no
+            scheduler), DEFAULT_BATCH_SIZE, so that a sweep of up to 256
+            conditions is one batch (a kill loses the whole batch: up to 256
+            runs); with workers, DEFAULT_BATCH_SIZE or an eighth of the sweep
+            if that is less, so that two workers get four batches each. A
+            resume finds the parts of the same batch size: give batch_size to
+            resume a sweep under other --jobs.
         keep: run -> name of the runs whose traces to write to traces/.
         resume: keep the parts already written by the same sweep that pass
             verification; rerun the others.
@@ -152,7 +155,12 @@ def execute(
     with lock.hold(out):
         folder = out / "parts" / engine_name
         keep = keep or {}
-        size = batch_size or max(1, min(DEFAULT_BATCH_SIZE, math.ceil(len(jobs) / 8)))
+        if batch_size:
+            size = batch_size
+        elif n_jobs <= 1 and scheduler is None:
+            size = DEFAULT_BATCH_SIZE  # the callback costs per call, not per copy: one batch is cheapest
+        else:
+            size = max(1, min(DEFAULT_BATCH_SIZE, math.ceil(len(jobs) / 8)))
         todo = batches(jobs, size)
         manifest = parts.prepare(folder, fingerprint=fingerprint, resume=resume, batches=todo, warn=warn)
         pending = [b for b in todo if parts.name(b) not in manifest]
