@@ -228,7 +228,7 @@ def enumerate_mutants(file: str) -> list[tuple[Mutant, ast.Module]]:
 
 
 def _copy_tree(dest: pathlib.Path) -> None:
-    for name in ("hillmt_mj", "mjcf", "tests"):
+    for name in ("hillmt_mj", "mjcf", "analysis", "tests", "docs"):
         shutil.copytree(ROOT / name, dest / name, ignore=shutil.ignore_patterns("__pycache__"))
     shutil.copy(ROOT / "pyproject.toml", dest / "pyproject.toml")
 
