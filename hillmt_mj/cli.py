@@ -360,7 +360,9 @@ def _check_scheduler(address):
     import importlib.util
 
     if importlib.util.find_spec("distributed") is None:
-        raise UsageError("--scheduler needs Dask distributed: pip install -e '.[distributed]'")
+        raise UsageError(
+            "--scheduler needs Dask distributed: pip install 'hillmt_mj[distributed]' (or -e '.[distributed]' in a checkout)"
+        )
 
 
 def _check_steps(params, dt):

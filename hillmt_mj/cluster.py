@@ -1,7 +1,7 @@
 """Sending sweep batches to a Dask distributed cluster.
 
 Imported only when a scheduler address is given, so Dask stays an optional
-extra (`pip install -e '.[distributed]'`). Workers need hillmt_mj installed.
+extra (`pip install 'hillmt_mj[distributed]'`). Workers need only the installed package (a wheel).
 """
 
 from __future__ import annotations
@@ -24,7 +24,9 @@ def run(args: list[tuple], address: str):
     try:
         from distributed import Client
     except ImportError:
-        raise RuntimeError("--scheduler needs Dask distributed: pip install -e '.[distributed]'") from None
+        raise RuntimeError(
+            "--scheduler needs Dask distributed: pip install 'hillmt_mj[distributed]' (or -e '.[distributed]' in a checkout)"
+        ) from None
     with Client(address) as client:
         futures = client.map(_run, args, pure=False)
         try:
