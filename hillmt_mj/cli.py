@@ -361,7 +361,8 @@ def _check_scheduler(address):
 
     if importlib.util.find_spec("distributed") is None:
         raise UsageError(
-            "--scheduler needs Dask distributed: pip install 'hillmt_mj[distributed]' (or -e '.[distributed]' in a checkout)"
+            "--scheduler needs Dask distributed: pip install 'hillmt_mj[distributed]'"
+            " (or -e '.[distributed]' in a checkout)"
         )
 
 

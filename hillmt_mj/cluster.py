@@ -25,7 +25,8 @@ def run(args: list[tuple], address: str):
         from distributed import Client
     except ImportError:
         raise RuntimeError(
-            "--scheduler needs Dask distributed: pip install 'hillmt_mj[distributed]' (or -e '.[distributed]' in a checkout)"
+            "--scheduler needs Dask distributed: pip install 'hillmt_mj[distributed]'"
+            " (or -e '.[distributed]' in a checkout)"
         ) from None
     with Client(address) as client:
         futures = client.map(_run, args, pure=False)
