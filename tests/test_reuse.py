@@ -170,6 +170,36 @@ def test_drag_acts_in_the_world_frame_on_a_moving_body():
     assert not d.xfrc_applied.any()
 
 
+def test_drag_sites_on_one_body_add_up():
+    """Two sites on one spinning body: its xfrc_applied row is the sum of both, by hand."""
+    spec = mujoco.MjSpec()
+    spec.option.gravity = [0.0, 0.0, 0.0]
+    wheel = spec.worldbody.add_body(name="wheel", pos=[0.1, 0.2, 0.0])
+    wheel.add_joint(name="spin", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0.0, 0.0, 1.0])
+    wheel.add_geom(size=[0.01, 0, 0], mass=0.01, pos=[0.01, 0.0, 0.0])
+    for name, pos, beta in (("a", [0.05, 0.0, 0.0], 0.5), ("b", [0.0, -0.03, 0.01], 2.0)):
+        wheel.add_site(name=name, pos=pos)
+        hillmt_mj.add_drag(spec, site=name, beta_kg_per_m=beta)
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    d.qvel[0] = 3.0  # rad/s
+    body = m.body("wheel").id
+    d.xfrc_applied[body] = 9.0  # whatever was there before is replaced, not added to
+    controller = hillmt_mj.Controller(m)
+    mujoco.mj_forward(m, d)
+    controller(m, d)
+    anchor = d.xanchor[m.joint("spin").id]
+    total = np.zeros(6)
+    for name, beta in (("a", 0.5), ("b", 2.0)):
+        p = d.site_xpos[m.site(name).id]
+        v = np.cross([0.0, 0.0, 3.0], p - anchor)
+        f = -beta * np.linalg.norm(v) * v
+        total += np.concatenate([f, np.cross(p - d.xipos[body], f)])
+    np.testing.assert_allclose(d.xfrc_applied[body], total, rtol=1e-12, atol=1e-15)
+    controller.release()
+    assert not d.xfrc_applied.any()
+
+
 def test_host_actuators_and_callback_are_left_alone_and_chained():
     spec = crank_host(CONDITIONS[:1])
     spec.add_actuator(name="host_motor", target="hinge0", trntype=mujoco.mjtTrn.mjTRN_JOINT)
