@@ -66,3 +66,18 @@ def test_activation_reaches_one_at_100_ms(engine_name):
     assert trace.activation[i] == pytest.approx(1.0, rel=0.02)
     # The paper's Eq. 7 without rescaling: 1.6 (1 - e^-1) = 1.0114.
     assert trace.activation[i] == pytest.approx(1.6 * (1.0 - np.exp(-1.0)), rel=1e-6)
+
+
+def test_laws_take_any_array_like_and_give_numpy_scalars_for_scalars():
+    # A list is array-like, as numpy takes it: drag -beta |v| v elementwise (N).
+    np.testing.assert_array_equal(muscle.drag_force([1.0, -2.0], beta_kg_per_m=0.5), [-0.5, 2.0])
+    # 0-d input gives a numpy float64, as numpy's own ufuncs do, not a 0-d array.
+    out = muscle.force_velocity(np.asarray(0.5))
+    assert type(out) is np.float64 and out == (1.0 - 0.5) / (1.0 + 4.0 * 0.5)
+
+
+def test_vector_drag_is_minus_beta_speed_times_velocity():
+    # |(3, 4, 0)| = 5 m/s; beta 2 kg/m: F = -2 * 5 * (3, 4, 0) = (-30, -40, 0) N.
+    v = np.array([[3.0, 4.0, 0.0], [0.0, 0.0, -1.0]])
+    f = muscle.drag_force(v, beta_kg_per_m=np.array([2.0, 0.5]), axis=-1)
+    np.testing.assert_array_equal(f, [[-30.0, -40.0, 0.0], [0.0, 0.0, 0.5]])

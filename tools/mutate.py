@@ -67,6 +67,9 @@ TARGETS = {
             "tests/test_reuse.py",
         ],
     ),
+    # The compiled callback's physics: judged by its bit-for-bit comparison
+    # with the numpy path, whose own mutants the tests above pin.
+    "hillmt_mj/compiled.py": (["_apply", "pack"], ["tests/test_compiled.py"]),
     "hillmt_mj/engine.py": (
         ["_Plan.__call__", "_tendon_joints", "simulate"],
         [
