@@ -112,9 +112,11 @@ def build_spec(frog: Frog, *, path=None) -> mujoco.MjSpec:
         spec.geom(f"{PREFIX}{side}_fin").pos = [0.0, sign * big_r, 0.0]
         shank = spec.geom(f"{PREFIX}{side}_shank")
         shank.fromto = [0.0, 0.0, 0.0, 0.0, sign * (big_r - 0.007), 0.0]
-        spec.site(f"{PREFIX}{side}_insertion").pos = [0.0, -sign * r, 0.0]
-        # The drawn muscle pulls the insertion towards the midline, at right angles to the in-lever.
-        spec.site(f"{PREFIX}{side}_origin").pos = [limb.pos[0] - r, sign * 0.0015, 0.0]
+        # The drawn muscle (sites only): insertion at the in-lever, origin straight ahead of it.
+        insertion = spec.site(f"{PREFIX}{side}_insertion")
+        insertion.pos = [r, 0.0, insertion.pos[2]]
+        origin = spec.site(f"{PREFIX}{side}_origin")
+        origin.pos = [origin.pos[0], sign * (abs(limb.pos[1]) - r), origin.pos[2]]
         # Both hips' positive angle sweeps the foot backwards (mjcf/frog.xml).
         hip = f"{PREFIX}{side}_hip"
         hillmt_mj.attach(spec, prefix=f"{side}/", params=p.muscle, joint=hip, moment_arm_m=r)

@@ -64,9 +64,9 @@
       <geom name="frog_head_geom" class="frog_skin" type="ellipsoid" size="0.012 0.013 0.006" pos="0.032 0 0"/>
       <!-- Where the water acts on the torso (drag beta_torso, hillmt_mj.frog). -->
       <site name="frog_torso_drag" pos="0 0 0"/>
-      <!-- Muscle origins, for drawing only: the MT unit is a fixed tendon on the hip. -->
-      <site name="frog_left_origin" pos="-0.035 0.0015 0"/>
-      <site name="frog_right_origin" pos="-0.035 -0.0015 0"/>
+      <!-- Muscle origins on the back, for drawing only: the MT unit is a fixed tendon on the hip. -->
+      <site name="frog_left_origin" pos="0.005 0.007 0.009"/>
+      <site name="frog_right_origin" pos="0.005 -0.007 0.009"/>
 
       <body name="frog_left_limb" pos="-0.03 0.012 0" quat="0.70710678118654757 0 0 -0.70710678118654757">
         <!-- Hip (rad): positive sweeps the foot backwards. -->
@@ -77,8 +77,9 @@
         <!-- Foot fin: 5 cm^2 (m), its normal along the sweep; drag comes from beta, not from it. -->
         <geom name="frog_left_fin" class="frog_fin" size="0.0011 0.011 0.011" pos="0 0.05 0"/>
         <site name="frog_left_foot" pos="0 0.05 0"/>
-        <!-- Muscle insertion at the in-lever r = 5 mm: a pull towards the midline turns the hip positive (drawing only). -->
-        <site name="frog_left_insertion" pos="0 -0.005 0"/>
+        <!-- Muscle insertion at the in-lever r = 5 mm, drawn on the back: in the folded pose a
+             forward pull turns the hip positive (drawing only). -->
+        <site name="frog_left_insertion" pos="0.005 0 0.009"/>
       </body>
 
       <body name="frog_right_limb" pos="-0.03 -0.012 0" quat="0.70710678118654757 0 0 0.70710678118654757">
@@ -88,7 +89,7 @@
         <geom name="frog_right_shank" class="frog_skin" type="capsule" size="0.003" fromto="0 0 0 0 -0.043 0"/>
         <geom name="frog_right_fin" class="frog_fin" size="0.0011 0.011 0.011" pos="0 -0.05 0"/>
         <site name="frog_right_foot" pos="0 -0.05 0"/>
-        <site name="frog_right_insertion" pos="0 0.005 0"/>
+        <site name="frog_right_insertion" pos="0.005 0 0.009"/>
       </body>
     </body>
   </worldbody>
