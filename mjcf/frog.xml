@@ -4,7 +4,7 @@
   end. It holds no muscle: hillmt_mj.frog.build attaches one muscle-tendon
   unit per hip (hillmt_mj.attach, joint=) and the drag elements
   (hillmt_mj.add_drag) on the sites frog_left_foot, frog_right_foot and
-  frog_torso_drag. Open it alone with  python -m mujoco.viewer --mjcf mjcf/frog.xml
+  frog_torso_drag. Open it alone in the viewer: python -m mujoco.viewer, option mjcf, this file.
 
   Units: SI throughout (m, kg, s, rad). Sizes and masses from Richards &
   Sawicki (2012), section 2.2: a 30 g frog; limb and foot virtual mass 3 g
@@ -75,7 +75,7 @@
         <inertial pos="0 0.05 0" mass="0.003" diaginertia="1e-11 1e-11 1e-11"/>
         <geom name="frog_left_shank" class="frog_skin" type="capsule" size="0.003" fromto="0 0 0 0 0.043 0"/>
         <!-- Foot fin: 5 cm^2 (m), its normal along the sweep; drag comes from beta, not from it. -->
-        <geom name="frog_left_fin" class="frog_fin" size="0.0011 0.011 0.011" pos="0 0.05 0"/>
+        <geom name="frog_left_fin" class="frog_fin" size="0.0011 0.01118 0.01118" pos="0 0.05 0"/>
         <site name="frog_left_foot" pos="0 0.05 0"/>
         <!-- Muscle insertion at the in-lever r = 5 mm, drawn on the back: in the folded pose a
              forward pull turns the hip positive (drawing only). -->
@@ -87,7 +87,7 @@
         <joint name="frog_right_hip" type="hinge" axis="0 0 -1"/>
         <inertial pos="0 -0.05 0" mass="0.003" diaginertia="1e-11 1e-11 1e-11"/>
         <geom name="frog_right_shank" class="frog_skin" type="capsule" size="0.003" fromto="0 0 0 0 -0.043 0"/>
-        <geom name="frog_right_fin" class="frog_fin" size="0.0011 0.011 0.011" pos="0 -0.05 0"/>
+        <geom name="frog_right_fin" class="frog_fin" size="0.0011 0.01118 0.01118" pos="0 -0.05 0"/>
         <site name="frog_right_foot" pos="0 -0.05 0"/>
         <site name="frog_right_insertion" pos="0.005 0 0.009"/>
       </body>
