@@ -19,6 +19,14 @@ is R theta' t exactly and this is the paper's plate. With the body free, part
 of the foot's sweep goes into carrying the body forwards, the water-relative
 speed is lower, and the traces' "inertial force" (EMA F minus drag) is the
 rest of the limb's load: its own inertia and the body's reaction.
+
+The hip has no limit. The paper's CE has no force-length limit, so its
+pulley keeps turning after the excitation (5.2 rad by 0.6 s at the Xenopus
+condition). The limbs start folded forwards (mjcf/frog.xml), so the first
+half-turn sweeps each foot backwards through the water and pushes the body
+on; past it the foot swings forwards again and pulls the body back. A joint
+limit would stop that, but would also make the fixed-body frog differ from
+the paper's model, which this module keeps.
 """
 
 from __future__ import annotations
