@@ -10,6 +10,9 @@ import pytest
 
 from tests.test_cli import hillmt
 
+#: Console-script integration runs of whole sweeps: the slow tier (CI runs it).
+pytestmark = pytest.mark.slow
+
 
 def test_bench_quick_runs_every_quick_measurement():
     out = hillmt("bench", "--quick", "--json")

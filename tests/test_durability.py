@@ -20,6 +20,9 @@ import hillmt_mj
 from hillmt_mj import parts, sweep
 from tests.test_cli import HILLMT, hillmt
 
+#: Console-script integration runs of whole sweeps: the slow tier (CI runs it).
+pytestmark = pytest.mark.slow
+
 # 12 runs in 4 parts of 3: quick, and enough parts to damage one among others.
 GRID = "[grid]\nmass_kg = [0.0003, 0.03]\nbeta_kg_per_m = {logspace = [2.5e-4, 2.5, 3]}\nema = [0.1, 0.025]\n"
 N_RUNS, BATCH = 12, 3

@@ -13,6 +13,9 @@ from hillmt_mj.metrics import AGREEMENT_FLOORS, scaled_error, summarize
 from hillmt_mj.traces import derive
 from tests.test_cli import hillmt
 
+#: Console-script integration runs of whole sweeps: the slow tier (CI runs it).
+pytestmark = pytest.mark.slow
+
 GRID = {"mass_kg": [0.3e-3, 30e-3], "beta_kg_per_m": [2.5e-4, 2.5], "ema": [0.1, 0.025]}
 DT = 2e-4
 

@@ -15,6 +15,9 @@ from hillmt_mj import engine, model
 from hillmt_mj.params import Params
 from tests.test_cli import HILLMT, hillmt
 
+#: Console-script integration runs of whole sweeps: the slow tier (CI runs it).
+pytestmark = pytest.mark.slow
+
 LOAD = ["--mass", "0.003", "--beta", "0.25", "--ema", "0.1"]
 
 

@@ -61,6 +61,8 @@ def run_host(m, clock: Params, *, controller=None):
     """Step a host under the paper's excitation; qpos, qvel, act per sample."""
     d = mujoco.MjData(m)
     controller = controller or hillmt_mj.Controller(m)
+    if hasattr(controller, "bind"):
+        controller.bind(d)  # so that a compiled one can take its drag back out
     exc = [u.excitation for u in controller.units]
     n, on, off = (round(t / m.opt.timestep) for t in (clock.t_end_s, clock.onset_s, clock.offset_s))
     qpos, qvel, act = np.empty((n + 1, m.nq)), np.empty((n + 1, m.nv)), np.empty((n + 1, m.na))
