@@ -301,6 +301,8 @@ def run_sweep(
         entry = {
             **stamp,
             "timestep_choice": choice.as_dict() if choice else "given",
+            # Where the choice came from differs from run to run: "cache", "computed" or "given".
+            "timestep_choice_source": ("cache" if choice.from_cache else "computed") if choice else "given",
             "failed": outcome.failed,
             "table": outcome.table_path.name,
             "table_sha256": _sha256(outcome.table_path),

@@ -91,9 +91,9 @@ def test_committed_report_lists_every_claim():
 
 
 #: metadata.json fields that differ between the committed replication and a rerun of the same
-#: code: where it ran, from which commit, in which tree (and the tables' hashes: the tables
-#: themselves are compared).
-RUN_SPECIFIC = ("git_commit", "git_dirty", "command", "mjcf", "table_sha256")
+#: code: where it ran, from which commit, in which tree, whether the timestep choice came from
+#: the user's cache (and the tables' hashes: the tables themselves are compared).
+RUN_SPECIFIC = ("git_commit", "git_dirty", "command", "mjcf", "table_sha256", "timestep_choice_source")
 
 
 def _without_provenance(meta):
