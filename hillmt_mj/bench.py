@@ -5,16 +5,22 @@ are shared and noisy, so absolute times move between runs. The headline ratio
 counts everything a user waits for: two whole processes, `hillmt sweep` on the
 paper grid (start-up, imports, the automatic timestep choice, the runs, the
 metrics and the table) against a script that solves the same 45 ODEs with
-scipy's LSODA and computes the same metrics and table.
+scipy's LSODA and computes the same metrics and table. The timestep choice
+is cached (`timestep.cache_dir`), so the sweep is timed both ways: with an
+empty cache (a user's first sweep of a grid) and with the choice cached (every
+later one). The benchmark keeps its caches in temporary folders, never in the
+user's.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import platform
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 
 import mujoco
@@ -64,20 +70,24 @@ pd.DataFrame(rows).to_csv(sys.argv[2], index=False)
 def whole_process(dt: float, *, repeats: int = REPEATS) -> dict:
     """(0): `hillmt sweep` on the paper grid against the LSODA script, as whole processes.
 
-    Interleaved, best of `repeats`. The sweep chooses its own step (--dt auto);
-    the LSODA script samples at `dt`, the step that choice gives.
+    Interleaved, best of `repeats`. The sweep chooses its own step (--dt
+    auto): "cold" with an empty timestep cache, "warm" with the choice
+    cached. The LSODA script samples at `dt`, the step that choice gives.
     """
     hillmt = [sys.executable, "-m", "hillmt_mj.cli"]
-    sweep_s, lsoda_s = [], []
+    cold_s, warm_s, lsoda_s = [], [], []
     with tempfile.TemporaryDirectory() as tmp:
+        warm_cache = os.path.join(tmp, "warm-cache")
+
+        def sweep(out, cache):
+            env = {**os.environ, timestep.CACHE_ENV: cache}
+            cmd = [*hillmt, "sweep", "--out", out, "--no-progress"]
+            return _timed(lambda: subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, env=env))[1]
+
+        sweep(os.path.join(tmp, "prime"), warm_cache)  # fills the warm cache; not timed
         for i in range(repeats):
-            out = os.path.join(tmp, f"sweep{i}")
-            _, seconds = _timed(
-                lambda out=out: subprocess.run(
-                    [*hillmt, "sweep", "--out", out, "--no-progress"], check=True, stdout=subprocess.DEVNULL
-                )
-            )
-            sweep_s.append(seconds)
+            cold_s.append(sweep(os.path.join(tmp, f"cold{i}"), os.path.join(tmp, f"cold-cache{i}")))
+            warm_s.append(sweep(os.path.join(tmp, f"warm{i}"), warm_cache))
             table = os.path.join(tmp, f"lsoda{i}.csv")
             _, seconds = _timed(
                 lambda table=table: subprocess.run(
@@ -86,26 +96,32 @@ def whole_process(dt: float, *, repeats: int = REPEATS) -> dict:
             )
             lsoda_s.append(seconds)
     return {
-        "sweep_process_s": min(sweep_s),
-        "lsoda_process_s": min(lsoda_s),
-        "sweep_over_lsoda": min(sweep_s) / min(lsoda_s),
+        "repeats": repeats,
+        "sweep_cold_cache_process_s": sorted(cold_s),
+        "sweep_warm_cache_process_s": sorted(warm_s),
+        "lsoda_process_s": sorted(lsoda_s),
+        "cold_over_lsoda": min(cold_s) / min(lsoda_s),
+        "warm_over_lsoda": min(warm_s) / min(lsoda_s),
     }
 
 
 def paper_grid_vs_lsoda(*, repeats: int = REPEATS) -> dict:
     """(1) and (4): the 45 paper runs on the engine and on LSODA, and their errors.
 
-    The engine's time includes its timestep choice, which every `--dt auto`
-    run pays; `engine_steps_only_s` leaves it out.
+    The engine's time includes its timestep choice made afresh, as a sweep
+    of a grid not yet cached pays it; `engine_warm_cache_s` reads the choice
+    from the cache instead, and `engine_steps_only_s` leaves it out.
     """
     conditions = paper_grid()
-    choice, choose_s = _timed(lambda: timestep.choose(conditions))
+    choice, choose_s = _timed(lambda: timestep.choose(conditions, cache=False))
     dt = choice.timestep_s
     atol = tuple(a * BASELINE_RTOL / reference.DEFAULT_RTOL for a in reference.DEFAULT_ATOL)
 
-    def ours_run():
-        chosen = timestep.choose(conditions).timestep_s
+    def ours_run(cache=False):
+        chosen = timestep.choose(conditions, cache=cache).timestep_s
         return [summarize(derive(s)) for s in engine.simulate(conditions, timestep_s=chosen)]
+
+    timestep.choose(conditions)  # fills the (bench's own) cache for the warm runs
 
     def ours_steps_only():
         return [summarize(derive(s)) for s in engine.simulate(conditions, timestep_s=dt)]
@@ -119,10 +135,12 @@ def paper_grid_vs_lsoda(*, repeats: int = REPEATS) -> dict:
         ]
 
     # Interleaved, best of REPEATS: the least disturbed time of each.
-    engine_times, steps_times, lsoda_times = [], [], []
+    engine_times, warm_times, steps_times, lsoda_times = [], [], [], []
     for _ in range(repeats):
         ours, seconds = _timed(ours_run)
         engine_times.append(seconds)
+        _, seconds = _timed(lambda: ours_run(cache=True))
+        warm_times.append(seconds)
         _, seconds = _timed(ours_steps_only)
         steps_times.append(seconds)
         baseline, seconds = _timed(lsoda_run)
@@ -135,6 +153,7 @@ def paper_grid_vs_lsoda(*, repeats: int = REPEATS) -> dict:
         "timestep_s": dt,
         "timestep_choice_s": choose_s,
         "engine_s": engine_s,
+        "engine_warm_cache_s": min(warm_times),
         "engine_steps_only_s": min(steps_times),
         "lsoda_s": lsoda_s,
         "engine_over_lsoda": engine_s / lsoda_s,
@@ -143,28 +162,59 @@ def paper_grid_vs_lsoda(*, repeats: int = REPEATS) -> dict:
     }
 
 
-def step_cost(dt: float, *, steps: int = 2000) -> dict:
-    """(2): cost per step of the paper-grid batch, with the callback and without."""
+def step_cost(dt: float, *, steps: int = 2000, repeats: int = 3) -> dict:
+    """(2): cost per step of the paper-grid batch, the engine's against open-loop stepping.
+
+    The engine steps with its compiled callback installed, as
+    `engine.simulate` does. Its ctrl and xfrc_applied are recorded after
+    every step and replayed open-loop on the same compiled model with no
+    callback: the same Python loop and the same mj_step, so the difference
+    is the callback's. The callback sets ctrl at each of RK4's four stages;
+    the replay holds each step's last value through the step, so it tracks
+    the run closely but not bit for bit (`replay_max_qpos_diff`).
+    """
     m = model.build_batch(paper_grid(), timestep_s=dt)
-    excitation = engine.Controller(m)._excitation
+    controller = engine.Controller(m, compiled=True)
+    excitation = controller._excitation
+    ctrl = np.empty((steps, m.nu))
+    xfrc = np.empty((steps, m.nbody, 6))
 
-    def run(with_callback: bool) -> float:
+    def closed_loop(record: bool) -> tuple[float, np.ndarray]:
         d = mujoco.MjData(m)
-        d.ctrl[excitation] = 1.0
-        if with_callback:
-            with engine.installed(engine.Controller(m)):
-                _, s = _timed(lambda: mujoco.mj_step(m, d, steps))
-        else:
-            _, s = _timed(lambda: mujoco.mj_step(m, d, steps))
-        return s / steps
+        controller.bind(d)
+        with engine.installed(controller):
+            start = time.perf_counter()
+            for k in range(steps):
+                d.ctrl[excitation] = 1.0
+                mujoco.mj_step(m, d)
+                if record:
+                    ctrl[k], xfrc[k] = d.ctrl, d.xfrc_applied
+            seconds = time.perf_counter() - start
+        return seconds / steps, d.qpos.copy()
 
-    native = min(run(False) for _ in range(3))
-    ours = min(run(True) for _ in range(3))
+    def open_loop() -> tuple[float, np.ndarray]:
+        d = mujoco.MjData(m)
+        start = time.perf_counter()
+        for k in range(steps):
+            d.ctrl[:] = ctrl[k]
+            d.xfrc_applied[:] = xfrc[k]
+            mujoco.mj_step(m, d)
+        return (time.perf_counter() - start) / steps, d.qpos.copy()
+
+    _, recorded_qpos = closed_loop(record=True)
+    ours, native = [], []
+    for _ in range(repeats):  # interleaved; best of each
+        ours.append(closed_loop(record=False)[0])
+        seconds, replay_qpos = open_loop()
+        native.append(seconds)
     return {
         "copies": m.nu // 3,
-        "native_us_per_step": 1e6 * native,
-        "engine_us_per_step": 1e6 * ours,
-        "engine_over_native": ours / native,
+        "steps": steps,
+        "native_us_per_step": 1e6 * min(native),
+        "engine_us_per_step": 1e6 * min(ours),
+        "engine_over_native": min(ours) / min(native),
+        "replay_max_qpos_diff": float(np.max(np.abs(replay_qpos - recorded_qpos))),
+        "max_abs_qpos": float(np.max(np.abs(recorded_qpos))),
     }
 
 
@@ -202,25 +252,155 @@ def scaling(n_jobs: int = 2) -> dict:
     }
 
 
-def run_all(*, quick: bool = False) -> dict:
-    """Every measurement; `quick` runs (1), (2) and (4) once each, briefly, and skips (0) and (3)."""
-    grid = paper_grid_vs_lsoda(repeats=1 if quick else REPEATS)
-    result = {
-        "machine": {
-            "platform": platform.platform(),
-            "processor": platform.processor() or platform.machine(),
-            "cpus": os.cpu_count(),
-            "python": platform.python_version(),
-            "mujoco": mujoco.__version__,
-        },
-        "quick": quick,
-        "paper_grid": grid,
-        "step_cost": step_cost(grid["timestep_s"], steps=200 if quick else 2000),
+def replicate_process(n_jobs: int = 2) -> dict:
+    """(5): `hillmt replicate --jobs n_jobs` as a whole process, with an empty timestep cache."""
+    with tempfile.TemporaryDirectory() as tmp:
+        env = {**os.environ, timestep.CACHE_ENV: os.path.join(tmp, "cache")}
+        cmd = [sys.executable, "-m", "hillmt_mj.cli", "replicate", "--out", os.path.join(tmp, "out")]
+        cmd += ["--jobs", str(n_jobs), "--no-progress"]
+        _, seconds = _timed(lambda: subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, env=env))
+    return {"jobs": n_jobs, "replicate_process_s": seconds}
+
+
+def scale_grid(n: int) -> dict:
+    """n conditions (a multiple of 100) over the paper's ranges: 10 masses x n/100 drags x 10 EMAs."""
+    if n < 100 or n % 100:
+        raise ValueError(f"--scale must be a multiple of 100 conditions, at least 100; got {n}")
+    return {
+        "mass_kg": [float(v) for v in np.geomspace(0.3e-3, 30e-3, 10)],
+        "beta_kg_per_m": [float(v) for v in np.geomspace(2.5e-4, 2.5, n // 100)],
+        "ema": [float(v) for v in np.linspace(0.025, 0.1, 10)],
     }
-    if not quick:
-        result["whole_process"] = whole_process(grid["timestep_s"])
-        result["dense_grid"] = scaling()
+
+
+#: Runs argv[1:] and prints the largest resident set (kB) any of its processes reached.
+_RSS_WRAPPER = """
+import resource, subprocess, sys
+rc = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL).returncode
+print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
+sys.exit(rc)
+"""
+
+
+def _tree_rss_kb(pid: int) -> int:
+    """The summed VmRSS (kB) of a process and all its descendants, from /proc; 0 where gone."""
+    total, todo = 0, [pid]
+    while todo:
+        p = todo.pop()
+        try:
+            with open(f"/proc/{p}/status") as f:
+                total += next((int(line.split()[1]) for line in f if line.startswith("VmRSS:")), 0)
+            for task in os.listdir(f"/proc/{p}/task"):
+                with open(f"/proc/{p}/task/{task}/children") as f:
+                    todo += [int(c) for c in f.read().split()]
+        except (OSError, ValueError):
+            continue
+    return total
+
+
+def _sweep_process(n: int, n_jobs: int, tmp: str) -> dict:
+    """One whole-process `hillmt sweep` of `scale_grid(n)` at --jobs n_jobs (--dt auto, empty cache)."""
+    grid = scale_grid(n)
+    grid_file = os.path.join(tmp, f"grid{n}.toml")
+    with open(grid_file, "w") as f:
+        f.write("[grid]\n" + "".join(f"{k} = {[float(v) for v in vs]!r}\n" for k, vs in grid.items()))
+    out = os.path.join(tmp, f"sweep{n}")
+    env = {**os.environ, timestep.CACHE_ENV: os.path.join(tmp, f"cache{n}")}
+    cmd = [sys.executable, "-c", _RSS_WRAPPER, sys.executable, "-m", "hillmt_mj.cli", "sweep"]
+    cmd += ["--grid", grid_file, "--out", out, "--jobs", str(n_jobs), "--no-progress"]
+    peak = [0]
+    start = time.perf_counter()
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True, env=env)
+
+    def sample():
+        while proc.poll() is None:
+            peak[0] = max(peak[0], _tree_rss_kb(proc.pid))
+            time.sleep(0.2)
+
+    sampler = threading.Thread(target=sample, daemon=True)
+    sampler.start()
+    stdout, _ = proc.communicate()
+    seconds = time.perf_counter() - start
+    sampler.join()
+    if proc.returncode:
+        raise RuntimeError(f"the {n}-condition sweep failed (exit status {proc.returncode})")
+    with open(os.path.join(out, "sweep_mujoco.csv")) as f:
+        rows = sum(1 for _ in f) - 1
+    return {
+        "conditions": n,
+        "rows": rows,
+        "wall_s": seconds,
+        "max_process_rss_MB": int(stdout.split()[-1]) / 1024,
+        "peak_tree_rss_MB": peak[0] / 1024,
+    }
+
+
+def scale(n: int, *, base: int = 1000, n_jobs: int = 2) -> dict:
+    """(6): n conditions against `base` at --jobs n_jobs: wall time and peak memory, whole processes.
+
+    Peak memory two ways: the largest resident set of any one process
+    (getrusage RUSAGE_CHILDREN of a wrapper) and the peak of the summed
+    resident sets of the sweep's process tree (/proc, sampled every 0.2 s).
+    """
+    with tempfile.TemporaryDirectory() as tmp:
+        small = _sweep_process(base, n_jobs, tmp)
+        large = _sweep_process(n, n_jobs, tmp)
+    return {
+        "jobs": n_jobs,
+        "base": small,
+        "large": large,
+        "max_process_rss_ratio": large["max_process_rss_MB"] / small["max_process_rss_MB"],
+        "peak_tree_rss_ratio": large["peak_tree_rss_MB"] / small["peak_tree_rss_MB"],
+        "machine_ceiling": machine_ceiling(),
+    }
+
+
+@contextlib.contextmanager
+def _own_cache():
+    """The benchmark's timestep cache: an empty temporary folder, not the user's."""
+    old = os.environ.get(timestep.CACHE_ENV)
+    with tempfile.TemporaryDirectory() as tmp:
+        os.environ[timestep.CACHE_ENV] = tmp
+        try:
+            yield
+        finally:
+            if old is None:
+                del os.environ[timestep.CACHE_ENV]
+            else:
+                os.environ[timestep.CACHE_ENV] = old
+
+
+def run_all(*, quick: bool = False) -> dict:
+    """Every measurement; `quick` runs (1), (2) and (4) once each, briefly, and skips (0), (3) and (5)."""
+    with _own_cache():
+        grid = paper_grid_vs_lsoda(repeats=1 if quick else REPEATS)
+        result = {
+            "machine": machine(),
+            "quick": quick,
+            "paper_grid": grid,
+            "step_cost": step_cost(
+                grid["timestep_s"], steps=200 if quick else 2000, repeats=1 if quick else 3
+            ),
+        }
+        if not quick:
+            result["whole_process"] = whole_process(grid["timestep_s"])
+            result["replicate"] = replicate_process()
+            result["dense_grid"] = scaling()
     return result
+
+
+def machine() -> dict:
+    return {
+        "platform": platform.platform(),
+        "processor": platform.processor() or platform.machine(),
+        "cpus": os.cpu_count(),
+        "python": platform.python_version(),
+        "mujoco": mujoco.__version__,
+    }
+
+
+def _met(ok: bool) -> str:
+    return "met" if ok else "NOT met"
 
 
 def format_text(result: dict) -> str:
@@ -229,17 +409,24 @@ def format_text(result: dict) -> str:
     if "whole_process" in result:
         w = result["whole_process"]
         lines.append(
-            "(0) whole processes, paper grid: hillmt sweep (step choice included)"
-            f" {w['sweep_process_s']:.2f} s;"
-            f" LSODA rtol {BASELINE_RTOL:g} script {w['lsoda_process_s']:.2f} s;"
-            f" sweep / LSODA = {w['sweep_over_lsoda']:.2f}"
+            f"(0) whole processes, paper grid, best of {w['repeats']}: hillmt sweep (--dt auto)"
+            f" {min(w['sweep_cold_cache_process_s']):.2f} s with an empty timestep cache,"
+            f" {min(w['sweep_warm_cache_process_s']):.2f} s with it cached;"
+            f" LSODA rtol {BASELINE_RTOL:g} script {min(w['lsoda_process_s']):.2f} s;"
+            f" sweep / LSODA = {w['cold_over_lsoda']:.2f} cold ({_met(w['cold_over_lsoda'] <= 0.7)}),"
+            f" {w['warm_over_lsoda']:.2f} warm ({_met(w['warm_over_lsoda'] <= 0.7)}; target <= 0.7)"
         )
     lines += [
-        f"(1) paper grid, 45 runs in one process: engine {g['engine_s']:.2f} s with its step choice"
-        f" (dt = {g['timestep_s']:g} s; {g['engine_steps_only_s']:.2f} s without it);"
+        f"(1) paper grid, 45 runs in one process: engine {g['engine_s']:.2f} s with its step choice made"
+        f" afresh (dt = {g['timestep_s']:g} s; the choice alone {g['timestep_choice_s']:.2f} s),"
+        f" {g['engine_warm_cache_s']:.2f} s with it cached, {g['engine_steps_only_s']:.2f} s without it;"
         f" LSODA rtol {BASELINE_RTOL:g}: {g['lsoda_s']:.2f} s; engine / LSODA = {g['engine_over_lsoda']:.2f}",
-        f"(2) step cost, {s['copies']} copies: native mj_step {s['native_us_per_step']:.1f} us,"
-        f" engine {s['engine_us_per_step']:.1f} us; engine / native = {s['engine_over_native']:.2f}",
+        f"(2) step cost, {s['copies']} copies, {s['steps']} steps: open-loop replay of the recorded ctrl and"
+        f" xfrc_applied, no callback, {s['native_us_per_step']:.1f} us; engine (compiled callback)"
+        f" {s['engine_us_per_step']:.1f} us; engine / open loop = {s['engine_over_native']:.2f}"
+        f" ({_met(s['engine_over_native'] <= 1.3)}; target <= 1.3);"
+        f" replay's largest qpos difference {s['replay_max_qpos_diff']:.1e}"
+        f" (largest |qpos| {s['max_abs_qpos']:.2g})",
     ]
     if "dense_grid" in result:
         d = result["dense_grid"]
@@ -255,9 +442,40 @@ def format_text(result: dict) -> str:
         f" {g['engine_worst_error_over_tolerance']:.3f}, LSODA rtol {BASELINE_RTOL:g}"
         f" {g['lsoda_worst_error_over_tolerance']:.4f}"
     )
+    if "replicate" in result:
+        r = result["replicate"]
+        lines.append(
+            f"(5) hillmt replicate --jobs {r['jobs']}, whole process, empty timestep cache:"
+            f" {r['replicate_process_s']:.1f} s ({_met(r['replicate_process_s'] <= 30.0)}; target <= 30 s)"
+        )
     if result.get("quick"):
-        lines.append("(quick: one repeat, 200 steps; (0) and (3) skipped; not figures to quote)")
+        lines.append("(quick: one repeat, 200 steps; (0), (3) and (5) skipped; not figures to quote)")
     return "\n".join(lines)
+
+
+def format_scale(result: dict) -> str:
+    """`hillmt bench --scale N`'s lines."""
+    small, large = result["base"], result["large"]
+
+    def one(r):
+        return (
+            f"{r['conditions']} conditions ({r['rows']} rows): {r['wall_s']:.1f} s;"
+            f" largest process {r['max_process_rss_MB']:.0f} MB,"
+            f" process tree at peak {r['peak_tree_rss_MB']:.0f} MB"
+        )
+
+    return "\n".join(
+        [
+            f"(6) hillmt sweep --jobs {result['jobs']}, whole processes, --dt auto, empty timestep cache:",
+            f"    {one(small)}",
+            f"    {one(large)} ({_met(large['wall_s'] <= 600.0)}; target <= 600 s)",
+            f"    peak RSS ratio {large['conditions']} / {small['conditions']}: largest process"
+            f" {result['max_process_rss_ratio']:.2f}, process tree {result['peak_tree_rss_ratio']:.2f}"
+            f" ({_met(max(result['max_process_rss_ratio'], result['peak_tree_rss_ratio']) <= 1.2)};"
+            " target <= 1.2)",
+            f"    this machine's own 2-process ceiling, measured after: {result['machine_ceiling']:.2f}",
+        ]
+    )
 
 
 def _ceiling_work(_=None) -> float:

@@ -180,6 +180,13 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="a check that the benchmark runs, in seconds: not figures to quote",
     )
+    bench.add_argument(
+        "--scale",
+        type=int,
+        metavar="N",
+        help="instead: time N conditions (a multiple of 100) against 1,000 at --jobs 2, with peak memory;"
+        " minutes",
+    )
     return parser
 
 
@@ -402,6 +409,14 @@ def cmd_replicate(args) -> int:
 def cmd_bench(args) -> int:
     from hillmt_mj import bench
 
+    if args.scale is not None:
+        try:
+            bench.scale_grid(args.scale)
+        except ValueError as err:
+            raise UsageError(str(err)) from None
+        result = {"machine": bench.machine(), "scale": bench.scale(args.scale)}
+        print(json.dumps(result, indent=2) if args.json else bench.format_scale(result["scale"]))
+        return 0
     result = bench.run_all(quick=args.quick)
     print(json.dumps(result, indent=2) if args.json else bench.format_text(result))
     return 0

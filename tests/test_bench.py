@@ -11,15 +11,19 @@ import pytest
 from tests.test_cli import hillmt
 
 
-def test_bench_quick_runs_every_quick_measurement():
+def test_bench_quick_runs_every_quick_measurement(tmp_path, monkeypatch):
+    user_cache = tmp_path / "user-cache"
+    monkeypatch.setenv("HILLMT_CACHE_DIR", str(user_cache))
     out = hillmt("bench", "--quick", "--json")
     assert out.returncode == 0, out.stderr
+    assert not user_cache.exists()  # the bench keeps its timestep cache to itself
     result = json.loads(out.stdout)
     assert result["quick"] is True
     assert "dense_grid" not in result and "whole_process" not in result
     g, s = result["paper_grid"], result["step_cost"]
     for value in (
         g["engine_s"],
+        g["engine_warm_cache_s"],
         g["engine_steps_only_s"],
         g["lsoda_s"],
         g["timestep_choice_s"],
@@ -31,6 +35,14 @@ def test_bench_quick_runs_every_quick_measurement():
     assert g["engine_worst_error_over_tolerance"] <= 1.0
     assert g["lsoda_worst_error_over_tolerance"] <= 1.0
     assert s["copies"] == 45 and s["native_us_per_step"] > 0.0 and s["engine_us_per_step"] > 0.0
+    assert s["engine_over_native"] == pytest.approx(s["engine_us_per_step"] / s["native_us_per_step"])
+    # The open-loop replay follows the run it replays (it holds each step's ctrl through RK4's stages).
+    assert 0.0 <= s["replay_max_qpos_diff"] < s["max_abs_qpos"]
+
+
+def test_bench_scale_refuses_a_size_it_cannot_lay_out():
+    out = hillmt("bench", "--scale", "150")
+    assert out.returncode == 2 and "multiple of 100" in out.stderr and "Traceback" not in out.stderr
 
 
 @pytest.mark.slow
