@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import pathlib
 import platform
 import subprocess
 import sys
@@ -298,8 +299,13 @@ def _tree_rss_kb(pid: int) -> int:
     return total
 
 
-def _sweep_process(n: int, n_jobs: int, tmp: str) -> dict:
-    """One whole-process `hillmt sweep` of `scale_grid(n)` at --jobs n_jobs (--dt auto, empty cache)."""
+def _sweep_process(n: int, n_jobs: int, tmp: str, limit_s: float | None = None) -> dict:
+    """One whole-process `hillmt sweep` of `scale_grid(n)` at --jobs n_jobs (--dt auto, empty cache).
+
+    Past `limit_s` the sweep is killed and the runs its parts hold are counted.
+    """
+    import signal
+
     grid = scale_grid(n)
     grid_file = os.path.join(tmp, f"grid{n}.toml")
     with open(grid_file, "w") as f:
@@ -310,7 +316,7 @@ def _sweep_process(n: int, n_jobs: int, tmp: str) -> dict:
     cmd += ["--grid", grid_file, "--out", out, "--jobs", str(n_jobs), "--no-progress"]
     peak = [0]
     start = time.perf_counter()
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True, env=env)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True, env=env, start_new_session=True)
 
     def sample():
         while proc.poll() is None:
@@ -319,37 +325,49 @@ def _sweep_process(n: int, n_jobs: int, tmp: str) -> dict:
 
     sampler = threading.Thread(target=sample, daemon=True)
     sampler.start()
-    stdout, _ = proc.communicate()
+    finished = True
+    try:
+        stdout, _ = proc.communicate(timeout=limit_s)
+    except subprocess.TimeoutExpired:
+        finished = False
+        os.killpg(proc.pid, signal.SIGKILL)  # its own session: the wrapper, the sweep and its workers
+        stdout, _ = proc.communicate()
     seconds = time.perf_counter() - start
     sampler.join()
-    if proc.returncode:
+    done = 0
+    for part in pathlib.Path(out, "parts", "mujoco").glob("runs_*.csv"):
+        first, last = part.stem.split("_")[1:]
+        done += int(last) - int(first) + 1
+    if finished and proc.returncode:
         raise RuntimeError(f"the {n}-condition sweep failed (exit status {proc.returncode})")
-    with open(os.path.join(out, "sweep_mujoco.csv")) as f:
-        rows = sum(1 for _ in f) - 1
     return {
         "conditions": n,
-        "rows": rows,
+        "finished": finished,
+        "runs_done": done,
         "wall_s": seconds,
-        "max_process_rss_MB": int(stdout.split()[-1]) / 1024,
+        "max_process_rss_MB": int(stdout.split()[-1]) / 1024 if finished else None,
         "peak_tree_rss_MB": peak[0] / 1024,
     }
 
 
-def scale(n: int, *, base: int = 1000, n_jobs: int = 2) -> dict:
+def scale(n: int, *, base: int = 1000, n_jobs: int = 2, limit_s: float = 900.0) -> dict:
     """(6): n conditions against `base` at --jobs n_jobs: wall time and peak memory, whole processes.
 
     Peak memory two ways: the largest resident set of any one process
     (getrusage RUSAGE_CHILDREN of a wrapper) and the peak of the summed
     resident sets of the sweep's process tree (/proc, sampled every 0.2 s).
+    The large sweep is stopped after `limit_s`; then its rate is what it had done.
     """
     with tempfile.TemporaryDirectory() as tmp:
         small = _sweep_process(base, n_jobs, tmp)
-        large = _sweep_process(n, n_jobs, tmp)
+        large = _sweep_process(n, n_jobs, tmp, limit_s=limit_s)
+    rss = large["max_process_rss_MB"]
     return {
         "jobs": n_jobs,
+        "limit_s": limit_s,
         "base": small,
         "large": large,
-        "max_process_rss_ratio": large["max_process_rss_MB"] / small["max_process_rss_MB"],
+        "max_process_rss_ratio": rss / small["max_process_rss_MB"] if rss is not None else None,
         "peak_tree_rss_ratio": large["peak_tree_rss_MB"] / small["peak_tree_rss_MB"],
         "machine_ceiling": machine_ceiling(),
     }
@@ -458,21 +476,24 @@ def format_scale(result: dict) -> str:
     small, large = result["base"], result["large"]
 
     def one(r):
+        largest = "killed" if r["max_process_rss_MB"] is None else f"{r['max_process_rss_MB']:.0f} MB"
+        done = "" if r["finished"] else f", STOPPED at the {result['limit_s']:.0f} s limit"
         return (
-            f"{r['conditions']} conditions ({r['rows']} rows): {r['wall_s']:.1f} s;"
-            f" largest process {r['max_process_rss_MB']:.0f} MB,"
-            f" process tree at peak {r['peak_tree_rss_MB']:.0f} MB"
+            f"{r['conditions']} conditions, {r['runs_done']} run{done}: {r['wall_s']:.1f} s"
+            f" ({1e3 * r['wall_s'] / max(r['runs_done'], 1):.1f} ms a run);"
+            f" largest process {largest}, process tree at peak {r['peak_tree_rss_MB']:.0f} MB"
         )
 
+    ratios = [r for r in (result["max_process_rss_ratio"], result["peak_tree_rss_ratio"]) if r is not None]
+    largest = "-" if result["max_process_rss_ratio"] is None else f"{result['max_process_rss_ratio']:.2f}"
     return "\n".join(
         [
             f"(6) hillmt sweep --jobs {result['jobs']}, whole processes, --dt auto, empty timestep cache:",
             f"    {one(small)}",
-            f"    {one(large)} ({_met(large['wall_s'] <= 600.0)}; target <= 600 s)",
+            f"    {one(large)} ({_met(large['finished'] and large['wall_s'] <= 600.0)}; target <= 600 s)",
             f"    peak RSS ratio {large['conditions']} / {small['conditions']}: largest process"
-            f" {result['max_process_rss_ratio']:.2f}, process tree {result['peak_tree_rss_ratio']:.2f}"
-            f" ({_met(max(result['max_process_rss_ratio'], result['peak_tree_rss_ratio']) <= 1.2)};"
-            " target <= 1.2)",
+            f" {largest}, process tree {result['peak_tree_rss_ratio']:.2f}"
+            f" ({_met(large['finished'] and max(ratios) <= 1.2)}; target <= 1.2)",
             f"    this machine's own 2-process ceiling, measured after: {result['machine_ceiling']:.2f}",
         ]
     )

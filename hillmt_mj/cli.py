@@ -187,6 +187,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="instead: time N conditions (a multiple of 100) against 1,000 at --jobs 2, with peak memory;"
         " minutes",
     )
+    bench.add_argument(
+        "--scale-limit",
+        type=float,
+        default=900.0,
+        metavar="S",
+        help="with --scale: stop the N-condition sweep after S seconds and count what it did (default 900)",
+    )
     return parser
 
 
@@ -414,7 +421,7 @@ def cmd_bench(args) -> int:
             bench.scale_grid(args.scale)
         except ValueError as err:
             raise UsageError(str(err)) from None
-        result = {"machine": bench.machine(), "scale": bench.scale(args.scale)}
+        result = {"machine": bench.machine(), "scale": bench.scale(args.scale, limit_s=args.scale_limit)}
         print(json.dumps(result, indent=2) if args.json else bench.format_scale(result["scale"]))
         return 0
     result = bench.run_all(quick=args.quick)
