@@ -479,7 +479,7 @@ def format_scale(result: dict) -> str:
         largest = "killed" if r["max_process_rss_MB"] is None else f"{r['max_process_rss_MB']:.0f} MB"
         done = "" if r["finished"] else f", STOPPED at the {result['limit_s']:.0f} s limit"
         return (
-            f"{r['conditions']} conditions, {r['runs_done']} run{done}: {r['wall_s']:.1f} s"
+            f"{r['conditions']} conditions, {r['runs_done']} runs done{done}: {r['wall_s']:.1f} s"
             f" ({1e3 * r['wall_s'] / max(r['runs_done'], 1):.1f} ms a run);"
             f" largest process {largest}, process tree at peak {r['peak_tree_rss_MB']:.0f} MB"
         )
