@@ -421,6 +421,8 @@ def cmd_bench(args) -> int:
             bench.scale_grid(args.scale)
         except ValueError as err:
             raise UsageError(str(err)) from None
+        if not args.scale_limit > 0.0:
+            raise UsageError(f"--scale-limit must be a positive number of seconds, got {args.scale_limit!r}")
         result = {"machine": bench.machine(), "scale": bench.scale(args.scale, limit_s=args.scale_limit)}
         print(json.dumps(result, indent=2) if args.json else bench.format_scale(result["scale"]))
         return 0

@@ -43,6 +43,8 @@ def test_bench_quick_runs_every_quick_measurement(tmp_path, monkeypatch):
 def test_bench_scale_refuses_a_size_it_cannot_lay_out():
     out = hillmt("bench", "--scale", "150")
     assert out.returncode == 2 and "multiple of 100" in out.stderr and "Traceback" not in out.stderr
+    out = hillmt("bench", "--scale", "1000", "--scale-limit", "-1")
+    assert out.returncode == 2 and "--scale-limit must be a positive" in out.stderr
 
 
 @pytest.mark.slow
