@@ -180,6 +180,20 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="a check that the benchmark runs, in seconds: not figures to quote",
     )
+    bench.add_argument(
+        "--scale",
+        type=int,
+        metavar="N",
+        help="instead: time N conditions (a multiple of 100) against 1,000 at --jobs 2, with peak memory;"
+        " minutes",
+    )
+    bench.add_argument(
+        "--scale-limit",
+        type=float,
+        default=900.0,
+        metavar="S",
+        help="with --scale: stop the N-condition sweep after S seconds and count what it did (default 900)",
+    )
     _add_swim_commands(sub)
     return parser
 
@@ -421,6 +435,16 @@ def cmd_replicate(args) -> int:
 def cmd_bench(args) -> int:
     from hillmt_mj import bench
 
+    if args.scale is not None:
+        try:
+            bench.scale_grid(args.scale)
+        except ValueError as err:
+            raise UsageError(str(err)) from None
+        if not args.scale_limit > 0.0:
+            raise UsageError(f"--scale-limit must be a positive number of seconds, got {args.scale_limit!r}")
+        result = {"machine": bench.machine(), "scale": bench.scale(args.scale, limit_s=args.scale_limit)}
+        print(json.dumps(result, indent=2) if args.json else bench.format_scale(result["scale"]))
+        return 0
     result = bench.run_all(quick=args.quick)
     print(json.dumps(result, indent=2) if args.json else bench.format_text(result))
     return 0
