@@ -417,6 +417,9 @@ def machine() -> dict:
     }
 
 
+STOPPED_PEAK = "NOT shown: the run was stopped before its peak"
+
+
 def _met(ok: bool) -> str:
     return "met" if ok else "NOT met"
 
@@ -493,7 +496,7 @@ def format_scale(result: dict) -> str:
             f"    {one(large)} ({_met(large['finished'] and large['wall_s'] <= 600.0)}; target <= 600 s)",
             f"    peak RSS ratio {large['conditions']} / {small['conditions']}: largest process"
             f" {largest}, process tree {result['peak_tree_rss_ratio']:.2f}"
-            f" ({_met(large['finished'] and max(ratios) <= 1.2)}; target <= 1.2)",
+            f" ({_met(max(ratios) <= 1.2) if large['finished'] else STOPPED_PEAK}; target <= 1.2)",
             f"    this machine's own 2-process ceiling, measured after: {result['machine_ceiling']:.2f}",
         ]
     )
