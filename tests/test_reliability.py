@@ -116,8 +116,13 @@ RESUME_GRID = (
 )
 
 
-def _sweep_args(grid, out):
-    return ["sweep", "--grid", grid, "--dt", "2e-4", "--batch-size", "4", "--out", str(out), "--no-progress"]
+def _sweep_args(grid, out, *, dt="2e-4"):
+    return ["sweep", "--grid", grid, "--dt", dt, "--batch-size", "4", "--out", str(out), "--no-progress"]
+
+
+#: A step ten times finer for the kill tests: with the compiled callback a
+#: batch at 2e-4 s takes ~0.05 s, so the sweep could finish before the signal.
+KILL_DT = "2e-5"
 
 
 def test_same_command_gives_a_bit_identical_table(tmp_path):
@@ -149,10 +154,10 @@ def _wait_for_parts(out, count, proc, timeout=120):
 def test_killed_sweep_resumes_to_the_same_table(tmp_path, sig):
     grid = _grid(tmp_path, RESUME_GRID)
     whole = tmp_path / "whole"
-    assert hillmt(*_sweep_args(grid, whole)).returncode == 0
+    assert hillmt(*_sweep_args(grid, whole, dt=KILL_DT)).returncode == 0
 
     out = tmp_path / "killed"
-    proc = _start(_sweep_args(grid, out))
+    proc = _start(_sweep_args(grid, out, dt=KILL_DT))
     _wait_for_parts(out, 2, proc)
     os.kill(proc.pid, sig)
     _, stderr = proc.communicate(timeout=60)
@@ -164,7 +169,7 @@ def test_killed_sweep_resumes_to_the_same_table(tmp_path, sig):
     for part in kept:  # every part on disk is whole
         assert len(pd.read_csv(part)) == 4
 
-    resumed = hillmt(*_sweep_args(grid, out), "--resume")
+    resumed = hillmt(*_sweep_args(grid, out, dt=KILL_DT), "--resume")
     assert resumed.returncode == 0, resumed.stderr
     assert "kept from before" in resumed.stdout
     assert _sha256(out / "sweep_mujoco.csv") == _sha256(whole / "sweep_mujoco.csv")
