@@ -135,7 +135,16 @@ def test_same_command_gives_a_bit_identical_table(tmp_path):
 
 
 def _start(args):
-    return subprocess.Popen([HILLMT, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # A shell's background job (CI's, say) inherits SIGINT ignored, and Python
+    # then never turns it into KeyboardInterrupt: give the child the default,
+    # as a terminal's Ctrl-C finds it.
+    return subprocess.Popen(
+        [HILLMT, *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
 
 
 def _wait_for_parts(out, count, proc, timeout=120):
