@@ -195,7 +195,38 @@ def build_parser() -> argparse.ArgumentParser:
         help="with --scale: stop the N-condition sweep after S seconds and count what it did (default 900)",
     )
     _add_swim_commands(sub)
+    _add_phasemap_command(sub)
     return parser
+
+
+def _add_phasemap_command(sub):
+    from hillmt_mj.params import PAPER_EMAS
+
+    pm = sub.add_parser(
+        "phasemap",
+        help="amplification over a dense log-mass x log-beta grid per EMA (the paper's span):"
+        " table, figures, PHASEMAP.md",
+    )
+    pm.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    pm.add_argument(
+        "--resolution",
+        type=positive_int("--resolution"),
+        default=60,
+        metavar="N",
+        help="points per axis of each EMA's map: mass 0.3-30 g and beta 2.5e-4-2.5 kg/m, log-spaced"
+        " (default 60)",
+    )
+    pm.add_argument(
+        "--ema",
+        type=ema_ratio,
+        nargs="+",
+        default=list(PAPER_EMAS),
+        metavar="RATIO",
+        help="the EMAs to map, each in (0, 1] (default: the paper's 0.1 0.05 0.025)",
+    )
+    _engine_option(pm, auto=True)
+    _parallel_options(pm)
+    pm.add_argument("--no-progress", action="store_true", help="hide the progress bar")
 
 
 def _add_swim_commands(sub):
@@ -520,6 +551,41 @@ def cmd_swim_study(args) -> int:
     return 0
 
 
+def cmd_phasemap(args) -> int:
+    from hillmt_mj import execute, lock, phasemap
+
+    _check_engine(args.engine)
+    if args.resolution < phasemap.MIN_RESOLUTION:
+        raise UsageError(f"--resolution must be >= {phasemap.MIN_RESOLUTION}, got {args.resolution}")
+    if len(set(args.ema)) != len(args.ema):
+        raise UsageError(f"--ema must not repeat a value, got {' '.join(f'{e:g}' for e in args.ema)}")
+    if args.dt != "auto":
+        _check_steps(phasemap.jobs(phasemap.grid_values(resolution=2, emas=args.ema))[0].params, args.dt)
+    model_path = _check_model(args.model)
+    _check_scheduler(args.scheduler)
+    out = _out_dir("--out", args.out)
+    try:
+        with lock.hold(out):  # refuse a folder in use before any work
+            outcome = phasemap.run(
+                out,
+                resolution=args.resolution,
+                emas=args.ema,
+                engine_name=args.engine,
+                timestep_s=args.dt,
+                command=["hillmt", *sys.argv[1:]],
+                n_jobs=args.jobs,
+                scheduler=args.scheduler,
+                resume=args.resume,
+                batch_size=args.batch_size,
+                progress=not args.no_progress,
+                model_path=model_path,
+            )
+    except (execute.ResumeError, lock.FolderInUseError) as err:
+        raise UsageError(str(err)) from None
+    print(f"{outcome.runs} runs, {outcome.failed} failed: wrote {out / phasemap.REPORT}")
+    return 1 if outcome.failed else 0
+
+
 def _is_model_error(err: BaseException) -> bool:
     # hillmt_mj.model is imported lazily (it pulls in MuJoCo); no ModelError
     # can have been raised before it was.
@@ -534,6 +600,7 @@ COMMANDS = {
     "bench": cmd_bench,
     "swim": cmd_swim,
     "swim-study": cmd_swim_study,
+    "phasemap": cmd_phasemap,
 }
 
 
