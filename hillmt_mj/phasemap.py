@@ -332,6 +332,12 @@ def report(table: pd.DataFrame, *, engine: str, figures: list[str]) -> str:
         lines += [f"- {p.where()}" for p in claim.violations[:LISTED]]
         if len(claim.violations) > LISTED:
             lines.append(f"- ... and {len(claim.violations) - LISTED} more.")
+        strongest = max(claim.violations, key=lambda p: p.amplification)
+        lines += [
+            "",
+            f"The largest amplification among the failures is {strongest.amplification:.4f}, at"
+            f" {strongest.where()}.",
+        ]
     lines += [
         "",
         f"The threshold is necessary at most, not sufficient: {claim.above_not_amplifying} successful map"
@@ -374,6 +380,7 @@ def report(table: pd.DataFrame, *, engine: str, figures: list[str]) -> str:
                 else "lies inside that span."
             ),
             "",
+            *_drag_share(table, inert.best),
             "The paper's model extends Galantis & Woledge's by time-dependent activation-deactivation"
             " and fluid effects (section 4.4), so the comparison is of magnitude, not a replication.",
         ]
@@ -384,6 +391,30 @@ def report(table: pd.DataFrame, *, engine: str, figures: list[str]) -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def _drag_share(table: pd.DataFrame, best: Point) -> list[str]:
+    """How much of the gap to Galantis & Woledge's ~1.4 removing the drag closes, in this model."""
+    ok = _ok(table[table["set"] == MAP_SET])
+    if ok.empty:
+        return []
+    top = _points(ok.loc[[ok["amplification"].astype(float).idxmax()]])[0]
+    gap = GALANTIS_WOLEDGE_AMPLIFICATION - top.amplification
+    closed = best.amplification - top.amplification
+    share = (
+        f" ({closed / gap * 100:.0f}% of the gap to {GALANTIS_WOLEDGE_AMPLIFICATION:g})" if gap > 0 else ""
+    )
+    return [
+        f"With drag, the maps' largest amplification is {top.amplification:.4f}, at {top.where()}."
+        f" Removing the drag raises it by {closed:.4f}{share}: within this model, fluid loading"
+        " (the paper's guess, section 4.1) "
+        + (
+            "explains little of the difference from ~1.4."
+            if gap > 0 and closed / gap < 0.5
+            else "is a large part of it."
+        ),
+        "",
+    ]
 
 
 def _compare(value: float, cited: float) -> str:
