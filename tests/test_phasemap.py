@@ -154,8 +154,9 @@ def test_committed_report_is_what_the_code_makes_of_the_committed_table():
     assert set(_figure_order(table)) == set(figures)
 
 
-def _figure_order(table):
-    return [f"{figure.name(e)}.{x}" for e in figure.emas(table) for x in ("png", "pdf")]
+def _figure_order(table, engine="mujoco"):
+    suffix = "" if engine == "mujoco" else f"_{engine}"
+    return [f"{figure.name(e)}{suffix}.{x}" for e in figure.emas(table) for x in ("png", "pdf")]
 
 
 def test_committed_table_is_the_default_map():
@@ -226,3 +227,26 @@ def test_cli_writes_table_figures_and_report(tmp_path):
         assert (tmp_path / f"phase_ema{ema}.png").stat().st_size > 0
     text = (tmp_path / "PHASEMAP.md").read_text()
     assert text == phasemap.report(table, engine="mujoco", figures=_figure_order(table))
+
+
+def test_cli_on_the_reference_at_a_given_step(tmp_path):
+    out = hillmt(
+        "phasemap",
+        "--out",
+        str(tmp_path),
+        "--resolution",
+        "2",
+        "--ema",
+        "0.05",
+        "--engine",
+        "reference",
+        "--dt",
+        "2.5e-4",
+        "--no-progress",
+    )
+    assert out.returncode == 0, out.stderr
+    table = pd.read_csv(tmp_path / "sweep_reference.csv", keep_default_na=False, na_values=[""])
+    assert len(table) == 2 * 2 + 2 and set(table["timestep_s"]) == {2.5e-4}
+    assert (tmp_path / "phase_ema0.05_reference.png").stat().st_size > 0
+    text = (tmp_path / "PHASEMAP.md").read_text()
+    assert text == phasemap.report(table, engine="reference", figures=_figure_order(table, "reference"))
