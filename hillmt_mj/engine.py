@@ -359,8 +359,6 @@ def simulate(
     """
     clock = _shared_clock(conditions)
     n_steps = steps_in(clock.t_end_s, timestep_s, "t_end_s")
-    on = steps_in(clock.onset_s, timestep_s, "onset_s")
-    off = on + steps_in(clock.duration_s, timestep_s, "duration_s")
     if n_steps % sample_every:
         raise ValueError(f"sample_every={sample_every} does not divide the {n_steps} steps")
 
@@ -371,22 +369,9 @@ def simulate(
     units = controller.units
     hinge_qpos, hinge_dof, hinge_coef = _tendon_joints(model, units)
 
-    n_samples = n_steps // sample_every + 1
-    qpos = np.empty((n_samples, model.nq))
-    qvel = np.empty((n_samples, model.nv))
-    act = np.empty((n_samples, model.na))
-    exc = controller._excitation
-    with installed(controller):
-        for k in range(n_steps + 1):
-            if k % sample_every == 0:
-                i = k // sample_every
-                qpos[i], qvel[i], act[i] = data.qpos, data.qvel, data.act
-            if k == n_steps:
-                break
-            data.ctrl[exc] = 1.0 if on <= k < off else 0.0
-            mujoco.mj_step(model, data)
-        _check(data, qpos, qvel, act)
+    qpos, qvel, act = record(model, data, controller, clock=clock, sample_every=sample_every)
 
+    n_samples = n_steps // sample_every + 1
     time_s = np.arange(n_samples) * (sample_every * timestep_s)
     u = excitation(clock, time_s)
     return [
@@ -405,6 +390,60 @@ def simulate(
         )
         for j, (params, unit) in enumerate(zip(conditions, units, strict=True))
     ]
+
+
+def record(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    controller: Controller,
+    *,
+    clock: Params,
+    sample_every: int = 1,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Step a model under the paper's square-wave excitation on every unit, recording its states.
+
+    Every unit of `controller` gets u = 1 on [onset, onset + duration) of
+    `clock`, else 0, held over each step; the run lasts `clock.t_end_s`.
+
+    Args:
+        model, data: the model and the data to step (from its current state).
+        controller: the model's Controller, installed for the run.
+        clock: supplies onset_s, duration_s and t_end_s (s), each a whole
+            number of the model's timestep.
+        sample_every: record every this many steps.
+
+    Returns:
+        qpos, qvel, act: the states at every sample, shapes (n_samples, nq),
+        (n_samples, nv), (n_samples, na).
+
+    Raises:
+        SimulationError: a state became non-finite or MuJoCo raised a warning.
+    """
+    dt = model.opt.timestep
+    n_steps = steps_in(clock.t_end_s, dt, "t_end_s")
+    on = steps_in(clock.onset_s, dt, "onset_s")
+    off = on + steps_in(clock.duration_s, dt, "duration_s")
+    n_samples = n_steps // sample_every + 1
+    qpos = np.empty((n_samples, model.nq))
+    qvel = np.empty((n_samples, model.nv))
+    act = np.empty((n_samples, model.na))
+    # Read from the model itself, not through controller.plan(model): that
+    # would register a model the compiled controller was never shown.
+    if model is controller.model:
+        exc = controller._excitation
+    else:
+        exc = _as_index(np.array([u.excitation for u in model_lib.find_units(model)], dtype=int))
+    with installed(controller):
+        for k in range(n_steps + 1):
+            if k % sample_every == 0:
+                i = k // sample_every
+                qpos[i], qvel[i], act[i] = data.qpos, data.qvel, data.act
+            if k == n_steps:
+                break
+            data.ctrl[exc] = 1.0 if on <= k < off else 0.0
+            mujoco.mj_step(model, data)
+    _check(data, qpos, qvel, act)
+    return qpos, qvel, act
 
 
 def _shared_clock(conditions: list[Params]) -> Params:

@@ -37,6 +37,7 @@ import mujoco
 import numpy as np
 
 import hillmt_mj
+from hillmt_mj.engine import record
 from hillmt_mj.metrics import Metrics, summarize
 from hillmt_mj.model import MJCF_DIR, ModelError
 from hillmt_mj.params import Params
@@ -187,27 +188,12 @@ def simulate(frog: Frog) -> Swim:
     Raises:
         hillmt_mj.engine.SimulationError: a state went non-finite or MuJoCo warned.
     """
-    from hillmt_mj.engine import SimulationError
-
     p, dt = frog.params, frog.timestep_s
     n = steps_in(p.t_end_s, dt, "t_end_s")
-    on = steps_in(p.onset_s, dt, "onset_s")
-    off = on + steps_in(p.duration_s, dt, "duration_s")
     m = build(frog)
     d = mujoco.MjData(m)
     controller = hillmt_mj.Controller(m)
-    exc = [u.excitation for u in controller.units]
-    qpos, qvel, act = np.empty((n + 1, m.nq)), np.empty((n + 1, m.nv)), np.empty((n + 1, m.na))
-    with hillmt_mj.installed(controller):
-        for k in range(n + 1):
-            qpos[k], qvel[k], act[k] = d.qpos, d.qvel, d.act
-            if k < n:
-                d.ctrl[exc] = 1.0 if on <= k < off else 0.0
-                mujoco.mj_step(m, d)
-    if any(d.warning[i].number for i in range(len(d.warning))):
-        raise SimulationError("MuJoCo warned during the kick")
-    if not (np.isfinite(qpos).all() and np.isfinite(qvel).all() and np.isfinite(act).all()):
-        raise SimulationError("a state became NaN or infinite")
+    qpos, qvel, act = record(m, d, controller, clock=p)
     time_s = np.arange(n + 1) * dt
     feet, energy = _kinematics(m, qpos, qvel)
     units = {u.prefix: u for u in controller.units}

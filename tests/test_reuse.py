@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import hillmt_mj
-from hillmt_mj import reference
+from hillmt_mj import engine, reference
 from hillmt_mj.metrics import summarize, worst_scaled_error
 from hillmt_mj.params import Muscle, Params
 from hillmt_mj.states import States, excitation
@@ -63,16 +63,7 @@ def run_host(m, clock: Params, *, controller=None):
     controller = controller or hillmt_mj.Controller(m)
     if hasattr(controller, "bind"):
         controller.bind(d)  # so that a compiled one can take its drag back out
-    exc = [u.excitation for u in controller.units]
-    n, on, off = (round(t / m.opt.timestep) for t in (clock.t_end_s, clock.onset_s, clock.offset_s))
-    qpos, qvel, act = np.empty((n + 1, m.nq)), np.empty((n + 1, m.nv)), np.empty((n + 1, m.na))
-    with hillmt_mj.installed(controller):
-        for k in range(n + 1):
-            qpos[k], qvel[k], act[k] = d.qpos, d.qvel, d.act
-            if k < n:
-                d.ctrl[exc] = 1.0 if on <= k < off else 0.0
-                mujoco.mj_step(m, d)
-    return d, qpos, qvel, act
+    return (d, *engine.record(m, d, controller, clock=clock))
 
 
 def crank_states(m, i, p, qpos, qvel, act) -> States:
