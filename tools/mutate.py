@@ -71,7 +71,7 @@ TARGETS = {
     # with the numpy path, whose own mutants the tests above pin.
     "hillmt_mj/compiled.py": (["_apply", "pack"], ["tests/test_compiled.py"]),
     "hillmt_mj/engine.py": (
-        ["_Plan.__call__", "_tendon_joints", "simulate"],
+        ["_Plan.__call__", "_tendon_joints", "simulate", "record"],
         [
             "tests/test_transmission.py",
             "tests/test_paper_values.py",
