@@ -27,9 +27,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from hillmt_mj import muscle, sweep  # noqa: E402
-from hillmt_mj.plotting import COLORS, LIMIT_STYLE, STYLE, draw_trace_rows, save  # noqa: E402
-from hillmt_mj.sweep import FIGURE_RUNS  # noqa: E402
+from hillmt_mj.analysis.plotting import COLORS, LIMIT_STYLE, STYLE, draw_trace_rows, save  # noqa: E402
+from hillmt_mj.physics import muscle
+from hillmt_mj.sweeps import sweep  # noqa: E402
+from hillmt_mj.sweeps.sweep import FIGURE_RUNS  # noqa: E402
 
 ENGINES = ("mujoco", "reference")
 DEFAULT_ENGINE = "mujoco"

@@ -14,9 +14,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.lines import Line2D
 
-from hillmt_mj import extensions as study
 from hillmt_mj.analysis import common
-from hillmt_mj.plotting import LIMIT_STYLE, STYLE, save
+from hillmt_mj.analysis.plotting import LIMIT_STYLE, STYLE, save
+from hillmt_mj.studies.extensions import catalog, effects
 
 #: Marker fill per mass of the paper grid: hollow, half, full as the mass grows.
 MASS_FILLS = {0.3e-3: "none", 3e-3: "left", 30e-3: "full"}
@@ -54,9 +54,9 @@ def _legend(emas) -> list:
 
 def draw(tables_dir, *, name: str):
     """One extension's figure from the study table in tables_dir; returns the Figure."""
-    table = study.read_table(tables_dir)
-    both = study.pairs(table, name)
-    ext = study.BY_SET[name]
+    table = effects.read_table(tables_dir)
+    both = effects.pairs(table, name)
+    ext = catalog.BY_SET[name]
     with plt.rc_context(STYLE):
         fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(11.0, 4.6))
         if both.empty:
@@ -94,8 +94,8 @@ def draw_inertial(tables_dir):
     with plt.rc_context(STYLE):
         fig, ax = plt.subplots(figsize=(7.5, 4.6))
         for name, dashes, label in (
-            (study.INERTIAL_SET, "--", "static EMA"),
-            (study.INERTIAL_DYNAMIC_SET, "-", "time-varying EMA"),
+            (catalog.INERTIAL_SET, "--", "static EMA"),
+            (catalog.INERTIAL_DYNAMIC_SET, "-", "time-varying EMA"),
         ):
             rows = table[table["set"] == name]
             for ema in sorted({float(e) for e in rows["ema"]}, reverse=True):
@@ -112,13 +112,13 @@ def draw_inertial(tables_dir):
                     label=f"{label}, EMA = {ema:g} at rest",
                 )
         ax.axhline(
-            study.GALANTIS_WOLEDGE_AMPLIFICATION, color="black", lw=1.0, ls=":", label="~1.4 (G&W 2003)"
+            catalog.GALANTIS_WOLEDGE_AMPLIFICATION, color="black", lw=1.0, ls=":", label="~1.4 (G&W 2003)"
         )
         ax.axhline(1.0, **LIMIT_STYLE)
         ax.set_xscale("log")
         ax.set_xlabel("mass the muscle sees, m / EMA² (kg)")
         ax.set_ylabel("amplification (peak MT power / CE limit)")
-        ax.set_title(f"inertial-only loads (β = {study.INERTIAL_ONLY_BETA_KG_PER_M:g} kg/m)", loc="left")
+        ax.set_title(f"inertial-only loads (β = {catalog.INERTIAL_ONLY_BETA_KG_PER_M:g} kg/m)", loc="left")
         ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
         fig.tight_layout()
     return fig
@@ -128,14 +128,14 @@ def make(tables_dir, out_dir, *, engine: str = common.DEFAULT_ENGINE) -> list[st
     """Draw every extension's figure and the inertial-only one as PNGs in out_dir; returns the paths."""
     if engine != common.DEFAULT_ENGINE:
         raise ValueError("the extensions study runs on the mujoco engine only")
-    sets = set(study.read_table(tables_dir)["set"])
+    sets = set(effects.read_table(tables_dir)["set"])
     paths = []
-    for ext in study.EXTENSIONS:
+    for ext in catalog.EXTENSIONS:
         if ext.set in sets:
             paths += save(
                 draw(tables_dir, name=ext.set), common.figure_path(out_dir, f"ext_{ext.set}"), formats=()
             )
-    if {study.INERTIAL_SET, study.INERTIAL_DYNAMIC_SET} <= sets:
+    if {catalog.INERTIAL_SET, catalog.INERTIAL_DYNAMIC_SET} <= sets:
         paths += save(draw_inertial(tables_dir), common.figure_path(out_dir, "ext_inertial_only"), formats=())
     return paths
 

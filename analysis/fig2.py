@@ -9,7 +9,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 
 from hillmt_mj.analysis import common
-from hillmt_mj.plotting import COLORS, STYLE
+from hillmt_mj.analysis.plotting import COLORS, STYLE
 
 KEY = "fig2"
 

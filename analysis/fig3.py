@@ -5,7 +5,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 
 from hillmt_mj.analysis import common
-from hillmt_mj.plotting import STYLE
+from hillmt_mj.analysis.plotting import STYLE
 
 
 def draw(tables_dir, *, engine: str = common.DEFAULT_ENGINE):

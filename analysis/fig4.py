@@ -12,7 +12,7 @@ import math
 import matplotlib.pyplot as plt
 
 from hillmt_mj.analysis import common
-from hillmt_mj.plotting import STYLE
+from hillmt_mj.analysis.plotting import STYLE
 
 COLUMNS = (("peak_mt_power_W", "MT"), ("peak_ce_power_W", "CE"), ("peak_see_power_W", "SEE"))
 

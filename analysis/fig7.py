@@ -13,7 +13,7 @@ import numpy as np
 from matplotlib.patches import Patch
 
 from hillmt_mj.analysis import common
-from hillmt_mj.plotting import STYLE
+from hillmt_mj.analysis.plotting import STYLE
 
 BAR_W = 0.26
 GROUP_GAP = 1.0

@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt
 from matplotlib.lines import Line2D
 
 from hillmt_mj.analysis import common
-from hillmt_mj.plotting import STYLE
+from hillmt_mj.analysis.plotting import STYLE
 
 PANELS = (
     ("peak_see_power_W", 1e3, "peak SEE power (mW)"),

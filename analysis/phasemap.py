@@ -17,10 +17,10 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from hillmt_mj.analysis import common
-from hillmt_mj.metrics import CLASSES
-from hillmt_mj.phasemap import MAP_SET
-from hillmt_mj.phasemap import PAPER_RATIO_THRESHOLD as RATIO_THRESHOLD
-from hillmt_mj.plotting import STYLE
+from hillmt_mj.analysis.plotting import STYLE
+from hillmt_mj.sim.metrics import CLASSES
+from hillmt_mj.studies.phasemap import MAP_SET
+from hillmt_mj.studies.phasemap import PAPER_RATIO_THRESHOLD as RATIO_THRESHOLD
 
 #: Class -> code in panel B's mesh, and its colour.
 CLASS_CODES = {"attenuating": 0, "between": 1, "amplifying": 2}

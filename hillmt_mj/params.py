@@ -9,7 +9,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from hillmt_mj import load
+from hillmt_mj.physics import load
 
 #: The paper's factorial grid (section 2.2).
 PAPER_MASSES_KG = (0.3e-3, 3e-3, 30e-3)

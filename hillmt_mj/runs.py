@@ -1,61 +1,8 @@
-"""One entry point for a run on either integrator: params -> traces -> metrics."""
+"""Compatibility: the old import path of `run` and `run_many` (`from hillmt_mj.runs import run`).
 
-from __future__ import annotations
+New code imports them from `hillmt_mj.sim.runs`.
+"""
 
-import dataclasses
+from hillmt_mj.sim.runs import ENGINES, Result, run, run_many
 
-from hillmt_mj import engine, reference
-from hillmt_mj.metrics import Metrics, summarize
-from hillmt_mj.params import Params
-from hillmt_mj.states import DomainError, domain_error
-from hillmt_mj.traces import Trace, derive
-
-ENGINES = ("mujoco", "reference")
-
-
-@dataclasses.dataclass(frozen=True)
-class Result:
-    """What one run returns: its traces and their summary."""
-
-    trace: Trace
-    metrics: Metrics
-
-
-def run_many(
-    conditions: list[Params],
-    *,
-    engine_name: str = "mujoco",
-    timestep_s: float = engine.DEFAULT_TIMESTEP_S,
-    model_path: str | None = None,
-) -> list[Result]:
-    """Run conditions on one integrator; the engine runs them as one batch.
-
-    Args:
-        conditions: the conditions; for the engine they must share their
-            excitation timing and end time.
-        engine_name: "mujoco" or "reference".
-        timestep_s: the engine's step, and the sample interval of both (s).
-        model_path: the MJCF the engine builds from; default: the package's.
-
-    Raises:
-        DomainError: a run left the model's domain (`states.domain_error`).
-    """
-    if engine_name == "mujoco":
-        states = engine.simulate(conditions, timestep_s=timestep_s, model_path=model_path)
-    elif engine_name == "reference":
-        states = [reference.simulate(p, sample_dt_s=timestep_s) for p in conditions]
-    else:
-        raise ValueError(f"unknown engine {engine_name!r}; choose one of {', '.join(ENGINES)}")
-    results = []
-    for s in states:
-        problem = domain_error(s)
-        if problem:
-            raise DomainError(problem)
-        trace = derive(s)
-        results.append(Result(trace=trace, metrics=summarize(trace)))
-    return results
-
-
-def run(params: Params, **kwargs) -> Result:
-    """Run one condition; keyword arguments as for `run_many`."""
-    return run_many([params], **kwargs)[0]
+__all__ = ["ENGINES", "Result", "run", "run_many"]

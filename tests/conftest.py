@@ -5,7 +5,7 @@ import os
 import pytest
 
 from hillmt_mj.params import paper_grid
-from hillmt_mj.runs import run_many
+from hillmt_mj.sim.runs import run_many
 
 
 @pytest.fixture(scope="session")

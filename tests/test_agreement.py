@@ -8,10 +8,10 @@ with floors of 0.1 mW for powers and 1 uJ for energies near zero.
 import numpy as np
 import pytest
 
-from hillmt_mj import engine, reference
-from hillmt_mj.metrics import AGREEMENT_FLOORS, scaled_error, summarize
 from hillmt_mj.params import Params
-from hillmt_mj.traces import derive
+from hillmt_mj.sim import mjstep, reference
+from hillmt_mj.sim.metrics import AGREEMENT_FLOORS, scaled_error, summarize
+from hillmt_mj.sim.traces import derive
 
 pytestmark = pytest.mark.slow
 
@@ -53,7 +53,7 @@ def test_halving_the_timestep_approaches_the_reference(params):
     ref = summarize(derive(reference.simulate(params, sample_dt_s=sample_dt)))
     errors = []
     for dt in (4e-4, 2e-4, 1e-4):
-        states = engine.simulate([params], timestep_s=dt, sample_every=round(sample_dt / dt))[0]
+        states = mjstep.simulate([params], timestep_s=dt, sample_every=round(sample_dt / dt))[0]
         m = summarize(derive(states))
         errors.append(
             max(abs(getattr(m, n) - getattr(ref, n)) / abs(getattr(ref, n)) for n in AGREEMENT_FLOORS)

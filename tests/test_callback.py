@@ -4,8 +4,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from hillmt_mj import engine
+from hillmt_mj.control import callback
 from hillmt_mj.params import Params
+from hillmt_mj.sim import mjstep
 
 SHORT = Params(mass_kg=3e-3, beta_kg_per_m=0.25, ema=0.05, t_end_s=0.25)
 
@@ -18,7 +19,7 @@ def test_installed_restores_the_previous_callback_even_when_raising():
     mujoco.set_mjcb_control(_sentinel)
     try:
         with pytest.raises(RuntimeError, match="boom"):
-            with engine.installed(lambda m, d: None):
+            with callback.installed(lambda m, d: None):
                 assert mujoco.get_mjcb_control() is not _sentinel
                 raise RuntimeError("boom")
         assert mujoco.get_mjcb_control() is _sentinel
@@ -27,23 +28,23 @@ def test_installed_restores_the_previous_callback_even_when_raising():
 
 
 def test_runs_are_identical_before_and_after_a_run_that_raised():
-    first = engine.simulate([SHORT])[0]
+    first = mjstep.simulate([SHORT])[0]
     # A timestep far too large for the lightest load blows the state up.
-    with pytest.raises(engine.SimulationError):
-        engine.simulate([Params(mass_kg=0.3e-3, beta_kg_per_m=2.5e-4, ema=0.1)], timestep_s=0.05)
+    with pytest.raises(mjstep.SimulationError):
+        mjstep.simulate([Params(mass_kg=0.3e-3, beta_kg_per_m=2.5e-4, ema=0.1)], timestep_s=0.05)
     assert mujoco.get_mjcb_control() is None
-    second = engine.simulate([SHORT])[0]
+    second = mjstep.simulate([SHORT])[0]
     for name in ("activation", "ce_length_m", "mt_length_m", "load_position_m", "load_velocity_m_per_s"):
         np.testing.assert_array_equal(getattr(first, name), getattr(second, name))
 
 
 def test_whole_state_is_in_mjdata():
-    from hillmt_mj import model
+    from hillmt_mj.model import pulley
 
-    m = model.build_model(SHORT)
+    m = pulley.build_model(SHORT)
     d = mujoco.MjData(m)
     spec = mujoco.mjtState.mjSTATE_INTEGRATION
-    with engine.installed(engine.Controller(m)):
+    with callback.installed(callback.Controller(m)):
         d.ctrl[m.actuator("hillmt_excitation").id] = 1.0
         mujoco.mj_step(m, d, 500)
         saved = np.empty(mujoco.mj_stateSize(m, spec))

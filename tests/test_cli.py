@@ -9,7 +9,7 @@ import sys
 import pandas as pd
 import pytest
 
-from hillmt_mj.metrics import NAMES
+from hillmt_mj.sim.metrics import NAMES
 
 # The script installed beside this interpreter, else the one on PATH.
 _BESIDE = pathlib.Path(sys.executable).with_name("hillmt")

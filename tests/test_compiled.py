@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 
 import hillmt_mj
-from hillmt_mj import engine
+from hillmt_mj.control import callback
 from hillmt_mj.params import paper_grid
+from hillmt_mj.sim import mjstep
 from tests.test_reuse import CONDITIONS, crank_host, run_host
 
 FIELDS = ("activation", "ce_length_m", "mt_length_m", "load_position_m", "load_velocity_m_per_s")
@@ -21,8 +22,8 @@ FIELDS = ("activation", "ce_length_m", "mt_length_m", "load_position_m", "load_v
 
 def test_the_paper_batch_is_bit_identical():
     conditions = paper_grid()
-    ours = engine.simulate(conditions, timestep_s=2.5e-4, compiled=True)
-    plain = engine.simulate(conditions, timestep_s=2.5e-4, compiled=False)
+    ours = mjstep.simulate(conditions, timestep_s=2.5e-4, compiled=True)
+    plain = mjstep.simulate(conditions, timestep_s=2.5e-4, compiled=False)
     for a, b in zip(ours, plain, strict=True):
         for field in FIELDS:
             np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
@@ -88,7 +89,7 @@ def test_then_takes_the_python_path_and_gives_the_same_bits(host):
 
 def test_a_model_it_has_not_read_raises_after_the_block(host):
     twin = copy.copy(host)
-    with pytest.raises(engine.UnknownModelError, match="plan"):
+    with pytest.raises(callback.UnknownModelError, match="plan"):
         run_host(twin, CONDITIONS[0], controller=hillmt_mj.Controller(host, compiled=True))
 
 

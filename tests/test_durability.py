@@ -17,7 +17,7 @@ import pandas as pd
 import pytest
 
 import hillmt_mj
-from hillmt_mj import parts, sweep
+from hillmt_mj.sweeps import parts, sweep
 from tests.test_cli import HILLMT, hillmt
 
 #: Console-script integration runs of whole sweeps: the slow tier (CI runs it).
@@ -291,7 +291,7 @@ def test_provenance_outside_a_checkout_is_null(tmp_path, inside_a_repo):
         subprocess.run([*git, "-C", str(tmp_path), "add", "README"], check=True)
         subprocess.run([*git, "-C", str(tmp_path), "commit", "-q", "-m", "x"], check=True)
     env = {**os.environ, "PYTHONPATH": str(copy)}
-    probe = "import json, hillmt_mj.sweep as s; print(json.dumps([s.__file__, s.provenance()]))"
+    probe = "import json, hillmt_mj.sweeps.provenance as s; print(json.dumps([s.__file__, s.provenance()]))"
     out = subprocess.run(
         [sys.executable, "-c", probe], cwd=tmp_path, env=env, capture_output=True, text=True, check=True
     )

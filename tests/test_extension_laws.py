@@ -11,9 +11,10 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from hillmt_mj import muscle, reference
 from hillmt_mj.params import Muscle, Params
-from hillmt_mj.traces import derive
+from hillmt_mj.physics import muscle
+from hillmt_mj.sim import reference
+from hillmt_mj.sim.traces import derive
 
 FORCE_LENGTH = {"force_length": True, "start_length_ratio": 1.1}
 DEACTIVATION = {"shortening_deactivation": True, "deactivation_coefficient": 2.0}

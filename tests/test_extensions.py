@@ -7,12 +7,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hillmt_mj import engine, timestep
-from hillmt_mj import extensions as study
-from hillmt_mj.metrics import summarize
 from hillmt_mj.params import Params
-from hillmt_mj.states import domain_error
-from hillmt_mj.traces import derive
+from hillmt_mj.sim import mjstep
+from hillmt_mj.sim.metrics import summarize
+from hillmt_mj.sim.states import domain_error
+from hillmt_mj.sim.traces import derive
+from hillmt_mj.studies.extensions import catalog, effects
+from hillmt_mj.sweeps import timestep
 
 COMMITTED = pathlib.Path(__file__).resolve().parents[1] / "docs" / "extensions"
 
@@ -66,7 +67,7 @@ def _synthetic():
 
 
 def test_effect_compares_each_condition_with_its_paper_run_by_hand():
-    e = study.effect(_synthetic(), "force_length")
+    e = effects.effect(_synthetic(), "force_length")
     assert (e.runs, e.failed) == (3, 1)
     assert (e.amplifying, e.paper_amplifying) == (0, 1)
     assert e.largest[0] == 0.90 and "30 g" in e.largest[1]
@@ -79,7 +80,7 @@ def test_effect_compares_each_condition_with_its_paper_run_by_hand():
 
 
 def test_report_counts_what_the_table_says():
-    text = study.report(_synthetic(), figures=["ext_force_length.png"])
+    text = effects.report(_synthetic(), figures=["ext_force_length.png"])
     assert (
         "| Force-length (Thelen 2003) | 0 (1) | 0.9000 (1.2000) | -22.50% [-25.00%, -20.00%] | -20.00% |"
         in text
@@ -95,25 +96,25 @@ def test_report_counts_what_the_table_says():
 
 
 def test_spearman_by_hand():
-    assert study._spearman(np.array([1.0, 2.0, 3.0]), np.array([3.0, 2.0, 1.0])) == pytest.approx(-1.0)
-    assert study._spearman(np.array([1.0, 3.0, 2.0]), np.array([10.0, 30.0, 20.0])) == pytest.approx(1.0)
+    assert effects._spearman(np.array([1.0, 2.0, 3.0]), np.array([3.0, 2.0, 1.0])) == pytest.approx(-1.0)
+    assert effects._spearman(np.array([1.0, 3.0, 2.0]), np.array([10.0, 30.0, 20.0])) == pytest.approx(1.0)
 
 
 def test_jobs_pair_every_extension_with_the_paper_grid():
-    todo = study.jobs()
+    todo = catalog.jobs()
     assert [j.run for j in todo] == list(range(len(todo)))
-    paper = {j.run: j.params for j in todo if j.set == study.PAPER_SET}
+    paper = {j.run: j.params for j in todo if j.set == catalog.PAPER_SET}
     assert len(paper) == 45 and all(p == Params().replace(**_load(p)) for p in paper.values())
-    for ext in study.EXTENSIONS:
+    for ext in catalog.EXTENSIONS:
         runs = [j for j in todo if j.set == ext.set]
         assert len(runs) == 45
         for j in runs:
             base = paper[j.base_run]
             assert _load(j.params) == _load(base) or ext.set == "added_mass"  # the same condition...
             assert j.params != base  # ...with the extension on
-    static = {j.run: j for j in todo if j.set == study.INERTIAL_SET}
-    dynamic = [j for j in todo if j.set == study.INERTIAL_DYNAMIC_SET]
-    assert len(static) == len(dynamic) == len(study.INERTIAL_MASSES_KG) * 3
+    static = {j.run: j for j in todo if j.set == catalog.INERTIAL_SET}
+    dynamic = [j for j in todo if j.set == catalog.INERTIAL_DYNAMIC_SET]
+    assert len(static) == len(dynamic) == len(catalog.INERTIAL_MASSES_KG) * 3
     for j in dynamic:
         twin = static[j.base_run].params
         assert (twin.mass_kg, twin.ema, twin.dynamic_ema, j.params.dynamic_ema) == (
@@ -138,10 +139,10 @@ def test_timestep_corners_are_taken_per_model():
 
 
 def test_committed_report_is_what_the_code_writes_from_the_committed_table():
-    table = study.read_table(COMMITTED)
+    table = effects.read_table(COMMITTED)
     figures = sorted(p.name for p in COMMITTED.glob("ext_*.png"))
-    assert study.report(table, figures=figures) == (COMMITTED / study.REPORT).read_text()
-    assert len(table) == len(study.jobs())
+    assert effects.report(table, figures=figures) == (COMMITTED / catalog.REPORT).read_text()
+    assert len(table) == len(catalog.jobs())
     failed = table[table["status"] != "ok"]
     # Only force-length runs fail, and only where the CE's length reached zero.
     assert (
@@ -151,8 +152,8 @@ def test_committed_report_is_what_the_code_writes_from_the_committed_table():
 
 def test_committed_rows_are_what_the_engine_gives_now():
     """Re-run, at the table's step, the Xenopus condition of every set and each set's best run."""
-    table = study.read_table(COMMITTED)
-    todo = {j.run: j for j in study.jobs()}
+    table = effects.read_table(COMMITTED)
+    todo = {j.run: j for j in catalog.jobs()}
     picks = []
     for _, rows in table.groupby("set", sort=False):
         picks.append(int(rows["amplification"].astype(float).idxmax()))
@@ -163,7 +164,7 @@ def test_committed_rows_are_what_the_engine_gives_now():
         picks.append(int(xenopus.index[0]))
     rows = table.loc[sorted(set(picks))]
     conditions = [todo[int(r.run)].params for r in rows.itertuples()]
-    states = engine.simulate(conditions, timestep_s=float(rows["timestep_s"].iloc[0]), warn_unvalidated=False)
+    states = mjstep.simulate(conditions, timestep_s=float(rows["timestep_s"].iloc[0]), warn_unvalidated=False)
     for (_, r), s in zip(rows.iterrows(), states, strict=True):
         if r["status"] != "ok":
             assert domain_error(s) is not None, r["set"]  # fails again, for the same reason

@@ -16,10 +16,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hillmt_mj import muscle, sweep
-from hillmt_mj.metrics import NAMES
 from hillmt_mj.params import paper_grid
-from hillmt_mj.runs import run_many
+from hillmt_mj.physics import muscle
+from hillmt_mj.sim.metrics import NAMES
+from hillmt_mj.sim.runs import run_many
+from hillmt_mj.sweeps import sweep
 
 FIGURES = ("fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8")
 T_END_S = 0.3

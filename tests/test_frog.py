@@ -19,10 +19,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hillmt_mj import frog as frog_lib
-from hillmt_mj import frog_study, metrics, model, render
+from hillmt_mj.model import files, readback
 from hillmt_mj.params import Params
-from hillmt_mj.runs import run
+from hillmt_mj.sim import metrics
+from hillmt_mj.sim.runs import run
+from hillmt_mj.studies.frog import frog, frog_study, render
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs" / "frog"
@@ -31,25 +32,25 @@ HILLMT = shutil.which("hillmt") or str(pathlib.Path(sys.executable).with_name("h
 
 @pytest.fixture(scope="module")
 def fixed():
-    return frog_lib.simulate(frog_lib.Frog(body="fixed"))
+    return frog.simulate(frog.Frog(body="fixed"))
 
 
 @pytest.fixture(scope="module")
 def free():
-    return frog_lib.simulate(frog_lib.Frog(body="free"))
+    return frog.simulate(frog.Frog(body="free"))
 
 
 # --- the model file ---------------------------------------------------------------------------
 
 
 def test_the_frog_file_loads_in_plain_mujoco_and_holds_no_muscle():
-    m = mujoco.MjModel.from_xml_path(str(frog_lib.FROG_XML))
+    m = mujoco.MjModel.from_xml_path(str(frog.FROG_XML))
     assert (m.nu, m.na, m.ntendon) == (0, 0, 0)
     assert m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
     assert m.opt.timestep <= 2.5e-4
     assert not m.opt.gravity.any()
     assert m.body_subtreemass[m.body("frog_torso").id] == pytest.approx(0.030)  # the 30 g frog
-    for side in frog_lib.SIDES:
+    for side in frog.SIDES:
         limb = m.body(f"frog_{side}_limb").id
         assert m.body_mass[limb] == pytest.approx(3e-3)
         # The foot's drag site at R = 5 cm from the hip, and the mass there with it.
@@ -62,43 +63,43 @@ def test_the_frog_file_loads_in_plain_mujoco_and_holds_no_muscle():
         # The fin's area: 5 cm^2 (its half-sizes 11.18 mm).
         half = m.geom_size[m.geom(f"frog_{side}_fin").id]
         assert 4 * half[1] * half[2] == pytest.approx(5e-4, rel=1e-3)
-    scene = mujoco.MjModel.from_xml_path(str(frog_lib.FROG_SCENE_XML))
+    scene = mujoco.MjModel.from_xml_path(str(frog.FROG_SCENE_XML))
     assert scene.nq == m.nq and scene.ncam == 1
 
 
 def test_every_name_in_the_frog_file_is_prefixed():
-    root = ET.parse(frog_lib.FROG_XML).getroot()
+    root = ET.parse(frog.FROG_XML).getroot()
     names = [el.get("name") for el in root.iter() if el.get("name")]
     classes = [el.get("class") for el in root.iter("default") if el.get("class")]
     assert names and all(n.startswith("frog_") for n in names + classes)
-    for path in (frog_lib.FROG_XML, frog_lib.FROG_SCENE_XML):
-        assert path.parent == model.MJCF_DIR  # package data
+    for path in (frog.FROG_XML, frog.FROG_SCENE_XML):
+        assert path.parent == files.MJCF_DIR  # package data
 
 
 def test_assembly_puts_a_unit_on_each_hip_and_drag_on_feet_and_torso():
-    m = frog_lib.build(frog_lib.Frog(params=Params(ema=0.05, in_lever_m=2.5e-3, beta_kg_per_m=0.1)))
-    units = {u.prefix: u for u in model.find_units(m)}
-    assert set(units) == set(frog_lib.UNIT_PREFIXES)
-    for side, prefix in zip(frog_lib.SIDES, frog_lib.UNIT_PREFIXES, strict=True):
+    m = frog.build(frog.Frog(params=Params(ema=0.05, in_lever_m=2.5e-3, beta_kg_per_m=0.1)))
+    units = {u.prefix: u for u in readback.find_units(m)}
+    assert set(units) == set(frog.UNIT_PREFIXES)
+    for side, prefix in zip(frog.SIDES, frog.UNIT_PREFIXES, strict=True):
         tendon = units[prefix].tendon
         wrap = m.tendon_adr[tendon]
         assert m.wrap_objid[wrap] == m.joint(f"frog_{side}_hip").id
         assert m.wrap_prm[wrap] == pytest.approx(-2.5e-3)  # -r
         assert units[prefix].params is None  # the frog's own bodies are the load
-    drags = {m.site(d.site).name: d.beta_kg_per_m for d in model.find_drags(m)}
+    drags = {m.site(d.site).name: d.beta_kg_per_m for d in readback.find_drags(m)}
     assert drags == {
         "frog_left_foot": 0.1,
         "frog_right_foot": 0.1,
-        "frog_torso_drag": pytest.approx(frog_lib.TORSO_BETA_KG_PER_M),
+        "frog_torso_drag": pytest.approx(frog.TORSO_BETA_KG_PER_M),
     }
-    assert frog_lib.TORSO_BETA_KG_PER_M == pytest.approx(0.25 * 1000 * 4e-4 / 2)
+    assert frog.TORSO_BETA_KG_PER_M == pytest.approx(0.25 * 1000 * 4e-4 / 2)
 
 
 def test_a_bad_condition_is_refused():
     with pytest.raises(ValueError, match="body"):
-        frog_lib.Frog(body="floating")
+        frog.Frog(body="floating")
     with pytest.raises(ValueError, match="torso_beta"):
-        frog_lib.Frog(torso_beta_kg_per_m=-1.0)
+        frog.Frog(torso_beta_kg_per_m=-1.0)
 
 
 # --- the kick ---------------------------------------------------------------------------------
@@ -107,7 +108,7 @@ def test_a_bad_condition_is_refused():
 def test_with_the_body_fixed_a_limb_is_the_paper_model(fixed):
     truth = run(Params(), engine_name="reference").metrics
     engine = run(Params(), engine_name="mujoco").metrics
-    for prefix in frog_lib.UNIT_PREFIXES:
+    for prefix in frog.UNIT_PREFIXES:
         ours = fixed.metrics[prefix]
         assert metrics.worst_scaled_error(ours, truth) <= 1.0, (ours, truth)
         assert metrics.worst_scaled_error(ours, engine) <= 1.0, (ours, engine)
@@ -119,13 +120,13 @@ def test_with_the_body_fixed_a_limb_is_the_paper_model(fixed):
 def test_with_the_body_fixed_a_limb_is_the_paper_model_at_every_ema(ema):
     params = frog_study.condition(ema)
     truth = run(params, engine_name="reference").metrics
-    ours = frog_lib.simulate(frog_lib.Frog(params=params, body="fixed")).metrics["left/"]
+    ours = frog.simulate(frog.Frog(params=params, body="fixed")).metrics["left/"]
     assert metrics.worst_scaled_error(ours, truth) <= 1.0, (ours, truth)
     assert ours.classification == truth.classification
 
 
 def test_the_fixed_body_does_not_move_and_its_feet_are_the_plate(fixed):
-    assert frog_lib.summary(fixed)["body_displacement_m"] == 0.0
+    assert frog.summary(fixed)["body_displacement_m"] == 0.0
     assert not fixed.body_velocity_m_per_s.any()
     s = fixed.states["left/"]
     hip = fixed.model.joint("frog_left_hip")
@@ -194,7 +195,7 @@ def test_kinetic_energy_is_the_mass_matrix_quadratic_form(free):
 @pytest.mark.parametrize("body", ["fixed", "free"])
 def test_the_energy_budget_closes(request, body):
     swim = request.getfixturevalue(body)
-    budget = frog_lib.budget(swim)
+    budget = frog.budget(swim)
     assert budget.closure < 0.01
     work = budget.ce_work_J.max()
     assert work > 0.02  # J: the kick did work (two CEs of ~25 mJ each)
@@ -297,15 +298,15 @@ def test_swim_video_without_gl_is_one_line_and_exit_2(tmp_path):
 
 
 def test_the_drawn_unit_of_the_pulley_scene_changes_no_physics():
-    plain = mujoco.MjModel.from_xml_path(str(model.MODEL_XML))
-    scene = mujoco.MjModel.from_xml_path(str(model.SCENE_XML))
+    plain = mujoco.MjModel.from_xml_path(str(files.MODEL_XML))
+    scene = mujoco.MjModel.from_xml_path(str(files.SCENE_XML))
     for name in ("hillmt_scene_ce", "hillmt_scene_tendon"):
         g = scene.geom(name)
         assert g.bodyid[0] == 0 and g.contype[0] == 0 and g.conaffinity[0] == 0  # static world, no contact
     runs = []
     for m in (plain, scene):
         d = mujoco.MjData(m)
-        with frog_lib.hillmt_mj.installed(frog_lib.hillmt_mj.Controller(m)):
+        with frog.hillmt_mj.installed(frog.hillmt_mj.Controller(m)):
             d.ctrl[m.actuator("hillmt_excitation").id] = 1.0
             mujoco.mj_step(m, d, 2000)
         runs.append((d.qpos.copy(), d.act.copy()))

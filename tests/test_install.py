@@ -26,7 +26,7 @@ import pandas as pd
 import pytest
 
 import hillmt_mj
-from hillmt_mj import model
+from hillmt_mj.model import files
 from tests.test_cli import hillmt
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -59,8 +59,8 @@ def test_package_model_files_come_from_the_package_data():
     import importlib.resources
 
     data = pathlib.Path(str(importlib.resources.files("hillmt_mj.mjcf")))
-    assert model.MODEL_XML == data / "hillmt.xml" and model.MODEL_XML.is_file()
-    assert model.SCENE_XML == data / "scene.xml" and model.SCENE_XML.is_file()
+    assert files.MODEL_XML == data / "hillmt.xml" and files.MODEL_XML.is_file()
+    assert files.SCENE_XML == data / "scene.xml" and files.SCENE_XML.is_file()
 
 
 @pytest.mark.parametrize("command", ["simulate", "sweep"])
@@ -78,17 +78,17 @@ def test_missing_model(tmp_path, command):
 @pytest.mark.skipif(os.geteuid() == 0, reason="root reads files whatever their mode")
 def test_unreadable_model(tmp_path):
     unreadable = tmp_path / "hillmt.xml"
-    shutil.copy(model.MODEL_XML, unreadable)
+    shutil.copy(files.MODEL_XML, unreadable)
     unreadable.chmod(0)
     _one_line_error(hillmt("simulate", *LOAD, "--model", str(unreadable)), "--model", "cannot be read")
 
 
 def test_model_error_names_the_file_and_the_cause(tmp_path):
     for path, needle in ((tmp_path / "no.xml", "does not exist"), (tmp_path, "is not a file")):
-        with pytest.raises(model.ModelError, match=needle):
-            model.load_spec(path)
-        with pytest.raises(model.ModelError, match=needle):
-            model.model_hash(path)
+        with pytest.raises(files.ModelError, match=needle):
+            files.load_spec(path)
+        with pytest.raises(files.ModelError, match=needle):
+            files.model_hash(path)
 
 
 # --- the wheel, outside the checkout ------------------------------------------
@@ -183,10 +183,10 @@ def _inside_checkout(path: str) -> bool:
 WHERE = """
 def where():
     import sys
-    import hillmt_mj, hillmt_mj.analysis.fig4, hillmt_mj.model
+    import hillmt_mj, hillmt_mj.analysis.fig4, hillmt_mj.model.files
     return {
         "package": hillmt_mj.__file__,
-        "model": str(hillmt_mj.model.MODEL_XML),
+        "model": str(hillmt_mj.model.files.MODEL_XML),
         "figures": hillmt_mj.analysis.fig4.__file__,
         "path": sys.path,
     }

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from hillmt_mj import muscle
+from hillmt_mj.physics import muscle
 from tests.paper import fv as paper_fv
 from tests.paper import inverse_fv as _paper_inverse
 

@@ -18,10 +18,12 @@ import mujoco
 import numpy as np
 import pytest
 
-from hillmt_mj import engine, load, model, reference
-from hillmt_mj.metrics import AGREEMENT_FLOORS, scaled_error, summarize
+from hillmt_mj.model import files, numerics, pulley, readback
 from hillmt_mj.params import PAPER_EMAS, Params, paper_grid
-from hillmt_mj.traces import derive
+from hillmt_mj.physics import load
+from hillmt_mj.sim import mjstep, reference
+from hillmt_mj.sim.metrics import AGREEMENT_FLOORS, scaled_error, summarize
+from hillmt_mj.sim.traces import derive
 
 D, R_INS = 0.015, 0.005
 CRANK = Params(dynamic_ema=True, t_end_s=0.3)
@@ -64,7 +66,7 @@ def test_ema_at_rest_is_the_condition_ema_and_rises_beyond_the_tangent():
 
 def test_mujoco_tendon_is_the_closed_form_at_every_angle():
     p = CRANK.replace(ema=0.05)
-    m = model.build_model(p)
+    m = pulley.build_model(p)
     d = mujoco.MjData(m)
     hinge = m.joint("hillmt_pulley_hinge")
     tendon, ce = m.tendon("hillmt_mt").id, m.actuator("hillmt_ce").id
@@ -90,41 +92,41 @@ def test_numerics_round_trip_and_contradictions_are_refused():
     p = Params(
         dynamic_ema=True, ema=0.025, origin_distance_m=0.02, insertion_angle_rad=2.2, foot_volume_m3=3e-6
     )
-    m = model.build_model(p)
-    back = model.read_params(m)
+    m = pulley.build_model(p)
+    back = numerics.read_params(m)
     for field in ("dynamic_ema", "origin_distance_m", "insertion_angle_rad", "foot_volume_m3", "mass_kg"):
         assert getattr(back, field) == getattr(p, field)
     assert back.ema == pytest.approx(0.025, rel=1e-12)
-    assert model.find_units(m)[0].mt_rest_length_m == pytest.approx(load.mt_rest_length_m(p), rel=1e-15)
+    assert readback.find_units(m)[0].mt_rest_length_m == pytest.approx(load.mt_rest_length_m(p), rel=1e-15)
     # The pulley and plate carry the virtual mass, split as docs/model.md says, with the crank's R.
     big_r = p.out_lever_m
     assert m.body("hillmt_plate").mass[0] + m.body("hillmt_pulley").inertia[2] / big_r**2 == pytest.approx(
         p.virtual_mass_kg, rel=1e-12
     )
     m.actuator_biasprm[m.actuator("hillmt_ce").id, 0] = 0.0
-    with pytest.raises(model.ModelError, match="rest length in the CE actuator's bias"):
-        model.find_units(m)
-    off = model.build_model(Params())
+    with pytest.raises(files.ModelError, match="rest length in the CE actuator's bias"):
+        readback.find_units(m)
+    off = pulley.build_model(Params())
     assert off.ntendon == 1 and off.wrap_type[0] == mujoco.mjtWrap.mjWRAP_JOINT
     assert off.actuator_biasprm[off.actuator("hillmt_ce").id, 0] == 0.0
-    assert model.find_units(off)[0].mt_rest_length_m == 0.0
+    assert readback.find_units(off)[0].mt_rest_length_m == 0.0
 
 
 def test_a_batch_mixes_crank_and_fixed_units_and_both_paths_give_the_same_bits():
     conditions = [CRANK, Params(t_end_s=0.3), CRANK.replace(mass_kg=0.3e-3, foot_volume_m3=1e-6)]
-    fast = engine.simulate(conditions, compiled=True)
-    plain = engine.simulate(conditions, compiled=False)
+    fast = mjstep.simulate(conditions, compiled=True)
+    plain = mjstep.simulate(conditions, compiled=False)
     for a, b in zip(fast, plain, strict=True):
         for field in ("activation", "ce_length_m", "mt_length_m", "load_position_m", "load_velocity_m_per_s"):
             np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
-    alone = engine.simulate([Params(t_end_s=0.3)])[0]
+    alone = mjstep.simulate([Params(t_end_s=0.3)])[0]
     np.testing.assert_array_equal(fast[1].mt_length_m, alone.mt_length_m)
 
 
 @pytest.mark.parametrize("which", ["engine", "reference"])
 def test_mt_work_on_the_crank_is_the_loads_kinetic_energy_plus_drag(which):
     p = CRANK.replace(foot_volume_m3=2e-6)
-    states = engine.simulate([p])[0] if which == "engine" else reference.simulate(p)
+    states = mjstep.simulate([p])[0] if which == "engine" else reference.simulate(p)
     tr = derive(states)
     # The geometry's power identity: -F dL/dt = EMA(x) F v (the engine's MT from the
     # pulley angle, its load force from the plate: they differ by the belt's slip).
@@ -150,10 +152,10 @@ def test_added_mass_is_exactly_a_shift_of_the_mass():
     with_added = Params(mass_kg=3e-3, added_mass_coefficient=0.7, foot_volume_m3=4e-6, t_end_s=0.3)
     assert with_added.virtual_mass_kg == pytest.approx(3e-3 + 0.7 * 1000 * 4e-6, rel=1e-15)
     shifted = Params(mass_kg=with_added.virtual_mass_kg, t_end_s=0.3)
-    a, b = engine.simulate([with_added, shifted])
+    a, b = mjstep.simulate([with_added, shifted])
     for field in ("ce_length_m", "load_position_m", "load_velocity_m_per_s"):
         np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
-    plain = engine.simulate([Params(mass_kg=3e-3, t_end_s=0.3)])[0]
+    plain = mjstep.simulate([Params(mass_kg=3e-3, t_end_s=0.3)])[0]
     assert not np.array_equal(a.load_position_m, plain.load_position_m)
 
 
@@ -228,7 +230,7 @@ def test_crank_engine_agrees_with_the_reference_on_all_45():
     # scaled error is 1.4 (0.3 g, beta 2.5e-4, EMA 0.1); at 5e-5 s it is 0.22.
     dt = 5e-5
     conditions = paper_grid(dynamic_ema=True)
-    runs = engine.simulate(conditions, timestep_s=dt, sample_every=2)
+    runs = mjstep.simulate(conditions, timestep_s=dt, sample_every=2)
     for p, e in zip(conditions, runs, strict=True):
         me = summarize(derive(e))
         mr = summarize(derive(reference.simulate(p)))
@@ -254,7 +256,7 @@ def test_the_fixed_lever_is_the_papers_eq_11_and_scalars_stay_scalars():
 def test_a_crank_run_ends_at_dead_centre_on_both_integrators():
     # The Xenopus condition's plate drives the default crank to dead centre at about 0.21 s.
     p = Params(dynamic_ema=True)
-    (ours,) = engine.simulate([p], timestep_s=1e-4)
+    (ours,) = mjstep.simulate([p], timestep_s=1e-4)
     truth = reference.simulate(p, sample_dt_s=1e-4)
     for s in (ours, truth):
         phi = load.crank_angle_rad(s.load_position_m, p)
@@ -263,5 +265,5 @@ def test_a_crank_run_ends_at_dead_centre_on_both_integrators():
         assert phi[-1] < 0.01  # ...up to the last sample before dead centre (a step turns ~0.004 rad)
     assert len(ours.time_s) == len(truth.time_s)
     # The paper's fixed lever has no dead centre: the same plate runs to t_end.
-    (fixed,) = engine.simulate([p.replace(dynamic_ema=False)], timestep_s=1e-4)
+    (fixed,) = mjstep.simulate([p.replace(dynamic_ema=False)], timestep_s=1e-4)
     assert fixed.time_s[-1] == pytest.approx(p.t_end_s)

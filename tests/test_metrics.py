@@ -12,9 +12,9 @@ import math
 import numpy as np
 import pytest
 
-from hillmt_mj import metrics
 from hillmt_mj.params import Params
-from hillmt_mj.traces import Trace
+from hillmt_mj.sim import metrics
+from hillmt_mj.sim.traces import Trace
 
 P = Params(f_max_N=7.0, v_max_m_per_s=0.3, onset_s=0.05, duration_s=0.1, t_end_s=0.4)
 X_STAR = (math.sqrt(5.0) - 1.0) / 4.0

@@ -6,7 +6,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from hillmt_mj import engine, model
+from hillmt_mj.control import callback
+from hillmt_mj.model import files, numerics, pulley, readback
 from hillmt_mj.params import Params
 
 
@@ -14,11 +15,11 @@ def _warnings(data):
     return {i: int(data.warning[i].number) for i in range(len(data.warning)) if data.warning[i].number}
 
 
-@pytest.mark.parametrize("path", [model.MODEL_XML, model.SCENE_XML])
+@pytest.mark.parametrize("path", [files.MODEL_XML, files.SCENE_XML])
 def test_plain_load_steps_one_second_without_warnings(path):
     m = mujoco.MjModel.from_xml_path(str(path))
     d = mujoco.MjData(m)
-    with engine.installed(engine.Controller(m)):
+    with callback.installed(callback.Controller(m)):
         d.ctrl[m.actuator("hillmt_excitation").id] = 1.0
         mujoco.mj_step(m, d, round(1.0 / m.opt.timestep))
     assert _warnings(d) == {}
@@ -27,48 +28,48 @@ def test_plain_load_steps_one_second_without_warnings(path):
 
 
 def test_every_name_is_prefixed():
-    root = ET.parse(model.MODEL_XML).getroot()
+    root = ET.parse(files.MODEL_XML).getroot()
     names = [el.get("name") for el in root.iter() if el.get("name")]
     classes = [el.get("class") for el in root.iter("default") if el.get("class")]
-    assert names and all(n.startswith(model.PREFIX) for n in names + classes)
+    assert names and all(n.startswith(files.PREFIX) for n in names + classes)
 
 
 def test_numerics_match_the_native_values_of_the_file():
-    m = mujoco.MjModel.from_xml_path(str(model.MODEL_XML))
-    params = model.read_params(m)
+    m = mujoco.MjModel.from_xml_path(str(files.MODEL_XML))
+    params = numerics.read_params(m)
     assert params.ema == pytest.approx(0.1)
     assert params.mass_kg == pytest.approx(3e-3)
 
 
 def test_edited_numerics_change_the_simulation(tmp_path):
-    text = model.MODEL_XML.read_text().replace(
+    text = files.MODEL_XML.read_text().replace(
         '<numeric name="hillmt_mass" data="0.003"/>', '<numeric name="hillmt_mass" data="0.03"/>'
     )
     path = tmp_path / "heavy.xml"
     path.write_text(text)
-    (tmp_path / model.MUSCLE_XML.name).write_bytes(model.MUSCLE_XML.read_bytes())  # its include
-    m = model.build_model(path=path)
-    assert model.read_params(m).mass_kg == pytest.approx(0.03)
+    (tmp_path / files.MUSCLE_XML.name).write_bytes(files.MUSCLE_XML.read_bytes())  # its include
+    m = pulley.build_model(path=path)
+    assert numerics.read_params(m).mass_kg == pytest.approx(0.03)
     # Plain loading of the edited file is refused: native masses disagree.
-    with pytest.raises(model.ModelError, match="mass"):
-        engine.Controller(mujoco.MjModel.from_xml_path(str(path)))
+    with pytest.raises(files.ModelError, match="mass"):
+        callback.Controller(mujoco.MjModel.from_xml_path(str(path)))
 
 
 def test_not_a_muscle_tendon_model(tmp_path):
     path = tmp_path / "other.xml"
     path.write_text("<mujoco><worldbody><body><joint/><geom size='0.1'/></body></worldbody></mujoco>")
-    with pytest.raises(model.ModelError, match="not a hillmt_mj"):
-        model.load_spec(path)
-    with pytest.raises(model.ModelError, match="does not exist"):
-        model.load_spec(tmp_path / "missing.xml")
+    with pytest.raises(files.ModelError, match="not a hillmt_mj"):
+        files.load_spec(path)
+    with pytest.raises(files.ModelError, match="does not exist"):
+        files.load_spec(tmp_path / "missing.xml")
 
 
 def test_callback_drives_another_model_by_structure():
-    ours = mujoco.MjModel.from_xml_path(str(model.MODEL_XML))
-    other = mujoco.MjModel.from_xml_path(str(model.MODEL_XML))
+    ours = mujoco.MjModel.from_xml_path(str(files.MODEL_XML))
+    other = mujoco.MjModel.from_xml_path(str(files.MODEL_XML))
     d = mujoco.MjData(other)
     d.ctrl[:] = [1.0, 5.0, 7.0, 9.0]
-    with engine.installed(engine.Controller(ours)):
+    with callback.installed(callback.Controller(ours)):
         mujoco.mj_forward(other, d)
     # Eq. 7 at act = 0, u = 1: d act/dt = u / a = 16 /s; at rest the CE does not move;
     # with shortening deactivation off, the CE work state has no rate.
@@ -77,8 +78,8 @@ def test_callback_drives_another_model_by_structure():
 
 def test_batch_copies_carry_their_own_conditions():
     conditions = [Params(ema=0.1), Params(ema=0.025, mass_kg=0.03, beta_kg_per_m=2.5)]
-    m = model.build_batch(conditions)
-    units = model.find_units(m)
+    m = pulley.build_batch(conditions)
+    units = readback.find_units(m)
     assert [u.prefix for u in units] == ["c0/", "c1/"]
     for unit, params in zip(units, conditions, strict=True):
         assert unit.params.ema == pytest.approx(params.ema)

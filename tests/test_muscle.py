@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from hillmt_mj import muscle
 from hillmt_mj.params import Params
-from hillmt_mj.runs import run
+from hillmt_mj.physics import muscle
+from hillmt_mj.sim.runs import run
 
 
 def test_force_velocity_is_one_at_rest_and_continuous():

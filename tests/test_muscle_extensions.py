@@ -15,12 +15,14 @@ import pandas as pd
 import pytest
 
 import hillmt_mj
-from hillmt_mj import engine, model, reference, sweep
-from hillmt_mj.metrics import summarize, worst_scaled_error
+from hillmt_mj.model import files, numerics, pulley, readback
 from hillmt_mj.params import Muscle, Params
-from hillmt_mj.runs import run_many
-from hillmt_mj.states import DomainError, domain_error
-from hillmt_mj.traces import derive
+from hillmt_mj.sim import mjstep, reference
+from hillmt_mj.sim.metrics import summarize, worst_scaled_error
+from hillmt_mj.sim.runs import run_many
+from hillmt_mj.sim.states import DomainError, domain_error
+from hillmt_mj.sim.traces import derive
+from hillmt_mj.sweeps import sweep
 from tests.test_cli import hillmt
 from tests.test_extension_laws import BOTH, DEACTIVATION, FORCE_LENGTH
 
@@ -40,7 +42,7 @@ SPREAD = (
 @pytest.mark.parametrize("engine_name", ["mujoco", "reference"])
 def test_work_state_is_the_integral_of_positive_ce_power(engine_name):
     p = Params(**DEACTIVATION)
-    states = engine.simulate([p])[0] if engine_name == "mujoco" else reference.simulate(p, sample_dt_s=1e-4)
+    states = mjstep.simulate([p])[0] if engine_name == "mujoco" else reference.simulate(p, sample_dt_s=1e-4)
     trace = derive(states)
     positive = np.maximum(trace.ce_power_W, 0.0)
     integral = np.concatenate(
@@ -52,7 +54,7 @@ def test_work_state_is_the_integral_of_positive_ce_power(engine_name):
 
 
 def test_the_work_state_stays_zero_with_deactivation_off():
-    states = engine.simulate([Params(**FORCE_LENGTH)])[0]
+    states = mjstep.simulate([Params(**FORCE_LENGTH)])[0]
     np.testing.assert_array_equal(states.ce_work_J, 0.0)
 
 
@@ -73,8 +75,8 @@ def test_engine_agrees_with_the_reference_with_the_extension_on(name):
 @pytest.mark.parametrize("name", list(EXTENSIONS))
 def test_engine_agrees_with_the_reference_on_all_45_with_the_extension_on(name, paper_conditions):
     conditions = [p.replace(**EXTENSIONS[name]) for p in paper_conditions]
-    dt = engine.DEFAULT_TIMESTEP_S
-    states = engine.simulate(conditions, timestep_s=dt)
+    dt = mjstep.DEFAULT_TIMESTEP_S
+    states = mjstep.simulate(conditions, timestep_s=dt)
     worst, compared = 0.0, 0
     for p, s in zip(conditions, states, strict=True):
         try:
@@ -94,8 +96,8 @@ def test_engine_agrees_with_the_reference_on_all_45_with_the_extension_on(name, 
 
 def test_compiled_and_numpy_paths_are_bit_identical_with_the_extensions_on():
     conditions = [p.replace(**ext) for p in SPREAD for ext in EXTENSIONS.values()] + [Params()]
-    ours = engine.simulate(conditions, timestep_s=2.5e-4, compiled=True)
-    plain = engine.simulate(conditions, timestep_s=2.5e-4, compiled=False)
+    ours = mjstep.simulate(conditions, timestep_s=2.5e-4, compiled=True)
+    plain = mjstep.simulate(conditions, timestep_s=2.5e-4, compiled=False)
     for a, b in zip(ours, plain, strict=True):
         for field in ("activation", "ce_length_m", "ce_work_J", "mt_length_m", "load_velocity_m_per_s"):
             np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
@@ -110,8 +112,8 @@ def test_off_is_the_paper_model_bit_for_bit_whatever_the_extensions_parameters()
     }
     conditions = list(SPREAD)
     for compiled in (True, False):
-        plain = engine.simulate(conditions, compiled=compiled)
-        idled = engine.simulate([p.replace(**idle) for p in conditions], compiled=compiled)
+        plain = mjstep.simulate(conditions, compiled=compiled)
+        idled = mjstep.simulate([p.replace(**idle) for p in conditions], compiled=compiled)
         for a, b in zip(plain, idled, strict=True):
             for field in ("activation", "ce_length_m", "mt_length_m", "load_velocity_m_per_s"):
                 np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
@@ -132,19 +134,19 @@ def test_each_extension_changes_the_run():
 
 def test_the_numerics_carry_the_extensions():
     p = Params(**BOTH, optimal_length_m=0.03, fl_shape=0.3)
-    m = model.build_model(p)
-    assert model.read_params(m) == p
+    m = pulley.build_model(p)
+    assert numerics.read_params(m) == p
     assert m.numeric("hillmt_force_length").data[0] == 1.0
-    (unit,) = model.find_units(m)
+    (unit,) = readback.find_units(m)
     assert unit.muscle == p.muscle
     assert m.actuator_dyntype[unit.work] == mujoco.mjtDyn.mjDYN_INTEGRATOR
 
 
 def test_a_switch_numeric_must_be_0_or_1():
-    m = model.build_model()
+    m = pulley.build_model()
     m.numeric("hillmt_force_length").data[0] = 0.5
-    with pytest.raises(model.ModelError, match="switch and must be 0 or 1"):
-        model.read_params(m)
+    with pytest.raises(files.ModelError, match="switch and must be 0 or 1"):
+        numerics.read_params(m)
 
 
 def test_a_unit_on_a_host_joint_carries_the_extensions():
@@ -154,7 +156,7 @@ def test_a_unit_on_a_host_joint_carries_the_extensions():
     body.add_geom(size=[0.01, 0, 0], mass=0.01)
     m_in = Muscle(force_length=True, start_length_ratio=0.9, shortening_deactivation=True)
     hillmt_mj.attach(spec, prefix="u/", params=m_in, joint="hinge", moment_arm_m=0.005)
-    (unit,) = model.find_units(spec.compile())
+    (unit,) = readback.find_units(spec.compile())
     assert unit.muscle == m_in
 
 
@@ -251,7 +253,7 @@ def test_a_sweep_of_the_extensions_records_them_in_its_table(tmp_path):
     # The row of the run with force-length on is what the engine gives for that condition.
     row = table.iloc[3]
     p = Params(mass_kg=0.03, force_length=True, dynamic_ema=True)
-    (s,) = engine.simulate([p], timestep_s=5e-5, warn_unvalidated=False)
+    (s,) = mjstep.simulate([p], timestep_s=5e-5, warn_unvalidated=False)
     assert summarize(derive(s)).peak_mt_power_W == pytest.approx(row["peak_mt_power_W"], rel=1e-9)
 
 
@@ -260,7 +262,7 @@ def test_a_ce_that_reaches_zero_length_fails_the_same_way_on_both_integrators():
     p = Params(mass_kg=3e-4, beta_kg_per_m=2.5e-4, force_length=True)
     with pytest.raises(DomainError, match="length reached zero") as caught:
         reference.simulate(p, sample_dt_s=1e-4)
-    (s,) = engine.simulate([p], timestep_s=1e-4, warn_unvalidated=False)
+    (s,) = mjstep.simulate([p], timestep_s=1e-4, warn_unvalidated=False)
     ratio = p.start_length_ratio + s.ce_length_m / p.optimal_length_m
     first = int(np.flatnonzero(ratio <= 0.0)[0])
     assert ratio[first - 1] > 0.0  # the sample before is still inside

@@ -9,9 +9,9 @@ the step `--dt auto` picks for the paper grid (docs/model.md, "Timestep").
 
 import pytest
 
-from hillmt_mj import muscle
 from hillmt_mj.params import PAPER_BETAS_KG_PER_M, Params
-from hillmt_mj.runs import run_many
+from hillmt_mj.physics import muscle
+from hillmt_mj.sim.runs import run_many
 
 HIGHEST_LOAD = Params(mass_kg=30e-3, beta_kg_per_m=2.5, ema=0.025)
 RISE = [Params(mass_kg=0.3e-3, beta_kg_per_m=beta, ema=0.05) for beta in (2.5e-3, 2.5e-2)]

@@ -8,9 +8,10 @@ bit-identical whatever the batch size, the number of jobs or the scheduler.
 import pandas as pd
 import pytest
 
-from hillmt_mj import execute, reference, sweep, timestep
-from hillmt_mj.metrics import AGREEMENT_FLOORS, scaled_error, summarize
-from hillmt_mj.traces import derive
+from hillmt_mj.sim import reference
+from hillmt_mj.sim.metrics import AGREEMENT_FLOORS, scaled_error, summarize
+from hillmt_mj.sim.traces import derive
+from hillmt_mj.sweeps import execute, provenance, sweep, timestep
 from tests.test_cli import hillmt
 
 #: Console-script integration runs of whole sweeps: the slow tier (CI runs it).
@@ -25,7 +26,7 @@ def _jobs():
 
 
 def _run(tmp_path, name, **kwargs):
-    fp = sweep.fingerprint(grid=GRID, engine_name="mujoco", timestep_s=DT, n_runs=len(_jobs()))
+    fp = provenance.fingerprint(grid=GRID, engine_name="mujoco", timestep_s=DT, n_runs=len(_jobs()))
     out = execute.execute(
         _jobs(),
         tmp_path / name,

@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hillmt_mj import csvtext
+from hillmt_mj.sweeps import csvtext
 
 
 def _frames():
@@ -44,7 +44,8 @@ def test_a_real_trace_is_written_as_pandas_would(paper_engine):
 
 def test_the_sweep_path_does_not_import_scipy_integrate_or_matplotlib():
     code = (
-        "import sys, hillmt_mj.cli, hillmt_mj.execute, hillmt_mj.sweep, hillmt_mj.timestep;"
+        "import sys, hillmt_mj.cli, hillmt_mj.sweeps.execute, hillmt_mj.sweeps.sweep,"
+        " hillmt_mj.sweeps.timestep;"
         "print(sorted(m for m in ('scipy.integrate', 'matplotlib') if m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
@@ -52,8 +53,8 @@ def test_the_sweep_path_does_not_import_scipy_integrate_or_matplotlib():
 
 
 def test_the_reference_still_imports_its_solver_when_it_runs():
-    from hillmt_mj import reference
     from hillmt_mj.params import Params
+    from hillmt_mj.sim import reference
 
     states = reference.simulate(Params(mass_kg=3e-3, beta_kg_per_m=0.25, ema=0.1), sample_dt_s=1e-3)
     assert "scipy.integrate" in sys.modules
@@ -98,7 +99,7 @@ def _table(path, *, failed_rows=(), numbers_in_text_column=False):
 def test_streamed_parquet_is_the_in_memory_one_byte_for_byte(tmp_path, kwargs, chunk_rows):
     import io
 
-    from hillmt_mj import execute
+    from hillmt_mj.sweeps import execute
 
     csv = tmp_path / "sweep_mujoco.csv"
     whole = _table(csv, **kwargs)
@@ -110,7 +111,7 @@ def test_streamed_parquet_is_the_in_memory_one_byte_for_byte(tmp_path, kwargs, c
 
 
 def test_streamed_parquet_of_an_empty_table(tmp_path):
-    from hillmt_mj import execute
+    from hillmt_mj.sweeps import execute
 
     csv = tmp_path / "t.csv"
     csv.write_text("run,set,peak_mt_power_W\n")
@@ -120,9 +121,9 @@ def test_streamed_parquet_of_an_empty_table(tmp_path):
 
 @pytest.mark.slow
 def test_scale_run_reports_the_sweeps_own_peak_rss_and_its_largest_workers(tmp_path):
-    from hillmt_mj import bench
+    from hillmt_mj.studies.bench import bench, processes
 
-    run = bench._sweep_process(100, 2, str(tmp_path))
+    run = processes._sweep_process(100, 2, str(tmp_path))
     assert run["finished"] and run["runs_done"] == 100
     # getrusage in the sweep's process: its own peak, and the largest of all (a worker or itself).
     assert 100.0 < run["parent_rss_MB"] <= run["max_process_rss_MB"] < 4000.0

@@ -9,11 +9,12 @@ import pytest
 from matplotlib.collections import QuadMesh
 from matplotlib.contour import ContourSet
 
-from hillmt_mj import engine, phasemap, reference
 from hillmt_mj.analysis import phasemap as figure
-from hillmt_mj.metrics import summarize
 from hillmt_mj.params import Params
-from hillmt_mj.traces import derive
+from hillmt_mj.sim import mjstep, reference
+from hillmt_mj.sim.metrics import summarize
+from hillmt_mj.sim.traces import derive
+from hillmt_mj.studies import phasemap
 from tests.test_cli import hillmt
 
 COMMITTED = pathlib.Path(__file__).resolve().parents[1] / "docs" / "extensions" / "phasemap"
@@ -185,7 +186,7 @@ def test_committed_rows_are_what_the_engine_gives_now():
     rows += [table.iloc[123], table.iloc[7777]]
     dt = float(rows[0]["timestep_s"])
     conditions = [Params(mass_kg=r["mass_kg"], beta_kg_per_m=r["beta_kg_per_m"], ema=r["ema"]) for r in rows]
-    states = engine.simulate(conditions, timestep_s=dt, warn_unvalidated=False)
+    states = mjstep.simulate(conditions, timestep_s=dt, warn_unvalidated=False)
     for r, s in zip(rows, states, strict=True):
         m = summarize(derive(s))
         assert m.amplification == pytest.approx(float(r["amplification"]), rel=1e-9)

@@ -11,8 +11,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hillmt_mj import engine, model
+from hillmt_mj.model import files
 from hillmt_mj.params import Params
+from hillmt_mj.sim import mjstep
 from tests.test_cli import HILLMT, hillmt
 
 #: Console-script integration runs of whole sweeps: the slow tier (CI runs it).
@@ -195,9 +196,9 @@ def test_resume_refuses_a_different_sweep(tmp_path):
 
 
 def test_plain_model_afterwards_is_untouched():
-    engine.simulate([Params(t_end_s=0.25)])
+    mjstep.simulate([Params(t_end_s=0.25)])
     assert mujoco.get_mjcb_control() is None
-    plain = mujoco.MjModel.from_xml_path(str(model.MODEL_XML))
+    plain = mujoco.MjModel.from_xml_path(str(files.MODEL_XML))
     d = mujoco.MjData(plain)
     values = np.arange(1.0, plain.nu + 1.0)  # one per actuator: excitation, activation, CE, CE work
     d.ctrl[:] = values

@@ -9,7 +9,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hillmt_mj import report, sweep
+from hillmt_mj.studies.replication import readings, report
+from hillmt_mj.sweeps import sweep
 
 COMMITTED = pathlib.Path(__file__).resolve().parent.parent / "docs" / "replication"
 
@@ -69,7 +70,7 @@ def test_attenuation_is_one_minus_amplification_of_the_named_run():
             "amplification": [0.2, 0.9],
         }
     )
-    assert report._attenuation_pct(table) == pytest.approx(80.0)
+    assert readings._attenuation_pct(table) == pytest.approx(80.0)
 
 
 def test_committed_report_explains_every_miss():
@@ -92,6 +93,6 @@ def test_sensitivity_counts_read_the_sensitivity_rows():
             for s, c in zip(sets, changes, strict=True)
         ]
     table = pd.DataFrame(rows)
-    assert report._ema_wins(table) == 1.0  # point 0: EMA's 3%; point 1: mass's 0.5%
-    assert report._beta_lowers(table) == 2.0
-    assert np.isclose(report.largest_effect_pct(table), 3.0)
+    assert readings._ema_wins(table) == 1.0  # point 0: EMA's 3%; point 1: mass's 0.5%
+    assert readings._beta_lowers(table) == 2.0
+    assert np.isclose(readings.largest_effect_pct(table), 3.0)

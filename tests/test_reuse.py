@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 
 import hillmt_mj
-from hillmt_mj import engine, reference
-from hillmt_mj.metrics import summarize, worst_scaled_error
 from hillmt_mj.params import Muscle, Params
-from hillmt_mj.states import States, excitation
-from hillmt_mj.traces import derive
+from hillmt_mj.sim import mjstep, reference
+from hillmt_mj.sim.metrics import summarize, worst_scaled_error
+from hillmt_mj.sim.states import States, excitation
+from hillmt_mj.sim.traces import derive
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 DT_S = 1e-4
@@ -63,7 +63,7 @@ def run_host(m, clock: Params, *, controller=None):
     controller = controller or hillmt_mj.Controller(m)
     if hasattr(controller, "bind"):
         controller.bind(d)  # so that a compiled one can take its drag back out
-    return (d, *engine.record(m, d, controller, clock=clock))
+    return (d, *mjstep.record(m, d, controller, clock=clock))
 
 
 def crank_states(m, i, p, qpos, qvel, act) -> States:
@@ -312,10 +312,10 @@ def test_add_drag_refuses_bad_input():
 
 
 def test_the_batch_and_the_standalone_model_are_built_by_attach():
-    from hillmt_mj import model
+    from hillmt_mj.model import pulley
 
-    single = model.build_model(CONDITIONS[1])
-    batch = model.build_batch(CONDITIONS[:2])
+    single = pulley.build_model(CONDITIONS[1])
+    batch = pulley.build_batch(CONDITIONS[:2])
     spec = mujoco.MjSpec()
     spec.option.integrator, spec.option.timestep = mujoco.mjtIntegrator.mjINT_RK4, 1e-4
     spec.option.gravity = [0.0, 0.0, 0.0]

@@ -6,7 +6,8 @@ import pathlib
 import pandas as pd
 import pytest
 
-from hillmt_mj import report, sweep
+from hillmt_mj.studies.replication import report
+from hillmt_mj.sweeps import sweep
 from tests.test_cli import hillmt
 
 

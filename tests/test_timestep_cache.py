@@ -8,8 +8,10 @@ import shutil
 import pytest
 
 import hillmt_mj
-from hillmt_mj import model, timestep
+from hillmt_mj import _version
+from hillmt_mj.model import files
 from hillmt_mj.params import paper_grid
+from hillmt_mj.sweeps import timestep
 from tests.test_cli import hillmt
 
 #: A small sweep: four paper conditions (two masses x two drags at one EMA), cheap to check.
@@ -73,18 +75,18 @@ def test_another_grid_ladder_model_or_version_is_another_key(tmp_path, monkeypat
     assert timestep.cache_key(box, ladder=timestep.LADDER_S[:-1]) != key
     # The same model bytes elsewhere are the same model; one changed byte is another.
     copy = tmp_path / "mjcf"
-    shutil.copytree(model.MJCF_DIR, copy)
+    shutil.copytree(files.MJCF_DIR, copy)
     assert timestep.cache_key(box, ladder=timestep.LADDER_S, model_path=copy / "hillmt.xml") == key
     included = copy / "hillmt_muscle.xml"
     included.write_text(included.read_text() + "\n<!-- edited -->\n")
     assert timestep.cache_key(box, ladder=timestep.LADDER_S, model_path=copy / "hillmt.xml") != key
-    monkeypatch.setattr(hillmt_mj, "__version__", hillmt_mj.__version__ + ".post1")
+    monkeypatch.setattr(_version, "__version__", _version.__version__ + ".post1")
     assert timestep.cache_key(box, ladder=timestep.LADDER_S) != key
 
 
 def test_a_new_version_misses_and_checks_again(cache, checks, monkeypatch):
     first = timestep.choose(CONDITIONS)
-    monkeypatch.setattr(hillmt_mj, "__version__", hillmt_mj.__version__ + ".post1")
+    monkeypatch.setattr(_version, "__version__", _version.__version__ + ".post1")
     again = timestep.choose(CONDITIONS)
     assert not again.from_cache and len(checks) == 2 and again == first
     assert len(list(cache.glob("timestep-*.json"))) == 2

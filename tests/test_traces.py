@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from hillmt_mj.params import Params
-from hillmt_mj.runs import run
-from hillmt_mj.states import States
-from hillmt_mj.traces import derive
+from hillmt_mj.sim.runs import run
+from hillmt_mj.sim.states import States
+from hillmt_mj.sim.traces import derive
 from tests import paper
 
 P = Params(

@@ -12,11 +12,14 @@ against the SEE alone, F' = k v_CE(F, act), and a nearly free end (m, beta ->
 
 import math
 
+import mujoco
 import numpy as np
 import pytest
 
-from hillmt_mj import engine, reference
+from hillmt_mj.control import callback
+from hillmt_mj.model import pulley
 from hillmt_mj.params import Params
+from hillmt_mj.sim import mjstep, reference
 
 K_N_PER_M = 1250.0
 F_MAX_N = 10.0
@@ -51,7 +54,7 @@ MOVING = ("xenopus", "drag", "inertia", "fixed", "other")
 @pytest.fixture(scope="module")
 def states():
     names = list(CONDITIONS)
-    batch = engine.simulate([CONDITIONS[n] for n in names], timestep_s=DT_S)
+    batch = mjstep.simulate([CONDITIONS[n] for n in names], timestep_s=DT_S)
     return {
         "mujoco": dict(zip(names, batch, strict=True)),
         "reference": {n: reference.simulate(CONDITIONS[n], sample_dt_s=DT_S) for n in names},
@@ -215,8 +218,8 @@ def test_the_other_condition_moves_like_the_reference(states):
 
 def test_reference_samples_at_the_engines_default_step_by_default():
     s = reference.simulate(Params(t_end_s=0.3))
-    np.testing.assert_allclose(np.diff(s.time_s), engine.DEFAULT_TIMESTEP_S, rtol=1e-9)
-    assert engine.DEFAULT_TIMESTEP_S == 1e-4
+    np.testing.assert_allclose(np.diff(s.time_s), mjstep.DEFAULT_TIMESTEP_S, rtol=1e-9)
+    assert mjstep.DEFAULT_TIMESTEP_S == 1e-4
     assert s.engine == "reference" and np.isnan(s.timestep_s)
 
 
@@ -247,7 +250,7 @@ def test_states_share_one_time_base_from_zero_to_t_end(sample_every):
     """Every trace has a sample per time, the clock's: 0, dt, ..., t_end (the last included)."""
     p = Params(t_end_s=0.25)
     dt = 2.5e-4
-    (s,) = engine.simulate([p], timestep_s=dt, sample_every=sample_every)
+    (s,) = mjstep.simulate([p], timestep_s=dt, sample_every=sample_every)
     n = round(p.t_end_s / (dt * sample_every)) + 1
     np.testing.assert_allclose(s.time_s, np.arange(n) * dt * sample_every, rtol=0, atol=1e-12)
     for name in ("excitation", "activation", "ce_length_m", "mt_length_m", "load_position_m", "ce_work_J"):
@@ -256,9 +259,9 @@ def test_states_share_one_time_base_from_zero_to_t_end(sample_every):
 
 def test_record_samples_every_step_by_default():
     clock = Params(onset_s=0.002, duration_s=0.002, t_end_s=0.01)
-    model = engine.model_lib.build_model(clock)
-    data = engine.mujoco.MjData(model)
-    controller = engine.Controller(model, compiled=True)
-    with engine.installed(controller):
-        qpos, _, _ = engine.record(model, data, controller, clock=clock)
+    model = pulley.build_model(clock)
+    data = mujoco.MjData(model)
+    controller = callback.Controller(model, compiled=True)
+    with callback.installed(controller):
+        qpos, _, _ = mjstep.record(model, data, controller, clock=clock)
     assert qpos.shape[0] == round(clock.t_end_s / model.opt.timestep) + 1

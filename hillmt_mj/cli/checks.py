@@ -1,0 +1,146 @@
+"""Checks of the command line's values, each a one-line UsageError.
+"""
+
+from __future__ import annotations
+
+import pathlib
+
+from hillmt_mj.cli.options import _LOAD_EXTENSION_OPTIONS, EXTENSION_DESTS, UsageError
+
+
+def _check_engine(name):
+    from hillmt_mj.sim.runs import ENGINES
+
+    if name not in ENGINES:
+        raise UsageError(f"--engine must be one of {', '.join(ENGINES)}, got {name!r}")
+
+
+def _check_model(path):
+    """Refuse an MJCF that is missing or not a muscle-tendon model of this package."""
+    if path is None:
+        return None
+    from hillmt_mj.model import files, pulley
+
+    try:
+        pulley.build_model(path=path)
+    except (files.ModelError, ValueError) as err:
+        raise UsageError(f"--model: {err}") from None
+    return str(pathlib.Path(path).resolve())
+
+
+def _check_writable(option, path):
+    if path is None:
+        return
+    parent = pathlib.Path(path).resolve().parent
+    if not parent.is_dir():
+        raise UsageError(f"{option}: directory {str(parent)!r} does not exist")
+    if not _can_write(parent):
+        raise UsageError(f"{option}: directory {str(parent)!r} is not writable")
+
+
+def _can_write(directory: pathlib.Path) -> bool:
+    import os
+
+    return os.access(directory, os.W_OK | os.X_OK)
+
+
+def _params(args):
+    from hillmt_mj.params import Params
+
+    try:
+        return Params(
+            mass_kg=args.mass,
+            beta_kg_per_m=args.beta,
+            ema=args.ema,
+            stiffness_N_per_m=args.stiffness,
+            f_max_N=args.f_max,
+            v_max_m_per_s=args.v_max,
+            onset_s=args.onset,
+            duration_s=args.duration,
+            t_end_s=args.t_end,
+            dynamic_ema=args.dynamic_ema,
+            **{field: getattr(args, field) for _, field, *_ in _LOAD_EXTENSION_OPTIONS},
+            **{field: getattr(args, dest) for dest, field in EXTENSION_DESTS.items() if hasattr(args, dest)},
+        )
+    except ValueError as err:
+        raise UsageError(str(err)) from None
+
+
+def _timestep(args, params):
+    from hillmt_mj.sim.mjstep import DEFAULT_TIMESTEP_S
+
+    dt = args.dt if args.dt is not None else DEFAULT_TIMESTEP_S
+    _check_steps(params, dt)
+    return dt
+
+
+def _extension_inputs(params) -> dict:
+    """The muscle extensions' fields, where any differs from its default (a paper run prints none)."""
+    from hillmt_mj.params import Params
+
+    default = Params()
+    fields = EXTENSION_DESTS.values()
+    if all(getattr(params, f) == getattr(default, f) for f in fields):
+        return {}
+    return {f: getattr(params, f) for f in fields}
+
+
+def _grid(option_value):
+    from hillmt_mj.sweeps import sweep
+
+    if option_value == "paper":
+        return sweep.paper_grid_values()
+    if not option_value.endswith(".toml") and not pathlib.Path(option_value).exists():
+        raise UsageError(f"--grid must be 'paper' or a TOML grid file, got {option_value!r}")
+    try:
+        return sweep.read_grid(option_value)
+    except sweep.GridError as err:
+        raise UsageError(f"--grid: {err}") from None
+
+
+def _out_dir(option, path):
+    out = pathlib.Path(path)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise UsageError(f"{option}: cannot create directory {path!r}: {err.strerror}") from None
+    if not _can_write(out):
+        raise UsageError(f"{option}: directory {path!r} is not writable")
+    return out
+
+
+def _check_scheduler(address):
+    if address is None:
+        return
+    import importlib.util
+
+    if importlib.util.find_spec("distributed") is None:
+        raise UsageError(
+            "--scheduler needs Dask distributed: pip install 'hillmt_mj[distributed]'"
+            " (or -e '.[distributed]' in a checkout)"
+        )
+
+
+def _check_steps(params, dt):
+    from hillmt_mj.sim.states import steps_in
+
+    for option, value in (
+        ("--onset", params.onset_s),
+        ("--duration", params.duration_s),
+        ("--t-end", params.t_end_s),
+    ):
+        try:
+            steps_in(value, dt, option)
+        except ValueError:
+            raise UsageError(f"{option}={value!r} s must be a whole number of --dt={dt!r} s steps") from None
+
+
+def _in_folder(out: pathlib.Path, work):
+    """work() under out's lock, taken before any work; a folder in use or a bad resume: a usage error."""
+    from hillmt_mj.sweeps import execute, lock
+
+    try:
+        with lock.hold(out):
+            return work()
+    except (execute.ResumeError, lock.FolderInUseError) as err:
+        raise UsageError(str(err)) from None

@@ -1,0 +1,141 @@
+"""The `hillmt` console script.
+
+Bad input gets one line on stderr naming the parameter, the value and what is
+allowed, and exit status 2; never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from hillmt_mj._version import __version__
+from hillmt_mj.cli.options import (
+    _add_condition_options,
+    _add_load_extension_options,
+    _engine_option,
+    _parallel_options,
+    _Parser,
+    ema_ratio,
+    positive_int,
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="hillmt", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    sim = sub.add_parser("simulate", help="run one condition and print its summary metrics")
+    _add_condition_options(sim, load_required=True)
+    _add_load_extension_options(sim)
+    _engine_option(sim, auto=False)
+    sim.add_argument("--json", action="store_true", help="print one JSON object")
+    sim.add_argument("--trace", metavar="FILE.csv", help="write the time traces as CSV")
+    sim.add_argument("--plot", metavar="FILE.png", help="plot the Fig. 2/5/6-style panels")
+
+    sw = sub.add_parser("sweep", help="run a grid of conditions and write its table")
+    sw.add_argument(
+        "--grid",
+        default="paper",
+        metavar="paper|FILE.toml",
+        help="the paper's 3x5x3 grid (default) or a TOML grid file",
+    )
+    sw.add_argument(
+        "--sensitivity",
+        action="store_true",
+        help="add one run per grid point with each of mass, beta, EMA raised by 10%%",
+    )
+    _engine_option(sw, auto=True)
+    _parallel_options(sw)
+    sw.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    sw.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+
+    rep = sub.add_parser("replicate", help="reproduce the paper's results: sweeps, figures, REPLICATION.md")
+    rep.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    rep.add_argument("--no-progress", action="store_true", help="hide the progress bars")
+    _parallel_options(rep)
+
+    bench = sub.add_parser("bench", help="time the engine against LSODA and native MuJoCo stepping")
+    bench.add_argument("--json", action="store_true", help="print one JSON object")
+    bench.add_argument(
+        "--quick",
+        action="store_true",
+        help="a check that the benchmark runs, in seconds: not figures to quote",
+    )
+    bench.add_argument(
+        "--scale",
+        type=int,
+        metavar="N",
+        help="instead: time N conditions (a multiple of 100) against 1,000 at --jobs 2, with peak memory;"
+        " minutes",
+    )
+    bench.add_argument(
+        "--scale-limit",
+        type=float,
+        default=900.0,
+        metavar="S",
+        help="with --scale: stop the N-condition sweep after S seconds and count what it did (default 900)",
+    )
+    bench.add_argument(
+        "--scale-base",
+        type=positive_int("--scale-base"),
+        default=1000,
+        metavar="N",
+        help="with --scale: the smaller sweep it is compared with (a multiple of 100; default 1000)",
+    )
+    _add_swim_commands(sub)
+    _add_phasemap_command(sub)
+    ext = sub.add_parser(
+        "extensions",
+        help="the paper's named extensions on its 45-point grid, and inertial-only loads:"
+        " table, figures, EXTENSIONS.md",
+    )
+    ext.add_argument("--out", required=True, metavar="DIR", help="output directory (e.g. docs/extensions)")
+    _parallel_options(ext)
+    ext.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    return parser
+
+
+def _add_phasemap_command(sub):
+    from hillmt_mj.params import PAPER_EMAS
+
+    pm = sub.add_parser(
+        "phasemap",
+        help="amplification over a dense log-mass x log-beta grid per EMA (the paper's span):"
+        " table, figures, PHASEMAP.md",
+    )
+    pm.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    pm.add_argument(
+        "--resolution",
+        type=positive_int("--resolution"),
+        default=60,
+        metavar="N",
+        help="points per axis of each EMA's map: mass 0.3-30 g and beta 2.5e-4-2.5 kg/m, log-spaced"
+        " (default 60)",
+    )
+    pm.add_argument(
+        "--ema",
+        type=ema_ratio,
+        nargs="+",
+        default=list(PAPER_EMAS),
+        metavar="RATIO",
+        help="the EMAs to map, each in (0, 1] (default: the paper's 0.1 0.05 0.025)",
+    )
+    _engine_option(pm, auto=True)
+    _parallel_options(pm)
+    pm.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+
+
+def _add_swim_commands(sub):
+    swim = sub.add_parser("swim", help="a frog kicks with a unit on each hip: body free or fixed")
+    swim.add_argument(
+        "--body", default="free", metavar="free|fixed", help="free (default), or fixed: the torso held still"
+    )
+    swim.add_argument("--json", action="store_true", help="print one JSON object")
+    swim.add_argument("--trace", metavar="FILE.csv", help="write the time traces as CSV")
+    swim.add_argument("--plot", metavar="FILE.png", help="plot the left unit's powers and the body's speed")
+    swim.add_argument(
+        "--video", metavar="FILE.mp4", help="render the kick offscreen (needs OpenGL and hillmt_mj[video])"
+    )
+    study = sub.add_parser("swim-study", help="free vs fixed body across EMA, energy budget: tables, figures")
+    study.add_argument("--out", required=True, metavar="DIR", help="output directory (e.g. docs/frog)")

@@ -1,0 +1,67 @@
+"""`hillmt simulate`: one condition, its summary metrics, traces and plot.
+"""
+
+from __future__ import annotations
+
+import json
+
+from hillmt_mj.cli.checks import (
+    _check_engine,
+    _check_model,
+    _check_writable,
+    _extension_inputs,
+    _params,
+    _timestep,
+)
+from hillmt_mj.cli.options import _LOAD_EXTENSION_OPTIONS
+
+
+def cmd_simulate(args) -> int:
+    _check_engine(args.engine)
+    params = _params(args)
+    dt = _timestep(args, params)
+    model_path = _check_model(args.model)
+    _check_writable("--trace", args.trace)
+    _check_writable("--plot", args.plot)
+
+    from hillmt_mj.physics import muscle
+    from hillmt_mj.sim.runs import run
+
+    result = run(params, engine_name=args.engine, timestep_s=dt, model_path=model_path)
+    metrics = result.metrics.as_dict()
+    inputs = {
+        "mass_kg": params.mass_kg,
+        "beta_kg_per_m": params.beta_kg_per_m,
+        "ema": params.ema,
+        "stiffness_N_per_m": params.stiffness_N_per_m,
+        "f_max_N": params.f_max_N,
+        "v_max_m_per_s": params.v_max_m_per_s,
+        "onset_s": params.onset_s,
+        "duration_s": params.duration_s,
+        "t_end_s": params.t_end_s,
+        "dynamic_ema": params.dynamic_ema,
+        **{field: getattr(params, field) for _, field, *_ in _LOAD_EXTENSION_OPTIONS},
+        "virtual_mass_kg": params.virtual_mass_kg,
+        **_extension_inputs(params),
+        "engine": args.engine,
+        "timestep_s": dt,
+    }
+    if args.json:
+        print(json.dumps({**inputs, **metrics}, allow_nan=False))
+    else:
+        for name, value in {**inputs, **metrics}.items():
+            print(f"{name:24s} {value:.6g}" if isinstance(value, float) else f"{name:24s} {value}")
+    if args.trace:
+        result.trace.to_frame().to_csv(args.trace, index=False, float_format="%.10g")
+    if args.plot:
+        from hillmt_mj.analysis import plotting
+
+        limit_W, _ = muscle.ce_power_limit(f_max_N=params.f_max_N, v_max_m_per_s=params.v_max_m_per_s)
+        title = (
+            f"{args.engine}: m = {params.mass_kg * 1e3:g} g, beta = {params.beta_kg_per_m:g} kg/m,"
+            f" EMA = {params.ema:g}"
+        )
+        plotting.save(
+            plotting.trace_panels(result.trace.to_frame(), title=title, power_limit_W=limit_W), args.plot
+        )
+    return 0

@@ -1,0 +1,53 @@
+"""`hillmt sweep`: a grid of conditions into a sweep folder.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from hillmt_mj.cli.checks import (
+    _check_engine,
+    _check_model,
+    _check_scheduler,
+    _check_steps,
+    _grid,
+    _in_folder,
+    _out_dir,
+)
+from hillmt_mj.cli.options import UsageError
+
+
+def cmd_sweep(args) -> int:
+    from hillmt_mj.sweeps import execute, sweep
+
+    _check_engine(args.engine)
+    values = _grid(args.grid)
+    try:
+        jobs = sweep.grid_jobs(values, sensitivity=args.sensitivity)
+    except ValueError as err:
+        raise UsageError(f"--grid: {err}") from None
+    if args.dt != "auto":
+        _check_steps(jobs[0].params, args.dt)
+    model_path = _check_model(args.model)
+    _check_scheduler(args.scheduler)
+    out = _out_dir("--out", args.out)
+    outcome = _in_folder(
+        out,
+        lambda: execute.run_sweep(
+            jobs,
+            out,
+            engine_name=args.engine,
+            timestep_s=args.dt,
+            grid=values,
+            command=["hillmt", *sys.argv[1:]],
+            n_jobs=args.jobs,
+            scheduler=args.scheduler,
+            resume=args.resume,
+            progress=not args.no_progress,
+            model_path=model_path,
+            batch_size=args.batch_size,
+        ),
+    )
+    resumed = f", {outcome.skipped} kept from before" if outcome.skipped else ""
+    print(f"{outcome.runs} runs, {outcome.failed} failed{resumed}: {outcome.table_path}")
+    return 1 if outcome.failed else 0

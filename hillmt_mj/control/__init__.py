@@ -1,0 +1,1 @@
+"""The Controller: the mjcb_control callback that drives units and drag sites, compiled."""

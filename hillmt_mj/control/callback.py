@@ -1,0 +1,328 @@
+"""The MuJoCo engine: models with muscle-tendon units stepped under a callback.
+
+The callback injects what MuJoCo has no native element for: the activation
+law (Eq. 7), the massless CE's force-velocity law (Eq. 8) and the fluid drag
+(Eq. 2, at every drag site). It is stateless: every state lives in mjData
+(qpos, qvel, act, and the excitation in ctrl), so `mj_getState`/`mj_setState`
+capture a whole run. It finds its units and drag sites by name in whatever
+model it is called with, acts on every one of them, and touches no other
+actuator, ctrl or xfrc_applied row.
+
+Two paths, the same laws (`muscle`'s kernels) and the same bits:
+
+- the plain path (`Controller(compiled=False)`, the default): a Python
+  callback acting on every unit at once with numpy;
+- the compiled path (`Controller(compiled=True)`, which `simulate` uses):
+  `hillmt_mj.compiled`, installed by `installed` as a native function pointer
+  that MuJoCo calls with no Python and no GIL. With a user's `then`, it falls
+  back to a Python callback that runs the compiled plan and then `then`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import warnings
+import weakref
+
+import mujoco
+import numpy as np
+
+from hillmt_mj.model import readback
+from hillmt_mj.physics import muscle
+
+#: What the units were validated for against the reference (docs/reuse.md):
+#: RK4 at steps up to the automatic timestep's largest pick on the paper grid.
+VALIDATED_INTEGRATORS = (mujoco.mjtIntegrator.mjINT_RK4,)
+VALIDATED_MAX_TIMESTEP_S = 2.5e-4
+
+#: How many models other than its own a Controller keeps plans for.
+_MAX_PLANS = 64
+
+
+class _Plan:
+    """What the callback does to one compiled model: index arrays and parameters."""
+
+    def __init__(self, model: mujoco.MjModel):
+        units = readback.find_units(model)
+        drags = readback.find_drags(model)
+        self.units = units
+        self.drags = drags
+
+        def ids(field):
+            return np.array([getattr(u, field) for u in units], dtype=int)
+
+        def values(field):
+            return np.array([getattr(u.muscle, field) for u in units], dtype=float)
+
+        # Copies attached in order sit at regular strides: slices are views,
+        # far cheaper than fancy indexing at four calls per step.
+        self.excitation = _as_index(ids("excitation"))
+        self.activation = _as_index(ids("activation"))
+        self.ce = _as_index(ids("ce"))
+        self.activation_adr = _as_index(ids("activation_adr"))
+        self.ce_adr = _as_index(ids("ce_adr"))
+        self.f_max = values("f_max_N")
+        self.v_max = values("v_max_m_per_s")
+        self.k = values("stiffness_N_per_m")
+        self.a = values("act_a_s")
+        self.b = values("act_b")
+        self.mt_rest = np.array([u.mt_rest_length_m for u in units], dtype=float)
+        # The muscle extensions (off: a factor of exactly 1 and no work rate).
+        self.work = _as_index(ids("work"))
+        self.work_adr = _as_index(ids("work_adr"))
+        self.extensions = {name: values(name) for name in muscle.EXTENSION_FIELDS}
+        self.deactivation = self.extensions["shortening_deactivation"] != 0.0
+
+        site = np.array([d.site for d in drags], dtype=int)
+        body = np.array([d.body for d in drags], dtype=int)
+        self.drag_site = _as_index(site)
+        self.drag_body = _as_index(body)
+        self.drag_root = model.body_rootid[body]
+        self.drag_beta = np.array([d.beta_kg_per_m for d in drags], dtype=float)
+        # Sites that share a body add up; unique bodies are simply assigned.
+        self.drag_shared = len(set(body.tolist())) < len(drags)
+        self.drag_rows = np.unique(body)
+        self._packed = None
+
+    def packed(self, model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
+        """The plan as the compiled callback reads it (`compiled.pack`), built once."""
+        if self._packed is None:
+            from hillmt_mj.control import compiled
+
+            self._packed = compiled.pack(self, model)
+        return self._packed
+
+    def __call__(self, d: mujoco.MjData) -> None:
+        if self.units:
+            act = d.act[self.activation_adr]
+            # The CE actuator's length is the MT tendon's (gear 1): less its rest
+            # length (0 for a fixed tendon, whose length is the change), the MT length change.
+            stretch = d.actuator_length[self.ce] - self.mt_rest - d.act[self.ce_adr]
+            force = muscle.see_force(stretch, stiffness_N_per_m=self.k)
+            d.ctrl[self.activation] = muscle.activation_rate(d.ctrl[self.excitation], act, a=self.a, b=self.b)
+            scale = muscle.capacity_scale(d.act[self.ce_adr], d.act[self.work_adr], **self.extensions)
+            shortening = muscle.ce_shortening_velocity(
+                force, act, f_max_N=self.f_max, v_max_m_per_s=self.v_max, capacity_scale=scale
+            )
+            d.ctrl[self.ce] = -shortening
+            d.ctrl[self.work] = np.where(
+                self.deactivation, muscle.shortening_work_rate(force, shortening), 0.0
+            )
+        if self.drags:
+            # cvel is [angular; linear at the subtree centre of mass of the
+            # body's root], in the world frame: move the linear part to the site.
+            cvel = d.cvel[self.drag_body]
+            site_pos = d.site_xpos[self.drag_site]
+            arm = site_pos - d.subtree_com[self.drag_root]
+            velocity = cvel[:, 3:] + np.cross(cvel[:, :3], arm)
+            force = muscle.drag_force(velocity, beta_kg_per_m=self.drag_beta, axis=-1)
+            torque = np.cross(site_pos - d.xipos[self.drag_body], force)
+            if self.drag_shared:
+                d.xfrc_applied[self.drag_rows] = 0.0
+                np.add.at(d.xfrc_applied, self.drag_body, np.hstack([force, torque]))
+            else:
+                d.xfrc_applied[self.drag_body, :3] = force
+                d.xfrc_applied[self.drag_body, 3:] = torque
+
+    def clear(self, d: mujoco.MjData) -> None:
+        """Take the drag this plan wrote out of d.xfrc_applied."""
+        if self.drags:
+            d.xfrc_applied[self.drag_rows] = 0.0
+
+
+class Controller:
+    """The `mjcb_control` callback for muscle-tendon units and drag sites.
+
+    It drives every unit (`model.attach`) and every drag site
+    (`model.add_drag`) of the model it is called with, and nothing else. It
+    matches a model by structure, not identity: a copy, a pickled copy or
+    another model works too, each read once and remembered. On a model with
+    no units and no drag it does nothing.
+
+    Compiled (``compiled=True``), `installed` puts it in place as a native
+    function pointer (`hillmt_mj.compiled`): every mjData of its model and of
+    the models it has read (`plan(m)`, before the block) is driven, in any
+    thread. It cannot read a model it meets for the first time inside MuJoCo:
+    such calls do nothing and `installed` raises `UnknownModelError` after the
+    block, so call `plan(m)` for each copy first, or use the plain path. With
+    `then`, or called as a Python callable, it runs the compiled plan from
+    Python (any model, read on first sight) and then `then`: the slower path,
+    a Python call per control call as on the plain path.
+
+    Args:
+        model: the model it is built for: read now, so that errors show here.
+        then: a control callback ``then(m, d)`` of the user's, called after.
+        compiled: run the compiled callback rather than the numpy one.
+        warn_unvalidated: warn (once) where a model's integrator or timestep
+            lies outside what the units were validated for.
+
+    Raises:
+        ModelError: a unit or drag element of the model is malformed.
+    """
+
+    def __init__(
+        self, model: mujoco.MjModel, *, then=None, compiled: bool = False, warn_unvalidated: bool = True
+    ):
+        self.model = model
+        self.then = then
+        self.compiled = compiled
+        self._registered = None
+        self._plan = _Plan(model)
+        self._plans: dict[int, tuple[mujoco.MjModel, _Plan]] = {}
+        self._written: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+        self._warned = not warn_unvalidated
+        self._warn_if_unvalidated(model, self._plan)
+
+    @property
+    def units(self) -> list[readback.Unit]:
+        """The units of the model it was built for."""
+        return self._plan.units
+
+    @property
+    def _excitation(self):
+        """ctrl indices of the excitation inputs of its model's units."""
+        return self._plan.excitation
+
+    def plan(self, m: mujoco.MjModel) -> _Plan:
+        """What the callback does to model m (read once per model)."""
+        if m is self.model:
+            return self._plan
+        held = self._plans.get(id(m))
+        if held is not None and held[0] is m:
+            return held[1]
+        plan = _Plan(m)
+        self._warn_if_unvalidated(m, plan)
+        if len(self._plans) >= _MAX_PLANS:
+            self._plans.pop(next(iter(self._plans)))
+        self._plans[id(m)] = (m, plan)  # the model is held, so its id stays its own
+        return plan
+
+    def __call__(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        plan = self.plan(m)
+        if self.compiled:
+            from hillmt_mj.control import compiled
+
+            compiled.apply(*plan.packed(m), d)
+        else:
+            plan(d)
+        if plan.drags and d not in self._written:
+            self._written[d] = plan
+        if self.then is not None:
+            self.then(m, d)
+
+    def bind(self, d: mujoco.MjData, m: mujoco.MjModel | None = None) -> None:
+        """Tell the compiled callback of an mjData (of model m, default its own) to release."""
+        if self.compiled:
+            from hillmt_mj.control import compiled
+
+            compiled.check_data(d)
+        plan = self.plan(m if m is not None else self.model)
+        if plan.drags:
+            self._written[d] = plan
+
+    def _install(self):
+        """What `installed` sets: the native pointer (compiled, no `then`) or self."""
+        if not self.compiled or self.then is not None:
+            return self
+        from hillmt_mj.control import compiled
+
+        pointer = compiled.native_callback()
+        self._registered = [self.model] + [held[0] for held in self._plans.values()]
+        for m in self._registered:
+            compiled.register(m, *self.plan(m).packed(m))
+        compiled.reset_counters()
+        return pointer
+
+    def _uninstall(self) -> UnknownModelError | None:
+        """Unregister what `_install` registered; the error to raise if it met a model it lacked."""
+        registered = self._registered
+        if registered is None:
+            return None
+        from hillmt_mj.control import compiled
+
+        for m in registered:
+            compiled.unregister(m)
+        self._registered = None
+        written, unrecorded = compiled.written_data()
+        strays = written - {d._address for d in self._written}
+        unknown = compiled.unknown_calls()
+        if strays or unrecorded:
+            warnings.warn(
+                f"hillmt_mj: the compiled Controller wrote drag to {len(strays) + unrecorded} mjData it was"
+                " not given (Controller.bind); their xfrc_applied keep the last drag",
+                stacklevel=4,
+            )
+        if unknown:
+            return UnknownModelError(
+                f"the compiled Controller was called {unknown} times with a model it had not read, and did"
+                " nothing for it; call controller.plan(m) for each model before installing it, or use"
+                " compiled=False"
+            )
+        return None
+
+    def release(self) -> None:
+        """Take the drag forces it wrote out of every mjData it wrote them to."""
+        for d, plan in list(self._written.items()):
+            plan.clear(d)
+        self._written.clear()
+
+    def _warn_if_unvalidated(self, m: mujoco.MjModel, plan: _Plan) -> None:
+        """Warn, once per Controller, where a model's options lie outside the validated range."""
+        if self._warned or not plan.units:
+            return
+        problems = []
+        if m.opt.integrator not in VALIDATED_INTEGRATORS:
+            problems.append(f"integrator {mujoco.mjtIntegrator(m.opt.integrator).name}")
+        if m.opt.timestep > VALIDATED_MAX_TIMESTEP_S:
+            problems.append(f"timestep {m.opt.timestep:g} s")
+        if m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_REFSAFE and any(u.params for u in plan.units):
+            problems.append("refsafe disabled (the paper unit's belt needs it)")
+        if problems:
+            self._warned = True
+            warnings.warn(
+                f"hillmt_mj: this model runs its muscle-tendon units at {', '.join(problems)}; they were"
+                f" validated against the reference with RK4 at steps <= {VALIDATED_MAX_TIMESTEP_S:g} s"
+                " (docs/reuse.md), so expect errors above the 0.5% tolerance",
+                stacklevel=3,
+            )
+
+
+class UnknownModelError(RuntimeError):
+    """The compiled callback was called with a model it had not read."""
+
+
+def _as_index(ids: np.ndarray) -> slice | np.ndarray:
+    """A slice when ids form an arithmetic progression, else the ids."""
+    if ids.size == 0:
+        return ids
+    if ids.size == 1:
+        return slice(int(ids[0]), int(ids[0]) + 1)
+    step = int(ids[1] - ids[0])
+    if step > 0 and np.all(np.diff(ids) == step):
+        return slice(int(ids[0]), int(ids[-1]) + 1, step)
+    return ids
+
+
+@contextlib.contextmanager
+def installed(callback):
+    """Install `callback` as mjcb_control for a block; restore the old one after.
+
+    The previous callback comes back even when the block raises, and a
+    callback with a ``release()`` (a `Controller`) takes its drag forces out
+    of xfrc_applied, so that none is left behind. A compiled `Controller`
+    goes in as its native function pointer, and raises `UnknownModelError`
+    after the block if that met a model it had not read.
+    """
+    install = getattr(callback, "_install", None)
+    previous = mujoco.get_mjcb_control()
+    mujoco.set_mjcb_control(install() if install is not None else callback)
+    try:
+        yield callback
+    finally:
+        mujoco.set_mjcb_control(previous)
+        problem = callback._uninstall() if install is not None else None
+        release = getattr(callback, "release", None)
+        if release is not None:
+            release()
+        if problem is not None:
+            raise problem

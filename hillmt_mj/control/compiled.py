@@ -1,0 +1,373 @@
+"""The control callback compiled to native code, from the laws in `muscle`.
+
+`apply` is the whole of the numpy `_Plan.__call__` (every unit's activation
+and CE rates, every drag site's world-frame drag written into xfrc_applied),
+compiled by numba with no GIL and cached on disk. It reads a plan, two flat
+arrays that `pack` builds from an engine `_Plan`, and reaches the mjData
+arrays through the raw mjData pointer: each array's pointer sits at a fixed
+offset in the mjData struct, which `data_offsets` finds once per process (and
+checks against MuJoCo's own field order).
+
+Two ways in:
+
+- `apply(ints, floats, data_address)` from Python, for one plan (the
+  Controller's slower path, which a user's `then` needs);
+- `native_callback()`, a C function pointer for `mujoco.set_mjcb_control`.
+  It is called with raw mjModel*/mjData* pointers, so it looks the model up in
+  a process-wide table of registered models (`register`). Any mjData of a
+  registered model works, in any thread, with no registration. A model that
+  is not registered gets no control: the table counts those calls
+  (`unknown_calls`), and `engine.installed` raises after the block.
+
+Drag rows are written per mjData, which the table records by address
+(`written_data`), so that the Python side can take them out afterwards.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+import threading
+
+import llvmlite.binding as llvm
+import mujoco
+import numba
+import numpy as np
+from llvmlite import ir
+from mujoco.introspect import structs
+from numba import types
+from numba.extending import intrinsic
+
+from hillmt_mj.physics import muscle
+
+#: mjData's arrays that the callback reads or writes, in the plan's offset order.
+DATA_FIELDS = ("ctrl", "act", "actuator_length", "cvel", "subtree_com", "site_xpos", "xipos", "xfrc_applied")
+#: Models the native callback can hold at once.
+MAX_MODELS = 64
+#: mjData addresses whose drag rows the table records.
+MAX_DATA = 64
+
+# The table's layout (int64 words).
+_OFFSETS = 0  # byte offset in mjData of each DATA_FIELDS pointer
+_UNKNOWN = 8  # calls with an unregistered model
+_LAST_UNKNOWN = 9  # the last such model's address
+_N_DATA = 10  # mjData addresses recorded
+_DATA_OVERFLOW = 11  # drag writes to an mjData past MAX_DATA
+_SLOTS = 16  # MAX_MODELS slots: model address, ints address, ints length, floats address, floats length
+_SLOT = 5
+_DATA = _SLOTS + _SLOT * MAX_MODELS
+TABLE_LEN = _DATA + MAX_DATA
+
+# The plan's header (ints); then _UNIT ints per unit, 3 per drag, the drag rows.
+_HEADER = 8  # n_units, n_drags, shared, n_rows, nu, na, nbody, nsite
+# Per unit, ints: excitation, activation, ce, activation_adr, ce_adr, work, work_adr; floats:
+# f_max, v_max, k, a, b, the extensions (muscle.EXTENSION_FIELDS less f_max), MT rest length.
+_UNIT = 7
+_UNIT_FLOATS = 12
+_DRAG = 3  # site, body, root body (floats: beta)
+
+# The table lives in this process's memory; compiled code finds it through a
+# symbol resolved when the code is loaded, so the cached code holds no address.
+_SYMBOL = "hillmt_mj_control_table_v1"
+_TABLE = np.zeros(TABLE_LEN, dtype=np.int64)
+llvm.add_symbol(_SYMBOL, _TABLE.ctypes.data)
+_LOCK = threading.Lock()
+
+
+@intrinsic
+def _table_address(typingctx):
+    def codegen(context, builder, signature, args):
+        table = builder.module.globals.get(_SYMBOL)
+        if table is None:
+            table = ir.GlobalVariable(builder.module, ir.IntType(64), name=_SYMBOL)
+            table.linkage = "external"
+        return builder.ptrtoint(table, ir.IntType(64))
+
+    return types.int64(), codegen
+
+
+@intrinsic
+def _f64(typingctx, address):
+    def codegen(context, builder, signature, args):
+        return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
+
+    return types.CPointer(types.float64)(types.int64), codegen
+
+
+@intrinsic
+def _i64(typingctx, address):
+    def codegen(context, builder, signature, args):
+        return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
+
+    return types.CPointer(types.int64)(types.int64), codegen
+
+
+@intrinsic
+def _address(typingctx, pointer):
+    def codegen(context, builder, signature, args):
+        return builder.ptrtoint(args[0], ir.IntType(64))
+
+    return types.int64(types.voidptr), codegen
+
+
+_native = numba.njit(cache=True, nogil=True, error_model="numpy")
+
+
+@_native
+def _field(data, table, k, n):
+    """mjData's k-th DATA_FIELDS array, n doubles, from the struct's pointer."""
+    pointer = numba.carray(_i64(data + table[_OFFSETS + k]), (1,))[0]
+    return numba.carray(_f64(pointer), (n,))
+
+
+@_native
+def _apply(ints, floats, data, table):
+    n_units, n_drags, shared, n_rows = ints[0], ints[1], ints[2], ints[3]
+    nu, na, nbody, nsite = ints[4], ints[5], ints[6], ints[7]
+    if n_units:
+        ctrl = _field(data, table, 0, nu)
+        act = _field(data, table, 1, na)
+        length = _field(data, table, 2, nu)
+        for j in range(n_units):
+            i, f = _HEADER + _UNIT * j, _UNIT_FLOATS * j
+            activation = act[ints[i + 3]]
+            # The CE actuator's length is the MT tendon's (gear 1), less its rest length.
+            stretch = length[ints[i + 2]] - floats[f + 11] - act[ints[i + 4]]
+            force = muscle.see_force_kernel(stretch, floats[f + 2])
+            ctrl[ints[i + 1]] = muscle.activation_rate_kernel(
+                ctrl[ints[i]], activation, floats[f + 3], floats[f + 4]
+            )
+            scale = muscle.capacity_scale_kernel(
+                act[ints[i + 4]],
+                act[ints[i + 6]],
+                floats[f + 5],
+                floats[f + 6],
+                floats[f + 7],
+                floats[f + 8],
+                floats[f + 9],
+                floats[f + 10],
+                floats[f],
+            )
+            shortening = muscle.ce_shortening_velocity_kernel(
+                force, activation, floats[f], floats[f + 1], scale
+            )
+            ctrl[ints[i + 2]] = -shortening
+            work_rate = 0.0
+            if floats[f + 9] != 0.0:
+                work_rate = muscle.shortening_work_rate_kernel(force, shortening)
+            ctrl[ints[i + 5]] = work_rate
+    if n_drags:
+        cvel = _field(data, table, 3, 6 * nbody)
+        com = _field(data, table, 4, 3 * nbody)
+        site_xpos = _field(data, table, 5, 3 * nsite)
+        xipos = _field(data, table, 6, 3 * nbody)
+        xfrc = _field(data, table, 7, 6 * nbody)
+        rows = _HEADER + _UNIT * n_units + _DRAG * n_drags
+        if shared:  # sites that share a body add up
+            for r in range(n_rows):
+                for c in range(6):
+                    xfrc[6 * ints[rows + r] + c] = 0.0
+        for j in range(n_drags):
+            i = _HEADER + _UNIT * n_units + _DRAG * j
+            s, b, root = 3 * ints[i], ints[i + 1], 3 * ints[i + 2]
+            w0, w1, w2 = cvel[6 * b], cvel[6 * b + 1], cvel[6 * b + 2]
+            # cvel is [angular; linear at the subtree com of the root], world frame:
+            # move the linear part to the site.
+            a0 = site_xpos[s] - com[root]
+            a1 = site_xpos[s + 1] - com[root + 1]
+            a2 = site_xpos[s + 2] - com[root + 2]
+            v0 = cvel[6 * b + 3] + (w1 * a2 - w2 * a1)
+            v1 = cvel[6 * b + 4] + (w2 * a0 - w0 * a2)
+            v2 = cvel[6 * b + 5] + (w0 * a1 - w1 * a0)
+            speed = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+            beta = floats[_UNIT_FLOATS * n_units + j]
+            f0 = muscle.drag_kernel(v0, speed, beta)
+            f1 = muscle.drag_kernel(v1, speed, beta)
+            f2 = muscle.drag_kernel(v2, speed, beta)
+            r0 = site_xpos[s] - xipos[3 * b]
+            r1 = site_xpos[s + 1] - xipos[3 * b + 1]
+            r2 = site_xpos[s + 2] - xipos[3 * b + 2]
+            out = (f0, f1, f2, r1 * f2 - r2 * f1, r2 * f0 - r0 * f2, r0 * f1 - r1 * f0)
+            for c in range(6):
+                if shared:
+                    xfrc[6 * b + c] += out[c]
+                else:
+                    xfrc[6 * b + c] = out[c]
+        _record(data, table)
+
+
+@_native
+def _record(data, table):
+    """Note an mjData this plan wrote drag rows to."""
+    n = table[_N_DATA]
+    for k in range(n):
+        if table[_DATA + k] == data:
+            return
+    if n < MAX_DATA:
+        table[_DATA + n] = data
+        table[_N_DATA] = n + 1
+    else:
+        table[_DATA_OVERFLOW] += 1
+
+
+@_native
+def _control(model, data):
+    table = numba.carray(_i64(_table_address()), (TABLE_LEN,))
+    for k in range(MAX_MODELS):
+        slot = _SLOTS + _SLOT * k
+        if table[slot] == model:
+            ints = numba.carray(_i64(table[slot + 1]), (table[slot + 2],))
+            floats = numba.carray(_f64(table[slot + 3]), (table[slot + 4],))
+            _apply(ints, floats, data, table)
+            return
+    table[_UNKNOWN] += 1
+    table[_LAST_UNKNOWN] = model
+
+
+@_native
+def _apply_one(ints, floats, data):
+    _apply(ints, floats, data, numba.carray(_i64(_table_address()), (TABLE_LEN,)))
+
+
+def apply(ints: np.ndarray, floats: np.ndarray, data: mujoco.MjData) -> None:
+    """Run one packed plan on an MjData (the compiled `_Plan.__call__`)."""
+    _apply_one(ints, floats, data._address)
+
+
+@functools.cache
+def native_callback():
+    """The compiled callback as a ctypes function pointer for `mujoco.set_mjcb_control`."""
+    data_offsets()  # the table must hold the offsets before any call
+
+    @numba.cfunc(types.void(types.voidptr, types.voidptr), nogil=True, cache=True, error_model="numpy")
+    def control(model, data):
+        _control(_address(model), _address(data))
+
+    return control.ctypes
+
+
+def pack(plan, model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
+    """A `_Plan`'s indices and parameters as the flat (int64, float64) arrays `apply` reads."""
+    header = [len(plan.units), len(plan.drags), int(plan.drag_shared), len(plan.drag_rows)]
+    ints = header + [model.nu, model.na, model.nbody, model.nsite]
+    floats = []
+    for u in plan.units:
+        ints += [u.excitation, u.activation, u.ce, u.activation_adr, u.ce_adr, u.work, u.work_adr]
+        m = u.muscle
+        floats += [m.f_max_N, m.v_max_m_per_s, m.stiffness_N_per_m, m.act_a_s, m.act_b]
+        floats += [float(getattr(m, name)) for name in muscle.EXTENSION_FIELDS[:-1]]
+        floats.append(u.mt_rest_length_m)
+    for d in plan.drags:
+        ints += [d.site, d.body, int(model.body_rootid[d.body])]
+        floats.append(d.beta_kg_per_m)
+    ints += [int(r) for r in plan.drag_rows]
+    return np.array(ints, dtype=np.int64), np.array(floats + [0.0], dtype=np.float64)
+
+
+@functools.cache
+def data_offsets() -> tuple[int, ...]:
+    """Byte offsets of DATA_FIELDS' pointers in the mjData struct, found and checked once.
+
+    Found from a probe mjData's struct and MuJoCo's own field list, checked on
+    a second probe of another size; `check_data` checks them on any mjData.
+    Written into the table.
+
+    Raises:
+        RuntimeError: the layout is not what the callback relies on.
+    """
+    # mjData's arrays are one run of pointers, in MuJoCo's field order from
+    # qpos on: find qpos's and check every field at its place in that run.
+    # (Scanning for each address alone is fooled by empty arrays, which share
+    # the next array's address.)
+    order = [f.name for f in structs.STRUCTS["mjData"].fields]
+    places = {f: 8 * (order.index(f) - order.index("qpos")) for f in DATA_FIELDS}
+    probes = [mujoco.MjData(_probe_model(n)) for n in (1, 3)]
+    d = probes[0]
+    found = None
+    for offset in range(0, 1 << 22, 8):
+        if _pointer_at(d, offset) == d.qpos.ctypes.data and all(
+            _pointer_at(d, offset + p) == getattr(d, f).ctypes.data for f, p in places.items()
+        ):
+            found = {f: offset + p for f, p in places.items()}
+            break
+    if found is None:
+        raise RuntimeError("hillmt_mj.compiled: cannot find mjData's array pointers")
+    for d in probes:
+        if any(_pointer_at(d, found[f]) != getattr(d, f).ctypes.data for f in DATA_FIELDS):
+            raise RuntimeError("hillmt_mj.compiled: mjData's array pointers move between mjData")
+    offsets = tuple(found[f] for f in DATA_FIELDS)
+    _TABLE[_OFFSETS : _OFFSETS + len(offsets)] = offsets
+    return offsets
+
+
+def _pointer_at(d: mujoco.MjData, offset: int) -> int:
+    return ctypes.c_uint64.from_address(d._address + offset).value
+
+
+def check_data(d: mujoco.MjData) -> None:
+    """Raise RuntimeError unless d's struct holds its arrays where the callback reads them."""
+    for f, offset in zip(DATA_FIELDS, data_offsets(), strict=True):
+        if _pointer_at(d, offset) != getattr(d, f).ctypes.data:
+            raise RuntimeError(f"hillmt_mj.compiled: mjData.{f} is not where the compiled callback reads it")
+
+
+def _probe_model(n: int) -> mujoco.MjModel:
+    """A small model with every array the callback reads non-empty (n bodies)."""
+    bodies = "".join(
+        f'<body name="b{i}"><joint name="j{i}"/><geom size=".1"/><site name="s{i}"/></body>' for i in range(n)
+    )
+    actuators = "".join(f'<general joint="j{i}" dyntype="integrator"/>' for i in range(n))
+    return mujoco.MjModel.from_xml_string(
+        f"<mujoco><worldbody>{bodies}</worldbody><actuator>{actuators}</actuator></mujoco>"
+    )
+
+
+# Registration of models for the native callback: refcounted, so nested or
+# repeated installs of the same model share one slot.
+_held: dict[int, list] = {}
+
+
+def register(model: mujoco.MjModel, ints: np.ndarray, floats: np.ndarray) -> None:
+    """Let the native callback drive `model` with a packed plan (kept alive while registered)."""
+    data_offsets()
+    with _LOCK:
+        address = model._address
+        if address in _held:
+            _held[address][3] += 1
+            return
+        free = [k for k in range(MAX_MODELS) if _TABLE[_SLOTS + _SLOT * k] == 0]
+        if not free:
+            raise RuntimeError(f"hillmt_mj.compiled: more than {MAX_MODELS} models registered at once")
+        slot = _SLOTS + _SLOT * free[0]
+        _TABLE[slot + 1 : slot + 5] = (ints.ctypes.data, ints.size, floats.ctypes.data, floats.size)
+        _TABLE[slot] = address  # last: a reader sees the model only once its plan is in place
+        _held[address] = [model, ints, floats, 1, slot]
+
+
+def unregister(model: mujoco.MjModel) -> None:
+    """Undo one `register` of `model`; the slot empties with the last."""
+    with _LOCK:
+        entry = _held.get(model._address)
+        if entry is None:
+            return
+        entry[3] -= 1
+        if entry[3] == 0:
+            _TABLE[entry[4]] = 0
+            del _held[model._address]
+
+
+def reset_counters() -> None:
+    """Zero the unknown-model count and the record of mjData written."""
+    _TABLE[_UNKNOWN : _DATA_OVERFLOW + 1] = 0
+    _TABLE[_DATA:] = 0
+
+
+def unknown_calls() -> int:
+    """Calls of the native callback, since `reset_counters`, with a model not registered."""
+    return int(_TABLE[_UNKNOWN])
+
+
+def written_data() -> tuple[set[int], int]:
+    """mjData addresses given drag rows since `reset_counters`, and how many writes went unrecorded."""
+    n = int(_TABLE[_N_DATA])
+    return {int(a) for a in _TABLE[_DATA : _DATA + n]}, int(_TABLE[_DATA_OVERFLOW])

@@ -1,0 +1,129 @@
+"""`attach` and `add_drag`: the one way to put a muscle-tendon unit or drag into a spec.
+
+mjcf/hillmt_muscle.xml is the unit alone (excitation, activation, CE and SEE as
+actuators on a fixed tendon ``hillmt_mt``); `attach` copies it, or the paper's
+pulley-and-plate unit of mjcf/hillmt.xml, into any host spec under a prefix.
+"""
+
+from __future__ import annotations
+
+import math
+import pathlib
+
+import mujoco
+
+from hillmt_mj.model.files import DRAG_MARK, MODEL_XML, MUSCLE_XML, PREFIX, ModelError, load_spec
+from hillmt_mj.model.numerics import _apply_muscle, _params_from_spec, apply_params
+from hillmt_mj.params import Muscle, Params
+
+
+def attach(
+    spec: mujoco.MjSpec,
+    *,
+    prefix: str,
+    params: Params | Muscle | None = None,
+    joint: str | None = None,
+    moment_arm_m: float | None = None,
+    frame: mujoco.MjsFrame | mujoco.MjsBody | None = None,
+    path: str | pathlib.Path | None = None,
+) -> None:
+    """Attach a muscle-tendon unit to a host spec, every name under `prefix`.
+
+    The unit keeps its file's names after the prefix: drive it through ctrl
+    of ``prefix + "hillmt_excitation"`` (0 to 1), and read the MT force (N,
+    negative: tension) from actuator_force of ``prefix + "hillmt_ce"``. The
+    host keeps its own options (timestep, integrator); `engine.Controller`
+    warns where they lie outside what the unit was validated for.
+
+    Args:
+        spec: the host, changed in place.
+        prefix: the name prefix of the unit's elements, e.g. "left/".
+        params: with joint=None, the paper condition (`Params`); with a
+            joint, the muscle's parameters (`Muscle`, or a `Params` whose
+            muscle fields are used). Default: the file's numerics.
+        joint: None attaches the paper unit: pulley pair, plate and its drag.
+            A hinge or slide joint of the host attaches the muscle alone,
+            its MT tendon spanning that joint: the host's bodies are the load.
+        moment_arm_m: with a joint, the tendon's moment arm r (m for a hinge;
+            1 for a slide): MT length change = -r q. Positive: shortening
+            turns the joint in its positive sense.
+        frame: the host frame or body the paper unit is placed at; default:
+            the world. Unused with a joint.
+        path: the unit's model file; default: mjcf/hillmt.xml, or with a
+            joint the muscle-only mjcf/hillmt_muscle.xml.
+
+    Raises:
+        ModelError: the prefix is taken, or the joint is not the host's.
+        ValueError: a parameter is out of range.
+    """
+    if not isinstance(prefix, str):
+        raise ValueError(f"prefix must be a string, got {prefix!r}")
+    if spec.numeric(prefix + PREFIX + "f_max") is not None:
+        raise ModelError(f"the prefix {prefix!r} is already taken by a muscle-tendon unit of this spec")
+    if joint is None:
+        if moment_arm_m is not None:
+            raise ValueError("moment_arm_m goes with joint=: the paper unit's lever arms come from params")
+        if isinstance(params, Muscle):
+            raise ValueError("the paper unit needs Params (its load's mass, beta and EMA), not Muscle")
+        child = load_spec(path)
+        if child.body(PREFIX + "plate") is None or child.numeric(PREFIX + "mass") is None:
+            raise ModelError(
+                f"model file {str(path or MODEL_XML)!r} holds no paper load (pulley and plate);"
+                " a muscle-only file goes with joint="
+            )
+        apply_params(child, params if params is not None else _params_from_spec(child))
+    else:
+        muscle = params.muscle if isinstance(params, Params) else params
+        child = load_spec(path if path is not None else MUSCLE_XML)
+        if child.worldbody.first_body() is not None:
+            raise ModelError("with joint=, the unit's model file must hold the muscle alone (no bodies)")
+        if muscle is not None:
+            _apply_muscle(child, muscle)
+        _span_joint(spec, name=prefix + PREFIX + "mt", joint=joint, moment_arm_m=moment_arm_m)
+        frame = None
+    if isinstance(frame, mujoco.MjsBody):
+        frame = frame.add_frame()
+    spec.attach(child, prefix=prefix, frame=frame if frame is not None else spec.worldbody.add_frame())
+
+
+def _span_joint(spec: mujoco.MjSpec, *, name: str, joint: str, moment_arm_m: float | None) -> None:
+    """Add the fixed MT tendon over a host joint, before the unit that uses it.
+
+    It goes in first, in the host, because `MjSpec.attach` drops actuators
+    whose tendon the attached spec itself lacks.
+    """
+    host_joint = spec.joint(joint)
+    if host_joint is None:
+        raise ModelError(f"the host has no joint {joint!r} for the unit to span")
+    if host_joint.type not in (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE):
+        raise ModelError(f"joint {joint!r} is not a hinge or a slide; a unit spans one degree of freedom")
+    if not isinstance(moment_arm_m, (int, float)) or not math.isfinite(moment_arm_m) or moment_arm_m == 0:
+        raise ValueError(f"moment_arm_m must be a finite, nonzero number (m), got {moment_arm_m!r}")
+    spec.add_tendon(name=name).wrap_joint(joint, -float(moment_arm_m))
+
+
+def add_drag(spec: mujoco.MjSpec, *, site: str, beta_kg_per_m: float) -> None:
+    """Put quadratic drag F = -beta |v| v on a site of a spec.
+
+    v is the site's velocity in the world frame: the fluid is still, and the
+    drag is right under any rotation, mirroring or motion of the bodies
+    above it. `engine.Controller` applies it through xfrc_applied: the force
+    at the site, i.e. that force and its moment about the body's centre of
+    mass. The element is stored as a numeric, so it survives `attach`.
+
+    Args:
+        spec: the model, changed in place.
+        site: the site's name.
+        beta_kg_per_m: beta = Cd rho A / 2 (kg/m), > 0.
+
+    Raises:
+        ModelError: no such site, or it has drag already.
+        ValueError: beta is not a finite number > 0.
+    """
+    if spec.site(site) is None:
+        raise ModelError(f"the spec has no site {site!r} to put drag on")
+    if not isinstance(beta_kg_per_m, (int, float)) or not math.isfinite(beta_kg_per_m) or beta_kg_per_m <= 0:
+        raise ValueError(f"beta_kg_per_m must be a finite number > 0, got {beta_kg_per_m!r}")
+    if spec.numeric(DRAG_MARK + site) is not None:
+        raise ModelError(f"site {site!r} has drag already")
+    spec.add_numeric(name=DRAG_MARK + site, data=[float(beta_kg_per_m)])

@@ -1,0 +1,249 @@
+"""A unit's parameters as MJCF numerics: written into a spec, read back from a model, checked
+against the native values they set.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from hillmt_mj.model.files import (
+    DRAG_MARK,
+    DYNAMIC_EMA,
+    EXTENSION_NUMERICS,
+    LOAD_NUMERICS,
+    MT_INSERTION_SITE,
+    MT_ORIGIN_SITE,
+    MT_REST_LENGTH,
+    MUSCLE_NUMERICS,
+    OUT_LEVER,
+    PLATE_SITE,
+    PREFIX,
+    PULLEY_MASS_SHARE,
+    ModelError,
+)
+from hillmt_mj.params import MUSCLE_SWITCHES, Muscle, Params
+from hillmt_mj.physics import load
+
+
+def apply_params(spec: mujoco.MjSpec, params: Params) -> None:
+    """Write a paper condition into a paper unit's spec: numerics and native values."""
+    _apply_muscle(spec, params.muscle)
+    for numeric, field in LOAD_NUMERICS.items():
+        spec.numeric(PREFIX + numeric).data = [float(getattr(params, field))]
+    r, big_r, m = params.in_lever_m, params.out_lever_m, params.virtual_mass_kg
+    spec.numeric(PREFIX + OUT_LEVER).data = [big_r]
+    spec.numeric(DRAG_MARK + PLATE_SITE).data = [float(params.beta_kg_per_m)]
+    for numeric, field in EXTENSION_NUMERICS.items():
+        _set_numeric(spec, PREFIX + numeric, float(getattr(params, field)))
+    _set_numeric(spec, PREFIX + DYNAMIC_EMA, 1.0 if params.dynamic_ema else 0.0)
+    rest = load.mt_rest_length_m(params)
+    _set_numeric(spec, PREFIX + MT_REST_LENGTH, rest)
+
+    pulley = spec.body(PREFIX + "pulley")
+    pulley.mass = PULLEY_MASS_SHARE * m
+    pulley.inertia = [PULLEY_MASS_SHARE * m * big_r**2] * 3
+    spec.geom(PREFIX + "wheel_in").size = [r, spec.geom(PREFIX + "wheel_in").size[1], 0.0]
+    spec.geom(PREFIX + "wheel_out").size = [big_r, spec.geom(PREFIX + "wheel_out").size[1], 0.0]
+    spec.body(PREFIX + "plate").pos = [0.0, -big_r, 0.0]
+    spec.geom(PREFIX + "plate_geom").mass = (1.0 - PULLEY_MASS_SHARE) * m
+    belt = spec.equality(PREFIX + "belt")
+    belt.data[:5] = [0.0, big_r, 0.0, 0.0, 0.0]
+    # MjsWrap.coef is read-only: rebuild the tendon. Deleting it would take
+    # its actuators along, so the new one goes in under the name first.
+    old = spec.tendon(PREFIX + "mt")
+    old.name = PREFIX + "mt_old"
+    if params.dynamic_ema:
+        _add_crank(spec, params)
+        # The SEE force -k (L - rest - l_ce): the bias's constant term carries k rest.
+        spec.actuator(PREFIX + "ce").biasprm[0] = params.stiffness_N_per_m * rest
+    else:
+        spec.add_tendon(name=PREFIX + "mt").wrap_joint(PREFIX + "pulley_hinge", -r)
+    spec.delete(old)
+
+
+def _add_crank(spec: mujoco.MjSpec, params: Params) -> None:
+    """The crank in-lever: a spatial MT tendon from an origin on the frame to the pulley.
+
+    The origin sits at distance D on the -x axis from the pulley axis, in the
+    in-lever wheel's plane; the insertion at radius r, phi0 clockwise of the
+    origin's direction, so that the pulley's positive turn (shortening)
+    brings phi = phi0 - theta down (hillmt_mj.load).
+    """
+    d, r, phi0 = params.origin_distance_m, params.in_lever_m, params.insertion_angle_rad
+    z = float(spec.geom(PREFIX + "wheel_in").pos[2])
+    spec.body(PREFIX + "muscle_tendon").add_site(name=MT_ORIGIN_SITE, pos=[-d, 0.0, z], size=[0.001, 0, 0])
+    spec.body(PREFIX + "pulley").add_site(
+        name=MT_INSERTION_SITE, pos=[-r * math.cos(phi0), r * math.sin(phi0), z], size=[0.001, 0, 0]
+    )
+    tendon = spec.add_tendon(name=PREFIX + "mt")
+    tendon.wrap_site(MT_ORIGIN_SITE)
+    tendon.wrap_site(MT_INSERTION_SITE)
+
+
+def _set_numeric(spec: mujoco.MjSpec, name: str, value: float) -> None:
+    numeric = spec.numeric(name)
+    if numeric is None:
+        spec.add_numeric(name=name, data=[value])
+    else:
+        numeric.data = [value]
+
+
+def _apply_muscle(spec: mujoco.MjSpec, muscle: Muscle) -> None:
+    """Write a unit's muscle parameters into its spec (numerics and the SEE's gains)."""
+    for numeric, field in MUSCLE_NUMERICS.items():
+        spec.numeric(PREFIX + numeric).data = [float(getattr(muscle, field))]  # a switch as 0.0/1.0
+    k = muscle.stiffness_N_per_m
+    ce = spec.actuator(PREFIX + "ce")
+    ce.gainprm[0] = k
+    ce.biasprm[:3] = [0.0, -k, 0.0]
+
+
+def read_params(model: mujoco.MjModel, *, prefix: str = "", template: Params | None = None) -> Params:
+    """Read a paper unit's condition from a compiled model's numerics.
+
+    Args:
+        model: the compiled model.
+        prefix: the unit's attach prefix.
+        template: supplies the fields the model does not hold (excitation
+            timing); defaults to `Params()`.
+
+    Raises:
+        ModelError: a numeric is missing or the native values disagree with it.
+    """
+    name = prefix + PREFIX
+    values = {field: _numeric(model, name + n) for n, field in LOAD_NUMERICS.items()}
+    values |= _muscle_values(model, name)
+    values["beta_kg_per_m"] = _numeric(model, prefix + DRAG_MARK + PLATE_SITE)
+    values |= _extension_values(lambda n, default: _numeric_or(model, name + n, default))
+    values["ema"] = _rest_ema(values, _numeric(model, name + OUT_LEVER))
+    params = (template or Params()).replace(**values)
+    _check_native(model, name, params)
+    return params
+
+
+def _extension_values(get) -> dict:
+    """The load extensions' Params fields, from get(numeric name after PREFIX, default)."""
+    defaults = Params()
+    values = {field: get(n, getattr(defaults, field)) for n, field in EXTENSION_NUMERICS.items()}
+    values["dynamic_ema"] = bool(get(DYNAMIC_EMA, 0.0))
+    return values
+
+
+def _rest_ema(values: dict, out_lever_m: float) -> float:
+    """EMA at rest, h0 / R: h0 = r, or the crank's moment arm at phi0."""
+    if not values["dynamic_ema"]:
+        return values["in_lever_m"] / out_lever_m
+    h0 = load.crank_moment_arm(
+        values["insertion_angle_rad"],
+        origin_distance_m=values["origin_distance_m"],
+        insertion_radius_m=values["in_lever_m"],
+    )
+    return float(h0) / out_lever_m
+
+
+def read_muscle(model: mujoco.MjModel, *, prefix: str = "") -> Muscle:
+    """Read a unit's muscle parameters from a compiled model's numerics."""
+    name = prefix + PREFIX
+    muscle = Muscle(**_muscle_values(model, name))
+    _check_see(model, name, muscle.stiffness_N_per_m, _numeric_or(model, name + MT_REST_LENGTH, 0.0))
+    return muscle
+
+
+def _muscle_values(model: mujoco.MjModel, name: str) -> dict:
+    """A unit's Muscle fields from its numerics, the switches as bools."""
+    return {
+        field: _field_value(name + n, field, _numeric(model, name + n))
+        for n, field in MUSCLE_NUMERICS.items()
+    }
+
+
+def _field_value(numeric: str, field: str, value: float):
+    """A numeric's value as its Muscle field takes it: a switch 0/1 as a bool."""
+    if field not in MUSCLE_SWITCHES:
+        return value
+    if value not in (0.0, 1.0):
+        raise ModelError(f"numeric {numeric!r} is a switch and must be 0 or 1, got {value!r}")
+    return value == 1.0
+
+
+def _numeric(model: mujoco.MjModel, name: str) -> float:
+    try:
+        return float(model.numeric(name).data[0])
+    except KeyError:
+        raise ModelError(f"the model has no numeric {name!r}") from None
+
+
+def _numeric_or(model: mujoco.MjModel, name: str, default: float) -> float:
+    try:
+        return float(model.numeric(name).data[0])
+    except KeyError:
+        return default
+
+
+def _refuse(what: str, native: float, numeric: float, name: str) -> None:
+    if not np.isclose(native, numeric, rtol=1e-9, atol=0.0):
+        raise ModelError(
+            f"{what} is {native:.6g} in the model but its {name}* numerics give {numeric:.6g};"
+            " build it through hillmt_mj.attach or hillmt_mj.model.build_model to apply the numerics"
+        )
+
+
+def _check_see(model: mujoco.MjModel, name: str, k: float, rest: float = 0.0) -> None:
+    ce = model.actuator(name + "ce").id
+    _refuse("the SEE stiffness in the CE actuator's gain (N/m)", model.actuator_gainprm[ce, 0], k, name)
+    _refuse("the SEE stiffness in the CE actuator's bias (N/m)", -model.actuator_biasprm[ce, 1], k, name)
+    _refuse(
+        "k times the MT rest length in the CE actuator's bias (N)",
+        model.actuator_biasprm[ce, 0],
+        k * rest,
+        name,
+    )
+
+
+def _check_native(model: mujoco.MjModel, name: str, params: Params) -> None:
+    """Refuse a paper unit whose native values contradict its numerics."""
+    m, r, big_r = params.virtual_mass_kg, params.in_lever_m, params.out_lever_m
+    pulley = model.body(name + "pulley").id
+    plate = model.body(name + "plate").id
+    tendon = model.tendon(name + "mt").id
+    belt = model.equality(name + "belt").id
+    carried = model.body_mass[plate] + model.body_inertia[pulley, 2] / big_r**2
+    _refuse("the (virtual) mass carried by plate and pulley (kg)", carried, m, name)
+    _refuse("the belt's out-lever R (m)", model.eq_data[belt, 1], big_r, name)
+    wrap = model.tendon_adr[tendon]
+    rest = load.mt_rest_length_m(params)
+    if params.dynamic_ema:
+        if model.tendon_num[tendon] != 2 or any(
+            model.wrap_type[wrap + k] != mujoco.mjtWrap.mjWRAP_SITE for k in range(2)
+        ):
+            raise ModelError(
+                f"unit {name!r} has dynamic EMA on, but its MT tendon is not a crank of two sites"
+            )
+        _refuse("the crank's MT length at rest (m)", model.tendon_length0[tendon], rest, name)
+    else:
+        if model.tendon_num[tendon] != 1 or model.wrap_type[wrap] != mujoco.mjtWrap.mjWRAP_JOINT:
+            raise ModelError(f"unit {name!r} has dynamic EMA off, but its MT tendon does not span one joint")
+        _refuse("the MT tendon's in-lever r (m)", -model.wrap_prm[wrap], r, name)
+    _refuse("the MT rest length (m)", _numeric_or(model, name + MT_REST_LENGTH, 0.0), rest, name)
+    _check_see(model, name, params.stiffness_N_per_m, rest)
+
+
+def _params_from_spec(spec: mujoco.MjSpec) -> Params:
+    def value(name):
+        return float(spec.numeric(name).data[0])
+
+    def value_or(name, default):
+        numeric = spec.numeric(PREFIX + name)
+        return default if numeric is None else float(numeric.data[0])
+
+    values = {field: value(PREFIX + n) for n, field in LOAD_NUMERICS.items()}
+    values |= {
+        field: _field_value(PREFIX + n, field, value(PREFIX + n)) for n, field in MUSCLE_NUMERICS.items()
+    }
+    values["beta_kg_per_m"] = value(DRAG_MARK + PLATE_SITE)
+    values |= _extension_values(value_or)
+    values["ema"] = _rest_ema(values, value(PREFIX + OUT_LEVER))
+    return Params(**values)

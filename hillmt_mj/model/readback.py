@@ -1,0 +1,151 @@
+"""Finding the units and drag sites a compiled model holds, for the control callback.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import mujoco
+
+from hillmt_mj.model.files import DRAG_MARK, MT_REST_LENGTH, PREFIX, ModelError
+from hillmt_mj.model.numerics import _numeric_or, read_muscle, read_params
+from hillmt_mj.params import Muscle, Params
+
+
+@dataclasses.dataclass(frozen=True)
+class Unit:
+    """Where one muscle-tendon unit lives inside a compiled model.
+
+    Attributes:
+        prefix: the unit's attach prefix ("" for the plain model file).
+        excitation, activation, ce, work: actuator ids (work: the CE work
+            state of shortening deactivation).
+        activation_adr, ce_adr, work_adr: their addresses in mjData.act.
+        tendon: id of the MT tendon.
+        muscle: the unit's parameters, read from its numerics.
+        params: the paper load's condition, for a unit that drives the
+            paper's pulley and plate; None for a unit on a host's own joint.
+        mt_rest_length_m: the MT tendon's length at rest (m), which the SEE
+            stretch is measured from: 0 for a fixed tendon.
+        plate_body, plate_dof, plate_qpos: the plate's body id and its slide
+            joint's dof and qpos addresses; None without the paper load.
+    """
+
+    prefix: str
+    excitation: int
+    activation: int
+    ce: int
+    activation_adr: int
+    ce_adr: int
+    work: int
+    work_adr: int
+    tendon: int
+    muscle: Muscle
+    params: Params | None = None
+    plate_body: int | None = None
+    plate_dof: int | None = None
+    plate_qpos: int | None = None
+    mt_rest_length_m: float = 0.0
+
+
+@dataclasses.dataclass(frozen=True)
+class Drag:
+    """One drag element of a compiled model: F = -beta |v| v at a site.
+
+    Attributes:
+        site: site id; v is its velocity in the world frame.
+        body: the site's body, whose xfrc_applied row carries the force.
+        beta_kg_per_m: the drag multiplier (kg/m).
+    """
+
+    site: int
+    body: int
+    beta_kg_per_m: float
+
+
+def find_units(model: mujoco.MjModel, *, template: Params | None = None) -> list[Unit]:
+    """Every muscle-tendon unit in a compiled model, in id order.
+
+    A unit is found by its ``*hillmt_f_max`` numeric; a model with none (any
+    other MuJoCo model) gives an empty list. A unit with a body
+    ``PREFIX hillmt_plate`` drives the paper load.
+
+    Raises:
+        ModelError: a unit lacks an element, or its native values contradict
+            its numerics.
+    """
+    units = []
+    marker = PREFIX + "f_max"
+    for i in range(model.nnumeric):
+        full = model.numeric(i).name
+        if not full.endswith(marker):
+            continue
+        prefix = full[: -len(marker)]
+        name = prefix + PREFIX
+        try:
+            ids = {
+                "excitation": model.actuator(name + "excitation").id,
+                "activation": model.actuator(name + "activation").id,
+                "ce": model.actuator(name + "ce").id,
+                "work": model.actuator(name + "ce_work").id,
+                "tendon": model.tendon(name + "mt").id,
+            }
+        except KeyError as err:
+            raise ModelError(f"muscle-tendon unit {prefix!r} lacks an element: {err}") from None
+        paper_load = {}
+        try:
+            plate = model.body(name + "plate")
+        except KeyError:
+            plate = None
+        if plate is not None:
+            try:
+                slide = model.joint(name + "plate_slide")
+            except KeyError as err:
+                raise ModelError(f"muscle-tendon unit {prefix!r} lacks an element: {err}") from None
+            paper_load = {
+                "params": read_params(model, prefix=prefix, template=template),
+                "plate_body": int(plate.id),
+                "plate_dof": int(slide.dofadr[0]),
+                "plate_qpos": int(slide.qposadr[0]),
+            }
+        muscle = read_muscle(model, prefix=prefix)
+        rest = _numeric_or(model, name + MT_REST_LENGTH, 0.0)
+        units.append(
+            Unit(
+                prefix=prefix,
+                activation_adr=int(model.actuator_actadr[ids["activation"]]),
+                ce_adr=int(model.actuator_actadr[ids["ce"]]),
+                work_adr=int(model.actuator_actadr[ids["work"]]),
+                muscle=muscle,
+                mt_rest_length_m=rest,
+                **ids,
+                **paper_load,
+            )
+        )
+    return units
+
+
+def find_drags(model: mujoco.MjModel) -> list[Drag]:
+    """Every drag element (`add_drag`) in a compiled model, in numeric order.
+
+    Raises:
+        ModelError: a drag element names a site the model lacks, or its beta
+            is not a finite number > 0.
+    """
+    drags = []
+    for i in range(model.nnumeric):
+        numeric = model.numeric(i)
+        head, mark, tail = numeric.name.partition(DRAG_MARK)
+        if not mark:
+            continue
+        site_name = head + tail
+        try:
+            site = model.site(site_name).id
+        except KeyError:
+            raise ModelError(f"drag element {numeric.name!r} names no site of the model") from None
+        beta = float(numeric.data[0])
+        if not math.isfinite(beta) or beta <= 0.0:
+            raise ModelError(f"drag element {numeric.name!r} has beta {beta!r}; it must be > 0 (kg/m)")
+        drags.append(Drag(site=int(site), body=int(model.site_bodyid[site]), beta_kg_per_m=beta))
+    return drags

@@ -1,0 +1,1 @@
+"""The laws, written once: the muscle's (Hill CE, activation, SEE, drag) and the load's geometry."""

@@ -1,0 +1,1 @@
+"""Simulation: the MuJoCo and reference integrators, their states, traces and metrics."""

@@ -1,0 +1,205 @@
+"""The reference: the paper's equations as an ODE solved by scipy.
+
+State y = [act, l_ce, x, v]: activation, CE length change (m), plate position
+(m) and velocity (m/s); with shortening deactivation on, a fifth state w, the
+CE work done while shortening (J). (Off, the state stays four long: the
+solver's error norm averages over the states, so a fifth, even at rest, would
+change its steps.) The MT length change is -EMA x (Eq. 11), the SEE
+force k (L_mt - l_ce) (Eqs. 9-10), and the plate obeys m x'' = EMA F - beta
+v |v| (Eq. 1), with m the virtual mass and, on the crank of the dynamic-EMA
+extension, the length change and EMA of `hillmt_mj.load`. The integration
+restarts at the excitation's edges so that the solver never steps across a
+discontinuity.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hillmt_mj.params import Params
+from hillmt_mj.physics import load, muscle
+from hillmt_mj.sim.states import DomainError, States, excitation, sample_times, steps_in, zero_length_message
+
+#: The solver: LSODA switches to BDF where the problem is stiff. On the 45
+#: paper conditions it agrees with Radau at the same tolerance to 2e-6 of the
+#: engine's 0.5% tolerance, and is 12 times faster (docs/performance.md).
+DEFAULT_METHOD = "LSODA"
+#: Tolerances at which the reference is taken as the truth for the engine.
+DEFAULT_RTOL = 1e-10
+DEFAULT_ATOL = (1e-12, 1e-14, 1e-13, 1e-12)  # act (1), l_ce (m), x (m), v (m/s)
+#: Absolute tolerance of the CE work state (J), where shortening deactivation adds it:
+#: the l_ce tolerance times F_max's scale (10 N) over ten.
+WORK_ATOL_J = 1e-14
+#: Sample interval of the reference's traces (s), the engine's default step.
+DEFAULT_SAMPLE_DT_S = 1e-4
+
+
+class ReferenceError(RuntimeError):
+    """The ODE solver failed."""
+
+
+def rhs(t: float, y: np.ndarray, params: Params, u: float) -> np.ndarray:
+    """dy/dt of the muscle-tendon-load ODE under a constant excitation u.
+
+    Args:
+        t: time (s), unused: the system is autonomous between edges.
+        y: [act, l_ce (m), x (m), v (m/s)], and w (J) with shortening
+            deactivation on; shape (4,) or (5,), or those by n.
+        params: the condition.
+        u: excitation over this segment.
+    """
+    del t
+    act, l_ce, x, v = y[:4]
+    work = y[4] if params.shortening_deactivation else 0.0
+    if params.dynamic_ema:
+        # The crank (hillmt_mj.load): Delta L_MT = L(phi0 - x/R) - L(phi0), load force EMA(x) F.
+        mt_length, ema = load.mt_length_change(x, params), load.ema_at(x, params)
+    else:
+        mt_length, ema = -params.ema * x, params.ema
+    force = muscle.see_force(mt_length - l_ce, stiffness_N_per_m=params.stiffness_N_per_m)
+    scale = muscle.capacity_scale(l_ce, work, **muscle.extension_arguments(params))
+    shortening = muscle.ce_shortening_velocity(
+        force, act, f_max_N=params.f_max_N, v_max_m_per_s=params.v_max_m_per_s, capacity_scale=scale
+    )
+    rates = [
+        muscle.activation_rate(u, act, a=params.act_a_s, b=params.act_b),
+        -shortening,
+        v,
+        (ema * force + muscle.drag_force(v, beta_kg_per_m=params.beta_kg_per_m)) / params.virtual_mass_kg,
+    ]
+    if params.shortening_deactivation:
+        rates.append(muscle.shortening_work_rate(force, shortening))
+    return np.array(rates)
+
+
+def n_states(params: Params) -> int:
+    """How many states the reference integrates for a condition: 4, or 5 with shortening deactivation."""
+    return 5 if params.shortening_deactivation else 4
+
+
+def _walls(params: Params) -> list:
+    """Terminal events at the edges of the model's domain (`states.domain_error`), none for the paper's.
+
+    Where force-length is on, the CE's length lambda0 L_opt + l_ce reaching zero (past it the law
+    has no meaning, and an implicit solver stalls on the vanishing capacity); where the crank is,
+    its angle phi0 - x/R reaching dead centre.
+    """
+    events = []
+    if params.force_length:
+
+        def zero_length(t, y, params, u):
+            return params.start_length_ratio * params.optimal_length_m + y[1]
+
+        events.append(zero_length)
+    if params.dynamic_ema:
+
+        def dead_centre(t, y, params, u):
+            return params.insertion_angle_rad - y[2] / params.out_lever_m
+
+        events.append(dead_centre)
+    for event in events:
+        event.terminal = True
+        event.direction = -1.0
+    return events
+
+
+#: How long after the onset the implicit solve starts (s); see `_leave_rest`.
+ONSET_STEP_S = 1e-9
+
+
+def _leave_rest(params: Params, t0: float, y: np.ndarray, u: float):
+    """Step the resting state across the singular point at the excitation onset.
+
+    At rest act = 0 and F = 0, where the CE velocity is 0/0: the law gives 0
+    at act = 0 and V_max for any act > 0. An implicit solver's Newton
+    iteration cannot start on that jump, so the activation is advanced
+    analytically (Eq. 7 under constant u) by ONSET_STEP_S, over which the
+    other states move at most V_max * ONSET_STEP_S (< 1 nm).
+    """
+    rate = params.act_b / params.act_a_s
+    act = (u / params.act_b) * -np.expm1(-rate * ONSET_STEP_S)
+    return t0 + ONSET_STEP_S, np.array([act, *y[1:]])
+
+
+def simulate(
+    params: Params,
+    *,
+    sample_dt_s: float = DEFAULT_SAMPLE_DT_S,
+    method: str = DEFAULT_METHOD,
+    rtol: float = DEFAULT_RTOL,
+    atol=DEFAULT_ATOL,
+) -> States:
+    """Solve one condition and sample it on the common time base.
+
+    Args:
+        params: the condition.
+        sample_dt_s: sample interval (s); onset, duration and end time must be
+            whole numbers of it.
+        method: a stiff-capable `solve_ivp` method ("LSODA", "Radau", "BDF").
+        rtol, atol: solver tolerances; atol per state (see DEFAULT_ATOL).
+
+    Raises:
+        ReferenceError: the solver failed on a segment.
+    """
+    # Imported here, not at the top: scipy.integrate costs about 0.25 s to
+    # import, which the engine's sweeps (that import this module for its
+    # constants and timestep check) need not pay (docs/performance.md).
+    from scipy.integrate import solve_ivp
+
+    time_s = sample_times(params, sample_dt_s)
+    steps_in(params.onset_s, sample_dt_s, "onset_s")
+    steps_in(params.duration_s, sample_dt_s, "duration_s")
+    edges = [0.0, params.onset_s, params.offset_s, params.t_end_s]
+    n = n_states(params)
+    if np.ndim(atol) == 1 and len(atol) < n:
+        atol = (*atol, WORK_ATOL_J)
+    walls = _walls(params)
+    y = np.zeros(n)
+    out = np.empty((n, time_s.size))
+    out[:, 0] = y
+    tol = 1e-9 * sample_dt_s
+    for t0, t1, u in zip(edges[:-1], edges[1:], (0.0, 1.0, 0.0), strict=True):
+        if t1 <= t0:
+            continue
+        mask = (time_s > t0 + tol) & (time_s <= t1 + tol)
+        t_eval = np.clip(time_s[mask], t0, t1)
+        if u > 0.0 and y[0] == 0.0:
+            t0, y = _leave_rest(params, t0, y, u)
+        sol = solve_ivp(
+            rhs,
+            (t0, t1),
+            y,
+            method=method,
+            t_eval=t_eval,
+            args=(params, u),
+            rtol=rtol,
+            atol=atol,
+            events=walls or None,
+        )
+        if sol.status == 1:
+            hit = next(k for k, times in enumerate(sol.t_events) if len(times))
+            if walls[hit].__name__ == "zero_length":  # out of the model's domain: not counted
+                raise DomainError(zero_length_message(float(sol.t_events[hit][0])))
+            # The crank's dead centre: the run ends at the last sample before it (`states.within_stroke`).
+            kept = int(np.flatnonzero(mask)[0]) + sol.y.shape[1]
+            out[:, int(np.flatnonzero(mask)[0]) : kept] = sol.y
+            time_s, out = time_s[:kept], out[:, :kept]
+            break
+        if sol.status != 0:
+            raise ReferenceError(f"{method} failed on [{t0}, {t1}] s: {sol.message}")
+        out[:, mask] = sol.y
+        y = sol.y[:, -1]  # t1 is a sample time, so the last one
+    return States(
+        params=params,
+        time_s=time_s,
+        excitation=excitation(params, time_s),
+        activation=out[0],
+        ce_length_m=out[1],
+        mt_length_m=load.mt_length_change(out[2], params),
+        mt_velocity_m_per_s=-load.ema_at(out[2], params) * out[3],
+        load_position_m=out[2],
+        load_velocity_m_per_s=out[3],
+        engine="reference",
+        timestep_s=float("nan"),
+        ce_work_J=out[4] if n == 5 else np.zeros(time_s.size),
+    )

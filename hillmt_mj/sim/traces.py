@@ -1,0 +1,127 @@
+"""Time traces of a run: every force, length, velocity and power, from its states.
+
+Sign conventions (paper, Fig. 2): length changes and velocities are negative
+when shortening; powers are positive when the element delivers work (MT and
+CE when shortening under load, SEE during recoil) and drag power is the power
+the fluid absorbs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pandas as pd
+
+from hillmt_mj.params import Params
+from hillmt_mj.physics import load, muscle
+from hillmt_mj.sim.states import States
+
+
+@dataclasses.dataclass(frozen=True)
+class Trace:
+    """Derived time traces of one run. Every array has shape (n_samples,).
+
+    Attributes:
+        params: the condition.
+        engine: "mujoco" or "reference".
+        timestep_s: the engine's step (s); NaN for the reference.
+        time_s: sample times (s).
+        excitation, activation: u and act (dimensionless).
+        mt_force_N: MT force = SEE force = CE force (N).
+        load_force_N: force the transmission puts on the plate, EMA F (N);
+            EMA(x) F on the crank of the dynamic-EMA extension.
+        inertial_force_N: m a at the plate, m the virtual mass (N).
+        drag_force_N: drag magnitude beta v^2, opposing motion (N).
+        ce_length_m, see_length_m, mt_length_m: length changes (m).
+        load_position_m: plate displacement (m).
+        ce_velocity_m_per_s, see_velocity_m_per_s, mt_velocity_m_per_s: rates
+            of the length changes (m/s).
+        load_velocity_m_per_s: plate velocity (m/s).
+        mt_power_W, ce_power_W, see_power_W: power delivered (W).
+        drag_power_W: power absorbed by drag (W).
+        elastic_energy_J: energy stored in the SEE, F^2 / 2k (J).
+    """
+
+    params: Params
+    engine: str
+    timestep_s: float
+    time_s: np.ndarray
+    excitation: np.ndarray
+    activation: np.ndarray
+    mt_force_N: np.ndarray
+    load_force_N: np.ndarray
+    inertial_force_N: np.ndarray
+    drag_force_N: np.ndarray
+    ce_length_m: np.ndarray
+    see_length_m: np.ndarray
+    mt_length_m: np.ndarray
+    load_position_m: np.ndarray
+    ce_velocity_m_per_s: np.ndarray
+    see_velocity_m_per_s: np.ndarray
+    mt_velocity_m_per_s: np.ndarray
+    load_velocity_m_per_s: np.ndarray
+    mt_power_W: np.ndarray
+    ce_power_W: np.ndarray
+    see_power_W: np.ndarray
+    drag_power_W: np.ndarray
+    elastic_energy_J: np.ndarray
+
+    def to_frame(self) -> pd.DataFrame:
+        """The traces as a table, one row per sample, one column per trace."""
+        skip = {"params", "engine", "timestep_s"}
+        return pd.DataFrame(
+            {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name not in skip}
+        )
+
+
+def derive(states: States) -> Trace:
+    """Compute every trace of a run from its sampled states."""
+    p = states.params
+    stretch = states.mt_length_m - states.ce_length_m
+    force = muscle.see_force(stretch, stiffness_N_per_m=p.stiffness_N_per_m)
+    # The CE force law with the extensions' factor (exactly 1 while they are off).
+    scale = muscle.capacity_scale(states.ce_length_m, _ce_work(states), **muscle.extension_arguments(p))
+    ce_velocity = -muscle.ce_shortening_velocity(
+        force, states.activation, f_max_N=p.f_max_N, v_max_m_per_s=p.v_max_m_per_s, capacity_scale=scale
+    )
+    v = states.load_velocity_m_per_s
+    drag = muscle.drag_force(v, beta_kg_per_m=p.beta_kg_per_m)
+    load_force = load.ema_at(states.load_position_m, p) * force
+    mt_velocity = states.mt_velocity_m_per_s
+    mt_power = -force * mt_velocity
+    ce_power = -force * ce_velocity
+    return Trace(
+        params=p,
+        engine=states.engine,
+        timestep_s=states.timestep_s,
+        time_s=states.time_s,
+        excitation=states.excitation,
+        activation=states.activation,
+        mt_force_N=force,
+        load_force_N=load_force,
+        inertial_force_N=load_force + drag,
+        drag_force_N=np.abs(drag),
+        ce_length_m=states.ce_length_m,
+        see_length_m=stretch,
+        mt_length_m=states.mt_length_m,
+        load_position_m=states.load_position_m,
+        ce_velocity_m_per_s=ce_velocity,
+        see_velocity_m_per_s=mt_velocity - ce_velocity,
+        mt_velocity_m_per_s=mt_velocity,
+        load_velocity_m_per_s=v,
+        mt_power_W=mt_power,
+        ce_power_W=ce_power,
+        see_power_W=mt_power - ce_power,
+        drag_power_W=-drag * v,
+        elastic_energy_J=force**2 / (2.0 * p.stiffness_N_per_m),
+    )
+
+
+def _ce_work(states: States) -> np.ndarray | float:
+    """The CE work state (J) the deactivation factor reads; 0 where deactivation is off."""
+    if not states.params.shortening_deactivation:
+        return 0.0
+    if states.ce_work_J is None:
+        raise ValueError("these States carry no ce_work_J, which shortening deactivation needs")
+    return states.ce_work_J

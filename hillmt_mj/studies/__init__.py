@@ -1,0 +1,1 @@
+"""Studies built on sweeps and runs: the replication, phase map, extensions, frog, benchmark."""

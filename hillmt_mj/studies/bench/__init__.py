@@ -1,0 +1,1 @@
+"""`hillmt bench`: speed figures measured side by side."""

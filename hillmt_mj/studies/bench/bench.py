@@ -1,0 +1,171 @@
+"""`hillmt bench`: the engine's speed, side by side with its baselines, in one run.
+
+Ratios measured side by side on one machine are what to quote: the machines
+are shared and noisy, so absolute times move between runs. The headline ratio
+counts everything a user waits for: two whole processes, `hillmt sweep` on the
+paper grid (start-up, imports, the automatic timestep choice, the runs, the
+metrics and the table) against a script that solves the same 45 ODEs with
+scipy's LSODA and computes the same metrics and table. The timestep choice
+is cached (`timestep.cache_dir`), so the sweep is timed both ways: with an
+empty cache (a user's first sweep of a grid) and with the choice cached (every
+later one). The benchmark keeps its caches in temporary folders, never in the
+user's.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+
+import mujoco
+
+from hillmt_mj.studies.bench.processes import (
+    _own_cache,
+    paper_grid_vs_lsoda,
+    replicate_process,
+    whole_process,
+)
+from hillmt_mj.studies.bench.stepping import scaling, step_cost, threads_vs_processes
+from hillmt_mj.studies.bench.timing import BASELINE_RTOL, REPEATS
+
+
+def run_all(*, quick: bool = False) -> dict:
+    """Every measurement; `quick` runs (1), (2), (4) and (7) once each, and skips (0), (3) and (5)."""
+    with _own_cache():
+        grid = paper_grid_vs_lsoda(repeats=1 if quick else REPEATS)
+        result = {
+            "machine": machine(),
+            "quick": quick,
+            "paper_grid": grid,
+            "step_cost": step_cost(
+                grid["timestep_s"], steps=200 if quick else 2000, repeats=1 if quick else 3
+            ),
+        }
+        repeats = 1 if quick else REPEATS
+        result["threads_vs_processes"] = threads_vs_processes(grid["timestep_s"], repeats=repeats)
+        if not quick:
+            result["whole_process"] = whole_process(grid["timestep_s"])
+            # Both: on a machine whose second core is taken, one process can be the faster.
+            result["replicate"] = replicate_process(2)
+            result["replicate_one_job"] = replicate_process(1)
+            result["dense_grid"] = scaling()
+    return result
+
+
+def machine() -> dict:
+    return {
+        "platform": platform.platform(),
+        "processor": platform.processor() or platform.machine(),
+        "cpus": os.cpu_count(),
+        "python": platform.python_version(),
+        "mujoco": mujoco.__version__,
+    }
+
+
+STOPPED_PEAK = "NOT shown: the run was stopped before its peak"
+
+
+def _met(ok: bool) -> str:
+    return "PASS" if ok else "MISS"
+
+
+def format_text(result: dict) -> str:
+    g, s, m = result["paper_grid"], result["step_cost"], result["machine"]
+    lines = [f"machine: {m['processor']}, {m['cpus']} CPUs, {m['platform']}, MuJoCo {m['mujoco']}"]
+    if "whole_process" in result:
+        w = result["whole_process"]
+        lines.append(
+            f"(0) whole processes, paper grid, best of {w['repeats']}: hillmt sweep (--dt auto)"
+            f" {min(w['sweep_cold_cache_process_s']):.2f} s with an empty timestep cache,"
+            f" {min(w['sweep_warm_cache_process_s']):.2f} s with it cached;"
+            f" LSODA rtol {BASELINE_RTOL:g} script {min(w['lsoda_process_s']):.2f} s;"
+            f" sweep / LSODA = {w['cold_over_lsoda']:.2f} cold ({_met(w['cold_over_lsoda'] <= 0.7)}),"
+            f" {w['warm_over_lsoda']:.2f} warm ({_met(w['warm_over_lsoda'] <= 0.7)}; target <= 0.7)"
+        )
+    lines += [
+        f"(1) paper grid, 45 runs in one process: engine {g['engine_s']:.2f} s with its step choice made"
+        f" afresh (dt = {g['timestep_s']:g} s; the choice alone {g['timestep_choice_s']:.2f} s),"
+        f" {g['engine_warm_cache_s']:.2f} s with it cached, {g['engine_steps_only_s']:.2f} s without it;"
+        f" LSODA rtol {BASELINE_RTOL:g}: {g['lsoda_s']:.2f} s; engine / LSODA = {g['engine_over_lsoda']:.2f}",
+        f"(2) step cost, {s['copies']} copies, {s['steps']} steps: open-loop replay of the recorded ctrl and"
+        f" xfrc_applied, no callback, {s['native_us_per_step']:.1f} us; engine (compiled callback)"
+        f" {s['engine_us_per_step']:.1f} us; engine / open loop = {s['engine_over_native']:.2f}"
+        f" ({_met(s['engine_over_native'] <= 1.3)}; target <= 1.3);"
+        f" replay's largest qpos difference {s['replay_max_qpos_diff']:.1e}"
+        f" (largest |qpos| {s['max_abs_qpos']:.2g})",
+    ]
+    if "dense_grid" in result:
+        d = result["dense_grid"]
+        lines.append(
+            f"(3) dense grid, {d['conditions']} runs at dt = {d['timestep_s']:g} s:"
+            f" 1 job {d['one_job_s']:.1f} s,"
+            f" 2 jobs {d['2_jobs_s']:.1f} s; speed-up {d['speedup']:.2f};"
+            f" tables identical: {d['tables_identical']};"
+            f" this machine's own 2-process ceiling: {d['machine_ceiling']:.2f}"
+        )
+    lines.append(
+        f"(4) worst error / tolerance (0.5%) on the paper grid: engine"
+        f" {g['engine_worst_error_over_tolerance']:.3f}, LSODA rtol {BASELINE_RTOL:g}"
+        f" {g['lsoda_worst_error_over_tolerance']:.4f}"
+    )
+    if "threads_vs_processes" in result:
+        t = result["threads_vs_processes"]
+        lines.append(
+            f"(7) two batches of {t['conditions_per_batch']} at dt = {t['timestep_s']:g} s: one thread"
+            f" {t['serial_s']:.2f} s; two threads (mj_step on two mjData, compiled callback, no GIL)"
+            f" {t['threads_s']:.2f} s; mujoco.rollout 1 thread {t['rollout_1_thread_s']:.2f} s, 2 threads"
+            f" {t['rollout_2_threads_s']:.2f} s; two spawned processes {t['processes_s']:.2f} s"
+            f" on a warm pool,"
+            f" {t['processes_cold_s']:.2f} s with its start-up; speed-up threads {t['threads_speedup']:.2f},"
+            f" processes {t['processes_speedup']:.2f}; faster on a warm pool: {t['faster']};"
+            f" same results: {t['same_results']}"
+        )
+    if "replicate" in result:
+        r, one = result["replicate"], result.get("replicate_one_job")
+        also = f"; --jobs 1: {one['replicate_process_s']:.1f} s" if one else ""
+        lines.append(
+            f"(5) hillmt replicate --jobs {r['jobs']}, whole process, empty timestep cache:"
+            f" {r['replicate_process_s']:.1f} s ({_met(r['replicate_process_s'] <= 30.0)}; target <= 30 s)"
+            + also
+        )
+    if result.get("quick"):
+        lines.append("(quick: one repeat, 200 steps; (0), (3) and (5) skipped; not figures to quote)")
+    return "\n".join(lines)
+
+
+def format_scale(result: dict) -> str:
+    """`hillmt bench --scale N`'s lines."""
+    small, large = result["base"], result["large"]
+
+    def one(r):
+        largest = "killed" if r["max_process_rss_MB"] is None else f"{r['max_process_rss_MB']:.0f} MB"
+        parent = "killed" if r.get("parent_rss_MB") is None else f"{r['parent_rss_MB']:.0f} MB"
+        done = "" if r["finished"] else f", STOPPED at the {result['limit_s']:.0f} s limit"
+        return (
+            f"{r['conditions']} conditions, {r['runs_done']} runs done{done}: {r['wall_s']:.1f} s"
+            f" ({1e3 * r['wall_s'] / max(r['runs_done'], 1):.1f} ms a run);"
+            f" peak RSS: the sweep's process {parent}, largest process {largest},"
+            f" process tree {r['peak_tree_rss_MB']:.0f} MB"
+        )
+
+    keys = ("parent_rss_ratio", "max_process_rss_ratio", "peak_tree_rss_ratio")
+    ratios = [result[k] for k in keys if result.get(k) is not None]
+    largest = "-" if result["max_process_rss_ratio"] is None else f"{result['max_process_rss_ratio']:.2f}"
+    parent = "-" if result.get("parent_rss_ratio") is None else f"{result['parent_rss_ratio']:.2f}"
+    # At the same rate, how long the issue's 100,000 conditions would take: extrapolated, not measured.
+    rate = large["wall_s"] / max(large["runs_done"], 1)
+    verdict = f" ({_met(large['finished'] and large['wall_s'] <= 600.0)}; target <= 600 s)"
+    return "\n".join(
+        [
+            f"(6) hillmt sweep --jobs {result['jobs']}, whole processes, --dt auto, empty timestep cache:",
+            f"    {one(small)}",
+            f"    {one(large)}" + (verdict if large["conditions"] == 100_000 else ""),
+            f"    100000 conditions at {1e3 * rate:.1f} ms a run: {rate * 1e5 / 60:.1f} min"
+            f" (EXTRAPOLATED from the {large['conditions']}-condition run, not measured;"
+            f" {_met(rate * 1e5 <= 600.0)}; target <= 10 min)",
+            f"    peak RSS ratio {large['conditions']} / {small['conditions']}: the sweep's process {parent},"
+            f" largest process {largest}, process tree {result['peak_tree_rss_ratio']:.2f}"
+            f" ({_met(max(ratios) <= 1.2) if large['finished'] else STOPPED_PEAK}; target <= 1.2)",
+            f"    this machine's own 2-process ceiling, measured after: {result['machine_ceiling']:.2f}",
+        ]
+    )

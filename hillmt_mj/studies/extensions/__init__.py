@@ -1,0 +1,1 @@
+"""The extension study: the paper's named extensions on its grid."""

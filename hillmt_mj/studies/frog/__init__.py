@@ -1,0 +1,1 @@
+"""The swimming frog: mjcf/frog.xml, built from units, its study and its pictures."""

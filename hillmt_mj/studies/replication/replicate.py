@@ -1,0 +1,221 @@
+"""`hillmt replicate`: the paper's results section from one command.
+
+Runs the paper grid with its sensitivity and stiffness runs on the engine and
+on the reference, draws every figure from the saved tables, and writes
+REPLICATION.md with a row per quantitative claim.
+"""
+
+from __future__ import annotations
+
+import importlib
+import pathlib
+
+import numpy as np
+import pandas as pd
+
+from hillmt_mj.params import Params
+from hillmt_mj.sim import reference
+from hillmt_mj.sim.metrics import AGREEMENT_FLOORS, scaled_error, summarize
+from hillmt_mj.sim.traces import derive
+from hillmt_mj.studies.replication import readings, report
+from hillmt_mj.sweeps import execute, lock, pool, provenance, sweep, timestep
+
+FIGURES = ("fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8")
+#: Tolerances at which the reference is re-run to show a difference from the
+#: paper is not the solver's.
+TOLERANCE_CHECK_RTOLS = (1e-6, 1e-8, 1e-10, 1e-12)
+
+
+def replicate(
+    out_dir: str | pathlib.Path,
+    *,
+    progress: bool = True,
+    command: list[str] | None = None,
+    n_jobs: int = 1,
+    scheduler: str | None = None,
+    resume: bool = False,
+    batch_size: int | None = None,
+) -> int:
+    """Write the tables, traces, figures and REPLICATION.md into out_dir.
+
+    The engine's step is chosen automatically (`timestep.choose`) and the
+    reference is sampled at the same step, so both tables share a time base.
+
+    Returns:
+        How many runs failed, over both integrators.
+
+    Raises:
+        lock.FolderInUseError: another process is writing out_dir.
+    """
+    out = pathlib.Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    # One writer for the whole folder: both sweeps, the figures and the report.
+    # One pool of workers for both sweeps and the figures, started once.
+    with lock.hold(out), pool.shared(n_jobs if scheduler is None else 1):
+        provenance.provenance()  # before anything in the folder changes
+        values = sweep.paper_grid_values()
+        jobs = sweep.grid_jobs(values, sensitivity=True, stiffnesses=sweep.OTHER_STIFFNESSES_N_PER_M)
+        choice = timestep.choose([j.params for j in jobs])
+        failed = 0
+        for name in ("mujoco", "reference"):
+            outcome = execute.run_sweep(
+                jobs,
+                out,
+                engine_name=name,
+                timestep_s=choice,
+                grid=values,
+                command=command or ["hillmt", "replicate", "--out", str(out)],
+                n_jobs=n_jobs,
+                scheduler=scheduler,
+                resume=resume,
+                progress=progress,
+                batch_size=batch_size,
+            )
+            failed += outcome.failed
+        figures = draw_figures(out, out / "figures", n_jobs=n_jobs if scheduler is None else 1)
+        saved = {name: read_table(out / f"sweep_{name}.csv") for name in ("mujoco", "reference")}
+        (out / "REPLICATION.md").write_text(render(saved["mujoco"], saved["reference"], figures))
+    return failed
+
+
+def read_table(path: str | pathlib.Path) -> pd.DataFrame:
+    """Read a sweep table back, with empty cells as NaN and strings kept."""
+    return pd.read_csv(path, keep_default_na=False, na_values=[""])
+
+
+def draw_figures(tables_dir: pathlib.Path, figures_dir: pathlib.Path, *, n_jobs: int = 1) -> list[str]:
+    """Run every figure script's make() on the saved tables, on n_jobs worker processes.
+
+    The scripts are the repository's analysis/figN.py, which the build maps
+    into the package as `hillmt_mj.analysis` (pyproject.toml). Each draws
+    from the saved tables alone, so they can be drawn side by side; the
+    paths come back in FIGURES order either way.
+    """
+    figures_dir.mkdir(parents=True, exist_ok=True)
+    if n_jobs <= 1:
+        return [path for name in FIGURES for path in _make_figure(name, tables_dir, figures_dir)]
+    with pool.workers(n_jobs) as executor:
+        made = executor.map(_make_figure, FIGURES, [tables_dir] * len(FIGURES), [figures_dir] * len(FIGURES))
+        return [path for paths in made for path in paths]
+
+
+def _make_figure(name: str, tables_dir: pathlib.Path, figures_dir: pathlib.Path) -> list[str]:
+    """One figure script's make(): the paths it wrote."""
+    return importlib.import_module(f"hillmt_mj.analysis.{name}").make(tables_dir, figures_dir)
+
+
+def tolerance_evidence(params: Params) -> pd.DataFrame:
+    """Peak MT power of one run by the reference at several tolerances."""
+    rows = []
+    for rtol in TOLERANCE_CHECK_RTOLS:
+        atol = tuple(a * rtol / reference.DEFAULT_RTOL for a in reference.DEFAULT_ATOL)
+        m = summarize(derive(reference.simulate(params, rtol=rtol, atol=atol)))
+        rows.append({"rtol": rtol, "peak_mt_power_mW": 1e3 * m.peak_mt_power_W})
+    return pd.DataFrame(rows)
+
+
+def _agreement(e: pd.DataFrame, r: pd.DataFrame) -> pd.DataFrame:
+    ok = (e.status == "ok") & (r.status == "ok")
+    rows = []
+    for n, floor in AGREEMENT_FLOORS.items():
+        pairs = list(zip(e.loc[ok, n], r.loc[ok, n], strict=True))
+        rel = max(abs(a - b) / abs(b) for a, b in pairs)
+        scaled = max(scaled_error(a, b, floor) for a, b in pairs)
+        rows.append(
+            {
+                "metric": n,
+                "max relative difference": f"{rel:.2e}",
+                "max error / tolerance (<= 1 passes)": f"{scaled:.2f}",
+            }
+        )
+    same = (e.loc[ok, "classification"] == r.loc[ok, "classification"]).all()
+    rows.append(
+        {
+            "metric": "classification",
+            "max relative difference": "identical" if same else "differs",
+            "max error / tolerance (<= 1 passes)": "",
+        }
+    )
+    return pd.DataFrame(rows)
+
+
+def _claims_gap(claims: pd.DataFrame) -> float:
+    """Largest engine-reference difference over the numeric claims (%)."""
+    gaps = []
+    for e, r in zip(claims["engine_value"], claims["reference_value"], strict=True):
+        for a, b in zip(np.atleast_1d(e), np.atleast_1d(r), strict=True):
+            if isinstance(a, float) and np.isfinite(a) and b:
+                gaps.append(abs(100.0 * (a / b - 1.0)))
+    return max(gaps)
+
+
+def render(engine_table: pd.DataFrame, reference_table: pd.DataFrame, figures: list[str]) -> str:
+    """The text of REPLICATION.md."""
+    claims = report.evaluate(engine_table, reference_table)
+    claims["verdict"] = np.where(claims["reproduced"], "reproduced", "not reproduced")
+    shown = claims[
+        ["claim", "section", "unit", "paper", "engine", "reference", "engine - reference", "verdict", "how"]
+    ]
+    n_ok = int(claims["reproduced"].sum())
+    lowest = Params(mass_kg=0.3e-3, beta_kg_per_m=2.5e-4, ema=0.1)
+    evidence = tolerance_evidence(lowest)
+    spread = evidence.peak_mt_power_mW.max() - evidence.peak_mt_power_mW.min()
+    pngs = [pathlib.Path(f) for f in figures if f.endswith(".png")]
+    n_runs = len(engine_table)
+    dt = float(engine_table["timestep_s"].iloc[0])
+    return "\n".join(
+        [
+            "# Replication of Richards & Sawicki (2012)",
+            "",
+            "Generated by `hillmt replicate`; every number below is computed from the sweep tables beside",
+            f"this file ({n_runs} runs per integrator: the 45-point grid, its 135 sensitivity runs and",
+            f"the grid at k = 1667, 2500 and 5000 N/m), by the MuJoCo engine (RK4, dt = {dt:g} s, the",
+            "largest step accurate on the grid's corners: metadata.json) and by the scipy reference",
+            f"({reference.DEFAULT_METHOD}, rtol = {reference.DEFAULT_RTOL:g}, sampled at the same times).",
+            "A claim is reproduced when the engine's value is within 5% of a value the paper states",
+            "(with or without '~'; for a set of runs, every run's value), inside a range or bound the",
+            "paper states with no slack, or equal to a place or name it states.",
+            "",
+            f"**{n_ok} of {len(claims)} claims reproduced.**",
+            "",
+            "## Claims",
+            "",
+            readings.markdown(shown),
+            "",
+            "## Why some claims are not reproduced",
+            "",
+            f"The engine and the reference differ by at most {_claims_gap(claims):.2g}% on any numeric claim",
+            "(column 'engine - reference'), so a difference from the paper is the model's as written in",
+            "section 2.1, not either integrator's. The reference does not move with its tolerance: the",
+            "lowest-power run (0.3 g, beta 2.5e-4, EMA 0.1) at four tolerances gives peak MT powers",
+            f"within {spread:.2g} mW of each other:",
+            "",
+            readings.markdown(
+                evidence.assign(peak_mt_power_mW=evidence.peak_mt_power_mW.map(lambda v: f"{v:.5f}"))
+            ),
+            "",
+            "Each claim not reproduced, with its evidence from the engine's table:",
+            "",
+            *report.explanations(engine_table, claims),
+            "Where the paper's numbers and ours part, possible causes (not verified) are details the",
+            "paper does not state: how Simulink sampled and differentiated its traces (its Fig. 2 notes",
+            "velocities were differentiated from displacements), its solver settings, and the paper's",
+            "rounding of beta to orders of magnitude in its text. The model was not tuned to close any gap.",
+            "",
+            "## Not checked",
+            "",
+            "Fig. 7's caption says 'the height of each cell in the grid represents an increase or",
+            "decrease of 14.2%': the scale of the figure's grid, not a bound on the effects, so it is",
+            "not a claim to check. The largest effect of a +10% change here is",
+            f"{readings.largest_effect_pct(engine_table):.1f}% (engine).",
+            "",
+            "## Engine against reference over all runs",
+            "",
+            readings.markdown(_agreement(engine_table, reference_table)),
+            "",
+            "## Figures",
+            "",
+            *[f"![{p.stem}](figures/{p.name})" for p in pngs],
+            "",
+        ]
+    )

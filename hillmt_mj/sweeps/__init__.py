@@ -1,0 +1,1 @@
+"""Sweeps: grids, the table schema, the timestep choice, the runner and the folder store."""

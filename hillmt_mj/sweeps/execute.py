@@ -1,0 +1,440 @@
+"""Running a sweep: batches, worker processes or a Dask cluster, durable parts.
+
+A sweep's jobs are cut into batches. Each batch runs as one MuJoCo model of
+N copies (or N reference solves) wherever it is sent, and comes back as table
+rows. Each finished batch is written to its own part file (`parts`): renamed
+into place, so that a killed sweep leaves only whole parts, and recorded with
+its checksum in a manifest. The table is assembled from the verified parts, in
+job order, once all are done. `resume` reruns any part that fails
+verification. One process at a time writes a folder (`lock`).
+"""
+
+from __future__ import annotations
+
+import collections
+import dataclasses
+import hashlib
+import itertools
+import json
+import math
+import os
+import pathlib
+import sys
+
+import numpy as np
+import pandas as pd
+
+from hillmt_mj.sim import mjstep, reference
+from hillmt_mj.sim.metrics import summarize
+from hillmt_mj.sim.states import DomainError, domain_error
+from hillmt_mj.sim.traces import derive
+from hillmt_mj.sweeps import csvtext, lock, parts, pool, provenance, sweep, timestep
+from hillmt_mj.sweeps.parts import IncompleteTableError, ResumeError, write_atomically
+from hillmt_mj.sweeps.sweep import EXTENSION_PARAMETERS, INPUT_COLUMNS, Job
+
+__all__ = ["IncompleteTableError", "Outcome", "ResumeError", "execute", "run_batch", "run_sweep"]
+
+#: Most conditions per batch when none is given. The callback's numpy cost is
+#: per call, not per copy, so larger batches cost less per run (about 34 ms
+#: per 0.6 s run at 64 copies and 29 ms at 256, dt = 1.25e-4 s).
+DEFAULT_BATCH_SIZE = 256
+#: Batches queued per worker process: enough that no worker waits for the
+#: parent, few enough that results do not pile up in it.
+IN_FLIGHT_PER_WORKER = 2
+
+
+@dataclasses.dataclass(frozen=True)
+class Outcome:
+    """What a finished sweep reports."""
+
+    table_path: pathlib.Path
+    runs: int
+    failed: int
+    skipped: int
+
+
+def run_batch(
+    jobs: list[Job], engine_name: str, timestep_s: float, keep: dict[int, str], model_path: str | None = None
+):
+    """Run one batch where it is sent: a worker process, a Dask worker or here.
+
+    Returns:
+        (rows, traces): one table row per job, in order; and the CSV text of
+        the trace tables of the jobs named in `keep` (run -> name).
+    """
+    rows, traces = [], {}
+    for job, outcome in zip(jobs, _outcomes(jobs, engine_name, timestep_s, model_path), strict=True):
+        rows.append(_row(job, engine_name, timestep_s, outcome))
+        if job.run in keep and not isinstance(outcome, str):
+            # Formatted here, so that workers share the cost (a trace is 9,601 rows at dt = 6.25e-5 s).
+            traces[keep[job.run]] = csvtext.float_frame_csv(outcome.to_frame(), float_format="%.10g")
+    return rows, traces
+
+
+def _outcomes(jobs: list[Job], engine_name: str, timestep_s: float, model_path: str | None) -> list:
+    """The traces of each job's run, or the reason (str) it failed."""
+    if engine_name == "reference":
+        out = []
+        for job in jobs:
+            try:
+                out.append(derive(reference.simulate(job.params, sample_dt_s=timestep_s)))
+            except (reference.ReferenceError, DomainError) as err:
+                out.append(str(err))
+        return out
+    try:
+        # A sweep's step is checked against the reference on its own grid
+        # (--dt auto) or is the user's explicit --dt, recorded in every row.
+        states = mjstep.simulate(
+            [j.params for j in jobs], timestep_s=timestep_s, model_path=model_path, warn_unvalidated=False
+        )
+        return [derive(s) for s in states]
+    except (mjstep.SimulationError, FloatingPointError) as err:
+        if len(jobs) == 1:
+            return [str(err)]
+        # One copy's warning or NaN fails its batch: rerun singly to find which.
+        return [o for job in jobs for o in _outcomes([job], engine_name, timestep_s, model_path)]
+
+
+def _row(job: Job, engine_name: str, timestep_s: float, outcome) -> dict:
+    row = {"run": job.run, "set": job.set, "base_run": job.base_run}
+    row.update({c: getattr(job.params, c) for c in INPUT_COLUMNS + EXTENSION_PARAMETERS})
+    row.update({"engine": engine_name, "timestep_s": timestep_s})
+    if isinstance(outcome, str):
+        return {**row, "status": "failed", "error": outcome}
+    domain = domain_error(outcome)
+    if domain:
+        return {**row, "status": "failed", "error": domain}
+    metrics = summarize(outcome).as_dict()
+    bad = [k for k, v in metrics.items() if isinstance(v, float) and not math.isfinite(v)]
+    if bad:
+        return {**row, "status": "failed", "error": f"non-finite {', '.join(bad)}"}
+    return {**row, "status": "ok", "error": "", **metrics}
+
+
+def batches(jobs: list[Job], size: int) -> list[list[Job]]:
+    """Consecutive batches of at most `size` jobs."""
+    return [jobs[i : i + size] for i in range(0, len(jobs), size)]
+
+
+def execute(
+    jobs: list[Job],
+    out_dir: str | pathlib.Path,
+    *,
+    engine_name: str,
+    timestep_s: float,
+    fingerprint: dict,
+    n_jobs: int = 1,
+    scheduler: str | None = None,
+    batch_size: int | None = None,
+    keep: dict[int, str] | None = None,
+    resume: bool = False,
+    progress: bool = True,
+    model_path: str | None = None,
+    warn=None,
+) -> Outcome:
+    """Run jobs, write their parts and then the tables `sweep_{engine}.csv` and `.parquet`.
+
+    Args:
+        jobs: the sweep, in table order.
+        out_dir: the sweep's directory; held locked (`lock.hold`) throughout.
+        engine_name: "mujoco" or "reference".
+        timestep_s: the engine's step and the sample interval (s).
+        fingerprint: what identifies the sweep (grid, model, versions, step);
+            a resume refuses parts written under another.
+        n_jobs: worker processes (spawned); 1 runs here.
+        scheduler: address of a Dask scheduler; overrides n_jobs.
+        batch_size: conditions per batch; default: at n_jobs 1 (and no
+            scheduler), DEFAULT_BATCH_SIZE, so that a sweep of up to 256
+            conditions is one batch (a kill loses the whole batch: up to 256
+            runs); with workers, DEFAULT_BATCH_SIZE or an eighth of the sweep
+            if that is less, so that two workers get four batches each. A
+            resume finds the parts of the same batch size: give batch_size to
+            resume a sweep under other --jobs.
+        keep: run -> name of the runs whose traces to write to traces/.
+        resume: keep the parts already written by the same sweep that pass
+            verification; rerun the others.
+        progress: a progress bar on stderr (runs done, rate, time left).
+        model_path: the MJCF the engine builds from; default: the package's.
+        warn: called with each one-line notice (a part rerun); default:
+            printed to stderr.
+
+    Raises:
+        ResumeError: `resume` with parts of a different sweep.
+        lock.FolderInUseError: another process is writing out_dir.
+        IncompleteTableError: the parts do not give one verified row per job.
+    """
+    from tqdm import tqdm
+
+    out = pathlib.Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    warn = warn or _warn
+    with lock.hold(out):
+        folder = out / "parts" / engine_name
+        keep = keep or {}
+        if batch_size:
+            size = batch_size
+        elif n_jobs <= 1 and scheduler is None:
+            size = DEFAULT_BATCH_SIZE  # the callback costs per call, not per copy: one batch is cheapest
+        else:
+            size = max(1, min(DEFAULT_BATCH_SIZE, math.ceil(len(jobs) / 8)))
+        todo = batches(jobs, size)
+        manifest = parts.prepare(folder, fingerprint=fingerprint, resume=resume, batches=todo, warn=warn)
+        pending = [b for b in todo if parts.name(b) not in manifest]
+        skipped = len(jobs) - sum(len(b) for b in pending)
+        (out / "traces").mkdir(parents=True, exist_ok=True)
+
+        bar = tqdm(
+            total=len(jobs),
+            initial=skipped,
+            desc=f"{engine_name} sweep",
+            unit="run",
+            disable=not progress,
+            file=sys.stderr,
+            smoothing=0.1,
+        )
+        with bar:
+            for batch, (rows, traces) in zip(
+                pending,
+                _dispatch(pending, engine_name, timestep_s, keep, max(n_jobs, 1), scheduler, model_path),
+                strict=True,
+            ):
+                for name, text in traces.items():
+                    write_atomically(out / "traces" / f"{engine_name}_{name}.csv", text)
+                parts.write(folder, batch, rows, manifest)
+                bar.update(len(batch))
+        table_path = out / f"sweep_{engine_name}.csv"
+        runs, failed = parts.assemble(folder, todo, manifest, table_path)
+        _write_parquet(table_path)
+    return Outcome(table_path=table_path, runs=runs, failed=failed, skipped=skipped)
+
+
+def _warn(message: str) -> None:
+    print(f"hillmt: {message}", file=sys.stderr)
+
+
+def _dispatch(pending, engine_name, timestep_s, keep, workers, scheduler, model_path):
+    """Yield each batch's (rows, traces) in batch order."""
+    args = [
+        (b, engine_name, timestep_s, {j.run: keep[j.run] for j in b if j.run in keep}, model_path)
+        for b in pending
+    ]
+    if scheduler is not None:
+        from hillmt_mj.sweeps import cluster
+
+        yield from cluster.run(args, scheduler)
+    elif workers <= 1:
+        for a in args:
+            yield run_batch(*a)
+    else:
+        with pool.workers(workers) as executor:
+            # A window of batches in flight, each future dropped once its rows
+            # are handed on, so the parent holds a few batches' rows, not the sweep's.
+            todo = iter(args)
+            window = collections.deque(
+                executor.submit(run_batch, *a) for a in itertools.islice(todo, IN_FLIGHT_PER_WORKER * workers)
+            )
+            try:
+                while window:
+                    result = window.popleft().result()
+                    following = next(todo, None)
+                    if following is not None:
+                        window.append(executor.submit(run_batch, *following))
+                    yield result
+                    del result
+            finally:
+                for f in window:
+                    f.cancel()
+
+
+#: Rows per Parquet row group, and per chunk the table is read back in. The
+#: CSV is read twice, a chunk at a time: once for each column's type over
+#: the whole table, once to write; so the parent's memory does not grow with
+#: the sweep. Writing a 100,000-row table raised the peak RSS by 55 MB more
+#: than a 1,000-row one at 65,536 rows a chunk, 18 MB at 8,192
+#: (docs/performance.md).
+PARQUET_ROW_GROUP = 8192
+
+
+def _write_parquet(table_path: pathlib.Path, *, chunk_rows: int = PARQUET_ROW_GROUP) -> None:
+    """The Parquet copy of the table beside it, read back from the CSV so the two agree.
+
+    Streams: the file equals, byte for byte, what reading the whole CSV and
+    `to_parquet(index=False, row_group_size=chunk_rows)` writes (one row
+    group for tables up to `chunk_rows` rows, as `to_parquet` writes them).
+    A table whose columns' types the chunks cannot settle alone (a column of
+    numbers in one chunk and text in another) is read whole instead.
+    """
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    def read(**kwargs):
+        return pd.read_csv(table_path, keep_default_na=False, na_values=[""], **kwargs)
+
+    tmp = table_path.with_suffix(".parquet.tmp")
+    try:
+        dtypes, sample = _column_types(read(chunksize=chunk_rows))
+    except _UnsettledError:
+        dtypes = None
+    if dtypes is None:  # no rows, or types only the whole table settles
+        read().to_parquet(tmp, index=False, row_group_size=chunk_rows)
+    else:
+        # The whole table's schema, types and pandas' metadata, from one row of its values.
+        one = pd.DataFrame({c: pd.Series([sample.get(c, np.nan)]).astype(t) for c, t in dtypes.items()})
+        schema = pa.Table.from_pandas(one, preserve_index=False).schema
+        with pq.ParquetWriter(tmp, schema) as writer:
+            for chunk in read(chunksize=chunk_rows):
+                table = pa.Table.from_pandas(chunk.astype(dtypes), schema=schema, preserve_index=False)
+                writer.write_table(table, row_group_size=chunk_rows)
+    os.replace(tmp, table_path.with_suffix(".parquet"))
+
+
+class _UnsettledError(Exception):
+    """A column's type differs between chunks in a way only the whole table settles."""
+
+
+def _column_types(chunks) -> tuple[dict | None, dict]:
+    """Each column's type over all chunks, as pandas infers it reading the whole table, and a value of each.
+
+    A column of text in one chunk and empty cells alone in another is text;
+    an int column with an empty cell in some chunk is float. Anything else
+    that differs raises _UnsettledError.
+    """
+    dtypes, sample = None, {}
+    for chunk in chunks:
+        filled = chunk.notna().any()
+        for column in chunk.columns:
+            if column not in sample and filled[column]:
+                sample[column] = chunk[column][chunk[column].notna()].iloc[0]
+        if dtypes is None:
+            dtypes, numbers = chunk.dtypes.to_dict(), {}
+        for column, other in chunk.dtypes.items():
+            mine = dtypes[column]
+            if not _is_text(other):
+                numbers[column] = numbers.get(column, False) or bool(filled[column])
+            if mine == other:
+                continue
+            if _is_text(mine) != _is_text(other):
+                if numbers.get(column):  # numbers in a text column: pandas keeps their text
+                    raise _UnsettledError(column)
+                dtypes[column] = mine if _is_text(mine) else other
+            elif (
+                not _is_text(mine)
+                and not pd.api.types.is_bool_dtype(mine)
+                and not pd.api.types.is_bool_dtype(other)
+            ):
+                dtypes[column] = np.result_type(mine, other)
+            else:
+                raise _UnsettledError(column)
+    return dtypes, sample
+
+
+def _is_text(dtype) -> bool:
+    return not pd.api.types.is_numeric_dtype(dtype)
+
+
+def run_sweep(
+    jobs: list[Job],
+    out_dir: str | pathlib.Path,
+    *,
+    engine_name: str,
+    timestep_s: float | str | timestep.Choice,
+    grid: dict,
+    command: list[str],
+    n_jobs: int = 1,
+    scheduler: str | None = None,
+    resume: bool = False,
+    progress: bool = True,
+    model_path: str | None = None,
+    batch_size: int | None = None,
+) -> Outcome:
+    """Run a sweep into out_dir: its table, its figure traces and metadata.json.
+
+    Args:
+        timestep_s: the engine's step (s); "auto" to choose it on the
+            sweep's corners (`timestep.choose`); or a choice already made.
+            The step is recorded in every row, the choice in metadata.json.
+        Others: as for `execute`.
+    """
+    out = pathlib.Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    # One pool of workers for the timestep choice's reference solves and the sweep, started once.
+    with lock.hold(out), pool.shared(n_jobs if scheduler is None else 1):
+        provenance.provenance()  # before anything is written, so our own writes do not count as changes
+        if timestep_s == "auto":
+            choice = timestep.choose([j.params for j in jobs], model_path=model_path)
+        else:
+            choice = timestep_s
+        if isinstance(choice, timestep.Choice):
+            timestep_s = choice.timestep_s
+        else:
+            choice = None
+        stamp = provenance.fingerprint(
+            grid=grid, engine_name=engine_name, timestep_s=timestep_s, n_runs=len(jobs), model_path=model_path
+        )
+        outcome = execute(
+            jobs,
+            out,
+            engine_name=engine_name,
+            timestep_s=timestep_s,
+            fingerprint=stamp,
+            n_jobs=n_jobs,
+            scheduler=scheduler,
+            keep=sweep.figure_runs(jobs),
+            resume=resume,
+            progress=progress,
+            model_path=model_path,
+            batch_size=batch_size,
+        )
+        entry = {
+            **stamp,
+            "timestep_choice": choice.as_dict() if choice else "given",
+            # Where the choice came from differs from run to run: "cache", "computed" or "given".
+            "timestep_choice_source": ("cache" if choice.from_cache else "computed") if choice else "given",
+            "failed": outcome.failed,
+            "table": outcome.table_path.name,
+            "table_sha256": _sha256(outcome.table_path),
+            "parquet": outcome.table_path.with_suffix(".parquet").name,
+            "command": command,
+            **provenance.provenance(),
+        }
+        _write_metadata(out, engine_name, entry, grid=grid, command=command, model_path=model_path)
+    return outcome
+
+
+def _write_metadata(out: pathlib.Path, engine_name: str, entry: dict, **common) -> None:
+    """Rewrite metadata.json: this sweep's entry, and the others' whose tables are unchanged.
+
+    Each entry under "sweeps" describes its table alone (grid, step, runs,
+    versions, command); the top-level fields describe the command that wrote
+    the file last. An entry whose table is gone or has changed since is dropped.
+    """
+    path = out / "metadata.json"
+    try:
+        old = json.loads(path.read_text()).get("sweeps", {})
+        if not isinstance(old, dict):
+            raise ValueError("its sweeps are not a JSON object")
+    except FileNotFoundError:
+        old = {}
+    except (OSError, ValueError, AttributeError) as err:
+        _warn(f"{path} cannot be read ({getattr(err, 'strerror', None) or err}); rewriting it")
+        old = {}
+    sweeps = {}
+    for name, other in old.items():
+        if name == engine_name:
+            continue
+        table = out / str(other.get("table", "")) if isinstance(other, dict) else None
+        if table is not None and table.is_file() and other.get("table_sha256") == _sha256(table):
+            sweeps[name] = other
+        else:
+            _warn(f"{path}: dropping the {name} entry: its table is missing, changed or unrecorded")
+    sweeps[engine_name] = entry
+    meta = {**provenance.metadata(engines=sorted(sweeps), **common), "sweeps": sweeps}
+    write_atomically(path, json.dumps(meta, indent=2, sort_keys=True) + "\n")
+
+
+def _sha256(path: pathlib.Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()

@@ -1,0 +1,276 @@
+"""A sweep's part files: written whole, recorded in a manifest, verified before use.
+
+Each finished batch becomes one CSV part, `runs_<first>_<last>.csv`, written
+under a temporary name, fsynced and renamed into place. Its run range, row
+count and SHA-256 then go into `manifest.json`, itself written the same way.
+A resume trusts a part only if its bytes match the manifest and its rows are
+exactly the batch's runs; any other part is named on stderr and run again.
+The table is assembled from the bytes that were checked, never re-read
+unchecked, and has one row per job or is not written at all.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+import pathlib
+import shutil
+from collections.abc import Callable
+
+import pandas as pd
+
+from hillmt_mj.sweeps.sweep import COLUMNS, EXTENSION_PARAMETERS, INPUT_COLUMNS, Job, columns
+
+FLOAT_FORMAT = "%.12g"
+MANIFEST = "manifest.json"
+FINGERPRINT = "fingerprint.json"
+_AT = COLUMNS.index(INPUT_COLUMNS[-1]) + 1
+#: A part's columns: the table's, every extension parameter after the inputs (the table keeps
+#: only those its sweep sets, `sweep.columns`), and no sensitivity column (`assemble` adds it).
+PART_COLUMNS = list(COLUMNS[:_AT] + EXTENSION_PARAMETERS + COLUMNS[_AT:-1])
+
+
+class ResumeError(ValueError):
+    """A --resume against parts written by a different sweep."""
+
+
+class IncompleteTableError(RuntimeError):
+    """The parts do not add up to one verified row per job."""
+
+
+def name(batch: list[Job]) -> str:
+    """The part file of a batch."""
+    return f"runs_{batch[0].run:08d}_{batch[-1].run:08d}.csv"
+
+
+def prepare(
+    parts: pathlib.Path,
+    *,
+    fingerprint: dict,
+    resume: bool,
+    batches: list[list[Job]],
+    warn: Callable[[str], None],
+) -> dict[str, dict]:
+    """Start the parts directory, or verify what a resume finds in it.
+
+    Returns:
+        The manifest: part name -> its record, for the parts that passed
+        verification (none unless `resume`). It is also written to disk.
+
+    Raises:
+        ResumeError: `resume` with parts stamped with another fingerprint.
+    """
+    if resume and parts.is_dir():
+        trusted = _check_fingerprint(parts, fingerprint, warn)
+        if trusted:
+            manifest = _verify(parts, batches, warn)
+            _write_manifest(parts, manifest)
+            return manifest
+    if parts.exists():
+        shutil.rmtree(parts)
+    parts.mkdir(parents=True)
+    write_atomically(parts / FINGERPRINT, json.dumps(fingerprint, indent=2, sort_keys=True) + "\n")
+    _write_manifest(parts, {})
+    return {}
+
+
+def _check_fingerprint(parts: pathlib.Path, fingerprint: dict, warn) -> bool:
+    """Whether the parts were written by this sweep; False: start over."""
+    stamp = parts / FINGERPRINT
+    on_disk = sorted(parts.glob("runs_*.csv"))
+    try:
+        old = json.loads(stamp.read_text())
+        if not isinstance(old, dict):
+            raise ValueError("not a JSON object")
+    except FileNotFoundError:
+        reason = "is missing"
+    except (OSError, ValueError) as err:
+        reason = f"cannot be read ({getattr(err, 'strerror', None) or err})"
+    else:
+        if old != fingerprint:
+            changed = sorted(k for k in set(old) | set(fingerprint) if old.get(k) != fingerprint.get(k))
+            raise ResumeError(
+                f"--resume: the parts in {str(parts)!r} were written by a different sweep"
+                f" ({', '.join(changed)} differ); use a new --out or drop --resume"
+            )
+        return True
+    if on_disk:
+        warn(f"{stamp} {reason}: its {len(on_disk)} parts cannot be matched to this sweep; rerunning them")
+    return False
+
+
+def _verify(parts: pathlib.Path, batches: list[list[Job]], warn) -> dict[str, dict]:
+    """The manifest's records of the parts that pass; each failing part named on stderr."""
+    path = parts / MANIFEST
+    try:
+        recorded = json.loads(path.read_text())["parts"]
+        if not isinstance(recorded, dict):
+            raise ValueError("its parts are not a JSON object")
+    except FileNotFoundError:
+        recorded, reason = None, "is missing"
+    except (OSError, ValueError, KeyError, TypeError) as err:
+        recorded, reason = None, f"cannot be read ({getattr(err, 'strerror', None) or err!r})"
+    if recorded is None:
+        n = len(list(parts.glob("runs_*.csv")))
+        if n:
+            warn(f"{path} {reason}: its {n} parts cannot be verified; rerunning them")
+        return {}
+    good = {}
+    for batch in batches:
+        part = name(batch)
+        file = parts / part
+        record = recorded.get(part)
+        if not file.exists() and record is None:
+            continue  # never written: pending, nothing to say
+        try:
+            data = file.read_bytes()
+        except FileNotFoundError:
+            problem = "missing"
+        except OSError as err:
+            problem = f"cannot be read ({err.strerror})"
+        else:
+            problem = check(data, batch, record)
+        if problem:
+            warn(f"part runs {batch[0].run}-{batch[-1].run} ({part}): {problem}, rerunning")
+        else:
+            good[part] = record
+    return good
+
+
+def record(data: bytes, batch: list[Job]) -> dict:
+    """What the manifest holds for a part: its run range, rows and SHA-256."""
+    return {
+        "first_run": batch[0].run,
+        "last_run": batch[-1].run,
+        "rows": len(batch),
+        "sha256": hashlib.sha256(data).hexdigest(),
+    }
+
+
+def check(data: bytes, batch: list[Job], recorded: dict | None) -> str | None:
+    """What is wrong with a part's bytes, or None if it is the batch's part as recorded."""
+    problem = _content_problem(data, batch)
+    if problem:
+        return problem
+    if recorded is None:
+        return "not in the manifest"
+    if recorded != record(data, batch):
+        return "its checksum differs from the manifest's"
+    return None
+
+
+def _content_problem(data: bytes, batch: list[Job]) -> str | None:
+    """Why the bytes are not one row per run of the batch, or None."""
+    expected = len(batch)
+    try:
+        frame = _parse(data)
+    except ValueError:  # pandas' parser and empty-data errors, bad UTF-8
+        return "not a part table (cannot be parsed)"
+    if list(frame.columns) != PART_COLUMNS:
+        return "not a part table (unexpected columns)"
+    if not data.endswith(b"\n"):
+        return f"cut off mid-row ({len(frame) - 1} of {expected} rows whole)"
+    if len(frame) != expected:
+        return f"{_rows(len(frame))} of {expected}"
+    if frame["run"].astype(str).tolist() != [str(j.run) for j in batch]:
+        return f"its rows are not runs {batch[0].run}-{batch[-1].run}"
+    return None
+
+
+def _rows(n: int) -> str:
+    return f"{n} row" if n == 1 else f"{n} rows"
+
+
+def _parse(data: bytes) -> pd.DataFrame:
+    return pd.read_csv(io.BytesIO(data), keep_default_na=False, na_values=[""])
+
+
+def write(parts: pathlib.Path, batch: list[Job], rows: list[dict], manifest: dict[str, dict]) -> None:
+    """Write a batch's part, then record it in the manifest."""
+    data = pd.DataFrame(rows, columns=PART_COLUMNS).to_csv(index=False, float_format=FLOAT_FORMAT).encode()
+    write_atomically(parts / name(batch), data)
+    manifest[name(batch)] = record(data, batch)
+    _write_manifest(parts, manifest)
+
+
+def _write_manifest(parts: pathlib.Path, manifest: dict[str, dict]) -> None:
+    write_atomically(parts / MANIFEST, json.dumps({"parts": manifest}, indent=2, sort_keys=True) + "\n")
+
+
+def assemble(
+    parts: pathlib.Path, batches: list[list[Job]], manifest: dict[str, dict], table_path: pathlib.Path
+) -> tuple[int, int]:
+    """Concatenate the verified parts in order into the table, adding the sensitivity column.
+
+    Reads one part at a time, so memory stays flat as the sweep grows. The
+    grid's runs come first in job order, so each sensitivity run's base is
+    known when it is reached.
+
+    Returns:
+        (runs, failed) in the table.
+
+    Raises:
+        IncompleteTableError: a part is unrecorded or changed since it was
+            checked; no table is written.
+    """
+    base_power: dict[int, float] = {}
+    table_columns = list(columns([j for b in batches for j in b]))
+    runs = failed = 0
+    tmp = table_path.with_name(table_path.name + ".tmp")
+    try:
+        with open(tmp, "w") as f:
+            for i, batch in enumerate(batches):
+                part = _verified(parts, batch, manifest)
+                grid = part["set"] == "grid"
+                base_power.update(zip(part.loc[grid, "run"], part.loc[grid, "peak_mt_power_W"], strict=True))
+                sens = part["set"].str.startswith("sensitivity_")
+                base = part.loc[sens, "base_run"].map(base_power).astype(float)
+                part["mt_power_change_pct"] = float("nan")
+                part.loc[sens, "mt_power_change_pct"] = 100.0 * (
+                    part.loc[sens, "peak_mt_power_W"] / base - 1.0
+                )
+                part = part.reindex(columns=table_columns)
+                part.to_csv(f, index=False, header=i == 0, float_format=FLOAT_FORMAT)
+                runs += len(part)
+                failed += int((part["status"] != "ok").sum())
+            f.flush()
+            os.fsync(f.fileno())
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    expected = sum(len(b) for b in batches)
+    if runs != expected:  # each part was checked; this guards the sum itself
+        tmp.unlink(missing_ok=True)
+        raise IncompleteTableError(f"the table would have {runs} rows of {expected}; not written")
+    os.replace(tmp, table_path)
+    return runs, failed
+
+
+def _verified(parts: pathlib.Path, batch: list[Job], manifest: dict[str, dict]) -> pd.DataFrame:
+    """A part's rows, from bytes that match the manifest."""
+    part = name(batch)
+    try:
+        data = (parts / part).read_bytes()
+    except OSError as err:
+        problem = f"cannot be read ({err.strerror})"
+    else:
+        problem = check(data, batch, manifest.get(part))
+    if problem:
+        raise IncompleteTableError(
+            f"part runs {batch[0].run}-{batch[-1].run} ({parts / part}) changed while the sweep ran:"
+            f" {problem}; the table is not written: rerun with --resume"
+        )
+    return _parse(data)
+
+
+def write_atomically(path: pathlib.Path, content: str | bytes) -> None:
+    """Write a file whole or not at all: to a temporary name, fsync, rename."""
+    data = content.encode() if isinstance(content, str) else content
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as f:
+        f.write(data)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)

@@ -1,0 +1,249 @@
+"""Parameter sweeps: grids, the sensitivity analysis, and their tables.
+
+A sweep is a list of `Job`s (a condition plus where it sits in the study); it
+runs on one integrator and gives one table row per job: the inputs, every
+summary metric, the engine and its timestep, and the run's status.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+import pathlib
+import tomllib
+
+import numpy as np
+
+from hillmt_mj.params import (
+    LOAD_EXTENSION_FIELDS,
+    MUSCLE_EXTENSION_FIELDS,
+    PAPER_BETAS_KG_PER_M,
+    PAPER_EMAS,
+    PAPER_MASSES_KG,
+    Params,
+)
+from hillmt_mj.sim.metrics import NAMES
+
+#: Parameters a grid may vary, in the order the grid's product runs.
+GRID_PARAMETERS = (
+    "mass_kg",
+    "beta_kg_per_m",
+    "ema",
+    "stiffness_N_per_m",
+    "f_max_N",
+    "v_max_m_per_s",
+)
+#: Parameters of the model's extensions (beyond the paper) a grid may also set,
+#: after GRID_PARAMETERS in the product; switches take TOML booleans. Their
+#: table columns follow INPUT_COLUMNS only where a sweep sets one away from its
+#: default (`columns`), so that the paper's tables stay as they are.
+EXTENSION_PARAMETERS = MUSCLE_EXTENSION_FIELDS + LOAD_EXTENSION_FIELDS
+_SWITCHES = ("force_length", "shortening_deactivation", "dynamic_ema")
+#: The paper's sensitivity analysis (section 2.2): each raised by 10%, and
+#: the `set` its runs carry in the table.
+SENSITIVITY_SETS = {
+    "mass_kg": "sensitivity_mass",
+    "beta_kg_per_m": "sensitivity_beta",
+    "ema": "sensitivity_ema",
+}
+SENSITIVITY_PARAMETERS = tuple(SENSITIVITY_SETS)
+SENSITIVITY_STEP = 0.10
+#: The paper's other stiffnesses (section 4.4), N/m.
+OTHER_STIFFNESSES_N_PER_M = (1667.0, 2500.0, 5000.0)
+
+INPUT_COLUMNS = GRID_PARAMETERS + ("onset_s", "duration_s", "t_end_s")
+COLUMNS = (
+    ("run", "set", "base_run")
+    + INPUT_COLUMNS
+    + ("engine", "timestep_s", "status", "error")
+    + NAMES
+    + ("mt_power_change_pct",)
+)
+
+
+class GridError(ValueError):
+    """A grid file that cannot be read or describes no valid grid."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Job:
+    """One run of a sweep.
+
+    Attributes:
+        run: its row index in the table.
+        set: "grid", one of SENSITIVITY_SETS' values, or "stiffness".
+        base_run: the grid run it perturbs (itself for grid runs).
+        params: the condition.
+    """
+
+    run: int
+    set: str
+    base_run: int
+    params: Params
+
+
+def paper_grid_values() -> dict[str, list[float]]:
+    """The paper's 3 x 5 x 3 grid (section 2.2)."""
+    return {
+        "mass_kg": list(PAPER_MASSES_KG),
+        "beta_kg_per_m": list(PAPER_BETAS_KG_PER_M),
+        "ema": list(PAPER_EMAS),
+    }
+
+
+def read_grid(path: str | pathlib.Path) -> dict[str, list[float]]:
+    """Read a TOML grid file.
+
+    The file's [grid] table names each parameter's values, as a list or as a
+    log-spaced range::
+
+        [grid]
+        mass_kg = [0.0003, 0.003, 0.03]
+        beta_kg_per_m = {logspace = [2.5e-4, 2.5, 9]}   # start, stop, count
+        ema = [0.1, 0.05, 0.025]
+
+    Parameters it leaves out keep their defaults.
+
+    Raises:
+        GridError: the file is missing, unreadable, malformed, names an
+            unknown parameter or gives an empty list.
+    """
+    path = pathlib.Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise GridError(f"grid file {str(path)!r} does not exist") from None
+    except OSError as err:
+        raise GridError(f"grid file {str(path)!r} cannot be read: {err.strerror}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise GridError(f"grid file {str(path)!r} is not valid TOML: {err}") from None
+    grid = data.get("grid")
+    if not isinstance(grid, dict) or not grid:
+        raise GridError(f"grid file {str(path)!r} has no [grid] table of parameters")
+    values = {}
+    allowed = GRID_PARAMETERS + EXTENSION_PARAMETERS
+    for name, spec in grid.items():
+        if name not in allowed:
+            raise GridError(
+                f"grid file {str(path)!r}: unknown parameter {name!r}; allowed: {', '.join(allowed)}"
+            )
+        values[name] = (
+            _switch_values(path, name, spec) if name in _SWITCHES else _grid_values(path, name, spec)
+        )
+    return values
+
+
+def _switch_values(path, name, spec) -> list[bool]:
+    where = f"grid file {str(path)!r}: {name}"
+    if isinstance(spec, bool):
+        return [spec]
+    if not isinstance(spec, list) or not spec or not all(isinstance(v, bool) for v in spec):
+        raise GridError(f"{where} is a switch: give true, false or a list of them, got {spec!r}")
+    return list(spec)
+
+
+def _grid_values(path, name, spec) -> list[float]:
+    where = f"grid file {str(path)!r}: {name}"
+    if isinstance(spec, dict):
+        if set(spec) != {"logspace"} or not isinstance(spec["logspace"], list) or len(spec["logspace"]) != 3:
+            raise GridError(f"{where} must be a list or {{logspace = [start, stop, count]}}")
+        start, stop, count = spec["logspace"]
+        if not all(_is_number(v) for v in (start, stop)) or start <= 0 or stop <= 0:
+            raise GridError(f"{where}: logspace start and stop must be numbers > 0")
+        if not isinstance(count, int) or count < 1:
+            raise GridError(f"{where}: logspace count must be an integer >= 1")
+        return [float(v) for v in np.geomspace(start, stop, count)]
+    if not isinstance(spec, list):
+        raise GridError(f"{where} must be a list of numbers")
+    if not spec:
+        raise GridError(f"{where} is an empty list")
+    if not all(_is_number(v) for v in spec):
+        raise GridError(f"{where} must hold only numbers, got {spec!r}")
+    return [float(v) for v in spec]
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def grid_jobs(
+    values: dict[str, list[float]],
+    *,
+    sensitivity: bool = False,
+    stiffnesses: tuple[float, ...] = (),
+    base: Params | None = None,
+) -> list[Job]:
+    """The jobs of a grid, then its sensitivity and stiffness runs.
+
+    Args:
+        values: parameter name -> values; the product runs in GRID_PARAMETERS
+            order (mass-major, as the paper's tables).
+        sensitivity: add, for each grid point, one run per parameter of
+            SENSITIVITY_PARAMETERS raised by 10%.
+        stiffnesses: repeat the grid at each of these SEE stiffnesses (N/m).
+        base: the defaults of the parameters the grid leaves out.
+
+    Raises:
+        ValueError: a grid point is not a valid condition.
+    """
+    base = base or Params()
+    names = [n for n in GRID_PARAMETERS + EXTENSION_PARAMETERS if n in values]
+    points = [
+        dict(zip(names, combo, strict=True)) for combo in itertools.product(*(values[n] for n in names))
+    ]
+    jobs = [Job(i, "grid", i, base.replace(**point)) for i, point in enumerate(points)]
+    grid = list(jobs)
+    if sensitivity:
+        for job in grid:
+            for name in SENSITIVITY_PARAMETERS:
+                raised = getattr(job.params, name) * (1.0 + SENSITIVITY_STEP)
+                jobs.append(
+                    Job(len(jobs), SENSITIVITY_SETS[name], job.run, job.params.replace(**{name: raised}))
+                )
+    for k in stiffnesses:
+        for job in grid:
+            jobs.append(Job(len(jobs), "stiffness", job.run, job.params.replace(stiffness_N_per_m=k)))
+    return jobs
+
+
+def extension_columns(jobs: list[Job]) -> tuple[str, ...]:
+    """The EXTENSION_PARAMETERS some job sets away from its default: the table's extra inputs."""
+    default = Params()
+    return tuple(
+        name
+        for name in EXTENSION_PARAMETERS
+        if any(getattr(j.params, name) != getattr(default, name) for j in jobs)
+    )
+
+
+def columns(jobs: list[Job]) -> tuple[str, ...]:
+    """A sweep's table columns: COLUMNS, with `extension_columns` after INPUT_COLUMNS."""
+    extra = extension_columns(jobs)
+    at = COLUMNS.index(INPUT_COLUMNS[-1]) + 1
+    return COLUMNS[:at] + extra + COLUMNS[at:]
+
+
+#: The runs whose traces the paper's Figs. 2, 5 and 6 show: (m kg, beta kg/m, EMA).
+FIGURE_RUNS = {
+    "fig2": (3e-3, 0.25, 0.1),
+    "fig5a": (0.3e-3, 2.5e-4, 0.1),
+    "fig5b": (30e-3, 2.5, 0.025),
+    "fig6a": (3e-3, 2.5e-4, 0.05),
+    "fig6b": (3e-3, 2.5e-4, 0.025),
+}
+
+
+def figure_runs(jobs: list[Job]) -> dict[int, str]:
+    """Run index -> figure key for the grid runs the figures trace."""
+    found = {}
+    for job in jobs:
+        if job.set != "grid":
+            continue
+        p = job.params
+        for key, (m, beta, ema) in FIGURE_RUNS.items():
+            if np.allclose((p.mass_kg, p.beta_kg_per_m, p.ema), (m, beta, ema), rtol=1e-9):
+                found[job.run] = key
+    return found

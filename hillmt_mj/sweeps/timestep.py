@@ -1,0 +1,323 @@
+"""Choosing the engine's timestep for accuracy.
+
+The massless CE is stiff where activation is low: its relaxation rate is
+about k V_max |dv/df| / (F_max act), which grows as act decays after the
+excitation and with the SEE stiffness k. So no one step suits every
+condition. `choose` takes the largest step of a halving ladder at which the
+engine meets the 0.5% agreement tolerance against the reference on every
+checked condition: the corners of the conditions' parameter box (where the
+stiffest condition lies, since the stiffness is monotone in each parameter)
+and SPREAD conditions taken evenly through the sweep itself.
+
+The choice costs more than a small sweep's own runs, so it is cached: one
+JSON file per key in the user cache directory (`cache_dir`). The key is a
+hash of everything the choice depends on: the checked conditions' Params,
+the ladder and the acceptance rule, the model's hash, the package's version
+and sources, and MuJoCo's version. A cache file that cannot be read is
+reported in one line and recomputed.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import functools
+import hashlib
+import itertools
+import json
+import math
+import os
+import pathlib
+import sys
+import tempfile
+
+from hillmt_mj.model import files
+from hillmt_mj.params import Params
+from hillmt_mj.sim import mjstep, reference
+from hillmt_mj.sim.metrics import summarize, worst_scaled_error
+from hillmt_mj.sim.states import DomainError, domain_error, steps_in
+from hillmt_mj.sim.traces import derive
+from hillmt_mj.sweeps import pool
+from hillmt_mj.sweeps.sweep import GRID_PARAMETERS
+
+#: Candidate steps (s), largest first; each halves the one before.
+LADDER_S = tuple(5e-4 / 2**i for i in range(7))
+#: Accept a step when its worst error over tolerance is at most this.
+SAFETY = 1.0
+#: How many of the sweep's own conditions are checked besides the corners.
+SPREAD = 16
+#: Parameters whose range spans the box: those a grid may vary.
+BOX_PARAMETERS = GRID_PARAMETERS
+#: Overrides the cache directory (default: $XDG_CACHE_HOME/hillmt_mj or ~/.cache/hillmt_mj).
+CACHE_ENV = "HILLMT_CACHE_DIR"
+#: The cache files' layout; a change of layout is a change of key.
+CACHE_FORMAT = 1
+
+
+@dataclasses.dataclass(frozen=True)
+class Choice:
+    """A chosen timestep and its evidence.
+
+    Attributes:
+        timestep_s: the step (s).
+        worst_scaled_error: the checked conditions' largest error over tolerance.
+        checked: how many conditions were checked (corners and spread).
+        tried: (step s, worst scaled error) for every step tried, largest first.
+        from_cache: whether it was read from the cache rather than computed
+            in this call; not part of the choice (equality ignores it).
+    """
+
+    timestep_s: float
+    worst_scaled_error: float
+    checked: int
+    tried: tuple[tuple[float, float], ...]
+    from_cache: bool = dataclasses.field(default=False, compare=False)
+
+    def as_dict(self) -> dict:
+        """The choice and its rule, as metadata.json records it (where it came from is recorded apart)."""
+        evidence = {k: v for k, v in dataclasses.asdict(self).items() if k != "from_cache"}
+        return {
+            "rule": f"largest of {len(LADDER_S)} halving steps from {LADDER_S[0]:g} s whose worst error"
+            f" is <= {SAFETY:g} x the 0.5% tolerance on the box's corners and {SPREAD} spread conditions",
+            **evidence,
+        }
+
+
+def corners(conditions: list[Params]) -> list[Params]:
+    """The corners of the box the conditions span (at most 2^6 each, no repeats).
+
+    Conditions that differ outside the box (an extension on, another timing)
+    are other models: each such group gets the corners of its own box, in the
+    order the groups first appear.
+    """
+    groups: dict[Params, list[Params]] = {}
+    for p in conditions:
+        key = p.replace(**{name: getattr(conditions[0], name) for name in BOX_PARAMETERS})
+        groups.setdefault(key, []).append(p)
+    out = []
+    for members in groups.values():
+        first = members[0]
+        spans = {}
+        for name in BOX_PARAMETERS:
+            values = [getattr(p, name) for p in members]
+            spans[name] = sorted({min(values), max(values)})
+        for combo in itertools.product(*spans.values()):
+            corner = first.replace(**dict(zip(spans, combo, strict=True)))
+            if corner not in out:
+                out.append(corner)
+    return out
+
+
+def checked_conditions(conditions: list[Params]) -> list[Params]:
+    """What `choose` checks: the box's corners, then up to SPREAD of the conditions taken evenly."""
+    stride = max(1, len(conditions) // SPREAD)
+    box = corners(conditions)
+    return box + [p for p in conditions[::stride][:SPREAD] if p not in box]
+
+
+def choose(
+    conditions: list[Params],
+    *,
+    ladder: tuple[float, ...] = LADDER_S,
+    model_path: str | None = None,
+    cache: bool = True,
+    warn=None,
+) -> Choice:
+    """The largest step of `ladder` that is accurate on the checked conditions.
+
+    Args:
+        conditions: the sweep's conditions.
+        ladder: candidate steps (s), largest first.
+        model_path: the MJCF the engine builds from; default: the package's.
+        cache: read the choice from the cache where it is there, and store
+            it there when computed; False always computes and stores nothing.
+        warn: called with each one-line notice (an unreadable or unwritable
+            cache file); default: printed to stderr.
+
+    Raises:
+        ValueError: the excitation's timing is not a whole number of the
+            ladder's largest step, or no step is accurate enough.
+    """
+    box = checked_conditions(conditions)
+    sample_dt = ladder[0]
+    p = box[0]  # the batch shares one clock, so one condition's timing speaks for all
+    for what, value in (("onset_s", p.onset_s), ("duration_s", p.duration_s), ("t_end_s", p.t_end_s)):
+        try:
+            steps_in(value, sample_dt, what)
+        except ValueError:
+            raise ValueError(
+                f"automatic timestep: {what}={value!r} s must be a whole number of {sample_dt:g} s;"
+                " or give the timestep"
+            ) from None
+    if not cache:
+        return _check(box, ladder, model_path)
+    warn = warn or _warn
+    path = cache_dir() / f"timestep-{cache_key(box, ladder=ladder, model_path=model_path)}.json"
+    cached = _read_cached(path, ladder, warn)
+    if cached is not None:
+        return cached
+    choice = _check(box, ladder, model_path)
+    _store(path, choice, warn)
+    return choice
+
+
+def _check(box: list[Params], ladder: tuple[float, ...], model_path: str | None) -> Choice:
+    """Try the ladder's steps against the reference on `box`, largest first."""
+    sample_dt = ladder[0]
+    executor = pool.current()
+    if executor is not None:
+        # The reference solves run on the command's shared workers while the engine steps here.
+        pending = [executor.submit(_truth, p, sample_dt) for p in box]
+        truth = None
+    else:
+        truth = [_or_none(_truth, p, sample_dt) for p in box]
+    tried = []
+    for dt in ladder:
+        try:
+            # Each step is checked against the reference right here.
+            states = mjstep.simulate(
+                box,
+                timestep_s=dt,
+                sample_every=round(sample_dt / dt),
+                model_path=model_path,
+                warn_unvalidated=False,
+            )
+        except mjstep.SimulationError:
+            tried.append((dt, float("inf")))
+            continue
+        if truth is None:
+            truth = [_result(f) for f in pending]
+        # A condition outside the model's domain (`states.domain_error`) checks no step: its
+        # runs fail in any sweep, on either integrator.
+        worst = max(
+            worst_scaled_error(summarize(derive(s)), t)
+            for s, t in zip(states, truth, strict=True)
+            if t is not None and not domain_error(s)
+        )
+        tried.append((dt, worst))
+        if worst <= SAFETY:
+            return Choice(timestep_s=dt, worst_scaled_error=worst, checked=len(box), tried=tuple(tried))
+    raise ValueError(
+        f"automatic timestep: no step down to {ladder[-1]:g} s is accurate enough; give a timestep"
+    )
+
+
+def _result(future):
+    """A pending `_truth`'s metrics, or None where the run left the model's domain."""
+    try:
+        return future.result()
+    except DomainError:
+        return None
+
+
+def _or_none(function, *args):
+    try:
+        return function(*args)
+    except DomainError:
+        return None
+
+
+def _truth(p: Params, sample_dt: float):
+    """The reference's metrics of one checked condition, sampled every sample_dt seconds."""
+    return summarize(derive(reference.simulate(p, sample_dt_s=sample_dt)))
+
+
+def cache_dir() -> pathlib.Path:
+    """Where choices are cached: $HILLMT_CACHE_DIR, else $XDG_CACHE_HOME/hillmt_mj or ~/.cache/hillmt_mj."""
+    if os.environ.get(CACHE_ENV):
+        return pathlib.Path(os.environ[CACHE_ENV])
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return pathlib.Path(base) / "hillmt_mj"
+
+
+def cache_key(box: list[Params], *, ladder: tuple[float, ...], model_path: str | None = None) -> str:
+    """SHA-256 of everything a choice on `box` depends on (floats written exactly, by repr)."""
+    import mujoco
+
+    from hillmt_mj import _version
+
+    payload = {
+        "format": CACHE_FORMAT,
+        "conditions": [dataclasses.asdict(p) for p in box],
+        "ladder": [float(dt) for dt in ladder],
+        "safety": SAFETY,
+        "mjcf_sha256": files.model_hash(model_path),
+        "package_version": _version.__version__,
+        "package_sources_sha256": _sources_digest(),
+        "mujoco_version": mujoco.__version__,
+    }
+    return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
+
+
+@functools.cache
+def _sources_digest() -> str:
+    """SHA-256 of every Python source of the package, subpackages included: an edited checkout differs."""
+    digest = hashlib.sha256()
+    root = pathlib.Path(__file__).resolve().parents[1]  # hillmt_mj/
+    for path in sorted(root.rglob("*.py")):
+        digest.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()
+
+
+def _read_cached(path: pathlib.Path, ladder: tuple[float, ...], warn) -> Choice | None:
+    """The cached choice at `path`; None where there is none or it cannot be used (with a notice)."""
+    try:
+        data = json.loads(path.read_text())
+        choice = _choice_from(data, ladder)
+    except (FileNotFoundError, NotADirectoryError):
+        return None  # not cached (an unusable folder is reported when the choice is stored)
+    except (OSError, ValueError, TypeError, KeyError, AttributeError) as err:
+        reason = getattr(err, "strerror", None) or err
+        warn(f"timestep cache file {path} cannot be used ({reason}); choosing again")
+        return None
+    return choice
+
+
+def _choice_from(data, ladder: tuple[float, ...]) -> Choice:
+    """A Choice from a cache file's JSON, checked field by field (ValueError where it does not fit)."""
+    if not isinstance(data, dict) or data.get("format") != CACHE_FORMAT:
+        raise ValueError("not a timestep cache file of this version")
+    tried = tuple((float(dt), float(err)) for dt, err in data["tried"])
+    choice = Choice(
+        timestep_s=float(data["timestep_s"]),
+        worst_scaled_error=float(data["worst_scaled_error"]),
+        checked=int(data["checked"]),
+        tried=tried,
+        from_cache=True,
+    )
+    fits = (
+        choice.timestep_s in ladder
+        and math.isfinite(choice.worst_scaled_error)
+        and 0.0 <= choice.worst_scaled_error <= SAFETY
+        and choice.checked > 0
+        and tried
+        and tried[-1] == (choice.timestep_s, choice.worst_scaled_error)
+        and [dt for dt, _ in tried] == list(ladder[: len(tried)])
+    )
+    if not fits:
+        raise ValueError("its fields are inconsistent")
+    return choice
+
+
+def _store(path: pathlib.Path, choice: Choice, warn) -> None:
+    """Write the choice to `path` whole or not at all (a temporary file renamed); a failure is a notice."""
+    evidence = {k: v for k, v in dataclasses.asdict(choice).items() if k != "from_cache"}
+    text = json.dumps({"format": CACHE_FORMAT, **evidence}, indent=1) + "\n"
+    tmp = None
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except OSError as err:
+        warn(f"timestep cache file {path} cannot be written ({err.strerror or err}); not cached")
+        if tmp is not None:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+
+
+def _warn(message: str) -> None:
+    print(f"hillmt: {message}", file=sys.stderr)
