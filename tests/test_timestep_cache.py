@@ -7,7 +7,6 @@ import shutil
 
 import pytest
 
-import hillmt_mj
 from hillmt_mj import _version
 from hillmt_mj.model import files
 from hillmt_mj.params import paper_grid
