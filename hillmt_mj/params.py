@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 
 from hillmt_mj.physics import load
 
@@ -160,7 +161,8 @@ class Params:
             raise ValueError(f"ema must be in (0, 1], got {self.ema!r}")
         if not _is_real(self.onset_s) or self.onset_s < 0.0:
             raise ValueError(f"onset_s must be a finite number >= 0, got {self.onset_s!r}")
-        if self.onset_s + self.duration_s > self.t_end_s:
+        # A tolerance: 0.1 + 0.2 > 0.3 in floating point, yet the burst ends at t_end.
+        if self.onset_s + self.duration_s > self.t_end_s * (1.0 + 1e-12):
             raise ValueError(
                 f"the excitation (onset_s={self.onset_s!r} + duration_s={self.duration_s!r})"
                 f" must end within t_end_s={self.t_end_s!r}"
@@ -238,8 +240,12 @@ def _require_positive(obj, names) -> None:
             raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
 
 
-def _is_real(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+def is_real(value) -> bool:
+    """A finite real number, numpy scalars included (np.float32(10.0) is one); a bool is not."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
+
+
+_is_real = is_real
 
 
 def paper_grid(**common) -> list[Params]:

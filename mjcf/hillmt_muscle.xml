@@ -8,9 +8,15 @@
   paper's pulley-and-plate unit, includes this file and spans its pulley.
 
   Units: SI throughout (m, kg, s, N). The Hill law (Eq. 8) and the activation
-  law (Eq. 7) come from the control callback in hillmt_mj/engine.py, which
-  reads the hillmt_* numerics below, and so does the optional CE force-length
-  law and shortening deactivation (hillmt_mj/muscle.py).
+  law (Eq. 7) come from the Controller (hillmt_mj/control/), which reads the
+  hillmt_* numerics below, and so do the optional CE force-length law and
+  shortening deactivation (hillmt_mj/physics/muscle.py).
+
+  The three states are dyntype="user": their rates reach MuJoCo only through
+  the Controller's mjcb_act_dyn (d(act)/dt = ctrl, exactly what "integrator"
+  would do). With no Controller installed they hold still, so a rate left in
+  ctrl by an earlier Controller is never integrated, and the saved model
+  loads and steps in plain MuJoCo (the unit is then inert).
 -->
 <mujoco model="hillmt_muscle">
   <custom>
@@ -33,8 +39,8 @@
     <default class="hillmt_muscle">
       <general ctrllimited="false" actlimited="false"/>
       <default class="hillmt_state">
-        <!-- An integrator state that applies no force: d(act)/dt = ctrl. -->
-        <general dyntype="integrator" gaintype="fixed" gainprm="0" biastype="none"/>
+        <!-- A state that applies no force: d(act)/dt = ctrl, under the Controller only. -->
+        <general dyntype="user" gaintype="fixed" gainprm="0" biastype="none"/>
       </default>
     </default>
   </default>
@@ -46,12 +52,21 @@
     <general name="hillmt_activation" class="hillmt_state" tendon="hillmt_mt"/>
     <!-- CE length change l_ce (m), rate (m/s) set by the callback (Eq. 8).
          The SEE in series: force (N) = k l_ce - k L_mt = -k * stretch, with
-         k = 1250 N/m; forcerange makes it tension-only (Eq. 10). -->
-    <general name="hillmt_ce" class="hillmt_muscle" tendon="hillmt_mt" dyntype="integrator"
+         k = 1250 N/m; forcerange makes it tension-only (Eq. 10). Its lower
+         bound, 1e10 N, is never reached; it is finite because MuJoCo saves
+         -inf as 0, and would then refuse the saved model. -->
+    <general name="hillmt_ce" class="hillmt_muscle" tendon="hillmt_mt" dyntype="user"
              gaintype="fixed" gainprm="1250" biastype="affine" biasprm="0 -1250 0"
-             forcelimited="true" forcerange="-inf 0"/>
+             forcelimited="true" forcerange="-1e10 0"/>
     <!-- CE work done while shortening W (J), the state of shortening deactivation;
          its rate F max(v_CE, 0) (W) is set by the callback, 0 while that is off. -->
     <general name="hillmt_ce_work" class="hillmt_state" tendon="hillmt_mt"/>
   </actuator>
+
+  <sensor>
+    <!-- The time at the start of each step (s): MuJoCo computes sensors once per
+         step, before the first control call, so an excitation schedule read
+         against it is held over the step, as ctrl set before mj_step is. -->
+    <clock name="hillmt_clock"/>
+  </sensor>
 </mujoco>

@@ -46,7 +46,7 @@ def host():
 
 def test_a_host_with_units_on_hinges_and_drag_sites_is_bit_identical(host):
     d_c, *compiled_run = run_host(host, CONDITIONS[0], controller=hillmt_mj.Controller(host, compiled=True))
-    d_p, *plain_run = run_host(host, CONDITIONS[0], controller=hillmt_mj.Controller(host))
+    d_p, *plain_run = run_host(host, CONDITIONS[0], controller=hillmt_mj.Controller(host, compiled=False))
     for a, b in zip(compiled_run, plain_run, strict=True):
         np.testing.assert_array_equal(a, b)
     assert np.ptp(compiled_run[0]) > 0.0
@@ -57,7 +57,7 @@ def test_drag_is_written_then_released(host):
     d.qvel[:] = 1.0  # rad/s
     plain = mujoco.MjData(host)
     plain.qvel[:] = 1.0
-    with hillmt_mj.installed(hillmt_mj.Controller(host)):
+    with hillmt_mj.installed(hillmt_mj.Controller(host, compiled=False)):
         mujoco.mj_forward(host, plain)
         expected = plain.xfrc_applied.copy()
     controller = hillmt_mj.Controller(host, compiled=True)

@@ -147,7 +147,7 @@ def test_drag_acts_in_the_world_frame_on_a_moving_body():
     d = mujoco.MjData(m)
     d.qpos[1] = 0.4  # rad
     d.qvel[:] = [0.3, 2.0]  # m/s, rad/s
-    with hillmt_mj.installed(hillmt_mj.Controller(m)):
+    with hillmt_mj.installed(hillmt_mj.Controller(m), d):
         mujoco.mj_forward(m, d)
         xfrc = d.xfrc_applied.copy()
     # By hand: the tip's world velocity is the cart's plus omega x (tip - hinge).

@@ -1,4 +1,4 @@
-"""The MuJoCo engine: models with muscle-tendon units stepped under a callback.
+"""The Controller: the callback that drives a model's muscle-tendon units and drag sites.
 
 The callback injects what MuJoCo has no native element for: the activation
 law (Eq. 7), the massless CE's force-velocity law (Eq. 8) and the fluid drag
@@ -21,12 +21,14 @@ Two paths, the same laws (`muscle`'s kernels) and the same bits:
 from __future__ import annotations
 
 import contextlib
+import threading
 import warnings
 import weakref
 
 import mujoco
 import numpy as np
 
+from hillmt_mj.control import schedule as schedule_lib
 from hillmt_mj.model import readback
 from hillmt_mj.physics import muscle
 
@@ -38,15 +40,41 @@ VALIDATED_MAX_TIMESTEP_S = 2.5e-4
 #: How many models other than its own a Controller keeps plans for.
 _MAX_PLANS = 64
 
+#: An activation above this is reported once per Controller: the paper's law
+#: settles at u/b = 1.6 under sustained excitation (docs/reuse.md).
+HIGH_ACTIVATION = 1.05
+
+# One Controller installed at a time, process-wide: mjcb_control and
+# mjcb_act_dyn are MuJoCo globals, shared by every thread.
+_INSTALL_LOCK = threading.Lock()
+_holder: list = [None]
+
 
 class _Plan:
     """What the callback does to one compiled model: index arrays and parameters."""
 
-    def __init__(self, model: mujoco.MjModel):
+    def __init__(self, model: mujoco.MjModel, schedules: dict | None = None):
         units = readback.find_units(model)
         drags = readback.find_drags(model)
         self.units = units
         self.drags = drags
+        self.fingerprint = _fingerprint(model)
+        schedules = schedules or {}
+        for prefix in schedules:
+            unit = next((u for u in units if u.prefix == prefix), None)
+            if unit is not None and unit.clock_adr < 0:
+                raise readback.ModelError(
+                    f"unit {prefix!r} has no clock sensor ({prefix}hillmt_clock) for its excitation"
+                    " schedule: rebuild it with hillmt_mj.attach"
+                )
+        self.schedules = [schedules.get(u.prefix) for u in units]
+        self.schedule_codes = [schedule_lib.encode(sc, model.opt.timestep) for sc in self.schedules]
+        self.schedule_data = [np.array(data, dtype=np.float64) for _, data in self.schedule_codes]
+        exc = np.array([u.excitation for u in units], dtype=int)
+        limited = model.actuator_ctrllimited[exc].astype(bool) if units else np.zeros(0, bool)
+        ranges = model.actuator_ctrlrange[exc] if units else np.zeros((0, 2))
+        self.u_lo = np.where(limited, ranges[:, 0], -np.inf)
+        self.u_hi = np.where(limited, ranges[:, 1], np.inf)
 
         def ids(field):
             return np.array([getattr(u, field) for u in units], dtype=int)
@@ -92,14 +120,26 @@ class _Plan:
             self._packed = compiled.pack(self, model)
         return self._packed
 
-    def __call__(self, d: mujoco.MjData) -> None:
+    def __call__(self, d: mujoco.MjData) -> bool:
+        """Write the rates and drag for d; True where an activation passed HIGH_ACTIVATION."""
+        high = False
         if self.units:
             act = d.act[self.activation_adr]
+            high = bool(np.any(act > HIGH_ACTIVATION))
+            for j, (kind, _) in enumerate(self.schedule_codes):
+                if kind != schedule_lib.NONE:
+                    # The step's start time: the clock sensor, computed once per step.
+                    t = d.sensordata[self.units[j].clock_adr]
+                    d.ctrl[self.units[j].excitation] = schedule_lib.value_kernel(
+                        kind, self.schedule_data[j], t
+                    )
+            # The excitation within its actuator's ctrlrange, as MuJoCo would clamp it.
+            u = np.minimum(np.maximum(d.ctrl[self.excitation], self.u_lo), self.u_hi)
             # The CE actuator's length is the MT tendon's (gear 1): less its rest
             # length (0 for a fixed tendon, whose length is the change), the MT length change.
             stretch = d.actuator_length[self.ce] - self.mt_rest - d.act[self.ce_adr]
             force = muscle.see_force(stretch, stiffness_N_per_m=self.k)
-            d.ctrl[self.activation] = muscle.activation_rate(d.ctrl[self.excitation], act, a=self.a, b=self.b)
+            d.ctrl[self.activation] = muscle.activation_rate(u, act, a=self.a, b=self.b)
             scale = muscle.capacity_scale(d.act[self.ce_adr], d.act[self.work_adr], **self.extensions)
             shortening = muscle.ce_shortening_velocity(
                 force, act, f_max_N=self.f_max, v_max_m_per_s=self.v_max, capacity_scale=scale
@@ -123,6 +163,7 @@ class _Plan:
             else:
                 d.xfrc_applied[self.drag_body, :3] = force
                 d.xfrc_applied[self.drag_body, 3:] = torque
+        return high
 
     def clear(self, d: mujoco.MjData) -> None:
         """Take the drag this plan wrote out of d.xfrc_applied."""
@@ -133,50 +174,76 @@ class _Plan:
 class Controller:
     """The `mjcb_control` callback for muscle-tendon units and drag sites.
 
-    It drives every unit (`model.attach`) and every drag site
-    (`model.add_drag`) of the model it is called with, and nothing else. It
-    matches a model by structure, not identity: a copy, a pickled copy or
-    another model works too, each read once and remembered. On a model with
-    no units and no drag it does nothing.
+    It drives every unit (`attach`) and every drag site (`add_drag`) of the
+    model it is called with, and nothing else. It matches a model by
+    structure, not identity: a copy, a pickled copy or another model works
+    too, each read once and remembered. On a model with no units and no drag
+    it does nothing. Install it with `installed`, which also installs the
+    `mjcb_act_dyn` that lets the units' states move: outside the block they
+    hold still.
 
-    Compiled (``compiled=True``), `installed` puts it in place as a native
-    function pointer (`hillmt_mj.compiled`): every mjData of its model and of
+    Compiled (``compiled=True``), `installed` puts it in place as a native function
+    pointer (`hillmt_mj.control.compiled`): every mjData of its model and of
     the models it has read (`plan(m)`, before the block) is driven, in any
-    thread. It cannot read a model it meets for the first time inside MuJoCo:
-    such calls do nothing and `installed` raises `UnknownModelError` after the
-    block, so call `plan(m)` for each copy first, or use the plain path. With
-    `then`, or called as a Python callable, it runs the compiled plan from
-    Python (any model, read on first sight) and then `then`: the slower path,
-    a Python call per control call as on the plain path.
+    thread, with no Python per step. It cannot read a model it meets for the
+    first time inside MuJoCo: such calls do nothing and `installed` raises
+    `UnknownModelError` after the block, so call `plan(m)` for each copy
+    first. With `then`, or called as a Python callable, it runs the compiled
+    plan from Python (any model, read on first sight) and then `then`.
+    The default, ``compiled=False``, runs the plain numpy twin (the test
+    oracle): the same laws and the same bits, a Python call per control call,
+    and any model read on first sight.
+
+    The model's numerics are read again at each `installed` entry where they
+    changed since (an edit of a unit's F_max, say, is seen, never ignored).
 
     Args:
         model: the model it is built for: read now, so that errors show here.
         then: a control callback ``then(m, d)`` of the user's, called after.
+        excitation: unit prefix -> its excitation schedule (`Bursts`, or
+            breakpoints as a list of (t, u) pairs), evaluated in the callback
+            at each step's start time; units not named keep the ctrl you set.
         compiled: run the compiled callback rather than the numpy one.
         warn_unvalidated: warn (once) where a model's integrator or timestep
             lies outside what the units were validated for.
 
     Raises:
         ModelError: a unit or drag element of the model is malformed.
+        ValueError: `excitation` names no unit of the model, or a schedule is malformed.
     """
 
     def __init__(
-        self, model: mujoco.MjModel, *, then=None, compiled: bool = False, warn_unvalidated: bool = True
+        self,
+        model: mujoco.MjModel,
+        *,
+        then=None,
+        excitation=None,
+        compiled: bool = False,
+        warn_unvalidated: bool = True,
     ):
         self.model = model
         self.then = then
         self.compiled = compiled
         self._registered = None
-        self._plan = _Plan(model)
+        units = readback.find_units(model)
+        self._schedules = schedule_lib.schedules(excitation, [u.prefix for u in units])
+        self._plan = _Plan(model, self._schedules)
         self._plans: dict[int, tuple[mujoco.MjModel, _Plan]] = {}
         self._written: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
         self._warned = not warn_unvalidated
+        self._high = False
+        self._warned_high = False
         self._warn_if_unvalidated(model, self._plan)
 
     @property
     def units(self) -> list[readback.Unit]:
         """The units of the model it was built for."""
         return self._plan.units
+
+    @property
+    def schedules(self) -> dict:
+        """Unit prefix -> the excitation schedule the callback evaluates."""
+        return dict(self._schedules)
 
     @property
     def _excitation(self):
@@ -190,12 +257,20 @@ class Controller:
         held = self._plans.get(id(m))
         if held is not None and held[0] is m:
             return held[1]
-        plan = _Plan(m)
+        plan = _Plan(m, self._schedules)
         self._warn_if_unvalidated(m, plan)
         if len(self._plans) >= _MAX_PLANS:
             self._plans.pop(next(iter(self._plans)))
         self._plans[id(m)] = (m, plan)  # the model is held, so its id stays its own
         return plan
+
+    def _refresh(self) -> None:
+        """Read again every held model whose numerics or timestep changed since it was read."""
+        if self._plan.fingerprint != _fingerprint(self.model):
+            self._plan = _Plan(self.model, self._schedules)
+        for key, (m, plan) in list(self._plans.items()):
+            if plan.fingerprint != _fingerprint(m):
+                self._plans[key] = (m, _Plan(m, self._schedules))
 
     def __call__(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
         plan = self.plan(m)
@@ -203,8 +278,8 @@ class Controller:
             from hillmt_mj.control import compiled
 
             compiled.apply(*plan.packed(m), d)
-        else:
-            plan(d)
+        elif plan(d):
+            self._high = True
         if plan.drags and d not in self._written:
             self._written[d] = plan
         if self.then is not None:
@@ -222,24 +297,28 @@ class Controller:
 
     def _install(self):
         """What `installed` sets: the native pointer (compiled, no `then`) or self."""
-        if not self.compiled or self.then is not None:
-            return self
         from hillmt_mj.control import compiled
 
+        self._refresh()
+        compiled.reset_counters()
+        if not self.compiled or self.then is not None:
+            return self
         pointer = compiled.native_callback()
         self._registered = [self.model] + [held[0] for held in self._plans.values()]
         for m in self._registered:
             compiled.register(m, *self.plan(m).packed(m))
-        compiled.reset_counters()
         return pointer
 
     def _uninstall(self) -> UnknownModelError | None:
         """Unregister what `_install` registered; the error to raise if it met a model it lacked."""
+        from hillmt_mj.control import compiled
+
+        if self.compiled and compiled.high_activation():
+            self._high = True
+        self._warn_if_high()
         registered = self._registered
         if registered is None:
             return None
-        from hillmt_mj.control import compiled
-
         for m in registered:
             compiled.unregister(m)
         self._registered = None
@@ -249,7 +328,8 @@ class Controller:
         if strays or unrecorded:
             warnings.warn(
                 f"hillmt_mj: the compiled Controller wrote drag to {len(strays) + unrecorded} mjData it was"
-                " not given (Controller.bind); their xfrc_applied keep the last drag",
+                " not given (installed(controller, d), or Controller.bind); their xfrc_applied keep the last"
+                " drag",
                 stacklevel=4,
             )
         if unknown:
@@ -265,6 +345,17 @@ class Controller:
         for d, plan in list(self._written.items()):
             plan.clear(d)
         self._written.clear()
+
+    def _warn_if_high(self) -> None:
+        if self._high and not self._warned_high:
+            self._warned_high = True
+            warnings.warn(
+                f"hillmt_mj: a unit's activation passed {HIGH_ACTIVATION:g}: the paper's activation law"
+                " (a dact/dt + b act = u) settles at u/b = 1.6 under sustained excitation, so the CE force"
+                " reaches act F_max; for an activation that settles at 1 with the paper's time constant,"
+                " set act_a_s = 0.1 and act_b = 1 (docs/reuse.md)",
+                stacklevel=5,
+            )
 
     def _warn_if_unvalidated(self, m: mujoco.MjModel, plan: _Plan) -> None:
         """Warn, once per Controller, where a model's options lie outside the validated range."""
@@ -303,26 +394,99 @@ def _as_index(ids: np.ndarray) -> slice | np.ndarray:
     return ids
 
 
+def _fingerprint(model: mujoco.MjModel) -> bytes:
+    """What a plan is read from: the numerics, the actuators' gains, biases and ctrlranges, the step."""
+    parts = (
+        model.numeric_data,
+        model.actuator_gainprm,
+        model.actuator_biasprm,
+        model.actuator_ctrlrange,
+        np.array([model.opt.timestep]),
+    )
+    return b"".join(np.ascontiguousarray(p).tobytes() for p in parts)
+
+
+class InstallationError(RuntimeError):
+    """A Controller installed while another is, or while mjcb_act_dyn belongs to someone else."""
+
+
 @contextlib.contextmanager
-def installed(callback):
+def installed(callback, *data: mujoco.MjData):
     """Install `callback` as mjcb_control for a block; restore the old one after.
 
-    The previous callback comes back even when the block raises, and a
-    callback with a ``release()`` (a `Controller`) takes its drag forces out
+    Args:
+        callback: a `Controller` (or any control callable).
+        *data: the mjData the block steps, for a Controller to take its drag
+            forces back out of when the block ends (`Controller.bind`): the
+            compiled callback cannot find them by itself. The plain path finds
+            every mjData it drives.
+
+    A `Controller` comes with the units' `mjcb_act_dyn` (their states move
+    only while it is installed), one at a time in the whole process: a second
+    `installed` block, from any thread, raises `InstallationError` at entry.
+    (Drive several models from one Controller, or several threads under one
+    block: `mujoco.rollout(nthread=...)`.) The previous callbacks come back
+    even when the block raises, and the Controller takes its drag forces out
     of xfrc_applied, so that none is left behind. A compiled `Controller`
     goes in as its native function pointer, and raises `UnknownModelError`
-    after the block if that met a model it had not read.
+    after the block if that met a model it had not read. Any other callable
+    is simply installed as mjcb_control for the block.
     """
     install = getattr(callback, "_install", None)
+    if install is None:
+        previous = mujoco.get_mjcb_control()
+        mujoco.set_mjcb_control(callback)
+        try:
+            yield callback
+        finally:
+            mujoco.set_mjcb_control(previous)
+        return
+    from hillmt_mj.control import compiled
+
+    for d in data:
+        callback.bind(d)
+    me = threading.get_ident()
+    with _INSTALL_LOCK:
+        holder = _holder[0]
+        if holder is not None and holder[0] is callback and holder[1] == me:
+            # The same Controller again in the same thread (a block around `record`,
+            # which installs it too): it is in place already.
+            holder[3] += 1
+            nested = True
+        elif holder is not None:
+            raise InstallationError(
+                f"another hillmt_mj Controller is installed (by thread {holder[2]!r}); install one at a time:"
+                " one Controller drives any number of models, and mujoco.rollout(nthread=...) runs threads"
+                " under one installation"
+            )
+        elif mujoco.get_mjcb_act_dyn() is not None:
+            raise InstallationError(
+                "mjcb_act_dyn is installed by something else; hillmt_mj's units need it for their states"
+            )
+        else:
+            _holder[0] = [callback, me, threading.current_thread().name, 1]
+            nested = False
+    if nested:
+        try:
+            yield callback
+        finally:
+            with _INSTALL_LOCK:
+                _holder[0][3] -= 1
+        return
     previous = mujoco.get_mjcb_control()
-    mujoco.set_mjcb_control(install() if install is not None else callback)
+    problem = None
     try:
+        mujoco.set_mjcb_control(install())
+        mujoco.set_mjcb_act_dyn(compiled.native_act_dyn())
         yield callback
     finally:
+        mujoco.set_mjcb_act_dyn(None)
         mujoco.set_mjcb_control(previous)
-        problem = callback._uninstall() if install is not None else None
-        release = getattr(callback, "release", None)
-        if release is not None:
-            release()
-        if problem is not None:
-            raise problem
+        try:
+            problem = callback._uninstall()
+            callback.release()
+        finally:
+            with _INSTALL_LOCK:
+                _holder[0] = None
+    if problem is not None:
+        raise problem

@@ -38,37 +38,53 @@ from mujoco.introspect import structs
 from numba import types
 from numba.extending import intrinsic
 
+from hillmt_mj.control import schedule
 from hillmt_mj.physics import muscle
 
-#: mjData's arrays that the callback reads or writes, in the plan's offset order.
-DATA_FIELDS = ("ctrl", "act", "actuator_length", "cvel", "subtree_com", "site_xpos", "xipos", "xfrc_applied")
+#: mjData's arrays that the callback reads or writes, in the plan's offset order (at most 16).
+DATA_FIELDS = (
+    "ctrl",
+    "act",
+    "actuator_length",
+    "cvel",
+    "subtree_com",
+    "site_xpos",
+    "xipos",
+    "xfrc_applied",
+    "sensordata",
+)
 #: Models the native callback can hold at once.
 MAX_MODELS = 64
 #: mjData addresses whose drag rows the table records.
 MAX_DATA = 64
 
 # The table's layout (int64 words).
-_OFFSETS = 0  # byte offset in mjData of each DATA_FIELDS pointer
-_UNKNOWN = 8  # calls with an unregistered model
-_LAST_UNKNOWN = 9  # the last such model's address
-_N_DATA = 10  # mjData addresses recorded
-_DATA_OVERFLOW = 11  # drag writes to an mjData past MAX_DATA
-_SLOTS = 16  # MAX_MODELS slots: model address, ints address, ints length, floats address, floats length
+_OFFSETS = 0  # byte offset in mjData of each DATA_FIELDS pointer (room for 16)
+_UNKNOWN = 16  # calls with an unregistered model
+_LAST_UNKNOWN = 17  # the last such model's address
+_N_DATA = 18  # mjData addresses recorded
+_DATA_OVERFLOW = 19  # drag writes to an mjData past MAX_DATA
+_HIGH_ACTIVATION = 20  # set once a unit's activation passes HIGH_ACTIVATION
+_SLOTS = 24  # MAX_MODELS slots: model address, ints address, ints length, floats address, floats length
 _SLOT = 5
 _DATA = _SLOTS + _SLOT * MAX_MODELS
 TABLE_LEN = _DATA + MAX_DATA
 
 # The plan's header (ints); then _UNIT ints per unit, 3 per drag, the drag rows.
-_HEADER = 8  # n_units, n_drags, shared, n_rows, nu, na, nbody, nsite
-# Per unit, ints: excitation, activation, ce, activation_adr, ce_adr, work, work_adr; floats:
-# f_max, v_max, k, a, b, the extensions (muscle.EXTENSION_FIELDS less f_max), MT rest length.
-_UNIT = 7
-_UNIT_FLOATS = 12
+_HEADER = 9  # n_units, n_drags, shared, n_rows, nu, na, nbody, nsite, nsensordata
+# Per unit, ints: excitation, activation, ce, activation_adr, ce_adr, work, work_adr,
+# clock_adr (the unit's clock sensor in sensordata), schedule kind, its first float, its length;
+# floats: f_max, v_max, k, a, b, the extensions (muscle.EXTENSION_FIELDS less f_max),
+# MT rest length, the excitation's ctrlrange (lo, hi). Schedules' floats come last.
+_UNIT = 11
+_UNIT_FLOATS = 14
+#: An activation above this is reported once (the paper's settles at u/b = 1.6).
+HIGH_ACTIVATION = 1.05
 _DRAG = 3  # site, body, root body (floats: beta)
 
 # The table lives in this process's memory; compiled code finds it through a
 # symbol resolved when the code is loaded, so the cached code holds no address.
-_SYMBOL = "hillmt_mj_control_table_v1"
+_SYMBOL = "hillmt_mj_control_table_v2"
 _TABLE = np.zeros(TABLE_LEN, dtype=np.int64)
 llvm.add_symbol(_SYMBOL, _TABLE.ctypes.data)
 _LOCK = threading.Lock()
@@ -123,20 +139,29 @@ def _field(data, table, k, n):
 @_native
 def _apply(ints, floats, data, table):
     n_units, n_drags, shared, n_rows = ints[0], ints[1], ints[2], ints[3]
-    nu, na, nbody, nsite = ints[4], ints[5], ints[6], ints[7]
+    nu, na, nbody, nsite, nsensor = ints[4], ints[5], ints[6], ints[7], ints[8]
     if n_units:
         ctrl = _field(data, table, 0, nu)
         act = _field(data, table, 1, na)
         length = _field(data, table, 2, nu)
+        sensordata = _field(data, table, 8, nsensor)
         for j in range(n_units):
             i, f = _HEADER + _UNIT * j, _UNIT_FLOATS * j
             activation = act[ints[i + 3]]
+            if activation > HIGH_ACTIVATION:
+                table[_HIGH_ACTIVATION] = 1
+            if ints[i + 8] != schedule.NONE:
+                # The step's start time: the clock sensor, computed once per step.
+                start = ints[i + 9]
+                ctrl[ints[i]] = schedule.value_kernel(
+                    ints[i + 8], floats[start : start + ints[i + 10]], sensordata[ints[i + 7]]
+                )
+            # The excitation within its actuator's ctrlrange, as MuJoCo would clamp it.
+            u = min(max(ctrl[ints[i]], floats[f + 12]), floats[f + 13])
             # The CE actuator's length is the MT tendon's (gear 1), less its rest length.
             stretch = length[ints[i + 2]] - floats[f + 11] - act[ints[i + 4]]
             force = muscle.see_force_kernel(stretch, floats[f + 2])
-            ctrl[ints[i + 1]] = muscle.activation_rate_kernel(
-                ctrl[ints[i]], activation, floats[f + 3], floats[f + 4]
-            )
+            ctrl[ints[i + 1]] = muscle.activation_rate_kernel(u, activation, floats[f + 3], floats[f + 4])
             scale = muscle.capacity_scale_kernel(
                 act[ints[i + 4]],
                 act[ints[i + 6]],
@@ -249,19 +274,24 @@ def native_callback():
 def pack(plan, model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
     """A `_Plan`'s indices and parameters as the flat (int64, float64) arrays `apply` reads."""
     header = [len(plan.units), len(plan.drags), int(plan.drag_shared), len(plan.drag_rows)]
-    ints = header + [model.nu, model.na, model.nbody, model.nsite]
+    ints = header + [model.nu, model.na, model.nbody, model.nsite, model.nsensordata]
     floats = []
-    for u in plan.units:
+    tail = []  # the schedules' floats, placed after the drags'
+    tail_start = _UNIT_FLOATS * len(plan.units) + len(plan.drags)
+    for j, u in enumerate(plan.units):
+        kind, data = plan.schedule_codes[j]
         ints += [u.excitation, u.activation, u.ce, u.activation_adr, u.ce_adr, u.work, u.work_adr]
+        ints += [u.clock_adr, kind, tail_start + len(tail), len(data)]
+        tail += data
         m = u.muscle
         floats += [m.f_max_N, m.v_max_m_per_s, m.stiffness_N_per_m, m.act_a_s, m.act_b]
         floats += [float(getattr(m, name)) for name in muscle.EXTENSION_FIELDS[:-1]]
-        floats.append(u.mt_rest_length_m)
+        floats += [u.mt_rest_length_m, float(plan.u_lo[j]), float(plan.u_hi[j])]
     for d in plan.drags:
         ints += [d.site, d.body, int(model.body_rootid[d.body])]
         floats.append(d.beta_kg_per_m)
     ints += [int(r) for r in plan.drag_rows]
-    return np.array(ints, dtype=np.int64), np.array(floats + [0.0], dtype=np.float64)
+    return np.array(ints, dtype=np.int64), np.array(floats + tail + [0.0], dtype=np.float64)
 
 
 @functools.cache
@@ -296,6 +326,7 @@ def data_offsets() -> tuple[int, ...]:
         if any(_pointer_at(d, found[f]) != getattr(d, f).ctypes.data for f in DATA_FIELDS):
             raise RuntimeError("hillmt_mj.compiled: mjData's array pointers move between mjData")
     offsets = tuple(found[f] for f in DATA_FIELDS)
+    assert len(offsets) <= _UNKNOWN - _OFFSETS
     _TABLE[_OFFSETS : _OFFSETS + len(offsets)] = offsets
     return offsets
 
@@ -317,8 +348,10 @@ def _probe_model(n: int) -> mujoco.MjModel:
         f'<body name="b{i}"><joint name="j{i}"/><geom size=".1"/><site name="s{i}"/></body>' for i in range(n)
     )
     actuators = "".join(f'<general joint="j{i}" dyntype="integrator"/>' for i in range(n))
+    sensors = "".join(f'<clock name="c{i}"/>' for i in range(n))
     return mujoco.MjModel.from_xml_string(
-        f"<mujoco><worldbody>{bodies}</worldbody><actuator>{actuators}</actuator></mujoco>"
+        f"<mujoco><worldbody>{bodies}</worldbody><actuator>{actuators}</actuator>"
+        f"<sensor>{sensors}</sensor></mujoco>"
     )
 
 
@@ -357,9 +390,39 @@ def unregister(model: mujoco.MjModel) -> None:
 
 
 def reset_counters() -> None:
-    """Zero the unknown-model count and the record of mjData written."""
-    _TABLE[_UNKNOWN : _DATA_OVERFLOW + 1] = 0
+    """Zero the unknown-model count, the record of mjData written and the high-activation flag."""
+    _TABLE[_UNKNOWN : _HIGH_ACTIVATION + 1] = 0
     _TABLE[_DATA:] = 0
+
+
+def high_activation() -> bool:
+    """Whether a unit's activation passed HIGH_ACTIVATION since `reset_counters`."""
+    return bool(_TABLE[_HIGH_ACTIVATION])
+
+
+@_native
+def _act_dyn(data, i):
+    table = numba.carray(_i64(_table_address()), (TABLE_LEN,))
+    return _field(data, table, 0, i + 1)[i]
+
+
+@functools.cache
+def native_act_dyn():
+    """mjcb_act_dyn as a ctypes function pointer: d(act)/dt = ctrl for the units' user-dyntype states.
+
+    The units' activation, CE length and CE work are dyntype="user", so their
+    rates reach MuJoCo only through this callback, installed with the
+    Controller: with no Controller installed they hold still.
+    """
+    data_offsets()
+
+    @numba.cfunc(
+        types.float64(types.voidptr, types.voidptr, types.int32), nogil=True, cache=True, error_model="numpy"
+    )
+    def act_dyn(model, data, i):
+        return _act_dyn(_address(data), i)
+
+    return act_dyn.ctypes
 
 
 def unknown_calls() -> int:

@@ -12,9 +12,17 @@ import pathlib
 
 import mujoco
 
-from hillmt_mj.model.files import DRAG_MARK, MODEL_XML, MUSCLE_XML, PREFIX, ModelError, load_spec
-from hillmt_mj.model.numerics import _apply_muscle, _params_from_spec, apply_params
-from hillmt_mj.params import Muscle, Params
+from hillmt_mj.model.files import (
+    DRAG_MARK,
+    MODEL_XML,
+    MT_REST_LENGTH,
+    MUSCLE_XML,
+    PREFIX,
+    ModelError,
+    load_spec,
+)
+from hillmt_mj.model.numerics import _apply_muscle, _params_from_spec, _set_numeric, apply_params
+from hillmt_mj.params import Muscle, Params, is_real
 
 
 def attach(
@@ -22,8 +30,8 @@ def attach(
     *,
     prefix: str,
     params: Params | Muscle | None = None,
-    joint: str | None = None,
-    moment_arm_m: float | None = None,
+    joint: str | tuple[str, ...] | None = None,
+    moment_arm_m: float | tuple[float, ...] | None = None,
     frame: mujoco.MjsFrame | mujoco.MjsBody | None = None,
     path: str | pathlib.Path | None = None,
 ) -> None:
@@ -42,19 +50,24 @@ def attach(
             joint, the muscle's parameters (`Muscle`, or a `Params` whose
             muscle fields are used). Default: the file's numerics.
         joint: None attaches the paper unit: pulley pair, plate and its drag.
-            A hinge or slide joint of the host attaches the muscle alone,
-            its MT tendon spanning that joint: the host's bodies are the load.
+            A hinge or slide joint of the host, or a tuple of them (a
+            muscle that crosses several joints, e.g. ("knee", "ankle")),
+            attaches the muscle alone, its MT tendon spanning those joints:
+            the host's bodies are the load.
         moment_arm_m: with a joint, the tendon's moment arm r (m for a hinge;
-            1 for a slide): MT length change = -r q. Positive: shortening
-            turns the joint in its positive sense.
+            1 for a slide), or one per joint: MT length change = -sum r_i
+            (q_i - q0_i), and the torque on joint i is F r_i. Positive:
+            shortening turns the joint in its positive sense. The SEE is at
+            rest (unstretched, not slack) at the host's reference pose
+            qpos0, the joints' ``ref``.
         frame: the host frame or body the paper unit is placed at; default:
-            the world. Unused with a joint.
+            the world. Not with a joint: the muscle has no body to place.
         path: the unit's model file; default: mjcf/hillmt.xml, or with a
             joint the muscle-only mjcf/hillmt_muscle.xml.
 
     Raises:
         ModelError: the prefix is taken, or the joint is not the host's.
-        ValueError: a parameter is out of range.
+        ValueError: a parameter is out of range, or frame is given with joint.
     """
     if not isinstance(prefix, str):
         raise ValueError(f"prefix must be a string, got {prefix!r}")
@@ -77,29 +90,59 @@ def attach(
         child = load_spec(path if path is not None else MUSCLE_XML)
         if child.worldbody.first_body() is not None:
             raise ModelError("with joint=, the unit's model file must hold the muscle alone (no bodies)")
+        if frame is not None:
+            raise ValueError(
+                "frame= goes with the paper unit (joint=None); a unit on joints has no body to place"
+            )
         if muscle is not None:
             _apply_muscle(child, muscle)
-        _span_joint(spec, name=prefix + PREFIX + "mt", joint=joint, moment_arm_m=moment_arm_m)
-        frame = None
+        rest = _span_joints(spec, name=prefix + PREFIX + "mt", joint=joint, moment_arm_m=moment_arm_m)
+        # The SEE's rest at the host's reference pose: stretch = L - rest - l_ce.
+        _set_numeric(child, PREFIX + MT_REST_LENGTH, rest)
+        k = float(child.numeric(PREFIX + "stiffness").data[0])
+        child.actuator(PREFIX + "ce").biasprm[0] = k * rest
     if isinstance(frame, mujoco.MjsBody):
         frame = frame.add_frame()
     spec.attach(child, prefix=prefix, frame=frame if frame is not None else spec.worldbody.add_frame())
 
 
-def _span_joint(spec: mujoco.MjSpec, *, name: str, joint: str, moment_arm_m: float | None) -> None:
-    """Add the fixed MT tendon over a host joint, before the unit that uses it.
+def _span_joints(spec: mujoco.MjSpec, *, name: str, joint, moment_arm_m) -> float:
+    """Add the fixed MT tendon over host joints, before the unit that uses it; its rest length (m).
 
     It goes in first, in the host, because `MjSpec.attach` drops actuators
-    whose tendon the attached spec itself lacks.
+    whose tendon the attached spec itself lacks. The rest length is the
+    tendon's length at the reference pose, sum -r_i ref_i (ref in radians
+    for a hinge, as MuJoCo converts it).
     """
-    host_joint = spec.joint(joint)
-    if host_joint is None:
-        raise ModelError(f"the host has no joint {joint!r} for the unit to span")
-    if host_joint.type not in (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE):
-        raise ModelError(f"joint {joint!r} is not a hinge or a slide; a unit spans one degree of freedom")
-    if not isinstance(moment_arm_m, (int, float)) or not math.isfinite(moment_arm_m) or moment_arm_m == 0:
-        raise ValueError(f"moment_arm_m must be a finite, nonzero number (m), got {moment_arm_m!r}")
-    spec.add_tendon(name=name).wrap_joint(joint, -float(moment_arm_m))
+    joints = (joint,) if isinstance(joint, str) else tuple(joint)
+    arms = (moment_arm_m,) if is_real(moment_arm_m) else moment_arm_m
+    if not joints or not all(isinstance(j, str) for j in joints):
+        raise ValueError(f"joint must be a joint's name or a tuple of names, got {joint!r}")
+    if not isinstance(arms, (tuple, list)) or len(arms) != len(joints):
+        raise ValueError(
+            f"moment_arm_m must give one moment arm (m) per joint of {joints!r}, got {moment_arm_m!r}"
+        )
+    if len(set(joints)) != len(joints):
+        raise ValueError(f"joint names a joint twice: {joints!r}")
+    tendon = None
+    rest = 0.0
+    for j, r in zip(joints, arms, strict=True):
+        host_joint = spec.joint(j)
+        if host_joint is None:
+            raise ModelError(f"the host has no joint {j!r} for the unit to span")
+        if host_joint.type not in (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE):
+            raise ModelError(
+                f"joint {j!r} is not a hinge or a slide; a unit spans degrees of freedom of those"
+            )
+        if not is_real(r) or r == 0:
+            raise ValueError(f"moment_arm_m must be finite, nonzero numbers (m), got {moment_arm_m!r}")
+        ref = float(host_joint.ref)
+        if host_joint.type == mujoco.mjtJoint.mjJNT_HINGE and spec.compiler.degree:
+            ref = math.radians(ref)
+        tendon = tendon or spec.add_tendon(name=name)
+        tendon.wrap_joint(j, -float(r))
+        rest += -float(r) * ref
+    return rest
 
 
 def add_drag(spec: mujoco.MjSpec, *, site: str, beta_kg_per_m: float) -> None:
@@ -122,7 +165,7 @@ def add_drag(spec: mujoco.MjSpec, *, site: str, beta_kg_per_m: float) -> None:
     """
     if spec.site(site) is None:
         raise ModelError(f"the spec has no site {site!r} to put drag on")
-    if not isinstance(beta_kg_per_m, (int, float)) or not math.isfinite(beta_kg_per_m) or beta_kg_per_m <= 0:
+    if not is_real(beta_kg_per_m) or beta_kg_per_m <= 0:
         raise ValueError(f"beta_kg_per_m must be a finite number > 0, got {beta_kg_per_m!r}")
     if spec.numeric(DRAG_MARK + site) is not None:
         raise ModelError(f"site {site!r} has drag already")

@@ -30,6 +30,9 @@ class Unit:
             stretch is measured from: 0 for a fixed tendon.
         plate_body, plate_dof, plate_qpos: the plate's body id and its slide
             joint's dof and qpos addresses; None without the paper load.
+        clock_adr: the address in mjData.sensordata of the unit's clock
+            sensor (the step's start time, which excitation schedules read);
+            -1 for a model saved before units had one.
     """
 
     prefix: str
@@ -47,6 +50,7 @@ class Unit:
     plate_dof: int | None = None
     plate_qpos: int | None = None
     mt_rest_length_m: float = 0.0
+    clock_adr: int = -1
 
 
 @dataclasses.dataclass(frozen=True)
@@ -109,8 +113,18 @@ def find_units(model: mujoco.MjModel, *, template: Params | None = None) -> list
                 "plate_dof": int(slide.dofadr[0]),
                 "plate_qpos": int(slide.qposadr[0]),
             }
+        try:
+            clock = int(model.sensor_adr[model.sensor(name + "clock").id])
+        except KeyError:
+            clock = -1
         muscle = read_muscle(model, prefix=prefix)
         rest = _numeric_or(model, name + MT_REST_LENGTH, 0.0)
+        length0 = float(model.tendon_length0[ids["tendon"]])
+        if not paper_load and abs(rest - length0) > 1e-12 + 1e-9 * abs(length0):
+            raise ModelError(
+                f"unit {prefix!r}: its SEE rest length {rest:.9g} m is not its MT tendon's length at the"
+                f" model's reference pose, {length0:.9g} m: a joint's ref changed after attach; attach again"
+            )
         units.append(
             Unit(
                 prefix=prefix,
@@ -119,6 +133,7 @@ def find_units(model: mujoco.MjModel, *, template: Params | None = None) -> list
                 work_adr=int(model.actuator_actadr[ids["work"]]),
                 muscle=muscle,
                 mt_rest_length_m=rest,
+                clock_adr=clock,
                 **ids,
                 **paper_load,
             )

@@ -133,7 +133,7 @@ def record(
         exc = controller._excitation
     else:
         exc = _as_index(np.array([u.excitation for u in readback.find_units(model)], dtype=int))
-    with installed(controller):
+    with installed(controller, data):
         for k in range(n_steps + 1):
             if k % sample_every == 0:
                 i = k // sample_every
