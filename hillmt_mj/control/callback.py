@@ -53,8 +53,8 @@ _holder: list = [None]
 class _Plan:
     """What the callback does to one compiled model: index arrays and parameters."""
 
-    def __init__(self, model: mujoco.MjModel, schedules: dict | None = None):
-        units = readback.find_units(model)
+    def __init__(self, model: mujoco.MjModel, schedules: dict | None = None, units=None):
+        units = readback.find_units(model) if units is None else units
         drags = readback.find_drags(model)
         self.units = units
         self.drags = drags
@@ -227,7 +227,7 @@ class Controller:
         self._registered = None
         units = readback.find_units(model)
         self._schedules = schedule_lib.schedules(excitation, [u.prefix for u in units])
-        self._plan = _Plan(model, self._schedules)
+        self._plan = _Plan(model, self._schedules, units)
         self._plans: dict[int, tuple[mujoco.MjModel, _Plan]] = {}
         self._written: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
         self._warned = not warn_unvalidated

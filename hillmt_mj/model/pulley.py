@@ -69,7 +69,7 @@ def build_batch(
     # from N = 45 to 500; sparse: 2.4 us).
     host.option.jacobian = mujoco.mjtJacobian.mjJAC_SPARSE
     for i, params in enumerate(conditions):
-        attach(host, prefix=f"c{i}/", params=params, path=path)
+        attach(host, prefix=batch_prefix(i), params=params, path=path)
     _set_timestep(host, timestep_s)
     return host.compile()
 
@@ -79,3 +79,8 @@ def _set_timestep(spec: mujoco.MjSpec, timestep_s: float | None) -> None:
     # solref follows by itself: refsafe holds it at two steps of the model.
     if timestep_s is not None:
         spec.option.timestep = timestep_s
+
+
+def batch_prefix(i: int) -> str:
+    """The attach prefix of copy i of a batch."""
+    return f"c{i}/"

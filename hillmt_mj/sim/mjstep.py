@@ -1,15 +1,16 @@
-"""The MuJoCo side: models with units stepped under the Controller, recorded as `States`.
-"""
+"""The MuJoCo side: models with units stepped under the Controller, recorded as `States`."""
 
 from __future__ import annotations
 
 import mujoco
 import numpy as np
 
+from hillmt_mj.control import schedule as schedule_lib
 from hillmt_mj.control.callback import Controller, _as_index, installed
 from hillmt_mj.model import files, pulley, readback
 from hillmt_mj.params import Params
 from hillmt_mj.physics import load
+from hillmt_mj.sim import unit_state as unit_state_lib
 from hillmt_mj.sim.states import States, excitation, steps_in, within_stroke
 
 #: Integration step of the engine (s): see docs/model.md, "Timestep".
@@ -59,12 +60,19 @@ def simulate(
 
     model = pulley.build_batch(list(conditions), path=model_path, timestep_s=timestep_s)
     data = mujoco.MjData(model)
-    controller = Controller(model, compiled=compiled, warn_unvalidated=warn_unvalidated)
-    controller.bind(data)
+    # The paper's burst on every copy, run by the Controller itself: no Python per step but the sampling.
+    burst = schedule_lib.Bursts(clock.onset_s, clock.duration_s)
+    prefixes = [pulley.batch_prefix(i) for i in range(len(conditions))]
+    controller = Controller(
+        model,
+        excitation=dict.fromkeys(prefixes, burst),
+        compiled=compiled,
+        warn_unvalidated=warn_unvalidated,
+    )
     units = controller.units
     hinge_qpos, hinge_dof, hinge_coef = _tendon_joints(model, units)
 
-    qpos, qvel, act = record(model, data, controller, clock=clock, sample_every=sample_every)
+    qpos, qvel, act = record(model, data, controller, t_end_s=clock.t_end_s, sample_every=sample_every)
 
     n_samples = n_steps // sample_every + 1
     time_s = np.arange(n_samples) * (sample_every * timestep_s)
@@ -92,58 +100,132 @@ def simulate(
     ]
 
 
+class Recording(tuple):
+    """What `record` returns: the tuple (qpos, qvel, act), with every unit's state besides.
+
+    Unpacks as before, ``qpos, qvel, act = record(...)``; shapes (n_samples,
+    nq), (n_samples, nv), (n_samples, na).
+
+    Attributes:
+        time_s: the sample times (s), shape (n_samples,).
+        excitation: each unit's excitation over the step that starts at each
+            sample (1), shape (n_samples, n_units).
+        units: the units recorded, in the Controller's order.
+    """
+
+    def __new__(cls, qpos, qvel, act, *, model, units, time_s, excitation):
+        out = super().__new__(cls, (qpos, qvel, act))
+        out.model, out.units, out.time_s, out.excitation = model, units, time_s, excitation
+        return out
+
+    def unit_states(self) -> dict[str, dict[str, np.ndarray]]:
+        """Unit prefix -> `UnitState`'s fields as arrays over the samples (SI units, see `UnitState`)."""
+        qpos, qvel, act = self
+        out = {}
+        for j, unit in enumerate(self.units):
+            length, velocity = unit_state_lib.mt_kinematics(self.model, unit, qpos, qvel)
+            out[unit.prefix] = unit_state_lib.states_of(
+                self.model,
+                unit,
+                excitation=self.excitation[:, j],
+                activation=act[:, unit.activation_adr],
+                ce_change_m=act[:, unit.ce_adr],
+                ce_work_J=act[:, unit.work_adr],
+                mt_length_m=length,
+                mt_velocity_m_per_s=velocity,
+            )
+        return out
+
+    def frame(self):
+        """The units' states as a pandas DataFrame: rows the samples (time_s), columns (unit, field)."""
+        import pandas as pd
+
+        columns = {
+            (prefix, field): values
+            for prefix, fields in self.unit_states().items()
+            for field, values in fields.items()
+        }
+        frame = pd.DataFrame(columns, index=pd.Index(self.time_s, name="time_s"))
+        frame.columns = pd.MultiIndex.from_tuples(frame.columns, names=["unit", "field"])
+        return frame
+
+
 def record(
     model: mujoco.MjModel,
     data: mujoco.MjData,
     controller: Controller,
     *,
-    clock: Params,
+    clock: Params | None = None,
+    t_end_s: float | None = None,
     sample_every: int = 1,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Step a model under the paper's square-wave excitation on every unit, recording its states.
+) -> Recording:
+    """Step a model under its Controller from data's current state, recording its states.
 
-    Every unit of `controller` gets u = 1 on [onset, onset + duration) of
-    `clock`, else 0, held over each step; the run lasts `clock.t_end_s`.
+    A unit with an excitation schedule (``Controller(excitation=...)``) runs
+    it. With `clock`, every other unit gets the paper's square wave: u = 1 on
+    [onset, onset + duration) of `clock`, else 0, held over each step.
+    Without, the other units keep the ctrl you set.
 
     Args:
         model, data: the model and the data to step (from its current state).
         controller: the model's Controller, installed for the run.
         clock: supplies onset_s, duration_s and t_end_s (s), each a whole
             number of the model's timestep.
+        t_end_s: how long to run (s), a whole number of steps; default clock's.
         sample_every: record every this many steps.
 
     Returns:
-        qpos, qvel, act: the states at every sample, shapes (n_samples, nq),
-        (n_samples, nv), (n_samples, na).
+        A `Recording`: qpos, qvel, act at every sample, and every unit's state.
 
     Raises:
+        ValueError: no duration given, or a time is not a whole number of steps.
         SimulationError: a state became non-finite or MuJoCo raised a warning.
     """
+    if not isinstance(controller, Controller):
+        raise ValueError(
+            f"record needs the model's hillmt_mj.Controller, got {controller!r}: stepped without one,"
+            " the units would not move"
+        )
     dt = model.opt.timestep
-    n_steps = steps_in(clock.t_end_s, dt, "t_end_s")
-    on = steps_in(clock.onset_s, dt, "onset_s")
-    off = on + steps_in(clock.duration_s, dt, "duration_s")
+    if t_end_s is None:
+        if clock is None:
+            raise ValueError("record needs t_end_s or a clock")
+        t_end_s = clock.t_end_s
+    n_steps = steps_in(t_end_s, dt, "t_end_s")
     n_samples = n_steps // sample_every + 1
     qpos = np.empty((n_samples, model.nq))
     qvel = np.empty((n_samples, model.nv))
     act = np.empty((n_samples, model.na))
+    times = np.empty(n_samples)
     # Read from the model itself, not through controller.plan(model): that
     # would register a model the compiled controller was never shown.
-    if model is controller.model:
-        exc = controller._excitation
-    else:
-        exc = _as_index(np.array([u.excitation for u in readback.find_units(model)], dtype=int))
+    units = controller.units if model is controller.model else readback.find_units(model)
+    scheduled = controller.schedules
+    driven = [u for u in units if u.prefix not in scheduled] if clock is not None else []
+    exc = _as_index(np.array([u.excitation for u in driven], dtype=int))
+    on = off = 0
+    if driven:
+        on = steps_in(clock.onset_s, dt, "onset_s")
+        off = on + steps_in(clock.duration_s, dt, "duration_s")
+    held = np.empty((n_samples, len(units)))
     with installed(controller, data):
         for k in range(n_steps + 1):
+            if driven:
+                data.ctrl[exc] = 1.0 if on <= k < off else 0.0
             if k % sample_every == 0:
                 i = k // sample_every
                 qpos[i], qvel[i], act[i] = data.qpos, data.qvel, data.act
+                times[i] = data.time
+                held[i] = data.ctrl[[u.excitation for u in units]]
             if k == n_steps:
                 break
-            data.ctrl[exc] = 1.0 if on <= k < off else 0.0
             mujoco.mj_step(model, data)
     _check(data, qpos, qvel, act)
-    return qpos, qvel, act
+    for j, unit in enumerate(units):
+        if unit.prefix in scheduled:
+            # The schedule as the callback evaluates it at each step's start time.
+            held[:, j] = [schedule_lib.value(scheduled[unit.prefix], t, timestep_s=dt) for t in times]
+    return Recording(qpos, qvel, act, model=model, units=units, time_s=times, excitation=held)
 
 
 def _shared_clock(conditions: list[Params]) -> Params:

@@ -1,0 +1,174 @@
+"""A unit's state by name: `unit_state(model, data, prefix)`, and `set_unit_state` to start one.
+
+Read from the state MuJoCo integrates (qpos, qvel, act and the excitation's
+ctrl), never from the stage values an RK4 step leaves in actuator_length or
+ten_length, and through the same laws the Controller applies: what the unit
+is doing at this instant, consistent with the next step.
+
+Sign conventions are the paper's (Fig. 2, `traces`): the CE velocity is
+positive when shortening; MT and CE powers are positive when the element
+delivers work (shortening under tension), the SEE's during recoil.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import mujoco
+import numpy as np
+
+from hillmt_mj.model import readback
+from hillmt_mj.model.files import ModelError
+from hillmt_mj.physics import load, muscle
+
+
+@dataclasses.dataclass(frozen=True)
+class UnitState:
+    """One muscle-tendon unit at one instant.
+
+    Attributes:
+        excitation: neural excitation u (1), within its ctrlrange.
+        activation: CE activation (1); the paper's law settles at u/b = 1.6.
+        ce_length_m: CE length L_CE = lambda0 L_opt + Delta L_CE (m).
+        ce_velocity_m_per_s: CE shortening velocity (m/s), positive when shortening.
+        force_N: MT force, the SEE's tension (N), >= 0.
+        see_stretch_m: SEE stretch L_MT - rest - Delta L_CE (m); < 0 when slack.
+        mt_length_m: the MT tendon's length (m), as MuJoCo measures it; its
+            rest length at the reference pose is that less `see_stretch_m`
+            less Delta L_CE.
+        mt_power_W: F times the MT shortening velocity (W).
+        ce_power_W: F times the CE shortening velocity (W).
+        see_power_W: the SEE's, MT less CE power (W); positive during recoil.
+    """
+
+    excitation: float
+    activation: float
+    ce_length_m: float
+    ce_velocity_m_per_s: float
+    force_N: float
+    see_stretch_m: float
+    mt_length_m: float
+    mt_power_W: float
+    ce_power_W: float
+    see_power_W: float
+
+
+def find_unit(model: mujoco.MjModel, prefix: str) -> readback.Unit:
+    """The unit of `model` attached under `prefix`.
+
+    Raises:
+        ModelError: the model has no unit with that prefix.
+    """
+    units = readback.find_units(model)
+    for unit in units:
+        if unit.prefix == prefix:
+            return unit
+    raise ModelError(
+        f"the model has no muscle-tendon unit {prefix!r} (its units: {[u.prefix for u in units]})"
+    )
+
+
+def mt_kinematics(model: mujoco.MjModel, unit: readback.Unit, qpos, qvel) -> tuple:
+    """The unit's MT length (m) and lengthening velocity (m/s) from qpos and qvel (any leading shape)."""
+    qpos, qvel = np.asarray(qpos), np.asarray(qvel)
+    if unit.params is not None and unit.params.dynamic_ema:
+        p = unit.params
+        joint = model.joint(unit.prefix + readback.PREFIX + "pulley_hinge")
+        angle, rate = qpos[..., joint.qposadr[0]], qvel[..., joint.dofadr[0]]
+        change = load.mt_length_change(p.out_lever_m * angle, p)
+        return unit.mt_rest_length_m + change, -load.ema_at(p.out_lever_m * angle, p) * p.out_lever_m * rate
+    start, n = model.tendon_adr[unit.tendon], model.tendon_num[unit.tendon]
+    length = np.zeros(qpos.shape[:-1])
+    velocity = np.zeros(qvel.shape[:-1])
+    for w in range(start, start + n):
+        if model.wrap_type[w] != mujoco.mjtWrap.mjWRAP_JOINT:
+            raise ModelError(f"unit {unit.prefix!r}: its MT tendon is not a fixed tendon of joints")
+        joint = model.wrap_objid[w]
+        length = length + model.wrap_prm[w] * qpos[..., model.jnt_qposadr[joint]]
+        velocity = velocity + model.wrap_prm[w] * qvel[..., model.jnt_dofadr[joint]]
+    return length, velocity
+
+
+def states_of(
+    model, unit, *, excitation, activation, ce_change_m, ce_work_J, mt_length_m, mt_velocity_m_per_s
+):
+    """`UnitState` fields as arrays of any shape, by the Controller's laws."""
+    m = unit.muscle
+    lo, hi = (
+        model.actuator_ctrlrange[unit.excitation]
+        if model.actuator_ctrllimited[unit.excitation]
+        else (-np.inf, np.inf)
+    )
+    u = np.minimum(np.maximum(excitation, lo), hi)
+    stretch = mt_length_m - unit.mt_rest_length_m - ce_change_m
+    force = muscle.see_force(stretch, stiffness_N_per_m=m.stiffness_N_per_m)
+    scale = muscle.capacity_scale(
+        ce_change_m, ce_work_J, **{f: getattr(m, f) for f in muscle.EXTENSION_FIELDS}
+    )
+    shortening = muscle.ce_shortening_velocity(
+        force, activation, f_max_N=m.f_max_N, v_max_m_per_s=m.v_max_m_per_s, capacity_scale=scale
+    )
+    mt_power = force * -mt_velocity_m_per_s
+    ce_power = force * shortening
+    return {
+        "excitation": u,
+        "activation": activation,
+        "ce_length_m": m.start_length_ratio * m.optimal_length_m + ce_change_m,
+        "ce_velocity_m_per_s": shortening,
+        "force_N": force,
+        "see_stretch_m": stretch,
+        "mt_length_m": mt_length_m,
+        "mt_power_W": mt_power,
+        "ce_power_W": ce_power,
+        "see_power_W": mt_power - ce_power,
+    }
+
+
+def unit_state(model: mujoco.MjModel, data: mujoco.MjData, prefix: str) -> UnitState:
+    """The state of the unit attached under `prefix`, read from data's integrated state.
+
+    Raises:
+        ModelError: the model has no unit with that prefix.
+    """
+    unit = find_unit(model, prefix)
+    length, velocity = mt_kinematics(model, unit, data.qpos, data.qvel)
+    fields = states_of(
+        model,
+        unit,
+        excitation=float(data.ctrl[unit.excitation]),
+        activation=float(data.act[unit.activation_adr]),
+        ce_change_m=float(data.act[unit.ce_adr]),
+        ce_work_J=float(data.act[unit.work_adr]),
+        mt_length_m=float(length),
+        mt_velocity_m_per_s=float(velocity),
+    )
+    return UnitState(**{k: float(v) for k, v in fields.items()})
+
+
+def set_unit_state(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    prefix: str,
+    *,
+    activation: float | None = None,
+    ce_length_m: float | None = None,
+) -> None:
+    """Start a unit from a given activation (1) and absolute CE length (m), in data.act.
+
+    The CE length is L_CE = lambda0 L_opt + Delta L_CE; at lambda0 L_opt (the
+    default state) the CE is at its rest length.
+
+    Raises:
+        ModelError: the model has no unit with that prefix.
+        ValueError: a value is not a finite number (or the activation is < 0).
+    """
+    unit = find_unit(model, prefix)
+    if activation is not None:
+        if not np.isfinite(activation) or activation < 0.0:
+            raise ValueError(f"activation must be a finite number >= 0, got {activation!r}")
+        data.act[unit.activation_adr] = float(activation)
+    if ce_length_m is not None:
+        if not np.isfinite(ce_length_m) or ce_length_m <= 0.0:
+            raise ValueError(f"ce_length_m must be a finite length > 0 (m), got {ce_length_m!r}")
+        m = unit.muscle
+        data.act[unit.ce_adr] = float(ce_length_m) - m.start_length_ratio * m.optimal_length_m
