@@ -17,38 +17,61 @@ PAPER_BETAS_KG_PER_M = (2.5e-4, 2.5e-3, 2.5e-2, 2.5e-1, 2.5)
 PAPER_EMAS = (0.1, 0.05, 0.025)
 
 
-#: The fields of Params that belong to the muscle-tendon unit, not its load.
-#: The muscle's extensions beyond the paper (docs/model.md), off by default.
-MUSCLE_EXTENSION_FIELDS = (
-    "force_length",
-    "optimal_length_m",
-    "fl_shape",
-    "start_length_ratio",
-    "shortening_deactivation",
-    "deactivation_coefficient",
-)
-MUSCLE_FIELDS = (
-    "f_max_N",
-    "v_max_m_per_s",
-    "stiffness_N_per_m",
-    "act_a_s",
-    "act_b",
-) + MUSCLE_EXTENSION_FIELDS
-#: The load's extensions beyond the paper (docs/model.md), off by default.
-LOAD_EXTENSION_FIELDS = (
-    "dynamic_ema",
-    "origin_distance_m",
-    "insertion_angle_rad",
-    "added_mass_coefficient",
-    "fluid_density_kg_per_m3",
-    "foot_volume_m3",
-)
-#: The muscle fields that switch an extension on (bools); the rest are numbers.
-MUSCLE_SWITCHES = ("force_length", "shortening_deactivation")
-#: The muscle's numbers that must be > 0 (the deactivation coefficient may be 0).
-_POSITIVE_MUSCLE_FIELDS = tuple(
-    f for f in MUSCLE_FIELDS if f not in MUSCLE_SWITCHES and f != "deactivation_coefficient"
-)
+#: The kinds of parameter: the paper's load, muscle and excitation timing, and
+#: the extensions beyond the paper (docs/model.md), off by default.
+KINDS = ("load", "muscle", "excitation", "muscle_extension", "load_extension")
+#: The CLI's checks on a number (Params checks the rest, e.g. phi0 < pi).
+BOUNDS = ("> 0", ">= 0", "(0, 1]")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class Parameter:
+    """One field of `Params` (and of `Muscle`, for the muscle's) as the package's lists see it.
+
+    Every list of parameters (the CLI's options, a grid's names and switches,
+    the MJCF numerics, the table columns) is derived from these entries, which
+    are the fields' metadata: a new parameter is one field here.
+
+    Attributes:
+        name: the field.
+        default: the field's dataclass default.
+        kind: one of KINDS.
+        unit: its SI unit ("1": dimensionless; "" for a switch).
+        help: its `hillmt simulate` option's help, with the unit.
+        numeric: its MJCF numeric's name after the "hillmt_" prefix, or None:
+            beta is held by a drag element, the EMA by the out-lever numeric,
+            the excitation timing by no file.
+        flag: its `hillmt simulate` option, or None.
+        metavar: that option's metavar; None for a switch (a bare flag).
+        bound: the numbers the CLI takes, one of BOUNDS; None for a switch.
+        grid: a sweep's grid file may set it (by its name).
+        column: its place among the paper table's input columns, or None: an
+            extension's column appears only where a sweep sets it.
+    """
+
+    name: str
+    default: float | bool
+    kind: str
+    unit: str
+    help: str
+    numeric: str | None = None
+    flag: str | None = None
+    metavar: str | None = None
+    bound: str | None = "> 0"
+    grid: bool = False
+    column: int | None = None
+
+    @property
+    def switch(self) -> bool:
+        """True for an on/off field (a bool; a 0/1 numeric, a bare flag, TOML booleans)."""
+        return isinstance(self.default, bool)
+
+
+def _field(default, **metadata):
+    """A dataclass field whose metadata holds its `Parameter` entry (less name and default)."""
+    if isinstance(default, bool):
+        metadata.setdefault("bound", None)
+    return dataclasses.field(default=default, metadata={"parameter": metadata})
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -74,20 +97,56 @@ class Muscle:
             (dimensionless, >= 0).
     """
 
-    f_max_N: float = 10.0
-    v_max_m_per_s: float = 0.18
-    stiffness_N_per_m: float = 1250.0
-    act_a_s: float = 0.0625
-    act_b: float = 0.625
-    force_length: bool = False
-    optimal_length_m: float = 0.02
-    fl_shape: float = 0.45
-    start_length_ratio: float = 1.0
-    shortening_deactivation: bool = False
-    deactivation_coefficient: float = 1.0
+    f_max_N: float = _field(
+        10.0, kind="muscle", unit="N", help="CE max isometric force (N)", numeric="f_max",
+        flag="--f-max", metavar="N", grid=True, column=4,
+    )
+    v_max_m_per_s: float = _field(
+        0.18, kind="muscle", unit="m/s", help="CE max shortening velocity (m/s)", numeric="v_max",
+        flag="--v-max", metavar="M_PER_S", grid=True, column=5,
+    )
+    stiffness_N_per_m: float = _field(
+        1250.0, kind="muscle", unit="N/m", help="SEE stiffness k (N/m)", numeric="stiffness",
+        flag="--stiffness", metavar="N_PER_M", grid=True, column=3,
+    )
+    act_a_s: float = _field(
+        0.0625, kind="muscle", unit="s", help="Eq. 7's coefficient a (s)", numeric="act_a"
+    )
+    act_b: float = _field(0.625, kind="muscle", unit="1", help="Eq. 7's coefficient b (1)", numeric="act_b")
+    force_length: bool = _field(
+        False, kind="muscle_extension", unit="", help="scale the CE force by Thelen's f_L",
+        numeric="force_length", flag="--force-length", grid=True,
+    )
+    optimal_length_m: float = _field(
+        0.02, kind="muscle_extension", unit="m", help="CE optimal length L_opt (m)",
+        numeric="optimal_length", flag="--optimal-length", metavar="M", grid=True,
+    )
+    fl_shape: float = _field(
+        0.45, kind="muscle_extension", unit="1", help="force-length shape factor gamma",
+        numeric="fl_shape", flag="--fl-shape", metavar="GAMMA", grid=True,
+    )
+    start_length_ratio: float = _field(
+        1.0, kind="muscle_extension", unit="1", help="CE rest length over L_opt",
+        numeric="start_length_ratio", flag="--start-length-ratio", metavar="RATIO", grid=True,
+    )
+    shortening_deactivation: bool = _field(
+        False, kind="muscle_extension", unit="", help="work-dependent shortening deactivation",
+        numeric="shortening_deactivation", flag="--shortening-deactivation", grid=True,
+    )
+    deactivation_coefficient: float = _field(
+        1.0, kind="muscle_extension", unit="1", help="c of D = c W / (F_max L_opt)",
+        numeric="deactivation_coefficient", flag="--deactivation-coefficient", metavar="C",
+        bound=">= 0", grid=True,
+    )
 
     def __post_init__(self):
         _check_muscle(self)
+
+
+def _muscle_field(name: str):
+    """Muscle's field `name`, default and metadata, as a field of Params."""
+    field = Muscle.__dataclass_fields__[name]
+    return dataclasses.field(default=field.default, metadata=field.metadata)
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -126,31 +185,71 @@ class Params:
             mass out, as the paper does (section 2.1).
     """
 
-    mass_kg: float = 3e-3
-    beta_kg_per_m: float = 0.25
-    ema: float = 0.1
-    # The muscle's defaults are Muscle's: one source for both.
-    f_max_N: float = Muscle.f_max_N
-    v_max_m_per_s: float = Muscle.v_max_m_per_s
-    stiffness_N_per_m: float = Muscle.stiffness_N_per_m
-    act_a_s: float = Muscle.act_a_s
-    act_b: float = Muscle.act_b
-    force_length: bool = Muscle.force_length
-    optimal_length_m: float = Muscle.optimal_length_m
-    fl_shape: float = Muscle.fl_shape
-    start_length_ratio: float = Muscle.start_length_ratio
-    shortening_deactivation: bool = Muscle.shortening_deactivation
-    deactivation_coefficient: float = Muscle.deactivation_coefficient
-    in_lever_m: float = 0.005
-    onset_s: float = 0.1
-    duration_s: float = 0.1
-    t_end_s: float = 0.6
-    dynamic_ema: bool = False
-    origin_distance_m: float = 0.015
-    insertion_angle_rad: float = 2.45
-    added_mass_coefficient: float = 1.0
-    fluid_density_kg_per_m3: float = 1000.0
-    foot_volume_m3: float = 0.0
+    mass_kg: float = _field(
+        3e-3, kind="load", unit="kg", help="plate virtual mass m (kg)", numeric="mass",
+        flag="--mass", metavar="KG", grid=True, column=0,
+    )
+    # Held by the plate's drag element, not a numeric of the unit's own.
+    beta_kg_per_m: float = _field(
+        0.25, kind="load", unit="kg/m", help="drag multiplier beta (kg/m)",
+        flag="--beta", metavar="KG_PER_M", grid=True, column=1,
+    )
+    # The files hold the out-lever R instead: EMA = r / R.
+    ema: float = _field(
+        0.1, kind="load", unit="1", help="effective mechanical advantage r/R, in (0, 1]",
+        flag="--ema", metavar="RATIO", bound="(0, 1]", grid=True, column=2,
+    )
+    # The muscle's defaults and metadata are Muscle's: one source for both.
+    f_max_N: float = _muscle_field("f_max_N")
+    v_max_m_per_s: float = _muscle_field("v_max_m_per_s")
+    stiffness_N_per_m: float = _muscle_field("stiffness_N_per_m")
+    act_a_s: float = _muscle_field("act_a_s")
+    act_b: float = _muscle_field("act_b")
+    force_length: bool = _muscle_field("force_length")
+    optimal_length_m: float = _muscle_field("optimal_length_m")
+    fl_shape: float = _muscle_field("fl_shape")
+    start_length_ratio: float = _muscle_field("start_length_ratio")
+    shortening_deactivation: bool = _muscle_field("shortening_deactivation")
+    deactivation_coefficient: float = _muscle_field("deactivation_coefficient")
+    in_lever_m: float = _field(0.005, kind="load", unit="m", help="in-lever radius r (m)", numeric="in_lever")
+    onset_s: float = _field(
+        0.1, kind="excitation", unit="s", help="excitation onset (s)",
+        flag="--onset", metavar="S", bound=">= 0", column=6,
+    )
+    duration_s: float = _field(
+        0.1, kind="excitation", unit="s", help="excitation duration (s)",
+        flag="--duration", metavar="S", column=7,
+    )
+    t_end_s: float = _field(
+        0.6, kind="excitation", unit="s", help="simulated time (s)", flag="--t-end", metavar="S", column=8
+    )
+    dynamic_ema: bool = _field(
+        False, kind="load_extension", unit="",
+        help="the in-lever is a crank: the EMA varies with the pulley angle, starting at --ema",
+        numeric="dynamic_ema", flag="--dynamic-ema", grid=True,
+    )
+    origin_distance_m: float = _field(
+        0.015, kind="load_extension", unit="m", help="crank: MT origin's distance D from the axis (m)",
+        numeric="origin_distance", flag="--origin-distance", metavar="M", grid=True,
+    )
+    insertion_angle_rad: float = _field(
+        2.45, kind="load_extension", unit="rad",
+        help="crank: angle phi0 origin-axis-insertion at rest (rad)",
+        numeric="insertion_angle", flag="--insertion-angle", metavar="RAD", grid=True,
+    )
+    added_mass_coefficient: float = _field(
+        1.0, kind="load_extension", unit="1", help="foot added mass coefficient C_a (1)",
+        numeric="added_mass_coefficient", flag="--added-mass-coefficient", metavar="RATIO",
+        bound=">= 0", grid=True,
+    )
+    fluid_density_kg_per_m3: float = _field(
+        1000.0, kind="load_extension", unit="kg/m^3", help="fluid density rho (kg/m^3)",
+        numeric="fluid_density", flag="--fluid-density", metavar="KG_PER_M3", grid=True,
+    )
+    foot_volume_m3: float = _field(
+        0.0, kind="load_extension", unit="m^3", help="foot volume V_foot (m^3); 0: no added mass",
+        numeric="foot_volume", flag="--foot-volume", metavar="M3", bound=">= 0", grid=True,
+    )
 
     def __post_init__(self):
         _require_positive(self, ("mass_kg", "beta_kg_per_m"))
@@ -217,6 +316,43 @@ class Params:
     def replace(self, **changes) -> Params:
         """A copy with some fields changed."""
         return dataclasses.replace(self, **changes)
+
+
+#: The registry: every Params field's entry, in Params' field order.
+PARAMETERS: dict[str, Parameter] = {
+    f.name: Parameter(name=f.name, default=f.default, **f.metadata["parameter"])
+    for f in dataclasses.fields(Params)
+}
+
+
+def parameters(*kinds: str) -> tuple[Parameter, ...]:
+    """The registry's entries of these kinds (all with none), in Params' field order."""
+    unknown = set(kinds) - set(KINDS)
+    if unknown:
+        raise ValueError(f"unknown parameter kinds {sorted(unknown)}; known: {', '.join(KINDS)}")
+    return tuple(p for p in PARAMETERS.values() if not kinds or p.kind in kinds)
+
+
+def fields(*kinds: str) -> tuple[str, ...]:
+    """The Params fields of these kinds (all with none), in Params' field order."""
+    return tuple(p.name for p in parameters(*kinds))
+
+
+def paper_inputs() -> tuple[str, ...]:
+    """The paper table's input columns, in their order: the fields with a `column`."""
+    placed = sorted((p for p in PARAMETERS.values() if p.column is not None), key=lambda p: p.column)
+    return tuple(p.name for p in placed)
+
+
+#: The fields of Params that belong to the muscle-tendon unit, not its load.
+MUSCLE_FIELDS = tuple(f.name for f in dataclasses.fields(Muscle))
+#: The muscle's and the load's extensions beyond the paper (docs/model.md), off by default.
+MUSCLE_EXTENSION_FIELDS = fields("muscle_extension")
+LOAD_EXTENSION_FIELDS = fields("load_extension")
+#: The muscle fields that switch an extension on (bools); the rest are numbers.
+MUSCLE_SWITCHES = tuple(f for f in MUSCLE_FIELDS if PARAMETERS[f].switch)
+#: The muscle's numbers that must be > 0 (the deactivation coefficient may be 0).
+_POSITIVE_MUSCLE_FIELDS = tuple(f for f in MUSCLE_FIELDS if PARAMETERS[f].bound == "> 0")
 
 
 def _check_muscle(obj) -> None:

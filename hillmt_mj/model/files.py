@@ -10,7 +10,7 @@ import re
 
 import mujoco
 
-from hillmt_mj.params import MUSCLE_FIELDS
+from hillmt_mj.params import MUSCLE_FIELDS, PARAMETERS, parameters
 
 
 def _package_mjcf_dir() -> pathlib.Path:
@@ -32,36 +32,20 @@ SCENE_XML = MJCF_DIR / "scene.xml"
 #: Every name in the model files starts with this.
 PREFIX = "hillmt_"
 
-#: Muscle numeric name (after PREFIX) -> Muscle/Params field.
-MUSCLE_NUMERICS = {
-    "f_max": "f_max_N",
-    "v_max": "v_max_m_per_s",
-    "stiffness": "stiffness_N_per_m",
-    "act_a": "act_a_s",
-    "act_b": "act_b",
-    "force_length": "force_length",
-    "optimal_length": "optimal_length_m",
-    "fl_shape": "fl_shape",
-    "start_length_ratio": "start_length_ratio",
-    "shortening_deactivation": "shortening_deactivation",
-    "deactivation_coefficient": "deactivation_coefficient",
-}
+#: Muscle numeric name (after PREFIX) -> Muscle/Params field. These maps are
+#: the registry's (`hillmt_mj.params.PARAMETERS`, each field's `numeric`).
+MUSCLE_NUMERICS = {p.numeric: p.name for p in parameters("muscle", "muscle_extension")}
 assert tuple(MUSCLE_NUMERICS.values()) == MUSCLE_FIELDS
 #: The paper load's numerics (after PREFIX) -> Params field. The out-lever is
-#: stored as its own numeric, R; Params carries EMA = r / R.
-LOAD_NUMERICS = {"in_lever": "in_lever_m", "mass": "mass_kg"}
+#: stored as its own numeric, R; Params carries EMA = r / R. Beta is the plate
+#: drag element's (DRAG_MARK).
+LOAD_NUMERICS = {p.numeric: p.name for p in parameters("load") if p.numeric is not None}
 OUT_LEVER = "out_lever"
-#: The load extensions' numerics (after PREFIX) -> Params field; a file
+#: The load extensions' numbers (after PREFIX) -> Params field; a file
 #: without them reads as the extensions off (Params' defaults).
 #: DYNAMIC_EMA holds 1 (on) or 0 (off).
-EXTENSION_NUMERICS = {
-    "origin_distance": "origin_distance_m",
-    "insertion_angle": "insertion_angle_rad",
-    "added_mass_coefficient": "added_mass_coefficient",
-    "fluid_density": "fluid_density_kg_per_m3",
-    "foot_volume": "foot_volume_m3",
-}
-DYNAMIC_EMA = "dynamic_ema"
+EXTENSION_NUMERICS = {p.numeric: p.name for p in parameters("load_extension") if not p.switch}
+DYNAMIC_EMA = PARAMETERS["dynamic_ema"].numeric
 #: A unit's MT rest length (m), subtracted from its tendon's length in the SEE
 #: stretch: 0 (or absent) for a fixed tendon, L(phi0) for the crank's spatial one.
 MT_REST_LENGTH = "mt_rest_length"

@@ -5,6 +5,7 @@ against the native values they set.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import mujoco
 import numpy as np
@@ -24,8 +25,12 @@ from hillmt_mj.model.files import (
     PULLEY_MASS_SHARE,
     ModelError,
 )
-from hillmt_mj.params import MUSCLE_SWITCHES, Muscle, Params
+from hillmt_mj.params import KINDS, Muscle, Parameter, Params, parameters
 from hillmt_mj.physics import load
+
+#: The kinds whose numerics a unit's file may leave out, read then as Params'
+#: defaults: files from before the load extensions read as them off.
+_OPTIONAL_KINDS = ("load_extension",)
 
 
 def apply_params(spec: mujoco.MjSpec, params: Params) -> None:
@@ -113,22 +118,34 @@ def read_params(model: mujoco.MjModel, *, prefix: str = "", template: Params | N
     Raises:
         ModelError: a numeric is missing or the native values disagree with it.
     """
-    name = prefix + PREFIX
-    values = {field: _numeric(model, name + n) for n, field in LOAD_NUMERICS.items()}
-    values |= _muscle_values(model, name)
-    values["beta_kg_per_m"] = _numeric(model, prefix + DRAG_MARK + PLATE_SITE)
-    values |= _extension_values(lambda n, default: _numeric_or(model, name + n, default))
-    values["ema"] = _rest_ema(values, _numeric(model, name + OUT_LEVER))
-    params = (template or Params()).replace(**values)
-    _check_native(model, name, params)
+    params = _read_unit(model, prefix, template)
+    _check_native(model, prefix + PREFIX, params)
     return params
 
 
-def _extension_values(get) -> dict:
-    """The load extensions' Params fields, from get(numeric name after PREFIX, default)."""
-    defaults = Params()
-    values = {field: get(n, getattr(defaults, field)) for n, field in EXTENSION_NUMERICS.items()}
-    values["dynamic_ema"] = bool(get(DYNAMIC_EMA, 0.0))
+def _read_unit(source: mujoco.MjModel | mujoco.MjSpec, prefix: str, template: Params | None) -> Params:
+    """A paper unit's condition from its numerics: the one reader of a model and of a spec."""
+    name = prefix + PREFIX
+    values = _read_fields(source, name, KINDS)
+    values["beta_kg_per_m"] = _numeric(source, prefix + DRAG_MARK + PLATE_SITE)
+    values["ema"] = _rest_ema(values, _numeric(source, name + OUT_LEVER))
+    return (template or Params()).replace(**values)
+
+
+def _read_fields(source: mujoco.MjModel | mujoco.MjSpec, name: str, kinds: tuple[str, ...]) -> dict:
+    """The fields of these kinds that have a numeric (`name` + its registry name), as Params takes them."""
+    look = _lookup(source)
+    values = {}
+    for p in parameters(*kinds):
+        if p.numeric is None:
+            continue
+        full = name + p.numeric
+        value = look(full)
+        if value is None:
+            if p.kind not in _OPTIONAL_KINDS:
+                raise ModelError(f"the model has no numeric {full!r}")
+            value = float(p.default)
+        values[p.name] = _field_value(full, p, value)
     return values
 
 
@@ -147,40 +164,49 @@ def _rest_ema(values: dict, out_lever_m: float) -> float:
 def read_muscle(model: mujoco.MjModel, *, prefix: str = "") -> Muscle:
     """Read a unit's muscle parameters from a compiled model's numerics."""
     name = prefix + PREFIX
-    muscle = Muscle(**_muscle_values(model, name))
+    muscle = Muscle(**_read_fields(model, name, ("muscle", "muscle_extension")))
     _check_see(model, name, muscle.stiffness_N_per_m, _numeric_or(model, name + MT_REST_LENGTH, 0.0))
     return muscle
 
 
-def _muscle_values(model: mujoco.MjModel, name: str) -> dict:
-    """A unit's Muscle fields from its numerics, the switches as bools."""
-    return {
-        field: _field_value(name + n, field, _numeric(model, name + n))
-        for n, field in MUSCLE_NUMERICS.items()
-    }
-
-
-def _field_value(numeric: str, field: str, value: float):
-    """A numeric's value as its Muscle field takes it: a switch 0/1 as a bool."""
-    if field not in MUSCLE_SWITCHES:
+def _field_value(numeric: str, parameter: Parameter, value: float):
+    """A numeric's value as its Params field takes it: a switch 0/1 as a bool."""
+    if not parameter.switch:
         return value
     if value not in (0.0, 1.0):
         raise ModelError(f"numeric {numeric!r} is a switch and must be 0 or 1, got {value!r}")
     return value == 1.0
 
 
-def _numeric(model: mujoco.MjModel, name: str) -> float:
-    try:
-        return float(model.numeric(name).data[0])
-    except KeyError:
-        raise ModelError(f"the model has no numeric {name!r}") from None
+def _lookup(source: mujoco.MjModel | mujoco.MjSpec) -> Callable[[str], float | None]:
+    """A function of a numeric's full name: its first value, or None where `source` has none."""
+    if isinstance(source, mujoco.MjSpec):
+
+        def in_spec(name):
+            numeric = source.numeric(name)
+            return None if numeric is None else float(numeric.data[0])
+
+        return in_spec
+
+    def in_model(name):
+        try:
+            return float(source.numeric(name).data[0])
+        except KeyError:
+            return None
+
+    return in_model
+
+
+def _numeric(source: mujoco.MjModel | mujoco.MjSpec, name: str) -> float:
+    value = _lookup(source)(name)
+    if value is None:
+        raise ModelError(f"the model has no numeric {name!r}")
+    return value
 
 
 def _numeric_or(model: mujoco.MjModel, name: str, default: float) -> float:
-    try:
-        return float(model.numeric(name).data[0])
-    except KeyError:
-        return default
+    value = _lookup(model)(name)
+    return default if value is None else value
 
 
 def _refuse(what: str, native: float, numeric: float, name: str) -> None:
@@ -232,18 +258,5 @@ def _check_native(model: mujoco.MjModel, name: str, params: Params) -> None:
 
 
 def _params_from_spec(spec: mujoco.MjSpec) -> Params:
-    def value(name):
-        return float(spec.numeric(name).data[0])
-
-    def value_or(name, default):
-        numeric = spec.numeric(PREFIX + name)
-        return default if numeric is None else float(numeric.data[0])
-
-    values = {field: value(PREFIX + n) for n, field in LOAD_NUMERICS.items()}
-    values |= {
-        field: _field_value(PREFIX + n, field, value(PREFIX + n)) for n, field in MUSCLE_NUMERICS.items()
-    }
-    values["beta_kg_per_m"] = value(DRAG_MARK + PLATE_SITE)
-    values |= _extension_values(value_or)
-    values["ema"] = _rest_ema(values, value(PREFIX + OUT_LEVER))
-    return Params(**values)
+    """A paper unit's condition from its spec's numerics (excitation timing: Params' defaults)."""
+    return _read_unit(spec, "", None)
