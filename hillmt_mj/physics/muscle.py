@@ -26,7 +26,7 @@ import math
 import numba
 import numpy as np
 
-from hillmt_mj.params import MUSCLE_EXTENSION_FIELDS
+from hillmt_mj.params import fields
 
 #: Force ratio f(v) that the lengthening branch (Eq. 8b) tends to as the
 #: lengthening velocity goes to infinity: 1.8 + 0.8 / 30.24.
@@ -310,8 +310,9 @@ def deactivation_factor(work_J, *, coefficient, f_max_N, optimal_length_m):
     return _apply(deactivation_kernel, _deactivation_loop, work_J, coefficient, f_max_N, optimal_length_m)
 
 
-#: The fields of a `Muscle` (or `Params`) that `capacity_scale` takes, in its kernel's order.
-EXTENSION_FIELDS = (*MUSCLE_EXTENSION_FIELDS, "f_max_N")
+#: The fields of a `Muscle` (or `Params`) that `capacity_scale` takes, in its kernel's order:
+#: the registry's muscle extensions, then F_max, which normalizes the deactivation's work.
+EXTENSION_FIELDS = (*fields("muscle_extension"), "f_max_N")
 
 
 def extension_arguments(muscle) -> dict:

@@ -16,30 +16,27 @@ import tomllib
 import numpy as np
 
 from hillmt_mj.params import (
-    LOAD_EXTENSION_FIELDS,
-    MUSCLE_EXTENSION_FIELDS,
     PAPER_BETAS_KG_PER_M,
     PAPER_EMAS,
     PAPER_MASSES_KG,
+    PARAMETERS,
     Params,
+    paper_inputs,
+    parameters,
 )
 from hillmt_mj.sim.metrics import NAMES
 
-#: Parameters a grid may vary, in the order the grid's product runs.
-GRID_PARAMETERS = (
-    "mass_kg",
-    "beta_kg_per_m",
-    "ema",
-    "stiffness_N_per_m",
-    "f_max_N",
-    "v_max_m_per_s",
-)
+#: Parameters a grid may vary, in the order the grid's product runs: the
+#: paper's, from the registry (`hillmt_mj.params.PARAMETERS`), in its table's order.
+GRID_PARAMETERS = tuple(f for f in paper_inputs() if PARAMETERS[f].grid)
 #: Parameters of the model's extensions (beyond the paper) a grid may also set,
 #: after GRID_PARAMETERS in the product; switches take TOML booleans. Their
 #: table columns follow INPUT_COLUMNS only where a sweep sets one away from its
 #: default (`columns`), so that the paper's tables stay as they are.
-EXTENSION_PARAMETERS = MUSCLE_EXTENSION_FIELDS + LOAD_EXTENSION_FIELDS
-_SWITCHES = ("force_length", "shortening_deactivation", "dynamic_ema")
+EXTENSION_PARAMETERS = tuple(
+    p.name for p in parameters("muscle_extension", "load_extension") if p.grid
+)
+_SWITCHES = tuple(f for f in GRID_PARAMETERS + EXTENSION_PARAMETERS if PARAMETERS[f].switch)
 #: The paper's sensitivity analysis (section 2.2): each raised by 10%, and
 #: the `set` its runs carry in the table.
 SENSITIVITY_SETS = {
@@ -52,7 +49,8 @@ SENSITIVITY_STEP = 0.10
 #: The paper's other stiffnesses (section 4.4), N/m.
 OTHER_STIFFNESSES_N_PER_M = (1667.0, 2500.0, 5000.0)
 
-INPUT_COLUMNS = GRID_PARAMETERS + ("onset_s", "duration_s", "t_end_s")
+#: The paper table's inputs: the grid's, then the excitation timing.
+INPUT_COLUMNS = paper_inputs()
 COLUMNS = (
     ("run", "set", "base_run")
     + INPUT_COLUMNS
