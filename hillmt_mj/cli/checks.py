@@ -5,7 +5,12 @@ from __future__ import annotations
 
 import pathlib
 
-from hillmt_mj.cli.options import _LOAD_EXTENSION_OPTIONS, EXTENSION_DESTS, UsageError
+from hillmt_mj.cli.options import (
+    CONDITION_OPTIONS,
+    LOAD_EXTENSION_OPTIONS,
+    MUSCLE_EXTENSION_OPTIONS,
+    UsageError,
+)
 
 
 def _check_engine(name):
@@ -47,21 +52,9 @@ def _can_write(directory: pathlib.Path) -> bool:
 def _params(args):
     from hillmt_mj.params import Params
 
+    options = CONDITION_OPTIONS + MUSCLE_EXTENSION_OPTIONS + LOAD_EXTENSION_OPTIONS
     try:
-        return Params(
-            mass_kg=args.mass,
-            beta_kg_per_m=args.beta,
-            ema=args.ema,
-            stiffness_N_per_m=args.stiffness,
-            f_max_N=args.f_max,
-            v_max_m_per_s=args.v_max,
-            onset_s=args.onset,
-            duration_s=args.duration,
-            t_end_s=args.t_end,
-            dynamic_ema=args.dynamic_ema,
-            **{field: getattr(args, field) for _, field, *_ in _LOAD_EXTENSION_OPTIONS},
-            **{field: getattr(args, dest) for dest, field in EXTENSION_DESTS.items() if hasattr(args, dest)},
-        )
+        return Params(**{p.name: getattr(args, p.name) for p in options})
     except ValueError as err:
         raise UsageError(str(err)) from None
 
@@ -76,11 +69,8 @@ def _timestep(args, params):
 
 def _extension_inputs(params) -> dict:
     """The muscle extensions' fields, where any differs from its default (a paper run prints none)."""
-    from hillmt_mj.params import Params
-
-    default = Params()
-    fields = EXTENSION_DESTS.values()
-    if all(getattr(params, f) == getattr(default, f) for f in fields):
+    fields = [p.name for p in MUSCLE_EXTENSION_OPTIONS]
+    if all(getattr(params, p.name) == p.default for p in MUSCLE_EXTENSION_OPTIONS):
         return {}
     return {f: getattr(params, f) for f in fields}
 

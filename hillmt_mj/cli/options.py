@@ -6,6 +6,8 @@ from __future__ import annotations
 import argparse
 import math
 
+from hillmt_mj.params import Parameter, parameters
+
 EXIT_USAGE = 2
 
 
@@ -41,128 +43,71 @@ def nonnegative_float(name):
     return number(name, check=lambda v: v >= 0.0, allowed="a finite number >= 0")
 
 
-ema_ratio = number("--ema", check=lambda v: 0.0 < v <= 1.0, allowed="in (0, 1]")
+def ratio(name):
+    return number(name, check=lambda v: 0.0 < v <= 1.0, allowed="in (0, 1]")
+
+
+ema_ratio = ratio("--ema")
+
+#: The option type of each of the registry's bounds (`hillmt_mj.params.BOUNDS`).
+_TYPES = {"> 0": positive_float, ">= 0": nonnegative_float, "(0, 1]": ratio}
+
+
+def _options(*kinds: str) -> tuple[Parameter, ...]:
+    """The registry's fields of these kinds that have an option, in help order.
+
+    The bare flags (switches) lead their group; then the paper table's column
+    order where a field has a column, else Params' field order.
+    """
+    found = [p for p in parameters(*kinds) if p.flag is not None]
+    return tuple(sorted(found, key=lambda p: (not p.switch, -1 if p.column is None else p.column)))
+
+
+#: The options of `hillmt simulate`'s groups, from the registry: the condition
+#: (the load's are required there; the rest default to Params'), then the
+#: muscle's and the load's extensions. Each option's destination is its field.
+CONDITION_OPTIONS = _options("load", "muscle", "excitation")
+MUSCLE_EXTENSION_OPTIONS = _options("muscle_extension")
+LOAD_EXTENSION_OPTIONS = _options("load_extension")
+#: The Params fields the muscle extension options set, by argparse destination.
+EXTENSION_DESTS = {p.name: p.name for p in MUSCLE_EXTENSION_OPTIONS}
+
+
+def _add_option(group, parameter: Parameter) -> None:
+    """Add a registry field's option: a bare flag for a switch, else a checked number, Params' default."""
+    p = parameter
+    if p.switch:
+        group.add_argument(p.flag, dest=p.name, action="store_true", help=p.help)
+    else:
+        group.add_argument(
+            p.flag,
+            dest=p.name,
+            type=_TYPES[p.bound](p.flag),
+            default=p.default,
+            metavar=p.metavar,
+            help=f"{p.help}; default {p.default:g}",
+        )
 
 
 def _add_condition_options(parser, *, load_required: bool):
     group = parser.add_argument_group("condition (SI units)")
-    for option, parse, metavar, what in _LOAD_OPTIONS:
-        group.add_argument(option, type=parse, required=load_required, metavar=metavar, help=what)
-    for option, parse, default, metavar, what in _MODEL_OPTIONS:
-        group.add_argument(
-            option, type=parse(option), default=default, metavar=metavar, help=f"{what}; default {default:g}"
-        )
+    for p in CONDITION_OPTIONS:
+        if p.kind == "load":  # no default: a run names its load
+            parse = _TYPES[p.bound](p.flag)
+            group.add_argument(
+                p.flag, dest=p.name, type=parse, required=load_required, metavar=p.metavar, help=p.help
+            )
+        else:
+            _add_option(group, p)
     ext = parser.add_argument_group("muscle extensions beyond the paper, off by default (docs/model.md)")
-    ext.add_argument("--force-length", action="store_true", help="scale the CE force by Thelen's f_L")
-    ext.add_argument(
-        "--shortening-deactivation", action="store_true", help="work-dependent shortening deactivation"
-    )
-    for option, parse, field, metavar, what in _EXTENSION_OPTIONS:
-        default = getattr(_muscle_defaults(), field)
-        group_help = f"{what}; default {default:g}"
-        ext.add_argument(option, type=parse(option), default=default, metavar=metavar, help=group_help)
-
-
-def _muscle_defaults():
-    from hillmt_mj.params import Muscle
-
-    return Muscle()
-
-
-#: The load's options: (option, parser, metavar, help).
-_LOAD_OPTIONS = (
-    ("--mass", positive_float("--mass"), "KG", "plate virtual mass m (kg)"),
-    ("--beta", positive_float("--beta"), "KG_PER_M", "drag multiplier beta (kg/m)"),
-    ("--ema", ema_ratio, "RATIO", "effective mechanical advantage r/R, in (0, 1]"),
-)
-#: Options with defaults: (option, parser, default, metavar, help).
-_MODEL_OPTIONS = (
-    ("--stiffness", positive_float, 1250.0, "N_PER_M", "SEE stiffness k (N/m)"),
-    ("--f-max", positive_float, 10.0, "N", "CE max isometric force (N)"),
-    ("--v-max", positive_float, 0.18, "M_PER_S", "CE max shortening velocity (m/s)"),
-    ("--onset", nonnegative_float, 0.1, "S", "excitation onset (s)"),
-    ("--duration", positive_float, 0.1, "S", "excitation duration (s)"),
-    ("--t-end", positive_float, 0.6, "S", "simulated time (s)"),
-)
-#: The extensions' numbers: (option, parser, Muscle field (its default), metavar, help).
-_EXTENSION_OPTIONS = (
-    ("--optimal-length", positive_float, "optimal_length_m", "M", "CE optimal length L_opt (m)"),
-    ("--fl-shape", positive_float, "fl_shape", "GAMMA", "force-length shape factor gamma"),
-    ("--start-length-ratio", positive_float, "start_length_ratio", "RATIO", "CE rest length over L_opt"),
-    (
-        "--deactivation-coefficient",
-        nonnegative_float,
-        "deactivation_coefficient",
-        "C",
-        "c of D = c W / (F_max L_opt)",
-    ),
-)
-#: The Params fields the extension options set, by argparse destination.
-EXTENSION_DESTS = {
-    "force_length": "force_length",
-    "shortening_deactivation": "shortening_deactivation",
-    "optimal_length": "optimal_length_m",
-    "fl_shape": "fl_shape",
-    "start_length_ratio": "start_length_ratio",
-    "deactivation_coefficient": "deactivation_coefficient",
-}
-
-
-#: The load extensions' options (docs/model.md, "Extensions of the load"):
-#: (option, Params field, parser, metavar, help). Defaults are Params'.
-_LOAD_EXTENSION_OPTIONS = (
-    (
-        "--origin-distance",
-        "origin_distance_m",
-        positive_float,
-        "M",
-        "crank: MT origin's distance D from the axis (m)",
-    ),
-    (
-        "--insertion-angle",
-        "insertion_angle_rad",
-        positive_float,
-        "RAD",
-        "crank: angle phi0 origin-axis-insertion at rest (rad)",
-    ),
-    (
-        "--added-mass-coefficient",
-        "added_mass_coefficient",
-        nonnegative_float,
-        "RATIO",
-        "foot added mass coefficient C_a (1)",
-    ),
-    ("--fluid-density", "fluid_density_kg_per_m3", positive_float, "KG_PER_M3", "fluid density rho (kg/m^3)"),
-    (
-        "--foot-volume",
-        "foot_volume_m3",
-        nonnegative_float,
-        "M3",
-        "foot volume V_foot (m^3); 0: no added mass",
-    ),
-)
+    for p in MUSCLE_EXTENSION_OPTIONS:
+        _add_option(ext, p)
 
 
 def _add_load_extension_options(parser):
-    from hillmt_mj.params import Params
-
     group = parser.add_argument_group("load extensions, off by default (SI units)")
-    group.add_argument(
-        "--dynamic-ema",
-        action="store_true",
-        help="the in-lever is a crank: the EMA varies with the pulley angle, starting at --ema",
-    )
-    defaults = Params()
-    for option, field, parse, metavar, what in _LOAD_EXTENSION_OPTIONS:
-        default = getattr(defaults, field)
-        group.add_argument(
-            option,
-            dest=field,
-            type=parse(option),
-            default=default,
-            metavar=metavar,
-            help=f"{what}; default {default:g}",
-        )
+    for p in LOAD_EXTENSION_OPTIONS:
+        _add_option(group, p)
 
 
 def timestep_option(text):

@@ -13,7 +13,7 @@ from hillmt_mj.cli.checks import (
     _params,
     _timestep,
 )
-from hillmt_mj.cli.options import _LOAD_EXTENSION_OPTIONS
+from hillmt_mj.cli.options import CONDITION_OPTIONS, LOAD_EXTENSION_OPTIONS
 
 
 def cmd_simulate(args) -> int:
@@ -30,17 +30,8 @@ def cmd_simulate(args) -> int:
     result = run(params, engine_name=args.engine, timestep_s=dt, model_path=model_path)
     metrics = result.metrics.as_dict()
     inputs = {
-        "mass_kg": params.mass_kg,
-        "beta_kg_per_m": params.beta_kg_per_m,
-        "ema": params.ema,
-        "stiffness_N_per_m": params.stiffness_N_per_m,
-        "f_max_N": params.f_max_N,
-        "v_max_m_per_s": params.v_max_m_per_s,
-        "onset_s": params.onset_s,
-        "duration_s": params.duration_s,
-        "t_end_s": params.t_end_s,
-        "dynamic_ema": params.dynamic_ema,
-        **{field: getattr(params, field) for _, field, *_ in _LOAD_EXTENSION_OPTIONS},
+        # The condition's options, then the load extensions' (the muscle's only where set).
+        **{p.name: getattr(params, p.name) for p in CONDITION_OPTIONS + LOAD_EXTENSION_OPTIONS},
         "virtual_mass_kg": params.virtual_mass_kg,
         **_extension_inputs(params),
         "engine": args.engine,
