@@ -2,6 +2,12 @@
 
 Defaults are the paper's (Richards & Sawicki 2012, sections 2.1-2.2) and its
 Xenopus condition: 3 g, beta = 0.25 kg/m, EMA = 0.1.
+
+Each field's metadata is its entry in the parameter registry, `PARAMETERS`:
+unit, MJCF numeric, CLI option and help, grid name, table column. Every list
+of parameters elsewhere (the CLI's options and defaults, a grid's names and
+switches, the MJCF numerics, the table columns) is derived from it, so that a
+new parameter is one field here (tests/test_registry.py checks every list).
 """
 
 from __future__ import annotations
