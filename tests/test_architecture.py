@@ -44,7 +44,9 @@ def _imports(name: str, path: pathlib.Path) -> set[str]:
             if node.level:
                 base = ".".join(package.split(".")[: len(package.split(".")) - node.level + 1] + [base])
                 base = base.rstrip(".")
-            targets = [base] + [f"{base}.{alias.name}" for alias in node.names]
+            # `from P import M` of a submodule M depends on M; of a name, on P itself.
+            subs = [f"{base}.{alias.name}" for alias in node.names]
+            targets = subs + ([base] if any(t not in MODULES for t in subs) else [])
         else:
             continue
         out |= {t for t in targets if t in MODULES and t != name}
