@@ -476,8 +476,11 @@ def installed(callback, *data: mujoco.MjData):
     previous = mujoco.get_mjcb_control()
     problem = None
     try:
-        mujoco.set_mjcb_control(install())
-        mujoco.set_mjcb_act_dyn(compiled.native_act_dyn())
+        # Both pointers first: making them compiles probe models, which calls any installed callback.
+        act_dyn = compiled.native_act_dyn()
+        control = install()
+        mujoco.set_mjcb_control(control)
+        mujoco.set_mjcb_act_dyn(act_dyn)
         yield callback
     finally:
         mujoco.set_mjcb_act_dyn(None)

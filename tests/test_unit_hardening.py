@@ -1,0 +1,394 @@
+"""The unit in a user's own model: every misuse loud, multi-joint tendons, state by name, schedules.
+
+Each case goes through the public API (`hillmt_mj.*`) on hosts built here,
+and is pinned by a hand value, an exact identity or the reference.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+
+import mujoco
+import numpy as np
+import pytest
+
+import hillmt_mj
+from hillmt_mj.physics import muscle
+from hillmt_mj.sim import mjstep
+from hillmt_mj.sim.runs import run
+
+R_M, BIG_R_M = 0.005, 0.05  # in-lever and rim radius (m): EMA 0.1
+MASS_KG, BETA_KG_PER_M = 3e-3, 0.25
+DT_S = 1e-4
+
+
+def crank(*, f_max_N: float = 10.0, ref_rad: float = 0.0, degree: bool = False) -> mujoco.MjSpec:
+    """The paper's load as a crank: inertia m R^2 on a hinge, drag at R, a unit at moment arm r."""
+    spec = mujoco.MjSpec()
+    spec.compiler.degree = degree
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    spec.option.timestep = DT_S
+    spec.option.gravity = [0.0, 0.0, 0.0]
+    body = spec.worldbody.add_body(name="crank")
+    body.add_joint(name="hinge", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0.0, 0.0, 1.0], ref=ref_rad)
+    body.mass, body.inertia = MASS_KG, [MASS_KG * BIG_R_M**2] * 3
+    body.explicitinertial = True
+    body.add_site(name="rim", pos=[0.0, -BIG_R_M, 0.0])
+    hillmt_mj.attach(
+        spec, prefix="leg/", params=hillmt_mj.Muscle(f_max_N=f_max_N), joint="hinge", moment_arm_m=R_M
+    )
+    hillmt_mj.add_drag(spec, site="rim", beta_kg_per_m=BETA_KG_PER_M)
+    return spec
+
+
+def steps(m, d, controller, n, *, u=None):
+    """n steps under `controller`, the excitation held at u (None: as set); activations per step."""
+    exc = m.actuator("leg/hillmt_excitation").id
+    out = []
+    with hillmt_mj.installed(controller, d):
+        for _ in range(n):
+            if u is not None:
+                d.ctrl[exc] = u
+            mujoco.mj_step(m, d)
+            out.append(d.act.copy())
+    return np.array(out)
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_no_rate_is_integrated_once_the_controller_is_gone(compiled):
+    m = crank().compile()
+    d = mujoco.MjData(m)
+    steps(m, d, hillmt_mj.Controller(m, compiled=compiled), 2000, u=1.0)
+    held = d.act.copy()
+    assert held[m.actuator("leg/hillmt_activation").actadr[0]] > 0.5
+    d.ctrl[m.actuator("leg/hillmt_excitation").id] = 0.0
+    mujoco.mj_step(m, d, 5000)  # a viewer-style loop, with no Controller installed
+    np.testing.assert_array_equal(d.act, held)
+    assert mujoco.get_mjcb_control() is None and mujoco.get_mjcb_act_dyn() is None
+
+
+def test_one_installation_at_a_time_from_any_thread():
+    m = crank().compile()
+    inside, release = threading.Event(), threading.Event()
+
+    def hold():
+        with hillmt_mj.installed(hillmt_mj.Controller(m)):
+            inside.set()
+            release.wait(30)
+
+    thread = threading.Thread(target=hold)
+    thread.start()
+    assert inside.wait(30)
+    try:
+        with pytest.raises(hillmt_mj.InstallationError, match="another hillmt_mj Controller is installed"):
+            with hillmt_mj.installed(hillmt_mj.Controller(m)):
+                pass
+    finally:
+        release.set()
+        thread.join()
+    assert mujoco.get_mjcb_control() is None and mujoco.get_mjcb_act_dyn() is None
+    crank().compile()  # nothing left installed to break a compile
+    # The same Controller again in its own thread (a block around record) is fine.
+    controller = hillmt_mj.Controller(m)
+    d = mujoco.MjData(m)
+    with hillmt_mj.installed(controller, d):
+        mjstep.record(m, d, controller, t_end_s=0.01)
+    assert mujoco.get_mjcb_control() is None
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+@pytest.mark.parametrize(("outside", "inside"), [(2.0, 1.0), (-1.0, 0.0)])
+def test_excitation_is_clamped_to_its_ctrlrange(compiled, outside, inside):
+    m = crank().compile()
+    runs = []
+    for u in (outside, inside):
+        d = mujoco.MjData(m)
+        runs.append(steps(m, d, hillmt_mj.Controller(m, compiled=compiled), 1500, u=u))
+    np.testing.assert_array_equal(runs[0], runs[1])
+    assert runs[0][:, m.actuator("leg/hillmt_activation").actadr[0]].min() >= 0.0
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_an_edit_after_the_controller_is_built_is_seen(compiled):
+    m = crank().compile()
+    controller = hillmt_mj.Controller(m, compiled=compiled)
+    m.numeric("leg/hillmt_f_max").data[0] = 20.0  # N, after the Controller read 10
+    edited = steps(m, mujoco.MjData(m), controller, 1500, u=1.0)
+    fresh = crank(f_max_N=20.0).compile()
+    built = steps(fresh, mujoco.MjData(fresh), hillmt_mj.Controller(fresh, compiled=compiled), 1500, u=1.0)
+    np.testing.assert_array_equal(edited, built)
+    unedited = crank().compile()
+    ten = steps(
+        unedited, mujoco.MjData(unedited), hillmt_mj.Controller(unedited, compiled=compiled), 1500, u=1.0
+    )
+    assert not np.array_equal(ten, built)  # the edit mattered
+
+
+def crank_of_geoms() -> mujoco.MjSpec:
+    """A crank whose inertia comes from a geom: MuJoCo 4.0.1's to_xml leaves out an API body's explicit inertial."""
+    spec = mujoco.MjSpec()
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    spec.option.timestep = DT_S
+    spec.option.gravity = [0.0, 0.0, 0.0]
+    body = spec.worldbody.add_body(name="crank")
+    body.add_joint(name="hinge", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0.0, 0.0, 1.0])
+    # A radius that the saved file writes in full, so that the reloaded inertia is the same double.
+    body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.08, 0, 0], mass=MASS_KG)
+    body.add_site(name="rim", pos=[0.0, -BIG_R_M, 0.0])
+    hillmt_mj.attach(spec, prefix="leg/", joint="hinge", moment_arm_m=R_M)
+    hillmt_mj.add_drag(spec, site="rim", beta_kg_per_m=BETA_KG_PER_M)
+    return spec
+
+
+def _same_runs(m, reloaded):
+    a = steps(m, mujoco.MjData(m), hillmt_mj.Controller(m), 2000, u=1.0)
+    b = steps(reloaded, mujoco.MjData(reloaded), hillmt_mj.Controller(reloaded), 2000, u=1.0)
+    np.testing.assert_array_equal(a, b)
+
+
+def test_a_model_saved_with_to_xml_reloads_and_runs_bit_identically():
+    spec = crank_of_geoms()
+    m = spec.compile()
+    xml = spec.to_xml()
+    assert 'forcerange="0 0"' not in xml
+    reloaded = mujoco.MjModel.from_xml_string(xml)
+    _same_runs(m, reloaded)
+    # Plain MuJoCo steps it too; with no Controller the unit is inert.
+    d = mujoco.MjData(reloaded)
+    mujoco.mj_step(reloaded, d, 100)
+    assert not d.act.any()
+
+
+def test_a_model_saved_with_mj_savelastxml_reloads_and_runs_bit_identically(tmp_path):
+    # mj_saveLastXML saves the model last loaded from XML: the package's paper unit file, say.
+    m = mujoco.MjModel.from_xml_path(str(hillmt_mj.model.files.MODEL_XML))
+    path = tmp_path / "saved.xml"
+    mujoco.mj_saveLastXML(str(path), m)
+    reloaded = mujoco.MjModel.from_xml_path(str(path))
+    a = mjstep.record(m, mujoco.MjData(m), hillmt_mj.Controller(m), clock=hillmt_mj.Params(t_end_s=0.3))
+    b = mjstep.record(
+        reloaded, mujoco.MjData(reloaded), hillmt_mj.Controller(reloaded), clock=hillmt_mj.Params(t_end_s=0.3)
+    )
+    for x, y in zip(a, b, strict=True):
+        np.testing.assert_array_equal(x, y)
+    assert np.ptp(a[0]) > 0.0
+
+
+def test_the_paper_model_file_saved_reloads():
+    m = hillmt_mj.sim.mjstep.pulley.build_model()
+    path_xml = mujoco.MjSpec.from_file(str(hillmt_mj.model.files.MODEL_XML)).to_xml()
+    assert "-inf" not in path_xml and 'forcerange="0 0"' not in path_xml
+    mujoco.MjModel.from_xml_string(path_xml)
+    assert m.actuator_forcerange[m.actuator("hillmt_ce").id][0] < -1e9
+
+
+def two_joint_limb(*, r_knee_m: float, r_ankle_m: float, knee_inertia_kg_m2: float) -> mujoco.MjSpec:
+    """A thigh on a knee, a foot on an ankle; one unit spans both, drag at the foot's rim."""
+    spec = mujoco.MjSpec()
+    spec.compiler.degree = False
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    spec.option.timestep = DT_S
+    spec.option.gravity = [0.0, 0.0, 0.0]
+    shank = spec.worldbody.add_body(name="shank")
+    shank.add_joint(name="knee", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0.0, 0.0, 1.0])
+    shank.mass, shank.inertia = 1.0, [knee_inertia_kg_m2] * 3
+    shank.explicitinertial = True
+    foot = shank.add_body(name="foot")
+    foot.add_joint(name="ankle", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0.0, 0.0, 1.0])
+    foot.mass, foot.inertia = MASS_KG, [MASS_KG * BIG_R_M**2] * 3
+    foot.explicitinertial = True
+    foot.add_site(name="rim", pos=[0.0, -BIG_R_M, 0.0])
+    hillmt_mj.attach(spec, prefix="pl/", joint=("knee", "ankle"), moment_arm_m=(r_knee_m, r_ankle_m))
+    hillmt_mj.add_drag(spec, site="rim", beta_kg_per_m=BETA_KG_PER_M)
+    return spec
+
+
+def test_a_two_joint_unit_puts_force_times_each_moment_arm_on_each_joint():
+    m = two_joint_limb(r_knee_m=0.003, r_ankle_m=R_M, knee_inertia_kg_m2=1e-4).compile()
+    d = mujoco.MjData(m)
+    d.qpos[:] = [-0.2, -0.3]  # rad: both joints turned against the muscle, so the SEE is stretched
+    with hillmt_mj.installed(hillmt_mj.Controller(m), d):
+        mujoco.mj_forward(m, d)
+    tension_N = -d.actuator_force[m.actuator("pl/hillmt_ce").id]
+    state = hillmt_mj.unit_state(m, d, "pl/")
+    # The MT length change is -sum r_i q_i; the SEE pulls k times it.
+    assert state.mt_length_m == -(0.003 * -0.2 + R_M * -0.3)
+    assert tension_N == pytest.approx(1250.0 * state.mt_length_m, rel=1e-12)
+    assert state.force_N == tension_N
+    knee, ankle = m.joint("knee").dofadr[0], m.joint("ankle").dofadr[0]
+    assert d.qfrc_actuator[knee] == 0.003 * tension_N
+    assert d.qfrc_actuator[ankle] == R_M * tension_N
+
+
+def test_a_two_joint_unit_with_its_knee_held_is_the_paper_model_at_the_ankle():
+    m = two_joint_limb(r_knee_m=0.003, r_ankle_m=R_M, knee_inertia_kg_m2=1e6).compile()
+    d = mujoco.MjData(m)
+    controller = hillmt_mj.Controller(m, excitation={"pl/": hillmt_mj.Bursts(0.1, 0.1)})
+    recording = mjstep.record(m, d, controller, t_end_s=0.6)
+    states = recording.unit_states()["pl/"]
+    truth = run(
+        hillmt_mj.Params(mass_kg=MASS_KG, beta_kg_per_m=BETA_KG_PER_M, ema=R_M / BIG_R_M),
+        engine_name="reference",
+    ).trace
+    assert np.max(states["force_N"]) == pytest.approx(np.max(truth.mt_force_N), rel=5e-3)
+    assert np.max(states["mt_power_W"]) == pytest.approx(np.max(truth.mt_power_W), rel=5e-3)
+    assert np.max(states["ce_power_W"]) == pytest.approx(np.max(truth.ce_power_W), rel=5e-3)
+    assert abs(recording[0][-1, m.joint("knee").qposadr[0]]) < 1e-6  # rad: the knee held
+
+
+def test_the_see_is_at_rest_at_the_hosts_reference_pose():
+    for degree, ref in ((False, 0.4), (True, math.degrees(0.4))):
+        m = crank(ref_rad=ref, degree=degree).compile()
+        d = mujoco.MjData(m)
+        assert d.qpos[0] == pytest.approx(0.4, rel=1e-12)
+        state = hillmt_mj.unit_state(m, d, "leg/")
+        assert state.see_stretch_m == pytest.approx(0.0, abs=1e-15) and state.force_N == 0.0
+        steps(m, d, hillmt_mj.Controller(m), 1000, u=0.0)
+        assert d.qpos[0] == pytest.approx(0.4, abs=1e-12)  # no pull: the limb stays at its rest pose
+    m = crank(ref_rad=0.4).compile()
+    m.qpos0[0] = 0.1  # the reference pose moved under the unit
+    m.tendon_length0[m.tendon("leg/hillmt_mt").id] = -R_M * 0.1
+    with pytest.raises(hillmt_mj.ModelError, match="reference pose"):
+        hillmt_mj.Controller(m)
+
+
+def test_unit_state_is_the_raw_arrays_through_the_laws():
+    m = crank().compile()
+    d = mujoco.MjData(m)
+    steps(m, d, hillmt_mj.Controller(m), 1500, u=1.0)
+    s = hillmt_mj.unit_state(m, d, "leg/")
+    act = d.act[m.actuator("leg/hillmt_activation").actadr[0]]
+    l_ce = d.act[m.actuator("leg/hillmt_ce").actadr[0]]
+    q, w = d.qpos[0], d.qvel[0]
+    stretch = -R_M * q - l_ce
+    force = 1250.0 * stretch if stretch > 0 else 0.0
+    assert s.activation == act and s.excitation == 1.0
+    assert s.ce_length_m == 0.02 + l_ce  # lambda0 L_opt + Delta L_CE (m)
+    assert s.mt_length_m == -R_M * q and s.see_stretch_m == stretch
+    assert s.force_N == pytest.approx(force, rel=1e-15)
+    v = muscle.ce_shortening_velocity(force, act, f_max_N=10.0, v_max_m_per_s=0.18, capacity_scale=1.0)
+    assert s.ce_velocity_m_per_s == v
+    assert s.mt_power_W == pytest.approx(force * R_M * w, rel=1e-12)
+    assert s.ce_power_W == pytest.approx(force * v, rel=1e-12)
+    assert s.see_power_W == pytest.approx(s.mt_power_W - s.ce_power_W, rel=1e-12)
+    with pytest.raises(hillmt_mj.ModelError, match="no muscle-tendon unit 'arm/'"):
+        hillmt_mj.unit_state(m, d, "arm/")
+
+
+def test_record_returns_every_units_state_as_arrays_and_a_frame():
+    m = crank().compile()
+    d = mujoco.MjData(m)
+    controller = hillmt_mj.Controller(m, excitation={"leg/": hillmt_mj.Bursts(0.01, 0.01)})
+    recording = mjstep.record(m, d, controller, t_end_s=0.03)
+    qpos, qvel, act = recording
+    states = recording.unit_states()["leg/"]
+    final = hillmt_mj.unit_state(m, d, "leg/")
+    for field in ("activation", "ce_length_m", "force_N", "mt_length_m", "mt_power_W"):
+        assert states[field][-1] == getattr(final, field), field
+    on = (recording.time_s >= 0.01 - DT_S / 2) & (recording.time_s < 0.02 - DT_S / 2)
+    np.testing.assert_array_equal(states["excitation"], on.astype(float))
+    frame = recording.frame()
+    assert frame.shape == (len(qpos), 10)
+    np.testing.assert_array_equal(frame[("leg/", "force_N")].to_numpy(), states["force_N"])
+
+
+def _hand_run(m, u_of_step, n):
+    d = mujoco.MjData(m)
+    exc = m.actuator("leg/hillmt_excitation").id
+    out = []
+    with hillmt_mj.installed(hillmt_mj.Controller(m), d):
+        for k in range(n):
+            d.ctrl[exc] = u_of_step(k)
+            mujoco.mj_step(m, d)
+            out.append(np.concatenate([d.qpos, d.act]))
+    return np.array(out)
+
+
+def _scheduled_run(m, schedule, n, *, compiled):
+    d = mujoco.MjData(m)
+    out = []
+    with hillmt_mj.installed(hillmt_mj.Controller(m, excitation={"leg/": schedule}, compiled=compiled), d):
+        for _ in range(n):
+            mujoco.mj_step(m, d)  # no ctrl set by hand: the Controller runs the schedule
+            out.append(np.concatenate([d.qpos, d.act]))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_bursts_match_ctrl_set_by_hand(compiled):
+    m = crank().compile()
+    n = 4000
+    bursts = hillmt_mj.Bursts(0.05, 0.02, period_s=0.1, count=3, level=0.8)
+    # By hand: 0.8 on steps [500 + 1000 j, 700 + 1000 j) for j < 3.
+    by_hand = _hand_run(m, lambda k: 0.8 if k >= 500 and (k - 500) % 1000 < 200 and k < 3500 else 0.0, n)
+    np.testing.assert_array_equal(_scheduled_run(m, bursts, n, compiled=compiled), by_hand)
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_breakpoints_match_ctrl_set_by_hand(compiled):
+    m = crank().compile()
+    points = [(0.02, 0.0), (0.05, 1.0), (0.1, 0.2)]
+    schedule = hillmt_mj.Breakpoints(points)
+
+    def by_hand(k):
+        t = k * DT_S
+        if t <= 0.02:
+            return 0.0
+        if t >= 0.1:
+            return 0.2
+        (t0, u0), (t1, u1) = (points[0], points[1]) if t < 0.05 else (points[1], points[2])
+        return u0 + (u1 - u0) * (t - t0) / (t1 - t0)
+
+    scheduled = _scheduled_run(m, schedule, 1500, compiled=compiled)
+    hand = _hand_run(m, by_hand, 1500)
+    # Accumulated time and k dt differ in the last bits, so the ramp agrees to rounding;
+    # the held values and every burst edge agree exactly (above).
+    np.testing.assert_allclose(scheduled, hand, rtol=1e-9, atol=1e-12)
+
+
+def test_a_schedule_is_refused_for_a_unit_the_model_lacks():
+    m = crank().compile()
+    with pytest.raises(ValueError, match="names no unit"):
+        hillmt_mj.Controller(m, excitation={"arm/": hillmt_mj.Bursts(0.1, 0.1)})
+    with pytest.raises(ValueError, match="period_s"):
+        hillmt_mj.Bursts(0.1, 0.1, count=3)
+    with pytest.raises(ValueError, match="level"):
+        hillmt_mj.Bursts(0.1, 0.1, level=2.0)
+
+
+def test_sustained_excitation_warns_once_that_activation_passed_1_05():
+    m = crank().compile()
+    d = mujoco.MjData(m)
+    controller = hillmt_mj.Controller(m)
+    with pytest.warns(UserWarning, match="settles at u/b = 1.6") as caught:
+        steps(m, d, controller, 10000, u=1.0)
+        steps(m, d, controller, 100, u=1.0)
+    assert sum("u/b" in str(w.message) for w in caught) == 1
+    activation = d.act[m.actuator("leg/hillmt_activation").actadr[0]]
+    assert activation == pytest.approx(1.0 / 0.625, rel=1e-3)  # u/b after 1 s, 10 time constants
+
+
+def test_a_saturating_activation_settles_at_one():
+    # The documented way: a = 0.1 s, b = 1 keeps the paper's time constant a/b and settles at u.
+    spec = crank()
+    spec.numeric("leg/hillmt_act_a").data = [0.1]
+    spec.numeric("leg/hillmt_act_b").data = [1.0]
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    steps(m, d, hillmt_mj.Controller(m), 10000, u=1.0)
+    assert d.act[m.actuator("leg/hillmt_activation").actadr[0]] == pytest.approx(1.0, rel=1e-4)
+
+
+def test_the_small_ones():
+    f = np.float32(10.0)
+    assert hillmt_mj.Muscle(f_max_N=f).f_max_N == 10.0
+    hillmt_mj.Params(onset_s=0.1, duration_s=0.2, t_end_s=0.3)  # 0.1 + 0.2 > 0.3 in floating point
+    spec = crank()
+    spec.worldbody.add_body(name="other").add_joint(name="q2", type=mujoco.mjtJoint.mjJNT_HINGE)
+    hillmt_mj.attach(spec, prefix="np/", joint="q2", moment_arm_m=np.float64(0.004))
+    with pytest.raises(ValueError, match="frame= goes with the paper unit"):
+        hillmt_mj.attach(spec, prefix="x/", joint="q2", moment_arm_m=0.004, frame=spec.worldbody)
+    m = crank().compile()
+    with pytest.raises(ValueError, match="needs the model's hillmt_mj.Controller"):
+        mjstep.record(m, mujoco.MjData(m), None, t_end_s=0.01)
