@@ -126,7 +126,7 @@ def test_an_edit_after_the_controller_is_built_is_seen(compiled):
 
 
 def crank_of_geoms() -> mujoco.MjSpec:
-    """A crank whose inertia comes from a geom: MuJoCo 4.0.1's to_xml leaves out an API body's explicit inertial."""
+    """A crank with its inertia from a geom (MuJoCo 4.0.1's to_xml drops an API body's explicit inertial)."""
     spec = mujoco.MjSpec()
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
     spec.option.timestep = DT_S
