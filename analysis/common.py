@@ -133,8 +133,7 @@ def load_sweep(tables_dir, engine: str = DEFAULT_ENGINE) -> pd.DataFrame:
     if not path.is_file():
         raise FileNotFoundError(f"no sweep table {path}")
     table = pd.read_csv(path, keep_default_na=True)
-    table = table[table["status"].astype(str).str.strip() == "ok"]
-    return table.reset_index(drop=True)
+    return sweep.ok_rows(table).reset_index(drop=True)
 
 
 def grid(table: pd.DataFrame) -> pd.DataFrame:

@@ -197,14 +197,10 @@ def _points(rows: pd.DataFrame) -> list[Point]:
     ]
 
 
-def _ok(rows: pd.DataFrame) -> pd.DataFrame:
-    return rows[rows["status"].astype(str) == "ok"]
-
-
 def check_claim(table: pd.DataFrame, *, threshold: float = PAPER_RATIO_THRESHOLD) -> ClaimCheck:
     """Test "amplification needs inertial/drag >= threshold" on the map's rows of a sweep table."""
     rows = table[table["set"] == MAP_SET]
-    ok = _ok(rows)
+    ok = sweep.ok_rows(rows)
     amplifying = ok[ok["classification"] == "amplifying"]
     ratio = amplifying["inertial_drag_ratio"].astype(float)
     violations = tuple(sorted(_points(amplifying[ratio < threshold]), key=lambda p: p.inertial_drag_ratio))
@@ -252,7 +248,7 @@ class InertialOnly:
 def inertial_only(table: pd.DataFrame) -> InertialOnly:
     """The inertial-only rows' largest amplification, overall and per EMA."""
     rows = table[table["set"] == INERTIAL_SET]
-    ok = _ok(rows)
+    ok = sweep.ok_rows(rows)
     per_ema = {}
     for ema in sorted(ok["ema"].astype(float).unique(), reverse=True):
         at = ok[np.isclose(ok["ema"].astype(float), ema, rtol=1e-9)]
@@ -395,7 +391,7 @@ def report(table: pd.DataFrame, *, engine: str, figures: list[str]) -> str:
 
 def _drag_share(table: pd.DataFrame, best: Point) -> list[str]:
     """How much of the gap to Galantis & Woledge's ~1.4 removing the drag closes, in this model."""
-    ok = _ok(table[table["set"] == MAP_SET])
+    ok = sweep.ok_rows(table[table["set"] == MAP_SET])
     if ok.empty:
         return []
     top = _points(ok.loc[[ok["amplification"].astype(float).idxmax()]])[0]

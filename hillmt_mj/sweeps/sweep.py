@@ -61,6 +61,14 @@ COLUMNS = (
     + ("mt_power_change_pct",)
 )
 
+#: The `status` of a run that succeeded; any other status is a failed run.
+STATUS_OK = "ok"
+
+
+def ok_rows(table):
+    """The rows of a sweep table (a DataFrame) whose run succeeded, in their order."""
+    return table[table["status"].astype(str).str.strip() == STATUS_OK]
+
 
 class GridError(ValueError):
     """A grid file that cannot be read or describes no valid grid."""

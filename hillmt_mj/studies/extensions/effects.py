@@ -20,6 +20,7 @@ from hillmt_mj.studies.extensions.catalog import (
     INERTIAL_SET,
     PAPER_SET,
 )
+from hillmt_mj.sweeps import sweep
 
 
 def read_table(folder: str | pathlib.Path) -> pd.DataFrame:
@@ -59,18 +60,14 @@ class Effect:
     xenopus_power_change_pct: float
 
 
-def _ok(rows: pd.DataFrame) -> pd.DataFrame:
-    return rows[rows["status"].astype(str) == "ok"]
-
-
 def _where(row) -> str:
     return f"m = {row.mass_kg * 1e3:.4g} g, β = {row.beta_kg_per_m:.4g} kg/m, EMA = {row.ema:g}"
 
 
 def pairs(table: pd.DataFrame, name: str) -> pd.DataFrame:
     """The set's successful runs joined to their paper runs (columns suffixed _paper)."""
-    paper = _ok(table[table["set"] == PAPER_SET]).add_suffix("_paper")
-    rows = _ok(table[table["set"] == name])
+    paper = sweep.ok_rows(table[table["set"] == PAPER_SET]).add_suffix("_paper")
+    rows = sweep.ok_rows(table[table["set"] == name])
     return rows.merge(paper, left_on="base_run", right_on="run_paper", how="inner")
 
 
@@ -287,8 +284,8 @@ def report(table: pd.DataFrame, *, figures: list[str]) -> str:
 
 
 def _inertial(table: pd.DataFrame, figure: str | None) -> list[str]:
-    static = _ok(table[table["set"] == INERTIAL_SET])
-    dynamic = _ok(table[table["set"] == INERTIAL_DYNAMIC_SET])
+    static = sweep.ok_rows(table[table["set"] == INERTIAL_SET])
+    dynamic = sweep.ok_rows(table[table["set"] == INERTIAL_DYNAMIC_SET])
     lines = [
         "## Inertial-only loads: static and time-varying EMA against Galantis & Woledge (2003)",
         "",

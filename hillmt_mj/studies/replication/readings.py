@@ -14,7 +14,7 @@ G = 1e-3  # kg per gram
 
 
 def _grid(t: pd.DataFrame) -> pd.DataFrame:
-    return t[(t["set"] == "grid") & (t["status"] == "ok")]
+    return sweep.ok_rows(t[t["set"] == "grid"])
 
 
 def _at(t, m_g, beta, ema) -> pd.Series:
@@ -55,12 +55,12 @@ def _amplifying(t) -> pd.DataFrame:
 def _stiffness_change(t, k) -> float:
     """Change of the grid's largest peak MT power when k is raised to `k` (%)."""
     grid_max = _grid(t).peak_mt_power_W.max()
-    s = t[(t["set"] == "stiffness") & np.isclose(t.stiffness_N_per_m, k) & (t.status == "ok")]
+    s = sweep.ok_rows(t[(t["set"] == "stiffness") & np.isclose(t.stiffness_N_per_m, k)])
     return 100.0 * (s.peak_mt_power_W.max() / grid_max - 1.0)
 
 
 def _sensitivity(t) -> pd.DataFrame:
-    s = t[t["set"].str.startswith("sensitivity_") & (t.status == "ok")]
+    s = sweep.ok_rows(t[t["set"].str.startswith("sensitivity_")])
     return s.pivot(index="base_run", columns="set", values="mt_power_change_pct")
 
 

@@ -87,7 +87,7 @@ def _stiffness_effects(t: pd.DataFrame) -> pd.DataFrame:
     grid = _grid(t).set_index("run").peak_mt_power_W
     rows = []
     for k in sweep.OTHER_STIFFNESSES_N_PER_M:
-        s = t[(t["set"] == "stiffness") & np.isclose(t.stiffness_N_per_m, k) & (t.status == "ok")]
+        s = sweep.ok_rows(t[(t["set"] == "stiffness") & np.isclose(t.stiffness_N_per_m, k)])
         per_point = 100.0 * (s.peak_mt_power_W.to_numpy() / grid.reindex(s.base_run).to_numpy() - 1.0)
         rows.append(
             {
