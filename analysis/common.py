@@ -1,7 +1,11 @@
 """Shared helpers of the figure scripts: table loading, condition styles, the CLI.
 
-Every figure script (`python -m hillmt_mj.analysis.fig2 --tables DIR [--out DIR] [--engine reference]`)
-reads only saved tables in a tables directory and never simulates:
+Every figure module has `draw(table(s), ...) -> Figure`, which draws from saved
+tables passed in as DataFrames and never simulates nor imports a study (a study
+passes in what it knows: its sets, its thresholds, its catalog), and
+`make(tables_dir, out_dir)`, which reads the tables, draws and saves. Its
+command line (`python -m hillmt_mj.analysis.fig2 --tables DIR [--out DIR]
+[--engine reference]`) reads only saved tables in a tables directory:
 
 - `sweep_{engine}.csv`: one row per run, with the run's parameters (`set`, `base_run`,
   `mass_kg`, `beta_kg_per_m`, `ema`, `f_max_N`, `v_max_m_per_s`, ...), its `status` and
@@ -137,15 +141,21 @@ def load_sweep(tables_dir, engine: str = DEFAULT_ENGINE) -> pd.DataFrame:
 
 
 def grid(table: pd.DataFrame) -> pd.DataFrame:
-    """The paper-grid rows of a sweep table."""
-    return table[table["set"] == "grid"].reset_index(drop=True)
+    """The successful paper-grid rows of a sweep table."""
+    return sweep.ok_rows(table[table["set"] == "grid"]).reset_index(drop=True)
 
 
 def load_trace(tables_dir, key: str, engine: str = DEFAULT_ENGINE) -> pd.DataFrame:
+    """One trace run's table (`traces/{engine}_{key}.csv`)."""
     path = trace_path(tables_dir, key, engine)
     if not path.is_file():
         raise FileNotFoundError(f"no trace table {path}")
     return pd.read_csv(path)
+
+
+def load_traces(tables_dir, keys, engine: str = DEFAULT_ENGINE) -> dict[str, pd.DataFrame]:
+    """Key -> trace table, for each of `keys`."""
+    return {key: load_trace(tables_dir, key, engine) for key in keys}
 
 
 def matches(table: pd.DataFrame, cond: dict) -> pd.Series:
@@ -235,15 +245,23 @@ def main_for(make, description: str, argv=None) -> list[str]:
 # Figs. 5 and 6.
 
 
-def trace_figure(tables_dir, *, name: str, keys, captions, engine: str, with_limit: bool):
-    """Figs. 5/6: two trace runs side by side, three rows each; returns the Figure."""
-    sweep = load_sweep(tables_dir, engine) if with_limit else None
+def trace_figure(traces: dict, *, name: str, keys, captions, engine: str, table: pd.DataFrame | None = None):
+    """Figs. 5/6: two trace runs side by side, three rows each; returns the Figure.
+
+    Args:
+        traces: key -> that run's trace table, for each of `keys`.
+        name: the figure's name ("fig5"), for its title.
+        keys, captions: the runs, in column order, and their captions.
+        engine: the integrator named in the title.
+        table: the sweep table; when given, each run's CE power limit (from its grid row's
+            F_max and V_max) is dashed on its power row.
+    """
     with plt.rc_context(STYLE):
         fig, axes = plt.subplots(3, len(keys), figsize=(5.0 * len(keys), 8.0), sharex="col", squeeze=False)
         for c, (key, caption) in enumerate(zip(keys, captions, strict=True)):
             cond = TRACE_CONDITIONS[key]
-            frame = load_trace(tables_dir, key, engine)
-            limit = power_limit_W(condition_row(sweep, cond)) if with_limit else None
+            frame = traces[key]
+            limit = power_limit_W(condition_row(table, cond)) if table is not None else None
             title = f"({'ABCDEFG'[c]}) {caption}\n{condition_title(cond)}"
             draw_trace_rows(axes[:, c], frame, title=title, power_limit_W=limit)
         for ax in axes[:, -1]:

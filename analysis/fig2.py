@@ -7,6 +7,8 @@ displacement; (D) CE, MT and SEE velocity. Shortening is negative.
 from __future__ import annotations
 
 import matplotlib.pyplot as plt
+import pandas as pd
+from matplotlib.figure import Figure
 
 from hillmt_mj.analysis import common
 from hillmt_mj.analysis.plotting import COLORS, STYLE
@@ -14,9 +16,13 @@ from hillmt_mj.analysis.plotting import COLORS, STYLE
 KEY = "fig2"
 
 
-def draw(tables_dir, *, engine: str = common.DEFAULT_ENGINE):
-    """The figure, drawn from the tables in tables_dir; returns the matplotlib Figure."""
-    frame = common.load_trace(tables_dir, KEY, engine)
+def draw(frame: pd.DataFrame, *, engine: str = common.DEFAULT_ENGINE) -> Figure:
+    """The figure; returns the matplotlib Figure.
+
+    Args:
+        frame: the Xenopus run's trace table (`traces/{engine}_fig2.csv`).
+        engine: the integrator named in the title.
+    """
     cond = common.TRACE_CONDITIONS[KEY]
     t_ms = frame["time_s"] * 1e3
     with plt.rc_context(STYLE):
@@ -71,7 +77,8 @@ def draw(tables_dir, *, engine: str = common.DEFAULT_ENGINE):
 
 def make(tables_dir, out_dir, *, engine: str = common.DEFAULT_ENGINE) -> list[str]:
     """Draw the figure and save it as PNG and PDF in out_dir; returns the paths."""
-    return common.save_figure(draw(tables_dir, engine=engine), out_dir, "fig2", engine)
+    frame = common.load_trace(tables_dir, KEY, engine)
+    return common.save_figure(draw(frame, engine=engine), out_dir, "fig2", engine)
 
 
 def main(argv=None) -> list[str]:

@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 
 import matplotlib.pyplot as plt
+import pandas as pd
+from matplotlib.figure import Figure
 
 from hillmt_mj.analysis import common
 from hillmt_mj.analysis.plotting import STYLE
@@ -17,9 +19,14 @@ from hillmt_mj.analysis.plotting import STYLE
 COLUMNS = (("peak_mt_power_W", "MT"), ("peak_ce_power_W", "CE"), ("peak_see_power_W", "SEE"))
 
 
-def draw(tables_dir, *, engine: str = common.DEFAULT_ENGINE):
-    """The figure, drawn from the tables in tables_dir; returns the matplotlib Figure."""
-    rows = common.grid(common.load_sweep(tables_dir, engine))
+def draw(table: pd.DataFrame, *, engine: str = common.DEFAULT_ENGINE) -> Figure:
+    """The figure; returns the matplotlib Figure.
+
+    Args:
+        table: the sweep table (`sweep_{engine}.csv`); only its successful grid rows are drawn.
+        engine: the integrator named in the title.
+    """
+    rows = common.grid(table)
     masses, emas = common.values(rows, "mass_kg"), common.values(rows, "ema")[::-1]
     lowest = rows.loc[rows["peak_mt_power_W"].idxmin()] if len(rows) else None
     highest = rows.loc[rows["peak_mt_power_W"].idxmax()] if len(rows) else None
@@ -100,7 +107,8 @@ def draw(tables_dir, *, engine: str = common.DEFAULT_ENGINE):
 
 def make(tables_dir, out_dir, *, engine: str = common.DEFAULT_ENGINE) -> list[str]:
     """Draw the figure and save it as PNG and PDF in out_dir; returns the paths."""
-    return common.save_figure(draw(tables_dir, engine=engine), out_dir, "fig4", engine)
+    table = common.load_sweep(tables_dir, engine)
+    return common.save_figure(draw(table, engine=engine), out_dir, "fig4", engine)
 
 
 def main(argv=None) -> list[str]:

@@ -6,24 +6,34 @@ drag and SEE power. Conditions: `common.TRACE_CONDITIONS["fig5a"/"fig5b"]`.
 
 from __future__ import annotations
 
+import pandas as pd
+from matplotlib.figure import Figure
+
 from hillmt_mj.analysis import common
 
+KEYS = ("fig5a", "fig5b")
 
-def draw(tables_dir, *, engine: str = common.DEFAULT_ENGINE):
-    """The figure, drawn from the tables in tables_dir; returns the matplotlib Figure."""
+
+def draw(traces: dict[str, pd.DataFrame], *, engine: str = common.DEFAULT_ENGINE) -> Figure:
+    """The figure; returns the matplotlib Figure.
+
+    Args:
+        traces: key -> trace table (`traces/{engine}_{key}.csv`), for each of KEYS.
+        engine: the integrator named in the title.
+    """
     return common.trace_figure(
-        tables_dir,
+        traces,
         name="fig5",
-        keys=("fig5a", "fig5b"),
+        keys=KEYS,
         captions=("power transmitting", "power attenuating"),
         engine=engine,
-        with_limit=False,
     )
 
 
 def make(tables_dir, out_dir, *, engine: str = common.DEFAULT_ENGINE) -> list[str]:
     """Draw the figure and save it as PNG and PDF in out_dir; returns the paths."""
-    return common.save_figure(draw(tables_dir, engine=engine), out_dir, "fig5", engine)
+    traces = common.load_traces(tables_dir, KEYS, engine)
+    return common.save_figure(draw(traces, engine=engine), out_dir, "fig5", engine)
 
 
 def main(argv=None) -> list[str]:

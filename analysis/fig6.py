@@ -6,24 +6,38 @@ sweep table) dashed on the power panels. Conditions: `common.TRACE_CONDITIONS["f
 
 from __future__ import annotations
 
+import pandas as pd
+from matplotlib.figure import Figure
+
 from hillmt_mj.analysis import common
 
+KEYS = ("fig6a", "fig6b")
 
-def draw(tables_dir, *, engine: str = common.DEFAULT_ENGINE):
-    """The figure, drawn from the tables in tables_dir; returns the matplotlib Figure."""
+
+def draw(
+    traces: dict[str, pd.DataFrame], table: pd.DataFrame, *, engine: str = common.DEFAULT_ENGINE
+) -> Figure:
+    """The figure; returns the matplotlib Figure.
+
+    Args:
+        traces: key -> trace table (`traces/{engine}_{key}.csv`), for each of KEYS.
+        table: the sweep table (`sweep_{engine}.csv`), for each run's CE power limit.
+        engine: the integrator named in the title.
+    """
     return common.trace_figure(
-        tables_dir,
+        traces,
         name="fig6",
-        keys=("fig6a", "fig6b"),
+        keys=KEYS,
         captions=("power enhancing", "power amplifying"),
         engine=engine,
-        with_limit=True,
+        table=table,
     )
 
 
 def make(tables_dir, out_dir, *, engine: str = common.DEFAULT_ENGINE) -> list[str]:
     """Draw the figure and save it as PNG and PDF in out_dir; returns the paths."""
-    return common.save_figure(draw(tables_dir, engine=engine), out_dir, "fig6", engine)
+    traces, table = common.load_traces(tables_dir, KEYS, engine), common.load_sweep(tables_dir, engine)
+    return common.save_figure(draw(traces, table, engine=engine), out_dir, "fig6", engine)
 
 
 def main(argv=None) -> list[str]:

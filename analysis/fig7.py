@@ -10,10 +10,13 @@ from __future__ import annotations
 
 import matplotlib.pyplot as plt
 import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 from hillmt_mj.analysis import common
 from hillmt_mj.analysis.plotting import STYLE
+from hillmt_mj.sweeps import sweep
 
 BAR_W = 0.26
 GROUP_GAP = 1.0
@@ -30,9 +33,14 @@ def _layout(betas, emas):
     return positions
 
 
-def draw(tables_dir, *, engine: str = common.DEFAULT_ENGINE):
-    """The figure, drawn from the tables in tables_dir; returns the matplotlib Figure."""
-    table = common.load_sweep(tables_dir, engine)
+def draw(table: pd.DataFrame, *, engine: str = common.DEFAULT_ENGINE) -> Figure:
+    """The figure; returns the matplotlib Figure.
+
+    Args:
+        table: the sweep table (`sweep_{engine}.csv`); only its successful rows are drawn.
+        engine: the integrator named in the title.
+    """
+    table = sweep.ok_rows(table)
     rows = common.grid(table)
     base = rows.set_index("run")
     masses, betas = common.values(rows, "mass_kg"), common.values(rows, "beta_kg_per_m")
@@ -92,7 +100,8 @@ def draw(tables_dir, *, engine: str = common.DEFAULT_ENGINE):
 
 def make(tables_dir, out_dir, *, engine: str = common.DEFAULT_ENGINE) -> list[str]:
     """Draw the figure and save it as PNG and PDF in out_dir; returns the paths."""
-    return common.save_figure(draw(tables_dir, engine=engine), out_dir, "fig7", engine)
+    table = common.load_sweep(tables_dir, engine)
+    return common.save_figure(draw(table, engine=engine), out_dir, "fig7", engine)
 
 
 def _position(positions, beta, ema):

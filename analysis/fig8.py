@@ -13,6 +13,8 @@ from __future__ import annotations
 import math
 
 import matplotlib.pyplot as plt
+import pandas as pd
+from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from hillmt_mj.analysis import common
@@ -40,9 +42,14 @@ def _series(ax, series, column, scale, color, line):
         )
 
 
-def draw(tables_dir, *, engine: str = common.DEFAULT_ENGINE):
-    """The figure, drawn from the tables in tables_dir; returns the matplotlib Figure."""
-    rows = common.grid(common.load_sweep(tables_dir, engine))
+def draw(table: pd.DataFrame, *, engine: str = common.DEFAULT_ENGINE) -> Figure:
+    """The figure; returns the matplotlib Figure.
+
+    Args:
+        table: the sweep table (`sweep_{engine}.csv`); only its successful grid rows are drawn.
+        engine: the integrator named in the title.
+    """
+    rows = common.grid(table)
     masses, emas = common.values(rows, "mass_kg"), common.values(rows, "ema")[::-1]
     amplifying = rows[rows["classification"] == "amplifying"]
     with plt.rc_context(STYLE):
@@ -98,7 +105,8 @@ def draw(tables_dir, *, engine: str = common.DEFAULT_ENGINE):
 
 def make(tables_dir, out_dir, *, engine: str = common.DEFAULT_ENGINE) -> list[str]:
     """Draw the figure and save it as PNG and PDF in out_dir; returns the paths."""
-    return common.save_figure(draw(tables_dir, engine=engine), out_dir, "fig8", engine)
+    table = common.load_sweep(tables_dir, engine)
+    return common.save_figure(draw(table, engine=engine), out_dir, "fig8", engine)
 
 
 def main(argv=None) -> list[str]:

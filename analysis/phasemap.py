@@ -4,6 +4,9 @@ Panel A is the amplification (peak MT power over the CE power limit) with its
 = 1 contour; panel B is the classification (amplifying, between,
 attenuating). Both carry the inertial/drag = 1.5 contour of the paper's
 claim (drawn on log10 of the ratio). Runs that failed are left blank.
+
+`hillmt phasemap` (hillmt_mj.studies.phasemap) passes in its map's set and the
+paper's threshold; the defaults here serve this module's own command line.
 """
 
 from __future__ import annotations
@@ -12,15 +15,21 @@ import math
 
 import matplotlib.pyplot as plt
 import numpy as np
+import pandas as pd
 from matplotlib.colors import BoundaryNorm, ListedColormap
+from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from hillmt_mj.analysis import common
 from hillmt_mj.analysis.plotting import STYLE
 from hillmt_mj.sim.metrics import CLASSES
-from hillmt_mj.studies.phasemap import MAP_SET
-from hillmt_mj.studies.phasemap import PAPER_RATIO_THRESHOLD as RATIO_THRESHOLD
+from hillmt_mj.sweeps import sweep
+
+#: The map's `set` in a `hillmt phasemap` table and the paper's inertial/drag threshold, for
+#: the command line; the study passes in its own (tests/test_phasemap.py checks they agree).
+DEFAULT_MAP_SET = "grid"
+DEFAULT_RATIO_THRESHOLD = 1.5
 
 #: Class -> code in panel B's mesh, and its colour.
 CLASS_CODES = {"attenuating": 0, "between": 1, "amplifying": 2}
@@ -29,15 +38,15 @@ RATIO_STYLE = {"colors": "black", "linestyles": "--", "linewidths": 1.4}
 UNITY_STYLE = {"colors": "white", "linestyles": "-", "linewidths": 1.2}
 
 
-def map_rows(table, ema: float):
+def map_rows(table: pd.DataFrame, ema: float, *, map_set: str = DEFAULT_MAP_SET) -> pd.DataFrame:
     """The map's successful rows at one EMA."""
-    rows = table[table["set"] == MAP_SET]
+    rows = sweep.ok_rows(table[table["set"] == map_set])
     return rows[common.matches(rows, {"ema": ema})]
 
 
-def emas(table) -> list[float]:
+def emas(table: pd.DataFrame, *, map_set: str = DEFAULT_MAP_SET) -> list[float]:
     """The map's EMAs, largest first."""
-    return common.values(table[table["set"] == MAP_SET], "ema")[::-1]
+    return common.values(table[table["set"] == map_set], "ema")[::-1]
 
 
 def grids(rows):
@@ -68,9 +77,24 @@ def log_edges(centers) -> np.ndarray:
     return 10.0 ** np.concatenate([[2 * logs[0] - mids[0]], mids, [2 * logs[-1] - mids[-1]]])
 
 
-def draw(tables_dir, *, ema: float, engine: str = common.DEFAULT_ENGINE):
-    """One EMA's phase map, drawn from the table in tables_dir; returns the matplotlib Figure."""
-    rows = map_rows(common.load_sweep(tables_dir, engine), ema)
+def draw(
+    table: pd.DataFrame,
+    *,
+    ema: float,
+    map_set: str = DEFAULT_MAP_SET,
+    ratio_threshold: float = DEFAULT_RATIO_THRESHOLD,
+    engine: str = common.DEFAULT_ENGINE,
+) -> Figure:
+    """One EMA's phase map; returns the matplotlib Figure.
+
+    Args:
+        table: the phase-map sweep table; only its successful rows of set `map_set` are drawn.
+        ema: the EMA whose map is drawn.
+        map_set: the `set` of the map's runs.
+        ratio_threshold: the inertial/drag ratio whose contour is drawn dashed.
+        engine: the integrator named in the title.
+    """
+    rows = map_rows(table, ema, map_set=map_set)
     with plt.rc_context({**STYLE, "axes.grid": False}):
         fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(11.0, 4.6), sharey=True)
         if rows.empty:
@@ -92,11 +116,12 @@ def draw(tables_dir, *, ema: float, engine: str = common.DEFAULT_ENGINE):
             with np.errstate(divide="ignore", invalid="ignore"):
                 log_ratio = np.ma.masked_invalid(np.log10(z["inertial_drag_ratio"]))
             for ax in (ax_a, ax_b):
-                if log_ratio.min() < math.log10(RATIO_THRESHOLD) < log_ratio.max():
-                    ax.contour(grid_x, grid_y, log_ratio, levels=[math.log10(RATIO_THRESHOLD)], **RATIO_STYLE)
+                if log_ratio.min() < math.log10(ratio_threshold) < log_ratio.max():
+                    ax.contour(grid_x, grid_y, log_ratio, levels=[math.log10(ratio_threshold)], **RATIO_STYLE)
             if amp.min() < 1.0 < amp.max():
                 ax_a.contour(grid_x, grid_y, amp, levels=[1.0], **UNITY_STYLE)
-        handles.append(Line2D([], [], color="black", ls="--", lw=1.4, label="inertial/drag = 1.5"))
+        label = f"inertial/drag = {ratio_threshold:g}"
+        handles.append(Line2D([], [], color="black", ls="--", lw=1.4, label=label))
         for ax, title in ((ax_a, "A  amplification (white: = 1)"), (ax_b, "B  classification")):
             ax.set_xscale("log")
             ax.set_yscale("log")
@@ -115,11 +140,15 @@ def name(ema: float) -> str:
 
 
 def make(tables_dir, out_dir, *, engine: str = common.DEFAULT_ENGINE) -> list[str]:
-    """Draw each EMA's map and save it as PNG and PDF in out_dir; returns the paths."""
+    """Draw each EMA's map from the table in tables_dir and save it as PNG and PDF in out_dir.
+
+    Returns:
+        The paths written.
+    """
+    table = common.load_sweep(tables_dir, engine)
     paths = []
-    for ema in emas(common.load_sweep(tables_dir, engine)):
-        fig = draw(tables_dir, ema=ema, engine=engine)
-        paths += common.save_figure(fig, out_dir, name(ema), engine)  # and closes it
+    for ema in emas(table):
+        paths += common.save_figure(draw(table, ema=ema, engine=engine), out_dir, name(ema), engine)
     return paths
 
 

@@ -98,6 +98,21 @@ def test_no_import_circle():
     assert _cycles(GRAPH) == []
 
 
+def test_no_figure_module_reaches_a_study():
+    # Figures draw saved tables with what a study passes in: a study imports its figures, never the
+    # reverse, not even through another module.
+    reached = {}
+    for name in (n for n in GRAPH if n.startswith("hillmt_mj.analysis")):
+        seen, todo = set(), [name]
+        while todo:
+            for target in GRAPH[todo.pop()] - seen:
+                seen.add(target)
+                todo.append(target)
+        if studies := sorted(t for t in seen if t.startswith("hillmt_mj.studies")):
+            reached[name] = studies
+    assert reached == {}
+
+
 def test_nothing_below_the_public_face_imports_it():
     # hillmt_mj/__init__ is the public face, at the top: a module under it that
     # imports it closes a circle through whatever the face imports.

@@ -161,13 +161,18 @@ def _trace(tables, key: str) -> pd.DataFrame:
     return pd.read_csv(tables / "traces" / f"mujoco_{key}.csv")
 
 
+def _sweep(tables) -> pd.DataFrame:
+    """The whole sweep table, its failed run included: draw() must leave that out itself."""
+    return pd.read_csv(tables / "sweep_mujoco.csv")
+
+
 def _condition(key: str) -> dict:
     m, beta, ema = sweep.FIGURE_RUNS[key]
     return {"mass_kg": m, "beta_kg_per_m": beta, "ema": ema}
 
 
 def test_fig2_draws_the_xenopus_trace(tables):
-    fig = _script("fig2").draw(tables)
+    fig = _script("fig2").draw(_trace(tables, "fig2"))
     frame, t_ms = _trace(tables, "fig2"), _trace(tables, "fig2")["time_s"] * 1e3
     a, b, c, d = (_panel(fig, letter) for letter in "ABCD")
     _assert_xy(_line(a, "excitation"), t_ms, frame["excitation"])
@@ -190,7 +195,7 @@ def test_fig2_draws_the_xenopus_trace(tables):
 
 
 def test_fig3_draws_peak_force_of_every_grid_point(tables):
-    fig = _script("fig3").draw(tables)
+    fig = _script("fig3").draw(_sweep(tables))
     rows = _grid_rows(tables)
     for letter, mass in zip("ABC", (0.3e-3, 3e-3, 30e-3), strict=True):
         ax = _panel(fig, f"({letter})")
@@ -202,7 +207,7 @@ def test_fig3_draws_peak_force_of_every_grid_point(tables):
 
 
 def test_fig4_draws_every_power_and_marks_the_right_runs(tables):
-    fig = _script("fig4").draw(tables)
+    fig = _script("fig4").draw(_sweep(tables))
     rows = _grid_rows(tables)
     lowest = rows.loc[rows["peak_mt_power_W"].idxmin()]
     highest = rows.loc[rows["peak_mt_power_W"].idxmax()]
@@ -231,7 +236,8 @@ def test_fig4_draws_every_power_and_marks_the_right_runs(tables):
 
 @pytest.mark.parametrize(("name", "keys"), [("fig5", ("fig5a", "fig5b")), ("fig6", ("fig6a", "fig6b"))])
 def test_figs_5_and_6_draw_the_named_runs_traces(tables, name, keys):
-    fig = _script(name).draw(tables)
+    traces = {key: _trace(tables, key) for key in keys}
+    fig = _script(name).draw(traces, _sweep(tables)) if name == "fig6" else _script(name).draw(traces)
     rows = _grid_rows(tables)
     limit_mW = 1e3 * muscle.ce_power_limit(f_max_N=10.0, v_max_m_per_s=0.18)[0]
     for c, key in enumerate(keys):
@@ -266,7 +272,7 @@ def test_figs_5_and_6_draw_the_named_runs_traces(tables, name, keys):
 
 def test_fig7_bars_are_the_sensitivity_changes_at_their_grid_points(tables):
     script = _script("fig7")
-    fig = script.draw(tables)
+    fig = script.draw(_sweep(tables))
     table = pd.read_csv(tables / "sweep_mujoco.csv")
     rows = _grid_rows(tables).set_index("run")
     positions = script._layout(sorted(rows["beta_kg_per_m"].unique()), sorted(rows["ema"].unique())[::-1])
@@ -296,7 +302,7 @@ def test_fig7_bars_are_the_sensitivity_changes_at_their_grid_points(tables):
 
 def test_fig8_draws_every_series_and_rings_the_amplifying_runs(tables):
     common = _script("common")
-    fig = _script("fig8").draw(tables)
+    fig = _script("fig8").draw(_sweep(tables))
     rows = _grid_rows(tables)
     amplifying = rows[rows["classification"] == "amplifying"]
     assert len(amplifying) > 0

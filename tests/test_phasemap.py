@@ -92,9 +92,8 @@ def test_report_numbers_come_from_the_table():
     assert "largest amplification among the failures is 1.1000" in text
 
 
-def test_figure_draws_the_table(tmp_path):
-    _synthetic().to_csv(tmp_path / "sweep_mujoco.csv", index=False)
-    fig = figure.draw(tmp_path, ema=0.1)
+def test_figure_draws_the_table():
+    fig = figure.draw(_synthetic(), ema=0.1)
     ax_a, ax_b = (ax for ax in fig.axes if ax.get_xlabel())
     (amp,) = [c for c in ax_a.collections if isinstance(c, QuadMesh)]
     (cls,) = [c for c in ax_b.collections if isinstance(c, QuadMesh)]
@@ -114,6 +113,20 @@ def test_figure_draws_the_table(tmp_path):
         levels = [list(c.levels) for c in ax.collections if isinstance(c, ContourSet)]
         assert [math.log10(1.5)] in levels
     assert [1.0] in [list(c.levels) for c in ax_a.collections if isinstance(c, ContourSet)]
+
+
+def test_figure_draws_what_the_study_passes_in():
+    # The figure imports no study: the study passes its set and threshold, and the
+    # command line's defaults are the study's.
+    assert (figure.DEFAULT_MAP_SET, figure.DEFAULT_RATIO_THRESHOLD) == (
+        phasemap.MAP_SET,
+        phasemap.PAPER_RATIO_THRESHOLD,
+    )
+    table = _synthetic().replace({"set": {"grid": "other"}})
+    fig = figure.draw(table, ema=0.1, map_set="other", ratio_threshold=3.0)
+    ax_a = next(ax for ax in fig.axes if ax.get_xlabel())
+    assert [math.log10(3.0)] in [list(c.levels) for c in ax_a.collections if isinstance(c, ContourSet)]
+    assert figure.emas(table, map_set="other") == [0.1] and figure.emas(table) == []
 
 
 def test_grid_spans_the_papers_range_and_refuses_bad_input():

@@ -19,6 +19,8 @@ import pathlib
 import numpy as np
 import pandas as pd
 
+from hillmt_mj.analysis import common
+from hillmt_mj.analysis import phasemap as figure
 from hillmt_mj.params import PAPER_BETAS_KG_PER_M, PAPER_EMAS, PAPER_MASSES_KG, Params
 from hillmt_mj.sweeps import execute, lock, parts, sweep
 
@@ -127,13 +129,27 @@ def run(
             model_path=model_path,
             batch_size=batch_size,
         )
-        from hillmt_mj.analysis import phasemap as figure
-
-        figures = figure.make(out, out, engine=engine_name)
+        figures = draw_figures(out, engine_name=engine_name)
         table = pd.read_csv(outcome.table_path, keep_default_na=False, na_values=[""])
         text = report(table, engine=engine_name, figures=[pathlib.Path(p).name for p in figures])
         parts.write_atomically(out / REPORT, text)
     return outcome
+
+
+def draw_figures(out: pathlib.Path, *, engine_name: str) -> list[str]:
+    """The study's figures, one phase map per EMA, drawn from the table in `out` and saved there.
+
+    Returns:
+        The paths written (PNG and PDF), in EMA order, largest first.
+    """
+    table = common.load_sweep(out, engine_name)
+    paths = []
+    for ema in figure.emas(table, map_set=MAP_SET):
+        fig = figure.draw(
+            table, ema=ema, map_set=MAP_SET, ratio_threshold=PAPER_RATIO_THRESHOLD, engine=engine_name
+        )
+        paths += common.save_figure(fig, out, figure.name(ema), engine_name)  # and closes it
+    return paths
 
 
 # ---------------------------------------------------------------------------------------------
