@@ -6,17 +6,32 @@ change; the lines at 1: amplification), panel B the change of peak MT power
 against β. `ext_inertial_only.png` draws the inertial-only runs'
 amplification against the mass the muscle sees, m/EMA², with a static and a
 time-varying EMA, beside Galantis & Woledge's ~1.4.
+
+`hillmt extensions` (hillmt_mj.studies.extensions) passes in what its catalog
+knows: each extension's title and the runs paired with their paper runs, the
+inertial-only rows, the drag they ran at and the amplification the paper cites.
+This module's own command line draws from the table alone, titling each
+extension by its set.
 """
 
 from __future__ import annotations
 
 import matplotlib.pyplot as plt
 import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from hillmt_mj.analysis import common
 from hillmt_mj.analysis.plotting import LIMIT_STYLE, STYLE, save
-from hillmt_mj.studies.extensions import catalog, effects
+
+#: For the command line: the `set` of the paper grid and of the static and time-varying
+#: inertial-only runs in a `hillmt extensions` table, and the ~1.4 the paper cites from
+#: Galantis & Woledge (2003); the study passes in its own (tests/test_extensions.py checks
+#: they agree).
+DEFAULT_PAPER_SET = "paper"
+DEFAULT_INERTIAL_SETS = ("inertial_only", "inertial_only_dynamic_ema")
+DEFAULT_CITED_AMPLIFICATION = 1.4
 
 #: Marker fill per mass of the paper grid: hollow, half, full as the mass grows.
 MASS_FILLS = {0.3e-3: "none", 3e-3: "left", 30e-3: "full"}
@@ -52,11 +67,14 @@ def _legend(emas) -> list:
     return handles
 
 
-def draw(tables_dir, *, name: str):
-    """One extension's figure from the study table in tables_dir; returns the Figure."""
-    table = effects.read_table(tables_dir)
-    both = effects.pairs(table, name)
-    ext = catalog.BY_SET[name]
+def draw(both: pd.DataFrame, *, title: str) -> Figure:
+    """One extension's figure; returns the matplotlib Figure.
+
+    Args:
+        both: the extension's successful runs, each joined to its successful paper run (the
+            paper run's columns suffixed `_paper`).
+        title: the extension's name, for the figure's title.
+    """
     with plt.rc_context(STYLE):
         fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(11.0, 4.6))
         if both.empty:
@@ -83,21 +101,24 @@ def draw(tables_dir, *, name: str):
         emas = sorted({float(e) for e in both["ema"]}, reverse=True) if not both.empty else []
         if emas:
             ax_b.legend(handles=_legend(emas), loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
-        fig.suptitle(f"{ext.title}: the paper's 45 conditions (mujoco)")
+        fig.suptitle(f"{title}: the paper's 45 conditions (mujoco)")
         fig.tight_layout()
     return fig
 
 
-def draw_inertial(tables_dir):
-    """The inertial-only runs, static against time-varying EMA; returns the Figure."""
-    table = common.load_sweep(tables_dir)
+def draw_inertial(
+    static: pd.DataFrame, dynamic: pd.DataFrame, *, cited_amplification: float, beta_kg_per_m: float
+) -> Figure:
+    """The inertial-only runs, static against time-varying EMA; returns the matplotlib Figure.
+
+    Args:
+        static, dynamic: the successful inertial-only runs with a static and a time-varying EMA.
+        cited_amplification: the amplification the paper cites for purely inertial loads.
+        beta_kg_per_m: the vanishing drag multiplier the runs used (kg/m), for the title.
+    """
     with plt.rc_context(STYLE):
         fig, ax = plt.subplots(figsize=(7.5, 4.6))
-        for name, dashes, label in (
-            (catalog.INERTIAL_SET, "--", "static EMA"),
-            (catalog.INERTIAL_DYNAMIC_SET, "-", "time-varying EMA"),
-        ):
-            rows = table[table["set"] == name]
+        for rows, dashes, label in ((static, "--", "static EMA"), (dynamic, "-", "time-varying EMA")):
             for ema in sorted({float(e) for e in rows["ema"]}, reverse=True):
                 at = rows[np.isclose(rows["ema"].astype(float), ema)].sort_values("mass_kg")
                 seen = at["mass_kg"].astype(float) / ema**2
@@ -112,31 +133,47 @@ def draw_inertial(tables_dir):
                     label=f"{label}, EMA = {ema:g} at rest",
                 )
         ax.axhline(
-            catalog.GALANTIS_WOLEDGE_AMPLIFICATION, color="black", lw=1.0, ls=":", label="~1.4 (G&W 2003)"
+            cited_amplification, color="black", lw=1.0, ls=":", label=f"~{cited_amplification:g} (G&W 2003)"
         )
         ax.axhline(1.0, **LIMIT_STYLE)
         ax.set_xscale("log")
         ax.set_xlabel("mass the muscle sees, m / EMA² (kg)")
         ax.set_ylabel("amplification (peak MT power / CE limit)")
-        ax.set_title(f"inertial-only loads (β = {catalog.INERTIAL_ONLY_BETA_KG_PER_M:g} kg/m)", loc="left")
+        ax.set_title(f"inertial-only loads (β = {beta_kg_per_m:g} kg/m)", loc="left")
         ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
         fig.tight_layout()
     return fig
 
 
 def make(tables_dir, out_dir, *, engine: str = common.DEFAULT_ENGINE) -> list[str]:
-    """Draw every extension's figure and the inertial-only one as PNGs in out_dir; returns the paths."""
+    """Draw each extension's figure and the inertial-only one from the table in tables_dir.
+
+    Every set but the paper grid and the inertial-only ones is taken for an extension and
+    titled by its name. The figures are saved as PNGs in out_dir.
+
+    Returns:
+        The paths written.
+    """
     if engine != common.DEFAULT_ENGINE:
         raise ValueError("the extensions study runs on the mujoco engine only")
-    sets = set(effects.read_table(tables_dir)["set"])
+    table = common.load_sweep(tables_dir)
+    by_set = {name: rows for name, rows in table.groupby("set", sort=True)}
+    paper = by_set.get(DEFAULT_PAPER_SET, table.iloc[:0]).add_suffix("_paper")
     paths = []
-    for ext in catalog.EXTENSIONS:
-        if ext.set in sets:
-            paths += save(
-                draw(tables_dir, name=ext.set), common.figure_path(out_dir, f"ext_{ext.set}"), formats=()
-            )
-    if {catalog.INERTIAL_SET, catalog.INERTIAL_DYNAMIC_SET} <= sets:
-        paths += save(draw_inertial(tables_dir), common.figure_path(out_dir, "ext_inertial_only"), formats=())
+    for name, rows in by_set.items():
+        if name == DEFAULT_PAPER_SET or name in DEFAULT_INERTIAL_SETS:
+            continue
+        both = rows.merge(paper, left_on="base_run", right_on="run_paper", how="inner")
+        paths += save(draw(both, title=name), common.figure_path(out_dir, f"ext_{name}"), formats=())
+    if all(name in by_set for name in DEFAULT_INERTIAL_SETS):
+        static, dynamic = (by_set[name] for name in DEFAULT_INERTIAL_SETS)
+        fig = draw_inertial(
+            static,
+            dynamic,
+            cited_amplification=DEFAULT_CITED_AMPLIFICATION,
+            beta_kg_per_m=float(static["beta_kg_per_m"].iloc[0]),
+        )
+        paths += save(fig, common.figure_path(out_dir, "ext_inertial_only"), formats=())
     return paths
 
 

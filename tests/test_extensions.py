@@ -7,12 +7,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from hillmt_mj.analysis import extensions as figure
 from hillmt_mj.params import Params
 from hillmt_mj.sim import mjstep
 from hillmt_mj.sim.metrics import summarize
 from hillmt_mj.sim.states import domain_error
 from hillmt_mj.sim.traces import derive
-from hillmt_mj.studies.extensions import catalog, effects
+from hillmt_mj.studies.extensions import catalog, effects, study
 from hillmt_mj.sweeps import timestep
 
 COMMITTED = pathlib.Path(__file__).resolve().parents[1] / "docs" / "extensions"
@@ -93,6 +94,31 @@ def test_report_counts_what_the_table_says():
         and "(force-length: the CE's length reached zero (L_CE / L_opt = 0))" in text
     )
     assert "0.3 g / 2.5 kg/m / 0.025" in text
+
+
+def test_figure_draws_the_pairs_the_study_passes_in():
+    table = _synthetic()
+    fig = figure.draw(effects.pairs(table, "force_length"), title="Force-length (Thelen 2003)")
+    assert fig.get_suptitle().startswith("Force-length (Thelen 2003): ")
+    ax_a, ax_b = fig.axes[:2]
+    drawn = sorted(tuple(line.get_xydata()[0]) for line in ax_a.get_lines() if line.get_marker() != "None")
+    assert drawn == [(0.80, 0.64), (1.20, 0.90)]  # the failed run is not drawn
+    changes = sorted(line.get_xydata()[0][1] for line in ax_b.get_lines() if line.get_marker() != "None")
+    assert changes == pytest.approx([-25.0, -20.0])
+
+
+def test_figure_defaults_are_the_catalogs():
+    # The figure imports no study; its command line's defaults must be the catalog's.
+    assert figure.DEFAULT_PAPER_SET == catalog.PAPER_SET
+    assert figure.DEFAULT_INERTIAL_SETS == (catalog.INERTIAL_SET, catalog.INERTIAL_DYNAMIC_SET)
+    assert figure.DEFAULT_CITED_AMPLIFICATION == catalog.GALANTIS_WOLEDGE_AMPLIFICATION
+
+
+def test_the_study_draws_the_committed_figure_list(tmp_path):
+    (tmp_path / "sweep_mujoco.csv").write_bytes((COMMITTED / "sweep_mujoco.csv").read_bytes())
+    drawn = [pathlib.Path(p).name for p in study.draw_figures(tmp_path)]
+    assert drawn == [f"ext_{e.set}.png" for e in catalog.EXTENSIONS] + ["ext_inertial_only.png"]
+    assert sorted(drawn) == sorted(p.name for p in COMMITTED.glob("ext_*.png"))
 
 
 def test_spearman_by_hand():

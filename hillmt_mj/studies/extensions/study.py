@@ -5,14 +5,20 @@ from __future__ import annotations
 
 import pathlib
 
+from hillmt_mj.analysis import common
+from hillmt_mj.analysis import extensions as figure
+from hillmt_mj.analysis.plotting import save
 from hillmt_mj.studies.extensions.catalog import (
     EXTENSIONS,
+    GALANTIS_WOLEDGE_AMPLIFICATION,
+    INERTIAL_DYNAMIC_SET,
     INERTIAL_MASSES_KG,
     INERTIAL_ONLY_BETA_KG_PER_M,
+    INERTIAL_SET,
     REPORT,
     jobs,
 )
-from hillmt_mj.studies.extensions.effects import read_table, report
+from hillmt_mj.studies.extensions.effects import pairs, read_table, report
 from hillmt_mj.sweeps import execute, lock, parts, sweep
 
 
@@ -60,10 +66,35 @@ def run(
 
 def write_report(out: pathlib.Path) -> str:
     """Draw the figures and write EXTENSIONS.md from the table in `out`; returns the report's text."""
-    from hillmt_mj.analysis import extensions as figures
-
-    drawn = figures.make(out, out)
+    drawn = draw_figures(out)
     table = read_table(out)
     text = report(table, figures=[pathlib.Path(p).name for p in drawn])
     parts.write_atomically(out / REPORT, text)
     return text
+
+
+def draw_figures(out: pathlib.Path) -> list[str]:
+    """The study's figures, drawn from the table in `out` and saved there as PNGs.
+
+    One per extension the table holds, in catalog order, then the inertial-only one when
+    both inertial-only sets are there.
+
+    Returns:
+        The paths written.
+    """
+    table = read_table(out)
+    sets = set(table["set"])
+    paths = []
+    for ext in EXTENSIONS:
+        if ext.set in sets:
+            fig = figure.draw(pairs(table, ext.set), title=ext.title)
+            paths += save(fig, common.figure_path(out, f"ext_{ext.set}"), formats=())
+    if {INERTIAL_SET, INERTIAL_DYNAMIC_SET} <= sets:
+        fig = figure.draw_inertial(
+            sweep.ok_rows(table[table["set"] == INERTIAL_SET]),
+            sweep.ok_rows(table[table["set"] == INERTIAL_DYNAMIC_SET]),
+            cited_amplification=GALANTIS_WOLEDGE_AMPLIFICATION,
+            beta_kg_per_m=INERTIAL_ONLY_BETA_KG_PER_M,
+        )
+        paths += save(fig, common.figure_path(out, "ext_inertial_only"), formats=())
+    return paths
