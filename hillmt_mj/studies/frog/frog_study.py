@@ -21,6 +21,7 @@ import pandas as pd
 from hillmt_mj.analysis.plotting import COLORS, LIMIT_STYLE, STYLE, save
 from hillmt_mj.params import PAPER_EMAS, Params
 from hillmt_mj.physics import muscle
+from hillmt_mj.studies import generated
 
 #: The frog's out-lever, hip to foot fin centre (m): mjcf/frog.xml.
 OUT_LEVER_M = 0.05
@@ -222,6 +223,8 @@ def report(out: pathlib.Path) -> pathlib.Path:
     by = {(r.body, r.ema): r for r in study.itertuples()}
     fixed, free = by[("fixed", 0.1)], by[("free", 0.1)]
     lines = [
+        generated.header("swim-study", "docs/frog"),
+        "",
         "# A swimming frog built from the unit",
         "",
         "Made by `hillmt swim-study --out docs/frog` (tables, figures and this page; the figures",
