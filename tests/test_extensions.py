@@ -114,11 +114,12 @@ def test_figure_defaults_are_the_catalogs():
     assert figure.DEFAULT_CITED_AMPLIFICATION == catalog.GALANTIS_WOLEDGE_AMPLIFICATION
 
 
-def test_the_study_draws_the_committed_figure_list(tmp_path):
+def test_the_study_writes_the_committed_figures_and_report_from_the_committed_table(tmp_path):
     (tmp_path / "sweep_mujoco.csv").write_bytes((COMMITTED / "sweep_mujoco.csv").read_bytes())
-    drawn = [pathlib.Path(p).name for p in study.draw_figures(tmp_path)]
-    assert drawn == [f"ext_{e.set}.png" for e in catalog.EXTENSIONS] + ["ext_inertial_only.png"]
-    assert sorted(drawn) == sorted(p.name for p in COMMITTED.glob("ext_*.png"))
+    assert study.write_report(tmp_path) == (COMMITTED / catalog.REPORT).read_text()
+    assert (tmp_path / catalog.REPORT).read_text() == (COMMITTED / catalog.REPORT).read_text()
+    drawn = sorted(p.name for p in tmp_path.glob("ext_*.png"))
+    assert drawn == sorted(p.name for p in COMMITTED.glob("ext_*.png"))
 
 
 def test_spearman_by_hand():
