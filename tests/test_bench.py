@@ -8,7 +8,7 @@ import math
 import pandas as pd
 import pytest
 
-from tests.test_cli import hillmt
+from tests.helpers import hillmt
 
 #: Console-script integration runs of whole sweeps: the slow tier (CI runs it).
 pytestmark = pytest.mark.slow

@@ -1,24 +1,12 @@
 """The installed `hillmt` console script, run as a user would."""
 
 import json
-import pathlib
-import shutil
-import subprocess
-import sys
 
 import pandas as pd
 import pytest
 
 from hillmt_mj.sim.metrics import NAMES
-
-# The script installed beside this interpreter, else the one on PATH.
-_BESIDE = pathlib.Path(sys.executable).with_name("hillmt")
-HILLMT = str(_BESIDE) if _BESIDE.exists() else shutil.which("hillmt")
-
-
-def hillmt(*args):
-    assert HILLMT, "the hillmt console script is not installed (pip install -e .)"
-    return subprocess.run([HILLMT, *args], capture_output=True, text=True, timeout=300)
+from tests.helpers import hillmt
 
 
 def test_simulate_json_trace_and_plot(tmp_path):

@@ -15,7 +15,7 @@ import hillmt_mj
 from hillmt_mj.control import callback
 from hillmt_mj.params import paper_grid
 from hillmt_mj.sim import mjstep
-from tests.test_reuse import CONDITIONS, crank_host, run_host
+from tests.helpers import CONDITIONS, crank_host, run_host
 
 FIELDS = ("activation", "ce_length_m", "mt_length_m", "load_position_m", "load_velocity_m_per_s")
 

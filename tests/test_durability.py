@@ -18,7 +18,7 @@ import pytest
 
 import hillmt_mj
 from hillmt_mj.sweeps import parts, sweep
-from tests.test_cli import HILLMT, hillmt
+from tests.helpers import HILLMT, hillmt
 
 #: Console-script integration runs of whole sweeps: the slow tier (CI runs it).
 pytestmark = pytest.mark.slow

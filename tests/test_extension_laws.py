@@ -15,11 +15,7 @@ from hillmt_mj.params import Muscle, Params
 from hillmt_mj.physics import muscle
 from hillmt_mj.sim import reference
 from hillmt_mj.sim.traces import derive
-
-FORCE_LENGTH = {"force_length": True, "start_length_ratio": 1.1}
-DEACTIVATION = {"shortening_deactivation": True, "deactivation_coefficient": 2.0}
-BOTH = FORCE_LENGTH | DEACTIVATION
-
+from tests.helpers import BOTH
 
 # --- the laws by hand -------------------------------------------------------
 

@@ -24,10 +24,10 @@ from hillmt_mj.params import Params
 from hillmt_mj.sim import metrics
 from hillmt_mj.sim.runs import run
 from hillmt_mj.studies.frog import frog, frog_study, render
+from tests.helpers import HILLMT
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs" / "frog"
-HILLMT = shutil.which("hillmt") or str(pathlib.Path(sys.executable).with_name("hillmt"))
 
 
 @pytest.fixture(scope="module")

@@ -27,7 +27,7 @@ import pytest
 
 import hillmt_mj
 from hillmt_mj.model import files
-from tests.test_cli import hillmt
+from tests.helpers import hillmt
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 COMMITTED = ROOT / "docs" / "replication"

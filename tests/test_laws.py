@@ -1,4 +1,4 @@
-"""The laws of `muscle.py` against the paper's equations, written again here.
+"""The laws of `hillmt_mj/physics/muscle.py` against the paper's equations, written again here.
 
 Every expected value is computed in this file from Richards & Sawicki (2012),
 section 2.1, never from `hillmt_mj`: Eq. 2 (drag), Eq. 6 (CE force), Eq. 7
@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from hillmt_mj.physics import muscle
-from tests.paper import fv as paper_fv
-from tests.paper import inverse_fv as _paper_inverse
+from tests.paper_oracle import fv as paper_fv
+from tests.paper_oracle import inverse_fv as _paper_inverse
 
 # Tabulated points: speed ratio -> f by hand (Eq. 8a: (1 - x) / (1 + 4x);
 # Eq. 8b: 1.8 - 0.8 (1 + x) / (1 - 30.24 x)).

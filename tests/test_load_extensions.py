@@ -9,10 +9,6 @@ drag dissipation) and, in the slow tier, against the reference on the paper's
 
 import json
 import math
-import pathlib
-import shutil
-import subprocess
-import sys
 
 import mujoco
 import numpy as np
@@ -24,6 +20,7 @@ from hillmt_mj.physics import load
 from hillmt_mj.sim import mjstep, reference
 from hillmt_mj.sim.metrics import AGREEMENT_FLOORS, scaled_error, summarize
 from hillmt_mj.sim.traces import derive
+from tests.helpers import hillmt
 
 D, R_INS = 0.015, 0.005
 CRANK = Params(dynamic_ema=True, t_end_s=0.3)
@@ -187,30 +184,20 @@ def test_bad_extension_parameters_are_one_line_errors():
             Params(**kwargs)
 
 
-# The script installed beside this interpreter, else the one on PATH (as tests/test_cli.py).
-_BESIDE = pathlib.Path(sys.executable).with_name("hillmt")
-HILLMT = str(_BESIDE) if _BESIDE.exists() else shutil.which("hillmt")
-
-
-def _hillmt(*args):
-    assert HILLMT, "the hillmt console script is not installed (pip install -e .)"
-    return subprocess.run([HILLMT, *args], capture_output=True, text=True, timeout=300)
-
-
 def test_simulate_flags_reach_the_model():
     base = ["simulate", "--mass", "0.003", "--beta", "0.25", "--ema", "0.1", "--t-end", "0.3", "--json"]
-    off = json.loads(_hillmt(*base).stdout)
-    crank = _hillmt(*base, "--dynamic-ema", "--origin-distance", "0.02", "--insertion-angle", "2.3")
+    off = json.loads(hillmt(*base).stdout)
+    crank = hillmt(*base, "--dynamic-ema", "--origin-distance", "0.02", "--insertion-angle", "2.3")
     assert crank.returncode == 0, crank.stderr
     crank = json.loads(crank.stdout)
     assert crank["dynamic_ema"] is True and crank["origin_distance_m"] == 0.02
     assert crank["peak_mt_power_W"] != off["peak_mt_power_W"]
-    added = _hillmt(
+    added = hillmt(
         *base, "--foot-volume", "2e-6", "--added-mass-coefficient", "0.5", "--fluid-density", "1000"
     )
     added = json.loads(added.stdout)
     assert added["virtual_mass_kg"] == pytest.approx(0.004, rel=1e-12)
-    shifted = json.loads(_hillmt(*base[:2], "0.004", *base[3:]).stdout)
+    shifted = json.loads(hillmt(*base[:2], "0.004", *base[3:]).stdout)
     assert added["peak_mt_power_W"] == shifted["peak_mt_power_W"]
     for flag, value in [
         ("--origin-distance", "0.001"),
@@ -218,7 +205,7 @@ def test_simulate_flags_reach_the_model():
         ("--foot-volume", "-1"),
         ("--fluid-density", "0"),
     ]:
-        out = _hillmt(*base, "--dynamic-ema", flag, value)
+        out = hillmt(*base, "--dynamic-ema", flag, value)
         assert out.returncode == 2 and out.stderr.count("\n") == 1 and "Traceback" not in out.stderr, (
             out.stderr
         )

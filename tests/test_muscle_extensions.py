@@ -23,8 +23,7 @@ from hillmt_mj.sim.runs import run_many
 from hillmt_mj.sim.states import DomainError, domain_error
 from hillmt_mj.sim.traces import derive
 from hillmt_mj.sweeps import sweep
-from tests.test_cli import hillmt
-from tests.test_extension_laws import BOTH, DEACTIVATION, FORCE_LENGTH
+from tests.helpers import BOTH, DEACTIVATION, FORCE_LENGTH, hillmt
 
 EXTENSIONS = {"force_length": FORCE_LENGTH, "deactivation": DEACTIVATION, "both": BOTH}
 #: A spread of the paper's grid: amplifying, the Xenopus point, attenuating.

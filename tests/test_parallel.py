@@ -12,7 +12,7 @@ from hillmt_mj.sim import reference
 from hillmt_mj.sim.metrics import AGREEMENT_FLOORS, scaled_error, summarize
 from hillmt_mj.sim.traces import derive
 from hillmt_mj.sweeps import execute, provenance, sweep, timestep
-from tests.test_cli import hillmt
+from tests.helpers import hillmt
 
 #: Console-script integration runs of whole sweeps: the slow tier (CI runs it).
 pytestmark = pytest.mark.slow

@@ -147,7 +147,7 @@ def test_scale_run_reports_the_sweeps_own_peak_rss_and_its_largest_workers(tmp_p
 
 @pytest.mark.slow
 def test_reference_sweep_runs_with_its_solver_imported_lazily(tmp_path):
-    from tests.test_cli import hillmt
+    from tests.helpers import hillmt
 
     out = hillmt("sweep", "--engine", "reference", "--dt", "1e-3", "--out", str(tmp_path), "--no-progress")
     assert out.returncode == 0, out.stderr

@@ -15,7 +15,7 @@ from hillmt_mj.sim import mjstep, reference
 from hillmt_mj.sim.metrics import summarize
 from hillmt_mj.sim.traces import derive
 from hillmt_mj.studies import phasemap
-from tests.test_cli import hillmt
+from tests.helpers import hillmt
 
 COMMITTED = pathlib.Path(__file__).resolve().parents[1] / "docs" / "extensions" / "phasemap"
 

@@ -14,7 +14,7 @@ import pytest
 from hillmt_mj.model import files
 from hillmt_mj.params import Params
 from hillmt_mj.sim import mjstep
-from tests.test_cli import HILLMT, hillmt
+from tests.helpers import HILLMT, hillmt
 
 #: Console-script integration runs of whole sweeps: the slow tier (CI runs it).
 pytestmark = pytest.mark.slow

@@ -16,54 +16,19 @@ import numpy as np
 import pytest
 
 import hillmt_mj
-from hillmt_mj.params import Muscle, Params
-from hillmt_mj.sim import mjstep, reference
+from hillmt_mj.params import Muscle
+from hillmt_mj.sim import reference
 from hillmt_mj.sim.metrics import summarize, worst_scaled_error
 from hillmt_mj.sim.states import States, excitation
 from hillmt_mj.sim.traces import derive
+from tests.helpers import CONDITIONS, DT_S, crank_host, run_host
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-DT_S = 1e-4
-#: Short runs: the kick and its recoil are over by 0.35 s.
-T_END_S = 0.35
-CONDITIONS = [
-    Params(t_end_s=T_END_S),  # Xenopus: between
-    Params(mass_kg=3e-3, beta_kg_per_m=2.5e-4, ema=0.025, t_end_s=T_END_S),  # amplifying
-    Params(mass_kg=0.03, beta_kg_per_m=2.5, ema=0.025, t_end_s=T_END_S),  # attenuating
-]
 
 
 def _quat(axis, angle_rad):
     axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
     return [np.cos(angle_rad / 2), *(np.sin(angle_rad / 2) * axis)]
-
-
-def crank_host(conditions, *, quat=(1.0, 0.0, 0.0, 0.0), timestep_s=DT_S) -> mujoco.MjSpec:
-    """One crank per condition, each with a unit on its hinge and drag at its rim."""
-    spec = mujoco.MjSpec()
-    spec.option.timestep = timestep_s
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
-    spec.option.gravity = [0.0, 0.0, 0.0]
-    for i, p in enumerate(conditions):
-        big_r = p.out_lever_m
-        frame = spec.worldbody.add_frame(pos=[0.3 * i, 0.0, 0.0], quat=list(quat))
-        crank = frame.add_body(name=f"crank{i}")
-        crank.add_joint(name=f"hinge{i}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0.0, 0.0, 1.0])
-        inertia = p.mass_kg * big_r**2  # kg m^2
-        crank.mass, crank.inertia, crank.explicitinertial = p.mass_kg, [inertia] * 3, True
-        crank.add_site(name=f"rim{i}", pos=[0.0, -big_r, 0.0])
-        hillmt_mj.attach(spec, prefix=f"u{i}/", params=p, joint=f"hinge{i}", moment_arm_m=p.in_lever_m)
-        hillmt_mj.add_drag(spec, site=f"rim{i}", beta_kg_per_m=p.beta_kg_per_m)
-    return spec
-
-
-def run_host(m, clock: Params, *, controller=None):
-    """Step a host under the paper's excitation; qpos, qvel, act per sample."""
-    d = mujoco.MjData(m)
-    controller = controller or hillmt_mj.Controller(m)
-    if hasattr(controller, "bind"):
-        controller.bind(d)  # so that a compiled one can take its drag back out
-    return (d, *mjstep.record(m, d, controller, clock=clock))
 
 
 def crank_states(m, i, p, qpos, qvel, act) -> States:

@@ -8,7 +8,7 @@ import pytest
 
 from hillmt_mj.studies.replication import report
 from hillmt_mj.sweeps import sweep
-from tests.test_cli import hillmt
+from tests.helpers import hillmt
 
 
 def _read(path):

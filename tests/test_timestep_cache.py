@@ -11,7 +11,7 @@ from hillmt_mj import _version
 from hillmt_mj.model import files
 from hillmt_mj.params import paper_grid
 from hillmt_mj.sweeps import timestep
-from tests.test_cli import hillmt
+from tests.helpers import hillmt
 
 #: A small sweep: four paper conditions (two masses x two drags at one EMA), cheap to check.
 CONDITIONS = [p for p in paper_grid() if p.ema == 0.1][:4]

@@ -1,9 +1,9 @@
-"""Every trace of `traces.py`, from hand-built states and by energy bookkeeping.
+"""Every trace of `hillmt_mj/sim/traces.py`, from hand-built states and by energy bookkeeping.
 
 Part 1 feeds `derive` states made up here (they need not be a solution) and
 checks each trace against its definition, written again here with the paper's
-equations from `tests/paper.py`. Part 2 checks the definitions on real runs
-of the reference: the work each element does, integrated over time, must equal
+equations from the oracle `tests/paper_oracle.py`. Part 2 checks the definitions
+on real runs of the reference: the work each element does, integrated over time, must equal
 the change of the energy it stores, element by element.
 """
 
@@ -14,7 +14,7 @@ from hillmt_mj.params import Params
 from hillmt_mj.sim.runs import run
 from hillmt_mj.sim.states import States
 from hillmt_mj.sim.traces import derive
-from tests import paper
+from tests import paper_oracle
 
 P = Params(
     mass_kg=2e-3,
@@ -73,7 +73,7 @@ def test_lengths_and_velocities(made_up):
     force = P.stiffness_N_per_m * np.maximum(s.mt_length_m - s.ce_length_m, 0.0)
     ce_velocity = -np.array(
         [
-            paper.ce_shortening_speed(f, a, f_max_N=P.f_max_N, v_max_m_per_s=P.v_max_m_per_s)
+            paper_oracle.ce_shortening_speed(f, a, f_max_N=P.f_max_N, v_max_m_per_s=P.v_max_m_per_s)
             for f, a in zip(force, s.activation, strict=True)
         ]
     )

@@ -1,7 +1,12 @@
-"""The paper's equations written again for the tests, independently of `hillmt_mj`.
+"""A test oracle, not a test: the paper's equations stated again, independently of `hillmt_mj`.
 
-Richards & Sawicki (2012), section 2.1. Speeds are CE shortening speeds over
-V_max (positive when shortening), as in the paper's Eq. 8.
+Richards & Sawicki (2012), section 2.1, written from the paper's text alone
+and importing nothing from the package, so that a test comparing the package
+with it compares two independent readings of the same equations. pytest
+collects nothing here; tests/test_laws.py and tests/test_traces.py use it.
+
+Speeds are CE shortening speeds over V_max (positive when shortening), as in
+the paper's Eq. 8.
 """
 
 from scipy.optimize import brentq

@@ -1,0 +1,81 @@
+"""Plain helpers that more than one test module uses; not a test module (pytest collects nothing here).
+
+No test module imports another (tests/test_architecture.py checks it): what
+two of them share lives here, or as a fixture in tests/conftest.py.
+
+- `HILLMT`, `hillmt`: the installed console script, run as a user would.
+- `CONDITIONS`, `crank_host`, `run_host`: a host of the test's own, built with
+  MjSpec, with a unit on each hinge (tests/test_reuse.py, tests/test_compiled.py).
+- `FORCE_LENGTH`, `DEACTIVATION`, `BOTH`: the muscle extensions' switches
+  (tests/test_extension_laws.py, tests/test_muscle_extensions.py).
+"""
+
+import pathlib
+import shutil
+import subprocess
+import sys
+
+import mujoco
+
+import hillmt_mj
+from hillmt_mj.params import Params
+from hillmt_mj.sim import mjstep
+
+# --- the console script -------------------------------------------------------------------
+
+# The script installed beside this interpreter, else the one on PATH.
+_BESIDE = pathlib.Path(sys.executable).with_name("hillmt")
+HILLMT = str(_BESIDE) if _BESIDE.exists() else shutil.which("hillmt")
+
+
+def hillmt(*args):
+    """Run `hillmt ARGS...`; the finished process, its output as text."""
+    assert HILLMT, "the hillmt console script is not installed (pip install -e .)"
+    return subprocess.run([HILLMT, *args], capture_output=True, text=True, timeout=300)
+
+
+# --- a host of the test's own: one crank per condition ------------------------------------
+
+DT_S = 1e-4
+#: Short runs: the kick and its recoil are over by 0.35 s.
+T_END_S = 0.35
+CONDITIONS = [
+    Params(t_end_s=T_END_S),  # Xenopus: between
+    Params(mass_kg=3e-3, beta_kg_per_m=2.5e-4, ema=0.025, t_end_s=T_END_S),  # amplifying
+    Params(mass_kg=0.03, beta_kg_per_m=2.5, ema=0.025, t_end_s=T_END_S),  # attenuating
+]
+
+
+def crank_host(conditions, *, quat=(1.0, 0.0, 0.0, 0.0), timestep_s=DT_S) -> mujoco.MjSpec:
+    """One crank per condition, each with a unit on its hinge and drag at its rim."""
+    spec = mujoco.MjSpec()
+    spec.option.timestep = timestep_s
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    spec.option.gravity = [0.0, 0.0, 0.0]
+    for i, p in enumerate(conditions):
+        big_r = p.out_lever_m
+        frame = spec.worldbody.add_frame(pos=[0.3 * i, 0.0, 0.0], quat=list(quat))
+        crank = frame.add_body(name=f"crank{i}")
+        crank.add_joint(name=f"hinge{i}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0.0, 0.0, 1.0])
+        inertia = p.mass_kg * big_r**2  # kg m^2
+        crank.mass, crank.inertia, crank.explicitinertial = p.mass_kg, [inertia] * 3, True
+        crank.add_site(name=f"rim{i}", pos=[0.0, -big_r, 0.0])
+        hillmt_mj.attach(spec, prefix=f"u{i}/", params=p, joint=f"hinge{i}", moment_arm_m=p.in_lever_m)
+        hillmt_mj.add_drag(spec, site=f"rim{i}", beta_kg_per_m=p.beta_kg_per_m)
+    return spec
+
+
+def run_host(m, clock: Params, *, controller=None):
+    """Step a host under the paper's excitation; qpos, qvel, act per sample."""
+    d = mujoco.MjData(m)
+    controller = controller or hillmt_mj.Controller(m)
+    if hasattr(controller, "bind"):
+        controller.bind(d)  # so that a compiled one can take its drag back out
+    return (d, *mjstep.record(m, d, controller, clock=clock))
+
+
+# --- the muscle extensions' switches ------------------------------------------------------
+
+FORCE_LENGTH = {"force_length": True, "start_length_ratio": 1.1}
+DEACTIVATION = {"shortening_deactivation": True, "deactivation_coefficient": 2.0}
+BOTH = FORCE_LENGTH | DEACTIVATION
