@@ -6,8 +6,10 @@ loosened (< <=, > >=, == !=), a number changed (x -> 1.1 x, 0 -> 1, n -> n + 1),
 a numpy reduction or clamp swapped (maximum minimum, max min, argmax argmin),
 np.abs dropped, `and`/`or` swapped or a `not` dropped. Strings and docstrings
 are left alone. Only the regions listed in TARGETS are mutated: whole modules
-for the laws, traces, metrics and reference; the transmission's functions for
-model.py and engine.py.
+for the laws (physics/muscle.py, physics/load.py), traces, metrics and
+reference; chosen functions of the model builder (model/), the callback
+(control/callback.py, control/compiled.py), the stepping (sim/mjstep.py) and
+the model's edges (sim/states.py).
 
 Every mutant is written into a fresh copy of the package (the working tree is
 never touched) and the fast tests chosen for that file run against it with
@@ -17,8 +19,9 @@ survive, and a run over the time limit counts as killed (timeout).
 Usage, from the repository root:
 
     .venv/bin/python tools/mutate.py                      # every target
-    .venv/bin/python tools/mutate.py hillmt_mj/muscle.py  # one file
-    .venv/bin/python tools/mutate.py --list               # the mutants, not run
+    .venv/bin/python tools/mutate.py hillmt_mj/physics/muscle.py  # one file
+    .venv/bin/python tools/mutate.py --list                       # the mutants, not run
+    .venv/bin/python tools/mutate.py hillmt_mj/sim/mjstep.py --region record  # one function
 """
 
 from __future__ import annotations
@@ -43,19 +46,35 @@ LAWS_TESTS = [
     "tests/test_traces.py",
     "tests/test_transmission.py",
 ]
+#: The tests that judge the transmission and the values written into the model.
+MODEL_TESTS = [
+    "tests/test_transmission.py",
+    "tests/test_paper_values.py",
+    "tests/test_model.py",
+    "tests/test_reuse.py",
+]
+#: The tests that judge the MuJoCo side: the callback's laws and drag, the stepping loop.
+ENGINE_TESTS = [
+    "tests/test_transmission.py",
+    "tests/test_paper_values.py",
+    "tests/test_callback.py",
+    "tests/test_model.py",
+    "tests/test_reuse.py",
+    "tests/test_load_extensions.py",  # the crank's rest length and hinge
+]
 #: file -> (regions to mutate (None: the whole module), tests that judge it).
 #: A region is a function or method qualname, or "name=" for a module constant.
 TARGETS = {
-    "hillmt_mj/muscle.py": (
+    "hillmt_mj/physics/muscle.py": (
         None,
         [*LAWS_TESTS, "tests/test_metrics.py", "tests/test_paper_values.py", "tests/test_extension_laws.py"],
     ),
-    "hillmt_mj/traces.py": (
+    "hillmt_mj/sim/traces.py": (
         None,
         ["tests/test_traces.py", "tests/test_paper_values.py", "tests/test_extension_laws.py"],
     ),
-    "hillmt_mj/metrics.py": (None, ["tests/test_metrics.py", "tests/test_paper_values.py"]),
-    "hillmt_mj/reference.py": (
+    "hillmt_mj/sim/metrics.py": (None, ["tests/test_metrics.py", "tests/test_paper_values.py"]),
+    "hillmt_mj/sim/reference.py": (
         None,
         [
             "tests/test_transmission.py",
@@ -65,36 +84,25 @@ TARGETS = {
             "tests/test_extension_laws.py",
         ],
     ),
-    "hillmt_mj/model.py": (
-        ["PULLEY_MASS_SHARE=", "apply_params", "_apply_muscle", "_span_joint", "_set_timestep"],
-        [
-            "tests/test_transmission.py",
-            "tests/test_paper_values.py",
-            "tests/test_model.py",
-            "tests/test_reuse.py",
-        ],
-    ),
+    # The old model.py's transmission and the values written into the model,
+    # now in four modules of hillmt_mj/model/.
+    "hillmt_mj/model/files.py": (["PULLEY_MASS_SHARE="], MODEL_TESTS),
+    "hillmt_mj/model/numerics.py": (["apply_params", "_apply_muscle"], MODEL_TESTS),
+    "hillmt_mj/model/components.py": (["_span_joint"], MODEL_TESTS),
+    "hillmt_mj/model/pulley.py": (["_set_timestep"], MODEL_TESTS),
     # The load extensions' geometry and added mass (dynamic EMA, foot added mass).
-    "hillmt_mj/load.py": (None, ["tests/test_load_extensions.py"]),
+    "hillmt_mj/physics/load.py": (None, ["tests/test_load_extensions.py"]),
     # The model's edges: a CE that reached zero length, the crank's dead centre.
-    "hillmt_mj/states.py": (
+    "hillmt_mj/sim/states.py": (
         ["domain_error", "stroke_samples", "within_stroke"],
         ["tests/test_muscle_extensions.py", "tests/test_load_extensions.py", "tests/test_extensions.py"],
     ),
     # The compiled callback's physics: judged by its bit-for-bit comparison
     # with the numpy path, whose own mutants the tests above pin.
-    "hillmt_mj/compiled.py": (["_apply", "pack"], ["tests/test_compiled.py"]),
-    "hillmt_mj/engine.py": (
-        ["_Plan.__call__", "_tendon_joints", "simulate", "record"],
-        [
-            "tests/test_transmission.py",
-            "tests/test_paper_values.py",
-            "tests/test_callback.py",
-            "tests/test_model.py",
-            "tests/test_reuse.py",
-            "tests/test_load_extensions.py",  # the crank's rest length and hinge
-        ],
-    ),
+    "hillmt_mj/control/compiled.py": (["_apply", "pack"], ["tests/test_compiled.py"]),
+    # The old engine.py: the numpy callback's laws and drag, and the stepping loop.
+    "hillmt_mj/control/callback.py": (["_Plan.__call__"], ENGINE_TESTS),
+    "hillmt_mj/sim/mjstep.py": (["_tendon_joints", "simulate", "record"], ENGINE_TESTS),
 }
 
 BINOPS = {ast.Add: ast.Sub, ast.Sub: ast.Add, ast.Mult: ast.Div, ast.Div: ast.Mult, ast.Pow: ast.Mult}
