@@ -87,10 +87,19 @@ def test_then_takes_the_python_path_and_gives_the_same_bits(host):
         np.testing.assert_array_equal(a, b)
 
 
-def test_a_model_it_has_not_read_raises_after_the_block(host):
+def test_a_copy_it_has_not_read_is_driven_by_its_structure(host):
+    _, *original = run_host(host, CONDITIONS[0], controller=hillmt_mj.Controller(host, compiled=True))
     twin = copy.copy(host)
+    _, *copied = run_host(twin, CONDITIONS[0], controller=hillmt_mj.Controller(host, compiled=True))
+    for a, b in zip(original, copied, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_a_model_it_has_not_read_raises_after_the_block(host):
+    other = copy.copy(host)
+    other.numeric("u0/hillmt_f_max").data[0] = 20.0  # N: another structure than the Controller's model
     with pytest.raises(callback.UnknownModelError, match="plan"):
-        run_host(twin, CONDITIONS[0], controller=hillmt_mj.Controller(host, compiled=True))
+        run_host(other, CONDITIONS[0], controller=hillmt_mj.Controller(host, compiled=True))
 
 
 def test_a_copy_it_has_read_runs_in_threads_like_the_plain_path(host):

@@ -182,17 +182,20 @@ class Controller:
     `mjcb_act_dyn` that lets the units' states move: outside the block they
     hold still.
 
-    Compiled (``compiled=True``), `installed` puts it in place as a native function
+    Compiled (the default), `installed` puts it in place as a native function
     pointer (`hillmt_mj.control.compiled`): every mjData of its model and of
     the models it has read (`plan(m)`, before the block) is driven, in any
-    thread, with no Python per step. It cannot read a model it meets for the
-    first time inside MuJoCo: such calls do nothing and `installed` raises
-    `UnknownModelError` after the block, so call `plan(m)` for each copy
-    first. With `then`, or called as a Python callable, it runs the compiled
-    plan from Python (any model, read on first sight) and then `then`.
-    The default, ``compiled=False``, runs the plain numpy twin (the test
-    oracle): the same laws and the same bits, a Python call per control call,
-    and any model read on first sight.
+    thread, with no Python per step. A copy of one of those models (copy,
+    deepcopy, pickle, the models of `mujoco.rollout`) is recognised by its
+    structure (sizes, numerics, actuator gains) and driven by that model's
+    plan. Another model it meets for the first time inside MuJoCo cannot be
+    read there: such calls do nothing and `installed` raises
+    `UnknownModelError` after the block, so call `plan(m)` for it first.
+    With `then`, or called as a Python callable, it runs the compiled plan
+    from Python (any model, read on first sight) and then `then`.
+    ``compiled=False`` runs the plain numpy twin, the test oracle: the same
+    laws and the same bits, a Python call per control call, and any model
+    read on first sight.
 
     The model's numerics are read again at each `installed` entry where they
     changed since (an edit of a unit's F_max, say, is seen, never ignored).
@@ -218,7 +221,7 @@ class Controller:
         *,
         then=None,
         excitation=None,
-        compiled: bool = False,
+        compiled: bool = True,
         warn_unvalidated: bool = True,
     ):
         self.model = model

@@ -53,6 +53,10 @@ DATA_FIELDS = (
     "xfrc_applied",
     "sensordata",
 )
+#: What makes an unregistered model a copy of a registered one: these sizes
+#: and arrays equal (the plan's ids follow from them; the numerics are the units').
+MODEL_SIZES = ("nq", "nv", "nu", "na", "nbody", "nsite", "nsensordata", "nnumericdata")
+MODEL_ARRAYS = ("numeric_data", "actuator_gainprm", "actuator_biasprm")
 #: Models the native callback can hold at once.
 MAX_MODELS = 64
 #: mjData addresses whose drag rows the table records.
@@ -60,12 +64,14 @@ MAX_DATA = 64
 
 # The table's layout (int64 words).
 _OFFSETS = 0  # byte offset in mjData of each DATA_FIELDS pointer (room for 16)
-_UNKNOWN = 16  # calls with an unregistered model
-_LAST_UNKNOWN = 17  # the last such model's address
-_N_DATA = 18  # mjData addresses recorded
-_DATA_OVERFLOW = 19  # drag writes to an mjData past MAX_DATA
-_HIGH_ACTIVATION = 20  # set once a unit's activation passes HIGH_ACTIVATION
-_SLOTS = 24  # MAX_MODELS slots: model address, ints address, ints length, floats address, floats length
+_MODEL_OFFSETS = 16  # byte offsets in mjModel of MODEL_SIZES, then of MODEL_ARRAYS' pointers
+_UNKNOWN = 32  # calls with an unregistered model
+_LAST_UNKNOWN = 33  # the last such model's address
+_N_DATA = 34  # mjData addresses recorded
+_DATA_OVERFLOW = 35  # drag writes to an mjData past MAX_DATA
+_HIGH_ACTIVATION = 36  # set once a unit's activation passes HIGH_ACTIVATION
+_COPIES = 37  # calls with an unregistered copy of a registered model
+_SLOTS = 40  # MAX_MODELS slots: model address, ints address, ints length, floats address, floats length
 _SLOT = 5
 _DATA = _SLOTS + _SLOT * MAX_MODELS
 TABLE_LEN = _DATA + MAX_DATA
@@ -236,14 +242,49 @@ def _record(data, table):
 
 
 @_native
+def _size(model, table, k):
+    return numba.carray(_i64(model + table[_MODEL_OFFSETS + k]), (1,))[0]
+
+
+@_native
+def _same_structure(a, b, table):
+    """Whether model a is a copy of model b: MODEL_SIZES and MODEL_ARRAYS equal."""
+    for k in range(8):
+        if _size(a, table, k) != _size(b, table, k):
+            return False
+    lengths = (_size(b, table, 7), 10 * _size(b, table, 2), 10 * _size(b, table, 2))
+    for k in range(3):
+        offset = table[_MODEL_OFFSETS + 8 + k]
+        x = numba.carray(_f64(numba.carray(_i64(a + offset), (1,))[0]), (lengths[k],))
+        y = numba.carray(_f64(numba.carray(_i64(b + offset), (1,))[0]), (lengths[k],))
+        for i in range(lengths[k]):
+            if x[i] != y[i]:
+                return False
+    return True
+
+
+@_native
+def _slot_apply(table, slot, data):
+    ints = numba.carray(_i64(table[slot + 1]), (table[slot + 2],))
+    floats = numba.carray(_f64(table[slot + 3]), (table[slot + 4],))
+    _apply(ints, floats, data, table)
+
+
+@_native
 def _control(model, data):
     table = numba.carray(_i64(_table_address()), (TABLE_LEN,))
     for k in range(MAX_MODELS):
         slot = _SLOTS + _SLOT * k
         if table[slot] == model:
-            ints = numba.carray(_i64(table[slot + 1]), (table[slot + 2],))
-            floats = numba.carray(_f64(table[slot + 3]), (table[slot + 4],))
-            _apply(ints, floats, data, table)
+            _slot_apply(table, slot, data)
+            return
+    # A copy of a registered model (copy, deepcopy, pickle, rollout's models)
+    # has its structure, so its plan: drive it with that, read afresh each call.
+    for k in range(MAX_MODELS):
+        slot = _SLOTS + _SLOT * k
+        if table[slot] != 0 and _same_structure(model, table[slot], table):
+            table[_COPIES] += 1
+            _slot_apply(table, slot, data)
             return
     table[_UNKNOWN] += 1
     table[_LAST_UNKNOWN] = model
@@ -263,6 +304,7 @@ def apply(ints: np.ndarray, floats: np.ndarray, data: mujoco.MjData) -> None:
 def native_callback():
     """The compiled callback as a ctypes function pointer for `mujoco.set_mjcb_control`."""
     data_offsets()  # the table must hold the offsets before any call
+    model_offsets()
 
     @numba.cfunc(types.void(types.voidptr, types.voidptr), nogil=True, cache=True, error_model="numpy")
     def control(model, data):
@@ -338,7 +380,9 @@ def _pointer_at(d: mujoco.MjData, offset: int) -> int:
 def check_data(d: mujoco.MjData) -> None:
     """Raise RuntimeError unless d's struct holds its arrays where the callback reads them."""
     for f, offset in zip(DATA_FIELDS, data_offsets(), strict=True):
-        if _pointer_at(d, offset) != getattr(d, f).ctypes.data:
+        array = getattr(d, f)
+        # An empty array's address means nothing (it may be the next array's): nothing is read there.
+        if array.size and _pointer_at(d, offset) != array.ctypes.data:
             raise RuntimeError(f"hillmt_mj.compiled: mjData.{f} is not where the compiled callback reads it")
 
 
@@ -349,9 +393,10 @@ def _probe_model(n: int) -> mujoco.MjModel:
     )
     actuators = "".join(f'<general joint="j{i}" dyntype="integrator"/>' for i in range(n))
     sensors = "".join(f'<clock name="c{i}"/>' for i in range(n))
+    numerics = "".join(f'<numeric name="n{i}" data="{i}"/>' for i in range(n))
     return mujoco.MjModel.from_xml_string(
         f"<mujoco><worldbody>{bodies}</worldbody><actuator>{actuators}</actuator>"
-        f"<sensor>{sensors}</sensor></mujoco>"
+        f"<sensor>{sensors}</sensor><custom>{numerics}</custom></mujoco>"
     )
 
 
@@ -360,9 +405,50 @@ def _probe_model(n: int) -> mujoco.MjModel:
 _held: dict[int, list] = {}
 
 
+@functools.cache
+def model_offsets() -> tuple[int, ...]:
+    """Byte offsets in mjModel of MODEL_SIZES, then of MODEL_ARRAYS' pointers, found and checked once.
+
+    The sizes are the struct's first fields, one int64 each in MuJoCo's field
+    order; each array's pointer is found by its value in a probe model. Both
+    are checked on a second probe of other sizes. Written into the table.
+
+    Raises:
+        RuntimeError: the layout is not what the callback relies on.
+    """
+    fields = structs.STRUCTS["mjModel"].fields
+    order = [f.name for f in fields]
+    sizes = {}
+    for name in MODEL_SIZES:
+        if any(str(f.type) != "mjtSize" for f in fields[: order.index(name) + 1]):
+            raise RuntimeError(f"hillmt_mj.compiled: mjModel.{name} is not among its leading int64 sizes")
+        sizes[name] = 8 * order.index(name)
+    probes = [_probe_model(n) for n in (1, 3)]
+    m = probes[0]
+    # Each array's pointer is found by its value: the probes' arrays are all non-empty.
+    words = [ctypes.c_uint64.from_address(m._address + offset).value for offset in range(0, 1 << 16, 8)]
+    arrays = {}
+    for name in MODEL_ARRAYS:
+        address = getattr(m, name).ctypes.data
+        if words.count(address) != 1:
+            raise RuntimeError(f"hillmt_mj.compiled: cannot find mjModel.{name}'s pointer")
+        arrays[name] = 8 * words.index(address)
+    for m in probes:
+        for name, offset in sizes.items():
+            if ctypes.c_int64.from_address(m._address + offset).value != getattr(m, name):
+                raise RuntimeError(f"hillmt_mj.compiled: mjModel.{name} is not where the callback reads it")
+        for name, offset in arrays.items():
+            if ctypes.c_uint64.from_address(m._address + offset).value != getattr(m, name).ctypes.data:
+                raise RuntimeError(f"hillmt_mj.compiled: mjModel.{name} is not where the callback reads it")
+    offsets = tuple(sizes[n] for n in MODEL_SIZES) + tuple(arrays[n] for n in MODEL_ARRAYS)
+    _TABLE[_MODEL_OFFSETS : _MODEL_OFFSETS + len(offsets)] = offsets
+    return offsets
+
+
 def register(model: mujoco.MjModel, ints: np.ndarray, floats: np.ndarray) -> None:
     """Let the native callback drive `model` with a packed plan (kept alive while registered)."""
     data_offsets()
+    model_offsets()
     with _LOCK:
         address = model._address
         if address in _held:
@@ -390,9 +476,14 @@ def unregister(model: mujoco.MjModel) -> None:
 
 
 def reset_counters() -> None:
-    """Zero the unknown-model count, the record of mjData written and the high-activation flag."""
-    _TABLE[_UNKNOWN : _HIGH_ACTIVATION + 1] = 0
+    """Zero the unknown-model and copy counts, the record of mjData written and the high-activation flag."""
+    _TABLE[_UNKNOWN : _COPIES + 1] = 0
     _TABLE[_DATA:] = 0
+
+
+def copy_calls() -> int:
+    """Calls of the native callback, since `reset_counters`, with a copy of a registered model."""
+    return int(_TABLE[_COPIES])
 
 
 def high_activation() -> bool:
