@@ -25,7 +25,6 @@ Drag rows are written per mjData, which the table records by address
 
 from __future__ import annotations
 
-import ctypes
 import functools
 import threading
 
@@ -34,29 +33,12 @@ import mujoco
 import numba
 import numpy as np
 from llvmlite import ir
-from mujoco.introspect import structs
 from numba import types
 from numba.extending import intrinsic
 
-from hillmt_mj.control import schedule
+from hillmt_mj.control import layout, schedule
 from hillmt_mj.physics import muscle
 
-#: mjData's arrays that the callback reads or writes, in the plan's offset order (at most 16).
-DATA_FIELDS = (
-    "ctrl",
-    "act",
-    "actuator_length",
-    "cvel",
-    "subtree_com",
-    "site_xpos",
-    "xipos",
-    "xfrc_applied",
-    "sensordata",
-)
-#: What makes an unregistered model a copy of a registered one: these sizes
-#: and arrays equal (the plan's ids follow from them; the numerics are the units').
-MODEL_SIZES = ("nq", "nv", "nu", "na", "nbody", "nsite", "nsensordata", "nnumericdata")
-MODEL_ARRAYS = ("numeric_data", "actuator_gainprm", "actuator_biasprm")
 #: Models the native callback can hold at once.
 MAX_MODELS = 64
 #: mjData addresses whose drag rows the table records.
@@ -336,113 +318,26 @@ def pack(plan, model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
     return np.array(ints, dtype=np.int64), np.array(floats + tail + [0.0], dtype=np.float64)
 
 
-@functools.cache
 def data_offsets() -> tuple[int, ...]:
-    """Byte offsets of DATA_FIELDS' pointers in the mjData struct, found and checked once.
-
-    Found from a probe mjData's struct and MuJoCo's own field list, checked on
-    a second probe of another size; `check_data` checks them on any mjData.
-    Written into the table.
-
-    Raises:
-        RuntimeError: the layout is not what the callback relies on.
-    """
-    # mjData's arrays are one run of pointers, in MuJoCo's field order from
-    # qpos on: find qpos's and check every field at its place in that run.
-    # (Scanning for each address alone is fooled by empty arrays, which share
-    # the next array's address.)
-    order = [f.name for f in structs.STRUCTS["mjData"].fields]
-    places = {f: 8 * (order.index(f) - order.index("qpos")) for f in DATA_FIELDS}
-    probes = [mujoco.MjData(_probe_model(n)) for n in (1, 3)]
-    d = probes[0]
-    found = None
-    for offset in range(0, 1 << 22, 8):
-        if _pointer_at(d, offset) == d.qpos.ctypes.data and all(
-            _pointer_at(d, offset + p) == getattr(d, f).ctypes.data for f, p in places.items()
-        ):
-            found = {f: offset + p for f, p in places.items()}
-            break
-    if found is None:
-        raise RuntimeError("hillmt_mj.compiled: cannot find mjData's array pointers")
-    for d in probes:
-        if any(_pointer_at(d, found[f]) != getattr(d, f).ctypes.data for f in DATA_FIELDS):
-            raise RuntimeError("hillmt_mj.compiled: mjData's array pointers move between mjData")
-    offsets = tuple(found[f] for f in DATA_FIELDS)
-    assert len(offsets) <= _UNKNOWN - _OFFSETS
+    """`layout.data_offsets`, written into the table the compiled code reads."""
+    offsets = layout.data_offsets()
     _TABLE[_OFFSETS : _OFFSETS + len(offsets)] = offsets
     return offsets
 
 
-def _pointer_at(d: mujoco.MjData, offset: int) -> int:
-    return ctypes.c_uint64.from_address(d._address + offset).value
+def model_offsets() -> tuple[int, ...]:
+    """`layout.model_offsets`, written into the table the compiled code reads."""
+    offsets = layout.model_offsets()
+    _TABLE[_MODEL_OFFSETS : _MODEL_OFFSETS + len(offsets)] = offsets
+    return offsets
 
 
-def check_data(d: mujoco.MjData) -> None:
-    """Raise RuntimeError unless d's struct holds its arrays where the callback reads them."""
-    for f, offset in zip(DATA_FIELDS, data_offsets(), strict=True):
-        array = getattr(d, f)
-        # An empty array's address means nothing (it may be the next array's): nothing is read there.
-        if array.size and _pointer_at(d, offset) != array.ctypes.data:
-            raise RuntimeError(f"hillmt_mj.compiled: mjData.{f} is not where the compiled callback reads it")
-
-
-def _probe_model(n: int) -> mujoco.MjModel:
-    """A small model with every array the callback reads non-empty (n bodies)."""
-    bodies = "".join(
-        f'<body name="b{i}"><joint name="j{i}"/><geom size=".1"/><site name="s{i}"/></body>' for i in range(n)
-    )
-    actuators = "".join(f'<general joint="j{i}" dyntype="integrator"/>' for i in range(n))
-    sensors = "".join(f'<clock name="c{i}"/>' for i in range(n))
-    numerics = "".join(f'<numeric name="n{i}" data="{i}"/>' for i in range(n))
-    return mujoco.MjModel.from_xml_string(
-        f"<mujoco><worldbody>{bodies}</worldbody><actuator>{actuators}</actuator>"
-        f"<sensor>{sensors}</sensor><custom>{numerics}</custom></mujoco>"
-    )
+check_data = layout.check_data
 
 
 # Registration of models for the native callback: refcounted, so nested or
 # repeated installs of the same model share one slot.
 _held: dict[int, list] = {}
-
-
-@functools.cache
-def model_offsets() -> tuple[int, ...]:
-    """Byte offsets in mjModel of MODEL_SIZES, then of MODEL_ARRAYS' pointers, found and checked once.
-
-    The sizes are the struct's first fields, one int64 each in MuJoCo's field
-    order; each array's pointer is found by its value in a probe model. Both
-    are checked on a second probe of other sizes. Written into the table.
-
-    Raises:
-        RuntimeError: the layout is not what the callback relies on.
-    """
-    fields = structs.STRUCTS["mjModel"].fields
-    order = [f.name for f in fields]
-    sizes = {}
-    for name in MODEL_SIZES:
-        if any(str(f.type) != "mjtSize" for f in fields[: order.index(name) + 1]):
-            raise RuntimeError(f"hillmt_mj.compiled: mjModel.{name} is not among its leading int64 sizes")
-        sizes[name] = 8 * order.index(name)
-    probes = [_probe_model(n) for n in (1, 3)]
-    m = probes[0]
-    # Each array's pointer is found by its value: the probes' arrays are all non-empty.
-    words = [ctypes.c_uint64.from_address(m._address + offset).value for offset in range(0, 1 << 16, 8)]
-    arrays = {}
-    for name in MODEL_ARRAYS:
-        address = getattr(m, name).ctypes.data
-        if words.count(address) != 1:
-            raise RuntimeError(f"hillmt_mj.compiled: cannot find mjModel.{name}'s pointer")
-        arrays[name] = 8 * words.index(address)
-    for m in probes:
-        for name, offset in sizes.items():
-            if ctypes.c_int64.from_address(m._address + offset).value != getattr(m, name):
-                raise RuntimeError(f"hillmt_mj.compiled: mjModel.{name} is not where the callback reads it")
-        for name, offset in arrays.items():
-            if ctypes.c_uint64.from_address(m._address + offset).value != getattr(m, name).ctypes.data:
-                raise RuntimeError(f"hillmt_mj.compiled: mjModel.{name} is not where the callback reads it")
-    offsets = tuple(sizes[n] for n in MODEL_SIZES) + tuple(arrays[n] for n in MODEL_ARRAYS)
-    _TABLE[_MODEL_OFFSETS : _MODEL_OFFSETS + len(offsets)] = offsets
-    return offsets
 
 
 def register(model: mujoco.MjModel, ints: np.ndarray, floats: np.ndarray) -> None:
