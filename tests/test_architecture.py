@@ -119,7 +119,8 @@ def test_nothing_below_the_public_face_imports_it():
     # hillmt_mj/__init__ is the public face, at the top: a module under it that
     # imports it closes a circle through whatever the face imports.
     below = {name for name, targets in GRAPH.items() if "hillmt_mj" in targets}
-    assert below <= {"hillmt_mj.studies.frog.frog"}, below  # the frog is built as a user would
+    # The frog is built, and the Controller's cost measured, as a user would: through the face.
+    assert below <= {"hillmt_mj.studies.frog.frog", "hillmt_mj.studies.bench.controller"}, below
 
 
 @pytest.mark.parametrize("name", sorted(MODULES))

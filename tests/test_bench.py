@@ -47,6 +47,9 @@ def test_bench_quick_runs_every_quick_measurement(tmp_path, monkeypatch):
     for key in ("serial_s", "threads_s", "rollout_1_thread_s", "rollout_2_threads_s", "processes_s"):
         assert math.isfinite(t[key]) and t[key] > 0.0
     assert t["processes_cold_s"] > t["processes_s"]
+    c = result["controller"]
+    assert c["units"] == 10 and c["bare_us_per_step"] > 0.0
+    assert c["default_over_bare"] == pytest.approx(c["default_us_per_step"] / c["bare_us_per_step"])
 
 
 def test_bench_scale_refuses_a_size_it_cannot_lay_out():

@@ -19,6 +19,7 @@ import platform
 
 import mujoco
 
+from hillmt_mj.studies.bench.controller import TARGET_OVER_BARE, controller_cost
 from hillmt_mj.studies.bench.processes import (
     _own_cache,
     paper_grid_vs_lsoda,
@@ -43,6 +44,7 @@ def run_all(*, quick: bool = False) -> dict:
         }
         repeats = 1 if quick else REPEATS
         result["threads_vs_processes"] = threads_vs_processes(grid["timestep_s"], repeats=repeats)
+        result["controller"] = controller_cost(steps=200 if quick else 2000, repeats=repeats)
         if not quick:
             result["whole_process"] = whole_process(grid["timestep_s"])
             # Both: on a machine whose second core is taken, one process can be the faster.
@@ -119,6 +121,15 @@ def format_text(result: dict) -> str:
             f" {t['processes_cold_s']:.2f} s with its start-up; speed-up threads {t['threads_speedup']:.2f},"
             f" processes {t['processes_speedup']:.2f}; faster on a warm pool: {t['faster']};"
             f" same results: {t['same_results']}"
+        )
+    if "controller" in result:
+        c = result["controller"]
+        lines.append(
+            f"(8) the default Controller, {c['units']} units on a host's hinges with drag and schedules,"
+            f" {c['steps']} steps: bare MuJoCo {c['bare_us_per_step']:.1f} us a step, the Controller"
+            f" {c['default_us_per_step']:.1f} us ({c['default_over_bare']:.2f}x;"
+            f" {_met(c['default_over_bare'] <= TARGET_OVER_BARE)}; target <= {TARGET_OVER_BARE:g}x),"
+            f" its plain twin {c['plain_us_per_step']:.0f} us ({c['plain_over_bare']:.0f}x)"
         )
     if "replicate" in result:
         r, one = result["replicate"], result.get("replicate_one_job")
