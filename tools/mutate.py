@@ -88,7 +88,7 @@ TARGETS = {
     # now in four modules of hillmt_mj/model/.
     "hillmt_mj/model/files.py": (["PULLEY_MASS_SHARE="], MODEL_TESTS),
     "hillmt_mj/model/numerics.py": (["apply_params", "_apply_muscle"], MODEL_TESTS),
-    "hillmt_mj/model/components.py": (["_span_joint"], MODEL_TESTS),
+    "hillmt_mj/model/components.py": (["_span_joints"], [*MODEL_TESTS, "tests/test_unit_hardening.py"]),
     "hillmt_mj/model/pulley.py": (["_set_timestep"], MODEL_TESTS),
     # The load extensions' geometry and added mass (dynamic EMA, foot added mass).
     "hillmt_mj/physics/load.py": (None, ["tests/test_load_extensions.py"]),
@@ -101,7 +101,13 @@ TARGETS = {
     # with the numpy path, whose own mutants the tests above pin.
     "hillmt_mj/control/compiled.py": (["_apply", "pack"], ["tests/test_compiled.py"]),
     # The old engine.py: the numpy callback's laws and drag, and the stepping loop.
-    "hillmt_mj/control/callback.py": (["_Plan.__call__"], ENGINE_TESTS),
+    "hillmt_mj/control/callback.py": (
+        ["_Plan.__call__", "installed", "Controller._refresh", "_fingerprint"],
+        [*ENGINE_TESTS, "tests/test_unit_hardening.py"],
+    ),
+    # The hardened unit's excitation schedules, judged against ctrl set by hand.
+    "hillmt_mj/control/schedule.py": (["value_kernel", "encode"], ["tests/test_unit_hardening.py"]),
+    "hillmt_mj/sim/unit_state.py": (["states_of", "mt_kinematics"], ["tests/test_unit_hardening.py"]),
     "hillmt_mj/sim/mjstep.py": (["_tendon_joints", "simulate", "record"], ENGINE_TESTS),
 }
 
