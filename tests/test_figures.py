@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from hillmt_mj.analysis import common
 from hillmt_mj.params import paper_grid
 from hillmt_mj.physics import muscle
 from hillmt_mj.sim.metrics import NAMES
@@ -162,7 +163,7 @@ def _trace(tables, key: str) -> pd.DataFrame:
 
 
 def _condition(key: str) -> dict:
-    m, beta, ema = sweep.FIGURE_RUNS[key]
+    m, beta, ema = common.FIGURE_RUNS[key]
     return {"mass_kg": m, "beta_kg_per_m": beta, "ema": ema}
 
 

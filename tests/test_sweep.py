@@ -6,6 +6,7 @@ import pathlib
 import pandas as pd
 import pytest
 
+from hillmt_mj.analysis import common
 from hillmt_mj.studies.replication import report
 from hillmt_mj.sweeps import sweep
 from tests.test_cli import hillmt
@@ -29,7 +30,7 @@ def test_paper_sweep_writes_45_rows_with_the_documented_columns(tmp_path):
     assert (table.timestep_s == chosen["timestep_s"]).all()
     assert chosen["worst_scaled_error"] <= 1.0
     assert sorted(p.name for p in (tmp_path / "traces").iterdir()) == [
-        f"mujoco_{k}.csv" for k in sorted(sweep.FIGURE_RUNS)
+        f"mujoco_{k}.csv" for k in sorted(common.FIGURE_RUNS)
     ]
 
 

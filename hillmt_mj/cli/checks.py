@@ -136,7 +136,11 @@ def _check_steps(params, dt):
 
 
 def _in_folder(out: pathlib.Path, work):
-    """work() under out's lock, taken before any work; a folder in use or a bad resume: a usage error."""
+    """work() under out's lock, taken before any work; a folder in use or a bad resume: a usage error.
+
+    The one place a command's folder is locked: the sweeps, figures and reports
+    it writes there take no lock of their own.
+    """
     from hillmt_mj.sweeps import execute, lock
 
     try:

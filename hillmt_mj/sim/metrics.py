@@ -71,6 +71,14 @@ AGREEMENT_FLOORS = {
 }
 
 
+def power_change_pct(peak_mt_power_W, base_peak_mt_power_W):
+    """The sensitivity analysis's effect (section 2.2): 100 (P / P_base - 1) of the peak MT power (%).
+
+    Works on floats and on arrays or Series alike.
+    """
+    return 100.0 * (peak_mt_power_W / base_peak_mt_power_W - 1.0)
+
+
 def scaled_error(value: float, truth: float, floor: float) -> float:
     """|value - truth| over its tolerance, max(AGREEMENT_RTOL |truth|, floor): <= 1 agrees."""
     return abs(value - truth) / max(AGREEMENT_RTOL * abs(truth), floor)

@@ -5,12 +5,12 @@ from __future__ import annotations
 import dataclasses
 
 from hillmt_mj.params import Params
-from hillmt_mj.sim import mjstep, reference
+from hillmt_mj.sim import integrate, mjstep
 from hillmt_mj.sim.metrics import Metrics, summarize
 from hillmt_mj.sim.states import DomainError, domain_error
 from hillmt_mj.sim.traces import Trace, derive
 
-ENGINES = ("mujoco", "reference")
+ENGINES = integrate.INTEGRATORS
 
 
 @dataclasses.dataclass(frozen=True)
@@ -40,12 +40,9 @@ def run_many(
     Raises:
         DomainError: a run left the model's domain (`states.domain_error`).
     """
-    if engine_name == "mujoco":
-        states = mjstep.simulate(conditions, timestep_s=timestep_s, model_path=model_path)
-    elif engine_name == "reference":
-        states = [reference.simulate(p, sample_dt_s=timestep_s) for p in conditions]
-    else:
-        raise ValueError(f"unknown engine {engine_name!r}; choose one of {', '.join(ENGINES)}")
+    states = integrate.simulate(
+        conditions, integrator=engine_name, timestep_s=timestep_s, model_path=model_path
+    )
     results = []
     for s in states:
         problem = domain_error(s)

@@ -20,7 +20,8 @@ import numpy as np
 import pandas as pd
 
 from hillmt_mj.params import PAPER_BETAS_KG_PER_M, PAPER_EMAS, PAPER_MASSES_KG, Params
-from hillmt_mj.sweeps import execute, lock, parts, sweep
+from hillmt_mj.sweeps import execute, sweep
+from hillmt_mj.sweeps.folder import SweepFolder
 
 #: Points per axis (log-mass and log-beta) of each EMA's map by default.
 DEFAULT_RESOLUTION = 60
@@ -105,34 +106,34 @@ def run(
 
     Raises:
         ValueError: a bad resolution or EMA.
-        execute.ResumeError, lock.FolderInUseError: as `execute.run_sweep`.
+        execute.ResumeError: as `execute.run_sweep`; the command holds out_dir's lock.
     """
     values = grid_values(resolution=resolution, emas=emas)
     todo = jobs(values)
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    with lock.hold(out):
-        grid = {**values, "inertial_only_beta_kg_per_m": INERTIAL_ONLY_BETA_KG_PER_M}
-        outcome = execute.run_sweep(
-            todo,
-            out,
-            engine_name=engine_name,
-            timestep_s=timestep_s,
-            grid=grid,
-            command=command or ["hillmt", "phasemap", "--out", str(out)],
-            n_jobs=n_jobs,
-            scheduler=scheduler,
-            resume=resume,
-            progress=progress,
-            model_path=model_path,
-            batch_size=batch_size,
-        )
-        from hillmt_mj.analysis import phasemap as figure
+    grid = {**values, "inertial_only_beta_kg_per_m": INERTIAL_ONLY_BETA_KG_PER_M}
+    outcome = execute.run_sweep(
+        todo,
+        out,
+        engine_name=engine_name,
+        timestep_s=timestep_s,
+        grid=grid,
+        command=command or ["hillmt", "phasemap", "--out", str(out)],
+        n_jobs=n_jobs,
+        scheduler=scheduler,
+        resume=resume,
+        progress=progress,
+        model_path=model_path,
+        batch_size=batch_size,
+    )
+    from hillmt_mj.analysis import phasemap as figure
 
-        figures = figure.make(out, out, engine=engine_name)
-        table = pd.read_csv(outcome.table_path, keep_default_na=False, na_values=[""])
-        text = report(table, engine=engine_name, figures=[pathlib.Path(p).name for p in figures])
-        parts.write_atomically(out / REPORT, text)
+    figures = figure.make(out, out, engine=engine_name)
+    folder = SweepFolder(out)
+    table = folder.read_table(engine_name)
+    text = report(table, engine=engine_name, figures=[pathlib.Path(p).name for p in figures])
+    folder.write(REPORT, text)
     return outcome
 
 

@@ -6,18 +6,20 @@ extra (`pip install 'hillmt_mj[distributed]'`). Workers need only the installed 
 
 from __future__ import annotations
 
-
-def _run(args):
-    from hillmt_mj.sweeps.execute import run_batch
-
-    return run_batch(*args)
+from collections.abc import Callable
 
 
-def run(args: list[tuple], address: str):
-    """Yield each batch's result in order, run on the cluster at `address`.
+def _call(function: Callable, args: tuple):
+    return function(*args)
+
+
+def run(function: Callable, args: list[tuple], address: str):
+    """Yield `function(*a)` for each batch's arguments `a`, in order, run on the cluster at `address`.
 
     Args:
-        args: one (jobs, engine_name, timestep_s, keep, model_path) tuple per batch.
+        function: the batch function (`execute.run_batch`); a module-level
+            function, so that the workers import it by name.
+        args: one argument tuple per batch.
         address: a Dask scheduler address ("tcp://host:8786"), or a
             `distributed.LocalCluster` / `Client`-compatible address object.
     """
@@ -29,7 +31,7 @@ def run(args: list[tuple], address: str):
             " (or -e '.[distributed]' in a checkout)"
         ) from None
     with Client(address) as client:
-        futures = client.map(_run, args, pure=False)
+        futures = client.map(_call, [function] * len(args), args, pure=False)
         try:
             for f in futures:
                 yield f.result()

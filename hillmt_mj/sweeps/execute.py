@@ -6,30 +6,32 @@ rows. Each finished batch is written to its own part file (`parts`): renamed
 into place, so that a killed sweep leaves only whole parts, and recorded with
 its checksum in a manifest. The table is assembled from the verified parts, in
 job order, once all are done. `resume` reruns any part that fails
-verification. One process at a time writes a folder (`lock`).
+verification. The command that runs a sweep locks its folder once
+(`lock.hold`, `cli.checks._in_folder`); nothing here takes the lock again.
 """
 
 from __future__ import annotations
 
 import collections
+import concurrent.futures
 import dataclasses
 import hashlib
 import itertools
 import json
 import math
-import os
 import pathlib
 import sys
 
 import numpy as np
 import pandas as pd
 
-from hillmt_mj.sim import mjstep, reference
+from hillmt_mj.sim import integrate
 from hillmt_mj.sim.metrics import summarize
-from hillmt_mj.sim.states import DomainError, domain_error
+from hillmt_mj.sim.states import domain_error
 from hillmt_mj.sim.traces import derive
-from hillmt_mj.sweeps import csvtext, lock, parts, pool, provenance, sweep, timestep
-from hillmt_mj.sweeps.parts import IncompleteTableError, ResumeError, write_atomically
+from hillmt_mj.sweeps import csvtext, notice, parts, pool, provenance, sweep, timestep
+from hillmt_mj.sweeps.folder import SweepFolder, atomic, read_table, write_atomically
+from hillmt_mj.sweeps.parts import IncompleteTableError, ResumeError
 from hillmt_mj.sweeps.sweep import EXTENSION_PARAMETERS, INPUT_COLUMNS, Job
 
 __all__ = ["IncompleteTableError", "Outcome", "ResumeError", "execute", "run_batch", "run_sweep"]
@@ -73,22 +75,21 @@ def run_batch(
 
 def _outcomes(jobs: list[Job], engine_name: str, timestep_s: float, model_path: str | None) -> list:
     """The traces of each job's run, or the reason (str) it failed."""
-    if engine_name == "reference":
-        out = []
-        for job in jobs:
-            try:
-                out.append(derive(reference.simulate(job.params, sample_dt_s=timestep_s)))
-            except (reference.ReferenceError, DomainError) as err:
-                out.append(str(err))
-        return out
+    if engine_name == "reference" and len(jobs) > 1:
+        # The reference solves one condition at a time anyway: a failure then costs only its own run.
+        return [o for job in jobs for o in _outcomes([job], engine_name, timestep_s, model_path)]
     try:
         # A sweep's step is checked against the reference on its own grid
         # (--dt auto) or is the user's explicit --dt, recorded in every row.
-        states = mjstep.simulate(
-            [j.params for j in jobs], timestep_s=timestep_s, model_path=model_path, warn_unvalidated=False
+        states = integrate.simulate(
+            [j.params for j in jobs],
+            integrator=engine_name,
+            timestep_s=timestep_s,
+            model_path=model_path,
+            warn_unvalidated=False,
         )
         return [derive(s) for s in states]
-    except (mjstep.SimulationError, FloatingPointError) as err:
+    except integrate.FAILURES as err:
         if len(jobs) == 1:
             return [str(err)]
         # One copy's warning or NaN fails its batch: rerun singly to find which.
@@ -131,12 +132,13 @@ def execute(
     progress: bool = True,
     model_path: str | None = None,
     warn=None,
+    executor: concurrent.futures.Executor | None = None,
 ) -> Outcome:
     """Run jobs, write their parts and then the tables `sweep_{engine}.csv` and `.parquet`.
 
     Args:
         jobs: the sweep, in table order.
-        out_dir: the sweep's directory; held locked (`lock.hold`) throughout.
+        out_dir: the sweep's directory; the command holds its lock (`lock.hold`).
         engine_name: "mujoco" or "reference".
         timestep_s: the engine's step and the sample interval (s).
         fingerprint: what identifies the sweep (grid, model, versions, step);
@@ -157,63 +159,59 @@ def execute(
         model_path: the MJCF the engine builds from; default: the package's.
         warn: called with each one-line notice (a part rerun); default:
             printed to stderr.
+        executor: the worker pool to run the batches on (a command's shared
+            pool, `pool.shared`), with n_jobs its workers; None: n_jobs > 1
+            starts one for the sweep.
 
     Raises:
         ResumeError: `resume` with parts of a different sweep.
-        lock.FolderInUseError: another process is writing out_dir.
         IncompleteTableError: the parts do not give one verified row per job.
     """
     from tqdm import tqdm
 
-    out = pathlib.Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    warn = warn or _warn
-    with lock.hold(out):
-        folder = out / "parts" / engine_name
-        keep = keep or {}
-        if batch_size:
-            size = batch_size
-        elif n_jobs <= 1 and scheduler is None:
-            size = DEFAULT_BATCH_SIZE  # the callback costs per call, not per copy: one batch is cheapest
-        else:
-            size = max(1, min(DEFAULT_BATCH_SIZE, math.ceil(len(jobs) / 8)))
-        todo = batches(jobs, size)
-        manifest = parts.prepare(folder, fingerprint=fingerprint, resume=resume, batches=todo, warn=warn)
-        pending = [b for b in todo if parts.name(b) not in manifest]
-        skipped = len(jobs) - sum(len(b) for b in pending)
-        (out / "traces").mkdir(parents=True, exist_ok=True)
+    out = SweepFolder(pathlib.Path(out_dir))
+    out.root.mkdir(parents=True, exist_ok=True)
+    warn = warn or notice.warn
+    folder = out.parts(engine_name)
+    keep = keep or {}
+    if batch_size:
+        size = batch_size
+    elif n_jobs <= 1 and scheduler is None:
+        size = DEFAULT_BATCH_SIZE  # the callback costs per call, not per copy: one batch is cheapest
+    else:
+        size = max(1, min(DEFAULT_BATCH_SIZE, math.ceil(len(jobs) / 8)))
+    todo = batches(jobs, size)
+    manifest = parts.prepare(folder, fingerprint=fingerprint, resume=resume, batches=todo, warn=warn)
+    pending = [b for b in todo if parts.name(b) not in manifest]
+    skipped = len(jobs) - sum(len(b) for b in pending)
+    out.traces.mkdir(parents=True, exist_ok=True)
 
-        bar = tqdm(
-            total=len(jobs),
-            initial=skipped,
-            desc=f"{engine_name} sweep",
-            unit="run",
-            disable=not progress,
-            file=sys.stderr,
-            smoothing=0.1,
-        )
-        with bar:
-            for batch, (rows, traces) in zip(
-                pending,
-                _dispatch(pending, engine_name, timestep_s, keep, max(n_jobs, 1), scheduler, model_path),
-                strict=True,
-            ):
-                for name, text in traces.items():
-                    write_atomically(out / "traces" / f"{engine_name}_{name}.csv", text)
-                parts.write(folder, batch, rows, manifest)
-                bar.update(len(batch))
-        table_path = out / f"sweep_{engine_name}.csv"
-        runs, failed = parts.assemble(folder, todo, manifest, table_path)
-        _write_parquet(table_path)
+    bar = tqdm(
+        total=len(jobs),
+        initial=skipped,
+        desc=f"{engine_name} sweep",
+        unit="run",
+        disable=not progress,
+        file=sys.stderr,
+        smoothing=0.1,
+    )
+    dispatched = _dispatch(
+        pending, engine_name, timestep_s, keep, max(n_jobs, 1), scheduler, model_path, executor
+    )
+    with bar:
+        for batch, (rows, traces) in zip(pending, dispatched, strict=True):
+            for name, text in traces.items():
+                write_atomically(out.trace(engine_name, name), text)
+            parts.write(folder, batch, rows, manifest)
+            bar.update(len(batch))
+    table_path = out.table(engine_name)
+    runs, failed = parts.assemble(folder, todo, manifest, table_path, sweep.PowerChanges())
+    _write_parquet(table_path)
     return Outcome(table_path=table_path, runs=runs, failed=failed, skipped=skipped)
 
 
-def _warn(message: str) -> None:
-    print(f"hillmt: {message}", file=sys.stderr)
-
-
-def _dispatch(pending, engine_name, timestep_s, keep, workers, scheduler, model_path):
-    """Yield each batch's (rows, traces) in batch order."""
+def _dispatch(pending, engine_name, timestep_s, keep, workers, scheduler, model_path, executor=None):
+    """Yield each batch's (rows, traces) in batch order: on the cluster, `executor`, n workers or here."""
     args = [
         (b, engine_name, timestep_s, {j.run: keep[j.run] for j in b if j.run in keep}, model_path)
         for b in pending
@@ -221,12 +219,12 @@ def _dispatch(pending, engine_name, timestep_s, keep, workers, scheduler, model_
     if scheduler is not None:
         from hillmt_mj.sweeps import cluster
 
-        yield from cluster.run(args, scheduler)
-    elif workers <= 1:
+        yield from cluster.run(run_batch, args, scheduler)
+    elif workers <= 1 and executor is None:
         for a in args:
             yield run_batch(*a)
     else:
-        with pool.workers(workers) as executor:
+        with pool.workers(workers, executor) as executor:
             # A window of batches in flight, each future dropped once its rows
             # are handed on, so the parent holds a few batches' rows, not the sweep's.
             todo = iter(args)
@@ -267,25 +265,21 @@ def _write_parquet(table_path: pathlib.Path, *, chunk_rows: int = PARQUET_ROW_GR
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    def read(**kwargs):
-        return pd.read_csv(table_path, keep_default_na=False, na_values=[""], **kwargs)
-
-    tmp = table_path.with_suffix(".parquet.tmp")
     try:
-        dtypes, sample = _column_types(read(chunksize=chunk_rows))
+        dtypes, sample = _column_types(read_table(table_path, chunksize=chunk_rows))
     except _UnsettledError:
         dtypes = None
-    if dtypes is None:  # no rows, or types only the whole table settles
-        read().to_parquet(tmp, index=False, row_group_size=chunk_rows)
-    else:
-        # The whole table's schema, types and pandas' metadata, from one row of its values.
-        one = pd.DataFrame({c: pd.Series([sample.get(c, np.nan)]).astype(t) for c, t in dtypes.items()})
-        schema = pa.Table.from_pandas(one, preserve_index=False).schema
-        with pq.ParquetWriter(tmp, schema) as writer:
-            for chunk in read(chunksize=chunk_rows):
-                table = pa.Table.from_pandas(chunk.astype(dtypes), schema=schema, preserve_index=False)
-                writer.write_table(table, row_group_size=chunk_rows)
-    os.replace(tmp, table_path.with_suffix(".parquet"))
+    with atomic(table_path.with_suffix(".parquet")) as tmp:
+        if dtypes is None:  # no rows, or types only the whole table settles
+            read_table(table_path).to_parquet(tmp, index=False, row_group_size=chunk_rows)
+        else:
+            # The whole table's schema, types and pandas' metadata, from one row of its values.
+            one = pd.DataFrame({c: pd.Series([sample.get(c, np.nan)]).astype(t) for c, t in dtypes.items()})
+            schema = pa.Table.from_pandas(one, preserve_index=False).schema
+            with pq.ParquetWriter(tmp, schema) as writer:
+                for chunk in read_table(table_path, chunksize=chunk_rows):
+                    table = pa.Table.from_pandas(chunk.astype(dtypes), schema=schema, preserve_index=False)
+                    writer.write_table(table, row_group_size=chunk_rows)
 
 
 class _UnsettledError(Exception):
@@ -346,22 +340,28 @@ def run_sweep(
     progress: bool = True,
     model_path: str | None = None,
     batch_size: int | None = None,
+    keep_traces: dict[int, str] | None = None,
+    executor: concurrent.futures.Executor | None = None,
 ) -> Outcome:
-    """Run a sweep into out_dir: its table, its figure traces and metadata.json.
+    """Run a sweep into out_dir: its table, the traces asked for and metadata.json.
 
     Args:
         timestep_s: the engine's step (s); "auto" to choose it on the
             sweep's corners (`timestep.choose`); or a choice already made.
             The step is recorded in every row, the choice in metadata.json.
-        Others: as for `execute`.
+        keep_traces: run -> name of the runs whose traces to write to
+            traces/ (the figures' runs: `analysis.common.figure_runs`); default: none.
+        executor: a worker pool already started (`pool.shared`), used for the
+            timestep choice and the sweep; None: n_jobs > 1 starts one for both.
+        Others: as for `execute`; the command holds out_dir's lock.
     """
-    out = pathlib.Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    out = SweepFolder(pathlib.Path(out_dir))
+    out.root.mkdir(parents=True, exist_ok=True)
     # One pool of workers for the timestep choice's reference solves and the sweep, started once.
-    with lock.hold(out), pool.shared(n_jobs if scheduler is None else 1):
+    with pool.shared(n_jobs if scheduler is None else 1, executor) as executor:
         provenance.provenance()  # before anything is written, so our own writes do not count as changes
         if timestep_s == "auto":
-            choice = timestep.choose([j.params for j in jobs], model_path=model_path)
+            choice = timestep.choose([j.params for j in jobs], model_path=model_path, executor=executor)
         else:
             choice = timestep_s
         if isinstance(choice, timestep.Choice):
@@ -373,17 +373,18 @@ def run_sweep(
         )
         outcome = execute(
             jobs,
-            out,
+            out.root,
             engine_name=engine_name,
             timestep_s=timestep_s,
             fingerprint=stamp,
             n_jobs=n_jobs,
             scheduler=scheduler,
-            keep=sweep.figure_runs(jobs),
+            keep=keep_traces,
             resume=resume,
             progress=progress,
             model_path=model_path,
             batch_size=batch_size,
+            executor=executor,
         )
         entry = {
             **stamp,
@@ -401,14 +402,14 @@ def run_sweep(
     return outcome
 
 
-def _write_metadata(out: pathlib.Path, engine_name: str, entry: dict, **common) -> None:
+def _write_metadata(out: SweepFolder, engine_name: str, entry: dict, **common) -> None:
     """Rewrite metadata.json: this sweep's entry, and the others' whose tables are unchanged.
 
     Each entry under "sweeps" describes its table alone (grid, step, runs,
     versions, command); the top-level fields describe the command that wrote
     the file last. An entry whose table is gone or has changed since is dropped.
     """
-    path = out / "metadata.json"
+    path = out.metadata
     try:
         old = json.loads(path.read_text()).get("sweeps", {})
         if not isinstance(old, dict):
@@ -416,17 +417,17 @@ def _write_metadata(out: pathlib.Path, engine_name: str, entry: dict, **common) 
     except FileNotFoundError:
         old = {}
     except (OSError, ValueError, AttributeError) as err:
-        _warn(f"{path} cannot be read ({getattr(err, 'strerror', None) or err}); rewriting it")
+        notice.warn(f"{path} cannot be read ({getattr(err, 'strerror', None) or err}); rewriting it")
         old = {}
     sweeps = {}
     for name, other in old.items():
         if name == engine_name:
             continue
-        table = out / str(other.get("table", "")) if isinstance(other, dict) else None
+        table = out.root / str(other.get("table", "")) if isinstance(other, dict) else None
         if table is not None and table.is_file() and other.get("table_sha256") == _sha256(table):
             sweeps[name] = other
         else:
-            _warn(f"{path}: dropping the {name} entry: its table is missing, changed or unrecorded")
+            notice.warn(f"{path}: dropping the {name} entry: its table is missing, changed or unrecorded")
     sweeps[engine_name] = entry
     meta = {**provenance.metadata(engines=sorted(sweeps), **common), "sweeps": sweeps}
     write_atomically(path, json.dumps(meta, indent=2, sort_keys=True) + "\n")

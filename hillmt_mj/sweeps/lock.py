@@ -5,8 +5,10 @@ killed sweep never leaves the folder locked: the next command takes the lock
 at once and finds the stale file harmless. The lock is taken without waiting;
 a second command into a folder in use is refused before it does any work.
 
-Within one process the lock is re-entrant, so `replicate` can hold its folder
-across the two sweeps it runs into it.
+The command takes it once, before any work (`cli.checks._in_folder`), and
+holds it across everything it writes there: a study's sweeps, figures and
+report take no lock of their own. It is not re-entrant: a second `hold` of
+a folder this process holds is refused like any other.
 """
 
 from __future__ import annotations
@@ -18,10 +20,6 @@ import pathlib
 
 #: The lock file's name inside the folder; removed when the holder finishes.
 LOCK_NAME = "hillmt.lock"
-
-#: Folders this process holds: resolved path -> [file descriptor, depth].
-_held: dict[pathlib.Path, list[int]] = {}
-
 
 class FolderInUseError(ValueError):
     """Another process holds the folder's lock."""
@@ -38,19 +36,10 @@ def hold(folder: str | pathlib.Path):
         FolderInUseError: another process holds it; nothing was written.
     """
     key = pathlib.Path(folder).resolve()
-    if key in _held:
-        _held[key][1] += 1
-        try:
-            yield
-        finally:
-            _held[key][1] -= 1
-        return
     fd = _acquire(key / LOCK_NAME, key)
-    _held[key] = [fd, 1]
     try:
         yield
     finally:
-        del _held[key]
         # Unlink while still holding, so no one can lock the old file after us.
         with contextlib.suppress(FileNotFoundError):
             os.unlink(key / LOCK_NAME)

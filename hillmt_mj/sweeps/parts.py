@@ -14,21 +14,20 @@ from __future__ import annotations
 import hashlib
 import io
 import json
-import os
 import pathlib
 import shutil
 from collections.abc import Callable
 
 import pandas as pd
 
+from hillmt_mj.sweeps.folder import MANIFEST, atomic, read_table, write_atomically
 from hillmt_mj.sweeps.sweep import COLUMNS, EXTENSION_PARAMETERS, INPUT_COLUMNS, Job, columns
 
 FLOAT_FORMAT = "%.12g"
-MANIFEST = "manifest.json"
 FINGERPRINT = "fingerprint.json"
 _AT = COLUMNS.index(INPUT_COLUMNS[-1]) + 1
 #: A part's columns: the table's, every extension parameter after the inputs (the table keeps
-#: only those its sweep sets, `sweep.columns`), and no sensitivity column (`assemble` adds it).
+#: only those its sweep sets, `sweep.columns`), and no sensitivity column (`sweep.PowerChanges`, at assembly).
 PART_COLUMNS = list(COLUMNS[:_AT] + EXTENSION_PARAMETERS + COLUMNS[_AT:-1])
 
 
@@ -184,7 +183,7 @@ def _rows(n: int) -> str:
 
 
 def _parse(data: bytes) -> pd.DataFrame:
-    return pd.read_csv(io.BytesIO(data), keep_default_na=False, na_values=[""])
+    return read_table(io.BytesIO(data))
 
 
 def write(parts: pathlib.Path, batch: list[Job], rows: list[dict], manifest: dict[str, dict]) -> None:
@@ -200,13 +199,24 @@ def _write_manifest(parts: pathlib.Path, manifest: dict[str, dict]) -> None:
 
 
 def assemble(
-    parts: pathlib.Path, batches: list[list[Job]], manifest: dict[str, dict], table_path: pathlib.Path
+    parts: pathlib.Path,
+    batches: list[list[Job]],
+    manifest: dict[str, dict],
+    table_path: pathlib.Path,
+    add_columns: Callable[[pd.DataFrame], pd.DataFrame] | None = None,
 ) -> tuple[int, int]:
-    """Concatenate the verified parts in order into the table, adding the sensitivity column.
+    """Concatenate the verified parts in order into the table.
 
-    Reads one part at a time, so memory stays flat as the sweep grows. The
-    grid's runs come first in job order, so each sensitivity run's base is
-    known when it is reached.
+    Reads one part at a time, so memory stays flat as the sweep grows.
+
+    Args:
+        parts: the part folder.
+        batches: the sweep's batches, in job order.
+        manifest: the verified parts' records.
+        table_path: the table to write.
+        add_columns: called with each part's rows in order, returns them with
+            the columns computed across parts (the sensitivity column,
+            `sweep.PowerChanges`); the table's columns missing then are empty.
 
     Returns:
         (runs, failed) in the table.
@@ -215,36 +225,20 @@ def assemble(
         IncompleteTableError: a part is unrecorded or changed since it was
             checked; no table is written.
     """
-    base_power: dict[int, float] = {}
     table_columns = list(columns([j for b in batches for j in b]))
     runs = failed = 0
-    tmp = table_path.with_name(table_path.name + ".tmp")
-    try:
-        with open(tmp, "w") as f:
-            for i, batch in enumerate(batches):
-                part = _verified(parts, batch, manifest)
-                grid = part["set"] == "grid"
-                base_power.update(zip(part.loc[grid, "run"], part.loc[grid, "peak_mt_power_W"], strict=True))
-                sens = part["set"].str.startswith("sensitivity_")
-                base = part.loc[sens, "base_run"].map(base_power).astype(float)
-                part["mt_power_change_pct"] = float("nan")
-                part.loc[sens, "mt_power_change_pct"] = 100.0 * (
-                    part.loc[sens, "peak_mt_power_W"] / base - 1.0
-                )
-                part = part.reindex(columns=table_columns)
-                part.to_csv(f, index=False, header=i == 0, float_format=FLOAT_FORMAT)
-                runs += len(part)
-                failed += int((part["status"] != "ok").sum())
-            f.flush()
-            os.fsync(f.fileno())
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
     expected = sum(len(b) for b in batches)
-    if runs != expected:  # each part was checked; this guards the sum itself
-        tmp.unlink(missing_ok=True)
-        raise IncompleteTableError(f"the table would have {runs} rows of {expected}; not written")
-    os.replace(tmp, table_path)
+    with atomic(table_path) as tmp, open(tmp, "w") as f:
+        for i, batch in enumerate(batches):
+            part = _verified(parts, batch, manifest)
+            if add_columns is not None:
+                part = add_columns(part)
+            part = part.reindex(columns=table_columns)
+            part.to_csv(f, index=False, header=i == 0, float_format=FLOAT_FORMAT)
+            runs += len(part)
+            failed += int((part["status"] != "ok").sum())
+        if runs != expected:  # each part was checked; this guards the sum itself
+            raise IncompleteTableError(f"the table would have {runs} rows of {expected}; not written")
     return runs, failed
 
 
@@ -263,14 +257,3 @@ def _verified(parts: pathlib.Path, batch: list[Job], manifest: dict[str, dict]) 
             f" {problem}; the table is not written: rerun with --resume"
         )
     return _parse(data)
-
-
-def write_atomically(path: pathlib.Path, content: str | bytes) -> None:
-    """Write a file whole or not at all: to a temporary name, fsync, rename."""
-    data = content.encode() if isinstance(content, str) else content
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as f:
-        f.write(data)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)

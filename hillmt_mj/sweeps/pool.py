@@ -2,9 +2,9 @@
 
 Starting a spawned worker costs its interpreter and imports (1-5 s on the
 shared 2-core machine, docs/performance.md). `hillmt replicate` runs two
-sweeps, the timestep choice's reference solves and seven figures: with
-`shared(n)` around them they all use one pool of n workers, started once.
-Outside `shared`, `workers(n)` starts a pool for the block, as before.
+sweeps, the timestep choice's reference solves and seven figures: it starts
+one pool with `shared(n)` and passes it to each of them, which use it through
+`workers(n, executor)`. A stage handed no pool starts its own for its block.
 """
 
 from __future__ import annotations
@@ -14,43 +14,45 @@ import contextlib
 import multiprocessing
 import signal
 
-_SHARED: dict[int, concurrent.futures.ProcessPoolExecutor] = {}
-
 
 def ignore_sigint() -> None:
     """Workers leave Ctrl-C to the parent, which stops the command cleanly."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _start(n: int) -> concurrent.futures.ProcessPoolExecutor:
+@contextlib.contextmanager
+def _started(n: int):
     spawn = multiprocessing.get_context("spawn")
-    return concurrent.futures.ProcessPoolExecutor(max_workers=n, mp_context=spawn, initializer=ignore_sigint)
-
-
-@contextlib.contextmanager
-def shared(n: int):
-    """Within the block, `workers(n)` hands out one pool of n workers; n <= 1: nothing is started."""
-    if n <= 1 or n in _SHARED:
-        yield
-        return
-    pool = _SHARED[n] = _start(n)
+    executor = concurrent.futures.ProcessPoolExecutor(
+        max_workers=n, mp_context=spawn, initializer=ignore_sigint
+    )
     try:
-        yield
+        yield executor
     finally:
-        del _SHARED[n]
-        pool.shutdown(wait=True, cancel_futures=True)
+        executor.shutdown(wait=True, cancel_futures=True)
 
 
 @contextlib.contextmanager
-def workers(n: int):
-    """A pool of n spawned workers for the block: the shared one if there is one, else a new one."""
-    if n in _SHARED:
-        yield _SHARED[n]
+def shared(n: int, executor: concurrent.futures.Executor | None = None):
+    """The pool a command's stages share, to pass to each: None where n <= 1 and none is given.
+
+    Args:
+        n: worker processes to start for the block.
+        executor: a pool already started (the caller's shared one): handed
+            back as it is, and not shut down here.
+    """
+    if executor is not None or n <= 1:
+        yield executor
         return
-    with _start(n) as pool:
-        yield pool
+    with _started(n) as started:
+        yield started
 
 
-def current() -> concurrent.futures.ProcessPoolExecutor | None:
-    """The shared pool of the enclosing `shared` block, if any (the widest)."""
-    return _SHARED[max(_SHARED)] if _SHARED else None
+@contextlib.contextmanager
+def workers(n: int, executor: concurrent.futures.Executor | None = None):
+    """A pool for the block: `executor` where one is passed in, else n spawned workers started for it."""
+    if executor is not None:
+        yield executor
+        return
+    with _started(n) as started:
+        yield started

@@ -21,10 +21,10 @@ def fingerprint(
     """What identifies a sweep's results: a resume must match it exactly."""
     import mujoco
 
-    from hillmt_mj import _version
+    from hillmt_mj._version import __version__
 
     return {
-        "package_version": _version.__version__,
+        "package_version": __version__,
         "mujoco_version": mujoco.__version__,
         "mjcf_sha256": files.model_hash(model_path),
         "grid": grid,
@@ -40,11 +40,11 @@ def metadata(*, grid: dict, command: list[str], engines: list[str], model_path: 
 
     import mujoco
 
-    from hillmt_mj import _version
+    from hillmt_mj._version import __version__
 
     return {
         "package": "hillmt_mj",
-        "package_version": _version.__version__,
+        "package_version": __version__,
         "mujoco_version": mujoco.__version__,
         "numpy_version": np.__version__,
         # The installed distribution's version, which is scipy.__version__,

@@ -23,7 +23,7 @@ from hillmt_mj.params import (
     PAPER_MASSES_KG,
     Params,
 )
-from hillmt_mj.sim.metrics import NAMES
+from hillmt_mj.sim.metrics import NAMES, power_change_pct
 
 #: Parameters a grid may vary, in the order the grid's product runs.
 GRID_PARAMETERS = (
@@ -226,24 +226,24 @@ def columns(jobs: list[Job]) -> tuple[str, ...]:
     return COLUMNS[:at] + extra + COLUMNS[at:]
 
 
-#: The runs whose traces the paper's Figs. 2, 5 and 6 show: (m kg, beta kg/m, EMA).
-FIGURE_RUNS = {
-    "fig2": (3e-3, 0.25, 0.1),
-    "fig5a": (0.3e-3, 2.5e-4, 0.1),
-    "fig5b": (30e-3, 2.5, 0.025),
-    "fig6a": (3e-3, 2.5e-4, 0.05),
-    "fig6b": (3e-3, 2.5e-4, 0.025),
-}
+class PowerChanges:
+    """The table's `mt_power_change_pct`: each sensitivity run's change from its grid run.
 
+    Called with the table's rows a part at a time, in job order (the grid's
+    runs come first, so each sensitivity run's base is known when it is
+    reached), as `parts.assemble` reads them; computed from the parts' stored
+    values, so a resumed sweep's table equals an unbroken one's.
+    """
 
-def figure_runs(jobs: list[Job]) -> dict[int, str]:
-    """Run index -> figure key for the grid runs the figures trace."""
-    found = {}
-    for job in jobs:
-        if job.set != "grid":
-            continue
-        p = job.params
-        for key, (m, beta, ema) in FIGURE_RUNS.items():
-            if np.allclose((p.mass_kg, p.beta_kg_per_m, p.ema), (m, beta, ema), rtol=1e-9):
-                found[job.run] = key
-    return found
+    def __init__(self):
+        self._base_power_W: dict[int, float] = {}
+
+    def __call__(self, rows):
+        """The rows with the column filled: the change (%) for sensitivity runs, empty for the others."""
+        grid = rows["set"] == "grid"
+        self._base_power_W.update(zip(rows.loc[grid, "run"], rows.loc[grid, "peak_mt_power_W"], strict=True))
+        sens = rows["set"].str.startswith("sensitivity_")
+        base = rows.loc[sens, "base_run"].map(self._base_power_W).astype(float)
+        rows["mt_power_change_pct"] = float("nan")
+        rows.loc[sens, "mt_power_change_pct"] = power_change_pct(rows.loc[sens, "peak_mt_power_W"], base)
+        return rows

@@ -19,7 +19,7 @@ reported in one line and recomputed.
 
 from __future__ import annotations
 
-import contextlib
+import concurrent.futures
 import dataclasses
 import functools
 import hashlib
@@ -28,16 +28,14 @@ import json
 import math
 import os
 import pathlib
-import sys
-import tempfile
 
 from hillmt_mj.model import files
 from hillmt_mj.params import Params
-from hillmt_mj.sim import mjstep, reference
+from hillmt_mj.sim import integrate, mjstep
 from hillmt_mj.sim.metrics import summarize, worst_scaled_error
 from hillmt_mj.sim.states import DomainError, domain_error, steps_in
 from hillmt_mj.sim.traces import derive
-from hillmt_mj.sweeps import pool
+from hillmt_mj.sweeps import folder, notice
 from hillmt_mj.sweeps.sweep import GRID_PARAMETERS
 
 #: Candidate steps (s), largest first; each halves the one before.
@@ -122,6 +120,7 @@ def choose(
     model_path: str | None = None,
     cache: bool = True,
     warn=None,
+    executor: concurrent.futures.Executor | None = None,
 ) -> Choice:
     """The largest step of `ladder` that is accurate on the checked conditions.
 
@@ -133,6 +132,8 @@ def choose(
             it there when computed; False always computes and stores nothing.
         warn: called with each one-line notice (an unreadable or unwritable
             cache file); default: printed to stderr.
+        executor: worker processes to run the reference solves on while
+            the engine steps here (a command's shared pool); None: here.
 
     Raises:
         ValueError: the excitation's timing is not a whole number of the
@@ -150,21 +151,20 @@ def choose(
                 " or give the timestep"
             ) from None
     if not cache:
-        return _check(box, ladder, model_path)
-    warn = warn or _warn
+        return _check(box, ladder, model_path, executor)
+    warn = warn or notice.warn
     path = cache_dir() / f"timestep-{cache_key(box, ladder=ladder, model_path=model_path)}.json"
     cached = _read_cached(path, ladder, warn)
     if cached is not None:
         return cached
-    choice = _check(box, ladder, model_path)
+    choice = _check(box, ladder, model_path, executor)
     _store(path, choice, warn)
     return choice
 
 
-def _check(box: list[Params], ladder: tuple[float, ...], model_path: str | None) -> Choice:
+def _check(box: list[Params], ladder: tuple[float, ...], model_path: str | None, executor) -> Choice:
     """Try the ladder's steps against the reference on `box`, largest first."""
     sample_dt = ladder[0]
-    executor = pool.current()
     if executor is not None:
         # The reference solves run on the command's shared workers while the engine steps here.
         pending = [executor.submit(_truth, p, sample_dt) for p in box]
@@ -175,10 +175,11 @@ def _check(box: list[Params], ladder: tuple[float, ...], model_path: str | None)
     for dt in ladder:
         try:
             # Each step is checked against the reference right here.
-            states = mjstep.simulate(
+            states = integrate.simulate(
                 box,
+                integrator="mujoco",
                 timestep_s=dt,
-                sample_every=round(sample_dt / dt),
+                sample_dt_s=sample_dt,
                 model_path=model_path,
                 warn_unvalidated=False,
             )
@@ -219,7 +220,8 @@ def _or_none(function, *args):
 
 def _truth(p: Params, sample_dt: float):
     """The reference's metrics of one checked condition, sampled every sample_dt seconds."""
-    return summarize(derive(reference.simulate(p, sample_dt_s=sample_dt)))
+    (states,) = integrate.simulate([p], integrator="reference", timestep_s=sample_dt)
+    return summarize(derive(states))
 
 
 def cache_dir() -> pathlib.Path:
@@ -234,7 +236,7 @@ def cache_key(box: list[Params], *, ladder: tuple[float, ...], model_path: str |
     """SHA-256 of everything a choice on `box` depends on (floats written exactly, by repr)."""
     import mujoco
 
-    from hillmt_mj import _version
+    from hillmt_mj._version import __version__
 
     payload = {
         "format": CACHE_FORMAT,
@@ -242,7 +244,7 @@ def cache_key(box: list[Params], *, ladder: tuple[float, ...], model_path: str |
         "ladder": [float(dt) for dt in ladder],
         "safety": SAFETY,
         "mjcf_sha256": files.model_hash(model_path),
-        "package_version": _version.__version__,
+        "package_version": __version__,
         "package_sources_sha256": _sources_digest(),
         "mujoco_version": mujoco.__version__,
     }
@@ -303,21 +305,8 @@ def _store(path: pathlib.Path, choice: Choice, warn) -> None:
     """Write the choice to `path` whole or not at all (a temporary file renamed); a failure is a notice."""
     evidence = {k: v for k, v in dataclasses.asdict(choice).items() if k != "from_cache"}
     text = json.dumps({"format": CACHE_FORMAT, **evidence}, indent=1) + "\n"
-    tmp = None
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
+        folder.write_atomically(path, text)
     except OSError as err:
         warn(f"timestep cache file {path} cannot be written ({err.strerror or err}); not cached")
-        if tmp is not None:
-            with contextlib.suppress(OSError):
-                os.unlink(tmp)
-
-
-def _warn(message: str) -> None:
-    print(f"hillmt: {message}", file=sys.stderr)

@@ -20,11 +20,12 @@ from hillmt_mj.studies.extensions.catalog import (
     INERTIAL_SET,
     PAPER_SET,
 )
+from hillmt_mj.sweeps.folder import SweepFolder
 
 
 def read_table(folder: str | pathlib.Path) -> pd.DataFrame:
     """The study's saved table."""
-    return pd.read_csv(pathlib.Path(folder) / "sweep_mujoco.csv", keep_default_na=False, na_values=[""])
+    return SweepFolder(pathlib.Path(folder)).read_table("mujoco")
 
 
 # ---------------------------------------------------------------------------------------------

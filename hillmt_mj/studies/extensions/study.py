@@ -13,7 +13,8 @@ from hillmt_mj.studies.extensions.catalog import (
     jobs,
 )
 from hillmt_mj.studies.extensions.effects import read_table, report
-from hillmt_mj.sweeps import execute, lock, parts, sweep
+from hillmt_mj.sweeps import execute, sweep
+from hillmt_mj.sweeps.folder import SweepFolder
 
 
 def run(
@@ -29,32 +30,31 @@ def run(
     """Run the study's sweep into out_dir, then draw its figures and write EXTENSIONS.md from the table.
 
     Raises:
-        execute.ResumeError, lock.FolderInUseError: as `execute.run_sweep`.
+        execute.ResumeError: as `execute.run_sweep`; the command holds out_dir's lock.
     """
     todo = jobs()
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    with lock.hold(out):
-        grid = {
-            **sweep.paper_grid_values(),
-            "extensions": [e.set for e in EXTENSIONS],
-            "inertial_masses_kg": list(INERTIAL_MASSES_KG),
-            "inertial_only_beta_kg_per_m": INERTIAL_ONLY_BETA_KG_PER_M,
-        }
-        outcome = execute.run_sweep(
-            todo,
-            out,
-            engine_name="mujoco",
-            timestep_s="auto",
-            grid=grid,
-            command=command or ["hillmt", "extensions", "--out", str(out)],
-            n_jobs=n_jobs,
-            scheduler=scheduler,
-            resume=resume,
-            progress=progress,
-            batch_size=batch_size,
-        )
-        write_report(out)
+    grid = {
+        **sweep.paper_grid_values(),
+        "extensions": [e.set for e in EXTENSIONS],
+        "inertial_masses_kg": list(INERTIAL_MASSES_KG),
+        "inertial_only_beta_kg_per_m": INERTIAL_ONLY_BETA_KG_PER_M,
+    }
+    outcome = execute.run_sweep(
+        todo,
+        out,
+        engine_name="mujoco",
+        timestep_s="auto",
+        grid=grid,
+        command=command or ["hillmt", "extensions", "--out", str(out)],
+        n_jobs=n_jobs,
+        scheduler=scheduler,
+        resume=resume,
+        progress=progress,
+        batch_size=batch_size,
+    )
+    write_report(out)
     return outcome
 
 
@@ -65,5 +65,5 @@ def write_report(out: pathlib.Path) -> str:
     drawn = figures.make(out, out)
     table = read_table(out)
     text = report(table, figures=[pathlib.Path(p).name for p in drawn])
-    parts.write_atomically(out / REPORT, text)
+    SweepFolder(out).write(REPORT, text)
     return text

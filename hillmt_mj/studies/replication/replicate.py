@@ -7,6 +7,7 @@ REPLICATION.md with a row per quantitative claim.
 
 from __future__ import annotations
 
+import concurrent.futures
 import importlib
 import pathlib
 
@@ -18,7 +19,9 @@ from hillmt_mj.sim import reference
 from hillmt_mj.sim.metrics import AGREEMENT_FLOORS, scaled_error, summarize
 from hillmt_mj.sim.traces import derive
 from hillmt_mj.studies.replication import readings, report
-from hillmt_mj.sweeps import execute, lock, pool, provenance, sweep, timestep
+from hillmt_mj.sweeps import execute, pool, provenance, sweep, timestep
+from hillmt_mj.sweeps.folder import SweepFolder
+from hillmt_mj.sweeps.folder import read_table as read_table  # the old `replicate.read_table`
 
 FIGURES = ("fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8")
 #: Tolerances at which the reference is re-run to show a difference from the
@@ -44,18 +47,18 @@ def replicate(
     Returns:
         How many runs failed, over both integrators.
 
-    Raises:
-        lock.FolderInUseError: another process is writing out_dir.
+    The command holds out_dir's lock (`cli.checks._in_folder`).
     """
+    from hillmt_mj.analysis import common
+
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    # One writer for the whole folder: both sweeps, the figures and the report.
-    # One pool of workers for both sweeps and the figures, started once.
-    with lock.hold(out), pool.shared(n_jobs if scheduler is None else 1):
+    # One pool of workers for the choice, both sweeps and the figures, started once and passed to each.
+    with pool.shared(n_jobs if scheduler is None else 1) as executor:
         provenance.provenance()  # before anything in the folder changes
         values = sweep.paper_grid_values()
         jobs = sweep.grid_jobs(values, sensitivity=True, stiffnesses=sweep.OTHER_STIFFNESSES_N_PER_M)
-        choice = timestep.choose([j.params for j in jobs])
+        choice = timestep.choose([j.params for j in jobs], executor=executor)
         failed = 0
         for name in ("mujoco", "reference"):
             outcome = execute.run_sweep(
@@ -70,31 +73,38 @@ def replicate(
                 resume=resume,
                 progress=progress,
                 batch_size=batch_size,
+                keep_traces=common.figure_runs(jobs),
+                executor=executor,
             )
             failed += outcome.failed
-        figures = draw_figures(out, out / "figures", n_jobs=n_jobs if scheduler is None else 1)
-        saved = {name: read_table(out / f"sweep_{name}.csv") for name in ("mujoco", "reference")}
-        (out / "REPLICATION.md").write_text(render(saved["mujoco"], saved["reference"], figures))
+        figures = draw_figures(
+            out, out / "figures", n_jobs=n_jobs if scheduler is None else 1, executor=executor
+        )
+        tables = SweepFolder(out)
+        saved = {name: tables.read_table(name) for name in ("mujoco", "reference")}
+        tables.write("REPLICATION.md", render(saved["mujoco"], saved["reference"], figures))
     return failed
 
 
-def read_table(path: str | pathlib.Path) -> pd.DataFrame:
-    """Read a sweep table back, with empty cells as NaN and strings kept."""
-    return pd.read_csv(path, keep_default_na=False, na_values=[""])
-
-
-def draw_figures(tables_dir: pathlib.Path, figures_dir: pathlib.Path, *, n_jobs: int = 1) -> list[str]:
+def draw_figures(
+    tables_dir: pathlib.Path,
+    figures_dir: pathlib.Path,
+    *,
+    n_jobs: int = 1,
+    executor: concurrent.futures.Executor | None = None,
+) -> list[str]:
     """Run every figure script's make() on the saved tables, on n_jobs worker processes.
 
     The scripts are the repository's analysis/figN.py, which the build maps
     into the package as `hillmt_mj.analysis` (pyproject.toml). Each draws
     from the saved tables alone, so they can be drawn side by side; the
-    paths come back in FIGURES order either way.
+    paths come back in FIGURES order either way. `executor`: the command's
+    shared pool, where it has one.
     """
     figures_dir.mkdir(parents=True, exist_ok=True)
-    if n_jobs <= 1:
+    if n_jobs <= 1 and executor is None:
         return [path for name in FIGURES for path in _make_figure(name, tables_dir, figures_dir)]
-    with pool.workers(n_jobs) as executor:
+    with pool.workers(n_jobs, executor) as executor:
         made = executor.map(_make_figure, FIGURES, [tables_dir] * len(FIGURES), [figures_dir] * len(FIGURES))
         return [path for paths in made for path in paths]
 

@@ -1,0 +1,63 @@
+"""The one seam between the two integrators: conditions in, `States` out.
+
+"engine" names the choice between them everywhere (the table's `engine`
+column, `--engine`): "mujoco" is the MuJoCo model stepped with RK4
+(`mjstep`), "reference" the scipy solve of the same equations (`reference`).
+Sweeps, the timestep choice, single runs and the studies all run through
+`simulate`, so the choice is made here only.
+"""
+
+from __future__ import annotations
+
+from hillmt_mj.params import Params
+from hillmt_mj.sim import mjstep, reference
+from hillmt_mj.sim.states import DomainError, States
+
+#: The integrators, by the name the tables and `--engine` give them.
+INTEGRATORS = ("mujoco", "reference")
+#: What a failed run raises, on either integrator.
+FAILURES = (mjstep.SimulationError, reference.ReferenceError, DomainError, FloatingPointError)
+
+
+def simulate(
+    conditions: list[Params],
+    *,
+    integrator: str = "mujoco",
+    timestep_s: float = mjstep.DEFAULT_TIMESTEP_S,
+    sample_dt_s: float | None = None,
+    model_path: str | None = None,
+    warn_unvalidated: bool = True,
+) -> list[States]:
+    """Run conditions on one integrator; both give States on the same time base.
+
+    Args:
+        conditions: the conditions; for "mujoco" they must share their
+            excitation timing and end time (they run as one batched model).
+        integrator: "mujoco" or "reference".
+        timestep_s: the MuJoCo step (s); the reference's sample interval
+            where sample_dt_s is not given.
+        sample_dt_s: the sample interval of both (s), a whole number of
+            timestep_s; default: timestep_s.
+        model_path: the MJCF the MuJoCo model builds from; default: the package's.
+        warn_unvalidated: warn where the MuJoCo step lies outside the validated
+            range; False where the caller checks it against the reference.
+
+    Returns:
+        One `States` per condition, in order.
+
+    Raises:
+        ValueError: an unknown integrator.
+        One of FAILURES: a run failed (MuJoCo: the whole batch fails).
+    """
+    sample_dt_s = timestep_s if sample_dt_s is None else sample_dt_s
+    if integrator == "mujoco":
+        return mjstep.simulate(
+            conditions,
+            timestep_s=timestep_s,
+            sample_every=round(sample_dt_s / timestep_s),
+            model_path=model_path,
+            warn_unvalidated=warn_unvalidated,
+        )
+    if integrator == "reference":
+        return [reference.simulate(p, sample_dt_s=sample_dt_s) for p in conditions]
+    raise ValueError(f"unknown engine {integrator!r}; choose one of {', '.join(INTEGRATORS)}")
