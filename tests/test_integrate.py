@@ -28,7 +28,8 @@ def test_it_is_what_each_side_gives_alone():
     alone = mjstep.simulate(CONDITIONS[:1], timestep_s=DT, warn_unvalidated=False)[0]
     np.testing.assert_array_equal(ours.mt_velocity_m_per_s, alone.mt_velocity_m_per_s)
     truth = integrate.simulate(CONDITIONS[:1], integrator="reference", timestep_s=DT)[0]
-    np.testing.assert_array_equal(truth.activation, reference.simulate(CONDITIONS[0], sample_dt_s=DT).activation)
+    solved = reference.simulate(CONDITIONS[0], sample_dt_s=DT)
+    np.testing.assert_array_equal(truth.activation, solved.activation)
 
 
 def test_a_sample_interval_coarser_than_the_step_thins_the_mujoco_samples():
