@@ -29,7 +29,7 @@ import pandas as pd  # noqa: E402
 
 from hillmt_mj.analysis.plotting import COLORS, LIMIT_STYLE, STYLE, draw_trace_rows, save  # noqa: E402
 from hillmt_mj.physics import muscle
-from hillmt_mj.sweeps import sweep  # noqa: E402
+from hillmt_mj.sweeps import folder, sweep  # noqa: E402
 
 ENGINES = ("mujoco", "reference")
 DEFAULT_ENGINE = "mujoco"
@@ -142,11 +142,11 @@ def condition_title(cond: dict) -> str:
 
 
 def sweep_path(tables_dir, engine: str = DEFAULT_ENGINE) -> pathlib.Path:
-    return pathlib.Path(tables_dir) / f"sweep_{engine}.csv"
+    return folder.SweepFolder(tables_dir).table(engine)
 
 
 def trace_path(tables_dir, key: str, engine: str = DEFAULT_ENGINE) -> pathlib.Path:
-    return pathlib.Path(tables_dir) / "traces" / f"{engine}_{key}.csv"
+    return folder.SweepFolder(tables_dir).trace(engine, key)
 
 
 def load_sweep(tables_dir, engine: str = DEFAULT_ENGINE) -> pd.DataFrame:
@@ -154,7 +154,7 @@ def load_sweep(tables_dir, engine: str = DEFAULT_ENGINE) -> pd.DataFrame:
     path = sweep_path(tables_dir, engine)
     if not path.is_file():
         raise FileNotFoundError(f"no sweep table {path}")
-    table = pd.read_csv(path, keep_default_na=True)
+    table = folder.read_table(path)
     table = table[table["status"].astype(str).str.strip() == "ok"]
     return table.reset_index(drop=True)
 

@@ -21,6 +21,7 @@ import pandas as pd
 from hillmt_mj.analysis.plotting import COLORS, LIMIT_STYLE, STYLE, save
 from hillmt_mj.params import PAPER_EMAS, Params
 from hillmt_mj.physics import muscle
+from hillmt_mj.sweeps.folder import write_atomically
 
 #: The frog's out-lever, hip to foot fin centre (m): mjcf/frog.xml.
 OUT_LEVER_M = 0.05
@@ -361,5 +362,5 @@ def report(out: pathlib.Path) -> pathlib.Path:
         "",
     ]
     path = out / "FROG.md"
-    path.write_text("\n".join(lines))
+    write_atomically(path, "\n".join(lines))
     return path
