@@ -1,4 +1,4 @@
-"""Worker pools are passed down, not found through a global: the timestep choice and runner use the one given."""
+"""Pools are passed down, not found through a global: the timestep choice and runner use the one given."""
 
 import concurrent.futures
 import dataclasses
