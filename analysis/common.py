@@ -28,34 +28,12 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from hillmt_mj.analysis.plotting import COLORS, LIMIT_STYLE, STYLE, draw_trace_rows, save  # noqa: E402
+from hillmt_mj.analysis.traced import FIGURE_RUNS, figure_runs  # noqa: E402, F401 (the figures' traced runs)
 from hillmt_mj.physics import muscle
 from hillmt_mj.sweeps import folder, sweep  # noqa: E402
 
 ENGINES = ("mujoco", "reference")
 DEFAULT_ENGINE = "mujoco"
-
-#: The runs whose traces the paper's Figs. 2, 5 and 6 show: (m kg, beta kg/m, EMA).
-FIGURE_RUNS = {
-    "fig2": (3e-3, 0.25, 0.1),
-    "fig5a": (0.3e-3, 2.5e-4, 0.1),
-    "fig5b": (30e-3, 2.5, 0.025),
-    "fig6a": (3e-3, 2.5e-4, 0.05),
-    "fig6b": (3e-3, 2.5e-4, 0.025),
-}
-
-
-def figure_runs(jobs: list[sweep.Job]) -> dict[int, str]:
-    """Run index -> figure key of the grid runs the figures trace: the `keep_traces` of their sweep."""
-    found = {}
-    for job in jobs:
-        if job.set != "grid":
-            continue
-        p = job.params
-        for key, (m, beta, ema) in FIGURE_RUNS.items():
-            if np.allclose((p.mass_kg, p.beta_kg_per_m, p.ema), (m, beta, ema), rtol=1e-9):
-                found[job.run] = key
-    return found
-
 
 #: The trace runs the paper shows, key -> condition (SI), as the sweep names them.
 TRACE_CONDITIONS = {

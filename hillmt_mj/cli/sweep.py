@@ -18,7 +18,7 @@ from hillmt_mj.cli.options import UsageError
 
 
 def cmd_sweep(args) -> int:
-    from hillmt_mj.analysis import common
+    from hillmt_mj.analysis import traced
     from hillmt_mj.sweeps import execute, sweep
 
     _check_engine(args.engine)
@@ -47,7 +47,7 @@ def cmd_sweep(args) -> int:
             progress=not args.no_progress,
             model_path=model_path,
             batch_size=args.batch_size,
-            keep_traces=common.figure_runs(jobs),  # what the figure scripts draw from this folder
+            keep_traces=traced.figure_runs(jobs),  # what the figure scripts draw from this folder
         ),
     )
     resumed = f", {outcome.skipped} kept from before" if outcome.skipped else ""
