@@ -44,7 +44,9 @@ def _imports(name: str, path: pathlib.Path) -> set[str]:
             if node.level:
                 base = ".".join(package.split(".")[: len(package.split(".")) - node.level + 1] + [base])
                 base = base.rstrip(".")
-            targets = [base] + [f"{base}.{alias.name}" for alias in node.names]
+            # `from P import M` of a submodule M depends on M; of a name, on P itself.
+            subs = [f"{base}.{alias.name}" for alias in node.names]
+            targets = subs + ([base] if any(t not in MODULES for t in subs) else [])
         else:
             continue
         out |= {t for t in targets if t in MODULES and t != name}
@@ -96,6 +98,21 @@ def test_the_graph_reader_sees_a_lazy_import_circle():
 
 def test_no_import_circle():
     assert _cycles(GRAPH) == []
+
+
+def test_no_figure_module_reaches_a_study():
+    # Figures draw saved tables with what a study passes in: a study imports its figures, never the
+    # reverse, not even through another module.
+    reached = {}
+    for name in (n for n in GRAPH if n.startswith("hillmt_mj.analysis")):
+        seen, todo = set(), [name]
+        while todo:
+            for target in GRAPH[todo.pop()] - seen:
+                seen.add(target)
+                todo.append(target)
+        if studies := sorted(t for t in seen if t.startswith("hillmt_mj.studies")):
+            reached[name] = studies
+    assert reached == {}
 
 
 def test_nothing_below_the_public_face_imports_it():
