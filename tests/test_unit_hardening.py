@@ -387,6 +387,11 @@ def test_the_small_ones():
     spec = crank()
     spec.worldbody.add_body(name="other").add_joint(name="q2", type=mujoco.mjtJoint.mjJNT_HINGE)
     hillmt_mj.attach(spec, prefix="np/", joint="q2", moment_arm_m=np.float64(0.004))
+    for joint, arms in (((), ()), (("q2", 5), (0.004, 0.004))):
+        with pytest.raises(ValueError, match="joint must be a joint's name or a tuple of names"):
+            hillmt_mj.attach(spec, prefix="bad/", joint=joint, moment_arm_m=arms)
+    with pytest.raises(ValueError, match="one moment arm"):
+        hillmt_mj.attach(spec, prefix="bad/", joint=("q2", "hinge"), moment_arm_m=0.004)
     with pytest.raises(ValueError, match="frame= goes with the paper unit"):
         hillmt_mj.attach(spec, prefix="x/", joint="q2", moment_arm_m=0.004, frame=spec.worldbody)
     m = crank().compile()

@@ -35,7 +35,7 @@ def host(n_units: int) -> mujoco.MjModel:
 
 
 def controller_cost(*, n_units: int = 10, steps: int = 2000, repeats: int = 3) -> dict:
-    """Microseconds a step: bare MuJoCo, the default (compiled) Controller, its plain twin; best of repeats."""
+    """Microseconds a step: bare MuJoCo, the default Controller, its plain twin; best of repeats."""
     m = host(n_units)
     burst = hillmt_mj.Bursts(0.05, 0.1)
     schedules = {f"u{i}/": burst for i in range(n_units)}
