@@ -125,6 +125,18 @@ def test_an_edit_after_the_controller_is_built_is_seen(compiled):
     assert not np.array_equal(ten, built)  # the edit mattered
 
 
+def test_an_edit_of_another_model_it_drives_is_seen():
+    # The plain path reads any model on first sight and remembers it; an edit of that model is seen too.
+    m, other = crank().compile(), crank().compile()
+    controller = hillmt_mj.Controller(m, compiled=False)
+    controller.plan(other)
+    other.numeric("leg/hillmt_f_max").data[0] = 20.0  # N
+    edited = steps(other, mujoco.MjData(other), controller, 1500, u=1.0)
+    fresh = crank(f_max_N=20.0).compile()
+    built = steps(fresh, mujoco.MjData(fresh), hillmt_mj.Controller(fresh, compiled=False), 1500, u=1.0)
+    np.testing.assert_array_equal(edited, built)
+
+
 def crank_of_geoms() -> mujoco.MjSpec:
     """A crank with its inertia from a geom (MuJoCo 4.0.1's to_xml drops an API body's explicit inertial)."""
     spec = mujoco.MjSpec()

@@ -453,8 +453,7 @@ def installed(callback, *data: mujoco.MjData):
         holder = _holder[0]
         if holder is not None and holder[0] is callback and holder[1] == me:
             # The same Controller again in the same thread (a block around `record`,
-            # which installs it too): it is in place already.
-            holder[3] += 1
+            # which installs it too): it is in place already, and the outer block takes it out.
             nested = True
         elif holder is not None:
             raise InstallationError(
@@ -467,14 +466,10 @@ def installed(callback, *data: mujoco.MjData):
                 "mjcb_act_dyn is installed by something else; hillmt_mj's units need it for their states"
             )
         else:
-            _holder[0] = [callback, me, threading.current_thread().name, 1]
+            _holder[0] = (callback, me, threading.current_thread().name)
             nested = False
     if nested:
-        try:
-            yield callback
-        finally:
-            with _INSTALL_LOCK:
-                _holder[0][3] -= 1
+        yield callback
         return
     previous = mujoco.get_mjcb_control()
     problem = None
