@@ -44,14 +44,14 @@ def test_whole_state_is_in_mjdata():
     m = pulley.build_model(SHORT)
     d = mujoco.MjData(m)
     spec = mujoco.mjtState.mjSTATE_INTEGRATION
-    with callback.installed(callback.Controller(m)):
+    restored = mujoco.MjData(m)
+    with callback.installed(callback.Controller(m), d, restored):
         d.ctrl[m.actuator("hillmt_excitation").id] = 1.0
         mujoco.mj_step(m, d, 500)
         saved = np.empty(mujoco.mj_stateSize(m, spec))
         mujoco.mj_getState(m, d, saved, spec)
         mujoco.mj_step(m, d, 300)
         after = d.qpos.copy()
-        restored = mujoco.MjData(m)
         mujoco.mj_setState(m, restored, saved, spec)
         mujoco.mj_step(m, restored, 300)
     np.testing.assert_array_equal(restored.qpos, after)

@@ -306,7 +306,7 @@ def test_the_drawn_unit_of_the_pulley_scene_changes_no_physics():
     runs = []
     for m in (plain, scene):
         d = mujoco.MjData(m)
-        with frog.hillmt_mj.installed(frog.hillmt_mj.Controller(m)):
+        with frog.hillmt_mj.installed(frog.hillmt_mj.Controller(m), d):
             d.ctrl[m.actuator("hillmt_excitation").id] = 1.0
             mujoco.mj_step(m, d, 2000)
         runs.append((d.qpos.copy(), d.act.copy()))

@@ -19,7 +19,7 @@ def _warnings(data):
 def test_plain_load_steps_one_second_without_warnings(path):
     m = mujoco.MjModel.from_xml_path(str(path))
     d = mujoco.MjData(m)
-    with callback.installed(callback.Controller(m)):
+    with callback.installed(callback.Controller(m), d):
         d.ctrl[m.actuator("hillmt_excitation").id] = 1.0
         mujoco.mj_step(m, d, round(1.0 / m.opt.timestep))
     assert _warnings(d) == {}
@@ -69,7 +69,7 @@ def test_callback_drives_another_model_by_structure():
     other = mujoco.MjModel.from_xml_path(str(files.MODEL_XML))
     d = mujoco.MjData(other)
     d.ctrl[:] = [1.0, 5.0, 7.0, 9.0]
-    with callback.installed(callback.Controller(ours)):
+    with callback.installed(callback.Controller(ours), d):
         mujoco.mj_forward(other, d)
     # Eq. 7 at act = 0, u = 1: d act/dt = u / a = 16 /s; at rest the CE does not move;
     # with shortening deactivation off, the CE work state has no rate.
