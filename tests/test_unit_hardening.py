@@ -23,13 +23,19 @@ MASS_KG, BETA_KG_PER_M = 3e-3, 0.25
 DT_S = 1e-4
 
 
-def crank(*, f_max_N: float = 10.0, ref_rad: float = 0.0, degree: bool = False) -> mujoco.MjSpec:
-    """The paper's load as a crank: inertia m R^2 on a hinge, drag at R, a unit at moment arm r."""
+def empty_host(*, degree: bool = False) -> mujoco.MjSpec:
+    """A host with what the unit was validated for (RK4 at 1e-4 s), no gravity; angles in radians."""
     spec = mujoco.MjSpec()
     spec.compiler.degree = degree
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
     spec.option.timestep = DT_S
     spec.option.gravity = [0.0, 0.0, 0.0]
+    return spec
+
+
+def crank(*, f_max_N: float = 10.0, ref_rad: float = 0.0, degree: bool = False) -> mujoco.MjSpec:
+    """The paper's load as a crank: inertia m R^2 on a hinge, drag at R, a unit at moment arm r."""
+    spec = empty_host(degree=degree)
     body = spec.worldbody.add_body(name="crank")
     body.add_joint(name="hinge", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0.0, 0.0, 1.0], ref=ref_rad)
     body.mass, body.inertia = MASS_KG, [MASS_KG * BIG_R_M**2] * 3
@@ -139,10 +145,7 @@ def test_an_edit_of_another_model_it_drives_is_seen():
 
 def crank_of_geoms() -> mujoco.MjSpec:
     """A crank with its inertia from a geom (MuJoCo 4.0.1's to_xml drops an API body's explicit inertial)."""
-    spec = mujoco.MjSpec()
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
-    spec.option.timestep = DT_S
-    spec.option.gravity = [0.0, 0.0, 0.0]
+    spec = empty_host(degree=True)
     body = spec.worldbody.add_body(name="crank")
     body.add_joint(name="hinge", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0.0, 0.0, 1.0])
     # A radius that the saved file writes in full, so that the reloaded inertia is the same double.
@@ -197,11 +200,7 @@ def test_the_paper_model_file_saved_reloads():
 
 def two_joint_limb(*, r_knee_m: float, r_ankle_m: float, knee_inertia_kg_m2: float) -> mujoco.MjSpec:
     """A thigh on a knee, a foot on an ankle; one unit spans both, drag at the foot's rim."""
-    spec = mujoco.MjSpec()
-    spec.compiler.degree = False
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
-    spec.option.timestep = DT_S
-    spec.option.gravity = [0.0, 0.0, 0.0]
+    spec = empty_host()
     shank = spec.worldbody.add_body(name="shank")
     shank.add_joint(name="knee", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0.0, 0.0, 1.0])
     shank.mass, shank.inertia = 1.0, [knee_inertia_kg_m2] * 3

@@ -121,20 +121,12 @@ class Recording(tuple):
     def unit_states(self) -> dict[str, dict[str, np.ndarray]]:
         """Unit prefix -> `UnitState`'s fields as arrays over the samples (SI units, see `UnitState`)."""
         qpos, qvel, act = self
-        out = {}
-        for j, unit in enumerate(self.units):
-            length, velocity = unit_state_lib.mt_kinematics(self.model, unit, qpos, qvel)
-            out[unit.prefix] = unit_state_lib.states_of(
-                self.model,
-                unit,
-                excitation=self.excitation[:, j],
-                activation=act[:, unit.activation_adr],
-                ce_change_m=act[:, unit.ce_adr],
-                ce_work_J=act[:, unit.work_adr],
-                mt_length_m=length,
-                mt_velocity_m_per_s=velocity,
+        return {
+            unit.prefix: unit_state_lib.state_fields(
+                self.model, unit, qpos=qpos, qvel=qvel, act=act, excitation=self.excitation[:, j]
             )
-        return out
+            for j, unit in enumerate(self.units)
+        }
 
     def frame(self):
         """The units' states as a pandas DataFrame: rows the samples (time_s), columns (unit, field)."""

@@ -124,6 +124,22 @@ def states_of(
     }
 
 
+def state_fields(model, unit, *, qpos, qvel, act, excitation) -> dict:
+    """`UnitState`'s fields from integrated states: one sample (1-d qpos, qvel, act) or many (2-d, rows)."""
+    act = np.asarray(act)
+    length, velocity = mt_kinematics(model, unit, qpos, qvel)
+    return states_of(
+        model,
+        unit,
+        excitation=excitation,
+        activation=act[..., unit.activation_adr],
+        ce_change_m=act[..., unit.ce_adr],
+        ce_work_J=act[..., unit.work_adr],
+        mt_length_m=length,
+        mt_velocity_m_per_s=velocity,
+    )
+
+
 def unit_state(model: mujoco.MjModel, data: mujoco.MjData, prefix: str) -> UnitState:
     """The state of the unit attached under `prefix`, read from data's integrated state.
 
@@ -131,16 +147,13 @@ def unit_state(model: mujoco.MjModel, data: mujoco.MjData, prefix: str) -> UnitS
         ModelError: the model has no unit with that prefix.
     """
     unit = find_unit(model, prefix)
-    length, velocity = mt_kinematics(model, unit, data.qpos, data.qvel)
-    fields = states_of(
+    fields = state_fields(
         model,
         unit,
+        qpos=data.qpos,
+        qvel=data.qvel,
+        act=data.act,
         excitation=float(data.ctrl[unit.excitation]),
-        activation=float(data.act[unit.activation_adr]),
-        ce_change_m=float(data.act[unit.ce_adr]),
-        ce_work_J=float(data.act[unit.work_adr]),
-        mt_length_m=float(length),
-        mt_velocity_m_per_s=float(velocity),
     )
     return UnitState(**{k: float(v) for k, v in fields.items()})
 
