@@ -408,3 +408,22 @@ def test_the_small_ones():
     m = crank().compile()
     with pytest.raises(ValueError, match="needs the model's hillmt_mj.Controller"):
         mjstep.record(m, mujoco.MjData(m), None, t_end_s=0.01)
+
+
+def test_other_models_named_through_their_data_are_driven_from_the_first_step():
+    # mujoco.rollout over two different models: naming their mjData reads both before any step.
+    rollout = pytest.importorskip("mujoco.rollout")
+    ten, twenty = crank().compile(), crank(f_max_N=20.0).compile()
+    exc = ten.actuator("leg/hillmt_excitation").id
+    n = 1500
+    ctrl = np.zeros((2, n, ten.nu))
+    ctrl[:, :, exc] = 1.0
+    state0 = np.zeros(mujoco.mj_stateSize(ten, mujoco.mjtState.mjSTATE_FULLPHYSICS))
+    mujoco.mj_getState(ten, mujoco.MjData(ten), state0, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    data = [mujoco.MjData(ten), mujoco.MjData(twenty)]
+    with hillmt_mj.installed(hillmt_mj.Controller(ten), *data):
+        states, _ = rollout.rollout([ten, twenty], data, np.tile(state0, (2, 1)), ctrl)
+    for i, m in enumerate((ten, twenty)):
+        alone = steps(m, mujoco.MjData(m), hillmt_mj.Controller(m), n, u=1.0)
+        np.testing.assert_array_equal(states[i, -1, 1 + m.nq + m.nv : 1 + m.nq + m.nv + m.na], alone[-1])
+    assert not np.array_equal(states[0, -1], states[1, -1])

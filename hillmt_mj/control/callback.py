@@ -188,9 +188,11 @@ class Controller:
     thread, with no Python per step. A copy of one of those models (copy,
     deepcopy, pickle, the models of `mujoco.rollout`) is recognised by its
     structure (sizes, numerics, actuator gains) and driven by that model's
-    plan. Another model it meets for the first time inside MuJoCo cannot be
-    read there: such calls do nothing and `installed` raises
-    `UnknownModelError` after the block, so call `plan(m)` for it first.
+    plan. Every other model is read before the first step when you name
+    its mjData, ``installed(controller, d1, d2, ...)`` (or call `plan(m)`):
+    a model it meets for the first time inside MuJoCo, unnamed, cannot be
+    read there, so such calls do nothing and `installed` raises
+    `UnknownModelError` after the block.
     With `then`, or called as a Python callable, it runs the compiled plan
     from Python (any model, read on first sight) and then `then`.
     ``compiled=False`` runs the plain numpy twin, the test oracle: the same
@@ -289,12 +291,17 @@ class Controller:
             self.then(m, d)
 
     def bind(self, d: mujoco.MjData, m: mujoco.MjModel | None = None) -> None:
-        """Tell the compiled callback of an mjData (of model m, default its own) to release."""
+        """Name an mjData the block steps: its model is read now, and its drag taken out after the block.
+
+        Args:
+            d: the mjData.
+            m: its model; default d's own.
+        """
         if self.compiled:
             from hillmt_mj.control import compiled
 
             compiled.check_data(d)
-        plan = self.plan(m if m is not None else self.model)
+        plan = self.plan(m if m is not None else d.model)
         if plan.drags:
             self._written[d] = plan
 
@@ -419,10 +426,11 @@ def installed(callback, *data: mujoco.MjData):
 
     Args:
         callback: a `Controller` (or any control callable).
-        *data: the mjData the block steps, for a Controller to take its drag
-            forces back out of when the block ends (`Controller.bind`): the
-            compiled callback cannot find them by itself. The plain path finds
-            every mjData it drives.
+        *data: the mjData the block steps (`Controller.bind`): a Controller
+            reads their models before the first step, and takes its drag
+            forces back out of them when the block ends. The compiled
+            callback cannot find either by itself inside MuJoCo; the plain
+            path finds every mjData it drives.
 
     A `Controller` comes with the units' `mjcb_act_dyn` (their states move
     only while it is installed), one at a time in the whole process: a second
