@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import pathlib
 import shutil
 
 import pytest
@@ -148,3 +149,19 @@ def test_sweep_records_where_its_choice_came_from(cache, tmp_path):
     (notice,) = [line for line in out.stderr.splitlines() if "timestep cache" in line]
     assert notice.startswith(f"hillmt: timestep cache file {path} cannot be used (")
     assert notice.endswith("); choosing again")
+
+
+def test_the_sources_digest_covers_every_subpackage(tmp_path):
+    # After the layout the sources sit in subpackages: an edit anywhere below must miss the cache.
+    (tmp_path / "sim").mkdir()
+    (tmp_path / "top.py").write_text("x = 1\n")
+    (tmp_path / "sim" / "law.py").write_text("k = 1250.0\n")
+    before = timestep.sources_digest(tmp_path)
+    (tmp_path / "sim" / "law.py").write_text("k = 1250.5\n")
+    edited = timestep.sources_digest(tmp_path)
+    (tmp_path / "sim" / "new.py").write_text("")
+    added = timestep.sources_digest(tmp_path)
+    assert len({before, edited, added}) == 3
+    package = pathlib.Path(timestep.__file__).resolve().parents[1]
+    assert timestep._sources_digest() == timestep.sources_digest(package)
+    assert (package / "physics" / "muscle.py").exists()  # a subpackage's file, which the digest reads

@@ -253,9 +253,13 @@ def cache_key(box: list[Params], *, ladder: tuple[float, ...], model_path: str |
 
 @functools.cache
 def _sources_digest() -> str:
-    """SHA-256 of every Python source of the package, subpackages included: an edited checkout differs."""
+    """`sources_digest` of this package: an edited checkout is another package."""
+    return sources_digest(pathlib.Path(__file__).resolve().parents[1])  # hillmt_mj/
+
+
+def sources_digest(root: pathlib.Path) -> str:
+    """SHA-256 of every Python source below `root`, subpackages included, with their relative paths."""
     digest = hashlib.sha256()
-    root = pathlib.Path(__file__).resolve().parents[1]  # hillmt_mj/
     for path in sorted(root.rglob("*.py")):
         digest.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes())
     return digest.hexdigest()
