@@ -427,3 +427,9 @@ def test_other_models_named_through_their_data_are_driven_from_the_first_step():
         alone = steps(m, mujoco.MjData(m), hillmt_mj.Controller(m), n, u=1.0)
         np.testing.assert_array_equal(states[i, -1, 1 + m.nq + m.nv : 1 + m.nq + m.nv + m.na], alone[-1])
     assert not np.array_equal(states[0, -1], states[1, -1])
+
+
+def test_simulate_refuses_a_burst_that_is_not_a_whole_number_of_steps():
+    # 0.1 s is not a whole number of 3e-4 s steps: the burst's edge would fall between steps.
+    with pytest.raises(ValueError, match="onset_s=0.1 s is not a whole number"):
+        mjstep.simulate([hillmt_mj.Params(t_end_s=0.3)], timestep_s=3e-4)

@@ -55,6 +55,9 @@ def simulate(
     """
     clock = _shared_clock(conditions)
     n_steps = steps_in(clock.t_end_s, timestep_s, "t_end_s")
+    # The burst's edges must fall on steps, as the reference's do on its samples.
+    steps_in(clock.onset_s, timestep_s, "onset_s")
+    steps_in(clock.duration_s, timestep_s, "duration_s")
     if n_steps % sample_every:
         raise ValueError(f"sample_every={sample_every} does not divide the {n_steps} steps")
 
