@@ -9,6 +9,7 @@ from __future__ import annotations
 import sys
 
 from hillmt_mj.cli.bench import cmd_bench
+from hillmt_mj.cli.check import cmd_check
 from hillmt_mj.cli.extensions import cmd_extensions
 from hillmt_mj.cli.options import EXIT_USAGE, UsageError
 from hillmt_mj.cli.parser import build_parser
@@ -35,6 +36,7 @@ COMMANDS = {
     "swim-study": cmd_swim_study,
     "phasemap": cmd_phasemap,
     "extensions": cmd_extensions,
+    "check": cmd_check,
 }
 
 

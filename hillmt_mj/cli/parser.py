@@ -16,7 +16,9 @@ from hillmt_mj.cli.options import (
     _parallel_options,
     _Parser,
     ema_ratio,
+    positive_float,
     positive_int,
+    timestep_option,
 )
 
 
@@ -85,6 +87,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_swim_commands(sub)
     _add_phasemap_command(sub)
+    _add_check_command(sub)
     ext = sub.add_parser(
         "extensions",
         help="the paper's named extensions on its 45-point grid, and inertial-only loads:"
@@ -94,6 +97,47 @@ def build_parser() -> argparse.ArgumentParser:
     _parallel_options(ext)
     ext.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     return parser
+
+
+def _add_check_command(sub):
+    ck = sub.add_parser(
+        "check",
+        help="the engine against the reference on a grid, or today's code against a stored sweep table:"
+        " exit 0 within tolerance, 1 not",
+    )
+    ck.add_argument(
+        "--grid", default=None, metavar="paper|FILE.toml", help="run this grid on both integrators"
+    )
+    ck.add_argument(
+        "--against", default=None, metavar="TABLE.csv", help="re-run a sweep table at its own engine and step"
+    )
+    ck.add_argument("--sensitivity", action="store_true", help="with --grid: add the sensitivity runs")
+    ck.add_argument(
+        "--tolerance",
+        type=positive_float("--tolerance"),
+        default=0.005,
+        metavar="RTOL",
+        help="relative tolerance of every metric, beside the tests' absolute floors (default 0.005)",
+    )
+    ck.add_argument(
+        "--dt",
+        type=timestep_option,
+        default="auto",
+        metavar="SECONDS|auto",
+        help="with --grid: the engine's step and both sides' sample interval (s), or auto (default)",
+    )
+    ck.add_argument(
+        "--model",
+        default=None,
+        metavar="FILE.xml",
+        help="with --grid: the MJCF to build from (default: the package's)",
+    )
+    ck.add_argument(
+        "--jobs", type=positive_int("--jobs"), default=1, metavar="N", help="worker processes (default 1)"
+    )
+    ck.add_argument(
+        "--out", default=None, metavar="DIR", help="write CHECK.md, check.csv and metadata.json here"
+    )
 
 
 def _add_phasemap_command(sub):

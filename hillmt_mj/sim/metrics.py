@@ -79,9 +79,9 @@ def power_change_pct(peak_mt_power_W, base_peak_mt_power_W):
     return 100.0 * (peak_mt_power_W / base_peak_mt_power_W - 1.0)
 
 
-def scaled_error(value: float, truth: float, floor: float) -> float:
-    """|value - truth| over its tolerance, max(AGREEMENT_RTOL |truth|, floor): <= 1 agrees."""
-    return abs(value - truth) / max(AGREEMENT_RTOL * abs(truth), floor)
+def scaled_error(value: float, truth: float, floor: float, *, rtol: float = AGREEMENT_RTOL) -> float:
+    """|value - truth| over its tolerance, max(rtol |truth|, floor): <= 1 agrees."""
+    return abs(value - truth) / max(rtol * abs(truth), floor)
 
 
 def worst_scaled_error(metrics: Metrics, truth: Metrics) -> float:

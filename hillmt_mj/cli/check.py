@@ -1,0 +1,65 @@
+"""`hillmt check`: the engine against the reference on a grid, or today's code against a stored table.
+
+Exit 0 when every metric is within tolerance, 1 when any is not (the last
+line names the worst metric and its run), 2 on bad input.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from hillmt_mj.cli.checks import _check_model, _check_steps, _grid, _out_dir
+from hillmt_mj.cli.options import UsageError
+
+
+def cmd_check(args) -> int:
+    from hillmt_mj.studies.check import against, compare, report
+
+    if (args.grid is None) == (args.against is None):
+        raise UsageError("give one of --grid G or --against TABLE")
+    out = _out_dir("--out", args.out) if args.out else None
+    command = ["hillmt", *sys.argv[1:]]
+    if args.against is not None:
+        if args.dt != "auto" or args.model is not None or args.sensitivity:
+            raise UsageError(
+                "--against re-runs the table at its own step and model: drop --dt, --model, --sensitivity"
+            )
+        try:
+            result = against.check_table(args.against, tolerance=args.tolerance)
+        except against.TableError as err:
+            raise UsageError(f"--against: {err}") from None
+        title, grid = f"Check of {args.against} against today's code", None
+    else:
+        result, grid = _grid_check(args, compare)
+        title = "Check of the engine against the reference"
+    for line in [*report.provenance_lines(result), *result.lines()]:
+        print(line)
+    if out is not None:
+        print(f"report: {report.write(out, result, command=command, title=title, grid=grid)}")
+    print(report.verdict(result))
+    return 0 if result.passed else 1
+
+
+def _grid_check(args, compare):
+    from hillmt_mj.sweeps import sweep
+
+    values = _grid(args.grid)
+    try:
+        jobs = sweep.grid_jobs(values, sensitivity=args.sensitivity)
+    except ValueError as err:
+        raise UsageError(f"--grid: {err}") from None
+    if args.dt != "auto":
+        _check_steps(jobs[0].params, args.dt)
+    model_path = _check_model(args.model)
+    try:
+        result = compare.check_conditions(
+            [j.params for j in jobs],
+            tolerance=args.tolerance,
+            timestep_s=args.dt,
+            n_jobs=args.jobs,
+            model_path=model_path,
+        )
+    except ValueError as err:  # no automatic step fits
+        raise UsageError(f"--dt: {err}") from None
+    print(f"{len(jobs)} conditions, timestep {result.timestep_s:g} s, tolerance {args.tolerance:g}")
+    return result, values

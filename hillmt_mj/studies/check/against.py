@@ -1,0 +1,208 @@
+"""A stored sweep table re-run with today's code: regression across versions, commits or timesteps.
+
+Each row's condition is rebuilt from its input columns (the extension
+columns where the table has them; defaults for the rest) and run on the
+row's own integrator (`engine`) at its own step (`timestep_s`). Every summary
+metric is scored against the stored value as `compare` scores the engine
+against the reference, and the provenance the table's `metadata.json`
+recorded (versions, commit, step, model) is set beside today's.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import pathlib
+
+from hillmt_mj.params import Params
+from hillmt_mj.sim import integrate
+from hillmt_mj.sim.metrics import AGREEMENT_FLOORS, AGREEMENT_RTOL, NAMES, summarize
+from hillmt_mj.sim.states import domain_error
+from hillmt_mj.sim.traces import derive
+from hillmt_mj.studies.check.compare import Worst, describe, score_metrics, worst_of
+from hillmt_mj.sweeps import provenance
+from hillmt_mj.sweeps.folder import METADATA, read_table
+from hillmt_mj.sweeps.sweep import EXTENSION_PARAMETERS, INPUT_COLUMNS, STATUS_OK
+
+#: Floors of the metrics AGREEMENT_FLOORS leaves out: a re-run at the same step
+#: repeats to round-off, so these only keep a zero from dividing by zero.
+EXTRA_FLOORS = {
+    "min_ce_power_W": 1e-4,  # W
+    "ce_work_J": 1e-6,  # J
+    "amplification": 1e-6,
+    "recoil_onset_s": 1e-9,  # s
+    "inertial_drag_ratio": 1e-6,
+    "ce_shortening_at_peak_ce_power_per_v_max": 1e-6,
+}
+FLOORS = {**AGREEMENT_FLOORS, **EXTRA_FLOORS}
+#: The provenance compared, from the sweep's entry in metadata.json.
+PROVENANCE_KEYS = ("package_version", "mujoco_version", "git_commit", "git_dirty", "mjcf_sha256")
+
+
+class TableError(ValueError):
+    """A table that cannot be read back as a sweep table."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Regression:
+    """What `check_table` returns.
+
+    Attributes:
+        table: the table's path.
+        rows: one dict per table row (`{metric}_value` today's, `_truth` the table's).
+        worst: the worst row of each metric, in the table's order of metrics.
+        tolerance: the relative tolerance (1).
+        provenance: (field, the table's, today's) for each field that differs;
+            the step is a field where rows' steps differ from metadata's.
+        notes: what could not be compared (no metadata.json, a table edited since).
+    """
+
+    table: pathlib.Path
+    rows: list[dict]
+    worst: list[Worst]
+    tolerance: float
+    provenance: list[tuple[str, object, object]]
+    notes: list[str]
+
+    @property
+    def passed(self) -> bool:
+        return all(w.passed for w in self.worst)
+
+    def failing(self) -> Worst | None:
+        bad = [w for w in self.worst if not w.passed]
+        return max(bad, key=lambda w: w.scaled_error) if bad else None
+
+    def lines(self) -> list[str]:
+        return [w.line("now", "table") for w in self.worst]
+
+
+def read(path: str | pathlib.Path):
+    """The table, and its sweep's metadata.json entry (None where there is none)."""
+    path = pathlib.Path(path)
+    if not path.is_file():
+        raise TableError(f"table {str(path)!r} does not exist")
+    try:
+        table = read_table(path)
+    except (OSError, ValueError) as err:
+        raise TableError(f"table {str(path)!r} cannot be read: {err}") from None
+    needed = {"run", "engine", "timestep_s", "status", *INPUT_COLUMNS, *NAMES}
+    missing = sorted(needed - set(table.columns))
+    if missing:
+        raise TableError(f"table {str(path)!r} is not a sweep table: no column {', '.join(missing)}")
+    if table.empty:
+        raise TableError(f"table {str(path)!r} has no rows")
+    engines = set(table["engine"].astype(str))
+    if not engines <= set(integrate.INTEGRATORS):
+        raise TableError(
+            f"table {str(path)!r}: unknown engine {sorted(engines - set(integrate.INTEGRATORS))}"
+        )
+    return table, _metadata(path, table)
+
+
+def _metadata(path: pathlib.Path, table):
+    meta_path = path.with_name(METADATA)
+    try:
+        meta = json.loads(meta_path.read_text())
+        entry = meta["sweeps"][str(table["engine"].iloc[0])]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    return {**{k: meta.get(k) for k in ("numpy_version", "scipy_version", "python_version")}, **entry}
+
+
+def conditions(table) -> list[Params]:
+    """Each row's condition: its input columns, its extension columns where present, defaults else."""
+    names = [c for c in INPUT_COLUMNS + EXTENSION_PARAMETERS if c in table.columns]
+    out = []
+    for i, row in table.iterrows():
+        values = {n: _value(row[n]) for n in names}
+        try:
+            out.append(Params(**values))
+        except (TypeError, ValueError) as err:
+            raise TableError(f"row {i}: not a valid condition: {err}") from None
+    return out
+
+
+def _value(x):
+    # pandas reads the switches as numpy bools and the numbers as numpy floats.
+    return bool(x) if isinstance(x, (bool,)) or type(x).__name__ == "bool_" else float(x)
+
+
+def _provenance(meta, table, path: pathlib.Path) -> tuple[list, list[str]]:
+    import mujoco
+
+    from hillmt_mj._version import __version__
+    from hillmt_mj.model import files
+
+    notes = []
+    if meta is None:
+        return [], [f"no {METADATA} with this table's sweep beside it: its provenance is unknown"]
+    now = {
+        "package_version": __version__,
+        "mujoco_version": mujoco.__version__,
+        **provenance.provenance(),
+        "mjcf_sha256": files.model_hash(None),
+    }
+    diffs = [(k, meta.get(k), now[k]) for k in PROVENANCE_KEYS if meta.get(k) != now[k]]
+    steps = sorted(set(table["timestep_s"].astype(float)))
+    if meta.get("timestep_s") is not None and steps != [float(meta["timestep_s"])]:
+        diffs.append(("timestep_s", meta.get("timestep_s"), steps))
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    if meta.get("table_sha256") not in (None, digest):
+        notes.append(f"the table differs from the one its {METADATA} recorded (edited since it was written)")
+    return diffs, notes
+
+
+def check_table(path: str | pathlib.Path, *, tolerance: float = AGREEMENT_RTOL) -> Regression:
+    """Re-run every row of a sweep table on its own integrator and step, and score each metric.
+
+    Raises:
+        TableError: the file is missing or is not a sweep table.
+    """
+    path = pathlib.Path(path)
+    table, meta = read(path)
+    params = conditions(table)
+    diffs, notes = _provenance(meta, table, path)
+    rows = []
+    for (_, stored), p in zip(table.iterrows(), params, strict=True):
+        rows.append(_row(stored, p, tolerance))
+    return Regression(
+        table=path,
+        rows=rows,
+        worst=worst_of(rows, ("status", *NAMES)),
+        tolerance=tolerance,
+        provenance=diffs,
+        notes=notes,
+    )
+
+
+def _row(stored, p: Params, tolerance: float) -> dict:
+    """One table row re-run: status, then each metric today against the table's."""
+    engine, step = str(stored["engine"]), float(stored["timestep_s"])
+    row = {
+        "run": int(stored["run"]),
+        "condition": describe(p),
+        "params": p,
+        "engine": engine,
+        "timestep_s": step,
+    }
+    was_ok = str(stored["status"]).strip() == STATUS_OK
+    try:
+        (states,) = integrate.simulate([p], integrator=engine, timestep_s=step, warn_unvalidated=False)
+        problem = domain_error(states)
+    except integrate.FAILURES as err:
+        problem = str(err)
+    now_ok = not problem
+    row.update(status_value="ok" if now_ok else "failed", status_truth="ok" if was_ok else "failed")
+    row["status_scaled"] = 0.0 if now_ok == was_ok else math.inf
+    row["error"] = problem or ""
+    if now_ok and was_ok:
+        mine = summarize(derive(states)).as_dict()
+        truth = {m: _stored(stored[m]) for m in NAMES}
+        score_metrics(row, mine, truth, rtol=tolerance, metrics=NAMES, floors=FLOORS)
+    return row
+
+
+def _stored(x):
+    return x if isinstance(x, str) else float(x)
