@@ -159,18 +159,23 @@ def compare_batch(
                 row[f"{m}_scaled"] = 0.0 if both else math.inf
             rows.append(row)
             continue
-        row.update(status="ok", error="")
-        a, b = summarize(mine).as_dict(), summarize(truth).as_dict()
-        floors = {**AGREEMENT_FLOORS, "amplification": 0.0}
-        score_metrics(row, a, b, rtol=rtol, metrics=SCORED[:-1], floors=floors)
-        # Both values at the sample where the traces differ most.
-        at = int(np.argmax(np.abs(mine.mt_power_W - truth.mt_power_W)))
-        row[f"{TRACE}_value"] = float(mine.mt_power_W[at])
-        row[f"{TRACE}_truth"] = float(truth.mt_power_W[at])
-        row["trace_worst_time_s"] = float(truth.time_s[at])
-        row[f"{TRACE}_scaled"] = trace_error(mine.mt_power_W, truth.mt_power_W) / rtol
+        score_pair(row, mine, truth, rtol)
         rows.append(row)
     return rows
+
+
+def score_pair(row: dict, mine, truth, rtol: float) -> None:
+    """Fill row with the scores of one run's engine traces `mine` against the reference's `truth`."""
+    row.update(status="ok", error="")
+    a, b = summarize(mine).as_dict(), summarize(truth).as_dict()
+    floors = {**AGREEMENT_FLOORS, "amplification": 0.0}
+    score_metrics(row, a, b, rtol=rtol, metrics=SCORED[:-1], floors=floors)
+    # Both values at the sample where the traces differ most.
+    at = int(np.argmax(np.abs(mine.mt_power_W - truth.mt_power_W)))
+    row[f"{TRACE}_value"] = float(mine.mt_power_W[at])
+    row[f"{TRACE}_truth"] = float(truth.mt_power_W[at])
+    row["trace_worst_time_s"] = float(truth.time_s[at])
+    row[f"{TRACE}_scaled"] = trace_error(mine.mt_power_W, truth.mt_power_W) / rtol
 
 
 def _engine(conditions, timestep_s, model_path) -> list:
