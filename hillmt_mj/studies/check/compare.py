@@ -59,7 +59,12 @@ def describe(params: Params) -> str:
         for f in dataclasses.fields(Params)
         if f.name not in shown and getattr(params, f.name) != getattr(default, f.name)
     ]
-    return ", ".join(f"{name}={getattr(params, name)!r}" for name in shown)
+    # 6 significant digits: an EMA read back from a host as 0.09999999999999999 reads 0.1.
+    return ", ".join(f"{name}={_short(getattr(params, name))}" for name in shown)
+
+
+def _short(value) -> str:
+    return f"{value:.6g}" if isinstance(value, float) else repr(value)
 
 
 @dataclasses.dataclass(frozen=True)
