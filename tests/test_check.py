@@ -174,6 +174,23 @@ def test_bad_input_is_one_line_and_exit_2(args, message, stored, tmp_path):
     assert done.stderr.count("\n") == 1 and message in done.stderr, done.stderr
 
 
+@pytest.mark.slow
+def test_the_paper_grid_passes_through_the_command(tmp_path):
+    done = hillmt("check", "--grid", "paper", "--jobs", "2", "--out", str(tmp_path))
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert len(pd.read_csv(tmp_path / "check.csv")) == 45
+
+
+def test_an_edited_step_is_bad_input(stored, tmp_path):
+    folder = _copy(stored, tmp_path)
+    table = folder / "sweep_mujoco.csv"
+    rows = pd.read_csv(table)
+    rows.loc[1, "timestep_s"] = 3e-4
+    rows.to_csv(table, index=False, float_format="%.12g")
+    done = hillmt("check", "--against", str(table))
+    assert done.returncode == 2 and done.stderr.startswith("hillmt: error: --against: run 1: "), done.stderr
+
+
 def test_the_docs_example_runs():
     text = (ROOT / "docs" / "regression.md").read_text()
     blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)

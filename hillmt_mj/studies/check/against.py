@@ -19,7 +19,7 @@ import pathlib
 from hillmt_mj.params import Params
 from hillmt_mj.sim import integrate
 from hillmt_mj.sim.metrics import AGREEMENT_FLOORS, AGREEMENT_RTOL, NAMES, summarize
-from hillmt_mj.sim.states import domain_error
+from hillmt_mj.sim.states import domain_error, steps_in
 from hillmt_mj.sim.traces import derive
 from hillmt_mj.studies.check.compare import Worst, describe, score_metrics, worst_of
 from hillmt_mj.sweeps import provenance
@@ -188,6 +188,11 @@ def _row(stored, p: Params, tolerance: float) -> dict:
         "timestep_s": step,
     }
     was_ok = str(stored["status"]).strip() == STATUS_OK
+    try:
+        for what in ("onset_s", "duration_s", "t_end_s"):
+            steps_in(getattr(p, what), step, what)
+    except ValueError as err:  # a step that does not divide the row's timing: an edited table
+        raise TableError(f"run {row['run']}: {err}") from None
     try:
         (states,) = integrate.simulate([p], integrator=engine, timestep_s=step, warn_unvalidated=False)
         problem = domain_error(states)
