@@ -59,11 +59,14 @@ def assert_matches_reference(
     return _raise_unless_passed(result, "engine", "reference", "engine does not match the reference")
 
 
-def assert_matches_table(path, *, tolerance: float = AGREEMENT_RTOL) -> against.Regression:
+def assert_matches_table(
+    path, *, tolerance: float = AGREEMENT_RTOL, timestep_s: float | None = None
+) -> against.Regression:
     """Assert that today's code reproduces a stored sweep table, each row on its own engine and step.
 
     Differences of provenance alone (versions, commit) do not fail; they are
-    in the result's `provenance`.
+    in the result's `provenance`. With `timestep_s` (s), every row is re-run
+    at that step instead: whether a changed step moves the numbers.
 
     Raises:
         AssertionError: a metric or a run's status differs beyond tolerance;
@@ -71,7 +74,7 @@ def assert_matches_table(path, *, tolerance: float = AGREEMENT_RTOL) -> against.
             table's values.
         ValueError: the file is missing or is not a sweep table.
     """
-    result = against.check_table(path, tolerance=tolerance)
+    result = against.check_table(path, tolerance=tolerance, timestep_s=timestep_s)
     return _raise_unless_passed(result, "now", "table", f"{path} is not reproduced")
 
 

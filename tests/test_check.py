@@ -82,6 +82,15 @@ def test_a_stored_table_is_reproduced(stored, tmp_path):
     assert done.returncode == 0, done.stdout + done.stderr
     assert "provenance: versions, commit, model and timestep as recorded" in done.stdout
     assert done.stdout.splitlines()[-1].startswith("PASS")
+    assert assert_matches_table(stored / "sweep_mujoco.csv").passed
+
+
+def test_a_changed_timestep_is_reported_and_scored(stored):
+    done = hillmt("check", "--against", str(stored / "sweep_mujoco.csv"), "--dt", "1e-4")
+    assert done.returncode == 0, done.stdout + done.stderr  # 5e-4 s was accurate: 1e-4 s agrees
+    assert "provenance: timestep_s was 0.0005, now 0.0001" in done.stdout
+    with pytest.raises(AssertionError, match=r"is not reproduced: \S+: worst [\d.]+ x tolerance \(FAILS\)"):
+        assert_matches_table(stored / "sweep_mujoco.csv", timestep_s=LARGE_DT_S)
 
 
 def test_a_value_changed_by_one_percent_fails_and_names_its_row(stored, tmp_path):
@@ -161,7 +170,8 @@ def test_a_multi_body_host_is_refused():
         (("--against", "missing.csv"), "--against: table 'missing.csv' does not exist"),
         (("--grid", "paper", "--tolerance", "-1"), "--tolerance must be a finite number > 0"),
         (("--grid", "paper", "--dt", "3e-4"), "--onset=0.1 s must be a whole number of --dt=0.0003 s steps"),
-        (("--against", "{table}", "--dt", "1e-4"), "--against re-runs the table at its own step"),
+        (("--against", "{table}", "--sensitivity"), "--against re-runs the table's own conditions"),
+        (("--against", "{table}", "--dt", "3e-4"), "--against: run 0: onset_s=0.1 s is not a whole number"),
         (("--against", "{other}"), "is not a sweep table: no column"),
     ],
 )

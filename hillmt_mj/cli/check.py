@@ -20,12 +20,13 @@ def cmd_check(args) -> int:
     out = _out_dir("--out", args.out) if args.out else None
     command = ["hillmt", *sys.argv[1:]]
     if args.against is not None:
-        if args.dt != "auto" or args.model is not None or args.sensitivity:
+        if args.model is not None or args.sensitivity:
             raise UsageError(
-                "--against re-runs the table at its own step and model: drop --dt, --model, --sensitivity"
+                "--against re-runs the table's own conditions and model: drop --model, --sensitivity"
             )
+        step = None if args.dt == "auto" else args.dt  # auto: each row's own step
         try:
-            result = against.check_table(args.against, tolerance=args.tolerance)
+            result = against.check_table(args.against, tolerance=args.tolerance, timestep_s=step)
         except against.TableError as err:
             raise UsageError(f"--against: {err}") from None
         title, grid = f"Check of {args.against} against today's code", None

@@ -124,7 +124,8 @@ def _add_check_command(sub):
         type=timestep_option,
         default="auto",
         metavar="SECONDS|auto",
-        help="with --grid: the engine's step and both sides' sample interval (s), or auto (default)",
+        help="the engine's step and both sides' sample interval (s), or auto (default): with --grid the"
+        " sweeps' choice, with --against each row's own step",
     )
     ck.add_argument(
         "--model",

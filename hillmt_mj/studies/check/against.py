@@ -154,8 +154,16 @@ def _provenance(meta, table, path: pathlib.Path) -> tuple[list, list[str]]:
     return diffs, notes
 
 
-def check_table(path: str | pathlib.Path, *, tolerance: float = AGREEMENT_RTOL) -> Regression:
+def check_table(
+    path: str | pathlib.Path, *, tolerance: float = AGREEMENT_RTOL, timestep_s: float | None = None
+) -> Regression:
     """Re-run every row of a sweep table on its own integrator and step, and score each metric.
+
+    Args:
+        path: the table (a sweep's `sweep_{engine}.csv`; its `metadata.json` beside it).
+        tolerance: the relative tolerance (1).
+        timestep_s: re-run every row at this step instead (s): does a changed
+            step move the numbers? It is reported as a provenance difference.
 
     Raises:
         TableError: the file is missing or is not a sweep table.
@@ -164,9 +172,13 @@ def check_table(path: str | pathlib.Path, *, tolerance: float = AGREEMENT_RTOL) 
     table, meta = read(path)
     params = conditions(table)
     diffs, notes = _provenance(meta, table, path)
+    if timestep_s is not None:
+        recorded = sorted(set(table["timestep_s"].astype(float)))
+        if recorded != [timestep_s]:
+            diffs.append(("timestep_s", recorded[0] if len(recorded) == 1 else recorded, timestep_s))
     rows = []
     for (_, stored), p in zip(table.iterrows(), params, strict=True):
-        rows.append(_row(stored, p, tolerance))
+        rows.append(_row(stored, p, tolerance, timestep_s))
     return Regression(
         table=path,
         rows=rows,
@@ -177,9 +189,10 @@ def check_table(path: str | pathlib.Path, *, tolerance: float = AGREEMENT_RTOL) 
     )
 
 
-def _row(stored, p: Params, tolerance: float) -> dict:
-    """One table row re-run: status, then each metric today against the table's."""
-    engine, step = str(stored["engine"]), float(stored["timestep_s"])
+def _row(stored, p: Params, tolerance: float, timestep_s: float | None) -> dict:
+    """One table row re-run (at its own step, or timestep_s): status, then each metric against the table's."""
+    engine = str(stored["engine"])
+    step = float(stored["timestep_s"]) if timestep_s is None else timestep_s
     row = {
         "run": int(stored["run"]),
         "condition": describe(p),

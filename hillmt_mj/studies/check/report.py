@@ -87,7 +87,11 @@ def write(
     extra = provenance_lines(result)
     if extra:
         lines += ["", *[f"- {x}" for x in extra]]
-    lines += ["", f"Per-run errors: `{TABLE}`; versions, commit and command: `{METADATA}`.", ""]
+    made = (
+        f"hillmt_mj {meta['package_version']}, MuJoCo {meta['mujoco_version']},"
+        f" commit {meta.get('git_commit') or 'unknown'}{' (modified)' if meta.get('git_dirty') else ''}"
+    )
+    lines += ["", f"Run with {made}. Per-run errors: `{TABLE}`; provenance and command: `{METADATA}`.", ""]
     return folder.write(REPORT, "\n".join(lines))
 
 
