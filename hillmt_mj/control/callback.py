@@ -291,12 +291,7 @@ class Controller:
             self.then(m, d)
 
     def bind(self, d: mujoco.MjData, m: mujoco.MjModel | None = None) -> None:
-        """Name an mjData the block steps: its model is read now, and its drag taken out after the block.
-
-        Args:
-            d: the mjData.
-            m: its model; default d's own.
-        """
+        """Name an mjData the block steps (of model m, default d's own): read now, its drag taken out after."""
         if self.compiled:
             from hillmt_mj.control import compiled
 
