@@ -291,7 +291,7 @@ class Controller:
             self.then(m, d)
 
     def bind(self, d: mujoco.MjData, m: mujoco.MjModel | None = None) -> None:
-        """Name an mjData the block steps (of model m, default d's own): read now, its drag taken out after."""
+        """Name an mjData the block steps (its model m, default its own): read now, its drag taken out after."""
         if self.compiled:
             from hillmt_mj.control import compiled
 
