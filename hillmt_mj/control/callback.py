@@ -291,7 +291,7 @@ class Controller:
             self.then(m, d)
 
     def bind(self, d: mujoco.MjData, m: mujoco.MjModel | None = None) -> None:
-        """Name an mjData the block steps (its model m, default its own): read now, its drag taken out after."""
+        """Name an mjData the block steps (model m, default its own): read now, its drag removed after."""
         if self.compiled:
             from hillmt_mj.control import compiled
 
