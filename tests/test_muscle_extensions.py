@@ -6,7 +6,6 @@ against reference with each extension on, compiled against numpy, off
 against the paper model bit for bit, the MJCF numerics, and `hillmt simulate`.
 """
 
-import dataclasses
 import json
 
 import mujoco
@@ -20,14 +19,14 @@ from hillmt_mj.params import Muscle, Params
 from hillmt_mj.sim import mjstep, reference
 from hillmt_mj.sim.metrics import summarize, worst_scaled_error
 from hillmt_mj.sim.runs import run_many
-from hillmt_mj.sim.states import DomainError, domain_error
+from hillmt_mj.sim.states import domain_error
 from hillmt_mj.sim.traces import derive
 from hillmt_mj.sweeps import sweep
 from tests.helpers import BOTH, DEACTIVATION, FORCE_LENGTH, hillmt
 
 EXTENSIONS = {"force_length": FORCE_LENGTH, "deactivation": DEACTIVATION, "both": BOTH}
 #: A spread of the paper's grid: amplifying, the Xenopus point, attenuating.
-# Inside the domain with force-length on (lighter, draggier-free loads shorten the CE past zero).
+# Runs to t_end with force-length on (lighter, drag-free loads end at the CE's minimum length).
 SPREAD = (
     Params(mass_kg=3e-3, beta_kg_per_m=2.5e-2, ema=0.025),
     Params(),
@@ -76,21 +75,15 @@ def test_engine_agrees_with_the_reference_on_all_45_with_the_extension_on(name, 
     conditions = [p.replace(**EXTENSIONS[name]) for p in paper_conditions]
     dt = mjstep.DEFAULT_TIMESTEP_S
     states = mjstep.simulate(conditions, timestep_s=dt)
-    worst, compared = 0.0, 0
+    worst = 0.0
     for p, s in zip(conditions, states, strict=True):
-        try:
-            truth = summarize(derive(reference.simulate(p, sample_dt_s=dt)))
-        except DomainError:
-            # Out of the model's domain on the reference: so on the engine, and not compared.
-            assert domain_error(s) is not None
-            continue
-        assert domain_error(s) is None
-        ours = summarize(derive(s))
+        # Every condition gives a result: a contraction ends at the CE's minimum length (`states.within_run`).
+        r = reference.simulate(p, sample_dt_s=dt)
+        assert domain_error(s) is None and s.end_reason == r.end_reason, p
+        ours, truth = summarize(derive(s)), summarize(derive(r))
         worst = max(worst, worst_scaled_error(ours, truth))
         assert ours.classification == truth.classification
-        compared += 1
     assert worst <= 1.0
-    assert compared >= 12  # the heavier or draggier loads stay in the domain
 
 
 def test_compiled_and_numpy_paths_are_bit_identical_with_the_extensions_on():
@@ -254,33 +247,3 @@ def test_a_sweep_of_the_extensions_records_them_in_its_table(tmp_path):
     p = Params(mass_kg=0.03, force_length=True, dynamic_ema=True)
     (s,) = mjstep.simulate([p], timestep_s=5e-5, warn_unvalidated=False)
     assert summarize(derive(s)).peak_mt_power_W == pytest.approx(row["peak_mt_power_W"], rel=1e-9)
-
-
-def test_a_ce_that_reaches_zero_length_fails_the_same_way_on_both_integrators():
-    # The paper's lightest load shortens the CE by far more than its 20 mm (infinite sarcomeres).
-    p = Params(mass_kg=3e-4, beta_kg_per_m=2.5e-4, force_length=True)
-    with pytest.raises(DomainError, match="length reached zero") as caught:
-        reference.simulate(p, sample_dt_s=1e-4)
-    (s,) = mjstep.simulate([p], timestep_s=1e-4, warn_unvalidated=False)
-    ratio = p.start_length_ratio + s.ce_length_m / p.optimal_length_m
-    first = int(np.flatnonzero(ratio <= 0.0)[0])
-    assert ratio[first - 1] > 0.0  # the sample before is still inside
-    assert domain_error(s) == str(caught.value)  # the same time, to 4 digits
-    # Without force-length the CE has no length to lose: the same run is the paper's, and counted.
-    assert domain_error(dataclasses.replace(s, params=p.replace(force_length=False))) is None
-    with pytest.raises(DomainError):
-        run_many([p])
-
-
-def test_a_sweep_row_of_a_ce_that_reached_zero_length_is_failed_with_the_reason(tmp_path):
-    path = tmp_path / "g.toml"
-    path.write_text("[grid]\nmass_kg = [0.0003, 0.03]\nbeta_kg_per_m = [2.5e-4, 2.5]\nforce_length = true\n")
-    out = hillmt(
-        "sweep", "--grid", str(path), "--out", str(tmp_path / "out"), "--dt", "1e-4", "--no-progress"
-    )
-    assert out.returncode == 1  # a sweep with failed runs
-    table = pd.read_csv(tmp_path / "out" / "sweep_mujoco.csv", keep_default_na=False)
-    light = table[(table["mass_kg"] == 0.0003) & (table["beta_kg_per_m"] == 2.5e-4)].iloc[0]
-    assert light["status"] == "failed" and "length reached zero" in light["error"]
-    heavy = table[(table["mass_kg"] == 0.03) & (table["beta_kg_per_m"] == 2.5)].iloc[0]
-    assert heavy["status"] == "ok" and heavy["error"] == ""

@@ -94,7 +94,7 @@ TARGETS = {
     "hillmt_mj/physics/load.py": (None, ["tests/test_load_extensions.py"]),
     # The model's edges: a CE that reached zero length, the crank's dead centre.
     "hillmt_mj/sim/states.py": (
-        ["domain_error", "stroke_samples", "within_stroke"],
+        ["domain_error", "stroke_samples", "within_stroke", "length_samples", "within_run", "_cut"],
         ["tests/test_muscle_extensions.py", "tests/test_load_extensions.py", "tests/test_extensions.py"],
     ),
     # The compiled callback's physics: judged by its bit-for-bit comparison

@@ -11,7 +11,7 @@ from hillmt_mj.model import files, pulley, readback
 from hillmt_mj.params import Params
 from hillmt_mj.physics import load
 from hillmt_mj.sim import unit_state as unit_state_lib
-from hillmt_mj.sim.states import States, excitation, steps_in, within_stroke
+from hillmt_mj.sim.states import States, excitation, steps_in, within_run
 
 #: Integration step of the engine (s): see docs/model.md, "Timestep".
 DEFAULT_TIMESTEP_S = 1e-4
@@ -78,7 +78,7 @@ def simulate(
     time_s = np.arange(n_samples) * (sample_every * timestep_s)
     u = excitation(clock, time_s)
     return [
-        within_stroke(
+        within_run(
             States(
                 params=params,
                 time_s=time_s,

@@ -18,7 +18,7 @@ import numpy as np
 
 from hillmt_mj.params import Params
 from hillmt_mj.physics import load, muscle
-from hillmt_mj.sim.states import DomainError, States, excitation, sample_times, steps_in, zero_length_message
+from hillmt_mj.sim.states import MIN_LENGTH_RATIO, States, excitation, sample_times, steps_in
 
 #: The solver: LSODA switches to BDF where the problem is stiff. On the 45
 #: paper conditions it agrees with Radau at the same tolerance to 2e-6 of the
@@ -78,19 +78,19 @@ def n_states(params: Params) -> int:
 
 
 def _walls(params: Params) -> list:
-    """Terminal events at the edges of the model's domain (`states.domain_error`), none for the paper's.
+    """Terminal events at the model's edges (`states.within_run`), none for the paper's.
 
-    Where force-length is on, the CE's length lambda0 L_opt + l_ce reaching zero (past it the law
-    has no meaning, and an implicit solver stalls on the vanishing capacity); where the crank is,
-    its angle phi0 - x/R reaching dead centre.
+    Where force-length is on, the CE's length lambda0 L_opt + l_ce reaching its minimum,
+    MIN_LENGTH_RATIO L_opt (the sarcomere gives no active force there); where the crank is,
+    its angle phi0 - x/R reaching dead centre. Each event's name is the run's `end_reason`.
     """
     events = []
     if params.force_length:
 
-        def zero_length(t, y, params, u):
-            return params.start_length_ratio * params.optimal_length_m + y[1]
+        def min_length(t, y, params, u):
+            return (params.start_length_ratio - MIN_LENGTH_RATIO) * params.optimal_length_m + y[1]
 
-        events.append(zero_length)
+        events.append(min_length)
     if params.dynamic_ema:
 
         def dead_centre(t, y, params, u):
@@ -154,6 +154,7 @@ def simulate(
     if np.ndim(atol) == 1 and len(atol) < n:
         atol = (*atol, WORK_ATOL_J)
     walls = _walls(params)
+    end_reason = "t_end"
     y = np.zeros(n)
     out = np.empty((n, time_s.size))
     out[:, 0] = y
@@ -177,10 +178,9 @@ def simulate(
             events=walls or None,
         )
         if sol.status == 1:
+            # An edge of the model: the run ends at the last sample before it (`states.within_run`).
             hit = next(k for k, times in enumerate(sol.t_events) if len(times))
-            if walls[hit].__name__ == "zero_length":  # out of the model's domain: not counted
-                raise DomainError(zero_length_message(float(sol.t_events[hit][0])))
-            # The crank's dead centre: the run ends at the last sample before it (`states.within_stroke`).
+            end_reason = walls[hit].__name__
             kept = int(np.flatnonzero(mask)[0]) + sol.y.shape[1]
             out[:, int(np.flatnonzero(mask)[0]) : kept] = sol.y
             time_s, out = time_s[:kept], out[:, :kept]
@@ -202,4 +202,5 @@ def simulate(
         engine="reference",
         timestep_s=float("nan"),
         ce_work_J=out[4] if n == 5 else np.zeros(time_s.size),
+        end_reason=end_reason,
     )

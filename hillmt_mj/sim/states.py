@@ -34,6 +34,8 @@ class States:
         ce_work_J: CE work done while shortening since rest (J), the state
             of shortening deactivation; zeros while that is off, None where
             the maker of the States did not record it.
+        end_reason: why the run ended, one of END_REASONS: at t_end, or
+            earlier at one of the model's edges (`within_run`).
     """
 
     params: Params
@@ -48,6 +50,12 @@ class States:
     engine: str
     timestep_s: float
     ce_work_J: np.ndarray | None = None
+    end_reason: str = "t_end"
+
+    @property
+    def ended_at_s(self) -> float:
+        """The time of the run's last sample (s): t_end, or the last sample before its edge."""
+        return float(self.time_s[-1])
 
 
 def sample_times(params: Params, sample_dt_s: float) -> np.ndarray:
@@ -73,6 +81,23 @@ def excitation(params: Params, time_s: np.ndarray) -> np.ndarray:
     t = np.asarray(time_s)
     tol = 1e-9 * max(params.t_end_s, 1.0)
     return ((t >= params.onset_s - tol) & (t < params.offset_s - tol)).astype(float)
+
+
+#: Why a run ended: at t_end, at the crank's dead centre (`stroke_samples`), or at the CE's
+#: minimum length (`length_samples`).
+END_REASONS = ("t_end", "dead_centre", "min_length")
+
+#: Sarcomere lengths (m) of Gordon, Huxley & Julian (1966, J Physiol 184:170), frog
+#: semitendinosus fibres: active force is on its plateau from 2.0 to 2.25 um, and the steep
+#: part of the ascending limb reaches zero at 1.27 um (the thick filament, 1.6 um, crumpling
+#: against the Z-discs). L_opt is taken at the plateau's middle, 2.125 um (an assumption:
+#: Thelen's curve has one optimum where the sarcomere has a plateau).
+SARCOMERE_ZERO_FORCE_LENGTH_M = 1.27e-6
+SARCOMERE_OPTIMAL_LENGTH_M = 2.125e-6
+#: The CE's minimum length over L_opt, 1.27 / 2.125 = 0.598: with force-length on, a
+#: contraction ends where the sarcomere can give no active force, so the muscle can shorten
+#: no further (`length_samples`). Thelen's f_L never reaches zero (0.70 there at gamma 0.45).
+MIN_LENGTH_RATIO = SARCOMERE_ZERO_FORCE_LENGTH_M / SARCOMERE_OPTIMAL_LENGTH_M
 
 
 class DomainError(RuntimeError):
@@ -126,10 +151,45 @@ def stroke_samples(params: Params, load_position_m: np.ndarray) -> int:
 
 
 def within_stroke(states: States) -> States:
-    """The states cut at the crank's dead centre (`stroke_samples`); unchanged without the crank."""
-    if not states.params.dynamic_ema:
-        return states
-    n = stroke_samples(states.params, states.load_position_m)
+    """The states cut at the crank's dead centre only (`stroke_samples`); unchanged without the crank."""
+    return _cut(states, stroke_samples(states.params, states.load_position_m), "dead_centre")
+
+
+def length_ratio(params: Params, ce_length_m) -> np.ndarray:
+    """L_CE / L_opt = lambda0 + dL_CE / L_opt (1), from the CE length change dL_CE (m)."""
+    return params.start_length_ratio + np.asarray(ce_length_m) / params.optimal_length_m
+
+
+def length_samples(params: Params, ce_length_m: np.ndarray) -> int:
+    """How many samples lie before the CE's minimum length (all where force-length is off).
+
+    With force-length on, a contraction ends where the CE reaches MIN_LENGTH_RATIO L_opt:
+    there the sarcomere gives no active force (Gordon et al. 1966), so the muscle can shorten
+    no further. (The paper's massless CE, unloaded behind a coasting plate, would shorten on
+    at V_max whatever its activation.) The samples kept are those with L_CE / L_opt above it.
+    """
+    if not params.force_length:
+        return len(ce_length_m)
+    below = np.flatnonzero(length_ratio(params, ce_length_m) <= MIN_LENGTH_RATIO)
+    return int(below[0]) if below.size else len(ce_length_m)
+
+
+def within_run(states: States) -> States:
+    """The states cut at the first of the model's edges: the crank's dead centre, the CE's minimum length.
+
+    Both integrators end a run this way (`reference` at its terminal events), and `end_reason`
+    says which edge ended it; a run that meets neither is unchanged and ends at t_end.
+    """
+    p = states.params
+    stroke = stroke_samples(p, states.load_position_m)
+    length = length_samples(p, states.ce_length_m)
+    if length < stroke:
+        return _cut(states, length, "min_length")
+    return _cut(states, stroke, "dead_centre")
+
+
+def _cut(states: States, n: int, reason: str) -> States:
+    """The states' first n samples, ended for `reason`; unchanged where n keeps them all."""
     if n == len(states.time_s):
         return states
     cut = {
@@ -137,4 +197,4 @@ def within_stroke(states: States) -> States:
         for f in dataclasses.fields(states)
         if isinstance(getattr(states, f.name), np.ndarray)
     }
-    return dataclasses.replace(states, **cut)
+    return dataclasses.replace(states, **cut, end_reason=reason)

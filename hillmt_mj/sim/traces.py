@@ -41,6 +41,7 @@ class Trace:
         mt_power_W, ce_power_W, see_power_W: power delivered (W).
         drag_power_W: power absorbed by drag (W).
         elastic_energy_J: energy stored in the SEE, F^2 / 2k (J).
+        end_reason: why the run ended (`states.END_REASONS`), its States'.
     """
 
     params: Params
@@ -66,10 +67,16 @@ class Trace:
     see_power_W: np.ndarray
     drag_power_W: np.ndarray
     elastic_energy_J: np.ndarray
+    end_reason: str = "t_end"
+
+    @property
+    def ended_at_s(self) -> float:
+        """The time of the run's last sample (s), which the metrics cover up to."""
+        return float(self.time_s[-1])
 
     def to_frame(self) -> pd.DataFrame:
         """The traces as a table, one row per sample, one column per trace."""
-        skip = {"params", "engine", "timestep_s"}
+        skip = {"params", "engine", "timestep_s", "end_reason"}
         return pd.DataFrame(
             {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name not in skip}
         )
@@ -115,6 +122,7 @@ def derive(states: States) -> Trace:
         see_power_W=mt_power - ce_power,
         drag_power_W=-drag * v,
         elastic_energy_J=force**2 / (2.0 * p.stiffness_N_per_m),
+        end_reason=states.end_reason,
     )
 
 

@@ -109,7 +109,8 @@ def _row(job: Job, engine_name: str, timestep_s: float, outcome) -> dict:
     bad = [k for k, v in metrics.items() if isinstance(v, float) and not math.isfinite(v)]
     if bad:
         return {**row, "status": "failed", "error": f"non-finite {', '.join(bad)}"}
-    return {**row, "status": "ok", "error": "", **metrics}
+    ended = {"end_reason": outcome.end_reason, "ended_at_s": outcome.ended_at_s}
+    return {**row, "status": "ok", "error": "", **ended, **metrics}
 
 
 def batches(jobs: list[Job], size: int) -> list[list[Job]]:

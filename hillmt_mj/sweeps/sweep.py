@@ -59,6 +59,12 @@ COLUMNS = (
     + ("mt_power_change_pct",)
 )
 
+#: Why and when each run ended (`states.within_run`: t_end, the crank's dead centre, the CE's
+#: minimum length) and the time its metrics cover up to (s). The columns follow "error" only
+#: where a sweep sets force-length, whose runs may end at the minimum length (`end_columns`),
+#: so that the other tables stay as they are.
+END_COLUMNS = ("end_reason", "ended_at_s")
+
 #: The `status` of a run that succeeded; any other status is a failed run.
 STATUS_OK = "ok"
 
@@ -225,11 +231,23 @@ def extension_columns(jobs: list[Job]) -> tuple[str, ...]:
     )
 
 
+def end_columns(jobs: list[Job]) -> tuple[str, ...]:
+    """END_COLUMNS where some job sets force-length, else none: the table's record of each run's end."""
+    return END_COLUMNS if any(j.params.force_length for j in jobs) else ()
+
+
+def with_columns(
+    base: tuple[str, ...], extensions: tuple[str, ...], ends: tuple[str, ...]
+) -> tuple[str, ...]:
+    """`base` (COLUMNS or a prefix of it) with `extensions` after INPUT_COLUMNS and `ends` after "error"."""
+    at = base.index(INPUT_COLUMNS[-1]) + 1
+    after = base.index("error") + 1
+    return base[:at] + extensions + base[at:after] + ends + base[after:]
+
+
 def columns(jobs: list[Job]) -> tuple[str, ...]:
-    """A sweep's table columns: COLUMNS, with `extension_columns` after INPUT_COLUMNS."""
-    extra = extension_columns(jobs)
-    at = COLUMNS.index(INPUT_COLUMNS[-1]) + 1
-    return COLUMNS[:at] + extra + COLUMNS[at:]
+    """A sweep's table columns: COLUMNS, with `extension_columns` after INPUT_COLUMNS and `end_columns`."""
+    return with_columns(COLUMNS, extension_columns(jobs), end_columns(jobs))
 
 
 class PowerChanges:

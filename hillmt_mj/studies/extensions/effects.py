@@ -12,6 +12,7 @@ import pandas as pd
 
 from hillmt_mj.params import Params
 from hillmt_mj.physics import load
+from hillmt_mj.sim.states import MIN_LENGTH_RATIO
 from hillmt_mj.studies import generated
 from hillmt_mj.studies.extensions.catalog import (
     EXTENSIONS,
@@ -143,6 +144,8 @@ def _findings(name: str, e: Effect, both: pd.DataFrame) -> list[str]:
             f" {_count(force < 0)}. The trends: {e.classes_kept} of {len(power)} conditions keep their"
             f" classification, and peak MT power ranks the conditions with Spearman ρ ="
             f" {e.rank_correlation:.3f} against the paper grid's.",
+            "",
+            *_ends(both),
         ]
     if name == "dynamic_ema":
         attenuating = both["classification_paper"] == "attenuating"
@@ -202,6 +205,29 @@ def _failures(table: pd.DataFrame, name: str) -> list[str]:
     ]
 
 
+def _ends(both: pd.DataFrame) -> list[str]:
+    """How the set's runs ended (`states.within_run`): at t_end or at the CE's minimum length, and when."""
+    if "end_reason" not in both:
+        return []
+    at_min = both[both["end_reason"].astype(str) == "min_length"]
+    lines = [
+        f"{_count(both['end_reason'].astype(str) == 'min_length')} runs end where the CE reaches its minimum"
+        f" length, {MIN_LENGTH_RATIO:.3f} L_opt (the sarcomere's active force reaches zero at 1.27 µm against"
+        " its 2.0-2.25 µm plateau, Gordon, Huxley & Julian 1966; docs/model.md), and the others at t_end."
+        " The paper's massless CE, unloaded behind a coasting plate once the SEE goes slack, would shorten"
+        " on at V_max whatever its activation; a muscle cannot, so its contraction ends there and the"
+        " metrics are those of the run up to its end.",
+    ]
+    if len(at_min):
+        ended = at_min["ended_at_s"].astype(float).to_numpy()
+        peak = (at_min["recoil_onset_s"].astype(float) + at_min["onset_s"].astype(float)).to_numpy()
+        lines[0] += (
+            f" They end at t = {np.median(ended):.3g} s [{ended.min():.3g}, {ended.max():.3g}] s;"
+            f" {_count(ended > peak)} after their peak MT force."
+        )
+    return lines
+
+
 def _dead_centre() -> list[str]:
     """The crank's stroke to dead centre, in closed form, and what lies beyond it."""
     p = Params(dynamic_ema=True)
@@ -211,7 +237,7 @@ def _dead_centre() -> list[str]:
         f"The crank (D = {p.origin_distance_m * 1e3:g} mm, r = {p.in_lever_m * 1e3:g} mm, φ0 ="
         f" {p.insertion_angle_rad:g} rad) has its largest moment arm, r, at φ = {tangent:.3f} rad and reaches"
         f" dead centre (φ = 0, EMA = 0) after {stroke * 1e3:.2f} mm of MT shortening. A run ends there"
-        " (`states.within_stroke`, on both integrators): past dead centre the gearing reverses, which a"
+        " (`states.within_run`, on both integrators): past dead centre the gearing reverses, which a"
         " joint's range excludes, and a coasting plate would turn the crank on and stretch the SEE again"
         " with its own kinetic energy. So the metrics above are those of the stroke, and a load the paper"
         " lets coast (little drag) ends its run early: the crank cannot follow it as the paper's wheel does.",
