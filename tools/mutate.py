@@ -92,10 +92,15 @@ TARGETS = {
     "hillmt_mj/model/pulley.py": (["_set_timestep"], MODEL_TESTS),
     # The load extensions' geometry and added mass (dynamic EMA, foot added mass).
     "hillmt_mj/physics/load.py": (None, ["tests/test_load_extensions.py"]),
-    # The model's edges: a CE that reached zero length, the crank's dead centre.
+    # The model's edges: the CE's minimum length, the crank's dead centre.
     "hillmt_mj/sim/states.py": (
         ["domain_error", "stroke_samples", "within_stroke", "length_samples", "within_run", "_cut"],
-        ["tests/test_muscle_extensions.py", "tests/test_load_extensions.py", "tests/test_extensions.py"],
+        [
+            "tests/test_run_end.py",
+            "tests/test_muscle_extensions.py",
+            "tests/test_load_extensions.py",
+            "tests/test_extensions.py",
+        ],
     ),
     # The compiled callback's physics: judged by its bit-for-bit comparison
     # with the numpy path, whose own mutants the tests above pin.
