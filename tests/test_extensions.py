@@ -96,6 +96,21 @@ def test_report_counts_what_the_table_says():
     assert "0.3 g / 2.5 kg/m / 0.025" in text
 
 
+def test_report_says_how_the_force_length_runs_ended():
+    table = _synthetic()
+    table["onset_s"] = 0.1
+    table["recoil_onset_s"] = 0.1
+    table["end_reason"] = ["t_end", "t_end", "t_end", "min_length", "t_end", ""]
+    table["ended_at_s"] = [0.6, 0.6, 0.6, 0.25, 0.6, math.nan]
+    text = effects.report(table, figures=[])
+    assert "1 of 2 runs end where the CE reaches its minimum length, 0.598 L_opt" in text
+    assert "They end at t = 0.25 s [0.25, 0.25] s; 1 of 1 after their peak MT force." in text
+    table.loc[3, "ended_at_s"] = 0.15  # before its peak force at 0.2 s
+    assert "0 of 1 after their peak MT force" in effects.report(table, figures=[])
+    # A table without the end columns (force-length not set) says nothing of them.
+    assert "minimum length" not in effects.report(_synthetic(), figures=[])
+
+
 def test_figure_draws_the_pairs_the_study_passes_in():
     table = _synthetic()
     fig = figure.draw(effects.pairs(table, "force_length"), title="Force-length (Thelen 2003)")
@@ -170,11 +185,13 @@ def test_committed_report_is_what_the_code_writes_from_the_committed_table():
     figures = sorted(p.name for p in COMMITTED.glob("ext_*.png"))
     assert effects.report(table, figures=figures) == (COMMITTED / catalog.REPORT).read_text()
     assert len(table) == len(catalog.jobs())
-    failed = table[table["status"] != "ok"]
-    # Only force-length runs fail, and only where the CE's length reached zero.
-    assert (
-        set(failed["set"]) <= {"force_length"} and failed["error"].str.contains("length reached zero").all()
-    )
+    # No run fails: with force-length on a contraction ends at the CE's minimum length instead.
+    assert (table["status"] == "ok").all()
+    ends = table.groupby("set")["end_reason"].agg(set)
+    assert ends["force_length"] == {"t_end", "min_length"} and ends["paper"] == {"t_end"}
+    assert ends["dynamic_ema"] == {"t_end", "dead_centre"}
+    at_min = table[table["end_reason"] == "min_length"]
+    assert set(at_min["set"]) == {"force_length"} and (at_min["ended_at_s"] < at_min["t_end_s"]).all()
 
 
 def test_committed_rows_are_what_the_engine_gives_now():

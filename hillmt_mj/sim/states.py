@@ -88,9 +88,9 @@ def excitation(params: Params, time_s: np.ndarray) -> np.ndarray:
 END_REASONS = ("t_end", "dead_centre", "min_length")
 
 #: Sarcomere lengths (m) of Gordon, Huxley & Julian (1966, J Physiol 184:170), frog
-#: semitendinosus fibres: active force is on its plateau from 2.0 to 2.25 um, and the steep
-#: part of the ascending limb reaches zero at 1.27 um (the thick filament, 1.6 um, crumpling
-#: against the Z-discs). L_opt is taken at the plateau's middle, 2.125 um (an assumption:
+#: semitendinosus fibres: active force is on its plateau from 2.0 to 2.25 um; below about
+#: 1.65 um, where the thick filaments (1.6 um) meet the Z-discs, it falls steeply and
+#: extrapolates to zero at 1.27 um. L_opt is taken at the plateau's middle, 2.125 um (an assumption:
 #: Thelen's curve has one optimum where the sarcomere has a plateau).
 SARCOMERE_ZERO_FORCE_LENGTH_M = 1.27e-6
 SARCOMERE_OPTIMAL_LENGTH_M = 2.125e-6
@@ -107,11 +107,9 @@ class DomainError(RuntimeError):
 def domain_error(run) -> str | None:
     """Why a run left the model's domain, or None.
 
-    With force-length on, the CE has a length, L_CE = lambda0 L_opt + dL_CE: a
-    run whose CE length reaches zero (the paper's model, with its infinite
-    sarcomeres, shortens the CE by up to ~85 mm against the PL's 20 mm) has left
-    the domain of Thelen's law. Both integrators report it the same way
-    (`reference` stops there).
+    With force-length on, the CE has a length, L_CE = lambda0 L_opt + dL_CE, and Thelen's law
+    means nothing at zero. Both integrators end a run at the CE's minimum length before that
+    (`within_run`), so this is a guard: it refuses only States that were not cut there.
 
     Args:
         run: `States` or `traces.Trace`: its params, time_s (s), ce_length_m
