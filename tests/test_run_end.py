@@ -9,6 +9,7 @@ sweep's table records each run's end where force-length is set, and only there.
 """
 
 import dataclasses
+import pathlib
 
 import numpy as np
 import pandas as pd
@@ -165,3 +166,14 @@ def test_the_end_columns_appear_only_where_force_length_is_set():
     assert "end_reason" not in sweep.columns(crank)
     on = sweep.grid_jobs({"force_length": [False, True]})
     assert sweep.end_columns(on) == sweep.END_COLUMNS
+
+
+def test_the_paper_grid_with_force_length_off_is_byte_identical_to_the_committed_table(tmp_path):
+    committed = pathlib.Path(__file__).resolve().parents[1] / "docs" / "replication" / "sweep_mujoco.csv"
+    lines = committed.read_text().splitlines(keepends=True)
+    step = pd.read_csv(committed)["timestep_s"].iloc[0]
+    out = hillmt("sweep", "--out", str(tmp_path / "out"), "--dt", repr(float(step)), "--no-progress")
+    assert out.returncode == 0, out.stderr
+    ours = (tmp_path / "out" / "sweep_mujoco.csv").read_text().splitlines(keepends=True)
+    assert "end_reason" not in ours[0]
+    assert ours == lines[: len(ours)] and len(ours) == 46  # the header and the 45 grid rows, byte for byte
