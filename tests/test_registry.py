@@ -375,8 +375,8 @@ def test_simulate_json_keys_are_the_registry_s(capsys):
     times = ["--onset", "0.01", "--duration", "0.01", "--t-end", "0.03", "--dt", "1e-3", "--json"]
     assert main([*base, *times, "--force-length"]) == 0
     keys = list(json.loads(capsys.readouterr().out))
-    inputs = [k for k in keys if k not in NAMES]
-    assert keys[len(inputs) :] == list(NAMES)
+    inputs = [k for k in keys if k not in NAMES + sweep.END_COLUMNS]
+    assert keys[len(inputs) :] == [*NAMES, *sweep.END_COLUMNS]  # force-length on: where the run ended
     assert inputs == JSON_INPUTS
     listed = [k for k in inputs if k not in JSON_OTHERS]
     flagged = sorted(p.name for p in parameters() if p.flag is not None)
@@ -384,5 +384,5 @@ def test_simulate_json_keys_are_the_registry_s(capsys):
     # A paper run prints no muscle extension.
     assert main([*base, *times]) == 0
     paper = list(json.loads(capsys.readouterr().out))
-    assert [k for k in paper if k in fields("muscle_extension")] == []
+    assert [k for k in paper if k in fields("muscle_extension") + sweep.END_COLUMNS] == []
     assert cli_options.EXTENSION_DESTS == {f: f for f in JSON_INPUTS if f in fields("muscle_extension")}

@@ -26,6 +26,7 @@ def cmd_simulate(args) -> int:
 
     from hillmt_mj.physics import muscle
     from hillmt_mj.sim.runs import run
+    from hillmt_mj.sweeps import sweep
 
     result = run(params, engine_name=args.engine, timestep_s=dt, model_path=model_path)
     metrics = result.metrics.as_dict()
@@ -37,6 +38,9 @@ def cmd_simulate(args) -> int:
         "engine": args.engine,
         "timestep_s": dt,
     }
+    if params.force_length:
+        # Where the run ended (at t_end or the CE's minimum length), as a sweep's table records it.
+        metrics |= {name: getattr(result.trace, name) for name in sweep.END_COLUMNS}
     if args.json:
         print(json.dumps({**inputs, **metrics}, allow_nan=False))
     else:
