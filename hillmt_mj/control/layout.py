@@ -112,14 +112,17 @@ def model_offsets() -> tuple[int, ...]:
         sizes[name] = 8 * order.index(name)
     probes = [_probe_model(n) for n in (1, 3)]
     m = probes[0]
-    # Each array's pointer is found by its value: the probes' arrays are all non-empty.
-    words = [ctypes.c_uint64.from_address(m._address + offset).value for offset in range(0, 1 << 16, 8)]
+    # Each array's pointer is found by its value: the first word that holds it, read one word
+    # at a time from the first array's (qpos0's) on, so that the scan stops inside the struct.
+    base = _find_word(m._address, m.qpos0.ctypes.data, start=0)
+    if base is None:
+        raise RuntimeError("hillmt_mj.compiled: cannot find mjModel's array pointers")
     arrays = {}
     for name in MODEL_ARRAYS:
-        address = getattr(m, name).ctypes.data
-        if words.count(address) != 1:
+        offset = _find_word(m._address, getattr(m, name).ctypes.data, start=base)
+        if offset is None:
             raise RuntimeError(f"hillmt_mj.compiled: cannot find mjModel.{name}'s pointer")
-        arrays[name] = 8 * words.index(address)
+        arrays[name] = offset
     for m in probes:
         for name, offset in sizes.items():
             if ctypes.c_int64.from_address(m._address + offset).value != getattr(m, name):
@@ -128,3 +131,11 @@ def model_offsets() -> tuple[int, ...]:
             if ctypes.c_uint64.from_address(m._address + offset).value != getattr(m, name).ctypes.data:
                 raise RuntimeError(f"hillmt_mj.compiled: mjModel.{name} is not where the callback reads it")
     return tuple(sizes[n] for n in MODEL_SIZES) + tuple(arrays[n] for n in MODEL_ARRAYS)
+
+
+def _find_word(address: int, value: int, *, start: int, limit: int = 1 << 16) -> int | None:
+    """The first byte offset from `start` (a multiple of 8) at which the struct at `address` holds `value`."""
+    for offset in range(start, limit, 8):
+        if ctypes.c_uint64.from_address(address + offset).value == value:
+            return offset
+    return None

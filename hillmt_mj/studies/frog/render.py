@@ -139,9 +139,9 @@ class FrogPainter:
     def __init__(self, frog, *, size):
         import mujoco
 
-        from hillmt_mj.studies.frog import frog
+        from hillmt_mj.studies.frog import frog as frog_lib
 
-        self.model = frog.build(frog, path=frog.FROG_SCENE_XML)
+        self.model = frog_lib.build(frog, path=frog_lib.FROG_SCENE_XML)
         self.data = mujoco.MjData(self.model)
         self.renderer = open_renderer(self.model, size=size)
         self.units = {u.prefix: u for u in mujoco_units(self.model)}
@@ -198,9 +198,9 @@ def frog_still(path, *, at_s: float = 0.2, size=STILL_SIZE) -> None:
     """A PNG of the Xenopus frog, body free, mid-kick (at_s, s)."""
     import matplotlib.image
 
-    from hillmt_mj.studies.frog import frog
+    from hillmt_mj.studies.frog import frog as frog_lib
 
-    swim = frog.simulate(frog.Frog())
+    swim = frog_lib.simulate(frog_lib.Frog())
     k = int(round(at_s / swim.frog.timestep_s))
     painter = FrogPainter(swim.frog, size=size)
     try:
