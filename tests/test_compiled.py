@@ -98,8 +98,15 @@ def test_a_copy_it_has_not_read_is_driven_by_its_structure(host):
 def test_a_model_it_has_not_read_raises_after_the_block(host):
     other = copy.copy(host)
     other.numeric("u0/hillmt_f_max").data[0] = 20.0  # N: another structure than the Controller's model
+    d = mujoco.MjData(other)
     with pytest.raises(callback.UnknownModelError, match="plan"):
-        run_host(other, CONDITIONS[0], controller=hillmt_mj.Controller(host, compiled=True))
+        with hillmt_mj.installed(hillmt_mj.Controller(host, compiled=True)):  # d not named
+            mujoco.mj_step(other, d, 10)
+    # Named through its data, the same model is read before the first step and driven.
+    _, *named = run_host(other, CONDITIONS[0], controller=hillmt_mj.Controller(host, compiled=True))
+    _, *own = run_host(other, CONDITIONS[0], controller=hillmt_mj.Controller(other, compiled=True))
+    for a, b in zip(named, own, strict=True):
+        np.testing.assert_array_equal(a, b)
 
 
 def test_a_copy_it_has_read_runs_in_threads_like_the_plain_path(host):
