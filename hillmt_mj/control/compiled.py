@@ -25,6 +25,7 @@ Drag rows are written per mjData, which the table records by address
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import threading
 
@@ -420,3 +421,23 @@ def written_data() -> tuple[set[int], int]:
     """mjData addresses given drag rows since `reset_counters`, and how many writes went unrecorded."""
     n = int(_TABLE[_N_DATA])
     return {int(a) for a in _TABLE[_DATA : _DATA + n]}, int(_TABLE[_DATA_OVERFLOW])
+
+
+@contextlib.contextmanager
+def open_loop():
+    """A block in which the units' states integrate the rates in ctrl, with no Controller.
+
+    For replaying recorded ctrl open loop (the benchmark's floor): only the
+    `native_act_dyn` is installed, d(act)/dt = ctrl, which is what a
+    dyntype="integrator" state would do.
+
+    Raises:
+        RuntimeError: mjcb_act_dyn is installed already (a Controller's block, say).
+    """
+    if mujoco.get_mjcb_act_dyn() is not None:
+        raise RuntimeError("open_loop: mjcb_act_dyn is installed already (inside a Controller's block?)")
+    mujoco.set_mjcb_act_dyn(native_act_dyn())
+    try:
+        yield
+    finally:
+        mujoco.set_mjcb_act_dyn(None)

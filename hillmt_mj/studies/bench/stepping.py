@@ -11,7 +11,7 @@ import time
 import mujoco
 import numpy as np
 
-from hillmt_mj.control import callback
+from hillmt_mj.control import callback, compiled
 from hillmt_mj.model import pulley
 from hillmt_mj.params import paper_grid
 from hillmt_mj.sim import mjstep
@@ -32,8 +32,9 @@ def step_cost(dt: float, *, steps: int = 2000, repeats: int = 3) -> dict:
     The engine steps with its compiled callback installed, as
     `engine.simulate` does. Its ctrl and xfrc_applied are recorded after
     every step and replayed open-loop on the same compiled model with no
-    callback: the same Python loop and the same mj_step, so the difference
-    is the callback's. The callback sets ctrl at each of RK4's four stages;
+    control callback (only the units' mjcb_act_dyn, d act/dt = ctrl): the
+    same Python loop and the same mj_step, so the difference is the
+    callback's. The callback sets ctrl at each of RK4's four stages;
     the replay holds each step's last value through the step, so it tracks
     the run closely but not bit for bit (`replay_max_qpos_diff`).
     """
@@ -59,12 +60,16 @@ def step_cost(dt: float, *, steps: int = 2000, repeats: int = 3) -> dict:
 
     def open_loop() -> tuple[float, np.ndarray]:
         d = mujoco.MjData(m)
-        start = time.perf_counter()
-        for k in range(steps):
-            d.ctrl[:] = ctrl[k]
-            d.xfrc_applied[:] = xfrc[k]
-            mujoco.mj_step(m, d)
-        return (time.perf_counter() - start) / steps, d.qpos.copy()
+        # The units' states are user-dyntype: the replay integrates its recorded rates through
+        # mjcb_act_dyn alone (d act/dt = ctrl), what an integrator state would do natively.
+        with compiled.open_loop():
+            start = time.perf_counter()
+            for k in range(steps):
+                d.ctrl[:] = ctrl[k]
+                d.xfrc_applied[:] = xfrc[k]
+                mujoco.mj_step(m, d)
+            seconds = time.perf_counter() - start
+        return seconds / steps, d.qpos.copy()
 
     _, recorded_qpos = closed_loop(record=True)
     ours, native = [], []
