@@ -26,7 +26,8 @@ PAPER_EMAS = (0.1, 0.05, 0.025)
 
 #: The kinds of parameter: the paper's load, muscle and excitation timing, and
 #: the extensions beyond the paper (docs/model.md), off by default.
-KINDS = ("load", "muscle", "excitation", "muscle_extension", "load_extension")
+#: "measurement" is how the metrics read a run's traces, not the model (it never changes a run).
+KINDS = ("load", "muscle", "excitation", "muscle_extension", "load_extension", "measurement")
 #: The CLI's checks on a number (Params checks the rest, e.g. phi0 < pi).
 BOUNDS = ("> 0", ">= 0", "(0, 1]")
 
@@ -190,6 +191,11 @@ class Params:
         fluid_density_kg_per_m3: rho of the fluid (kg/m^3), > 0; water.
         foot_volume_m3: V_foot (m^3), >= 0; 0 (default) leaves the added
             mass out, as the paper does (section 2.1).
+        sample_interval_s: read the metrics from the traces sampled every
+            this many seconds on t = 0, dt, 2 dt, ... (s), as from a log of
+            the run; 0 (default): every step. A reading of the traces, never
+            a change to the run (docs/replication/REPLICATION.md, "The 10 ms
+            reading").
     """
 
     mass_kg: float = _field(
@@ -257,6 +263,12 @@ class Params:
         0.0, kind="load_extension", unit="m^3", help="foot volume V_foot (m^3); 0: no added mass",
         numeric="foot_volume", flag="--foot-volume", metavar="M3", bound=">= 0", grid=True,
     )
+    # How the metrics read the traces: no numeric, since the model never sees it.
+    sample_interval_s: float = _field(
+        0.0, kind="measurement", unit="s",
+        help="read the metrics from the traces sampled every S seconds from t = 0 (s); 0: every step",
+        flag="--sample-interval", metavar="S", bound=">= 0", grid=True,
+    )
 
     def __post_init__(self):
         _require_positive(self, ("mass_kg", "beta_kg_per_m"))
@@ -287,7 +299,7 @@ class Params:
         phi0 = self.insertion_angle_rad
         if not _is_real(phi0) or not 0.0 < phi0 < math.pi:
             raise ValueError(f"insertion_angle_rad must be in (0, pi) rad, got {phi0!r}")
-        for name in ("added_mass_coefficient", "foot_volume_m3"):
+        for name in ("added_mass_coefficient", "foot_volume_m3", "sample_interval_s"):
             value = getattr(self, name)
             if not _is_real(value) or value < 0.0:
                 raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
@@ -357,6 +369,8 @@ MUSCLE_FIELDS = tuple(f.name for f in dataclasses.fields(Muscle))
 #: The muscle's and the load's extensions beyond the paper (docs/model.md), off by default.
 MUSCLE_EXTENSION_FIELDS = fields("muscle_extension")
 LOAD_EXTENSION_FIELDS = fields("load_extension")
+#: How the metrics read the traces (the sample interval), off by default.
+MEASUREMENT_FIELDS = fields("measurement")
 #: The muscle fields that switch an extension on (bools); the rest are numbers.
 MUSCLE_SWITCHES = tuple(f for f in MUSCLE_FIELDS if PARAMETERS[f].switch)
 #: The muscle's numbers that must be > 0 (the deactivation coefficient may be 0).

@@ -58,13 +58,13 @@ SIMULATE_FLAGS = (
     "--mass --beta --ema --stiffness --f-max --v-max --onset --duration --t-end --force-length"
     " --shortening-deactivation --optimal-length --fl-shape --start-length-ratio --deactivation-coefficient"
     " --dynamic-ema --origin-distance --insertion-angle --added-mass-coefficient --fluid-density"
-    " --foot-volume"
+    " --foot-volume --sample-interval"
 ).split()
 JSON_INPUTS = (
     "mass_kg beta_kg_per_m ema stiffness_N_per_m f_max_N v_max_m_per_s onset_s duration_s t_end_s"
     " dynamic_ema origin_distance_m insertion_angle_rad added_mass_coefficient fluid_density_kg_per_m3"
     " foot_volume_m3 virtual_mass_kg force_length shortening_deactivation optimal_length_m fl_shape"
-    " start_length_ratio deactivation_coefficient engine timestep_s"
+    " start_length_ratio deactivation_coefficient sample_interval_s engine timestep_s"
 ).split()
 
 #: A value away from its default for each extension (one valid condition with all of them).
@@ -81,6 +81,7 @@ EXTENSION_VALUES = {
     "added_mass_coefficient": 0.5,
     "fluid_density_kg_per_m3": 1100.0,
     "foot_volume_m3": 1e-6,
+    "sample_interval_s": 0.01,
 }
 
 
@@ -244,10 +245,11 @@ def test_the_cli_checkers_catch_a_stray_option_and_a_drifted_default():
 
 def test_grid_names_and_switches_are_the_registry_s():
     grid = sorted(p.name for p in parameters() if p.grid)
-    assert _problems(sorted(sweep.GRID_PARAMETERS + sweep.EXTENSION_PARAMETERS), grid, "the grid names") == []
+    assert _problems(sorted(sweep.GRID_PARAMETERS + sweep.OPTIONAL_PARAMETERS), grid, "the grid names") == []
     # The product runs in the paper table's order, then the extensions in Params'.
     assert sweep.GRID_PARAMETERS == tuple(f for f in paper_inputs() if PARAMETERS[f].grid)
     assert sweep.EXTENSION_PARAMETERS == fields("muscle_extension", "load_extension")
+    assert sweep.OPTIONAL_PARAMETERS == fields("muscle_extension", "load_extension", "measurement")
     switches = [p.name for p in parameters() if p.grid and p.switch]
     assert _problems(sweep._SWITCHES, switches, "_SWITCHES") == []
 
@@ -299,7 +301,9 @@ def _same(read: Params, expected: Params) -> bool:
 def test_one_reader_reads_a_spec_and_its_model_alike():
     assert _same(numerics.read_params(pulley.build_model()), Params())
     assert _same(numerics._params_from_spec(files.load_spec()), Params())
-    condition = Params(mass_kg=0.03, beta_kg_per_m=2.5, ema=0.05, f_max_N=12.0, **EXTENSION_VALUES)
+    # The sample interval is how the metrics read a run, so no model file holds it.
+    model_values = {k: v for k, v in EXTENSION_VALUES.items() if k not in fields("measurement")}
+    condition = Params(mass_kg=0.03, beta_kg_per_m=2.5, ema=0.05, f_max_N=12.0, **model_values)
     spec = files.load_spec()
     numerics.apply_params(spec, condition)
     assert _same(numerics._params_from_spec(spec), condition)
@@ -332,7 +336,7 @@ def test_table_and_part_columns_are_the_registry_s():
     inputs = [p.name for p in placed]
     assert _problems(sweep.INPUT_COLUMNS, inputs, "INPUT_COLUMNS") == []
     assert _problems(_input_segment(sweep.COLUMNS), inputs, "COLUMNS") == []
-    extensions = [p.name for p in parameters("muscle_extension", "load_extension") if p.grid]
+    extensions = [p.name for p in parameters("muscle_extension", "load_extension", "measurement") if p.grid]
     assert _problems(_input_segment(parts.PART_COLUMNS), inputs + extensions, "PART_COLUMNS") == []
     job = sweep.Job(0, "grid", 0, Params(**EXTENSION_VALUES))
     assert _problems(sweep.extension_columns([job]), extensions, "extension_columns") == []
@@ -352,7 +356,7 @@ def test_the_committed_tables_columns_are_the_registry_s(table):
     header = (ROOT / table).open().readline().strip().split(",")
     segment = _input_segment(header)
     extra = [c for c in segment if c not in sweep.INPUT_COLUMNS]
-    expected = list(sweep.INPUT_COLUMNS) + [c for c in sweep.EXTENSION_PARAMETERS if c in extra]
+    expected = list(sweep.INPUT_COLUMNS) + [c for c in sweep.OPTIONAL_PARAMETERS if c in extra]
     assert _problems(segment, expected, table) == []
 
 
@@ -373,7 +377,7 @@ def test_the_list_checker_catches_a_stray_a_missing_and_a_moved_field():
 def test_simulate_json_keys_are_the_registry_s(capsys):
     base = ["simulate", "--mass", "0.003", "--beta", "0.25", "--ema", "0.1", "--engine", "reference"]
     times = ["--onset", "0.01", "--duration", "0.01", "--t-end", "0.03", "--dt", "1e-3", "--json"]
-    assert main([*base, *times, "--force-length"]) == 0
+    assert main([*base, *times, "--force-length", "--sample-interval", "0.01"]) == 0
     keys = list(json.loads(capsys.readouterr().out))
     inputs = [k for k in keys if k not in NAMES + sweep.END_COLUMNS]
     assert keys[len(inputs) :] == [*NAMES, *sweep.END_COLUMNS]  # force-length on: where the run ended
@@ -384,5 +388,5 @@ def test_simulate_json_keys_are_the_registry_s(capsys):
     # A paper run prints no muscle extension.
     assert main([*base, *times]) == 0
     paper = list(json.loads(capsys.readouterr().out))
-    assert [k for k in paper if k in fields("muscle_extension") + sweep.END_COLUMNS] == []
+    assert [k for k in paper if k in fields("muscle_extension", "measurement") + sweep.END_COLUMNS] == []
     assert cli_options.EXTENSION_DESTS == {f: f for f in JSON_INPUTS if f in fields("muscle_extension")}

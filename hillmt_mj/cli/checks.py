@@ -8,9 +8,11 @@ import pathlib
 from hillmt_mj.cli.options import (
     CONDITION_OPTIONS,
     LOAD_EXTENSION_OPTIONS,
+    MEASUREMENT_OPTIONS,
     MUSCLE_EXTENSION_OPTIONS,
     UsageError,
 )
+from hillmt_mj.params import PARAMETERS
 
 
 def _check_engine(name):
@@ -52,7 +54,7 @@ def _can_write(directory: pathlib.Path) -> bool:
 def _params(args):
     from hillmt_mj.params import Params
 
-    options = CONDITION_OPTIONS + MUSCLE_EXTENSION_OPTIONS + LOAD_EXTENSION_OPTIONS
+    options = CONDITION_OPTIONS + MUSCLE_EXTENSION_OPTIONS + LOAD_EXTENSION_OPTIONS + MEASUREMENT_OPTIONS
     try:
         return Params(**{p.name: getattr(args, p.name) for p in options})
     except ValueError as err:
@@ -68,11 +70,15 @@ def _timestep(args, params):
 
 
 def _extension_inputs(params) -> dict:
-    """The muscle extensions' fields, where any differs from its default (a paper run prints none)."""
-    fields = [p.name for p in MUSCLE_EXTENSION_OPTIONS]
-    if all(getattr(params, p.name) == p.default for p in MUSCLE_EXTENSION_OPTIONS):
-        return {}
-    return {f: getattr(params, f) for f in fields}
+    """The muscle extensions' fields where any is set, then the sample interval where set.
+
+    A paper run prints neither.
+    """
+    out = {}
+    if any(getattr(params, p.name) != p.default for p in MUSCLE_EXTENSION_OPTIONS):
+        out = {p.name: getattr(params, p.name) for p in MUSCLE_EXTENSION_OPTIONS}
+    measured = {p.name: getattr(params, p.name) for p in MEASUREMENT_OPTIONS}
+    return out | {name: v for name, v in measured.items() if v != PARAMETERS[name].default}
 
 
 def _grid(option_value):
@@ -123,6 +129,14 @@ def _check_steps(params, dt):
             steps_in(value, dt, option)
         except ValueError:
             raise UsageError(f"{option}={value!r} s must be a whole number of --dt={dt!r} s steps") from None
+    if params.sample_interval_s > 0.0:
+        try:
+            steps_in(params.sample_interval_s, dt, "--sample-interval")
+        except ValueError:
+            raise UsageError(
+                f"--sample-interval={params.sample_interval_s!r} s must be a whole number"
+                f" of --dt={dt!r} s steps"
+            ) from None
 
 
 def _in_folder(out: pathlib.Path, work):

@@ -69,6 +69,7 @@ def _options(*kinds: str) -> tuple[Parameter, ...]:
 CONDITION_OPTIONS = _options("load", "muscle", "excitation")
 MUSCLE_EXTENSION_OPTIONS = _options("muscle_extension")
 LOAD_EXTENSION_OPTIONS = _options("load_extension")
+MEASUREMENT_OPTIONS = _options("measurement")
 #: The Params fields the muscle extension options set, by argparse destination.
 EXTENSION_DESTS = {p.name: p.name for p in MUSCLE_EXTENSION_OPTIONS}
 
@@ -108,6 +109,9 @@ def _add_load_extension_options(parser):
     group = parser.add_argument_group("load extensions, off by default (SI units)")
     for p in LOAD_EXTENSION_OPTIONS:
         _add_option(group, p)
+    reading = parser.add_argument_group("how the metrics read the traces (the run is unchanged)")
+    for p in MEASUREMENT_OPTIONS:
+        _add_option(reading, p)
 
 
 def timestep_option(text):

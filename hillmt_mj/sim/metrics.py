@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 
 from hillmt_mj.physics import muscle
-from hillmt_mj.sim.traces import Trace
+from hillmt_mj.sim.traces import Trace, sampled
 
 #: CE power below -ATTENUATION_TOL_W during recoil counts as absorption (W):
 #: a microwatt, far below any power the model makes and far above round-off.
@@ -92,8 +92,15 @@ def worst_scaled_error(metrics: Metrics, truth: Metrics) -> float:
 
 
 def summarize(trace: Trace) -> Metrics:
-    """The summary metrics of one run's traces."""
+    """The summary metrics of one run's traces.
+
+    With the condition's `sample_interval_s` set, they are read from the
+    trace sampled at that interval from t = 0 (`traces.sampled`): peaks and
+    their times at the samples, the CE work by the trapezoid rule over them.
+    """
     p = trace.params
+    if p.sample_interval_s > 0.0:
+        trace = sampled(trace, p.sample_interval_s)
     t = trace.time_s
     limit_W, _ = muscle.ce_power_limit(f_max_N=p.f_max_N, v_max_m_per_s=p.v_max_m_per_s)
     peak = int(np.argmax(trace.mt_force_N))

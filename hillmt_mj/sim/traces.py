@@ -133,3 +133,41 @@ def _ce_work(states: States) -> np.ndarray | float:
     if states.ce_work_J is None:
         raise ValueError("these States carry no ce_work_J, which shortening deactivation needs")
     return states.ce_work_J
+
+
+def sampled(trace: Trace, interval_s: float, *, offset_s: float = 0.0) -> Trace:
+    """The trace at the times offset_s, offset_s + interval_s, ... only: a log of the run.
+
+    Each kept sample's values are the run's own at that time (velocities and
+    powers from the states there, not differenced between samples), so the
+    metrics of the result are those a recorder sampling every interval_s
+    would give. A trace ended early keeps its samples up to its end.
+
+    Args:
+        trace: the run's full-resolution trace.
+        interval_s: the sample interval (s), > 0, a whole number of the
+            trace's steps.
+        offset_s: the first sample's time (s), >= 0, on the trace's steps.
+
+    Raises:
+        ValueError: a sample time that is not one of the trace's times.
+    """
+    if not interval_s > 0.0 or not offset_s >= 0.0:
+        raise ValueError(f"sampling needs interval_s > 0 and offset_s >= 0, got {interval_s!r}, {offset_s!r}")
+    t = trace.time_s
+    n = int(np.floor((t[-1] - offset_s) / interval_s * (1.0 + 1e-12))) + 1
+    wanted = offset_s + np.arange(max(n, 0)) * interval_s
+    at = np.clip(np.searchsorted(t, wanted - 1e-9 * interval_s), 0, len(t) - 1)
+    # A tolerance of a billionth of the interval: the times are sums of float steps.
+    off = np.flatnonzero(np.abs(t[at] - wanted) > 1e-9 * max(interval_s, 1.0))
+    if off.size:
+        raise ValueError(
+            f"a sample interval of {interval_s!r} s (offset {offset_s!r} s) is not on this run's time base:"
+            f" t = {wanted[off[0]]:.6g} s is not a sample; use an interval that is a whole number of steps"
+        )
+    kept = {
+        f.name: getattr(trace, f.name)[at]
+        for f in dataclasses.fields(trace)
+        if isinstance(getattr(trace, f.name), np.ndarray)
+    }
+    return dataclasses.replace(trace, **kept)

@@ -32,7 +32,7 @@ from hillmt_mj.sim.traces import derive
 from hillmt_mj.sweeps import csvtext, notice, parts, pool, provenance, sweep, timestep
 from hillmt_mj.sweeps.folder import SweepFolder, atomic, read_table, write_atomically
 from hillmt_mj.sweeps.parts import IncompleteTableError, ResumeError
-from hillmt_mj.sweeps.sweep import EXTENSION_PARAMETERS, INPUT_COLUMNS, Job
+from hillmt_mj.sweeps.sweep import INPUT_COLUMNS, OPTIONAL_PARAMETERS, Job
 
 __all__ = ["IncompleteTableError", "Outcome", "ResumeError", "execute", "run_batch", "run_sweep"]
 
@@ -98,14 +98,17 @@ def _outcomes(jobs: list[Job], engine_name: str, timestep_s: float, model_path: 
 
 def _row(job: Job, engine_name: str, timestep_s: float, outcome) -> dict:
     row = {"run": job.run, "set": job.set, "base_run": job.base_run}
-    row.update({c: getattr(job.params, c) for c in INPUT_COLUMNS + EXTENSION_PARAMETERS})
+    row.update({c: getattr(job.params, c) for c in INPUT_COLUMNS + OPTIONAL_PARAMETERS})
     row.update({"engine": engine_name, "timestep_s": timestep_s})
     if isinstance(outcome, str):
         return {**row, "status": "failed", "error": outcome}
     domain = domain_error(outcome)
     if domain:
         return {**row, "status": "failed", "error": domain}
-    metrics = summarize(outcome).as_dict()
+    try:
+        metrics = summarize(outcome).as_dict()
+    except ValueError as err:  # a sample interval off the run's time base
+        return {**row, "status": "failed", "error": str(err)}
     bad = [k for k, v in metrics.items() if isinstance(v, float) and not math.isfinite(v)]
     if bad:
         return {**row, "status": "failed", "error": f"non-finite {', '.join(bad)}"}

@@ -21,14 +21,14 @@ from collections.abc import Callable
 import pandas as pd
 
 from hillmt_mj.sweeps.folder import MANIFEST, atomic, read_table, write_atomically
-from hillmt_mj.sweeps.sweep import COLUMNS, END_COLUMNS, EXTENSION_PARAMETERS, Job, columns, with_columns
+from hillmt_mj.sweeps.sweep import COLUMNS, END_COLUMNS, OPTIONAL_PARAMETERS, Job, columns, with_columns
 
 FLOAT_FORMAT = "%.12g"
 FINGERPRINT = "fingerprint.json"
-#: A part's columns: the table's, every extension parameter after the inputs and the run's end
-#: after "error" (the table keeps only those its sweep sets, `sweep.columns`), and no
-#: sensitivity column (`sweep.PowerChanges`, at assembly).
-PART_COLUMNS = list(with_columns(COLUMNS[:-1], EXTENSION_PARAMETERS, END_COLUMNS))
+#: A part's columns: the table's, every optional parameter (the extensions, the sample interval)
+#: after the inputs and the run's end after "error" (the table keeps only those its sweep
+#: sets, `sweep.columns`), and no sensitivity column (`sweep.PowerChanges`, at assembly).
+PART_COLUMNS = list(with_columns(COLUMNS[:-1], OPTIONAL_PARAMETERS, END_COLUMNS))
 
 
 class ResumeError(ValueError):

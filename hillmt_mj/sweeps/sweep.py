@@ -36,7 +36,12 @@ GRID_PARAMETERS = tuple(f for f in paper_inputs() if PARAMETERS[f].grid)
 EXTENSION_PARAMETERS = tuple(
     p.name for p in parameters("muscle_extension", "load_extension") if p.grid
 )
-_SWITCHES = tuple(f for f in GRID_PARAMETERS + EXTENSION_PARAMETERS if PARAMETERS[f].switch)
+#: How the metrics read the traces (the sample interval), which a grid may set too; its
+#: column appears only where a sweep sets it, as the extensions' do.
+MEASUREMENT_PARAMETERS = tuple(p.name for p in parameters("measurement") if p.grid)
+#: The parameters whose table columns appear only where a sweep sets them.
+OPTIONAL_PARAMETERS = EXTENSION_PARAMETERS + MEASUREMENT_PARAMETERS
+_SWITCHES = tuple(f for f in GRID_PARAMETERS + OPTIONAL_PARAMETERS if PARAMETERS[f].switch)
 #: The paper's sensitivity analysis (section 2.2): each raised by 10%, and
 #: the `set` its runs carry in the table.
 SENSITIVITY_SETS = {
@@ -136,7 +141,7 @@ def read_grid(path: str | pathlib.Path) -> dict[str, list[float]]:
     if not isinstance(grid, dict) or not grid:
         raise GridError(f"grid file {str(path)!r} has no [grid] table of parameters")
     values = {}
-    allowed = GRID_PARAMETERS + EXTENSION_PARAMETERS
+    allowed = GRID_PARAMETERS + OPTIONAL_PARAMETERS
     for name, spec in grid.items():
         if name not in allowed:
             raise GridError(
@@ -202,7 +207,7 @@ def grid_jobs(
         ValueError: a grid point is not a valid condition.
     """
     base = base or Params()
-    names = [n for n in GRID_PARAMETERS + EXTENSION_PARAMETERS if n in values]
+    names = [n for n in GRID_PARAMETERS + OPTIONAL_PARAMETERS if n in values]
     points = [
         dict(zip(names, combo, strict=True)) for combo in itertools.product(*(values[n] for n in names))
     ]
@@ -222,11 +227,11 @@ def grid_jobs(
 
 
 def extension_columns(jobs: list[Job]) -> tuple[str, ...]:
-    """The EXTENSION_PARAMETERS some job sets away from its default: the table's extra inputs."""
+    """The OPTIONAL_PARAMETERS some job sets away from its default: the table's extra inputs."""
     default = Params()
     return tuple(
         name
-        for name in EXTENSION_PARAMETERS
+        for name in OPTIONAL_PARAMETERS
         if any(getattr(j.params, name) != getattr(default, name) for j in jobs)
     )
 

@@ -24,7 +24,7 @@ from hillmt_mj.sim.traces import derive
 from hillmt_mj.studies.check.compare import Worst, describe, score_metrics, worst_of
 from hillmt_mj.sweeps import provenance
 from hillmt_mj.sweeps.folder import METADATA, read_table
-from hillmt_mj.sweeps.sweep import EXTENSION_PARAMETERS, INPUT_COLUMNS, STATUS_OK
+from hillmt_mj.sweeps.sweep import INPUT_COLUMNS, OPTIONAL_PARAMETERS, STATUS_OK
 
 #: Floors of the metrics AGREEMENT_FLOORS leaves out: a re-run at the same step
 #: repeats to round-off, so these only keep a zero from dividing by zero.
@@ -113,7 +113,7 @@ def _metadata(path: pathlib.Path, table):
 
 def conditions(table) -> list[Params]:
     """Each row's condition: its input columns, its extension columns where present, defaults else."""
-    names = [c for c in INPUT_COLUMNS + EXTENSION_PARAMETERS if c in table.columns]
+    names = [c for c in INPUT_COLUMNS + OPTIONAL_PARAMETERS if c in table.columns]
     out = []
     for i, row in table.iterrows():
         values = {n: _value(row[n]) for n in names}
