@@ -48,6 +48,23 @@ def test_about_x_is_within_five_percent(value, ok):
     assert report._verdict(5.0, value)[0] is ok
 
 
+@pytest.mark.parametrize(("value", "ok"), [(5.5, True), (4.5, True), (5.51, False), (4.49, False)])
+def test_about_x_is_within_half_the_paper_s_last_digit_where_that_is_wider(value, ok):
+    # "~5%": 4.5 to 5.5, wider than 5% of 5.
+    assert report._verdict(5.0, value, half_digit=0.5)[0] is ok
+    assert report._verdict(-1.0, (-1.5, -1.2), half_digit=0.5)[0]
+    assert not report._verdict(-1.0, (-1.51, -1.2), half_digit=0.5)[0]
+    # Where 5% is wider (1.19, one unit of its last digit 0.01), 5% holds.
+    assert report._verdict(1.19, 1.19 * 1.049, half_digit=0.005)[0]
+    assert "last digit" in report._verdict(5.0, 5.37, half_digit=0.5)[1]
+
+
+def test_every_about_x_claim_gives_the_paper_s_last_digit():
+    for c in report.CLAIMS:
+        if isinstance(c.paper, float) and "(~" in c.claim and "1/3" not in c.claim:
+            assert c.digit is not None, c.claim
+
+
 def test_about_x_over_a_set_of_runs_needs_every_run_within_five_percent():
     assert report._verdict(1 / 3, (0.32, 0.345))[0]
     assert not report._verdict(1 / 3, (0.30, 0.34))[0]

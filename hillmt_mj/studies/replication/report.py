@@ -4,7 +4,8 @@ Each claim computes its value from a sweep table, so the engine's and the
 reference's values come from their own runs. The verdicts need no slack:
 
 - a value the paper states ("about X", "~X" or plain X): the model's value is
-  within 5% of X;
+  within 5% of X, or, for "~X", within half a unit of the last digit the
+  paper gives, whichever is wider ("~5%": 4.5 to 5.5; `Claim.digit`);
 - a range or a bound ("3 to 5 mJ", "more than 20-fold"): every model value is
   inside it, bounds included, with no slack;
 - a place or a name: equal.
@@ -66,6 +67,9 @@ class Claim:
         scale: multiply SI values by this to display them.
         why: engine table -> markdown evidence of why the claim is missed;
             claims sharing one `why` share one explanation.
+        digit: for a value the paper gives as "~X", the unit of the last
+            digit it gives, in display units ("~5%": 1); half of it widens
+            the 5% tolerance where that is wider. None: 5% alone.
     """
 
     claim: str
@@ -75,6 +79,7 @@ class Claim:
     unit: str = ""
     scale: float = 1.0
     why: Callable[[pd.DataFrame], str] | None = None
+    digit: float | None = None
 
 
 CLAIMS = (
@@ -102,6 +107,7 @@ CLAIMS = (
         lambda t: float(_grid(t)[np.isclose(_grid(t).mass_kg, 0.3 * G)].peak_mt_power_W.max()),
         "mW",
         1e3,
+        digit=1.0,
     ),
     Claim(
         "Best beta at 0.3 g, EMA 0.025 (paper: 10^-2)",
@@ -206,6 +212,7 @@ CLAIMS = (
             for e in (0.1, 0.05, 0.025)
         ),
         "%",
+        digit=1.0,
     ),
     Claim(
         "Drop of MT power at 30 g from beta 0.25 to 2.5, largest over EMA (~50%)",
@@ -216,6 +223,7 @@ CLAIMS = (
             for e in (0.1, 0.05, 0.025)
         ),
         "%",
+        digit=1.0,
     ),
     Claim(
         "Inertial/drag force ratio, Fig. 6A run (more than 20-fold)",
@@ -228,6 +236,7 @@ CLAIMS = (
         "3.4",
         23.0,
         lambda t: float(_at(t, 3, 2.5e-4, 0.025).inertial_drag_ratio),
+        digit=1.0,
     ),
     Claim(
         "Inertial/drag ratio of every amplifying run (at least ~1.5)",
@@ -268,6 +277,7 @@ CLAIMS = (
         80.0,
         _attenuation_pct,
         "%",
+        digit=1.0,
     ),
     Claim(
         "CE shortening velocity at peak CE power, every amplifying run (~1/3 V_max)",
@@ -297,6 +307,7 @@ CLAIMS = (
         _beta_effect_low_mass,
         "%",
         why=_why_beta_effect,
+        digit=1.0,
     ),
     Claim(
         "k = 1667 N/m: change of the largest peak MT power (~-1%)",
@@ -305,6 +316,7 @@ CLAIMS = (
         lambda t: _stiffness_change(t, 1667.0),
         "%",
         why=_why_stiffness,
+        digit=1.0,
     ),
     Claim(
         "k = 2500 N/m: change of the largest peak MT power (~-1%)",
@@ -313,6 +325,7 @@ CLAIMS = (
         lambda t: _stiffness_change(t, 2500.0),
         "%",
         why=_why_stiffness,
+        digit=1.0,
     ),
     Claim(
         "k = 5000 N/m: change of the largest peak MT power (~-1%)",
@@ -321,6 +334,7 @@ CLAIMS = (
         lambda t: _stiffness_change(t, 5000.0),
         "%",
         why=_why_stiffness,
+        digit=1.0,
     ),
 )
 
@@ -334,7 +348,22 @@ def _fmt(value, claim: Claim) -> str:
     return f"{value * claim.scale:.4g}"
 
 
-def _verdict(paper, value) -> tuple[bool, str]:
+def _within(value: float, paper: float, half_digit: float, scale: float) -> tuple[bool, str]:
+    """Whether value is about paper (5%, or half_digit where wider), and the rule's words."""
+    if half_digit > REL_TOL * abs(paper):
+        return abs(value - paper) <= half_digit, f"half the paper's last digit, +-{half_digit * scale:g}"
+    return abs(value - paper) <= REL_TOL * abs(paper), "5%"
+
+
+def _verdict(paper, value, *, half_digit: float = 0.0, scale: float = 1.0) -> tuple[bool, str]:
+    """Whether a model value reproduces the paper's, and how it compares.
+
+    Args:
+        paper, value: as `Claim.paper` and what its `compute` gives (SI).
+        half_digit: half a unit of the paper's last digit for a "~X" (SI);
+            0: the 5% rule alone.
+        scale: SI to display units, for the words.
+    """
     if isinstance(paper, str):
         return value == paper, "same" if value == paper else "differs"
     if isinstance(paper, tuple):
@@ -344,11 +373,16 @@ def _verdict(paper, value) -> tuple[bool, str]:
         return inside, "inside the paper's range" if inside else "outside the paper's range"
     if isinstance(value, tuple):  # every value of a set of runs must be about the paper's
         lo, hi = (100 * (v / paper - 1) for v in value)
-        ok = max(abs(v - paper) for v in value) / abs(paper) <= REL_TOL
-        return ok, f"{lo:+.1f}% to {hi:+.1f}% vs paper ({'within' if ok else 'beyond'} 5%)"
-    rel = abs(value - paper) / abs(paper)
-    ok = rel <= REL_TOL
-    return ok, f"{100 * (value / paper - 1):+.1f}% vs paper ({'within' if ok else 'beyond'} 5%)"
+        far = max(value, key=lambda v: abs(v - paper))
+        ok, rule = _within(far, paper, half_digit, scale)
+        return ok, f"{lo:+.1f}% to {hi:+.1f}% vs paper ({'within' if ok else 'beyond'} {rule})"
+    ok, rule = _within(value, paper, half_digit, scale)
+    return ok, f"{100 * (value / paper - 1):+.1f}% vs paper ({'within' if ok else 'beyond'} {rule})"
+
+
+def _half_digit(claim: Claim) -> float:
+    """Half a unit of the last digit of the paper's "~X" (SI); 0 where the claim has none."""
+    return 0.0 if claim.digit is None else claim.digit / (2.0 * claim.scale)
 
 
 def evaluate(engine_table: pd.DataFrame, reference_table: pd.DataFrame) -> pd.DataFrame:
@@ -356,7 +390,7 @@ def evaluate(engine_table: pd.DataFrame, reference_table: pd.DataFrame) -> pd.Da
     rows = []
     for c in CLAIMS:
         e, r = c.compute(engine_table), c.compute(reference_table)
-        ok, how = _verdict(c.paper, e)
+        ok, how = _verdict(c.paper, e, half_digit=_half_digit(c), scale=c.scale)
         if isinstance(e, str):
             diff = "same" if e == r else "differs"
         elif isinstance(e, tuple):
