@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 from hillmt_mj.studies import generated
-from hillmt_mj.studies.replication import readings, replicate, report
+from hillmt_mj.studies.replication import readings, replicate, report, sampling
 from hillmt_mj.sweeps import sweep
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
@@ -126,9 +126,13 @@ def test_sensitivity_counts_read_the_sensitivity_rows():
 
 def test_committed_report_is_what_render_writes_from_the_committed_tables():
     # The slow tests rerun the whole replication; this renders the committed tables alone.
-    engine, reference = (_read(COMMITTED / f"sweep_{n}.csv") for n in ("mujoco", "reference"))
+    engine, reference, sampled = (
+        _read(COMMITTED / f"sweep_{n}.csv") for n in ("mujoco", "reference", sampling.SECOND_TABLE)
+    )
+    by_reading = sampling.read_readings(COMMITTED / sampling.READINGS_CSV)
     figures = [f"{name}.{ext}" for name in replicate.FIGURES for ext in ("png", "pdf")]
-    assert replicate.render(engine, reference, figures) == (COMMITTED / "REPLICATION.md").read_text()
+    text = replicate.render(engine, reference, figures, sampled_table=sampled, by_reading=by_reading)
+    assert text == (COMMITTED / "REPLICATION.md").read_text()
 
 
 @pytest.mark.parametrize(("path", "command"), sorted(REPORTS.items()))

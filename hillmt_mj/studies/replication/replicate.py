@@ -19,7 +19,7 @@ from hillmt_mj.sim import reference
 from hillmt_mj.sim.metrics import AGREEMENT_FLOORS, scaled_error, summarize
 from hillmt_mj.sim.traces import derive
 from hillmt_mj.studies import generated
-from hillmt_mj.studies.replication import readings, report
+from hillmt_mj.studies.replication import readings, report, sampling
 from hillmt_mj.sweeps import execute, pool, provenance, sweep, timestep
 from hillmt_mj.sweeps.folder import SweepFolder
 from hillmt_mj.sweeps.folder import read_table as read_table  # the old `replicate.read_table`
@@ -28,6 +28,19 @@ FIGURES = ("fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8")
 #: Tolerances at which the reference is re-run to show a difference from the
 #: paper is not the solver's.
 TOLERANCE_CHECK_RTOLS = (1e-6, 1e-8, 1e-10, 1e-12)
+#: claims.csv: a row per claim, under the faithful reading and read from 10 ms samples.
+CLAIMS_CSV = "claims.csv"
+CLAIMS_CSV_COLUMNS = (
+    "claim",
+    "section",
+    "unit",
+    "paper",
+    "engine",
+    "reference",
+    "verdict",
+    "engine_10ms",
+    "verdict_10ms",
+)
 
 
 def replicate(
@@ -82,8 +95,21 @@ def replicate(
             out, out / "figures", n_jobs=n_jobs if scheduler is None else 1, executor=executor
         )
         tables = SweepFolder(out)
-        saved = {name: tables.read_table(name) for name in ("mujoco", "reference")}
-        tables.write("REPLICATION.md", render(saved["mujoco"], saved["reference"], figures))
+        # The second reading: the engine's runs once more, each read under every sampling.
+        read = sampling.reading_tables(jobs, choice.timestep_s)
+        tables.write(
+            tables.table(sampling.SECOND_TABLE).name, sampling.table_csv(read[(sampling.SECOND_S, 0.0)])
+        )
+        saved = {name: tables.read_table(name) for name in ("mujoco", "reference", sampling.SECOND_TABLE)}
+        by_reading = sampling.claims_by_reading(saved["mujoco"], read)
+        tables.write(sampling.READINGS_CSV, by_reading.to_csv(index=False))
+        by_reading = sampling.read_readings(out / sampling.READINGS_CSV)
+        second = saved[sampling.SECOND_TABLE]
+        tables.write(CLAIMS_CSV, claims_csv(saved["mujoco"], saved["reference"], second))
+        text = render(
+            saved["mujoco"], saved["reference"], figures, sampled_table=second, by_reading=by_reading
+        )
+        tables.write("REPLICATION.md", text)
     return failed
 
 
@@ -160,14 +186,70 @@ def _claims_gap(claims: pd.DataFrame) -> float:
     return max(gaps)
 
 
-def render(engine_table: pd.DataFrame, reference_table: pd.DataFrame, figures: list[str]) -> str:
-    """The text of REPLICATION.md."""
+def claims_table(
+    engine_table: pd.DataFrame, reference_table: pd.DataFrame, sampled_table: pd.DataFrame | None = None
+) -> pd.DataFrame:
+    """`report.evaluate`'s frame with its verdict in words and, given the 10 ms table, its reading."""
     claims = report.evaluate(engine_table, reference_table)
     claims["verdict"] = np.where(claims["reproduced"], "reproduced", "not reproduced")
-    shown = claims[
-        ["claim", "section", "unit", "paper", "engine", "reference", "engine - reference", "verdict", "how"]
+    if sampled_table is not None:
+        scored = sampling.score(sampled_table)
+        claims["engine_10ms"] = [v for v, _ in scored]
+        claims["reproduced_10ms"] = [ok for _, ok in scored]
+        claims["verdict_10ms"] = np.where(claims["reproduced_10ms"], "reproduced", "not reproduced")
+    return claims
+
+
+def claims_csv(engine_table: pd.DataFrame, reference_table: pd.DataFrame, sampled_table: pd.DataFrame) -> str:
+    """The text of claims.csv: a row per claim, CLAIMS_CSV_COLUMNS, as REPLICATION.md's table shows them."""
+    return claims_table(engine_table, reference_table, sampled_table)[list(CLAIMS_CSV_COLUMNS)].to_csv(
+        index=False
+    )
+
+
+def render(
+    engine_table: pd.DataFrame,
+    reference_table: pd.DataFrame,
+    figures: list[str],
+    *,
+    sampled_table: pd.DataFrame | None = None,
+    by_reading: pd.DataFrame | None = None,
+) -> str:
+    """The text of REPLICATION.md.
+
+    Args:
+        engine_table, reference_table: the faithful sweep tables.
+        figures: the figures' file names.
+        sampled_table: the engine's table read from 10 ms samples; with
+            by_reading (`sampling.claims_by_reading`), the report gives the
+            second reading beside the first. None: the first alone.
+    """
+    claims = claims_table(engine_table, reference_table, sampled_table)
+    columns = [
+        "claim",
+        "section",
+        "unit",
+        "paper",
+        "engine",
+        "reference",
+        "engine - reference",
+        "verdict",
+        "how",
     ]
+    shown = claims[columns]
     n_ok = int(claims["reproduced"].sum())
+    headline = f"**{n_ok} of {len(claims)} claims reproduced.**"
+    second: list[str] = []
+    if sampled_table is not None and by_reading is not None:
+        shown = claims[columns + ["engine_10ms", "verdict_10ms"]].rename(
+            columns={"engine_10ms": "engine, 10 ms", "verdict_10ms": "verdict, 10 ms"}
+        )
+        n_10 = int(claims["reproduced_10ms"].sum())
+        headline = (
+            f"**{n_ok} of {len(claims)} claims reproduced** under the faithful reading;"
+            f' **{n_10} of {len(claims)}** read from 10 ms samples ("The 10 ms reading").'
+        )
+        second = sampling.section(by_reading)
     lowest = Params(mass_kg=0.3e-3, beta_kg_per_m=2.5e-4, ema=0.1)
     evidence = tolerance_evidence(lowest)
     spread = evidence.peak_mt_power_mW.max() - evidence.peak_mt_power_mW.min()
@@ -191,7 +273,7 @@ def render(engine_table: pd.DataFrame, reference_table: pd.DataFrame, figures: l
             "verdict is stricter than the paper's own precision; inside a range or bound the paper",
             "states with no slack; or equal to a place or name it states.",
             "",
-            f"**{n_ok} of {len(claims)} claims reproduced.**",
+            headline,
             "",
             "## Claims",
             "",
@@ -217,6 +299,7 @@ def render(engine_table: pd.DataFrame, reference_table: pd.DataFrame, figures: l
             "velocities were differentiated from displacements), its solver settings, and the paper's",
             "rounding of beta to orders of magnitude in its text. The model was not tuned to close any gap.",
             "",
+            *second,
             "## Not checked",
             "",
             "Fig. 7's caption says 'the height of each cell in the grid represents an increase or",
