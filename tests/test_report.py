@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 from hillmt_mj.studies import generated
-from hillmt_mj.studies.replication import readings, replicate, report, sampling
+from hillmt_mj.studies.replication import inconsistency, readings, replicate, report, sampling
 from hillmt_mj.sweeps import sweep
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
@@ -131,7 +131,10 @@ def test_committed_report_is_what_render_writes_from_the_committed_tables():
     )
     by_reading = sampling.read_readings(COMMITTED / sampling.READINGS_CSV)
     figures = [f"{name}.{ext}" for name in replicate.FIGURES for ext in ("png", "pdf")]
-    text = replicate.render(engine, reference, figures, sampled_table=sampled, by_reading=by_reading)
+    power_force = _read(COMMITTED / inconsistency.POWER_FORCE_CSV)
+    text = replicate.render(
+        engine, reference, figures, sampled_table=sampled, by_reading=by_reading, power_force=power_force
+    )
     assert text == (COMMITTED / "REPLICATION.md").read_text()
 
 

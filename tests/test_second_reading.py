@@ -14,7 +14,7 @@ import pytest
 
 from hillmt_mj.params import Params
 from hillmt_mj.sim.runs import run
-from hillmt_mj.studies.replication import readings, replicate, report, sampling
+from hillmt_mj.studies.replication import inconsistency, readings, replicate, report, sampling
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 COMMITTED = ROOT / "docs" / "replication"
@@ -99,3 +99,32 @@ def test_the_specificity_table_reads_the_readings_table():
     assert list(table["claims reproduced"]) == ["", f"0 of {n}", f"{n} of {n}"]
     gained, lost, neither = sampling.changed(by_reading, "10 ms")
     assert len(gained) == len(report.CLAIMS) and lost == [] and neither == []
+
+
+def test_the_paper_s_lowest_run_lies_outside_the_band_the_model_reaches():
+    runs = _read(COMMITTED / inconsistency.POWER_FORCE_CSV)
+    lo, hi = inconsistency.band(runs)
+    assert len(runs) == 2 * len(inconsistency.TIME_CONSTANTS_S) * len(inconsistency.MASS_FACTORS)
+    force = inconsistency.paper_force_N()
+    assert force == pytest.approx(0.632, abs=1e-3)
+    # The paper's 25 mW at the force its 0.16 mJ needs is below the least power the force gives.
+    assert inconsistency.PAPER_POWER_W / force < lo < hi
+    text = (COMMITTED / "REPLICATION.md").read_text()
+    assert "## What neither reading explains" in text and "![power_force](figures/power_force.png)" in text
+
+
+def test_the_power_force_figure_draws_the_paper_s_point():
+    from hillmt_mj.analysis import power_force
+
+    engine, _, sampled = _tables()
+    fig = power_force.draw(engine, sampled, _read(COMMITTED / inconsistency.POWER_FORCE_CSV))
+    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert "paper: 25 mW, 0.16 mJ" in labels
+
+
+def test_the_k_claim_fails_over_the_45_points_under_both_readings():
+    engine, _, sampled = _tables()
+    points = inconsistency.stiffness_points(engine, sampled)
+    assert set(points.reading) == set(inconsistency.READINGS)
+    assert (points["points within 1.5% of -1%"] < 23).all()
+    assert (points["points that rise"] > points["points that fall"]).all()

@@ -19,12 +19,12 @@ from hillmt_mj.sim import reference
 from hillmt_mj.sim.metrics import AGREEMENT_FLOORS, scaled_error, summarize
 from hillmt_mj.sim.traces import derive
 from hillmt_mj.studies import generated
-from hillmt_mj.studies.replication import readings, report, sampling
-from hillmt_mj.sweeps import execute, pool, provenance, sweep, timestep
+from hillmt_mj.studies.replication import inconsistency, readings, report, sampling
+from hillmt_mj.sweeps import csvtext, execute, pool, provenance, sweep, timestep
 from hillmt_mj.sweeps.folder import SweepFolder
 from hillmt_mj.sweeps.folder import read_table as read_table  # the old `replicate.read_table`
 
-FIGURES = ("fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8")
+FIGURES = ("fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "power_force")
 #: Tolerances at which the reference is re-run to show a difference from the
 #: paper is not the solver's.
 TOLERANCE_CHECK_RTOLS = (1e-6, 1e-8, 1e-10, 1e-12)
@@ -91,26 +91,39 @@ def replicate(
                 executor=executor,
             )
             failed += outcome.failed
+        tables = SweepFolder(out)
+        _second_reading(tables, jobs, choice.timestep_s)
         figures = draw_figures(
             out, out / "figures", n_jobs=n_jobs if scheduler is None else 1, executor=executor
         )
-        tables = SweepFolder(out)
-        # The second reading: the engine's runs once more, each read under every sampling.
-        read = sampling.reading_tables(jobs, choice.timestep_s)
-        tables.write(
-            tables.table(sampling.SECOND_TABLE).name, sampling.table_csv(read[(sampling.SECOND_S, 0.0)])
-        )
         saved = {name: tables.read_table(name) for name in ("mujoco", "reference", sampling.SECOND_TABLE)}
-        by_reading = sampling.claims_by_reading(saved["mujoco"], read)
-        tables.write(sampling.READINGS_CSV, by_reading.to_csv(index=False))
-        by_reading = sampling.read_readings(out / sampling.READINGS_CSV)
         second = saved[sampling.SECOND_TABLE]
         tables.write(CLAIMS_CSV, claims_csv(saved["mujoco"], saved["reference"], second))
         text = render(
-            saved["mujoco"], saved["reference"], figures, sampled_table=second, by_reading=by_reading
+            saved["mujoco"],
+            saved["reference"],
+            figures,
+            sampled_table=second,
+            by_reading=sampling.read_readings(out / sampling.READINGS_CSV),
+            power_force=read_table(out / inconsistency.POWER_FORCE_CSV),
         )
         tables.write("REPLICATION.md", text)
     return failed
+
+
+def _second_reading(tables: SweepFolder, jobs: list[sweep.Job], timestep_s: float) -> None:
+    """Write the second reading's tables: the engine's runs once more, each read under every sampling.
+
+    sweep_mujoco_10ms.csv (the 10 ms reading), READINGS_CSV (every claim under every
+    reading) and POWER_FORCE_CSV (the lowest-power run over time constants and masses).
+    """
+    read = sampling.reading_tables(jobs, timestep_s)
+    second = sampling.table_csv(read[(sampling.SECOND_S, 0.0)])
+    tables.write(tables.table(sampling.SECOND_TABLE).name, second)
+    by_reading = sampling.claims_by_reading(tables.read_table("mujoco"), read)
+    tables.write(sampling.READINGS_CSV, by_reading.to_csv(index=False))
+    runs = inconsistency.power_force_runs(timestep_s)
+    tables.write(inconsistency.POWER_FORCE_CSV, csvtext.float_frame_csv(runs, float_format="%.12g"))
 
 
 def draw_figures(
@@ -214,6 +227,7 @@ def render(
     *,
     sampled_table: pd.DataFrame | None = None,
     by_reading: pd.DataFrame | None = None,
+    power_force: pd.DataFrame | None = None,
 ) -> str:
     """The text of REPLICATION.md.
 
@@ -223,6 +237,8 @@ def render(
         sampled_table: the engine's table read from 10 ms samples; with
             by_reading (`sampling.claims_by_reading`), the report gives the
             second reading beside the first. None: the first alone.
+        power_force: `inconsistency.power_force_runs`' table; with the two
+            above, the section on what neither reading explains.
     """
     claims = claims_table(engine_table, reference_table, sampled_table)
     columns = [
@@ -250,6 +266,8 @@ def render(
             f' **{n_10} of {len(claims)}** read from 10 ms samples ("The 10 ms reading").'
         )
         second = sampling.section(by_reading)
+        if power_force is not None:
+            second += inconsistency.section(engine_table, sampled_table, power_force)
     lowest = Params(mass_kg=0.3e-3, beta_kg_per_m=2.5e-4, ema=0.1)
     evidence = tolerance_evidence(lowest)
     spread = evidence.peak_mt_power_mW.max() - evidence.peak_mt_power_mW.min()
