@@ -15,6 +15,7 @@ reading of READINGS; `claims_by_reading` scores the claims under each.
 from __future__ import annotations
 
 import dataclasses
+import io
 
 import pandas as pd
 
@@ -56,8 +57,9 @@ def reading_tables(
 ) -> dict[tuple[float, float], pd.DataFrame]:
     """Each reading's table of the jobs' runs on the engine, each run simulated once.
 
-    The tables have a sweep table's columns (with `sample_interval_s`), so
-    that the claims read them as they read the faithful tables.
+    The tables have a sweep table's columns (with `sample_interval_s`) and
+    the values their CSV form holds, so that the claims read them as they
+    read the faithful tables.
 
     Raises:
         One of `integrate.FAILURES`: a run failed (the paper's runs do not).
@@ -87,7 +89,10 @@ def reading_tables(
     first = jobs[0]
     first = dataclasses.replace(first, params=first.params.replace(sample_interval_s=SECOND_S))
     order = sweep.columns([first])
-    return {r: sweep.PowerChanges()(pd.DataFrame(v))[list(order)] for r, v in rows.items()}
+    # Each as its CSV reads back: the claims score every reading as they score the saved tables
+    # (a recoil at 240 ms is 0.24 - 0.1 = 0.13999999999999999 s before the round trip, 0.14 after).
+    tables = {r: sweep.PowerChanges()(pd.DataFrame(v))[list(order)] for r, v in rows.items()}
+    return {r: read_table(io.StringIO(table_csv(t))) for r, t in tables.items()}
 
 
 def read_readings(source) -> pd.DataFrame:
