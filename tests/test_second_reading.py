@@ -52,6 +52,9 @@ def test_committed_claims_csv_and_readings_are_what_the_code_writes():
     assert replicate.claims_csv(engine, reference, sampled) == (COMMITTED / replicate.CLAIMS_CSV).read_text()
     by_reading = sampling.read_readings(COMMITTED / sampling.READINGS_CSV)
     assert list(by_reading["10 ms"]) == [v for v, _ in sampling.score(sampled)]
+    csv = pd.read_csv(COMMITTED / replicate.CLAIMS_CSV, dtype=str, keep_default_na=False)
+    assert list(by_reading["10 ms: verdict"]) == list(csv["verdict_10ms"])
+    assert list(by_reading["every step: verdict"]) == list(csv["verdict"])
 
 
 def test_the_headline_gives_both_counts():
@@ -62,6 +65,8 @@ def test_the_headline_gives_both_counts():
     assert n10 != n  # the reading matters; else the section would say nothing
     assert f"**{n} of {len(claims)} claims reproduced** under the faithful reading;" in text
     assert f"**{n10} of {len(claims)}** read from 10 ms samples" in text
+    # The section counts the same claims as the headline and the table.
+    assert f"Read from 10 ms samples, {n10} of {len(claims)} claims are reproduced" in text
     assert "## The 10 ms reading" in text
 
 
