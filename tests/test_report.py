@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 from hillmt_mj.studies import generated
-from hillmt_mj.studies.replication import readings, replicate, report
+from hillmt_mj.studies.replication import inconsistency, readings, replicate, report, sampling
 from hillmt_mj.sweeps import sweep
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
@@ -46,6 +46,23 @@ def test_a_bound_allows_no_slack(bound, value, ok):
 @pytest.mark.parametrize(("value", "ok"), [(5.25, True), (4.75, True), (5.26, False), (4.74, False)])
 def test_about_x_is_within_five_percent(value, ok):
     assert report._verdict(5.0, value)[0] is ok
+
+
+@pytest.mark.parametrize(("value", "ok"), [(5.5, True), (4.5, True), (5.51, False), (4.49, False)])
+def test_about_x_is_within_half_the_paper_s_last_digit_where_that_is_wider(value, ok):
+    # "~5%": 4.5 to 5.5, wider than 5% of 5.
+    assert report._verdict(5.0, value, half_digit=0.5)[0] is ok
+    assert report._verdict(-1.0, (-1.5, -1.2), half_digit=0.5)[0]
+    assert not report._verdict(-1.0, (-1.51, -1.2), half_digit=0.5)[0]
+    # Where 5% is wider (1.19, one unit of its last digit 0.01), 5% holds.
+    assert report._verdict(1.19, 1.19 * 1.049, half_digit=0.005)[0]
+    assert "last digit" in report._verdict(5.0, 5.37, half_digit=0.5)[1]
+
+
+def test_every_about_x_claim_gives_the_paper_s_last_digit():
+    for c in report.CLAIMS:
+        if isinstance(c.paper, float) and "(~" in c.claim and "1/3" not in c.claim:
+            assert c.digit is not None, c.claim
 
 
 def test_about_x_over_a_set_of_runs_needs_every_run_within_five_percent():
@@ -109,9 +126,16 @@ def test_sensitivity_counts_read_the_sensitivity_rows():
 
 def test_committed_report_is_what_render_writes_from_the_committed_tables():
     # The slow tests rerun the whole replication; this renders the committed tables alone.
-    engine, reference = (_read(COMMITTED / f"sweep_{n}.csv") for n in ("mujoco", "reference"))
+    engine, reference, sampled = (
+        _read(COMMITTED / f"sweep_{n}.csv") for n in ("mujoco", "reference", sampling.SECOND_TABLE)
+    )
+    by_reading = sampling.read_readings(COMMITTED / sampling.READINGS_CSV)
     figures = [f"{name}.{ext}" for name in replicate.FIGURES for ext in ("png", "pdf")]
-    assert replicate.render(engine, reference, figures) == (COMMITTED / "REPLICATION.md").read_text()
+    power_force = _read(COMMITTED / inconsistency.POWER_FORCE_CSV)
+    text = replicate.render(
+        engine, reference, figures, sampled_table=sampled, by_reading=by_reading, power_force=power_force
+    )
+    assert text == (COMMITTED / "REPLICATION.md").read_text()
 
 
 @pytest.mark.parametrize(("path", "command"), sorted(REPORTS.items()))

@@ -19,15 +19,28 @@ from hillmt_mj.sim import reference
 from hillmt_mj.sim.metrics import AGREEMENT_FLOORS, scaled_error, summarize
 from hillmt_mj.sim.traces import derive
 from hillmt_mj.studies import generated
-from hillmt_mj.studies.replication import readings, report
-from hillmt_mj.sweeps import execute, pool, provenance, sweep, timestep
+from hillmt_mj.studies.replication import inconsistency, readings, report, sampling
+from hillmt_mj.sweeps import csvtext, execute, pool, provenance, sweep, timestep
 from hillmt_mj.sweeps.folder import SweepFolder
 from hillmt_mj.sweeps.folder import read_table as read_table  # the old `replicate.read_table`
 
-FIGURES = ("fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8")
+FIGURES = ("fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "power_force")
 #: Tolerances at which the reference is re-run to show a difference from the
 #: paper is not the solver's.
 TOLERANCE_CHECK_RTOLS = (1e-6, 1e-8, 1e-10, 1e-12)
+#: claims.csv: a row per claim, under the faithful reading and read from 10 ms samples.
+CLAIMS_CSV = "claims.csv"
+CLAIMS_CSV_COLUMNS = (
+    "claim",
+    "section",
+    "unit",
+    "paper",
+    "engine",
+    "reference",
+    "verdict",
+    "engine_10ms",
+    "verdict_10ms",
+)
 
 
 def replicate(
@@ -78,13 +91,39 @@ def replicate(
                 executor=executor,
             )
             failed += outcome.failed
+        tables = SweepFolder(out)
+        _second_reading(tables, jobs, choice.timestep_s)
         figures = draw_figures(
             out, out / "figures", n_jobs=n_jobs if scheduler is None else 1, executor=executor
         )
-        tables = SweepFolder(out)
-        saved = {name: tables.read_table(name) for name in ("mujoco", "reference")}
-        tables.write("REPLICATION.md", render(saved["mujoco"], saved["reference"], figures))
+        saved = {name: tables.read_table(name) for name in ("mujoco", "reference", sampling.SECOND_TABLE)}
+        second = saved[sampling.SECOND_TABLE]
+        tables.write(CLAIMS_CSV, claims_csv(saved["mujoco"], saved["reference"], second))
+        text = render(
+            saved["mujoco"],
+            saved["reference"],
+            figures,
+            sampled_table=second,
+            by_reading=sampling.read_readings(out / sampling.READINGS_CSV),
+            power_force=read_table(out / inconsistency.POWER_FORCE_CSV),
+        )
+        tables.write("REPLICATION.md", text)
     return failed
+
+
+def _second_reading(tables: SweepFolder, jobs: list[sweep.Job], timestep_s: float) -> None:
+    """Write the second reading's tables: the engine's runs once more, each read under every sampling.
+
+    sweep_mujoco_10ms.csv (the 10 ms reading), READINGS_CSV (every claim under every
+    reading) and POWER_FORCE_CSV (the lowest-power run over time constants and masses).
+    """
+    read = sampling.reading_tables(jobs, timestep_s)
+    second = sampling.table_csv(read[(sampling.SECOND_S, 0.0)])
+    tables.write(tables.table(sampling.SECOND_TABLE).name, second)
+    by_reading = sampling.claims_by_reading(tables.read_table("mujoco"), read)
+    tables.write(sampling.READINGS_CSV, by_reading.to_csv(index=False))
+    runs = inconsistency.power_force_runs(timestep_s)
+    tables.write(inconsistency.POWER_FORCE_CSV, csvtext.float_frame_csv(runs, float_format="%.12g"))
 
 
 def draw_figures(
@@ -160,14 +199,75 @@ def _claims_gap(claims: pd.DataFrame) -> float:
     return max(gaps)
 
 
-def render(engine_table: pd.DataFrame, reference_table: pd.DataFrame, figures: list[str]) -> str:
-    """The text of REPLICATION.md."""
+def claims_table(
+    engine_table: pd.DataFrame, reference_table: pd.DataFrame, sampled_table: pd.DataFrame | None = None
+) -> pd.DataFrame:
+    """`report.evaluate`'s frame with its verdict in words and, given the 10 ms table, its reading."""
     claims = report.evaluate(engine_table, reference_table)
     claims["verdict"] = np.where(claims["reproduced"], "reproduced", "not reproduced")
-    shown = claims[
-        ["claim", "section", "unit", "paper", "engine", "reference", "engine - reference", "verdict", "how"]
+    if sampled_table is not None:
+        scored = sampling.score(sampled_table)
+        claims["engine_10ms"] = [v for v, _ in scored]
+        claims["reproduced_10ms"] = [ok for _, ok in scored]
+        claims["verdict_10ms"] = np.where(claims["reproduced_10ms"], "reproduced", "not reproduced")
+    return claims
+
+
+def claims_csv(engine_table: pd.DataFrame, reference_table: pd.DataFrame, sampled_table: pd.DataFrame) -> str:
+    """The text of claims.csv: a row per claim, CLAIMS_CSV_COLUMNS, as REPLICATION.md's table shows them."""
+    return claims_table(engine_table, reference_table, sampled_table)[list(CLAIMS_CSV_COLUMNS)].to_csv(
+        index=False
+    )
+
+
+def render(
+    engine_table: pd.DataFrame,
+    reference_table: pd.DataFrame,
+    figures: list[str],
+    *,
+    sampled_table: pd.DataFrame | None = None,
+    by_reading: pd.DataFrame | None = None,
+    power_force: pd.DataFrame | None = None,
+) -> str:
+    """The text of REPLICATION.md.
+
+    Args:
+        engine_table, reference_table: the faithful sweep tables.
+        figures: the figures' file names.
+        sampled_table: the engine's table read from 10 ms samples; with
+            by_reading (`sampling.claims_by_reading`), the report gives the
+            second reading beside the first. None: the first alone.
+        power_force: `inconsistency.power_force_runs`' table; with the two
+            above, the section on what neither reading explains.
+    """
+    claims = claims_table(engine_table, reference_table, sampled_table)
+    columns = [
+        "claim",
+        "section",
+        "unit",
+        "paper",
+        "engine",
+        "reference",
+        "engine - reference",
+        "verdict",
+        "how",
     ]
+    shown = claims[columns]
     n_ok = int(claims["reproduced"].sum())
+    headline = f"**{n_ok} of {len(claims)} claims reproduced.**"
+    second: list[str] = []
+    if sampled_table is not None and by_reading is not None:
+        shown = claims[columns + ["engine_10ms", "verdict_10ms"]].rename(
+            columns={"engine_10ms": "engine, 10 ms", "verdict_10ms": "verdict, 10 ms"}
+        )
+        n_10 = int(claims["reproduced_10ms"].sum())
+        headline = (
+            f"**{n_ok} of {len(claims)} claims reproduced** under the faithful reading;"
+            f' **{n_10} of {len(claims)}** read from 10 ms samples ("The 10 ms reading").'
+        )
+        second = sampling.section(by_reading)
+        if power_force is not None:
+            second += inconsistency.section(engine_table, sampled_table, power_force)
     lowest = Params(mass_kg=0.3e-3, beta_kg_per_m=2.5e-4, ema=0.1)
     evidence = tolerance_evidence(lowest)
     spread = evidence.peak_mt_power_mW.max() - evidence.peak_mt_power_mW.min()
@@ -186,10 +286,12 @@ def render(engine_table: pd.DataFrame, reference_table: pd.DataFrame, figures: l
             "largest step accurate on the grid's corners: metadata.json) and by the scipy reference",
             f"({reference.DEFAULT_METHOD}, rtol = {reference.DEFAULT_RTOL:g}, sampled at the same times).",
             "A claim is reproduced when the engine's value is within 5% of a value the paper states",
-            "(with or without '~'; for a set of runs, every run's value), inside a range or bound the",
-            "paper states with no slack, or equal to a place or name it states.",
+            "(for a set of runs, every run's value) or, for a value the paper gives as '~X', within the",
+            "larger of 5% and half a unit of the last digit it gives ('~5%': 4.5 to 5.5), so that no",
+            "verdict is stricter than the paper's own precision; inside a range or bound the paper",
+            "states with no slack; or equal to a place or name it states.",
             "",
-            f"**{n_ok} of {len(claims)} claims reproduced.**",
+            headline,
             "",
             "## Claims",
             "",
@@ -215,6 +317,7 @@ def render(engine_table: pd.DataFrame, reference_table: pd.DataFrame, figures: l
             "velocities were differentiated from displacements), its solver settings, and the paper's",
             "rounding of beta to orders of magnitude in its text. The model was not tuned to close any gap.",
             "",
+            *second,
             "## Not checked",
             "",
             "Fig. 7's caption says 'the height of each cell in the grid represents an increase or",
