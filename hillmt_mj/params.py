@@ -267,7 +267,7 @@ class Params:
     sample_interval_s: float = _field(
         0.0, kind="measurement", unit="s",
         help="read the metrics from the traces sampled every S seconds from t = 0 (s); 0: every step",
-        flag="--sample-interval", metavar="S", bound=">= 0", grid=True,
+        flag="--sample-interval-s", metavar="S", bound=">= 0", grid=True,
     )
 
     def __post_init__(self):

@@ -58,7 +58,7 @@ SIMULATE_FLAGS = (
     "--mass --beta --ema --stiffness --f-max --v-max --onset --duration --t-end --force-length"
     " --shortening-deactivation --optimal-length --fl-shape --start-length-ratio --deactivation-coefficient"
     " --dynamic-ema --origin-distance --insertion-angle --added-mass-coefficient --fluid-density"
-    " --foot-volume --sample-interval"
+    " --foot-volume --sample-interval-s"
 ).split()
 JSON_INPUTS = (
     "mass_kg beta_kg_per_m ema stiffness_N_per_m f_max_N v_max_m_per_s onset_s duration_s t_end_s"
@@ -377,7 +377,7 @@ def test_the_list_checker_catches_a_stray_a_missing_and_a_moved_field():
 def test_simulate_json_keys_are_the_registry_s(capsys):
     base = ["simulate", "--mass", "0.003", "--beta", "0.25", "--ema", "0.1", "--engine", "reference"]
     times = ["--onset", "0.01", "--duration", "0.01", "--t-end", "0.03", "--dt", "1e-3", "--json"]
-    assert main([*base, *times, "--force-length", "--sample-interval", "0.01"]) == 0
+    assert main([*base, *times, "--force-length", "--sample-interval-s", "0.01"]) == 0
     keys = list(json.loads(capsys.readouterr().out))
     inputs = [k for k in keys if k not in NAMES + sweep.END_COLUMNS]
     assert keys[len(inputs) :] == [*NAMES, *sweep.END_COLUMNS]  # force-length on: where the run ended

@@ -131,10 +131,10 @@ def _check_steps(params, dt):
             raise UsageError(f"{option}={value!r} s must be a whole number of --dt={dt!r} s steps") from None
     if params.sample_interval_s > 0.0:
         try:
-            steps_in(params.sample_interval_s, dt, "--sample-interval")
+            steps_in(params.sample_interval_s, dt, "--sample-interval-s")
         except ValueError:
             raise UsageError(
-                f"--sample-interval={params.sample_interval_s!r} s must be a whole number"
+                f"--sample-interval-s={params.sample_interval_s!r} s must be a whole number"
                 f" of --dt={dt!r} s steps"
             ) from None
 

@@ -206,7 +206,7 @@ def section(readings: pd.DataFrame) -> list[str]:
         "A second reading of the same engine runs: a documented hypothesis about how the paper",
         "measured, never a change to the model, whose answer stays the faithful reading above. Every",
         "metric is read from the traces sampled every 10 ms on t = 0, 10 ms, 20 ms, ..., a grid that",
-        "holds the excitation onset (`hillmt simulate --sample-interval 0.01`, or `sample_interval_s`",
+        "holds the excitation onset (`hillmt simulate --sample-interval-s 0.01`, or `sample_interval_s`",
         "in a grid file); velocities and powers are the states' own at the samples, not differences",
         "between them. The evidence for it is in the paper's text: Fig. 2's caption says velocities",
         "were differentiated from displacement traces, so its results came from logged traces; and",
