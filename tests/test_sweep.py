@@ -126,7 +126,8 @@ def test_paper_claims_that_the_report_marks_reproduced_hold():
     claims = report.evaluate(table, _read(COMMITTED / "sweep_reference.csv"))
     text = (COMMITTED / "REPLICATION.md").read_text()
     assert int(claims.reproduced.sum()) > 0
-    headline = f"**{int(claims.reproduced.sum())} of {len(claims)} claims reproduced** under the faithful reading"
+    n = int(claims.reproduced.sum())
+    headline = f"**{n} of {len(claims)} claims reproduced** under the faithful reading"
     assert headline in text
     grid = table[table.set == "grid"]
     assert (grid.classification == "amplifying").sum() == 6
