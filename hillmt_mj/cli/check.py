@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import sys
 
-from hillmt_mj.cli.checks import _check_model, _check_steps, _grid, _out_dir
+from hillmt_mj.cli.checks import _check_model, _out_dir, grid_jobs
 from hillmt_mj.cli.options import UsageError
 
 
@@ -42,15 +42,7 @@ def cmd_check(args) -> int:
 
 
 def _grid_check(args, compare):
-    from hillmt_mj.sweeps import sweep
-
-    values = _grid(args.grid)
-    try:
-        jobs = sweep.grid_jobs(values, sensitivity=args.sensitivity)
-    except ValueError as err:
-        raise UsageError(f"--grid: {err}") from None
-    if args.dt != "auto":
-        _check_steps(jobs[0].params, args.dt)
+    values, jobs = grid_jobs(args)
     model_path = _check_model(args.model)
     try:
         result = compare.check_conditions(

@@ -81,6 +81,20 @@ def _extension_inputs(params) -> dict:
     return out | {name: v for name, v in measured.items() if v != PARAMETERS[name].default}
 
 
+def grid_jobs(args) -> tuple[dict, list]:
+    """The grid's values and jobs from --grid and --sensitivity, with a given --dt checked against them."""
+    from hillmt_mj.sweeps import sweep
+
+    values = _grid(args.grid)
+    try:
+        jobs = sweep.grid_jobs(values, sensitivity=args.sensitivity)
+    except ValueError as err:
+        raise UsageError(f"--grid: {err}") from None
+    if args.dt != "auto":
+        _check_steps(jobs[0].params, args.dt)
+    return values, jobs
+
+
 def _grid(option_value):
     from hillmt_mj.sweeps import sweep
 

@@ -9,26 +9,18 @@ from hillmt_mj.cli.checks import (
     _check_engine,
     _check_model,
     _check_scheduler,
-    _check_steps,
-    _grid,
     _in_folder,
     _out_dir,
+    grid_jobs,
 )
-from hillmt_mj.cli.options import UsageError
 
 
 def cmd_sweep(args) -> int:
     from hillmt_mj.analysis import traced
-    from hillmt_mj.sweeps import execute, sweep
+    from hillmt_mj.sweeps import execute
 
     _check_engine(args.engine)
-    values = _grid(args.grid)
-    try:
-        jobs = sweep.grid_jobs(values, sensitivity=args.sensitivity)
-    except ValueError as err:
-        raise UsageError(f"--grid: {err}") from None
-    if args.dt != "auto":
-        _check_steps(jobs[0].params, args.dt)
+    values, jobs = grid_jobs(args)
     model_path = _check_model(args.model)
     _check_scheduler(args.scheduler)
     out = _out_dir("--out", args.out)

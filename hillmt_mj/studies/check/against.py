@@ -21,7 +21,7 @@ from hillmt_mj.sim import integrate
 from hillmt_mj.sim.metrics import AGREEMENT_FLOORS, AGREEMENT_RTOL, NAMES, summarize
 from hillmt_mj.sim.states import domain_error, steps_in
 from hillmt_mj.sim.traces import derive
-from hillmt_mj.studies.check.compare import Worst, describe, score_metrics, worst_of
+from hillmt_mj.studies.check.compare import Scored, Worst, describe, score_metrics, worst_of
 from hillmt_mj.sweeps import provenance
 from hillmt_mj.sweeps.folder import METADATA, read_table
 from hillmt_mj.sweeps.sweep import INPUT_COLUMNS, OPTIONAL_PARAMETERS, STATUS_OK
@@ -46,7 +46,7 @@ class TableError(ValueError):
 
 
 @dataclasses.dataclass(frozen=True)
-class Regression:
+class Regression(Scored):
     """What `check_table` returns.
 
     Attributes:
@@ -65,14 +65,6 @@ class Regression:
     tolerance: float
     provenance: list[tuple[str, object, object]]
     notes: list[str]
-
-    @property
-    def passed(self) -> bool:
-        return all(w.passed for w in self.worst)
-
-    def failing(self) -> Worst | None:
-        bad = [w for w in self.worst if not w.passed]
-        return max(bad, key=lambda w: w.scaled_error) if bad else None
 
     def lines(self) -> list[str]:
         return [w.line("now", "table") for w in self.worst]

@@ -227,8 +227,23 @@ def batches(conditions: list[Params], n_jobs: int) -> list[tuple[list[int], list
     return out
 
 
+class Scored:
+    """A result with a worst run per metric (`worst`): whether all pass, and the one furthest out."""
+
+    worst: list[Worst]
+
+    @property
+    def passed(self) -> bool:
+        return all(w.passed for w in self.worst)
+
+    def failing(self) -> Worst | None:
+        """The metric furthest out of tolerance, None when all pass."""
+        bad = [w for w in self.worst if not w.passed]
+        return max(bad, key=lambda w: w.scaled_error) if bad else None
+
+
 @dataclasses.dataclass(frozen=True)
-class Comparison:
+class Comparison(Scored):
     """What `check_conditions` returns.
 
     Attributes:
@@ -244,15 +259,6 @@ class Comparison:
     tolerance: float
     timestep_s: float
     timestep_choice: object
-
-    @property
-    def passed(self) -> bool:
-        return all(w.passed for w in self.worst)
-
-    def failing(self) -> Worst | None:
-        """The metric furthest out of tolerance, None when all pass."""
-        bad = [w for w in self.worst if not w.passed]
-        return max(bad, key=lambda w: w.scaled_error) if bad else None
 
     def lines(self) -> list[str]:
         return [w.line("engine", "reference") for w in self.worst]
