@@ -222,8 +222,8 @@ def test_every_cli_default_is_params_default():
     assert _default_problems(_subparser(parser, "simulate")) == []
     # The options alone give Params(): no default of the CLI's own.
     args = parser.parse_args(["simulate", "--mass", "0.003", "--beta", "0.25", "--ema", "0.1"])
-    assert checks._params(args) == Params()
-    assert checks._extension_inputs(Params()) == {}
+    assert checks.params_of(args) == Params()
+    assert checks.extension_inputs(Params()) == {}
 
 
 def test_the_cli_checkers_catch_a_stray_option_and_a_drifted_default():
@@ -300,13 +300,13 @@ def _same(read: Params, expected: Params) -> bool:
 
 def test_one_reader_reads_a_spec_and_its_model_alike():
     assert _same(numerics.read_params(pulley.build_model()), Params())
-    assert _same(numerics._params_from_spec(files.load_spec()), Params())
+    assert _same(numerics.params_from_spec(files.load_spec()), Params())
     # The sample interval is how the metrics read a run, so no model file holds it.
     model_values = {k: v for k, v in EXTENSION_VALUES.items() if k not in fields("measurement")}
     condition = Params(mass_kg=0.03, beta_kg_per_m=2.5, ema=0.05, f_max_N=12.0, **model_values)
     spec = files.load_spec()
     numerics.apply_params(spec, condition)
-    assert _same(numerics._params_from_spec(spec), condition)
+    assert _same(numerics.params_from_spec(spec), condition)
     assert _same(numerics.read_params(spec.compile()), condition)
     assert numerics.read_muscle(spec.compile()) == condition.muscle
 
@@ -323,7 +323,7 @@ def test_a_spec_and_its_model_refuse_a_bad_numeric_alike(name, value, message):
         spec.numeric(files.PREFIX + name).data = [value]
     model = spec.compile()
     with pytest.raises(files.ModelError, match=message):
-        numerics._params_from_spec(spec)
+        numerics.params_from_spec(spec)
     with pytest.raises(files.ModelError, match=message):
         numerics.read_params(model)
 

@@ -87,7 +87,7 @@ TARGETS = {
     # The old model.py's transmission and the values written into the model,
     # now in four modules of hillmt_mj/model/.
     "hillmt_mj/model/files.py": (["PULLEY_MASS_SHARE="], MODEL_TESTS),
-    "hillmt_mj/model/numerics.py": (["apply_params", "_apply_muscle"], MODEL_TESTS),
+    "hillmt_mj/model/numerics.py": (["apply_params", "apply_muscle"], MODEL_TESTS),
     "hillmt_mj/model/components.py": (["_span_joints"], [*MODEL_TESTS, "tests/test_unit_hardening.py"]),
     "hillmt_mj/model/pulley.py": (["_set_timestep"], MODEL_TESTS),
     # The load extensions' geometry and added mass (dynamic EMA, foot added mass).

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import sys
 
-from hillmt_mj.cli.checks import _check_model, _out_dir, grid_jobs
+from hillmt_mj.cli.checks import check_model, grid_jobs, out_dir
 from hillmt_mj.cli.options import UsageError
 
 
@@ -17,7 +17,7 @@ def cmd_check(args) -> int:
 
     if (args.grid is None) == (args.against is None):
         raise UsageError("give one of --grid G or --against TABLE")
-    out = _out_dir("--out", args.out) if args.out else None
+    out = out_dir("--out", args.out) if args.out else None
     command = ["hillmt", *sys.argv[1:]]
     if args.against is not None:
         if args.model is not None or args.sensitivity:
@@ -43,7 +43,7 @@ def cmd_check(args) -> int:
 
 def _grid_check(args, compare):
     values, jobs = grid_jobs(args)
-    model_path = _check_model(args.model)
+    model_path = check_model(args.model)
     try:
         result = compare.check_conditions(
             [j.params for j in jobs],

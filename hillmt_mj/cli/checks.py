@@ -15,14 +15,14 @@ from hillmt_mj.cli.options import (
 from hillmt_mj.params import PARAMETERS
 
 
-def _check_engine(name):
+def check_engine(name):
     from hillmt_mj.sim.runs import ENGINES
 
     if name not in ENGINES:
         raise UsageError(f"--engine must be one of {', '.join(ENGINES)}, got {name!r}")
 
 
-def _check_model(path):
+def check_model(path):
     """Refuse an MJCF that is missing or not a muscle-tendon model of this package."""
     if path is None:
         return None
@@ -35,23 +35,23 @@ def _check_model(path):
     return str(pathlib.Path(path).resolve())
 
 
-def _check_writable(option, path):
+def check_writable(option, path):
     if path is None:
         return
     parent = pathlib.Path(path).resolve().parent
     if not parent.is_dir():
         raise UsageError(f"{option}: directory {str(parent)!r} does not exist")
-    if not _can_write(parent):
+    if not can_write(parent):
         raise UsageError(f"{option}: directory {str(parent)!r} is not writable")
 
 
-def _can_write(directory: pathlib.Path) -> bool:
+def can_write(directory: pathlib.Path) -> bool:
     import os
 
     return os.access(directory, os.W_OK | os.X_OK)
 
 
-def _params(args):
+def params_of(args):
     from hillmt_mj.params import Params
 
     options = CONDITION_OPTIONS + MUSCLE_EXTENSION_OPTIONS + LOAD_EXTENSION_OPTIONS + MEASUREMENT_OPTIONS
@@ -61,15 +61,15 @@ def _params(args):
         raise UsageError(str(err)) from None
 
 
-def _timestep(args, params):
+def timestep_of(args, params):
     from hillmt_mj.sim.mjstep import DEFAULT_TIMESTEP_S
 
     dt = args.dt if args.dt is not None else DEFAULT_TIMESTEP_S
-    _check_steps(params, dt)
+    check_steps(params, dt)
     return dt
 
 
-def _extension_inputs(params) -> dict:
+def extension_inputs(params) -> dict:
     """The muscle extensions' fields where any is set, then the sample interval where set.
 
     A paper run prints neither.
@@ -85,17 +85,17 @@ def grid_jobs(args) -> tuple[dict, list]:
     """The grid's values and jobs from --grid and --sensitivity, with a given --dt checked against them."""
     from hillmt_mj.sweeps import sweep
 
-    values = _grid(args.grid)
+    values = grid_values(args.grid)
     try:
         jobs = sweep.grid_jobs(values, sensitivity=args.sensitivity)
     except ValueError as err:
         raise UsageError(f"--grid: {err}") from None
     if args.dt != "auto":
-        _check_steps(jobs[0].params, args.dt)
+        check_steps(jobs[0].params, args.dt)
     return values, jobs
 
 
-def _grid(option_value):
+def grid_values(option_value):
     from hillmt_mj.sweeps import sweep
 
     if option_value == "paper":
@@ -108,18 +108,18 @@ def _grid(option_value):
         raise UsageError(f"--grid: {err}") from None
 
 
-def _out_dir(option, path):
+def out_dir(option, path):
     out = pathlib.Path(path)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as err:
         raise UsageError(f"{option}: cannot create directory {path!r}: {err.strerror}") from None
-    if not _can_write(out):
+    if not can_write(out):
         raise UsageError(f"{option}: directory {path!r} is not writable")
     return out
 
 
-def _check_scheduler(address):
+def check_scheduler(address):
     if address is None:
         return
     import importlib.util
@@ -131,7 +131,7 @@ def _check_scheduler(address):
         )
 
 
-def _check_steps(params, dt):
+def check_steps(params, dt):
     from hillmt_mj.sim.states import steps_in
 
     for option, value in (
@@ -153,7 +153,7 @@ def _check_steps(params, dt):
             ) from None
 
 
-def _in_folder(out: pathlib.Path, work):
+def in_folder(out: pathlib.Path, work):
     """work() under out's lock, taken before any work; a folder in use or a bad resume: a usage error.
 
     The one place a command's folder is locked: the sweeps, figures and reports

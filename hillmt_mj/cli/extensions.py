@@ -5,15 +5,15 @@ from __future__ import annotations
 
 import sys
 
-from hillmt_mj.cli.checks import _check_scheduler, _in_folder, _out_dir
+from hillmt_mj.cli.checks import check_scheduler, in_folder, out_dir
 
 
 def cmd_extensions(args) -> int:
     from hillmt_mj.studies.extensions import catalog, study
 
-    _check_scheduler(args.scheduler)
-    out = _out_dir("--out", args.out)
-    outcome = _in_folder(
+    check_scheduler(args.scheduler)
+    out = out_dir("--out", args.out)
+    outcome = in_folder(
         out,
         lambda: study.run(
             out,

@@ -6,12 +6,12 @@ from __future__ import annotations
 import sys
 
 from hillmt_mj.cli.checks import (
-    _check_engine,
-    _check_model,
-    _check_scheduler,
-    _check_steps,
-    _in_folder,
-    _out_dir,
+    check_engine,
+    check_model,
+    check_scheduler,
+    check_steps,
+    in_folder,
+    out_dir,
 )
 from hillmt_mj.cli.options import UsageError
 
@@ -19,17 +19,17 @@ from hillmt_mj.cli.options import UsageError
 def cmd_phasemap(args) -> int:
     from hillmt_mj.studies import phasemap
 
-    _check_engine(args.engine)
+    check_engine(args.engine)
     if args.resolution < phasemap.MIN_RESOLUTION:
         raise UsageError(f"--resolution must be >= {phasemap.MIN_RESOLUTION}, got {args.resolution}")
     if len(set(args.ema)) != len(args.ema):
         raise UsageError(f"--ema must not repeat a value, got {' '.join(f'{e:g}' for e in args.ema)}")
     if args.dt != "auto":
-        _check_steps(phasemap.jobs(phasemap.grid_values(resolution=2, emas=args.ema))[0].params, args.dt)
-    model_path = _check_model(args.model)
-    _check_scheduler(args.scheduler)
-    out = _out_dir("--out", args.out)
-    outcome = _in_folder(
+        check_steps(phasemap.jobs(phasemap.grid_values(resolution=2, emas=args.ema))[0].params, args.dt)
+    model_path = check_model(args.model)
+    check_scheduler(args.scheduler)
+    out = out_dir("--out", args.out)
+    outcome = in_folder(
         out,
         lambda: phasemap.run(
             out,

@@ -6,23 +6,23 @@ from __future__ import annotations
 import json
 
 from hillmt_mj.cli.checks import (
-    _check_engine,
-    _check_model,
-    _check_writable,
-    _extension_inputs,
-    _params,
-    _timestep,
+    check_engine,
+    check_model,
+    check_writable,
+    extension_inputs,
+    params_of,
+    timestep_of,
 )
 from hillmt_mj.cli.options import CONDITION_OPTIONS, LOAD_EXTENSION_OPTIONS
 
 
 def cmd_simulate(args) -> int:
-    _check_engine(args.engine)
-    params = _params(args)
-    dt = _timestep(args, params)
-    model_path = _check_model(args.model)
-    _check_writable("--trace", args.trace)
-    _check_writable("--plot", args.plot)
+    check_engine(args.engine)
+    params = params_of(args)
+    dt = timestep_of(args, params)
+    model_path = check_model(args.model)
+    check_writable("--trace", args.trace)
+    check_writable("--plot", args.plot)
 
     from hillmt_mj.physics import muscle
     from hillmt_mj.sim.runs import run
@@ -34,7 +34,7 @@ def cmd_simulate(args) -> int:
         # The condition's options, then the load extensions' (the muscle's only where set).
         **{p.name: getattr(params, p.name) for p in CONDITION_OPTIONS + LOAD_EXTENSION_OPTIONS},
         "virtual_mass_kg": params.virtual_mass_kg,
-        **_extension_inputs(params),
+        **extension_inputs(params),
         "engine": args.engine,
         "timestep_s": dt,
     }

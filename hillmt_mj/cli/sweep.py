@@ -6,12 +6,12 @@ from __future__ import annotations
 import sys
 
 from hillmt_mj.cli.checks import (
-    _check_engine,
-    _check_model,
-    _check_scheduler,
-    _in_folder,
-    _out_dir,
+    check_engine,
+    check_model,
+    check_scheduler,
     grid_jobs,
+    in_folder,
+    out_dir,
 )
 
 
@@ -19,12 +19,12 @@ def cmd_sweep(args) -> int:
     from hillmt_mj.analysis import traced
     from hillmt_mj.sweeps import execute
 
-    _check_engine(args.engine)
+    check_engine(args.engine)
     values, jobs = grid_jobs(args)
-    model_path = _check_model(args.model)
-    _check_scheduler(args.scheduler)
-    out = _out_dir("--out", args.out)
-    outcome = _in_folder(
+    model_path = check_model(args.model)
+    check_scheduler(args.scheduler)
+    out = out_dir("--out", args.out)
+    outcome = in_folder(
         out,
         lambda: execute.run_sweep(
             jobs,

@@ -6,7 +6,7 @@ import json
 import pathlib
 import sys
 
-from hillmt_mj.cli.checks import _check_writable, _out_dir
+from hillmt_mj.cli.checks import check_writable, out_dir
 from hillmt_mj.cli.options import EXIT_USAGE, UsageError
 
 
@@ -16,7 +16,7 @@ def cmd_swim(args) -> int:
     if args.body not in frog.BODIES:
         raise UsageError(f"--body must be one of {', '.join(frog.BODIES)}, got {args.body!r}")
     for option in ("trace", "plot", "video"):
-        _check_writable(f"--{option}", getattr(args, option))
+        check_writable(f"--{option}", getattr(args, option))
     if args.video:
         import importlib.util
 
@@ -84,7 +84,7 @@ def _render_video(swim, path):
 def cmd_swim_study(args) -> int:
     from hillmt_mj.studies.frog import frog_study
 
-    out = _out_dir("--out", args.out)
+    out = out_dir("--out", args.out)
     frog_study.run(out)
     print(f"wrote {out / 'FROG.md'}")
     return 0

@@ -21,7 +21,7 @@ from hillmt_mj.model.files import (
     ModelError,
     load_spec,
 )
-from hillmt_mj.model.numerics import _apply_muscle, _params_from_spec, _set_numeric, apply_params
+from hillmt_mj.model.numerics import apply_muscle, apply_params, params_from_spec, set_numeric
 from hillmt_mj.params import Muscle, Params, is_real
 
 
@@ -84,7 +84,7 @@ def attach(
                 f"model file {str(path or MODEL_XML)!r} holds no paper load (pulley and plate);"
                 " a muscle-only file goes with joint="
             )
-        apply_params(child, params if params is not None else _params_from_spec(child))
+        apply_params(child, params if params is not None else params_from_spec(child))
     else:
         muscle = params.muscle if isinstance(params, Params) else params
         child = load_spec(path if path is not None else MUSCLE_XML)
@@ -95,10 +95,10 @@ def attach(
                 "frame= goes with the paper unit (joint=None); a unit on joints has no body to place"
             )
         if muscle is not None:
-            _apply_muscle(child, muscle)
+            apply_muscle(child, muscle)
         rest = _span_joints(spec, name=prefix + PREFIX + "mt", joint=joint, moment_arm_m=moment_arm_m)
         # The SEE's rest at the host's reference pose: stretch = L - rest - l_ce.
-        _set_numeric(child, PREFIX + MT_REST_LENGTH, rest)
+        set_numeric(child, PREFIX + MT_REST_LENGTH, rest)
         k = float(child.numeric(PREFIX + "stiffness").data[0])
         child.actuator(PREFIX + "ce").biasprm[0] = k * rest
     if isinstance(frame, mujoco.MjsBody):

@@ -35,17 +35,17 @@ _OPTIONAL_KINDS = ("load_extension",)
 
 def apply_params(spec: mujoco.MjSpec, params: Params) -> None:
     """Write a paper condition into a paper unit's spec: numerics and native values."""
-    _apply_muscle(spec, params.muscle)
+    apply_muscle(spec, params.muscle)
     for numeric, field in LOAD_NUMERICS.items():
         spec.numeric(PREFIX + numeric).data = [float(getattr(params, field))]
     r, big_r, m = params.in_lever_m, params.out_lever_m, params.virtual_mass_kg
     spec.numeric(PREFIX + OUT_LEVER).data = [big_r]
     spec.numeric(DRAG_MARK + PLATE_SITE).data = [float(params.beta_kg_per_m)]
     for numeric, field in EXTENSION_NUMERICS.items():
-        _set_numeric(spec, PREFIX + numeric, float(getattr(params, field)))
-    _set_numeric(spec, PREFIX + DYNAMIC_EMA, 1.0 if params.dynamic_ema else 0.0)
+        set_numeric(spec, PREFIX + numeric, float(getattr(params, field)))
+    set_numeric(spec, PREFIX + DYNAMIC_EMA, 1.0 if params.dynamic_ema else 0.0)
     rest = load.mt_rest_length_m(params)
-    _set_numeric(spec, PREFIX + MT_REST_LENGTH, rest)
+    set_numeric(spec, PREFIX + MT_REST_LENGTH, rest)
 
     pulley = spec.body(PREFIX + "pulley")
     pulley.mass = PULLEY_MASS_SHARE * m
@@ -88,7 +88,7 @@ def _add_crank(spec: mujoco.MjSpec, params: Params) -> None:
     tendon.wrap_site(MT_INSERTION_SITE)
 
 
-def _set_numeric(spec: mujoco.MjSpec, name: str, value: float) -> None:
+def set_numeric(spec: mujoco.MjSpec, name: str, value: float) -> None:
     numeric = spec.numeric(name)
     if numeric is None:
         spec.add_numeric(name=name, data=[value])
@@ -96,7 +96,7 @@ def _set_numeric(spec: mujoco.MjSpec, name: str, value: float) -> None:
         numeric.data = [value]
 
 
-def _apply_muscle(spec: mujoco.MjSpec, muscle: Muscle) -> None:
+def apply_muscle(spec: mujoco.MjSpec, muscle: Muscle) -> None:
     """Write a unit's muscle parameters into its spec (numerics and the SEE's gains)."""
     for numeric, field in MUSCLE_NUMERICS.items():
         spec.numeric(PREFIX + numeric).data = [float(getattr(muscle, field))]  # a switch as 0.0/1.0
@@ -165,7 +165,7 @@ def read_muscle(model: mujoco.MjModel, *, prefix: str = "") -> Muscle:
     """Read a unit's muscle parameters from a compiled model's numerics."""
     name = prefix + PREFIX
     muscle = Muscle(**_read_fields(model, name, ("muscle", "muscle_extension")))
-    _check_see(model, name, muscle.stiffness_N_per_m, _numeric_or(model, name + MT_REST_LENGTH, 0.0))
+    _check_see(model, name, muscle.stiffness_N_per_m, numeric_or(model, name + MT_REST_LENGTH, 0.0))
     return muscle
 
 
@@ -204,7 +204,7 @@ def _numeric(source: mujoco.MjModel | mujoco.MjSpec, name: str) -> float:
     return value
 
 
-def _numeric_or(model: mujoco.MjModel, name: str, default: float) -> float:
+def numeric_or(model: mujoco.MjModel, name: str, default: float) -> float:
     value = _lookup(model)(name)
     return default if value is None else value
 
@@ -253,10 +253,10 @@ def _check_native(model: mujoco.MjModel, name: str, params: Params) -> None:
         if model.tendon_num[tendon] != 1 or model.wrap_type[wrap] != mujoco.mjtWrap.mjWRAP_JOINT:
             raise ModelError(f"unit {name!r} has dynamic EMA off, but its MT tendon does not span one joint")
         _refuse("the MT tendon's in-lever r (m)", -model.wrap_prm[wrap], r, name)
-    _refuse("the MT rest length (m)", _numeric_or(model, name + MT_REST_LENGTH, 0.0), rest, name)
+    _refuse("the MT rest length (m)", numeric_or(model, name + MT_REST_LENGTH, 0.0), rest, name)
     _check_see(model, name, params.stiffness_N_per_m, rest)
 
 
-def _params_from_spec(spec: mujoco.MjSpec) -> Params:
+def params_from_spec(spec: mujoco.MjSpec) -> Params:
     """A paper unit's condition from its spec's numerics (excitation timing: Params' defaults)."""
     return _read_unit(spec, "", None)

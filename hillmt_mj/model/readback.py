@@ -9,7 +9,7 @@ import math
 import mujoco
 
 from hillmt_mj.model.files import DRAG_MARK, MT_REST_LENGTH, PREFIX, ModelError
-from hillmt_mj.model.numerics import _numeric_or, read_muscle, read_params
+from hillmt_mj.model.numerics import numeric_or, read_muscle, read_params
 from hillmt_mj.params import Muscle, Params
 
 
@@ -118,7 +118,7 @@ def find_units(model: mujoco.MjModel, *, template: Params | None = None) -> list
         except KeyError:
             clock = -1
         muscle = read_muscle(model, prefix=prefix)
-        rest = _numeric_or(model, name + MT_REST_LENGTH, 0.0)
+        rest = numeric_or(model, name + MT_REST_LENGTH, 0.0)
         length0 = float(model.tendon_length0[ids["tendon"]])
         if not paper_load and abs(rest - length0) > 1e-12 + 1e-9 * abs(length0):
             raise ModelError(

@@ -7,7 +7,7 @@ into place, so that a killed sweep leaves only whole parts, and recorded with
 its checksum in a manifest. The table is assembled from the verified parts, in
 job order, once all are done. `resume` reruns any part that fails
 verification. The command that runs a sweep locks its folder once
-(`lock.hold`, `cli.checks._in_folder`); nothing here takes the lock again.
+(`lock.hold`, `cli.checks.in_folder`); nothing here takes the lock again.
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ killed sweep never leaves the folder locked: the next command takes the lock
 at once and finds the stale file harmless. The lock is taken without waiting;
 a second command into a folder in use is refused before it does any work.
 
-The command takes it once, before any work (`cli.checks._in_folder`), and
+The command takes it once, before any work (`cli.checks.in_folder`), and
 holds it across everything it writes there: a study's sweeps, figures and
 report take no lock of their own. It is not re-entrant: a second `hold` of
 a folder this process holds is refused like any other.

@@ -61,7 +61,7 @@ def replicate(
     Returns:
         How many runs failed, over both integrators.
 
-    The command holds out_dir's lock (`cli.checks._in_folder`).
+    The command holds out_dir's lock (`cli.checks.in_folder`).
     """
     from hillmt_mj.analysis import common
 
