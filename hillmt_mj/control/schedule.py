@@ -174,6 +174,13 @@ def value(schedule: Schedule, t_s: float, *, timestep_s: float) -> float:
     return float(value_kernel(kind, np.array(data, dtype=np.float64), float(t_s)))
 
 
+def values(schedule: Schedule, times_s: np.ndarray, *, timestep_s: float) -> np.ndarray:
+    """`value` at each of many step start times (s): the same kernel, the schedule encoded once."""
+    kind, data = encode(schedule, timestep_s)
+    flat = np.array(data, dtype=np.float64)
+    return np.array([value_kernel(kind, flat, float(t)) for t in times_s], dtype=np.float64)
+
+
 def schedules(excitation: Mapping | None, prefixes: Sequence[str]) -> dict[str, Schedule]:
     """Check a Controller's `excitation` mapping against its model's unit prefixes."""
     if excitation is None:

@@ -35,27 +35,9 @@ _OPTIONAL_KINDS = ("load_extension",)
 
 def apply_params(spec: mujoco.MjSpec, params: Params) -> None:
     """Write a paper condition into a paper unit's spec: numerics and native values."""
-    _apply_muscle(spec, params.muscle)
-    for numeric, field in LOAD_NUMERICS.items():
-        spec.numeric(PREFIX + numeric).data = [float(getattr(params, field))]
-    r, big_r, m = params.in_lever_m, params.out_lever_m, params.virtual_mass_kg
-    spec.numeric(PREFIX + OUT_LEVER).data = [big_r]
-    spec.numeric(DRAG_MARK + PLATE_SITE).data = [float(params.beta_kg_per_m)]
-    for numeric, field in EXTENSION_NUMERICS.items():
-        _set_numeric(spec, PREFIX + numeric, float(getattr(params, field)))
-    _set_numeric(spec, PREFIX + DYNAMIC_EMA, 1.0 if params.dynamic_ema else 0.0)
+    write_values(spec, params)
+    r = params.in_lever_m
     rest = load.mt_rest_length_m(params)
-    _set_numeric(spec, PREFIX + MT_REST_LENGTH, rest)
-
-    pulley = spec.body(PREFIX + "pulley")
-    pulley.mass = PULLEY_MASS_SHARE * m
-    pulley.inertia = [PULLEY_MASS_SHARE * m * big_r**2] * 3
-    spec.geom(PREFIX + "wheel_in").size = [r, spec.geom(PREFIX + "wheel_in").size[1], 0.0]
-    spec.geom(PREFIX + "wheel_out").size = [big_r, spec.geom(PREFIX + "wheel_out").size[1], 0.0]
-    spec.body(PREFIX + "plate").pos = [0.0, -big_r, 0.0]
-    spec.geom(PREFIX + "plate_geom").mass = (1.0 - PULLEY_MASS_SHARE) * m
-    belt = spec.equality(PREFIX + "belt")
-    belt.data[:5] = [0.0, big_r, 0.0, 0.0, 0.0]
     # MjsWrap.coef is read-only: rebuild the tendon. Deleting it would take
     # its actuators along, so the new one goes in under the name first.
     old = spec.tendon(PREFIX + "mt")
@@ -67,6 +49,40 @@ def apply_params(spec: mujoco.MjSpec, params: Params) -> None:
     else:
         spec.add_tendon(name=PREFIX + "mt").wrap_joint(PREFIX + "pulley_hinge", -r)
     spec.delete(old)
+
+
+def write_values(spec: mujoco.MjSpec, params: Params, *, prefix: str = "") -> None:
+    """Write a paper condition's numerics and native values into a unit's spec, all but its MT tendon.
+
+    `apply_params` rebuilds the tendon after; a batch compiled once
+    (`pulley.BatchTemplate`) writes its in-lever into the compiled model.
+
+    Args:
+        spec: a unit's own spec (prefix ""), or a spec it is attached to.
+        params: the condition.
+        prefix: the unit's attach prefix in `spec`.
+    """
+    name = prefix + PREFIX
+    _apply_muscle(spec, params.muscle, name=name)
+    for numeric, field in LOAD_NUMERICS.items():
+        spec.numeric(name + numeric).data = [float(getattr(params, field))]
+    r, big_r, m = params.in_lever_m, params.out_lever_m, params.virtual_mass_kg
+    spec.numeric(name + OUT_LEVER).data = [big_r]
+    spec.numeric(prefix + DRAG_MARK + PLATE_SITE).data = [float(params.beta_kg_per_m)]
+    for numeric, field in EXTENSION_NUMERICS.items():
+        _set_numeric(spec, name + numeric, float(getattr(params, field)))
+    _set_numeric(spec, name + DYNAMIC_EMA, 1.0 if params.dynamic_ema else 0.0)
+    _set_numeric(spec, name + MT_REST_LENGTH, load.mt_rest_length_m(params))
+
+    pulley = spec.body(name + "pulley")
+    pulley.mass = PULLEY_MASS_SHARE * m
+    pulley.inertia = [PULLEY_MASS_SHARE * m * big_r**2] * 3
+    spec.geom(name + "wheel_in").size = [r, spec.geom(name + "wheel_in").size[1], 0.0]
+    spec.geom(name + "wheel_out").size = [big_r, spec.geom(name + "wheel_out").size[1], 0.0]
+    spec.body(name + "plate").pos = [0.0, -big_r, 0.0]
+    spec.geom(name + "plate_geom").mass = (1.0 - PULLEY_MASS_SHARE) * m
+    belt = spec.equality(name + "belt")
+    belt.data[:5] = [0.0, big_r, 0.0, 0.0, 0.0]
 
 
 def _add_crank(spec: mujoco.MjSpec, params: Params) -> None:
@@ -96,12 +112,15 @@ def _set_numeric(spec: mujoco.MjSpec, name: str, value: float) -> None:
         numeric.data = [value]
 
 
-def _apply_muscle(spec: mujoco.MjSpec, muscle: Muscle) -> None:
-    """Write a unit's muscle parameters into its spec (numerics and the SEE's gains)."""
+def _apply_muscle(spec: mujoco.MjSpec, muscle: Muscle, *, name: str = PREFIX) -> None:
+    """Write a unit's muscle parameters into its spec (numerics and the SEE's gains).
+
+    `name` is how the unit's names start: its attach prefix, then ``hillmt_``.
+    """
     for numeric, field in MUSCLE_NUMERICS.items():
-        spec.numeric(PREFIX + numeric).data = [float(getattr(muscle, field))]  # a switch as 0.0/1.0
+        spec.numeric(name + numeric).data = [float(getattr(muscle, field))]  # a switch as 0.0/1.0
     k = muscle.stiffness_N_per_m
-    ce = spec.actuator(PREFIX + "ce")
+    ce = spec.actuator(name + "ce")
     ce.gainprm[0] = k
     ce.biasprm[:3] = [0.0, -k, 0.0]
 

@@ -4,14 +4,22 @@ both built with `attach`.
 
 from __future__ import annotations
 
+import collections
 import pathlib
 import warnings
 
 import mujoco
 
 from hillmt_mj.model.components import attach
-from hillmt_mj.model.files import load_spec
+from hillmt_mj.model.files import PREFIX, load_spec, model_hash
+from hillmt_mj.model.numerics import write_values
 from hillmt_mj.params import Params
+
+#: Batch specs attached once, by (copies, model file's hash, timestep): the
+#: latest few. `MjSpec.attach` costs O(N) a copy, so a 256-copy batch took
+#: 1.2 s to attach against 0.03 s to compile (docs/performance.md).
+_TEMPLATES: collections.OrderedDict = collections.OrderedDict()
+TEMPLATES_KEPT = 2
 
 
 def _host(path: str | pathlib.Path | None) -> mujoco.MjSpec:
@@ -53,15 +61,45 @@ def build_batch(
     *,
     path: str | pathlib.Path | None = None,
     timestep_s: float | None = None,
+    reuse: bool = False,
 ) -> mujoco.MjModel:
     """Compile N paper units into one model, one per condition.
 
     Copy i is attached under the prefix ``c{i}/`` and carries conditions[i].
     The copies share no element, so they evolve independently within one
     `mj_step`.
+
+    Args:
+        conditions: the N conditions.
+        path: the unit's model file; default: the package's.
+        timestep_s: integration step (s); default: the file's.
+        reuse: write the conditions into a batch spec of the same size,
+            file and step attached earlier in this process, and compile that:
+            the same model, field for field, as a fresh build
+            (tests/test_scale.py), without attaching N copies again. A batch
+            with dynamic EMA (the crank: another structure) is built afresh.
     """
     if not conditions:
         raise ValueError("a batch needs at least one condition")
+    if not reuse or any(p.dynamic_ema for p in conditions):
+        return _batch_spec(conditions, path, timestep_s).compile()
+    key = (len(conditions), model_hash(path), timestep_s)
+    spec = _TEMPLATES.pop(key, None)
+    if spec is None:
+        # Attached once with this batch's own values: its first compile is a fresh build.
+        spec = _batch_spec(conditions, path, timestep_s)
+    else:
+        for i, params in enumerate(conditions):
+            write_values(spec, params, prefix=batch_prefix(i))
+    _TEMPLATES[key] = spec
+    while len(_TEMPLATES) > TEMPLATES_KEPT:
+        _TEMPLATES.popitem(last=False)
+    model = spec.compile()
+    _write_in_levers(model, conditions)
+    return model
+
+
+def _batch_spec(conditions: list[Params], path, timestep_s: float | None) -> mujoco.MjSpec:
     host = _host(path)
     host.modelname = "hillmt_batch"
     # The copies' constraints are independent: a sparse Jacobian keeps the
@@ -71,7 +109,25 @@ def build_batch(
     for i, params in enumerate(conditions):
         attach(host, prefix=batch_prefix(i), params=params, path=path)
     _set_timestep(host, timestep_s)
-    return host.compile()
+    return host
+
+
+def _write_in_levers(model: mujoco.MjModel, conditions: list[Params]) -> None:
+    """Each copy's in-lever r as its MT tendon's coefficient -r, then the constants that follow from it.
+
+    A spec's wrap coefficient is read-only (`apply_params` rebuilds the
+    tendon instead), so a reused spec compiles with its first batch's; the
+    compiler's own `mj_setConst` then recomputes what depends on it
+    (tendon_length0, the inverse weights, actuator_length0 and acc0).
+    """
+    stale = False
+    for i, params in enumerate(conditions):
+        wrap = model.tendon_adr[model.tendon(batch_prefix(i) + PREFIX + "mt").id]
+        if model.wrap_prm[wrap] != -params.in_lever_m:
+            model.wrap_prm[wrap] = -params.in_lever_m
+            stale = True
+    if stale:
+        mujoco.mj_setConst(model, mujoco.MjData(model))
 
 
 def _set_timestep(spec: mujoco.MjSpec, timestep_s: float | None) -> None:

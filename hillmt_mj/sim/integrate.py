@@ -27,6 +27,7 @@ def simulate(
     sample_dt_s: float | None = None,
     model_path: str | None = None,
     warn_unvalidated: bool = True,
+    reuse_model: bool = False,
 ) -> list[States]:
     """Run conditions on one integrator; both give States on the same time base.
 
@@ -41,6 +42,8 @@ def simulate(
         model_path: the MJCF the MuJoCo model builds from; default: the package's.
         warn_unvalidated: warn where the MuJoCo step lies outside the validated
             range; False where the caller checks it against the reference.
+        reuse_model: MuJoCo: write the conditions into a batch of the same
+            size compiled earlier in this process (`mjstep.simulate`).
 
     Returns:
         One `States` per condition, in order.
@@ -57,6 +60,7 @@ def simulate(
             sample_every=round(sample_dt_s / timestep_s),
             model_path=model_path,
             warn_unvalidated=warn_unvalidated,
+            reuse_model=reuse_model,
         )
     if integrator == "reference":
         return [reference.simulate(p, sample_dt_s=sample_dt_s) for p in conditions]

@@ -29,6 +29,7 @@ def simulate(
     model_path: str | None = None,
     compiled: bool = True,
     warn_unvalidated: bool = True,
+    reuse_model: bool = False,
 ) -> list[States]:
     """Run conditions side by side in one batched model.
 
@@ -46,6 +47,9 @@ def simulate(
         warn_unvalidated: warn where the step lies outside the validated
             range; False where the caller checks the step itself against the
             reference (the automatic timestep, and the sweeps that use it).
+        reuse_model: write the conditions into a batch of the same size
+            attached earlier in this process (`pulley.build_batch(reuse=True)`):
+            the same model and states, without attaching N copies again.
 
     Returns:
         N `States`, sampled every `sample_every * timestep_s` seconds.
@@ -61,7 +65,9 @@ def simulate(
     if n_steps % sample_every:
         raise ValueError(f"sample_every={sample_every} does not divide the {n_steps} steps")
 
-    model = pulley.build_batch(list(conditions), path=model_path, timestep_s=timestep_s)
+    model = pulley.build_batch(
+        list(conditions), path=model_path, timestep_s=timestep_s, reuse=reuse_model
+    )
     data = mujoco.MjData(model)
     # The paper's burst on every copy, run by the Controller itself: no Python per step but the sampling.
     burst = schedule_lib.Bursts(clock.onset_s, clock.duration_s)
@@ -203,24 +209,86 @@ def record(
         on = steps_in(clock.onset_s, dt, "onset_s")
         off = on + steps_in(clock.duration_s, dt, "duration_s")
     held = np.empty((n_samples, len(units)))
-    with installed(controller, data):
-        for k in range(n_steps + 1):
-            if driven:
-                data.ctrl[exc] = 1.0 if on <= k < off else 0.0
-            if k % sample_every == 0:
-                i = k // sample_every
-                qpos[i], qvel[i], act[i] = data.qpos, data.qvel, data.act
-                times[i] = data.time
-                held[i] = data.ctrl[[u.excitation for u in units]]
-            if k == n_steps:
-                break
-            mujoco.mj_step(model, data)
+    if driven:
+        with installed(controller, data):
+            out = (qpos, qvel, act, times, held)
+            _step_in_python(model, data, out, units, exc, on, off, n_steps, sample_every)
+    else:
+        # Every unit's excitation runs inside the callback: MuJoCo steps the whole run, no Python per step.
+        with installed(controller, data):
+            _roll_out(model, data, (qpos, qvel, act, times), n_steps, sample_every)
+        held[:] = data.ctrl[[u.excitation for u in units]]
     _check(data, qpos, qvel, act)
+    columns = {}
     for j, unit in enumerate(units):
         if unit.prefix in scheduled:
-            # The schedule as the callback evaluates it at each step's start time.
-            held[:, j] = [schedule_lib.value(scheduled[unit.prefix], t, timestep_s=dt) for t in times]
+            # The schedule as the callback evaluates it at each step's start time, once per schedule.
+            schedule = scheduled[unit.prefix]
+            if schedule not in columns:
+                columns[schedule] = schedule_lib.values(schedule, times, timestep_s=dt)
+            held[:, j] = columns[schedule]
     return Recording(qpos, qvel, act, model=model, units=units, time_s=times, excitation=held)
+
+
+def _step_in_python(model, data, out, units, exc, on, off, n_steps: int, sample_every: int) -> None:
+    """Step with mj_step, setting the driven units' square wave before each step; sample into `out`."""
+    qpos, qvel, act, times, held = out
+    for k in range(n_steps + 1):
+        data.ctrl[exc] = 1.0 if on <= k < off else 0.0
+        if k % sample_every == 0:
+            i = k // sample_every
+            qpos[i], qvel[i], act[i] = data.qpos, data.qvel, data.act
+            times[i] = data.time
+            held[i] = data.ctrl[[u.excitation for u in units]]
+        if k == n_steps:
+            break
+        mujoco.mj_step(model, data)
+
+
+#: Steps per `mujoco.rollout` call: bounds the state buffer (ROLLOUT_CHUNK x nstate floats).
+ROLLOUT_CHUNK = 1200
+
+
+def _roll_out(model, data, out, n_steps: int, sample_every: int) -> None:
+    """Step n_steps with `mujoco.rollout` from data's state, sampling into `out`; data ends at the last state.
+
+    The same mj_step on the same mjData as a Python loop, its state carried
+    between chunks in data itself (warm start included), so the states are
+    the loop's bit for bit (tests/test_scale.py).
+    """
+    from mujoco import rollout
+
+    qpos, qvel, act, times = out
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    nstate = mujoco.mj_stateSize(model, spec)
+    # FULLPHYSICS is [time, qpos, qvel, act, ...]: the columns of each.
+    q0, v0, a0 = 1, 1 + model.nq, 1 + model.nq + model.nv
+    state0 = np.empty(nstate)
+    qpos[0], qvel[0], act[0], times[0] = data.qpos, data.qvel, data.act, data.time
+    chunk = max(sample_every, ROLLOUT_CHUNK // sample_every * sample_every)
+    buffer = np.empty((1, min(chunk, n_steps), nstate))
+    with rollout.Rollout(nthread=0) as roller:
+        done = 0
+        while done < n_steps:
+            n = min(chunk, n_steps - done)
+            mujoco.mj_getState(model, data, state0, spec)
+            states = buffer[:, :n]
+            roller.rollout(
+                model,
+                data,
+                state0[None],
+                nstep=n,
+                state=states,
+                initial_warmstart=data.qacc_warmstart[None].copy(),
+            )
+            # Row r is the state after step done + r + 1; keep those on a sample.
+            first = (-(done + 1)) % sample_every
+            picked = states[0, first::sample_every]
+            start = (done + 1 + first) // sample_every
+            rows = slice(start, start + len(picked))
+            qpos[rows], qvel[rows] = picked[:, q0:v0], picked[:, v0:a0]
+            act[rows], times[rows] = picked[:, a0 : a0 + model.na], picked[:, 0]
+            done += n
 
 
 def _shared_clock(conditions: list[Params]) -> Params:

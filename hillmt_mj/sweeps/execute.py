@@ -87,6 +87,8 @@ def _outcomes(jobs: list[Job], engine_name: str, timestep_s: float, model_path: 
             timestep_s=timestep_s,
             model_path=model_path,
             warn_unvalidated=False,
+            # A sweep's batches share their size and step: attach the copies once, write each batch in.
+            reuse_model=True,
         )
         return [derive(s) for s in states]
     except integrate.FAILURES as err:
