@@ -11,6 +11,7 @@ import pytest
 from hillmt_mj.control import schedule
 from hillmt_mj.control.callback import Controller, installed
 from hillmt_mj.model import pulley
+from hillmt_mj.model.components import attach
 from hillmt_mj.params import Params
 from hillmt_mj.sim import mjstep
 from hillmt_mj.sim.states import steps_in
@@ -78,6 +79,18 @@ def test_a_batch_written_into_is_a_fresh_build_field_for_field_and_runs_the_same
         assert [k for k in b if a[k] != b[k]] == []
         for x, y in zip(_run(reused, conditions), _run(fresh, conditions), strict=True):
             assert x.tobytes() == y.tobytes()
+
+
+def test_a_batch_attached_in_groups_is_the_batch_attached_copy_by_copy():
+    conditions = _conditions(5, pulley.GROUP + 3) + [Params(dynamic_ema=True)]
+    one_by_one = pulley._host(None)
+    one_by_one.modelname = "hillmt_batch"
+    one_by_one.option.jacobian = mujoco.mjtJacobian.mjJAC_SPARSE
+    for i, params in enumerate(conditions):
+        attach(one_by_one, prefix=f"c{i}/", params=params)
+    one_by_one.option.timestep = DT_S
+    a, b = _fields(pulley.build_batch(conditions, timestep_s=DT_S)), _fields(one_by_one.compile())
+    assert [k for k in b if a[k] != b[k]] == []
 
 
 def test_a_batch_with_the_crank_is_built_afresh():

@@ -16,8 +16,8 @@ from hillmt_mj.model.numerics import write_values
 from hillmt_mj.params import Params
 
 #: Batch specs attached once, by (copies, model file's hash, timestep): the
-#: latest few. `MjSpec.attach` costs O(N) a copy, so a 256-copy batch took
-#: 1.2 s to attach against 0.03 s to compile (docs/performance.md).
+#: latest few. Attaching a 256-copy batch takes 0.4 s, compiling it 0.03 s
+#: (docs/performance.md, "Sweeps at scale").
 _TEMPLATES: collections.OrderedDict = collections.OrderedDict()
 TEMPLATES_KEPT = 2
 
@@ -99,15 +99,32 @@ def build_batch(
     return model
 
 
+#: Copies per group of a batch spec: each group is attached as one spec.
+#: `MjSpec.attach` costs in proportion to the spec attached to, so N copies
+#: attached one by one cost O(N^2) (1.2 s for 256); in groups of 16, 0.4 s.
+GROUP = 16
+#: The group's prefix in the host; a copy's in its group is ``{i}/``.
+_BATCH_LETTER = "c"
+
+
 def _batch_spec(conditions: list[Params], path, timestep_s: float | None) -> mujoco.MjSpec:
+    """The batch's spec: copy i under ``c{i}/``, attached a group at a time.
+
+    Copy i goes into its group under ``{i}/`` and the group into the host
+    under ``c``, so its names are ``c{i}/...`` as if attached alone; the
+    compiled model is the same, field for field (tests/test_scale.py).
+    """
     host = _host(path)
     host.modelname = "hillmt_batch"
     # The copies' constraints are independent: a sparse Jacobian keeps the
     # solver's cost per copy flat as N grows (dense: 2.5 -> 12 us/copy/step
     # from N = 45 to 500; sparse: 2.4 us).
     host.option.jacobian = mujoco.mjtJacobian.mjJAC_SPARSE
-    for i, params in enumerate(conditions):
-        attach(host, prefix=batch_prefix(i), params=params, path=path)
+    for start in range(0, len(conditions), GROUP):
+        group = _host(path)
+        for i in range(start, min(start + GROUP, len(conditions))):
+            attach(group, prefix=f"{i}/", params=conditions[i], path=path)
+        host.attach(group, prefix=_BATCH_LETTER, frame=host.worldbody.add_frame())
     _set_timestep(host, timestep_s)
     return host
 
@@ -138,5 +155,5 @@ def _set_timestep(spec: mujoco.MjSpec, timestep_s: float | None) -> None:
 
 
 def batch_prefix(i: int) -> str:
-    """The attach prefix of copy i of a batch."""
-    return f"c{i}/"
+    """The attach prefix of copy i of a batch: `_BATCH_LETTER`, then ``{i}/``."""
+    return f"{_BATCH_LETTER}{i}/"
