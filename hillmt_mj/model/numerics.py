@@ -8,7 +8,6 @@ import math
 from collections.abc import Callable
 
 import mujoco
-import numpy as np
 
 from hillmt_mj.model.files import (
     DRAG_MARK,
@@ -229,7 +228,10 @@ def _numeric_or(model: mujoco.MjModel, name: str, default: float) -> float:
 
 
 def _refuse(what: str, native: float, numeric: float, name: str) -> None:
-    if not np.isclose(native, numeric, rtol=1e-9, atol=0.0):
+    # np.isclose(native, numeric, rtol=1e-9, atol=0) on two floats, without numpy's per-call cost
+    # (a 256-copy batch checks 2,500 values).
+    finite = math.isfinite(native) and math.isfinite(numeric)
+    if not (native == numeric or (finite and abs(native - numeric) <= 1e-9 * abs(numeric))):
         raise ModelError(
             f"{what} is {native:.6g} in the model but its {name}* numerics give {numeric:.6g};"
             " build it through hillmt_mj.attach or hillmt_mj.model.build_model to apply the numerics"

@@ -20,6 +20,7 @@ import platform
 import mujoco
 
 from hillmt_mj.studies.bench.controller import TARGET_OVER_BARE, controller_cost
+from hillmt_mj.studies.bench.floor import TARGET_OVER_FLOOR, sweep_over_floor
 from hillmt_mj.studies.bench.processes import (
     _own_cache,
     paper_grid_vs_lsoda,
@@ -31,7 +32,11 @@ from hillmt_mj.studies.bench.timing import BASELINE_RTOL, REPEATS
 
 
 def run_all(*, quick: bool = False) -> dict:
-    """Every measurement; `quick` runs (1), (2), (4) and (7) once each, and skips (0), (3) and (5)."""
+    """Every measurement, as one dict.
+
+    `quick` runs (1), (2), (4), (7), (8) and (9) once each ((9) on 8
+    conditions), and skips (0), (3) and (5).
+    """
     with _own_cache():
         grid = paper_grid_vs_lsoda(repeats=1 if quick else REPEATS)
         result = {
@@ -45,6 +50,7 @@ def run_all(*, quick: bool = False) -> dict:
         repeats = 1 if quick else REPEATS
         result["threads_vs_processes"] = threads_vs_processes(grid["timestep_s"], repeats=repeats)
         result["controller"] = controller_cost(steps=200 if quick else 2000, repeats=repeats)
+        result["sweep_floor"] = sweep_over_floor(quick=quick, repeats=repeats)
         if not quick:
             result["whole_process"] = whole_process(grid["timestep_s"])
             # Both: on a machine whose second core is taken, one process can be the faster.
@@ -130,6 +136,16 @@ def format_text(result: dict) -> str:
             f" {c['default_us_per_step']:.1f} us ({c['default_over_bare']:.2f}x;"
             f" {_met(c['default_over_bare'] <= TARGET_OVER_BARE)}; target <= {TARGET_OVER_BARE:g}x),"
             f" its plain twin {c['plain_us_per_step']:.0f} us ({c['plain_over_bare']:.0f}x)"
+        )
+    if "sweep_floor" in result:
+        f = result["sweep_floor"]
+        lines.append(
+            f"(9) held-out grid, {f['conditions']} conditions at dt = {f['timestep_s']:g} s, batches of"
+            f" {f['batch_size']}: hillmt sweep --jobs 1, whole process, timestep cached, best of"
+            f" {f['repeats']}: {min(f['sweep_process_s']):.2f} s; MuJoCo's open-loop stepping of the same"
+            f" batches (mujoco.rollout, recorded ctrl and xfrc_applied, no callback): {f['floor_s']:.2f} s;"
+            f" sweep / floor = {f['sweep_over_floor']:.2f}"
+            f" ({_met(f['sweep_over_floor'] <= TARGET_OVER_FLOOR)}; target <= {TARGET_OVER_FLOOR:g})"
         )
     if "replicate" in result:
         r, one = result["replicate"], result.get("replicate_one_job")
