@@ -194,10 +194,6 @@ def record(
         t_end_s = clock.t_end_s
     n_steps = steps_in(t_end_s, dt, "t_end_s")
     n_samples = n_steps // sample_every + 1
-    qpos = np.empty((n_samples, model.nq))
-    qvel = np.empty((n_samples, model.nv))
-    act = np.empty((n_samples, model.na))
-    times = np.empty(n_samples)
     # Read from the model itself, not through controller.plan(model): that
     # would register a model the compiled controller was never shown.
     units = controller.units if model is controller.model else readback.find_units(model)
@@ -210,13 +206,15 @@ def record(
         off = on + steps_in(clock.duration_s, dt, "duration_s")
     held = np.empty((n_samples, len(units)))
     if driven:
+        qpos, qvel, act = (np.empty((n_samples, k)) for k in (model.nq, model.nv, model.na))
+        times = np.empty(n_samples)
         with installed(controller, data):
             out = (qpos, qvel, act, times, held)
             _step_in_python(model, data, out, units, exc, on, off, n_steps, sample_every)
     else:
         # Every unit's excitation runs inside the callback: MuJoCo steps the whole run, no Python per step.
         with installed(controller, data):
-            _roll_out(model, data, (qpos, qvel, act, times), n_steps, sample_every)
+            qpos, qvel, act, times = _roll_out(model, data, n_steps, sample_every)
         held[:] = data.ctrl[[u.excitation for u in units]]
     _check(data, qpos, qvel, act)
     columns = {}
@@ -249,46 +247,63 @@ def _step_in_python(model, data, out, units, exc, on, off, n_steps: int, sample_
 ROLLOUT_CHUNK = 1200
 
 
-def _roll_out(model, data, out, n_steps: int, sample_every: int) -> None:
-    """Step n_steps with `mujoco.rollout` from data's state, sampling into `out`; data ends at the last state.
+def _roll_out(model, data, n_steps: int, sample_every: int):
+    """Step n_steps with `mujoco.rollout` from data's state; data ends at the last state.
 
     The same mj_step on the same mjData as a Python loop, its state carried
     between chunks in data itself (warm start included), so the states are
     the loop's bit for bit (tests/test_scale.py).
+
+    Returns:
+        qpos, qvel, act and time at every sample: with sample_every 1,
+        views of the one state buffer rollout wrote (no copy); else copied
+        out of a chunk-sized buffer.
     """
     from mujoco import rollout
 
-    qpos, qvel, act, times = out
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     nstate = mujoco.mj_stateSize(model, spec)
     # FULLPHYSICS is [time, qpos, qvel, act, ...]: the columns of each.
     q0, v0, a0 = 1, 1 + model.nq, 1 + model.nq + model.nv
-    state0 = np.empty(nstate)
-    qpos[0], qvel[0], act[0], times[0] = data.qpos, data.qvel, data.act, data.time
+    a1 = a0 + model.na
+    columns = ((q0, v0), (v0, a0), (a0, a1), (0, 1))
+    every = sample_every == 1
     chunk = max(sample_every, ROLLOUT_CHUNK // sample_every * sample_every)
-    buffer = np.empty((1, min(chunk, n_steps), nstate))
+    whole = np.empty((n_steps + 1 if every else 1 + min(chunk, n_steps), nstate))
+    mujoco.mj_getState(model, data, whole[0], spec)
+    n_samples = n_steps // sample_every + 1
+    if every:
+        out = whole[:, q0:v0], whole[:, v0:a0], whole[:, a0:a1], whole[:, 0]
+    else:
+        out = tuple(np.empty((n_samples, hi - lo)) for lo, hi in columns[:3]) + (np.empty(n_samples),)
+        for array, (lo, hi) in zip(out, columns, strict=True):
+            array[0] = whole[0, lo:hi].reshape(array[0].shape)
+    state0 = np.empty(nstate)
     with rollout.Rollout(nthread=0) as roller:
         done = 0
         while done < n_steps:
             n = min(chunk, n_steps - done)
             mujoco.mj_getState(model, data, state0, spec)
-            states = buffer[:, :n]
+            # Row r of `states` is the state after step done + r + 1.
+            states = whole[1 + done : 1 + done + n] if every else whole[1 : 1 + n]
             roller.rollout(
                 model,
                 data,
                 state0[None],
                 nstep=n,
-                state=states,
+                state=states[None],
                 initial_warmstart=data.qacc_warmstart[None].copy(),
             )
-            # Row r is the state after step done + r + 1; keep those on a sample.
-            first = (-(done + 1)) % sample_every
-            picked = states[0, first::sample_every]
-            start = (done + 1 + first) // sample_every
-            rows = slice(start, start + len(picked))
-            qpos[rows], qvel[rows] = picked[:, q0:v0], picked[:, v0:a0]
-            act[rows], times[rows] = picked[:, a0 : a0 + model.na], picked[:, 0]
+            if not every:
+                # Keep the rows on a sample.
+                first = (-(done + 1)) % sample_every
+                picked = states[first::sample_every]
+                start = (done + 1 + first) // sample_every
+                rows = slice(start, start + len(picked))
+                for array, (lo, hi) in zip(out, columns, strict=True):
+                    array[rows] = picked[:, lo:hi].reshape(array[rows].shape)
             done += n
+    return out
 
 
 def _shared_clock(conditions: list[Params]) -> Params:
