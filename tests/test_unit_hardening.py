@@ -433,3 +433,23 @@ def test_simulate_refuses_a_burst_that_is_not_a_whole_number_of_steps():
     # 0.1 s is not a whole number of 3e-4 s steps: the burst's edge would fall between steps.
     with pytest.raises(ValueError, match="onset_s=0.1 s is not a whole number"):
         mjstep.simulate([hillmt_mj.Params(t_end_s=0.3)], timestep_s=3e-4)
+
+
+def test_schedule_values_by_hand():
+    # The kernel on hand values, edges included (what the runs above cannot reach: the ends
+    # of a ramp that the ctrlrange would clamp, a periodic burst that happens once).
+    from hillmt_mj.control import schedule
+
+    def u(s, t_s):
+        return schedule.value(s, t_s, timestep_s=1e-4)
+
+    once = hillmt_mj.Bursts(0.1, 0.05, period_s=0.2, count=1, level=0.7)
+    times_s = (0.0999, 0.1, 0.1499, 0.15, 0.3)
+    assert [u(once, t) for t in times_s] == [0.0, 0.7, 0.7, 0.0, 0.0]
+    forever = hillmt_mj.Bursts(0.0, 0.01, period_s=0.1, count=None)
+    assert (u(forever, 5.0), u(forever, 5.0099), u(forever, 5.05)) == (1.0, 1.0, 0.0)
+    ramp = hillmt_mj.Breakpoints([(0.1, 0.3), (0.2, 0.5), (0.3, 0.1), (0.4, 0.9)])
+    assert (u(ramp, 0.0), u(ramp, 0.1), u(ramp, 0.2), u(ramp, 0.4), u(ramp, 1.0)) == (0.3, 0.3, 0.5, 0.9, 0.9)
+    assert u(ramp, 0.15) == pytest.approx(0.4, rel=1e-12)
+    assert u(ramp, 0.25) == pytest.approx(0.3, rel=1e-12)
+    assert u(ramp, 0.35) == pytest.approx(0.5, rel=1e-12)
