@@ -59,4 +59,3 @@ def test_shared_hands_back_the_pool_it_is_given_and_starts_none_for_one_worker()
         assert executor is given
     with pool.shared(1) as executor:
         assert executor is None
-

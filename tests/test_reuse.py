@@ -231,9 +231,7 @@ def test_rollout_over_a_model_and_its_copy():
     mujoco.mj_getState(m, d, state0, mujoco.mjtState.mjSTATE_FULLPHYSICS)
     data = [mujoco.MjData(m), mujoco.MjData(m)]
     with hillmt_mj.installed(hillmt_mj.Controller(m), *data):
-        states, _ = rollout.rollout(
-            [m, twin], data, np.tile(state0, (2, 1)), ctrl
-        )
+        states, _ = rollout.rollout([m, twin], data, np.tile(state0, (2, 1)), ctrl)
     assert np.abs(states[0, -1]).max() > 0.0
     np.testing.assert_array_equal(states[0], states[1])
 

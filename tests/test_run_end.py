@@ -30,8 +30,13 @@ LIGHT = Params(mass_kg=3e-4, beta_kg_per_m=2.5e-4, force_length=True)
 #: The held-out kind of condition (0.8 g, EMA 0.035, L_opt 20 mm, gamma 0.45, lambda0 1.3): at
 #: beta 1.1 kg/m its CE shortens by 5.4 mm and it runs to t_end; at 0.011 kg/m it ends at the minimum.
 HELD_OUT = Params(
-    mass_kg=8e-4, beta_kg_per_m=1.1, ema=0.035, optimal_length_m=0.02, fl_shape=0.45,
-    start_length_ratio=1.3, force_length=True,
+    mass_kg=8e-4,
+    beta_kg_per_m=1.1,
+    ema=0.035,
+    optimal_length_m=0.02,
+    fl_shape=0.45,
+    start_length_ratio=1.3,
+    force_length=True,
 )
 
 

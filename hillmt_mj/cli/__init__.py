@@ -64,4 +64,3 @@ def main(argv=None) -> int:
             file=sys.stderr,
         )
         return 130
-

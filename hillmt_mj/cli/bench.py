@@ -1,5 +1,4 @@
-"""`hillmt bench`: the speed figures.
-"""
+"""`hillmt bench`: the speed figures."""
 
 from __future__ import annotations
 

@@ -1,5 +1,4 @@
-"""Checks of the command line's values, each a one-line UsageError.
-"""
+"""Checks of the command line's values, each a one-line UsageError."""
 
 from __future__ import annotations
 

@@ -1,5 +1,4 @@
-"""`hillmt extensions`: the extension study.
-"""
+"""`hillmt extensions`: the extension study."""
 
 from __future__ import annotations
 

@@ -1,5 +1,4 @@
-"""The `hillmt` command line's option types and shared option groups.
-"""
+"""The `hillmt` command line's option types and shared option groups."""
 
 from __future__ import annotations
 

@@ -1,5 +1,4 @@
-"""`hillmt phasemap`: amplification over a dense grid.
-"""
+"""`hillmt phasemap`: amplification over a dense grid."""
 
 from __future__ import annotations
 

@@ -1,5 +1,4 @@
-"""`hillmt replicate`: the paper's results section.
-"""
+"""`hillmt replicate`: the paper's results section."""
 
 from __future__ import annotations
 

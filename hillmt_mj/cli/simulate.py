@@ -1,5 +1,4 @@
-"""`hillmt simulate`: one condition, its summary metrics, traces and plot.
-"""
+"""`hillmt simulate`: one condition, its summary metrics, traces and plot."""
 
 from __future__ import annotations
 

@@ -1,5 +1,4 @@
-"""`hillmt sweep`: a grid of conditions into a sweep folder.
-"""
+"""`hillmt sweep`: a grid of conditions into a sweep folder."""
 
 from __future__ import annotations
 

@@ -1,5 +1,4 @@
-"""The package's MJCF files, the names inside them, and reading them into an MjSpec.
-"""
+"""The package's MJCF files, the names inside them, and reading them into an MjSpec."""
 
 from __future__ import annotations
 

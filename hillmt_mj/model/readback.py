@@ -1,5 +1,4 @@
-"""Finding the units and drag sites a compiled model holds, for the control callback.
-"""
+"""Finding the units and drag sites a compiled model holds, for the control callback."""
 
 from __future__ import annotations
 

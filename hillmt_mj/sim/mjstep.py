@@ -65,9 +65,7 @@ def simulate(
     if n_steps % sample_every:
         raise ValueError(f"sample_every={sample_every} does not divide the {n_steps} steps")
 
-    model = pulley.build_batch(
-        list(conditions), path=model_path, timestep_s=timestep_s, reuse=reuse_model
-    )
+    model = pulley.build_batch(list(conditions), path=model_path, timestep_s=timestep_s, reuse=reuse_model)
     data = mujoco.MjData(model)
     # The paper's burst on every copy, run by the Controller itself: no Python per step but the sampling.
     burst = schedule_lib.Bursts(clock.onset_s, clock.duration_s)

@@ -21,6 +21,7 @@ import pathlib
 #: The lock file's name inside the folder; removed when the holder finishes.
 LOCK_NAME = "hillmt.lock"
 
+
 class FolderInUseError(ValueError):
     """Another process holds the folder's lock."""
 

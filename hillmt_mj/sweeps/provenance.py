@@ -1,5 +1,4 @@
-"""What a sweep records about where it came from: the fingerprint of its inputs, versions, commit.
-"""
+"""What a sweep records about where it came from: the fingerprint of its inputs, versions, commit."""
 
 from __future__ import annotations
 

@@ -33,9 +33,7 @@ GRID_PARAMETERS = tuple(f for f in paper_inputs() if PARAMETERS[f].grid)
 #: after GRID_PARAMETERS in the product; switches take TOML booleans. Their
 #: table columns follow INPUT_COLUMNS only where a sweep sets one away from its
 #: default (`columns`), so that the paper's tables stay as they are.
-EXTENSION_PARAMETERS = tuple(
-    p.name for p in parameters("muscle_extension", "load_extension") if p.grid
-)
+EXTENSION_PARAMETERS = tuple(p.name for p in parameters("muscle_extension", "load_extension") if p.grid)
 #: How the metrics read the traces (the sample interval), which a grid may set too; its
 #: column appears only where a sweep sets it, as the extensions' do.
 MEASUREMENT_PARAMETERS = tuple(p.name for p in parameters("measurement") if p.grid)

@@ -1,5 +1,4 @@
-"""The benchmark's whole-process timings: sweeps and LSODA scripts as the user runs them.
-"""
+"""The benchmark's whole-process timings: sweeps and LSODA scripts as the user runs them."""
 
 from __future__ import annotations
 

@@ -1,5 +1,4 @@
-"""The benchmark's in-process timings: the step cost, scaling, threads against processes.
-"""
+"""The benchmark's in-process timings: the step cost, scaling, threads against processes."""
 
 from __future__ import annotations
 

@@ -1,5 +1,4 @@
-"""Timing helpers of the benchmark, and the machine's own two-process ceiling.
-"""
+"""Timing helpers of the benchmark, and the machine's own two-process ceiling."""
 
 from __future__ import annotations
 

@@ -1,5 +1,4 @@
-"""The extension study's report: each extension's effect on the paper grid, from the saved table.
-"""
+"""The extension study's report: each extension's effect on the paper grid, from the saved table."""
 
 from __future__ import annotations
 

@@ -1,5 +1,4 @@
-"""`hillmt extensions`: run the extension study's sweep, then write its figures and EXTENSIONS.md.
-"""
+"""`hillmt extensions`: run the extension study's sweep, then write its figures and EXTENSIONS.md."""
 
 from __future__ import annotations
 

@@ -1,5 +1,4 @@
-"""Reading the paper's quantities off a sweep table: grid lookups and the helpers the claims use.
-"""
+"""Reading the paper's quantities off a sweep table: grid lookups and the helpers the claims use."""
 
 from __future__ import annotations
 

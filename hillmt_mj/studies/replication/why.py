@@ -1,5 +1,4 @@
-"""The explanations under REPLICATION.md's claims, each computed from the tables.
-"""
+"""The explanations under REPLICATION.md's claims, each computed from the tables."""
 
 from __future__ import annotations
 
