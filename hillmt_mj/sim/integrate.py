@@ -65,3 +65,30 @@ def simulate(
     if integrator == "reference":
         return [reference.simulate(p, sample_dt_s=sample_dt_s) for p in conditions]
     raise ValueError(f"unknown engine {integrator!r}; choose one of {', '.join(INTEGRATORS)}")
+
+
+def simulate_each(conditions: list[Params], *, then=None, **options) -> list:
+    """`simulate`, each run's result or the reason (str) it failed, rather than one failure for all.
+
+    One copy's warning or NaN fails a MuJoCo batch: the batch is rerun one
+    condition at a time to find which. The reference solves one condition at
+    a time anyway, so a failure costs only its own run.
+
+    Args:
+        conditions: as `simulate`.
+        then: applied to each run's `States` (a failure it raises counts as that run's);
+            default: the States themselves.
+        **options: `simulate`'s keyword arguments.
+
+    Returns:
+        One `then(States)`, or the failure's message, per condition, in order.
+    """
+    if options.get("integrator", "mujoco") == "reference" and len(conditions) > 1:
+        return [o for p in conditions for o in simulate_each([p], then=then, **options)]
+    try:
+        states = simulate(conditions, **options)
+        return [s if then is None else then(s) for s in states]
+    except FAILURES as err:
+        if len(conditions) == 1:
+            return [str(err)]
+        return [o for p in conditions for o in simulate_each([p], then=then, **options)]

@@ -75,27 +75,18 @@ def run_batch(
 
 def _outcomes(jobs: list[Job], engine_name: str, timestep_s: float, model_path: str | None) -> list:
     """The traces of each job's run, or the reason (str) it failed."""
-    if engine_name == "reference" and len(jobs) > 1:
-        # The reference solves one condition at a time anyway: a failure then costs only its own run.
-        return [o for job in jobs for o in _outcomes([job], engine_name, timestep_s, model_path)]
-    try:
-        # A sweep's step is checked against the reference on its own grid
-        # (--dt auto) or is the user's explicit --dt, recorded in every row.
-        states = integrate.simulate(
-            [j.params for j in jobs],
-            integrator=engine_name,
-            timestep_s=timestep_s,
-            model_path=model_path,
-            warn_unvalidated=False,
-            # A sweep's batches share their size and step: attach the copies once, write each batch in.
-            reuse_model=True,
-        )
-        return [derive(s) for s in states]
-    except integrate.FAILURES as err:
-        if len(jobs) == 1:
-            return [str(err)]
-        # One copy's warning or NaN fails its batch: rerun singly to find which.
-        return [o for job in jobs for o in _outcomes([job], engine_name, timestep_s, model_path)]
+    # A sweep's step is checked against the reference on its own grid
+    # (--dt auto) or is the user's explicit --dt, recorded in every row.
+    return integrate.simulate_each(
+        [j.params for j in jobs],
+        then=derive,
+        integrator=engine_name,
+        timestep_s=timestep_s,
+        model_path=model_path,
+        warn_unvalidated=False,
+        # A sweep's batches share their size and step: attach the copies once, write each batch in.
+        reuse_model=True,
+    )
 
 
 def _row(job: Job, engine_name: str, timestep_s: float, outcome) -> dict:

@@ -185,19 +185,14 @@ def score_pair(row: dict, mine, truth, rtol: float) -> None:
 
 def _engine(conditions, timestep_s, model_path) -> list:
     """Each condition's MuJoCo traces, or why it failed (str); a failed batch is rerun singly."""
-    try:
-        states = integrate.simulate(
-            conditions,
-            integrator="mujoco",
-            timestep_s=timestep_s,
-            model_path=model_path,
-            warn_unvalidated=False,
-        )
-        return [_traces(s) for s in states]
-    except integrate.FAILURES as err:
-        if len(conditions) == 1:
-            return [str(err)]
-        return [o for p in conditions for o in _engine([p], timestep_s, model_path)]
+    return integrate.simulate_each(
+        conditions,
+        then=_traces,
+        integrator="mujoco",
+        timestep_s=timestep_s,
+        model_path=model_path,
+        warn_unvalidated=False,
+    )
 
 
 def _reference(p: Params, timestep_s: float):
