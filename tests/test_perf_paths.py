@@ -153,3 +153,17 @@ def test_reference_sweep_runs_with_its_solver_imported_lazily(tmp_path):
     assert out.returncode == 0, out.stderr
     table = pd.read_csv(tmp_path / "sweep_reference.csv")
     assert len(table) == 45 and (table.status == "ok").all() and table.peak_mt_power_W.gt(0.0).all()
+
+
+def test_default_batches_stop_growing_with_the_sweep():
+    """A parallel sweep's batches, so its memory, are the same size at 1,000 conditions as at 100,000."""
+    from hillmt_mj.sweeps.execute import DEFAULT_BATCH_SIZE, default_batch_size
+
+    assert default_batch_size(45) == DEFAULT_BATCH_SIZE  # one batch holds the paper grid
+    assert default_batch_size(100_000) == DEFAULT_BATCH_SIZE
+    assert default_batch_size(100, n_jobs=2) == 13  # eight batches: four for each worker
+    assert default_batch_size(3, n_jobs=2) == 1
+    assert default_batch_size(100, scheduler="tcp://x:8786") == 13
+    small, large = default_batch_size(1_000, n_jobs=2), default_batch_size(100_000, n_jobs=2)
+    assert large == DEFAULT_BATCH_SIZE
+    assert 0.95 * large <= small <= large

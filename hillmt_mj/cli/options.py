@@ -188,5 +188,5 @@ def _parallel_options(parser):
         type=positive_int("--batch-size"),
         default=None,
         metavar="N",
-        help="conditions per batch (default: up to 256; a batch is the unit of work a kill can lose)",
+        help="conditions per batch (default: up to 128; a batch is the unit of work a kill can lose)",
     )

@@ -63,7 +63,7 @@ def build_model(
 def forget_templates() -> None:
     """Drop the batch specs kept for reuse (`build_batch(reuse=True)`): a sweep's, once its batches are done.
 
-    Each 256-copy spec holds tens of MB; a sweep's process keeps up to one
+    Each 128-copy spec holds about 40 MB; a sweep's process keeps up to one
     per thread and size until the next build otherwise, through the table's
     assembly (docs/performance.md, issue 21).
     """

@@ -36,10 +36,15 @@ from hillmt_mj.sweeps.sweep import Job
 
 __all__ = ["IncompleteTableError", "Outcome", "ResumeError", "execute", "run_batch", "run_sweep"]
 
-#: Most conditions per batch when none is given. The callback's numpy cost is
-#: per call, not per copy, so larger batches cost less per run (about 34 ms
-#: per 0.6 s run at 64 copies and 29 ms at 256, dt = 1.25e-4 s).
-DEFAULT_BATCH_SIZE = 256
+#: Most conditions per batch when none is given. With the compiled callback a
+#: copy-step costs the same from 64 copies to 256, while a batch's memory (its
+#: spec, model and recording) grows with its copies: a 1,000-condition sweep
+#: at --jobs 1 took 11.7-11.9 s at 64-192 copies against 12.2-12.7 s at 256,
+#: and peaked at 357 MB against 466 MB (docs/performance.md, issue 21).
+DEFAULT_BATCH_SIZE = 128
+#: Batches a parallel sweep is cut into at least (two workers get four each),
+#: so that no worker waits long for another's last batch.
+PARALLEL_BATCHES = 8
 #: Batches queued per worker process: enough that no worker waits for the
 #: parent, few enough that results do not pile up in it.
 IN_FLIGHT_PER_WORKER = 2
@@ -59,6 +64,19 @@ class Outcome:
 def batches(jobs: list[Job], size: int) -> list[list[Job]]:
     """Consecutive batches of at most `size` jobs."""
     return [jobs[i : i + size] for i in range(0, len(jobs), size)]
+
+
+def default_batch_size(n_conditions: int, *, n_jobs: int = 1, scheduler: str | None = None) -> int:
+    """Conditions per batch when none is given: DEFAULT_BATCH_SIZE, or less to give workers several each.
+
+    At n_jobs 1 with no scheduler, DEFAULT_BATCH_SIZE (a kill loses up to one
+    batch of runs). With workers or a cluster, also at most a PARALLEL_BATCHES-th
+    of the sweep. Beyond PARALLEL_BATCHES x DEFAULT_BATCH_SIZE conditions the
+    size no longer depends on the sweep's, so neither does a batch's memory.
+    """
+    if n_jobs <= 1 and scheduler is None:
+        return DEFAULT_BATCH_SIZE
+    return max(1, min(DEFAULT_BATCH_SIZE, math.ceil(n_conditions / PARALLEL_BATCHES)))
 
 
 def execute(
@@ -90,13 +108,10 @@ def execute(
             a resume refuses parts written under another.
         n_jobs: worker processes (spawned); 1 runs here.
         scheduler: address of a Dask scheduler; overrides n_jobs.
-        batch_size: conditions per batch; default: at n_jobs 1 (and no
-            scheduler), DEFAULT_BATCH_SIZE, so that a sweep of up to 256
-            conditions is one batch (a kill loses the whole batch: up to 256
-            runs); with workers, DEFAULT_BATCH_SIZE or an eighth of the sweep
-            if that is less, so that two workers get four batches each. A
-            resume finds the parts of the same batch size: give batch_size to
-            resume a sweep under other --jobs.
+        batch_size: conditions per batch; default: `default_batch_size`
+            (at most DEFAULT_BATCH_SIZE; a kill loses up to one batch of
+            runs). A resume finds the parts of the same batch size: give
+            batch_size to resume a sweep under other --jobs.
         keep: run -> name of the runs whose traces to write to traces/.
         resume: keep the parts already written by the same sweep that pass
             verification; rerun the others.
@@ -125,12 +140,7 @@ def execute(
     warn = warn or notice.warn
     folder = out.parts(engine_name)
     keep = keep or {}
-    if batch_size:
-        size = batch_size
-    elif n_jobs <= 1 and scheduler is None:
-        size = DEFAULT_BATCH_SIZE  # the callback costs per call, not per copy: one batch is cheapest
-    else:
-        size = max(1, min(DEFAULT_BATCH_SIZE, math.ceil(len(jobs) / 8)))
+    size = batch_size or default_batch_size(len(jobs), n_jobs=n_jobs, scheduler=scheduler)
     todo = batches(jobs, size)
     manifest = parts.prepare(folder, fingerprint=fingerprint, resume=resume, batches=todo, warn=warn)
     pending = [b for b in todo if parts.name(b) not in manifest]

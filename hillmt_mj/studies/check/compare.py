@@ -19,7 +19,7 @@ from hillmt_mj.sim import integrate
 from hillmt_mj.sim.metrics import AGREEMENT_FLOORS, AGREEMENT_RTOL, summarize
 from hillmt_mj.sim.states import domain_error
 from hillmt_mj.sim.traces import derive
-from hillmt_mj.sweeps import pool, timestep
+from hillmt_mj.sweeps import execute, pool, timestep
 
 #: The metrics scored, with the floors the tests use (W, N, J).
 CHECKED = tuple(AGREEMENT_FLOORS)
@@ -29,8 +29,8 @@ TRACE = "mt_power_W_trace"
 CLASSIFICATION = "classification"
 #: Every scored name, in report order.
 SCORED = (*CHECKED, "amplification", CLASSIFICATION, TRACE)
-#: Most conditions per MuJoCo batch (one model of N copies).
-BATCH_SIZE = 256
+#: Most conditions per MuJoCo batch (one model of N copies): a sweep's.
+BATCH_SIZE = execute.DEFAULT_BATCH_SIZE
 
 
 def scaled(value: float, truth: float, *, rtol: float, floor: float) -> float:
