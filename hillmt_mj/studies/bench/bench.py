@@ -22,6 +22,7 @@ import mujoco
 from hillmt_mj.studies.bench.controller import TARGET_OVER_BARE, controller_cost
 from hillmt_mj.studies.bench.floor import TARGET_OVER_FLOOR, sweep_over_floor
 from hillmt_mj.studies.bench.processes import (
+    TARGET_OVER_LSODA,
     _own_cache,
     paper_grid_vs_lsoda,
     replicate_process,
@@ -89,8 +90,10 @@ def format_text(result: dict) -> str:
             f" {min(w['sweep_cold_cache_process_s']):.2f} s with an empty timestep cache,"
             f" {min(w['sweep_warm_cache_process_s']):.2f} s with it cached;"
             f" LSODA rtol {BASELINE_RTOL:g} script {min(w['lsoda_process_s']):.2f} s;"
-            f" sweep / LSODA = {w['cold_over_lsoda']:.2f} cold ({_met(w['cold_over_lsoda'] <= 0.7)}),"
-            f" {w['warm_over_lsoda']:.2f} warm ({_met(w['warm_over_lsoda'] <= 0.7)}; target <= 0.7)"
+            f" sweep / LSODA = {w['cold_over_lsoda']:.2f} cold"
+            f" ({_met(w['cold_over_lsoda'] <= TARGET_OVER_LSODA)}),"
+            f" {w['warm_over_lsoda']:.2f} warm"
+            f" ({_met(w['warm_over_lsoda'] <= TARGET_OVER_LSODA)}; target <= {TARGET_OVER_LSODA:g})"
         )
     lines += [
         f"(1) paper grid, 45 runs in one process: engine {g['engine_s']:.2f} s with its step choice made"

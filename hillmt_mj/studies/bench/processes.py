@@ -20,6 +20,10 @@ from hillmt_mj.sim.traces import derive
 from hillmt_mj.studies.bench.timing import BASELINE_RTOL, REPEATS, _timed, machine_ceiling
 from hillmt_mj.sweeps import timestep
 
+#: The paper sweep's whole process against the LSODA script's: parity (issue 21
+#: retired issue 10's 0.7, which the two processes' shared fixed costs rule out).
+TARGET_OVER_LSODA = 1.0
+
 #: The LSODA baseline as a whole process: the paper grid at BASELINE_RTOL, sampled
 #: at argv[1] seconds, with the metrics, written as a table to argv[2].
 LSODA_SCRIPT = """

@@ -6,6 +6,7 @@ import os
 import tempfile
 import threading
 import time
+import warnings
 
 import mujoco
 import numpy as np
@@ -47,7 +48,9 @@ def step_cost(dt: float, *, steps: int = 2000, repeats: int = 3) -> dict:
     def closed_loop(record: bool) -> tuple[float, np.ndarray]:
         d = mujoco.MjData(m)
         controller.bind(d)
-        with callback.installed(controller):
+        # 2,000 steps of full excitation take the paper's activation past 1 on purpose: a cost, not a run.
+        with warnings.catch_warnings(), callback.installed(controller):
+            warnings.filterwarnings("ignore", "hillmt_mj: a unit's activation passed")
             start = time.perf_counter()
             for k in range(steps):
                 d.ctrl[excitation] = 1.0
