@@ -167,3 +167,33 @@ def test_default_batches_stop_growing_with_the_sweep():
     small, large = default_batch_size(1_000, n_jobs=2), default_batch_size(100_000, n_jobs=2)
     assert large == DEFAULT_BATCH_SIZE
     assert 0.95 * large <= small <= large
+
+
+@pytest.mark.parametrize(
+    ("conditions", "finished", "measured"),
+    [(100_000, True, True), (100_000, False, False), (10_000, True, False)],
+)
+def test_the_scale_report_says_measured_only_for_100000_conditions_run_to_the_end(
+    conditions, finished, measured
+):
+    from hillmt_mj.studies.bench import bench
+
+    def run(n, wall_s, done):
+        rss = {"parent_rss_MB": 350.0, "max_process_rss_MB": 350.0, "peak_tree_rss_MB": 900.0}
+        return {"conditions": n, "runs_done": done, "wall_s": wall_s, "finished": done == n, **rss}
+
+    large = run(conditions, 550.0, conditions if finished else conditions // 2)
+    text = bench.format_scale(
+        {
+            "jobs": 2,
+            "limit_s": 550.0,
+            "base": run(1000, 9.0, 1000),
+            "large": large,
+            "parent_rss_ratio": 1.1,
+            "max_process_rss_ratio": 1.1,
+            "peak_tree_rss_ratio": 1.0,
+            "machine_ceiling": 1.8,
+        }
+    )
+    assert ("100000 conditions measured: 9.2 min (PASS" in text) == measured
+    assert ("EXTRAPOLATED" in text) == (not measured)

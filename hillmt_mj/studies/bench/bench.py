@@ -196,17 +196,26 @@ def format_scale(result: dict) -> str:
     ratios = [result[k] for k in keys if result.get(k) is not None]
     largest = "-" if result["max_process_rss_ratio"] is None else f"{result['max_process_rss_ratio']:.2f}"
     parent = "-" if result.get("parent_rss_ratio") is None else f"{result['parent_rss_ratio']:.2f}"
-    # At the same rate, how long the 100,000 conditions would take: extrapolated, not measured.
     rate = large["wall_s"] / max(large["runs_done"], 1)
-    verdict = f" ({_met(large['finished'] and large['wall_s'] <= 600.0)}; target <= 600 s)"
+    if large["conditions"] == 100_000 and large["finished"]:
+        # The size, run to the end: measured.
+        timing = (
+            f"    100000 conditions measured: {large['wall_s'] / 60:.1f} min"
+            f" ({_met(large['wall_s'] <= 600.0)}; target <= 10 min)"
+        )
+    else:
+        # At the same rate, how long the 100,000 conditions would take: extrapolated, not measured.
+        timing = (
+            f"    100000 conditions at {1e3 * rate:.1f} ms a run: {rate * 1e5 / 60:.1f} min"
+            f" (EXTRAPOLATED from the {large['conditions']}-condition run, not measured;"
+            f" {_met(rate * 1e5 <= 600.0)}; target <= 10 min)"
+        )
     return "\n".join(
         [
             f"(6) hillmt sweep --jobs {result['jobs']}, whole processes, --dt auto, empty timestep cache:",
             f"    {one(small)}",
-            f"    {one(large)}" + (verdict if large["conditions"] == 100_000 else ""),
-            f"    100000 conditions at {1e3 * rate:.1f} ms a run: {rate * 1e5 / 60:.1f} min"
-            f" (EXTRAPOLATED from the {large['conditions']}-condition run, not measured;"
-            f" {_met(rate * 1e5 <= 600.0)}; target <= 10 min)",
+            f"    {one(large)}",
+            timing,
             f"    peak RSS ratio {large['conditions']} / {small['conditions']}: the sweep's process {parent},"
             f" largest process {largest}, process tree {result['peak_tree_rss_ratio']:.2f}"
             f" ({_met(max(ratios) <= 1.2) if large['finished'] else STOPPED_PEAK}; target <= 1.2)",
