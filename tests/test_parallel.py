@@ -59,13 +59,17 @@ def test_two_threads_give_the_same_table(tmp_path):
 
 
 @pytest.mark.slow
-def test_dask_local_cluster_gives_the_same_rows(tmp_path):
+@pytest.mark.parametrize(
+    ("n_workers", "threads_per_worker"),
+    [(2, 1), (1, 2)],  # (1, 2): `dask worker`'s default, a thread a core, sharing one installation
+)
+def test_dask_local_cluster_gives_the_same_rows(tmp_path, n_workers, threads_per_worker):
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        n_workers=n_workers, threads_per_worker=threads_per_worker, processes=True, dashboard_address=None
     ) as c:
-        on_dask = _run(tmp_path, "dask", scheduler=c.scheduler_address, batch_size=8)
-    assert on_dask == _run(tmp_path, "local", batch_size=8)
+        on_dask = _run(tmp_path, "dask", scheduler=c.scheduler_address, batch_size=4)
+    assert on_dask == _run(tmp_path, "local", batch_size=4)
 
 
 def test_cli_jobs_option(tmp_path):

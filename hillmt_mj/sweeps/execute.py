@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import collections
 import concurrent.futures
+import contextlib
 import dataclasses
 import hashlib
 import itertools
@@ -194,7 +195,7 @@ def _dispatch(pending, engine_name, timestep_s, keep, workers, scheduler, model_
     if scheduler is not None:
         from hillmt_mj.sweeps import cluster
 
-        yield from cluster.run(run_batch, args, scheduler)
+        yield from cluster.run(_run_on_worker, args, scheduler)
     elif workers <= 1 and executor is None:
         for a in args:
             yield run_batch(*a)
@@ -224,6 +225,42 @@ def _run_in_turn(turn: threading.Lock, *args):
     """run_batch(*args), its Python in turn with the other threads' (`mjstep.taking_turns`)."""
     with mjstep.taking_turns(turn):
         return run_batch(*args)
+
+
+#: A Dask worker's threads (`dask worker` starts one a core by default) share
+#: one installation of the compiled callback and take turns at a batch's Python,
+#: as `_on_threads`'s do; the installation lasts while any of them runs a batch.
+_WORKER_TURN = threading.Lock()
+_WORKER_INSTALLATION_LOCK = threading.Lock()
+_worker_installation: dict = {"batches": 0, "block": None}
+
+
+def _run_on_worker(*args):
+    """run_batch(*args) on a Dask worker, under its threads' one installation, in turn with them."""
+    with _worker_installed(), mjstep.taking_turns(_WORKER_TURN):
+        return run_batch(*args)
+
+
+@contextlib.contextmanager
+def _worker_installed():
+    """The worker's shared installation (`install.shared`): entered by its first batch, left by its last."""
+    from hillmt_mj.control import install
+
+    state = _worker_installation
+    with _WORKER_INSTALLATION_LOCK:
+        if state["batches"] == 0:
+            block = install.shared()
+            block.__enter__()
+            state["block"] = block
+        state["batches"] += 1
+    try:
+        yield
+    finally:
+        with _WORKER_INSTALLATION_LOCK:
+            state["batches"] -= 1
+            if state["batches"] == 0:
+                block, state["block"] = state["block"], None
+                block.__exit__(None, None, None)
 
 
 def _windowed(executor: concurrent.futures.Executor, args: list[tuple], workers: int, task=None):
