@@ -146,3 +146,24 @@ def test_values_is_value_at_each_time():
     times = np.arange(0, 0.3, DT_S)
     expected = [schedule.value(burst, t, timestep_s=DT_S) for t in times]
     assert schedule.values(burst, times, timestep_s=DT_S).tolist() == expected
+
+
+def test_a_sweeps_batch_records_every_step_from_0_to_t_end_as_simulate_does():
+    """`each` (a sweep batch's call, with its defaults) is `simulate` at one sample a step, bit for bit."""
+    conditions = _conditions(5, 3)
+    clock = conditions[0]
+    n_steps = steps_in(clock.t_end_s, DT_S, "t_end_s")
+    want = mjstep.simulate(conditions, timestep_s=DT_S, sample_every=1, warn_unvalidated=False)
+    got = list(mjstep.each(conditions, timestep_s=DT_S, warn_unvalidated=False, reuse_model=True))
+    assert len(got) == len(want) == 3
+    for g, w in zip(got, want, strict=True):
+        assert g.end_reason == "t_end"
+        # Hand values: a sample at 0, one a step, the last at t_end.
+        assert len(g.time_s) == n_steps + 1
+        assert g.time_s[0] == 0.0 and g.time_s[1] == DT_S
+        assert g.time_s[-1] == pytest.approx(clock.t_end_s, rel=1e-12)
+        for name in ("time_s", "excitation", "activation", "ce_length_m", "ce_work_J", "mt_length_m"):
+            assert getattr(g, name).shape == (n_steps + 1,)
+            assert getattr(g, name).tobytes() == getattr(w, name).tobytes(), name
+        for name in ("mt_velocity_m_per_s", "load_position_m", "load_velocity_m_per_s"):
+            assert getattr(g, name).tobytes() == getattr(w, name).tobytes(), name

@@ -123,7 +123,10 @@ TARGETS = {
     # The blade element's normal, as written and read back.
     "hillmt_mj/model/readback.py": (["find_drags"], ["tests/test_blade.py", "tests/test_reuse.py"]),
     "hillmt_mj/sim/unit_state.py": (["states_of", "mt_kinematics"], ["tests/test_unit_hardening.py"]),
-    "hillmt_mj/sim/mjstep.py": (["_tendon_joints", "simulate", "record"], ENGINE_TESTS),
+    "hillmt_mj/sim/mjstep.py": (
+        ["_tendon_joints", "simulate", "each", "_states_of", "record"],
+        [*ENGINE_TESTS, "tests/test_scale.py"],
+    ),
 }
 
 BINOPS = {ast.Add: ast.Sub, ast.Sub: ast.Add, ast.Mult: ast.Div, ast.Div: ast.Mult, ast.Pow: ast.Mult}
