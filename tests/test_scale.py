@@ -115,7 +115,7 @@ def _python_loop(model, data, controller, n_steps, sample_every):
     return out[:4]
 
 
-@pytest.mark.parametrize("sample_every", [1, 3])
+@pytest.mark.parametrize("sample_every", [1, 2, 3])
 def test_a_rollout_records_the_python_loops_states_bit_for_bit(monkeypatch, sample_every):
     # Chunks of 300 steps: the state is carried across rollout calls.
     monkeypatch.setattr(mjstep, "ROLLOUT_CHUNK", 300)

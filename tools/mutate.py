@@ -124,7 +124,7 @@ TARGETS = {
     "hillmt_mj/model/readback.py": (["find_drags"], ["tests/test_blade.py", "tests/test_reuse.py"]),
     "hillmt_mj/sim/unit_state.py": (["states_of", "mt_kinematics"], ["tests/test_unit_hardening.py"]),
     "hillmt_mj/sim/mjstep.py": (
-        ["_tendon_joints", "simulate", "each", "_states_of", "record"],
+        ["_tendon_joints", "simulate", "each", "_states_of", "record", "_roll_out"],
         [*ENGINE_TESTS, "tests/test_scale.py"],
     ),
 }
