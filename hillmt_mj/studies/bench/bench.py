@@ -89,11 +89,12 @@ def format_text(result: dict) -> str:
             f"(0) whole processes, paper grid, best of {w['repeats']}: hillmt sweep (--dt auto)"
             f" {min(w['sweep_cold_cache_process_s']):.2f} s with an empty timestep cache,"
             f" {min(w['sweep_warm_cache_process_s']):.2f} s with it cached;"
-            f" LSODA rtol {BASELINE_RTOL:g} script {min(w['lsoda_process_s']):.2f} s;"
-            f" sweep / LSODA = {w['cold_over_lsoda']:.2f} cold"
-            f" ({_met(w['cold_over_lsoda'] <= TARGET_OVER_LSODA)}),"
-            f" {w['warm_over_lsoda']:.2f} warm"
-            f" ({_met(w['warm_over_lsoda'] <= TARGET_OVER_LSODA)}; target <= {TARGET_OVER_LSODA:g})"
+            f" LSODA scripts: plain (numpy and scipy, rtol {w['plain_rtol']:g})"
+            f" {min(w['plain_lsoda_process_s']):.2f} s, on hillmt_mj's reference (rtol {BASELINE_RTOL:g})"
+            f" {min(w['lsoda_process_s']):.2f} s; sweep / plain script = {w['cold_over_plain']:.2f} cold"
+            f" ({_met(w['cold_over_plain'] <= TARGET_OVER_LSODA)}), {w['warm_over_plain']:.2f} warm"
+            f" ({_met(w['warm_over_plain'] <= TARGET_OVER_LSODA)}; target <= {TARGET_OVER_LSODA:g});"
+            f" sweep / hillmt_mj script = {w['cold_over_lsoda']:.2f} cold, {w['warm_over_lsoda']:.2f} warm"
         )
     lines += [
         f"(1) paper grid, 45 runs in one process: engine {g['engine_s']:.2f} s with its step choice made"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import pathlib
 import subprocess
@@ -20,9 +21,39 @@ from hillmt_mj.sim.traces import derive
 from hillmt_mj.studies.bench.timing import BASELINE_RTOL, REPEATS, _timed, machine_ceiling
 from hillmt_mj.sweeps import timestep
 
-#: The paper sweep's whole process against the LSODA script's: parity (issue 21
-#: retired issue 10's 0.7, which the two processes' shared fixed costs rule out).
+#: The paper sweep's whole process against the plain LSODA script's: parity
+#: (issue 21; it retired issue 10's 0.7 against the hillmt_mj-based script).
 TARGET_OVER_LSODA = 1.0
+#: The plain script (`plain_lsoda.py`): numpy and scipy only, at the tolerance a
+#: user would choose (issue 21's, whose worst error was 0.02%).
+PLAIN_SCRIPT = pathlib.Path(__file__).with_name("plain_lsoda.py")
+PLAIN_RTOL = 1e-6
+#: The Params fields the plain script reads.
+PLAIN_FIELDS = (
+    "act_a_s",
+    "act_b",
+    "stiffness_N_per_m",
+    "f_max_N",
+    "v_max_m_per_s",
+    "ema",
+    "beta_kg_per_m",
+    "virtual_mass_kg",
+    "onset_s",
+    "duration_s",
+    "t_end_s",
+)
+
+
+def plain_conditions(conditions) -> list[dict]:
+    """The conditions as the plain script reads them (its CONDITIONS.json)."""
+    return [{name: getattr(p, name) for name in PLAIN_FIELDS} for p in conditions]
+
+
+def run_plain_script(conditions_json: str, dt: float, out_csv: str, *, rtol: float = PLAIN_RTOL) -> float:
+    """Run the plain LSODA script as a whole process; its wall time (s)."""
+    cmd = [sys.executable, str(PLAIN_SCRIPT), conditions_json, repr(dt), repr(rtol), out_csv]
+    return _timed(lambda: subprocess.run(cmd, check=True))[1]
+
 
 #: The LSODA baseline as a whole process: the paper grid at BASELINE_RTOL, sampled
 #: at argv[1] seconds, with the metrics, written as a table to argv[2].
@@ -47,12 +78,18 @@ def whole_process(dt: float, *, repeats: int = REPEATS) -> dict:
 
     Interleaved, best of `repeats`. The sweep chooses its own step (--dt
     auto): "cold" with an empty timestep cache, "warm" with the choice
-    cached. The LSODA script samples at `dt`, the step that choice gives.
+    cached. Two LSODA scripts sample at `dt`, the step that choice gives:
+    one on hillmt_mj's reference at BASELINE_RTOL (it pays the package's
+    imports and numba's start, as the sweep does), and the plain script a
+    user would write instead, at PLAIN_RTOL (numpy and scipy only): the
+    issue-21 target is against the plain one.
     """
     hillmt = [sys.executable, "-m", "hillmt_mj.cli"]
-    cold_s, warm_s, lsoda_s = [], [], []
+    cold_s, warm_s, lsoda_s, plain_s = [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         warm_cache = os.path.join(tmp, "warm-cache")
+        plain_json = os.path.join(tmp, "conditions.json")
+        pathlib.Path(plain_json).write_text(json.dumps(plain_conditions(paper_grid())))
 
         def sweep(out, cache):
             env = {**os.environ, timestep.CACHE_ENV: cache}
@@ -70,6 +107,7 @@ def whole_process(dt: float, *, repeats: int = REPEATS) -> dict:
                 )
             )
             lsoda_s.append(seconds)
+            plain_s.append(run_plain_script(plain_json, dt, os.path.join(tmp, f"plain{i}.csv")))
     return {
         "repeats": repeats,
         "sweep_cold_cache_process_s": sorted(cold_s),
@@ -77,6 +115,10 @@ def whole_process(dt: float, *, repeats: int = REPEATS) -> dict:
         "lsoda_process_s": sorted(lsoda_s),
         "cold_over_lsoda": min(cold_s) / min(lsoda_s),
         "warm_over_lsoda": min(warm_s) / min(lsoda_s),
+        "plain_lsoda_process_s": sorted(plain_s),
+        "plain_rtol": PLAIN_RTOL,
+        "cold_over_plain": min(cold_s) / min(plain_s),
+        "warm_over_plain": min(warm_s) / min(plain_s),
     }
 
 
