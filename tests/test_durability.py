@@ -126,6 +126,22 @@ def test_a_part_edited_by_hand_is_rerun(undisturbed, tmp_path):
     assert "checksum differs" in line
 
 
+def test_a_resume_at_another_batch_size_says_so_and_reruns(undisturbed, tmp_path):
+    # Parts of 3 runs resumed at batches of 4 (a sweep begun under another default, or --jobs).
+    grid, out = _copy(undisturbed, tmp_path)
+    args = _args(grid, out, "--resume")
+    args[args.index("--batch-size") + 1] = "4"
+    done = hillmt(*args)
+    assert done.returncode == 0, done.stderr
+    assert _table(out) == _table(undisturbed[1])
+    assert "kept from before" not in done.stdout
+    lines = [line for line in done.stderr.splitlines() if line.strip()]
+    assert lines == [
+        "hillmt: --resume: 4 finished parts were cut at --batch-size 3, this run at 4;"
+        " their runs rerun (resume with --batch-size 3 to keep them)"
+    ]
+
+
 def test_a_missing_manifest_reruns_every_part(undisturbed, tmp_path):
     grid, out = _copy(undisturbed, tmp_path)
     (out / "parts" / "mujoco" / parts.MANIFEST).unlink()

@@ -135,7 +135,20 @@ def _verify(parts: pathlib.Path, batches: list[list[Job]], warn) -> dict[str, di
             warn(f"part runs {batch[0].run}-{batch[-1].run} ({part}): {problem}, rerunning")
         else:
             good[part] = record
+    _warn_of_other_cuts(recorded, batches, warn)
     return good
+
+
+def _warn_of_other_cuts(recorded: dict, batches: list[list[Job]], warn) -> None:
+    """One notice where the manifest's parts were cut at another batch size than this run's: they rerun."""
+    names = {name(b) for b in batches}
+    other = [r for p, r in recorded.items() if p not in names and isinstance(r, dict)]
+    sizes = [r["rows"] for r in other if isinstance(r.get("rows"), int) and r["rows"] > 0]
+    if sizes and batches:
+        warn(
+            f"--resume: {len(other)} finished parts were cut at --batch-size {max(sizes)}, this run at"
+            f" {len(batches[0])}; their runs rerun (resume with --batch-size {max(sizes)} to keep them)"
+        )
 
 
 def record(data: bytes, batch: list[Job]) -> dict:
