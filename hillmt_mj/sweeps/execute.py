@@ -235,10 +235,12 @@ _WORKER_INSTALLATION_LOCK = threading.Lock()
 _worker_installation: dict = {"batches": 0, "block": None}
 
 
-def _run_on_worker(*args):
-    """run_batch(*args) on a Dask worker, under its threads' one installation, in turn with them."""
-    with _worker_installed(), mjstep.taking_turns(_WORKER_TURN):
-        return run_batch(*args)
+def _run_on_worker(jobs, engine_name, *rest):
+    """run_batch on a Dask worker: an engine batch under its threads' one installation, in turn with them."""
+    if engine_name != "mujoco":  # the reference installs nothing
+        return run_batch(jobs, engine_name, *rest)
+    with _worker_installed():
+        return _run_in_turn(_WORKER_TURN, jobs, engine_name, *rest)
 
 
 @contextlib.contextmanager

@@ -6,7 +6,7 @@ library only, so its process pays none of hillmt_mj's fixed costs (mujoco,
 numba, pandas). It writes the paper's own equations again by hand (Eqs. 1,
 7-11; the constants of Eq. 8 as the paper prints them), so a test holding
 its metrics to the reference's also checks the shared laws from outside
-(`tests/test_bench.py`).
+(`tests/test_plain_lsoda.py`).
 
 Usage: python plain_lsoda.py CONDITIONS.json SAMPLE_DT_S RTOL OUT.csv, where
 CONDITIONS.json is a list of objects with the Params fields it reads.
