@@ -85,3 +85,17 @@ def test_batch_copies_carry_their_own_conditions():
         assert unit.params.ema == pytest.approx(params.ema)
         assert unit.params.mass_kg == pytest.approx(params.mass_kg)
         assert unit.params.beta_kg_per_m == pytest.approx(params.beta_kg_per_m)
+
+
+@pytest.mark.parametrize(("off", "refused"), [(1e-5, False), (-1e-5, False), (1e-4, True), (-1e-4, True)])
+def test_a_native_value_may_stray_by_a_saved_models_rounding_and_no_more(off, refused):
+    # A saved model keeps 6 significant digits (numerics.SAVED_RTOL = 2e-5 of the value);
+    # an SEE stiffness of 1250 N/m written 1e-4 off is an edit, not a rounding.
+    m = pulley.build_model()
+    ce = m.actuator(files.PREFIX + "ce").id
+    m.actuator_gainprm[ce, 0] *= 1.0 + off
+    if refused:
+        with pytest.raises(files.ModelError, match="SEE stiffness in the CE actuator's gain"):
+            callback.Controller(m)
+    else:
+        callback.Controller(m)

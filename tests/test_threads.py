@@ -131,3 +131,17 @@ def test_a_batch_lets_go_of_its_turn_while_it_steps_and_only_then(monkeypatch):
         assert turn.locked()  # held again once the stepping is done
     assert held_while_stepping and not any(held_while_stepping)
     assert not turn.locked()
+
+
+def test_nested_blocks_in_one_thread_leave_the_model_to_the_outer_one():
+    # Two `record`s in a row inside one block: each nested block gives back only its own depth.
+    model = pulley.build_batch(_batches()[0], timestep_s=DT)
+    controller = Controller(model, warn_unvalidated=False)
+    data = mujoco.MjData(model)
+    with install.shared():
+        with installed(controller, data):
+            for _ in range(2):
+                with installed(controller, data):
+                    mujoco.mj_step(model, data)
+                assert model._address in compiled._held  # still the outer block's
+        assert model._address not in compiled._held

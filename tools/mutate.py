@@ -88,7 +88,7 @@ TARGETS = {
     # The old model.py's transmission and the values written into the model,
     # now in four modules of hillmt_mj/model/.
     "hillmt_mj/model/files.py": (["PULLEY_MASS_SHARE="], MODEL_TESTS),
-    "hillmt_mj/model/numerics.py": (["apply_params", "apply_muscle"], MODEL_TESTS),
+    "hillmt_mj/model/numerics.py": (["apply_params", "apply_muscle", "_refuse"], MODEL_TESTS),
     "hillmt_mj/model/components.py": (
         ["_span_joints", "add_drag"],
         [*MODEL_TESTS, "tests/test_unit_hardening.py", "tests/test_blade.py"],
@@ -114,7 +114,10 @@ TARGETS = {
         ["_Plan.__call__", "Controller._refresh", "_fingerprint"],
         [*ENGINE_TESTS, "tests/test_unit_hardening.py"],
     ),
-    "hillmt_mj/control/install.py": (["installed"], [*ENGINE_TESTS, "tests/test_unit_hardening.py"]),
+    "hillmt_mj/control/install.py": (
+        ["installed", "_joined"],
+        [*ENGINE_TESTS, "tests/test_unit_hardening.py", "tests/test_threads.py"],
+    ),
     # The hardened unit's excitation schedules, judged against ctrl set by hand.
     "hillmt_mj/control/schedule.py": (
         ["value_kernel", "encode"],
