@@ -259,19 +259,25 @@ def test_a_lock_left_by_a_killed_sweep_does_not_block(undisturbed, tmp_path):
 def test_metadata_describes_each_table_beside_it(undisturbed, tmp_path):
     grid, out = _copy(undisturbed, tmp_path)
     assert _resume(grid, out).returncode == 0
-    other = tmp_path / "other.toml"
-    other.write_text("[grid]\nmass_kg = [0.003]\nbeta_kg_per_m = [0.25]\nema = [0.1]\n")
-    done = hillmt("sweep", "--grid", str(other), "--engine", "reference", "--dt", "1e-4", "--out", str(out))
+    # The folder's other table: the same grid on the reference, at another step.
+    done = hillmt("sweep", "--grid", str(grid), "--engine", "reference", "--dt", "1e-4", "--out", str(out))
     assert done.returncode == 0, done.stderr
     meta = json.loads((out / "metadata.json").read_text())
     assert meta["engines"] == ["mujoco", "reference"]
-    for engine, grid_file in (("mujoco", grid), ("reference", other)):
+    for engine, step in (("mujoco", 2e-4), ("reference", 1e-4)):
         entry = meta["sweeps"][engine]
         table = pd.read_csv(out / entry["table"])
-        assert entry["runs"] == len(table) and entry["engine"] == engine
+        assert entry["runs"] == len(table) and entry["engine"] == engine and entry["timestep_s"] == step
         assert (table.timestep_s == entry["timestep_s"]).all() and (table.engine == engine).all()
-        assert entry["grid"] == sweep.read_grid(grid_file)
+        assert entry["grid"] == sweep.read_grid(grid)
         assert entry["mujoco_version"] == meta["mujoco_version"]
+    # Another grid's table would leave the folder out of step: refused, the metadata untouched.
+    other = tmp_path / "other.toml"
+    other.write_text("[grid]\nmass_kg = [0.003]\nbeta_kg_per_m = [0.25]\nema = [0.1]\n")
+    before = (out / "metadata.json").read_bytes()
+    done = hillmt("sweep", "--grid", str(other), "--engine", "reference", "--dt", "1e-4", "--out", str(out))
+    assert done.returncode == 2 and "another grid's results" in done.stderr, done.stderr
+    assert (out / "metadata.json").read_bytes() == before
     # A table changed behind the folder's back loses its description.
     (out / "sweep_reference.csv").write_text("edited\n")
     done = _resume(grid, out)

@@ -54,3 +54,37 @@ def test_the_lock_is_taken_once(tmp_path):
     with lock.hold(tmp_path):  # released whole
         pass
     assert not (tmp_path / lock.LOCK_NAME).exists()
+
+
+def test_remove_takes_what_the_patterns_name_and_nothing_else(tmp_path):
+    out = SweepFolder(tmp_path)
+    for name in (
+        "sweep_mujoco.csv",
+        "sweep_mujoco.csv.123.abcd1234.tmp",
+        "notes.txt",
+        "traces/mujoco_fig2.csv",
+    ):
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text("x\n")
+    (tmp_path / "parts" / "mujoco").mkdir(parents=True)
+    (tmp_path / "parts" / "mujoco" / "runs_00000000_00000000.csv").write_text("x\n")
+    (tmp_path / "figures").mkdir()
+    (tmp_path / "figures" / "fig5.png").write_text("x\n")
+    (tmp_path / "figures" / "mine.png").write_text("x\n")
+    elsewhere = tmp_path.parent / f"{tmp_path.name}_elsewhere"
+    elsewhere.mkdir()
+    (elsewhere / "keep.csv").write_text("x\n")
+    (tmp_path / "linked").symlink_to(elsewhere, target_is_directory=True)
+    patterns = ("sweep_mujoco.csv", "traces/*.csv", "parts/", "figures/fig5.png", "linked/")
+    assert [p.relative_to(tmp_path).as_posix() for p in out.matching(patterns)] == [
+        "figures/fig5.png",
+        "linked",
+        "parts",
+        "sweep_mujoco.csv",
+        "sweep_mujoco.csv.123.abcd1234.tmp",  # an atomic write's leftover, beside its file
+        "traces/mujoco_fig2.csv",
+    ]
+    out.remove(patterns)
+    left = sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*"))
+    assert left == ["figures", "figures/mine.png", "notes.txt"]  # traces/ emptied and gone; figures/ kept
+    assert (elsewhere / "keep.csv").exists()  # a link is unlinked, never followed

@@ -44,6 +44,7 @@ SWEEP_OTHERS = {
     "workers",
     "scheduler",
     "resume",
+    "overwrite",
     "batch_size",
     "out",
     "no_progress",

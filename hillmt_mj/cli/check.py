@@ -6,24 +6,37 @@ line names the worst metric and its run), 2 on bad input.
 
 from __future__ import annotations
 
+import pathlib
 import sys
 
-from hillmt_mj.cli.checks import check_model, grid_jobs, out_dir
+from hillmt_mj.cli import folders
+from hillmt_mj.cli.checks import check_model, grid_jobs, grid_values, out_dir
 from hillmt_mj.cli.options import UsageError
 
 
 def cmd_check(args) -> int:
-    from hillmt_mj.studies.check import against, compare, report
-
     if (args.grid is None) == (args.against is None):
         raise UsageError("give one of --grid G or --against TABLE")
-    out = out_dir("--out", args.out) if args.out else None
+    if args.against is not None and (args.model is not None or args.sensitivity):
+        raise UsageError(
+            "--against re-runs the table's own conditions and model: drop --model, --sensitivity"
+        )
+    if not args.out:
+        return _check(args, None)
+    out = out_dir("--out", args.out)
+    if args.against is not None:
+        grid = {"against": str(pathlib.Path(args.against).resolve())}
+    else:
+        grid = {"grid": grid_values(args.grid), "sensitivity": args.sensitivity}
+    return folders.in_folder(folders.claim(args, out, "check", grid=grid), lambda: _check(args, out))
+
+
+def _check(args, out) -> int:
+    """The check, its lines printed and, given out, its report written there."""
+    from hillmt_mj.studies.check import against, compare, report
+
     command = ["hillmt", *sys.argv[1:]]
     if args.against is not None:
-        if args.model is not None or args.sensitivity:
-            raise UsageError(
-                "--against re-runs the table's own conditions and model: drop --model, --sensitivity"
-            )
         step = None if args.dt == "auto" else args.dt  # auto: each row's own step
         try:
             result = against.check_table(args.against, tolerance=args.tolerance, timestep_s=step)

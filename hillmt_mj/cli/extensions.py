@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import sys
 
-from hillmt_mj.cli.checks import check_scheduler, in_folder, out_dir
+from hillmt_mj.cli import folders
+from hillmt_mj.cli.checks import check_scheduler, out_dir
 
 
 def cmd_extensions(args) -> int:
@@ -12,8 +13,9 @@ def cmd_extensions(args) -> int:
 
     check_scheduler(args.scheduler)
     out = out_dir("--out", args.out)
-    outcome = in_folder(
-        out,
+    claim = folders.claim(args, out, "extensions", grid=None)  # the catalog's grid, fixed
+    outcome = folders.in_folder(
+        claim,
         lambda: study.run(
             out,
             command=["hillmt", *sys.argv[1:]],

@@ -180,13 +180,27 @@ def _parallel_options(parser):
     parser.add_argument(
         "--scheduler", default=None, metavar="ADDRESS", help="run the batches on the Dask cluster at ADDRESS"
     )
-    parser.add_argument(
-        "--resume", action="store_true", help="keep what an interrupted run of the same command finished"
+    either = parser.add_mutually_exclusive_group()
+    either.add_argument(
+        "--resume",
+        action="store_true",
+        help="keep what an interrupted run of the same command and grid finished",
     )
+    overwrite_option(either)
     parser.add_argument(
         "--batch-size",
         type=positive_int("--batch-size"),
         default=None,
         metavar="N",
         help="conditions per batch (default: up to 128; a batch is the unit of work a kill can lose)",
+    )
+
+
+def overwrite_option(parser):
+    """--overwrite: the one way into a folder that holds another command's or another grid's results."""
+    parser.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace what --out holds of another command or grid: first remove the tables, parts, traces,"
+        " figures, reports and metadata hillmt wrote there (any other file stays)",
     )

@@ -16,6 +16,7 @@ from hillmt_mj.cli.options import (
     _parallel_options,
     _Parser,
     ema_ratio,
+    overwrite_option,
     positive_float,
     positive_int,
     timestep_option,
@@ -139,6 +140,7 @@ def _add_check_command(sub):
     ck.add_argument(
         "--out", default=None, metavar="DIR", help="write CHECK.md, check.csv and metadata.json here"
     )
+    overwrite_option(ck)
 
 
 def _add_phasemap_command(sub):
@@ -216,3 +218,4 @@ def _add_swim_commands(sub):
         help="the frog free vs fixed across the plantaris EMA, energy budget: tables, figures, FROG.md",
     )
     study.add_argument("--out", required=True, metavar="DIR", help="output directory (e.g. docs/frog)")
+    overwrite_option(study)

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import sys
 
+from hillmt_mj.cli import folders
 from hillmt_mj.cli.checks import (
     check_engine,
     check_model,
     check_scheduler,
     check_steps,
-    in_folder,
     out_dir,
 )
 from hillmt_mj.cli.options import UsageError
@@ -28,8 +28,9 @@ def cmd_phasemap(args) -> int:
     model_path = check_model(args.model)
     check_scheduler(args.scheduler)
     out = out_dir("--out", args.out)
-    outcome = in_folder(
-        out,
+    grid = {"grid": phasemap.sweep_grid(resolution=args.resolution, emas=args.ema)}
+    outcome = folders.in_folder(
+        folders.claim(args, out, "phasemap", grid=grid),
         lambda: phasemap.run(
             out,
             resolution=args.resolution,

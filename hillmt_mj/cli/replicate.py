@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import sys
 
-from hillmt_mj.cli.checks import check_scheduler, in_folder, out_dir
+from hillmt_mj.cli import folders
+from hillmt_mj.cli.checks import check_scheduler, out_dir
 
 
 def cmd_replicate(args) -> int:
@@ -12,8 +13,9 @@ def cmd_replicate(args) -> int:
 
     check_scheduler(args.scheduler)
     out = out_dir("--out", args.out)
-    failed = in_folder(
-        out,
+    claim = folders.claim(args, out, "replicate", grid=None)  # the paper's grid, fixed
+    failed = folders.in_folder(
+        claim,
         lambda: replicate.replicate(
             out,
             progress=not args.no_progress,

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import sys
 
+from hillmt_mj.cli import folders
 from hillmt_mj.cli.checks import (
     check_engine,
     check_model,
     check_scheduler,
     grid_jobs,
-    in_folder,
     out_dir,
 )
 
@@ -23,8 +23,9 @@ def cmd_sweep(args) -> int:
     model_path = check_model(args.model)
     check_scheduler(args.scheduler)
     out = out_dir("--out", args.out)
-    outcome = in_folder(
-        out,
+    claim = folders.claim(args, out, "sweep", grid={"grid": values, "sensitivity": args.sensitivity})
+    outcome = folders.in_folder(
+        claim,
         lambda: execute.run_sweep(
             jobs,
             out,

@@ -6,6 +6,7 @@ import json
 import pathlib
 import sys
 
+from hillmt_mj.cli import folders
 from hillmt_mj.cli.checks import check_writable, out_dir
 from hillmt_mj.cli.options import EXIT_USAGE, UsageError
 
@@ -115,6 +116,6 @@ def cmd_swim_study(args) -> int:
     from hillmt_mj.studies.frog import frog_study
 
     out = out_dir("--out", args.out)
-    frog_study.run(out)
+    folders.in_folder(folders.claim(args, out, "swim-study", grid=None), lambda: frog_study.run(out))
     print(f"wrote {out / 'FROG.md'}")
     return 0

@@ -74,6 +74,14 @@ def grid_values(*, resolution: int = DEFAULT_RESOLUTION, emas=PAPER_EMAS) -> dic
     }
 
 
+def sweep_grid(*, resolution: int = DEFAULT_RESOLUTION, emas=PAPER_EMAS) -> dict:
+    """The grid metadata.json records for the map: `grid_values` and the inertial-only runs' beta."""
+    return {
+        **grid_values(resolution=resolution, emas=emas),
+        "inertial_only_beta_kg_per_m": INERTIAL_ONLY_BETA_KG_PER_M,
+    }
+
+
 def jobs(values: dict[str, list[float]], *, base: Params | None = None) -> list[sweep.Job]:
     """The map's grid runs, then one inertial-only run per mass and EMA.
 
@@ -116,7 +124,7 @@ def run(
     todo = jobs(values)
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    grid = {**values, "inertial_only_beta_kg_per_m": INERTIAL_ONLY_BETA_KG_PER_M}
+    grid = sweep_grid(resolution=resolution, emas=emas)
     outcome = execute.run_sweep(
         todo,
         out,

@@ -6,7 +6,10 @@ part files of each engine's sweep with their manifest (`parts/{engine}/`),
 `metadata.json` and the study's report (REPLICATION.md, PHASEMAP.md, ...).
 `SweepFolder` names those paths; `read_table` is the one way a table is read
 back and `write_atomically` (on `atomic`) the one way a file is written. The
-command that writes a folder locks it once (`lock.hold`), before any work.
+command that writes a folder locks it once (`lock.hold`), before any work,
+then records itself in `hillmt-folder.json` (OWNER, `cli.folders`); what a
+command owns there is named by patterns (`matching`) and removed only
+through them (`remove`), so that a file of the user's own is never touched.
 """
 
 from __future__ import annotations
@@ -16,6 +19,8 @@ import dataclasses
 import os
 import pathlib
 import secrets
+import shutil
+from collections.abc import Iterable
 
 import pandas as pd
 
@@ -23,6 +28,8 @@ import pandas as pd
 MANIFEST = "manifest.json"
 #: The sweep's files' description (`execute.run_sweep`).
 METADATA = "metadata.json"
+#: Which command and grid made the folder (`cli.folders`; docs/reliability.md).
+OWNER = "hillmt-folder.json"
 
 
 def read_table(source, **kwargs) -> pd.DataFrame:
@@ -118,3 +125,42 @@ class SweepFolder:
         path = self.root / name
         write_atomically(path, content)
         return path
+
+    @property
+    def owner(self) -> pathlib.Path:
+        """hillmt-folder.json: which command and grid made the folder."""
+        return self.root / OWNER
+
+    def matching(self, patterns: Iterable[str]) -> list[pathlib.Path]:
+        """What the patterns name in the folder, sorted; nothing outside what they name.
+
+        Args:
+            patterns: paths relative to the folder, each a glob (`pathlib`'s:
+                `traces/*.csv`) naming files, or ending in "/" (`parts/`) to
+                name a folder with all in it. A file pattern also names the
+                temporary files `atomic` leaves beside its files when killed.
+        """
+        found = set()
+        for pattern in patterns:
+            if pattern.endswith("/"):
+                path = self.root / pattern.rstrip("/")
+                if path.is_dir() or path.is_symlink():
+                    found.add(path)
+                continue
+            for glob in (pattern, f"{pattern}.*.tmp"):
+                found.update(p for p in self.root.glob(glob) if p.is_file() or p.is_symlink())
+        return sorted(found)
+
+    def remove(self, patterns: Iterable[str]) -> list[pathlib.Path]:
+        """Remove what the patterns name (`matching`), then each subfolder that leaves empty; what went."""
+        gone = self.matching(patterns)
+        for path in gone:
+            if path.is_dir() and not path.is_symlink():
+                shutil.rmtree(path)
+            else:
+                path.unlink(missing_ok=True)
+        parents = {p.parent for p in gone if p.parent != self.root}
+        for parent in sorted(parents, key=lambda p: len(p.parts), reverse=True):
+            with contextlib.suppress(OSError):  # not empty: a file of the user's own stays, and its folder
+                parent.rmdir()
+        return gone

@@ -1,0 +1,275 @@
+"""Whose results an output folder holds: a command refuses another command's or another grid's.
+
+Each command that writes a folder (`sweep`, `replicate`, `phasemap`,
+`extensions`, `swim-study`, `check --out`) takes it under its lock, before any
+work (`Claim.then`): it reads who made the folder, refuses it with one line
+and exit status 2 if it holds another command's or another grid's results,
+and otherwise records itself there in `hillmt-folder.json` (`folder.OWNER`):
+
+    {"format": 1, "subcommand": "sweep", "grid": {...}, "command": ["hillmt", "sweep", ...]}
+
+`grid` is what identifies the command's grid (`Claim.grid`; null for a
+command whose grid is fixed by the code). The same command and grid may
+write the folder again, and `--resume` continues it. `--overwrite` removes
+what the folder's maker and this command own there (`OWNS`: tables, parts,
+traces, figures, reports, metadata, each named by pattern) and nothing else.
+A folder written before the record existed is read from its metadata.json's
+command and grid, or from its report.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import pathlib
+import shlex
+import sys
+from collections.abc import Callable
+
+from hillmt_mj.cli import checks
+from hillmt_mj.cli.options import UsageError
+
+#: The record's format, for a reader that finds another.
+FORMAT = 1
+
+#: The figure scripts' files (`replicate.FIGURES`, `python -m hillmt_mj.analysis.figN --tables DIR`).
+FIGURE_FILES = tuple(
+    f"figures/{stem}{engine}.{ext}"
+    for stem in ("fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "power_force")
+    for engine in ("", "_reference")
+    for ext in ("png", "pdf")
+)
+#: What every sweep writes (`execute.run_sweep`), and the figures drawn from its tables.
+SWEEP_FILES = (
+    "sweep_mujoco.csv",
+    "sweep_mujoco.parquet",
+    "sweep_reference.csv",
+    "sweep_reference.parquet",
+    "metadata.json",
+    "parts/",
+    "traces/*.csv",
+    *FIGURE_FILES,
+)
+
+
+@dataclasses.dataclass(frozen=True)
+class Owns:
+    """What a command writes into its folder.
+
+    Attributes:
+        report: the file that marks a folder as this command's where no
+            record names its maker (a folder written before the record).
+        patterns: what it owns, as `SweepFolder.matching` reads them.
+        grid_of: the grid's identity (`Claim.grid`) read from an old
+            folder's metadata.json; None: it cannot be read there (any grid
+            of the command matches).
+    """
+
+    report: str | None
+    patterns: tuple[str, ...]
+    grid_of: Callable[[dict], object] | None = None
+
+
+def _sweep_grid(meta: dict) -> dict:
+    return {"grid": meta.get("grid"), "sensitivity": "--sensitivity" in meta.get("command", [])}
+
+
+def _map_grid(meta: dict) -> dict:
+    return {"grid": meta.get("grid")}
+
+
+#: Each command's files, by subcommand; tests/test_overwrite.py checks them against what each writes.
+OWNS = {
+    "sweep": Owns(None, SWEEP_FILES, _sweep_grid),
+    "replicate": Owns(
+        "REPLICATION.md",
+        (
+            *SWEEP_FILES,
+            "sweep_mujoco_10ms.csv",
+            "sampling_readings.csv",
+            "power_force.csv",
+            "claims.csv",
+            "REPLICATION.md",
+        ),
+    ),
+    "phasemap": Owns(
+        "PHASEMAP.md", (*SWEEP_FILES, "phase_ema*.png", "phase_ema*.pdf", "PHASEMAP.md"), _map_grid
+    ),
+    "extensions": Owns("EXTENSIONS.md", (*SWEEP_FILES, "ext_*.png", "EXTENSIONS.md")),
+    "swim-study": Owns(
+        "FROG.md",
+        (
+            "study.csv",
+            "strokes.csv",
+            "traces_free.csv",
+            "traces_fixed.csv",
+            "budget_free.csv",
+            "ema.png",
+            "workloop.png",
+            "swim.png",
+            "budget.png",
+            "FROG.md",
+        ),
+    ),
+    "check": Owns("CHECK.md", ("check.csv", "metadata.json", "CHECK.md")),
+}
+ANY_COMMAND = tuple(dict.fromkeys(p for owns in OWNS.values() for p in owns.patterns))
+
+#: A grid no record gives (an old folder's report alone): any grid of the same command matches it.
+_UNKNOWN = object()
+
+
+@dataclasses.dataclass(frozen=True)
+class _Maker:
+    """Who made a folder, as far as it says: subcommand None where nothing names it."""
+
+    subcommand: str | None
+    grid: object
+    command: list[str] | None
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class Claim:
+    """A command's claim on its output folder.
+
+    Attributes:
+        out: the folder.
+        subcommand: the command, a key of OWNS.
+        grid: JSON data that identifies the command's grid (the grid's
+            values and whatever else changes its runs); None where the code
+            fixes it.
+        command: the command line, as metadata.json records it.
+        resume: --resume: continue the same command and grid.
+        overwrite: --overwrite: remove what the folder's maker and this
+            command own there first.
+    """
+
+    out: pathlib.Path
+    subcommand: str
+    grid: object
+    command: list[str]
+    resume: bool = False
+    overwrite: bool = False
+
+    def then(self, work: Callable[[], object]) -> Callable[[], object]:
+        """work, after the folder is taken (`take`): what `checks.in_folder` runs under the lock."""
+
+        def taken():
+            self.take()
+            return work()
+
+        return taken
+
+    def take(self) -> None:
+        """Refuse the folder, or clear what --overwrite replaces; then record this command in it.
+
+        Raises:
+            UsageError: the folder holds another command's or another
+                grid's results, and neither --overwrite nor (for results
+                that nothing names) --resume was given; nothing is written.
+        """
+        from hillmt_mj.sweeps.folder import SweepFolder
+
+        folder = SweepFolder(self.out)
+        maker = _maker(folder)
+        theirs = OWNS[maker.subcommand].patterns if maker.subcommand else ANY_COMMAND
+        grid = json.loads(json.dumps(self.grid))
+        present = folder.matching(theirs)
+        same = maker.subcommand == self.subcommand and (maker.grid is _UNKNOWN or maker.grid == grid)
+        unnamed = maker.subcommand is None  # its parts' fingerprint decides a resume
+        if present and not same and not self.overwrite and not (self.resume and unnamed):
+            raise UsageError(self._refusal(folder, maker, present))
+        if self.overwrite:
+            folder.remove((*theirs, *OWNS[self.subcommand].patterns))
+        record = {"format": FORMAT, "subcommand": self.subcommand, "grid": grid, "command": self.command}
+        folder.write(folder.owner.name, json.dumps(record, indent=2, sort_keys=True) + "\n")
+
+    def _refusal(self, folder, maker: _Maker, present: list[pathlib.Path]) -> str:
+        where = f"--out {str(self.out)!r}"
+        listed = _listing(folder.root, present)
+        if maker.subcommand is None:
+            return (
+                f"{where} holds hillmt results that no record names ({listed}); give --resume to continue"
+                " the same command, --overwrite to replace them (other files stay), or choose another --out"
+            )
+        made = shlex.join(maker.command) if maker.command else f"hillmt {maker.subcommand}"
+        whose = "another grid's" if maker.subcommand == self.subcommand else "another command's"
+        prefix = "--resume: " if self.resume else ""
+        again = " (--resume continues only the same command and grid)" if self.resume else ""
+        return (
+            f"{prefix}{where} holds {whose} results, from `{made}` ({listed}){again};"
+            " give --overwrite to replace them (other files stay), or choose another --out"
+        )
+
+
+def claim(args, out: pathlib.Path, subcommand: str, *, grid: object) -> Claim:
+    """This process's command's claim on out: args give its --resume and --overwrite, where it has them."""
+    return Claim(
+        out=out,
+        subcommand=subcommand,
+        grid=grid,
+        command=["hillmt", *sys.argv[1:]],  # as metadata.json records it
+        resume=getattr(args, "resume", False),
+        overwrite=getattr(args, "overwrite", False),
+    )
+
+
+def in_folder(claim: Claim, work: Callable[[], object]):
+    """work() under the claimed folder's lock (`checks.in_folder`), the folder taken first (`Claim.take`)."""
+    return checks.in_folder(claim.out, claim.then(work))
+
+
+def _maker(folder) -> _Maker:
+    """Who made the folder: its record, else its metadata.json's command, else its report."""
+    record = _read_json(folder.owner)
+    if isinstance(record, dict) and record.get("subcommand") in OWNS:
+        command = record.get("command")
+        return _Maker(
+            record["subcommand"], record.get("grid"), command if isinstance(command, list) else None
+        )
+    meta = _read_json(folder.metadata)
+    command = meta.get("command") if isinstance(meta, dict) else None
+    if isinstance(command, list) and len(command) > 1 and command[1] in OWNS:
+        grid_of = OWNS[command[1]].grid_of
+        grid = _UNKNOWN if grid_of is None else json.loads(json.dumps(grid_of(meta)))
+        return _Maker(command[1], grid, [str(c) for c in command])
+    for subcommand, owns in OWNS.items():
+        if owns.report is not None and (folder.root / owns.report).is_file():
+            return _Maker(subcommand, _UNKNOWN, None)
+    return _Maker(None, _UNKNOWN, None)
+
+
+def _read_json(path: pathlib.Path):
+    """The file's JSON, or None where it is missing or cannot be read."""
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+#: Entries a refusal names before it counts the rest.
+LISTED = 6
+
+
+def _listing(root: pathlib.Path, paths: list[pathlib.Path]) -> str:
+    """The entries of `paths` under root: files by name, a subfolder with its count of files."""
+    entries: dict[str, int] = {}
+    for path in paths:
+        rel = path.relative_to(root)
+        if len(rel.parts) > 1:
+            top = rel.parts[0] + "/"
+            entries[top] = entries.get(top, 0) + 1
+        elif path.is_dir() and not path.is_symlink():
+            entries[rel.name + "/"] = entries.get(rel.name + "/", 0) + sum(
+                1 for p in path.rglob("*") if p.is_file()
+            )
+        else:
+            entries[rel.name] = 0
+    names = [
+        f"{name} ({n} file{'s' if n != 1 else ''})" if name.endswith("/") else name
+        for name, n in entries.items()
+    ]
+    shown = names[:LISTED]
+    if len(names) > LISTED:
+        shown.append(f"and {len(names) - LISTED} more")
+    return ", ".join(shown)
