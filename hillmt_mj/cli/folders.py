@@ -52,7 +52,7 @@ SWEEP_FILES = (
 )
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, kw_only=True)
 class Owns:
     """What a command writes into its folder.
 
@@ -80,10 +80,10 @@ def _map_grid(meta: dict) -> dict:
 
 #: Each command's files, by subcommand; tests/test_overwrite.py checks them against what each writes.
 OWNS = {
-    "sweep": Owns(None, SWEEP_FILES, _sweep_grid),
+    "sweep": Owns(report=None, patterns=SWEEP_FILES, grid_of=_sweep_grid),
     "replicate": Owns(
-        "REPLICATION.md",
-        (
+        report="REPLICATION.md",
+        patterns=(
             *SWEEP_FILES,
             "sweep_mujoco_10ms.csv",
             "sampling_readings.csv",
@@ -93,12 +93,14 @@ OWNS = {
         ),
     ),
     "phasemap": Owns(
-        "PHASEMAP.md", (*SWEEP_FILES, "phase_ema*.png", "phase_ema*.pdf", "PHASEMAP.md"), _map_grid
+        report="PHASEMAP.md",
+        patterns=(*SWEEP_FILES, "phase_ema*.png", "phase_ema*.pdf", "PHASEMAP.md"),
+        grid_of=_map_grid,
     ),
-    "extensions": Owns("EXTENSIONS.md", (*SWEEP_FILES, "ext_*.png", "EXTENSIONS.md")),
+    "extensions": Owns(report="EXTENSIONS.md", patterns=(*SWEEP_FILES, "ext_*.png", "EXTENSIONS.md")),
     "swim-study": Owns(
-        "FROG.md",
-        (
+        report="FROG.md",
+        patterns=(
             "study.csv",
             "strokes.csv",
             "traces_free.csv",
@@ -111,7 +113,7 @@ OWNS = {
             "FROG.md",
         ),
     ),
-    "check": Owns("CHECK.md", ("check.csv", "metadata.json", "CHECK.md")),
+    "check": Owns(report="CHECK.md", patterns=("check.csv", "metadata.json", "CHECK.md")),
 }
 ANY_COMMAND = tuple(dict.fromkeys(p for owns in OWNS.values() for p in owns.patterns))
 
@@ -119,7 +121,7 @@ ANY_COMMAND = tuple(dict.fromkeys(p for owns in OWNS.values() for p in owns.patt
 _UNKNOWN = object()
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, kw_only=True)
 class _Maker:
     """Who made a folder, as far as it says: subcommand None where nothing names it."""
 
@@ -224,19 +226,18 @@ def _maker(folder) -> _Maker:
     record = _read_json(folder.owner)
     if isinstance(record, dict) and record.get("subcommand") in OWNS:
         command = record.get("command")
-        return _Maker(
-            record["subcommand"], record.get("grid"), command if isinstance(command, list) else None
-        )
+        command = [str(c) for c in command] if isinstance(command, list) else None
+        return _Maker(subcommand=record["subcommand"], grid=record.get("grid"), command=command)
     meta = _read_json(folder.metadata)
     command = meta.get("command") if isinstance(meta, dict) else None
     if isinstance(command, list) and len(command) > 1 and command[1] in OWNS:
         grid_of = OWNS[command[1]].grid_of
         grid = _UNKNOWN if grid_of is None else json.loads(json.dumps(grid_of(meta)))
-        return _Maker(command[1], grid, [str(c) for c in command])
+        return _Maker(subcommand=command[1], grid=grid, command=[str(c) for c in command])
     for subcommand, owns in OWNS.items():
         if owns.report is not None and (folder.root / owns.report).is_file():
-            return _Maker(subcommand, _UNKNOWN, None)
-    return _Maker(None, _UNKNOWN, None)
+            return _Maker(subcommand=subcommand, grid=_UNKNOWN, command=None)
+    return _Maker(subcommand=None, grid=_UNKNOWN, command=None)
 
 
 def _read_json(path: pathlib.Path):
