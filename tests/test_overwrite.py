@@ -3,7 +3,9 @@
 A command refuses a folder that holds another command's or another grid's
 results (one line, exit 2, nothing written) unless given --resume (the same
 command and grid) or --overwrite, which removes what hillmt wrote there and
-nothing else.
+nothing else. The fast tier has the issue's two data-loss cases, the
+overwrite, the resume and what each command owns; the slow tier the rest
+(each command, each committed folder, old folders).
 """
 
 import json
@@ -200,6 +202,7 @@ def test_an_empty_folder_or_one_of_the_users_files_alone_needs_no_flag(tmp_path)
 # --- folders written before the record ----------------------------------------------------
 
 
+@pytest.mark.slow
 def test_a_folder_without_a_record_is_read_from_its_metadata(tmp_path):
     grid = _grid(tmp_path, ONE_RUN)
     out = tmp_path / "o"
@@ -212,6 +215,7 @@ def test_a_folder_without_a_record_is_read_from_its_metadata(tmp_path):
     _refused(_sweep(_grid(tmp_path, FIG5_RUNS, "other.toml"), out), "another grid's", "grid.toml")
 
 
+@pytest.mark.slow
 def test_parts_that_nothing_names_resume_but_are_not_overwritten_silently(tmp_path):
     grid = _grid(tmp_path, ONE_RUN)
     out = tmp_path / "o"
@@ -222,6 +226,7 @@ def test_parts_that_nothing_names_resume_but_are_not_overwritten_silently(tmp_pa
     assert "1 kept from before" in _ok(_sweep(grid, out, "--resume")).stdout  # its fingerprint matches
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(COMMITTED))
 def test_each_committed_folder_names_its_command(tmp_path, name):
     command, _ = COMMITTED[name]
@@ -252,6 +257,7 @@ def one_sweep(tmp_path_factory):
     return grid, root / "o"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", sorted(OTHERS))
 def test_every_command_refuses_a_sweep_folder_before_any_work(tmp_path, one_sweep, command):
     grid, folder = one_sweep
