@@ -32,12 +32,18 @@ from hillmt_mj.cli.options import UsageError
 #: The record's format, for a reader that finds another.
 FORMAT = 1
 
-#: The figure scripts' files (`replicate.FIGURES`, `python -m hillmt_mj.analysis.figN --tables DIR`).
-FIGURE_FILES = tuple(
-    f"figures/{stem}{engine}.{ext}"
-    for stem in ("fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "power_force")
-    for engine in ("", "_reference")
-    for ext in ("png", "pdf")
+#: What the figure scripts draw from a folder's tables into its figures/ (`replicate.FIGURES`,
+#: `python -m hillmt_mj.analysis.fig5 --tables DIR`; `...analysis.phasemap`, `...analysis.extensions`).
+FIGURE_FILES = (
+    *(
+        f"figures/{stem}{engine}.{ext}"
+        for stem in ("fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "power_force")
+        for engine in ("", "_reference")
+        for ext in ("png", "pdf")
+    ),
+    "figures/phase_ema*.png",
+    "figures/phase_ema*.pdf",
+    "figures/ext_*.png",
 )
 #: What every sweep writes (`execute.run_sweep`), and the figures drawn from its tables.
 SWEEP_FILES = (
