@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import math
 import pathlib
+import sys
 
 import matplotlib
 
@@ -223,9 +224,21 @@ def default_out_dir(tables_dir) -> pathlib.Path:
     return pathlib.Path(tables_dir) / "figures"
 
 
+class _Parser(argparse.ArgumentParser):
+    """Bad input is one line on stderr and exit status 2, as `hillmt`'s (docs/reliability.md)."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
 def main_for(make, description: str, argv=None) -> list[str]:
-    """The command line every figure script shares: --tables, --out, --engine."""
-    parser = argparse.ArgumentParser(description=description)
+    """The command line every figure script shares: --tables, --out, --engine.
+
+    A tables directory that is missing, or lacks a table or a trace the figure
+    draws, is one line on stderr and exit status 2, never a traceback.
+    """
+    prog = pathlib.Path(sys.argv[0]).stem if argv is None else None
+    parser = _Parser(prog=f"python -m hillmt_mj.analysis.{prog}" if prog else None, description=description)
     parser.add_argument("--tables", required=True, type=pathlib.Path, help="directory holding the tables")
     parser.add_argument(
         "--out", type=pathlib.Path, default=None, help="where figures go (default: TABLES/figures)"
@@ -234,8 +247,13 @@ def main_for(make, description: str, argv=None) -> list[str]:
         "--engine", choices=ENGINES, default=DEFAULT_ENGINE, help="which sweep/trace tables to plot"
     )
     args = parser.parse_args(argv)
+    if not args.tables.is_dir():
+        parser.error(f"--tables: {str(args.tables)!r} is not a directory (a sweep's --out, say)")
     out = args.out if args.out is not None else default_out_dir(args.tables)
-    paths = make(args.tables, out, engine=args.engine)
+    try:
+        paths = make(args.tables, out, engine=args.engine)
+    except (OSError, KeyError, ValueError) as err:  # a table or trace missing or unreadable
+        parser.error(f"--tables {str(args.tables)!r}: {err.args[0] if isinstance(err, KeyError) else err}")
     for p in paths:
         print(p)
     return paths

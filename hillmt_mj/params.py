@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
+import warnings
 
 from hillmt_mj.physics import load
 
@@ -22,6 +23,21 @@ from hillmt_mj.physics import load
 PAPER_MASSES_KG = (0.3e-3, 3e-3, 30e-3)
 PAPER_BETAS_KG_PER_M = (2.5e-4, 2.5e-3, 2.5e-2, 2.5e-1, 2.5)
 PAPER_EMAS = (0.1, 0.05, 0.025)
+#: A load this many times beyond the paper's grid (above its largest value, below its
+#: smallest) is warned of (`PlausibilityWarning`): 3 for 3 g is a 3 kg plate, 100x the paper's.
+PLAUSIBLE_FACTOR = 10.0
+
+
+class PlausibilityWarning(UserWarning):
+    """A value run as given, but far from what the paper studied or the package validated.
+
+    `Params` warns of each line once per process; `hillmt` prints it as ``hillmt: warning: ...``.
+    """
+
+
+#: The lines Params has warned of: once each, however many copies are made (replace, a model
+#: read back). Python's own "once" cannot: each filter change anywhere resets its registries.
+_WARNED: set[str] = set()
 
 
 #: The kinds of parameter: the paper's load, muscle and excitation timing, and
@@ -55,6 +71,13 @@ class Parameter:
         grid: a sweep's grid file may set it (by its name).
         column: its place among the paper table's input columns, or None: an
             extension's column appears only where a sweep sets it.
+        acts_with: the fields that switch it on (any one): with each at its
+            default (off; a foot volume of 0) it changes no run, and the CLI
+            and grid files warn where it is set.
+        paper: the paper's grid values (section 2.2), or (): a value beyond
+            `plausible` is warned of (`PlausibilityWarning`).
+        warn_small: warn below the smallest too; not beta: a drag near zero is
+            the inertial-only load of the phase map and extensions (1e-9 kg/m).
     """
 
     name: str
@@ -68,11 +91,22 @@ class Parameter:
     bound: str | None = "> 0"
     grid: bool = False
     column: int | None = None
+    acts_with: tuple[str, ...] = ()
+    paper: tuple[float, ...] = ()
+    warn_small: bool = True
 
     @property
     def switch(self) -> bool:
         """True for an on/off field (a bool; a 0/1 numeric, a bare flag, TOML booleans)."""
         return isinstance(self.default, bool)
+
+    @property
+    def plausible(self) -> tuple[float, float] | None:
+        """The values run without a warning, (low, high), from the paper's grid; None: any."""
+        if not self.paper:
+            return None
+        low = min(self.paper) / PLAUSIBLE_FACTOR if self.warn_small else 0.0
+        return low, max(self.paper) * PLAUSIBLE_FACTOR
 
 
 def _field(default, **metadata):
@@ -128,14 +162,16 @@ class Muscle:
     optimal_length_m: float = _field(
         0.02, kind="muscle_extension", unit="m", help="CE optimal length L_opt (m)",
         numeric="optimal_length", flag="--optimal-length", metavar="M", grid=True,
+        acts_with=("force_length", "shortening_deactivation"),  # f_L's scale; D's work scale
     )
     fl_shape: float = _field(
         0.45, kind="muscle_extension", unit="1", help="force-length shape factor gamma",
-        numeric="fl_shape", flag="--fl-shape", metavar="GAMMA", grid=True,
+        numeric="fl_shape", flag="--fl-shape", metavar="GAMMA", grid=True, acts_with=("force_length",),
     )
     start_length_ratio: float = _field(
         1.0, kind="muscle_extension", unit="1", help="CE rest length over L_opt",
         numeric="start_length_ratio", flag="--start-length-ratio", metavar="RATIO", grid=True,
+        acts_with=("force_length",),
     )
     shortening_deactivation: bool = _field(
         False, kind="muscle_extension", unit="", help="work-dependent shortening deactivation",
@@ -144,7 +180,7 @@ class Muscle:
     deactivation_coefficient: float = _field(
         1.0, kind="muscle_extension", unit="1", help="c of D = c W / (F_max L_opt)",
         numeric="deactivation_coefficient", flag="--deactivation-coefficient", metavar="C",
-        bound=">= 0", grid=True,
+        bound=">= 0", grid=True, acts_with=("shortening_deactivation",),
     )
 
     def __post_init__(self):
@@ -200,17 +236,18 @@ class Params:
 
     mass_kg: float = _field(
         3e-3, kind="load", unit="kg", help="plate virtual mass m (kg)", numeric="mass",
-        flag="--mass", metavar="KG", grid=True, column=0,
+        flag="--mass", metavar="KG", grid=True, column=0, paper=PAPER_MASSES_KG,
     )
     # Held by the plate's drag element, not a numeric of the unit's own.
     beta_kg_per_m: float = _field(
         0.25, kind="load", unit="kg/m", help="drag multiplier beta (kg/m)",
-        flag="--beta", metavar="KG_PER_M", grid=True, column=1,
+        flag="--beta", metavar="KG_PER_M", grid=True, column=1, paper=PAPER_BETAS_KG_PER_M,
+        warn_small=False,
     )
     # The files hold the out-lever R instead: EMA = r / R.
     ema: float = _field(
         0.1, kind="load", unit="1", help="effective mechanical advantage r/R, in (0, 1]",
-        flag="--ema", metavar="RATIO", bound="(0, 1]", grid=True, column=2,
+        flag="--ema", metavar="RATIO", bound="(0, 1]", grid=True, column=2, paper=PAPER_EMAS,
     )
     # The muscle's defaults and metadata are Muscle's: one source for both.
     f_max_N: float = _muscle_field("f_max_N")
@@ -244,20 +281,23 @@ class Params:
     origin_distance_m: float = _field(
         0.015, kind="load_extension", unit="m", help="crank: MT origin's distance D from the axis (m)",
         numeric="origin_distance", flag="--origin-distance", metavar="M", grid=True,
+        acts_with=("dynamic_ema",),
     )
     insertion_angle_rad: float = _field(
         2.45, kind="load_extension", unit="rad",
         help="crank: angle phi0 origin-axis-insertion at rest (rad)",
         numeric="insertion_angle", flag="--insertion-angle", metavar="RAD", grid=True,
+        acts_with=("dynamic_ema",),
     )
     added_mass_coefficient: float = _field(
         1.0, kind="load_extension", unit="1", help="foot added mass coefficient C_a (1)",
         numeric="added_mass_coefficient", flag="--added-mass-coefficient", metavar="RATIO",
-        bound=">= 0", grid=True,
+        bound=">= 0", grid=True, acts_with=("foot_volume_m3",),
     )
     fluid_density_kg_per_m3: float = _field(
         1000.0, kind="load_extension", unit="kg/m^3", help="fluid density rho (kg/m^3)",
         numeric="fluid_density", flag="--fluid-density", metavar="KG_PER_M3", grid=True,
+        acts_with=("foot_volume_m3",),
     )
     foot_volume_m3: float = _field(
         0.0, kind="load_extension", unit="m^3", help="foot volume V_foot (m^3); 0: no added mass",
@@ -285,6 +325,9 @@ class Params:
                 f" must end within t_end_s={self.t_end_s!r}"
             )
         self._check_load_extensions()
+        for line in [x for x in implausible(self) if x not in _WARNED]:
+            _WARNED.add(line)  # stacklevel: past __init__, to whoever made the condition
+            warnings.warn(line, PlausibilityWarning, stacklevel=3)
 
     def _check_load_extensions(self) -> None:
         if not isinstance(self.dynamic_ema, bool):
@@ -345,6 +388,29 @@ PARAMETERS: dict[str, Parameter] = {
 }
 
 
+def implausible(params: Params) -> tuple[str, ...]:
+    """A line for each field of `params` outside its `Parameter.plausible`: what Params warns of."""
+    out = []
+    for p in _CHECKED:
+        value, (low, high) = getattr(params, p.name), p.plausible
+        if low <= value <= high:
+            continue
+        unit, hint = ("" if p.unit == "1" else " " + p.unit), ""
+        if value > high:
+            side = f"over {PLAUSIBLE_FACTOR:g}x the largest in the paper's grid ({max(p.paper):g}{unit})"
+            hint = f"; values are in kg: {value:g} g is {value * 1e-3:g}" if p.unit == "kg" else ""
+        else:
+            side = f"under 1/{PLAUSIBLE_FACTOR:g} of the least in the paper's grid ({min(p.paper):g}{unit})"
+        out.append(f"{p.name} = {value:g}{unit} ({p.flag}) is {side}{hint}; it runs as given")
+    return tuple(out)
+
+
+def idle(given, switched_on) -> tuple[Parameter, ...]:
+    """The fields named in `given` whose `acts_with` fields are all off: none is in `switched_on`."""
+    idle_ = (PARAMETERS[n] for n in given if PARAMETERS[n].acts_with)
+    return tuple(p for p in idle_ if not set(switched_on).intersection(p.acts_with))
+
+
 def parameters(*kinds: str) -> tuple[Parameter, ...]:
     """The registry's entries of these kinds (all with none), in Params' field order."""
     unknown = set(kinds) - set(KINDS)
@@ -364,6 +430,8 @@ def paper_inputs() -> tuple[str, ...]:
     return tuple(p.name for p in placed)
 
 
+#: The fields whose values are checked against the paper's grid (`implausible`).
+_CHECKED = tuple(p for p in PARAMETERS.values() if p.paper)
 #: The fields of Params that belong to the muscle-tendon unit, not its load.
 MUSCLE_FIELDS = tuple(f.name for f in dataclasses.fields(Muscle))
 #: The muscle's and the load's extensions beyond the paper (docs/model.md), off by default.

@@ -1,6 +1,7 @@
 """Bad input, failed runs, interruption and resumption, through the real console script."""
 
 import hashlib
+import json
 import os
 import signal
 import subprocess
@@ -205,3 +206,171 @@ def test_plain_model_afterwards_is_untouched():
     mujoco.mj_step(plain, d, 10)
     np.testing.assert_array_equal(d.ctrl, values)
     np.testing.assert_array_equal(d.xfrc_applied, 0.0)
+
+
+# -- no traceback where one was (issue 29) ------------------------------------------------
+
+
+def _refused_before_the_run(out, *needles):
+    """One line, exit 2, and nothing on stdout: the run (which prints its metrics first) never began."""
+    _one_line_error(out, *needles)
+    assert out.stdout == ""
+
+
+def test_a_trace_or_plot_it_cannot_write_is_refused_before_the_run(tmp_path):
+    for given in (str(tmp_path) + "/", str(tmp_path)):  # a directory, with and without its slash
+        _refused_before_the_run(hillmt("simulate", *LOAD, "--trace", given), "--trace", "is a directory")
+    _refused_before_the_run(
+        hillmt("simulate", *LOAD, "--plot", str(tmp_path / "x.jpgg")), "--plot", "'jpgg'", "png"
+    )
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    ("address", "needles"),
+    [
+        ("notanaddress", ["--scheduler", "'notanaddress'", "tcp://HOST:PORT"]),
+        ("tcp://127.0.0.1:1", ["--scheduler", "no Dask scheduler"]),
+    ],
+)
+def test_a_scheduler_it_cannot_reach_is_one_line_before_any_work(tmp_path, address, needles):
+    grid = _grid(tmp_path, "[grid]\nmass_kg = [0.003]\nbeta_kg_per_m = [0.25]\nema = [0.1]\n")
+    start = time.monotonic()
+    out = hillmt("sweep", "--grid", grid, "--out", str(tmp_path / "o"), "--scheduler", address)
+    elapsed_s = time.monotonic() - start
+    _refused_before_the_run(out, *needles)
+    # Dask's own connect waits 30 s; the check's is bounded (sweeps.cluster.CONNECT_TIMEOUT_S = 5 s).
+    assert elapsed_s < 25.0, elapsed_s
+    assert not (tmp_path / "o" / "sweep_mujoco.csv").exists()
+
+
+def _into_a_closed_pipe(*args):
+    """Run `hillmt ARGS...` with its stdout a pipe whose reader has gone (`| head` after its lines)."""
+    read, write = os.pipe()
+    os.close(read)
+    try:
+        return subprocess.run([HILLMT, *args], stdout=write, stderr=subprocess.PIPE, text=True, timeout=300)
+    finally:
+        os.close(write)
+
+
+def test_a_reader_that_closes_the_pipe_ends_the_command_quietly(tmp_path):
+    grid = _grid(tmp_path, "[grid]\nmass_kg = [0.003]\nbeta_kg_per_m = [0.25]\nema = [0.1]\n")
+    for args in (
+        ["swim", "--strokes", "1"],
+        ["sweep", "--grid", grid, "--dt", "2e-4", "--out", str(tmp_path / "o"), "--no-progress"],
+        ["simulate", *LOAD, "--json"],
+    ):
+        out = _into_a_closed_pipe(*args)
+        assert out.returncode == 128 + signal.SIGPIPE, (args, out.stderr)
+        assert out.stderr == "", (args, out.stderr)
+
+
+def _analysis_scripts():
+    """Every module of hillmt_mj.analysis with a command line (`common.main_for`: --tables)."""
+    import importlib
+    import pkgutil
+
+    import hillmt_mj.analysis as analysis
+
+    names = [m.name for m in pkgutil.iter_modules(analysis.__path__)]
+    return [n for n in names if hasattr(importlib.import_module(f"hillmt_mj.analysis.{n}"), "main")]
+
+
+def _analysis(name, tables):
+    import sys
+
+    command = [sys.executable, "-m", f"hillmt_mj.analysis.{name}", "--tables", str(tables)]
+    return subprocess.run(command, capture_output=True, text=True, timeout=300)
+
+
+def test_every_analysis_script_takes_a_missing_tables_folder_in_one_line(tmp_path):
+    scripts = _analysis_scripts()
+    assert {"fig2", "fig4", "fig8", "phasemap", "extensions", "power_force"} <= set(scripts)
+    for name in scripts:
+        _one_line_error(_analysis(name, tmp_path / "MISSING"), "--tables", "MISSING' is not a directory")
+    # A folder without the sweep table, or without the traces (Fig. 5), as well.
+    (tmp_path / "empty").mkdir()
+    _one_line_error(_analysis("fig4", tmp_path / "empty"), "--tables", "no sweep table")
+    _one_line_error(_analysis("fig5", tmp_path / "empty"), "--tables", "no trace table")
+
+
+def test_a_step_that_makes_the_run_unstable_is_one_readable_line():
+    out = hillmt("simulate", *LOAD, "--dt", "0.05")
+    assert out.returncode == 1, out.stderr
+    assert out.stdout == "" and "Traceback" not in out.stderr
+    (line,) = out.stderr.splitlines()
+    assert line.startswith("hillmt: run failed: the run went unstable at --dt 0.05 s"), line
+    assert "use a smaller --dt" in line and "0.00025" in line
+
+
+def test_an_edited_mass_numeric_alone_is_refused(tmp_path):
+    text = files.MODEL_XML.read_text()
+    edited = text.replace(
+        '<numeric name="hillmt_mass" data="0.003"/>', '<numeric name="hillmt_mass" data="0.03"/>'
+    )
+    assert edited != text
+    (tmp_path / "heavy.xml").write_text(edited)
+    (tmp_path / files.MUSCLE_XML.name).write_bytes(files.MUSCLE_XML.read_bytes())  # its include
+    out = hillmt("simulate", *LOAD, "--model", str(tmp_path / "heavy.xml"))
+    _refused_before_the_run(out, "--model", "heavy.xml", "mass", "0.003", "0.03")
+    # The same file, unedited beside it, runs: what is refused is the contradiction.
+    (tmp_path / "same.xml").write_text(text)
+    assert hillmt("simulate", *LOAD, "--model", str(tmp_path / "same.xml")).returncode == 0
+
+
+# -- plausibility warnings: one line each, and the work runs (issue 29) ---------------------
+
+
+def _one_warning(out, *needles):
+    assert out.returncode == 0, out.stderr
+    assert "Traceback" not in out.stderr
+    (line,) = out.stderr.splitlines()
+    assert line.startswith("hillmt: warning: "), line
+    for needle in needles:
+        assert needle in line, line
+    return line
+
+
+def test_a_load_far_outside_the_paper_s_grid_is_one_warning_and_runs():
+    out = hillmt("simulate", "--mass", "3", "--beta", "0.25", "--ema", "0.1", "--json")
+    _one_warning(out, "mass_kg = 3 kg", "--mass", "10x", "0.03 kg", "3 g is 0.003")
+    assert json.loads(out.stdout)["mass_kg"] == 3.0
+    # Within 10x of the grid: no word.
+    quiet = hillmt("simulate", "--mass", "0.25", "--beta", "20", "--ema", "0.005")
+    assert quiet.returncode == 0 and quiet.stderr == "", quiet.stderr
+
+
+def test_an_option_without_its_switch_is_one_warning():
+    _one_warning(
+        hillmt("simulate", *LOAD, "--optimal-length", "0.03"), "--optimal-length 0.03", "--force-length"
+    )
+    _one_warning(hillmt("simulate", *LOAD, "--origin-distance", "0.02"), "--origin-distance", "--dynamic-ema")
+    with_switch = hillmt("simulate", *LOAD, "--optimal-length", "0.03", "--force-length")
+    assert with_switch.returncode == 0 and with_switch.stderr == "", with_switch.stderr
+
+
+def test_a_step_outside_the_validated_range_is_one_warning(tmp_path):
+    _one_warning(hillmt("simulate", *LOAD, "--dt", "1e-3"), "--dt 0.001 s", "validated", "0.00025")
+    grid = _grid(tmp_path, "[grid]\nmass_kg = [0.003]\nbeta_kg_per_m = [0.25]\nema = [0.1]\n")
+    out = hillmt("sweep", "--grid", grid, "--dt", "1e-3", "--out", str(tmp_path / "o"), "--no-progress")
+    _one_warning(out, "--dt 0.001 s")
+    # The reference's --dt is a sample interval only.
+    reference = hillmt("simulate", *LOAD, "--dt", "1e-3", "--engine", "reference")
+    assert reference.returncode == 0 and reference.stderr == "", reference.stderr
+
+
+def test_a_grid_that_leaves_out_a_load_or_a_switch_is_warned_of(tmp_path):
+    grid = _grid(tmp_path, "[grid]\nmass_kg = [0.003]\nema = [0.1]\n")
+    out = hillmt("sweep", "--grid", grid, "--dt", "2e-4", "--out", str(tmp_path / "a"), "--no-progress")
+    _one_warning(out, "leaves out beta_kg_per_m", "0.25 kg/m")
+    grid = _grid(
+        tmp_path, "[grid]\nmass_kg = [3.0]\nbeta_kg_per_m = [0.25]\nema = [0.1]\noptimal_length_m = [0.03]\n"
+    )
+    out = hillmt("sweep", "--grid", grid, "--dt", "2e-4", "--out", str(tmp_path / "b"), "--no-progress")
+    assert out.returncode == 0 and "Traceback" not in out.stderr, out.stderr
+    lines = out.stderr.splitlines()
+    assert len(lines) == 2 and all(line.startswith("hillmt: warning: ") for line in lines), lines
+    assert "optimal_length_m changes no run" in lines[0] and "force_length" in lines[0]
+    assert "mass_kg = 3 kg" in lines[1]
+    assert "1 runs, 0 failed" in out.stdout

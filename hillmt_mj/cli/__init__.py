@@ -1,12 +1,17 @@
 """The `hillmt` console script.
 
 Bad input gets one line on stderr naming the parameter, the value and what is
-allowed, and exit status 2; never a traceback.
+allowed, and exit status 2; never a traceback. A warning is one line too,
+``hillmt: warning: ...``, once each. A reader that closes the pipe early
+(``hillmt swim | head -3``) ends the command quietly.
 """
 
 from __future__ import annotations
 
+import os
+import signal
 import sys
+import warnings
 
 from hillmt_mj.cli.bench import cmd_bench
 from hillmt_mj.cli.check import cmd_check
@@ -41,6 +46,34 @@ COMMANDS = {
 
 
 def main(argv=None) -> int:
+    """The `hillmt` console script: the command's exit status."""
+    shown: set[str] = set()
+
+    def one_line(message, category, filename, lineno, file=None, line=None):
+        text = str(message).strip().splitlines()[0] if str(message).strip() else category.__name__
+        text = text.removeprefix("hillmt_mj: ")
+        if text not in shown:
+            shown.add(text)
+            print(f"hillmt: warning: {text}", file=sys.stderr)
+
+    with warnings.catch_warnings():
+        warnings.showwarning = one_line
+        try:
+            status = _run(argv)
+            sys.stdout.flush()  # a reader gone shows here, inside the handler, not at exit
+            return status
+        except BrokenPipeError:
+            # Python's docs (signal, "Note on SIGPIPE"): point stdout at devnull so that the exit's
+            # own flush is quiet; exit as a tool killed by SIGPIPE does.
+            try:
+                devnull = os.open(os.devnull, os.O_WRONLY)
+                os.dup2(devnull, sys.stdout.fileno())
+            except (OSError, ValueError):  # a stdout with no file descriptor (a test's capture)
+                pass
+            return 128 + signal.SIGPIPE
+
+
+def _run(argv) -> int:
     try:
         args = build_parser().parse_args(argv)
         return COMMANDS[args.command](args)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pathlib
 
+from hillmt_mj.cli import plausible
 from hillmt_mj.cli.options import (
     CONDITION_OPTIONS,
     LOAD_EXTENSION_OPTIONS,
@@ -25,23 +26,42 @@ def check_model(path):
     """Refuse an MJCF that is missing or not a muscle-tendon model of this package."""
     if path is None:
         return None
-    from hillmt_mj.model import files, pulley
+    from hillmt_mj.model import files, numerics, pulley
 
     try:
-        pulley.build_model(path=path)
+        with plausible.mujoco_messages():  # MuJoCo's notice of build_model's empty prefix
+            pulley.build_model(path=path)
+        # build_model writes the numerics into the native values; the file's own must agree.
+        numerics.check_file(path)
     except (files.ModelError, ValueError) as err:
         raise UsageError(f"--model: {err}") from None
     return str(pathlib.Path(path).resolve())
 
 
 def check_writable(option, path):
+    """Refuse a file to write that is a directory, or whose directory is missing or not writable."""
     if path is None:
         return
+    if path.endswith("/") or pathlib.Path(path).is_dir():
+        raise UsageError(f"{option}: {path!r} is a directory; give the name of a file (in it, say)")
     parent = pathlib.Path(path).resolve().parent
     if not parent.is_dir():
         raise UsageError(f"{option}: directory {str(parent)!r} does not exist")
     if not can_write(parent):
         raise UsageError(f"{option}: directory {str(parent)!r} is not writable")
+
+
+def check_plot(option, path):
+    """`check_writable`, and refuse an image type matplotlib cannot write (by the file's extension)."""
+    check_writable(option, path)
+    if path is None or not pathlib.Path(path).suffix:
+        return  # no extension: matplotlib writes a .png
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    kinds = FigureCanvasAgg.get_supported_filetypes()
+    kind = pathlib.Path(path).suffix[1:].lower()
+    if kind not in kinds:
+        raise UsageError(f"{option}: cannot write a {kind!r} image; use one of {', '.join(sorted(kinds))}")
 
 
 def can_write(directory: pathlib.Path) -> bool:
@@ -55,16 +75,18 @@ def params_of(args):
 
     options = CONDITION_OPTIONS + MUSCLE_EXTENSION_OPTIONS + LOAD_EXTENSION_OPTIONS + MEASUREMENT_OPTIONS
     try:
-        return Params(**{p.name: getattr(args, p.name) for p in options})
+        params = Params(**{p.name: getattr(args, p.name) for p in options})
     except ValueError as err:
         raise UsageError(str(err)) from None
+    plausible.warn_idle_options(args, options)
+    return params
 
 
 def timestep_of(args, params):
     from hillmt_mj.sim.mjstep import DEFAULT_TIMESTEP_S
 
     dt = args.dt if args.dt is not None else DEFAULT_TIMESTEP_S
-    check_steps(params, dt)
+    check_steps(params, dt)  # a step outside the validated range: `plausible.step_warning`, after the run
     return dt
 
 
@@ -91,6 +113,7 @@ def grid_jobs(args) -> tuple[dict, list]:
         raise UsageError(f"--grid: {err}") from None
     if args.dt != "auto":
         check_steps(jobs[0].params, args.dt)
+        plausible.warn_step(args.dt, getattr(args, "engine", "mujoco"))  # check: both integrators
     return values, jobs
 
 
@@ -128,6 +151,12 @@ def check_scheduler(address):
             "--scheduler needs Dask distributed: pip install 'hillmt_mj[distributed]'"
             " (or -e '.[distributed]' in a checkout)"
         )
+    from hillmt_mj.sweeps import cluster
+
+    try:
+        cluster.probe(address)
+    except cluster.ClusterError as err:
+        raise UsageError(f"--scheduler: {err}") from None
 
 
 def check_steps(params, dt):

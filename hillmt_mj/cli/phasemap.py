@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sys
 
+from hillmt_mj.cli import plausible
 from hillmt_mj.cli.checks import (
     check_engine,
     check_model,
@@ -25,6 +26,7 @@ def cmd_phasemap(args) -> int:
         raise UsageError(f"--ema must not repeat a value, got {' '.join(f'{e:g}' for e in args.ema)}")
     if args.dt != "auto":
         check_steps(phasemap.jobs(phasemap.grid_values(resolution=2, emas=args.ema))[0].params, args.dt)
+        plausible.warn_step(args.dt, args.engine)
     model_path = check_model(args.model)
     check_scheduler(args.scheduler)
     out = out_dir("--out", args.out)

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import json
 
+from hillmt_mj.cli import plausible
 from hillmt_mj.cli.checks import (
     check_engine,
     check_model,
+    check_plot,
     check_writable,
     extension_inputs,
     params_of,
@@ -21,13 +23,22 @@ def cmd_simulate(args) -> int:
     dt = timestep_of(args, params)
     model_path = check_model(args.model)
     check_writable("--trace", args.trace)
-    check_writable("--plot", args.plot)
+    check_plot("--plot", args.plot)
 
     from hillmt_mj.physics import muscle
+    from hillmt_mj.sim.mjstep import SimulationError
     from hillmt_mj.sim.runs import run
     from hillmt_mj.sweeps import sweep
 
-    result = run(params, engine_name=args.engine, timestep_s=dt, model_path=model_path)
+    # Warned of after the run: a run it makes unstable fails with one line that says so.
+    step = plausible.step_warning(dt, args.engine)
+    try:
+        with plausible.mujoco_messages() as raw:
+            result = run(params, engine_name=args.engine, timestep_s=dt, model_path=model_path, warn=False)
+    except SimulationError as err:
+        raise RuntimeError(plausible.unstable(dt, f"MuJoCo: {raw[0]}" if raw else err)) from None
+    for line in ([step] if step else []) + [f"MuJoCo: {m}" for m in raw]:
+        plausible.warn(line)
     metrics = result.metrics.as_dict()
     inputs = {
         # The condition's options, then the load extensions' (the muscle's only where set).

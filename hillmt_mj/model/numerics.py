@@ -23,6 +23,7 @@ from hillmt_mj.model.files import (
     PREFIX,
     PULLEY_MASS_SHARE,
     ModelError,
+    load_spec,
 )
 from hillmt_mj.params import KINDS, Muscle, Parameter, Params, parameters
 from hillmt_mj.physics import load
@@ -283,6 +284,23 @@ def _check_native(model: mujoco.MjModel, name: str, params: Params) -> None:
         _refuse("the MT tendon's in-lever r (m)", -model.wrap_prm[wrap], r, name)
     _refuse("the MT rest length (m)", numeric_or(model, name + MT_REST_LENGTH, 0.0), rest, name)
     _check_see(model, name, params.stiffness_N_per_m, rest)
+
+
+def check_file(path) -> None:
+    """Refuse a paper unit's model file whose native values, as written, contradict its numerics.
+
+    `attach`, and so `pulley.build_model`, writes the numerics into the native
+    values before it compiles, so a check of what it built never sees the
+    file's own values (an edited ``hillmt_mass`` alone would run as the file's
+    numerics say). The file is compiled here as it is and read back.
+
+    Raises:
+        ModelError: the file is not a paper unit, or a native value disagrees with its numerics.
+    """
+    try:
+        read_params(load_spec(path).compile())
+    except ModelError as err:
+        raise ModelError(f"model file {str(path)!r}: {err}") from None
 
 
 def params_from_spec(spec: mujoco.MjSpec) -> Params:

@@ -27,6 +27,7 @@ def run_many(
     engine_name: str = "mujoco",
     timestep_s: float = mjstep.DEFAULT_TIMESTEP_S,
     model_path: str | None = None,
+    warn: bool = True,
 ) -> list[Result]:
     """Run conditions on one integrator; the engine runs them as one batch.
 
@@ -36,12 +37,18 @@ def run_many(
         engine_name: "mujoco" or "reference".
         timestep_s: the engine's step, and the sample interval of both (s).
         model_path: the MJCF the engine builds from; default: the package's.
+        warn: warn where the engine's step lies outside the validated range
+            (False: the caller says so itself, as `hillmt simulate` does).
 
     Raises:
         DomainError: a run left the model's domain (`states.domain_error`).
     """
     states = integrate.simulate(
-        conditions, integrator=engine_name, timestep_s=timestep_s, model_path=model_path
+        conditions,
+        integrator=engine_name,
+        timestep_s=timestep_s,
+        model_path=model_path,
+        warn_unvalidated=warn,
     )
     results = []
     for s in states:

@@ -8,6 +8,46 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+#: How long a connection to the scheduler may take (s): an address with nothing behind it fails
+#: in this time, not Dask's default 30 s.
+CONNECT_TIMEOUT_S = 5.0
+
+
+class ClusterError(RuntimeError):
+    """A scheduler address that is malformed, or with no scheduler reachable behind it."""
+
+
+def probe(address: str, *, timeout_s: float = CONNECT_TIMEOUT_S) -> None:
+    """Check a scheduler address before any work: well formed, and a scheduler answers there.
+
+    Raises:
+        ClusterError: a malformed address, or no scheduler's handshake within `timeout_s` seconds.
+    """
+    from distributed.comm.addressing import get_address_host_port, parse_address
+
+    try:
+        if parse_address(address)[0] in ("tcp", "tls"):
+            get_address_host_port(address)  # host and port, or a ValueError naming what is missing
+    except ValueError as err:
+        raise ClusterError(f"{address!r} is not a scheduler address ({err}); give tcp://HOST:PORT") from None
+    _connect(address, timeout_s).close()
+
+
+def _connect(address, timeout_s: float):
+    """A Client of the scheduler at `address`, or a ClusterError saying why there is none."""
+    from distributed import Client
+
+    try:
+        return Client(address, timeout=timeout_s)
+    # Whatever answers at the address (nothing, a refusal, another server's bytes) is the cluster's
+    # side of the seam: each is one line, not Dask's chained tracebacks.
+    except Exception as err:
+        reason = str(err).splitlines()[0] if str(err) else type(err).__name__
+        raise ClusterError(
+            f"no Dask scheduler answers at {address!r} within {timeout_s:g} s ({reason});"
+            " start one (dask scheduler) or check the address"
+        ) from None
+
 
 def _call(function: Callable, args: tuple):
     return function(*args)
@@ -22,15 +62,18 @@ def run(function: Callable, args: list[tuple], address: str):
         args: one argument tuple per batch.
         address: a Dask scheduler address ("tcp://host:8786"), or a
             `distributed.LocalCluster` / `Client`-compatible address object.
+
+    Raises:
+        ClusterError: no connection to the scheduler within CONNECT_TIMEOUT_S.
     """
     try:
-        from distributed import Client
+        import distributed  # noqa: F401
     except ImportError:
         raise RuntimeError(
             "--scheduler needs Dask distributed: pip install 'hillmt_mj[distributed]'"
             " (or -e '.[distributed]' in a checkout)"
         ) from None
-    with Client(address) as client:
+    with _connect(address, CONNECT_TIMEOUT_S) as client:
         futures = client.map(_call, [function] * len(args), args, pure=False)
         try:
             for f in futures:

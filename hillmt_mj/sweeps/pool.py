@@ -16,6 +16,7 @@ import concurrent.futures
 import contextlib
 import multiprocessing
 import signal
+import warnings
 
 #: What `--workers` runs the engine's batches on at --jobs > 1: "threads" of
 #: this process under one installation of the compiled callback
@@ -26,8 +27,15 @@ DEFAULT_WORKERS = "threads"
 
 
 def ignore_sigint() -> None:
-    """Workers leave Ctrl-C to the parent, which stops the command cleanly."""
+    """Workers leave Ctrl-C to the parent, which stops the command cleanly, and its warnings to it too.
+
+    A condition's `PlausibilityWarning` is the parent's to give, once: each worker would repeat it
+    in Python's raw two lines, as it reads the condition back from its model.
+    """
+    from hillmt_mj.params import PlausibilityWarning
+
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    warnings.simplefilter("ignore", PlausibilityWarning)
 
 
 @contextlib.contextmanager

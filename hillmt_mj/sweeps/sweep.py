@@ -12,6 +12,7 @@ import itertools
 import math
 import pathlib
 import tomllib
+import warnings
 
 import numpy as np
 
@@ -21,6 +22,8 @@ from hillmt_mj.params import (
     PAPER_MASSES_KG,
     PARAMETERS,
     Params,
+    PlausibilityWarning,
+    idle,
     paper_inputs,
     parameters,
 )
@@ -118,7 +121,9 @@ def read_grid(path: str | pathlib.Path) -> dict[str, list[float]]:
         beta_kg_per_m = {logspace = [2.5e-4, 2.5, 9]}   # start, stop, count
         ema = [0.1, 0.05, 0.025]
 
-    Parameters it leaves out keep their defaults.
+    Parameters it leaves out keep their defaults. A load parameter left out,
+    and a parameter set while the switches it acts with are all off, are
+    each warned of in one line (`PlausibilityWarning`, `grid_warnings`).
 
     Raises:
         GridError: the file is missing, unreadable, malformed, names an
@@ -148,7 +153,25 @@ def read_grid(path: str | pathlib.Path) -> dict[str, list[float]]:
         values[name] = (
             _switch_values(path, name, spec) if name in _SWITCHES else _grid_values(path, name, spec)
         )
+    for line in grid_warnings(path, values):
+        warnings.warn(line, PlausibilityWarning, stacklevel=2)
     return values
+
+
+def grid_warnings(path, values: dict[str, list]) -> list[str]:
+    """What a grid file's values would run with no word: a load parameter left out (its default for
+    every run), and a parameter whose switches (`Parameter.acts_with`) the grid leaves all off."""
+    where = f"grid file {str(path)!r}"
+    out = []
+    for p in parameters("load"):
+        if p.grid and p.name not in values:
+            unit = "" if p.unit == "1" else " " + p.unit
+            out.append(f"{where} leaves out {p.name}: every run has the default, {p.default:g}{unit}")
+    on = [name for name, listed in values.items() if any(v != PARAMETERS[name].default for v in listed)]
+    for p in idle(values, on):
+        switches = " or ".join(p.acts_with)
+        out.append(f"{where}: {p.name} changes no run: it acts only with {switches}, left at the default")
+    return out
 
 
 def _switch_values(path, name, spec) -> list[bool]:
