@@ -223,6 +223,7 @@ def test_a_trace_or_plot_it_cannot_write_is_refused_before_the_run(tmp_path):
     _refused_before_the_run(
         hillmt("simulate", *LOAD, "--plot", str(tmp_path / "x.jpgg")), "--plot", "'jpgg'", "png"
     )
+    _refused_before_the_run(hillmt("swim", "--plot", str(tmp_path / "x.jpgg")), "--plot", "'jpgg'")
     assert list(tmp_path.iterdir()) == []
 
 

@@ -30,11 +30,14 @@ def cmd_simulate(args) -> int:
     from hillmt_mj.sim.runs import run
     from hillmt_mj.sweeps import sweep
 
-    # Warned of after the run: a run it makes unstable fails with one line that says so.
+    # Warned of after the run, in place of the Controller's notice: a run the step makes
+    # unstable fails with one line that says so.
     step = plausible.step_warning(dt, args.engine)
     try:
         with plausible.mujoco_messages() as raw:
-            result = run(params, engine_name=args.engine, timestep_s=dt, model_path=model_path, warn=False)
+            result = run(
+                params, engine_name=args.engine, timestep_s=dt, model_path=model_path, warn=step is None
+            )
     except SimulationError as err:
         raise RuntimeError(plausible.unstable(dt, f"MuJoCo: {raw[0]}" if raw else err)) from None
     for line in ([step] if step else []) + [f"MuJoCo: {m}" for m in raw]:

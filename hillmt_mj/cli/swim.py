@@ -6,7 +6,7 @@ import json
 import pathlib
 import sys
 
-from hillmt_mj.cli.checks import check_writable, out_dir
+from hillmt_mj.cli.checks import check_plot, check_writable, out_dir
 from hillmt_mj.cli.options import EXIT_USAGE, UsageError
 
 
@@ -15,8 +15,9 @@ def cmd_swim(args) -> int:
 
     if args.body not in frog.BODIES:
         raise UsageError(f"--body must be one of {', '.join(frog.BODIES)}, got {args.body!r}")
-    for option in ("trace", "plot", "video"):
+    for option in ("trace", "video"):
         check_writable(f"--{option}", getattr(args, option))
+    check_plot("--plot", args.plot)
     if args.video:
         import importlib.util
 
