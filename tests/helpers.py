@@ -8,12 +8,19 @@ two of them share lives here, or as a fixture in tests/conftest.py.
   MjSpec, with a unit on each hinge (tests/test_reuse.py, tests/test_compiled.py).
 - `FORCE_LENGTH`, `DEACTIVATION`, `BOTH`: the muscle extensions' switches
   (tests/test_extension_laws.py, tests/test_muscle_extensions.py).
+- `stop_with_recorded_parts`: a running sweep stopped once it has parts that
+  a resume keeps, for the tests that kill one (tests/test_durability.py,
+  tests/test_reliability.py).
 """
 
+import json
+import os
 import pathlib
 import shutil
+import signal
 import subprocess
 import sys
+import time
 
 import mujoco
 
@@ -79,3 +86,46 @@ def run_host(m, clock: Params, *, controller=None):
 FORCE_LENGTH = {"force_length": True, "start_length_ratio": 1.1}
 DEACTIVATION = {"shortening_deactivation": True, "deactivation_coefficient": 2.0}
 BOTH = FORCE_LENGTH | DEACTIVATION
+
+
+# --- a sweep stopped where a test needs it -------------------------------------------------
+
+
+def _recorded_parts(parts_dir: pathlib.Path) -> list[str]:
+    """The parts the manifest records whose files are on disk (the manifest is replaced atomically)."""
+    from hillmt_mj.sweeps.folder import MANIFEST
+
+    try:
+        recorded = json.loads((parts_dir / MANIFEST).read_text())["parts"]
+    except (OSError, ValueError, KeyError, TypeError):  # not written yet
+        return []
+    return sorted(name for name in recorded if (parts_dir / name).is_file())
+
+
+def stop_with_recorded_parts(
+    parts_dir: pathlib.Path, count: int, proc, *, timeout_s: float = 300.0
+) -> list[str]:
+    """Wait until the sweep `proc` has `count` parts in its manifest, then stop it (SIGSTOP).
+
+    A part file comes before its manifest entry, and only a recorded part is
+    kept by a resume, so the test waits for the manifest, not for a fixed delay
+    or a file: the state is checked again once the process is stopped, and the
+    caller kills or signals it in that state (SIGCONT after a signal that must
+    be handled). Fails if the sweep ends first or takes longer than timeout_s.
+
+    Returns:
+        The recorded parts' names at the stop.
+    """
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if len(_recorded_parts(parts_dir)) >= count:
+            os.kill(proc.pid, signal.SIGSTOP)
+            recorded = _recorded_parts(parts_dir)  # it can only have grown before the stop
+            assert len(recorded) >= count, recorded
+            return recorded
+        assert proc.poll() is None, ("the sweep ended before it was stopped", proc.communicate())
+        time.sleep(0.02)
+    proc.kill()
+    raise AssertionError(
+        f"the sweep recorded fewer than {count} parts in {timeout_s:g} s", proc.communicate()
+    )

@@ -110,6 +110,58 @@ def test_a_value_changed_by_one_percent_fails_and_names_its_row(stored, tmp_path
         assert_matches_table(table)
 
 
+@pytest.fixture(scope="module")
+def stored_reference(tmp_path_factory, grid):
+    """A reference sweep folder of the tiny grid: LSODA's table, which repeats only to its tolerance."""
+    out = tmp_path_factory.mktemp("stored_reference")
+    args = ("--grid", str(grid), "--engine", "reference", "--dt", "5e-4", "--out", str(out), "--no-progress")
+    done = hillmt("sweep", *args)
+    assert done.returncode == 0, done.stderr
+    return out
+
+
+def _nudged(stored, tmp_path, relative):
+    """A copy of the stored reference table with run 2's peak force moved by `relative`."""
+    table = _copy(stored, tmp_path) / "sweep_reference.csv"
+    rows = pd.read_csv(table)
+    before = rows.loc[2, "peak_force_N"]
+    rows.loc[2, "peak_force_N"] *= 1.0 + relative
+    rows.to_csv(table, index=False, float_format="%.12g")
+    assert pd.read_csv(table).loc[2, "peak_force_N"] != before
+    return table
+
+
+def test_a_reference_table_from_another_machine_is_not_drift(stored_reference, tmp_path):
+    # Moved in its last written digits (%.12g), as another machine's LSODA moves it: no drift.
+    table = _nudged(stored_reference, tmp_path, 3e-12)
+    done = hillmt("check", "--against", str(table))
+    assert done.returncode == 0, done.stdout + done.stderr
+    meta = json.loads((table.parent / "metadata.json").read_text())
+    own = 1000 * meta["reference_rtol"]
+    assert f"the reference's rows its own, {own:g} (1000 x its solver's rtol" in done.stdout
+    verdict = "PASS: every metric within 0.005 (relative) of its truth; the reference's rows within its own"
+    assert done.stdout.splitlines()[-1] == f"{verdict} {own:g}"
+    assert assert_matches_table(table).reference_tolerance == pytest.approx(own)
+
+
+def test_a_real_change_of_a_reference_table_is_flagged(stored_reference, tmp_path):
+    # 1e-4 (relative): 50 times inside the engine's 0.5%, and 1000 times past the reference's own.
+    table = _nudged(stored_reference, tmp_path, 1e-4)
+    done = hillmt("check", "--against", str(table), "--out", str(tmp_path / "report"))
+    assert done.returncode == 1, done.stdout + done.stderr
+    found = FAIL_LINE.search(done.stdout)
+    assert found and found.group(1) == "peak_force_N" and found.group(2) == "2", done.stdout
+    assert "the reference's rows its own" in (tmp_path / "report" / "CHECK.md").read_text()
+    check = json.loads((tmp_path / "report" / "metadata.json").read_text())["check"]
+    assert check["passed"] is False and check["reference_tolerance"] < 1e-6
+    with pytest.raises(
+        AssertionError, match=r"peak_force_N: worst [\d.]+e\+0[23] x tolerance \(FAILS\) at run 2 "
+    ):
+        assert_matches_table(table)
+    # At another step the reference's numbers move with its sampling: the given tolerance decides.
+    assert assert_matches_table(table, timestep_s=2.5e-4).reference_tolerance is None
+
+
 def test_a_table_from_an_older_version_reports_the_difference(stored, tmp_path):
     folder = _copy(stored, tmp_path)
     meta = json.loads((folder / "metadata.json").read_text())

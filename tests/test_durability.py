@@ -11,14 +11,13 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 
 import pandas as pd
 import pytest
 
 import hillmt_mj
 from hillmt_mj.sweeps import parts, sweep
-from tests.helpers import HILLMT, hillmt
+from tests.helpers import HILLMT, hillmt, stop_with_recorded_parts
 
 #: Console-script integration runs of whole sweeps: the slow tier (CI runs it).
 pytestmark = pytest.mark.slow
@@ -189,16 +188,6 @@ def _start(args):
     return subprocess.Popen([HILLMT, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-def _wait_for_a_part(out, proc, timeout=120):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if list((out / "parts" / "mujoco").glob("runs_*.csv")):
-            return
-        assert proc.poll() is None, proc.communicate()
-        time.sleep(0.05)
-    raise AssertionError("the sweep wrote no part in time")
-
-
 def _snapshot(folder):
     return {
         str(p.relative_to(folder)): (p.stat().st_size, p.stat().st_mtime_ns, p.read_bytes())
@@ -213,9 +202,8 @@ def test_a_second_writer_is_refused_and_writes_nothing(undisturbed, tmp_path):
     out = tmp_path / "out"
     first = _start(_args(grid, out, "--batch-size", "1"))
     try:
-        _wait_for_a_part(out, first)
-        # Freeze the first sweep so that nothing changes the folder but the second.
-        os.kill(first.pid, signal.SIGSTOP)
+        # Frozen with a part recorded, so that nothing changes the folder but the second.
+        stop_with_recorded_parts(out / "parts" / "mujoco", 1, first)
         before = _snapshot(out)
         assert (out / "hillmt.lock").read_text().strip() == str(first.pid)
         for command in (
@@ -245,13 +233,15 @@ def test_a_lock_left_by_a_killed_sweep_does_not_block(undisturbed, tmp_path):
     grid, _ = undisturbed
     out = tmp_path / "out"
     first = _start(_args(grid, out, "--batch-size", "1"))
-    _wait_for_a_part(out, first)
+    # Killed only once a part is in the manifest (a part file alone is rerun, not kept) and the lock is taken.
+    kept = stop_with_recorded_parts(out / "parts" / "mujoco", 1, first)
+    assert (out / "hillmt.lock").read_text().strip() == str(first.pid)
     os.kill(first.pid, signal.SIGKILL)
     first.communicate(timeout=60)
     assert (out / "hillmt.lock").read_text().strip() == str(first.pid)  # left behind
     done = hillmt(*_args(grid, out, "--batch-size", "1", "--resume"))
     assert done.returncode == 0, done.stderr
-    assert "kept from before" in done.stdout
+    assert f"{len(kept)} kept from before" in done.stdout
     assert _table(out) == _table(undisturbed[1])
     assert not (out / "hillmt.lock").exists()
 

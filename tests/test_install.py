@@ -252,7 +252,8 @@ def test_installed_package_runs_outside_the_checkout(installed):
     table = pd.read_csv(installed.work / "sweep" / "sweep_mujoco.csv")
     assert len(table) == 45 and (table.status == "ok").all()
     meta = json.loads((installed.work / "sweep" / "metadata.json").read_text())
-    assert pathlib.Path(meta["mjcf"]).resolve() == pathlib.Path(where["model"]).resolve()
+    # The package's model, named as package data (no path of this machine), and the venv's file hashed.
+    assert meta["mjcf"] == "hillmt_mj.mjcf/hillmt.xml"
     # The model file's bytes and those of the muscle file it includes.
     digest = hashlib.sha256((ROOT / "mjcf" / "hillmt.xml").read_bytes())
     digest.update((ROOT / "mjcf" / "hillmt_muscle.xml").read_bytes())

@@ -4,7 +4,6 @@ import hashlib
 import os
 import signal
 import subprocess
-import time
 
 import mujoco
 import numpy as np
@@ -14,7 +13,7 @@ import pytest
 from hillmt_mj.model import files
 from hillmt_mj.params import Params
 from hillmt_mj.sim import mjstep
-from tests.helpers import HILLMT, hillmt
+from tests.helpers import HILLMT, hillmt, stop_with_recorded_parts
 
 #: Console-script integration runs of whole sweeps: the slow tier (CI runs it).
 pytestmark = pytest.mark.slow
@@ -148,17 +147,6 @@ def _start(args):
     )
 
 
-def _wait_for_parts(out, count, proc, timeout=120):
-    parts = out / "parts" / "mujoco"
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if len(list(parts.glob("runs_*.csv"))) >= count:
-            return
-        assert proc.poll() is None, proc.communicate()
-        time.sleep(0.05)
-    raise AssertionError("the sweep wrote no parts in time")
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
 def test_killed_sweep_resumes_to_the_same_table(tmp_path, sig):
@@ -168,8 +156,11 @@ def test_killed_sweep_resumes_to_the_same_table(tmp_path, sig):
 
     out = tmp_path / "killed"
     proc = _start(_sweep_args(grid, out, dt=KILL_DT))
-    _wait_for_parts(out, 2, proc)
+    # Signalled while stopped with two parts recorded and the table not yet written.
+    recorded = stop_with_recorded_parts(out / "parts" / "mujoco", 2, proc)
+    assert len(recorded) < 12 and not (out / "sweep_mujoco.csv").exists()
     os.kill(proc.pid, sig)
+    os.kill(proc.pid, signal.SIGCONT)  # a stopped process handles SIGINT once it runs again
     _, stderr = proc.communicate(timeout=60)
     if sig == signal.SIGINT:
         assert proc.returncode == 130 and "--resume" in stderr and "Traceback" not in stderr

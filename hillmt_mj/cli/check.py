@@ -33,7 +33,7 @@ def cmd_check(args) -> int:
     else:
         result, grid = _grid_check(args, compare)
         title = "Check of the engine against the reference"
-    for line in [*report.provenance_lines(result), *result.lines()]:
+    for line in [*report.tolerance_lines(result), *report.provenance_lines(result), *result.lines()]:
         print(line)
     if out is not None:
         print(f"report: {report.write(out, result, command=command, title=title, grid=grid)}")

@@ -476,7 +476,7 @@ def _write_metadata(out: SweepFolder, engine_name: str, entry: dict, **common) -
         else:
             notice.warn(f"{path}: dropping the {name} entry: its table is missing, changed or unrecorded")
     sweeps[engine_name] = entry
-    meta = {**provenance.metadata(engines=sorted(sweeps), **common), "sweeps": sweeps}
+    meta = {**provenance.metadata(engines=sorted(sweeps), out_dir=out.root, **common), "sweeps": sweeps}
     write_atomically(path, json.dumps(meta, indent=2, sort_keys=True) + "\n")
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import os
 import pathlib
 import platform
 import subprocess
@@ -33,8 +34,44 @@ def fingerprint(
     }
 
 
-def metadata(*, grid: dict, command: list[str], engines: list[str], model_path: str | None = None) -> dict:
-    """What a reader needs to know how a table was made (each sweep's step is beside it)."""
+#: How metadata names the package's own model file: the package data, wherever it is installed.
+PACKAGE_MODEL = "hillmt_mj.mjcf/" + files.MODEL_XML.name
+
+
+def model_name(model_path: str | pathlib.Path | None, out_dir: str | pathlib.Path | None) -> str:
+    """The model file as metadata records it: never an absolute path of the machine that ran.
+
+    The package's own model is `PACKAGE_MODEL`; another file is its path
+    relative to the output folder (out_dir; the working directory where
+    there is none), so that a folder moved or committed names it the same.
+    """
+    if model_path is None:
+        return PACKAGE_MODEL
+    path = pathlib.Path(model_path).resolve()
+    if path == files.MODEL_XML.resolve():
+        return PACKAGE_MODEL
+    base = pathlib.Path(out_dir if out_dir is not None else os.getcwd()).resolve()
+    try:
+        return os.path.relpath(path, base)
+    except ValueError:  # another drive (Windows): no relative path exists
+        return path.name
+
+
+def metadata(
+    *,
+    grid: dict,
+    command: list[str],
+    engines: list[str],
+    model_path: str | None = None,
+    out_dir: str | pathlib.Path | None = None,
+) -> dict:
+    """What a reader needs to know how a table was made (each sweep's step is beside it).
+
+    Args:
+        out_dir: the folder the metadata goes into; a model file of the
+            user's is named relative to it (`model_name`).
+        Others: as recorded.
+    """
     import importlib.metadata
 
     import mujoco
@@ -52,7 +89,7 @@ def metadata(*, grid: dict, command: list[str], engines: list[str], model_path: 
         "pandas_version": pd.__version__,
         "python_version": platform.python_version(),
         **provenance(),
-        "mjcf": str(model_path or files.MODEL_XML),
+        "mjcf": model_name(model_path, out_dir),
         "mjcf_sha256": files.model_hash(model_path),
         "integrator": "RK4",
         "reference_method": reference.DEFAULT_METHOD,

@@ -6,6 +6,12 @@ row's own integrator (`engine`) at its own step (`timestep_s`). Every summary
 metric is scored against the stored value as `compare` scores the engine
 against the reference, and the provenance the table's `metadata.json`
 recorded (versions, commit, step, model) is set beside today's.
+
+The engine's rows are scored at the given tolerance. The reference's rows,
+re-run at their own step, are scored at the reference's own tolerance
+(`reference_tolerance`): LSODA at rtol 1e-10 repeats only to its tolerance
+on another machine, where round-off changes the steps it takes, and far
+more closely than 0.5% anywhere, so a real change shows.
 """
 
 from __future__ import annotations
@@ -17,7 +23,7 @@ import math
 import pathlib
 
 from hillmt_mj.params import Params
-from hillmt_mj.sim import integrate
+from hillmt_mj.sim import integrate, reference
 from hillmt_mj.sim.metrics import AGREEMENT_FLOORS, AGREEMENT_RTOL, NAMES, summarize
 from hillmt_mj.sim.states import domain_error, steps_in
 from hillmt_mj.sim.traces import derive
@@ -37,6 +43,12 @@ EXTRA_FLOORS = {
     "ce_shortening_at_peak_ce_power_per_v_max": 1e-6,
 }
 FLOORS = {**AGREEMENT_FLOORS, **EXTRA_FLOORS}
+#: The reference's own tolerance, as a multiple of its solver's rtol. LSODA's rtol bounds each
+#: step's local error, not the metrics': a change of round-off alone (another machine; measured
+#: here by moving one input of each of the 315 replication runs by one ulp) changes the steps it
+#: takes and moves a metric by up to 0.2 x (1000 rtol), with its floors scaled alike
+#: (`reference_floors`); a real change of 1e-4 (relative) is 1000 times over it.
+REFERENCE_RTOL_FACTOR = 1000.0
 #: The provenance compared, from the sweep's entry in metadata.json.
 PROVENANCE_KEYS = ("package_version", "mujoco_version", "git_commit", "git_dirty", "mjcf_sha256")
 
@@ -53,7 +65,10 @@ class Regression(Scored):
         table: the table's path.
         rows: one dict per table row (`{metric}_value` today's, `_truth` the table's).
         worst: the worst row of each metric, in the table's order of metrics.
-        tolerance: the relative tolerance (1).
+        tolerance: the relative tolerance of the engine's rows (1).
+        reference_tolerance: the relative tolerance of the reference's rows,
+            its own (`reference_tolerance`); None where the table has none
+            or every row is re-run at another step, and so at `tolerance`.
         provenance: (field, the table's, today's) for each field that differs;
             the step is a field where rows' steps differ from metadata's.
         notes: what could not be compared (no metadata.json, a table edited since).
@@ -65,9 +80,27 @@ class Regression(Scored):
     tolerance: float
     provenance: list[tuple[str, object, object]]
     notes: list[str]
+    reference_tolerance: float | None = None
 
     def lines(self) -> list[str]:
         return [w.line("now", "table") for w in self.worst]
+
+
+def reference_tolerance(meta: dict | None) -> float:
+    """The reference's own relative tolerance (1): REFERENCE_RTOL_FACTOR x the rtol its table records.
+
+    The rtol is the one its `metadata.json` states (`reference_rtol`), else the
+    reference's default (`reference.DEFAULT_RTOL`).
+    """
+    rtol = (meta or {}).get("reference_rtol")
+    if not isinstance(rtol, (int, float)) or isinstance(rtol, bool) or not 0.0 < rtol < 1.0:
+        rtol = reference.DEFAULT_RTOL
+    return REFERENCE_RTOL_FACTOR * float(rtol)
+
+
+def reference_floors(tolerance: float) -> dict[str, float]:
+    """FLOORS scaled to a relative tolerance: they are the absolute errors allowed at AGREEMENT_RTOL."""
+    return {m: floor * tolerance / AGREEMENT_RTOL for m, floor in FLOORS.items()}
 
 
 def read(path: str | pathlib.Path):
@@ -100,7 +133,8 @@ def _metadata(path: pathlib.Path, table):
         entry = meta["sweeps"][str(table["engine"].iloc[0])]
     except (OSError, ValueError, KeyError, TypeError):
         return None
-    return {**{k: meta.get(k) for k in ("numpy_version", "scipy_version", "python_version")}, **entry}
+    shared = ("numpy_version", "scipy_version", "python_version", "reference_rtol")
+    return {**{k: meta.get(k) for k in shared}, **entry}
 
 
 def conditions(table) -> list[Params]:
@@ -153,7 +187,9 @@ def check_table(
 
     Args:
         path: the table (a sweep's `sweep_{engine}.csv`; its `metadata.json` beside it).
-        tolerance: the relative tolerance (1).
+        tolerance: the relative tolerance of the engine's rows (1); the
+            reference's rows, at their own step, are scored at the
+            reference's own (`reference_tolerance`), at timestep_s at this.
         timestep_s: re-run every row at this step instead (s): does a changed
             step move the numbers? It is reported as a provenance difference.
 
@@ -168,9 +204,15 @@ def check_table(
         recorded = sorted(set(table["timestep_s"].astype(float)))
         if recorded != [timestep_s]:
             diffs.append(("timestep_s", recorded[0] if len(recorded) == 1 else recorded, timestep_s))
+    # At another step the reference's numbers move with its sampling: the given tolerance decides.
+    own = timestep_s is None and (table["engine"].astype(str) == "reference").any()
+    ref_tol = reference_tolerance(meta) if own else None
     rows = []
     for (_, stored), p in zip(table.iterrows(), params, strict=True):
-        rows.append(_row(stored, p, tolerance, timestep_s))
+        if ref_tol is not None and str(stored["engine"]) == "reference":
+            rows.append(_row(stored, p, ref_tol, timestep_s, reference_floors(ref_tol)))
+        else:
+            rows.append(_row(stored, p, tolerance, timestep_s, FLOORS))
     return Regression(
         table=path,
         rows=rows,
@@ -178,10 +220,11 @@ def check_table(
         tolerance=tolerance,
         provenance=diffs,
         notes=notes,
+        reference_tolerance=ref_tol,
     )
 
 
-def _row(stored, p: Params, tolerance: float, timestep_s: float | None) -> dict:
+def _row(stored, p: Params, tolerance: float, timestep_s: float | None, floors: dict) -> dict:
     """One table row re-run (at its own step, or timestep_s): status, then each metric against the table's."""
     engine = str(stored["engine"])
     step = float(stored["timestep_s"]) if timestep_s is None else timestep_s
@@ -210,7 +253,7 @@ def _row(stored, p: Params, tolerance: float, timestep_s: float | None) -> dict:
     if now_ok and was_ok:
         mine = summarize(derive(states)).as_dict()
         truth = {m: _stored(stored[m]) for m in NAMES}
-        score_metrics(row, mine, truth, rtol=tolerance, metrics=NAMES, floors=FLOORS)
+        score_metrics(row, mine, truth, rtol=tolerance, metrics=NAMES, floors=floors)
     return row
 
 

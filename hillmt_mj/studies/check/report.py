@@ -8,6 +8,7 @@ import pathlib
 
 import pandas as pd
 
+from hillmt_mj.studies.check.against import REFERENCE_RTOL_FACTOR
 from hillmt_mj.sweeps import provenance
 from hillmt_mj.sweeps.folder import METADATA, SweepFolder
 
@@ -20,11 +21,25 @@ def verdict(result) -> str:
     """One line: passed, or the worst metric out of tolerance and its run."""
     worst = result.failing()
     if worst is None:
-        return f"PASS: every metric within {result.tolerance:g} (relative) of its truth"
+        own = getattr(result, "reference_tolerance", None)
+        also = f"; the reference's rows within its own {own:g}" if own is not None else ""
+        return f"PASS: every metric within {result.tolerance:g} (relative) of its truth{also}"
     return (
         f"FAIL: {worst.metric} is {worst.scaled_error:.3g} x the tolerance at run {worst.run}"
         f" ({worst.condition})"
     )
+
+
+def tolerance_lines(result) -> list[str]:
+    """Where a table's reference rows are scored at the reference's own tolerance, one line that says so."""
+    own = getattr(result, "reference_tolerance", None)
+    if own is None:
+        return []
+    return [
+        f"tolerance: the engine's rows {result.tolerance:g} (relative); the reference's rows its own,"
+        f" {own:g} ({REFERENCE_RTOL_FACTOR:g} x its solver's rtol {own / REFERENCE_RTOL_FACTOR:g}),"
+        " within which a rerun on another machine repeats it"
+    ]
 
 
 def provenance_lines(result) -> list[str]:
@@ -55,9 +70,12 @@ def write(
     folder = SweepFolder(pathlib.Path(out_dir))
     folder.write(TABLE, frame(result.rows).to_csv(index=False, float_format="%.12g"))
     meta = {
-        **provenance.metadata(grid=grid or {}, command=command, engines=sorted({*_engines(result)})),
+        **provenance.metadata(
+            grid=grid or {}, command=command, engines=sorted({*_engines(result)}), out_dir=folder.root
+        ),
         "check": {
             "tolerance": result.tolerance,
+            "reference_tolerance": getattr(result, "reference_tolerance", None),
             "timestep_s": getattr(result, "timestep_s", None),
             "timestep_choice": getattr(result, "timestep_choice", None),
             "against": str(getattr(result, "table", "")) or None,
@@ -84,7 +102,7 @@ def write(
             f"| {w.metric} | {w.scaled_error:.3g} | {w.run} | {w.condition} | {_cell(w.value)} |"
             f" {_cell(w.truth)} | {'ok' if w.passed else '**fails**'} |"
         )
-    extra = provenance_lines(result)
+    extra = tolerance_lines(result) + provenance_lines(result)
     if extra:
         lines += ["", *[f"- {x}" for x in extra]]
     made = (
