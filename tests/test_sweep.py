@@ -2,14 +2,23 @@
 
 import json
 import pathlib
+import shutil
 
+import numpy as np
 import pandas as pd
 import pytest
 
 from hillmt_mj.analysis import common
-from hillmt_mj.studies.replication import report
-from hillmt_mj.sweeps import sweep
+from hillmt_mj.model import files
+from hillmt_mj.sim.metrics import AGREEMENT_RTOL, NAMES
+from hillmt_mj.studies.check import against, compare
+from hillmt_mj.studies.replication import inconsistency, replicate, report, sampling
+from hillmt_mj.sweeps import provenance, sweep
+from hillmt_mj.sweeps.folder import SweepFolder, read_table
 from tests.helpers import hillmt
+
+#: The sensitivity runs' derived column, 100 (a/b - 1) of two peak MT powers (%).
+POWER_CHANGE = "mt_power_change_pct"
 
 
 def _read(path):
@@ -95,7 +104,11 @@ def test_committed_report_lists_every_claim():
 #: metadata.json fields that differ between the committed replication and a rerun of the same
 #: code: where it ran, from which commit, in which tree, whether the timestep choice came from
 #: the user's cache (and the tables' hashes: the tables themselves are compared).
-RUN_SPECIFIC = ("git_commit", "git_dirty", "command", "mjcf", "table_sha256", "timestep_choice_source")
+RUN_SPECIFIC = ("git_commit", "git_dirty", "command", "table_sha256", "timestep_choice_source")
+#: The replication's tables of the MuJoCo engine alone: deterministic, the same bytes anywhere.
+ENGINE_TABLES = ("sweep_mujoco.csv", "sweep_mujoco_10ms.csv", "sampling_readings.csv", "power_force.csv")
+#: Where metadata.json holds errors scaled against the reference (the timestep choice's).
+SCALED_ERRORS = ("worst_scaled_error", "tried")
 
 
 def _without_provenance(meta):
@@ -107,17 +120,139 @@ def _without_provenance(meta):
     return kept
 
 
+def _same_metadata(made, committed, *, noise, where="metadata.json"):
+    """Equal, but for the scaled errors, which may differ by `noise` (the reference's, carried through)."""
+    assert type(made) is type(committed), (where, made, committed)
+    if isinstance(committed, dict):
+        assert sorted(made) == sorted(committed), (where, sorted(made), sorted(committed))
+        for key in committed:
+            if key in SCALED_ERRORS:
+                _same_scaled(made[key], committed[key], noise=noise, where=f"{where}.{key}")
+            else:
+                _same_metadata(made[key], committed[key], noise=noise, where=f"{where}.{key}")
+    elif isinstance(committed, list):
+        assert len(made) == len(committed), (where, made, committed)
+        for i, (a, b) in enumerate(zip(made, committed, strict=True)):
+            _same_metadata(a, b, noise=noise, where=f"{where}[{i}]")
+    else:
+        assert made == committed, (where, made, committed)
+
+
+def _same_scaled(made, committed, *, noise, where):
+    if isinstance(committed, list):  # "tried": [step (s), its worst scaled error], each step exact
+        assert len(made) == len(committed), (where, made, committed)
+        for (step, error), (step0, error0) in zip(made, committed, strict=True):
+            assert step == step0, (where, made, committed)
+            assert abs(error - error0) <= noise, (where, error, error0, noise)
+    else:
+        assert abs(made - committed) <= noise, (where, made, committed, noise)
+
+
+def _assert_reference_tables_agree(made, committed, tolerance):
+    """Each metric within the reference's own tolerance (`against`'s, floors scaled alike), all else equal."""
+    floors = against.reference_floors(tolerance)
+    inexact = [n for n in NAMES if pd.api.types.is_numeric_dtype(committed[n])]
+    assert list(made.columns) == list(committed.columns)
+    rest = [c for c in committed.columns if c not in inexact and c != POWER_CHANGE]
+    pd.testing.assert_frame_equal(made[rest], committed[rest], check_exact=True)
+    worst = {}
+    for n in inexact:
+        pairs = [
+            (a, b) for a, b in zip(made[n], committed[n], strict=True) if not (np.isnan(a) and np.isnan(b))
+        ]
+        worst[n] = max(compare.scaled(a, b, rtol=tolerance, floor=floors.get(n, 0.0)) for a, b in pairs)
+    if POWER_CHANGE in committed:
+        # 100 (a/b - 1) of two metrics each within the tolerance: within 2 tolerance (100 + |change|).
+        pairs = [(a, b) for a, b in zip(made[POWER_CHANGE], committed[POWER_CHANGE], strict=True) if b == b]
+        assert all(a == a for a, _ in pairs)
+        worst[POWER_CHANGE] = max(abs(a - b) / (2 * tolerance * (100 + abs(b))) for a, b in pairs)
+    assert max(worst.values()) <= 1.0, worst
+
+
 @pytest.mark.slow
 def test_committed_replication_is_what_the_code_produces(tmp_path):
+    """The committed replication against a fresh one, as a user would compare them on another machine.
+
+    The engine's tables are the same bytes. The reference's (LSODA) agree to its
+    own tolerance: another machine's round-off changes its steps. The report and
+    claims.csv are what the code writes from the committed tables. metadata.json
+    is the same but for provenance and the reference's noise in the timestep
+    choice's scaled errors.
+    """
     out = hillmt("replicate", "--out", str(tmp_path), "--no-progress")
     assert out.returncode == 0, out.stderr
-    for name in ("sweep_mujoco.csv", "sweep_reference.csv"):
-        pd.testing.assert_frame_equal(_read(tmp_path / name), _read(COMMITTED / name))
-    assert (tmp_path / "REPLICATION.md").read_text() == (COMMITTED / "REPLICATION.md").read_text()
+    for name in ENGINE_TABLES:
+        assert (tmp_path / name).read_bytes() == (COMMITTED / name).read_bytes(), name
     made, committed = (json.loads((d / "metadata.json").read_text()) for d in (tmp_path, COMMITTED))
-    assert _without_provenance(made) == _without_provenance(committed)
+    tolerance = against.reference_tolerance(committed)
+    tables = SweepFolder(COMMITTED)
+    reference_table = tables.read_table("reference")
+    _assert_reference_tables_agree(SweepFolder(tmp_path).read_table("reference"), reference_table, tolerance)
+    # A scaled error is a difference over AGREEMENT_RTOL x the reference's value.
+    noise = tolerance / AGREEMENT_RTOL
+    _same_metadata(_without_provenance(made), _without_provenance(committed), noise=noise)
+
+    engine_table, second = tables.read_table("mujoco"), tables.read_table(sampling.SECOND_TABLE)
+    claims = replicate.claims_csv(engine_table, reference_table, second)
+    assert claims == (COMMITTED / replicate.CLAIMS_CSV).read_text()
+    figures = [str(p) for n in replicate.FIGURES for p in sorted((COMMITTED / "figures").glob(f"{n}.*"))]
+    text = replicate.render(
+        engine_table,
+        reference_table,
+        figures,
+        sampled_table=second,
+        by_reading=sampling.read_readings(COMMITTED / sampling.READINGS_CSV),
+        power_force=read_table(COMMITTED / inconsistency.POWER_FORCE_CSV),
+    )
+    assert text == (COMMITTED / "REPLICATION.md").read_text()
     for png in (COMMITTED / "figures").glob("*.png"):
         assert (tmp_path / "figures" / png.name).stat().st_size > 10_000
+
+
+def test_committed_metadata_holds_no_path_of_the_machine_that_made_it():
+    docs = COMMITTED.parent
+    found = sorted(docs.rglob("metadata.json"))
+    assert len(found) >= 3
+    for path in found:
+        meta = json.loads(path.read_text())
+        assert meta["mjcf"] == provenance.PACKAGE_MODEL, path
+        for value in _strings(meta):
+            assert not pathlib.PurePosixPath(value).is_absolute(), (path, value)
+            assert not pathlib.PureWindowsPath(value).is_absolute(), (path, value)
+
+
+def _strings(value):
+    if isinstance(value, dict):
+        for v in value.values():
+            yield from _strings(v)
+    elif isinstance(value, list):
+        for v in value:
+            yield from _strings(v)
+    elif isinstance(value, str):
+        yield value
+
+
+def test_a_model_of_the_users_is_named_relative_to_the_folder(tmp_path):
+    models = tmp_path / "models"
+    shutil.copytree(files.MJCF_DIR, models, ignore=shutil.ignore_patterns("*.py", "__pycache__"))
+    out = tmp_path / "runs" / "mine"
+    args = ("--model", str(models / "hillmt.xml"), "--dt", "2.5e-4", "--out", str(out), "--no-progress")
+    done = hillmt("sweep", "--grid", str(_one_point(tmp_path)), *args)
+    assert done.returncode == 0, done.stderr
+    meta = json.loads((out / "metadata.json").read_text())
+    assert meta["mjcf"] == "../../models/hillmt.xml"
+    assert (out / meta["mjcf"]).resolve() == (models / "hillmt.xml").resolve()
+    assert (
+        provenance.model_name(None, out)
+        == provenance.model_name(files.MODEL_XML, out)
+        == "hillmt_mj.mjcf/hillmt.xml"
+    )
+
+
+def _one_point(tmp_path):
+    grid = tmp_path / "one.toml"
+    grid.write_text("[grid]\nmass_kg = [0.003]\nbeta_kg_per_m = [0.25]\nema = [0.1]\n")
+    return grid
 
 
 @pytest.mark.slow
