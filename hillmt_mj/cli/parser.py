@@ -21,9 +21,37 @@ from hillmt_mj.cli.options import (
     timestep_option,
 )
 
+#: What `hillmt --help` opens with.
+DESCRIPTION = (
+    "Replicates Richards & Sawicki (2012)'s muscle-tendon-load model in MuJoCo, beside a scipy"
+    " reference: one condition, sweeps, the paper's results, its extensions, a swimming frog, and"
+    " checks and benchmarks of the engine."
+)
+#: What each command's --help opens with: a sentence that says what it does.
+DESCRIPTIONS = {
+    "simulate": "Runs one condition of the paper's model (a Hill muscle, a linear tendon, a pulley and a"
+    " plate against drag) and prints its summary metrics.",
+    "sweep": "Runs a grid of conditions on the MuJoCo engine or the scipy reference and writes their"
+    " table, a row per run, into an output folder.",
+    "replicate": "Reproduces the paper's results: runs its grids on both integrators, draws Figs. 2-8"
+    " from the saved tables and writes REPLICATION.md, a verdict per claim.",
+    "bench": "Times the engine against LSODA and against native MuJoCo stepping, and prints the speed"
+    " figures docs/performance.md records.",
+    "swim": "Swims a Xenopus frog for whole strokes, twelve Hill units on its hips, knees and ankles"
+    " against blade-element water, and prints what it did.",
+    "swim-study": "Runs the frog's study, its body free against fixed across the plantaris' EMA with"
+    " its energy budget, and writes its tables, figures and FROG.md.",
+    "phasemap": "Maps amplification over a dense log-mass x log-beta grid for each EMA and writes its"
+    " table, a figure per EMA and PHASEMAP.md.",
+    "check": "Checks the engine against the reference on a grid, or today's code against a stored"
+    " sweep table, and exits 0 within tolerance, 1 not.",
+    "extensions": "Runs each of the paper's named extensions on its 45-point grid, and inertial-only"
+    " loads, and writes the table, a figure per extension and EXTENSIONS.md.",
+}
+
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="hillmt", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="hillmt", description=DESCRIPTION)
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
@@ -96,6 +124,8 @@ def build_parser() -> argparse.ArgumentParser:
     ext.add_argument("--out", required=True, metavar="DIR", help="output directory (e.g. docs/extensions)")
     _parallel_options(ext)
     ext.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    for name, command in sub.choices.items():  # tests/test_docs.py checks every command has one
+        command.description = DESCRIPTIONS.get(name, command.description)
     return parser
 
 
