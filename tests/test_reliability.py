@@ -4,6 +4,7 @@ import hashlib
 import os
 import signal
 import subprocess
+import sys
 
 import mujoco
 import numpy as np
@@ -163,7 +164,7 @@ def test_killed_sweep_resumes_to_the_same_table(tmp_path, sig):
     os.kill(proc.pid, signal.SIGCONT)  # a stopped process handles SIGINT once it runs again
     _, stderr = proc.communicate(timeout=60)
     if sig == signal.SIGINT:
-        assert proc.returncode == 130 and "--resume" in stderr and "Traceback" not in stderr
+        assert proc.returncode == 130 and "--resume" in stderr and "Traceback" not in stderr, stderr
     assert not (out / "sweep_mujoco.csv").exists()
     kept = list((out / "parts" / "mujoco").glob("runs_*.csv"))
     assert 2 <= len(kept) < 12
@@ -196,3 +197,45 @@ def test_plain_model_afterwards_is_untouched():
     mujoco.mj_step(plain, d, 10)
     np.testing.assert_array_equal(d.ctrl, values)
     np.testing.assert_array_equal(d.xfrc_applied, 0.0)
+
+
+#: A command whose MuJoCo call takes a Ctrl-C inside pybind11's argument conversion, which
+#: swallows the KeyboardInterrupt and raises a TypeError (measured: a sweep signalled at the
+#: start of a batch ended so, in a traceback, 1 time in 8 under load).
+_INTERRUPTED_IN_PYBIND11 = """
+import os, signal, sys
+import mujoco
+import numpy as np
+from hillmt_mj import cli
+
+class Size:
+    def __array__(self, dtype=None, copy=None):
+        if {interrupt}:
+            os.kill(os.getpid(), signal.SIGINT)  # the handler runs inside the conversion
+        raise ValueError("not a size")
+
+def command(args):
+    mujoco.MjSpec().worldbody.add_geom().size = Size()
+
+cli.COMMANDS["simulate"] = command
+sys.exit(cli.main(["simulate", "--mass", "0.003", "--beta", "0.25", "--ema", "0.1"]))
+"""
+
+
+@pytest.mark.parametrize("interrupt", [True, False])
+def test_a_ctrl_c_that_mujoco_turns_into_another_error_is_an_interruption(interrupt):
+    script = _INTERRUPTED_IN_PYBIND11.format(interrupt=interrupt)
+    done = subprocess.run(
+        [sys.executable, "-c", script],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    if interrupt:
+        assert done.returncode == 130, done.stderr
+        assert done.stderr.strip().splitlines() == [
+            "hillmt: interrupted; a sweep keeps every batch it finished: rerun the same command with --resume"
+        ]
+    else:  # the same error without a Ctrl-C is not taken for one
+        assert done.returncode == 1 and "TypeError: (): incompatible function arguments" in done.stderr

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import sys
 
+from hillmt_mj.cli import interrupt
 from hillmt_mj.cli.bench import cmd_bench
 from hillmt_mj.cli.check import cmd_check
 from hillmt_mj.cli.extensions import cmd_extensions
@@ -41,6 +42,25 @@ COMMANDS = {
 
 
 def main(argv=None) -> int:
+    with interrupt.watched():
+        try:
+            return _main(argv)
+        except Exception:
+            if not interrupt.received():
+                raise
+            # A Ctrl-C that a library turned into another error (`cli.interrupt`).
+            return _interrupted()
+
+
+def _interrupted() -> int:
+    print(
+        "hillmt: interrupted; a sweep keeps every batch it finished: rerun the same command with --resume",
+        file=sys.stderr,
+    )
+    return 130
+
+
+def _main(argv) -> int:
     try:
         args = build_parser().parse_args(argv)
         return COMMANDS[args.command](args)
@@ -55,12 +75,9 @@ def main(argv=None) -> int:
         print(f"hillmt: error: {err}", file=sys.stderr)
         return EXIT_USAGE
     except RuntimeError as err:  # SimulationError, ReferenceError
+        if interrupt.received():
+            return _interrupted()
         print(f"hillmt: run failed: {err}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print(
-            "hillmt: interrupted; a sweep keeps every batch it finished:"
-            " rerun the same command with --resume",
-            file=sys.stderr,
-        )
-        return 130
+        return _interrupted()
