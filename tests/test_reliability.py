@@ -5,6 +5,7 @@ import json
 import os
 import signal
 import subprocess
+import sys
 import time
 
 import mujoco
@@ -15,7 +16,7 @@ import pytest
 from hillmt_mj.model import files
 from hillmt_mj.params import Params
 from hillmt_mj.sim import mjstep
-from tests.helpers import HILLMT, hillmt
+from tests.helpers import HILLMT, hillmt, stop_with_recorded_parts
 
 #: Console-script integration runs of whole sweeps: the slow tier (CI runs it).
 pytestmark = pytest.mark.slow
@@ -149,17 +150,6 @@ def _start(args):
     )
 
 
-def _wait_for_parts(out, count, proc, timeout=120):
-    parts = out / "parts" / "mujoco"
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if len(list(parts.glob("runs_*.csv"))) >= count:
-            return
-        assert proc.poll() is None, proc.communicate()
-        time.sleep(0.05)
-    raise AssertionError("the sweep wrote no parts in time")
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
 def test_killed_sweep_resumes_to_the_same_table(tmp_path, sig):
@@ -169,11 +159,14 @@ def test_killed_sweep_resumes_to_the_same_table(tmp_path, sig):
 
     out = tmp_path / "killed"
     proc = _start(_sweep_args(grid, out, dt=KILL_DT))
-    _wait_for_parts(out, 2, proc)
+    # Signalled while stopped with two parts recorded and the table not yet written.
+    recorded = stop_with_recorded_parts(out / "parts" / "mujoco", 2, proc)
+    assert len(recorded) < 12 and not (out / "sweep_mujoco.csv").exists()
     os.kill(proc.pid, sig)
+    os.kill(proc.pid, signal.SIGCONT)  # a stopped process handles SIGINT once it runs again
     _, stderr = proc.communicate(timeout=60)
     if sig == signal.SIGINT:
-        assert proc.returncode == 130 and "--resume" in stderr and "Traceback" not in stderr
+        assert proc.returncode == 130 and "--resume" in stderr and "Traceback" not in stderr, stderr
     assert not (out / "sweep_mujoco.csv").exists()
     kept = list((out / "parts" / "mujoco").glob("runs_*.csv"))
     assert 2 <= len(kept) < 12
@@ -375,3 +368,45 @@ def test_a_grid_that_leaves_out_a_load_or_a_switch_is_warned_of(tmp_path):
     assert "optimal_length_m changes no run" in lines[0] and "force_length" in lines[0]
     assert "mass_kg = 3 kg" in lines[1]
     assert "1 runs, 0 failed" in out.stdout
+
+
+#: A command whose MuJoCo call takes a Ctrl-C inside pybind11's argument conversion, which
+#: swallows the KeyboardInterrupt and raises a TypeError (measured: a sweep signalled at the
+#: start of a batch ended so, in a traceback, 1 time in 8 under load).
+_INTERRUPTED_IN_PYBIND11 = """
+import os, signal, sys
+import mujoco
+import numpy as np
+from hillmt_mj import cli
+
+class Size:
+    def __array__(self, dtype=None, copy=None):
+        if {interrupt}:
+            os.kill(os.getpid(), signal.SIGINT)  # the handler runs inside the conversion
+        raise ValueError("not a size")
+
+def command(args):
+    mujoco.MjSpec().worldbody.add_geom().size = Size()
+
+cli.COMMANDS["simulate"] = command
+sys.exit(cli.main(["simulate", "--mass", "0.003", "--beta", "0.25", "--ema", "0.1"]))
+"""
+
+
+@pytest.mark.parametrize("interrupt", [True, False])
+def test_a_ctrl_c_that_mujoco_turns_into_another_error_is_an_interruption(interrupt):
+    script = _INTERRUPTED_IN_PYBIND11.format(interrupt=interrupt)
+    done = subprocess.run(
+        [sys.executable, "-c", script],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    if interrupt:
+        assert done.returncode == 130, done.stderr
+        assert done.stderr.strip().splitlines() == [
+            "hillmt: interrupted; a sweep keeps every batch it finished: rerun the same command with --resume"
+        ]
+    else:  # the same error without a Ctrl-C is not taken for one
+        assert done.returncode == 1 and "TypeError: (): incompatible function arguments" in done.stderr

@@ -13,6 +13,7 @@ import signal
 import sys
 import warnings
 
+from hillmt_mj.cli import interrupt
 from hillmt_mj.cli.bench import cmd_bench
 from hillmt_mj.cli.check import cmd_check
 from hillmt_mj.cli.extensions import cmd_extensions
@@ -59,7 +60,7 @@ def main(argv=None) -> int:
     with warnings.catch_warnings():
         warnings.showwarning = one_line
         try:
-            status = _run(argv)
+            status = _watched(argv)
             sys.stdout.flush()  # a reader gone shows here, inside the handler, not at exit
             return status
         except BrokenPipeError:
@@ -73,7 +74,27 @@ def main(argv=None) -> int:
             return 128 + signal.SIGPIPE
 
 
-def _run(argv) -> int:
+def _watched(argv) -> int:
+    """The command under `cli.interrupt`'s watch: a Ctrl-C ends it as an interruption, however it surfaces."""
+    with interrupt.watched():
+        try:
+            return _main(argv)
+        except Exception:
+            if not interrupt.received():
+                raise
+            # A Ctrl-C that a library turned into another error (`cli.interrupt`).
+            return _interrupted()
+
+
+def _interrupted() -> int:
+    print(
+        "hillmt: interrupted; a sweep keeps every batch it finished: rerun the same command with --resume",
+        file=sys.stderr,
+    )
+    return 130
+
+
+def _main(argv) -> int:
     try:
         args = build_parser().parse_args(argv)
         return COMMANDS[args.command](args)
@@ -88,12 +109,9 @@ def _run(argv) -> int:
         print(f"hillmt: error: {err}", file=sys.stderr)
         return EXIT_USAGE
     except RuntimeError as err:  # SimulationError, ReferenceError
+        if interrupt.received():
+            return _interrupted()
         print(f"hillmt: run failed: {err}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print(
-            "hillmt: interrupted; a sweep keeps every batch it finished:"
-            " rerun the same command with --resume",
-            file=sys.stderr,
-        )
-        return 130
+        return _interrupted()

@@ -46,7 +46,7 @@ def _check(args, out) -> int:
     else:
         result, grid = _grid_check(args, compare)
         title = "Check of the engine against the reference"
-    for line in [*report.provenance_lines(result), *result.lines()]:
+    for line in [*report.tolerance_lines(result), *report.provenance_lines(result), *result.lines()]:
         print(line)
     if out is not None:
         print(f"report: {report.write(out, result, command=command, title=title, grid=grid)}")
