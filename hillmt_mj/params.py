@@ -27,7 +27,8 @@ PAPER_EMAS = (0.1, 0.05, 0.025)
 #: The kinds of parameter: the paper's load, muscle and excitation timing, and
 #: the extensions beyond the paper (docs/model.md), off by default.
 #: "measurement" is how the metrics read a run's traces, not the model (it never changes a run).
-KINDS = ("load", "muscle", "excitation", "muscle_extension", "load_extension", "measurement")
+#: "muscle_law": a unit's law and a modeller's lengths (no option, no grid name; numerics optional).
+KINDS = ("load", "muscle", "excitation", "muscle_extension", "load_extension", "measurement", "muscle_law")
 #: The CLI's checks on a number (Params checks the rest, e.g. phi0 < pi).
 BOUNDS = ("> 0", ">= 0", "(0, 1]")
 
@@ -58,7 +59,7 @@ class Parameter:
     """
 
     name: str
-    default: float | bool
+    default: float | bool | str | None
     kind: str
     unit: str
     help: str
@@ -74,12 +75,22 @@ class Parameter:
         """True for an on/off field (a bool; a 0/1 numeric, a bare flag, TOML booleans)."""
         return isinstance(self.default, bool)
 
+    @property
+    def choices(self) -> tuple[str, ...] | None:
+        """A named choice's allowed names (its numeric holds the name's index), else None."""
+        return CHOICES.get(self.name)
+
 
 def _field(default, **metadata):
     """A dataclass field whose metadata holds its `Parameter` entry (less name and default)."""
     if isinstance(default, bool):
         metadata.setdefault("bound", None)
     return dataclasses.field(default=default, metadata={"parameter": metadata})
+
+
+def _law(default, unit: str, help: str, numeric: str, *, bound: str | None = "> 0"):
+    """A field of the unit's law (kind "muscle_law"): no option, no grid name; None: not given."""
+    return _field(default, kind="muscle_law", unit=unit, help=help, numeric=numeric, bound=bound)
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -146,9 +157,35 @@ class Muscle:
         numeric="deactivation_coefficient", flag="--deactivation-coefficient", metavar="C",
         bound=">= 0", grid=True,
     )
+    # The unit's law and a modeller's lengths (docs/model.md, "The De Groote law"); the defaults are
+    # OpenSim 4.6's DeGrooteFregly2016Muscle's (physics/degroote.py; tests/test_tendon_unit.py).
+    law: str = _law("paper", "name", "the unit's law: 'paper' or 'degroote2016'", "law", bound=None)
+    optimal_fiber_length_m: float | None = _law(None, "m", "optimal fibre length (m)", "optimal_fiber_length")
+    tendon_slack_length_m: float | None = _law(None, "m", "tendon slack length (m)", "tendon_slack_length")
+    tendon_strain_at_f_max: float = _law(0.049, "1", "tendon strain at F_max", "tendon_strain_at_f_max")
+    passive_strain_at_f_max: float = _law(0.6, "1", "fibre strain at F_max", "passive_strain_at_f_max")
+    pennation_at_optimal_rad: float = _law(
+        0.0, "rad", "pennation angle at L_opt (rad), in [0, pi/2)", "pennation_at_optimal", bound=">= 0"
+    )
+    fiber_damping: float = _law(0.0, "1", "fibre damping (1)", "fiber_damping", bound=">= 0")
+    min_activation: float = _law(0.01, "1", "activation floor (1)", "min_activation", bound=">= 0")
+    activation_dynamics: str = _law(
+        "paper", "name", "activation law: 'paper' or 'degroote2016'", "activation_dynamics", bound=None
+    )
+    activation_time_constant_s: float = _law(
+        0.015, "s", "activation time constant (s)", "activation_time_constant"
+    )
+    deactivation_time_constant_s: float = _law(
+        0.060, "s", "deactivation time constant (s)", "deactivation_time_constant"
+    )
 
     def __post_init__(self):
         _check_muscle(self)
+
+    @property
+    def lengths_given(self) -> bool:
+        """Whether a tendon slack length is given (the unit then starts in equilibrium at qpos0)."""
+        return self.tendon_slack_length_m is not None
 
 
 def _muscle_field(name: str):
@@ -224,6 +261,17 @@ class Params:
     start_length_ratio: float = _muscle_field("start_length_ratio")
     shortening_deactivation: bool = _muscle_field("shortening_deactivation")
     deactivation_coefficient: float = _muscle_field("deactivation_coefficient")
+    law: str = _muscle_field("law")
+    optimal_fiber_length_m: float | None = _muscle_field("optimal_fiber_length_m")
+    tendon_slack_length_m: float | None = _muscle_field("tendon_slack_length_m")
+    tendon_strain_at_f_max: float = _muscle_field("tendon_strain_at_f_max")
+    passive_strain_at_f_max: float = _muscle_field("passive_strain_at_f_max")
+    pennation_at_optimal_rad: float = _muscle_field("pennation_at_optimal_rad")
+    fiber_damping: float = _muscle_field("fiber_damping")
+    min_activation: float = _muscle_field("min_activation")
+    activation_dynamics: str = _muscle_field("activation_dynamics")
+    activation_time_constant_s: float = _muscle_field("activation_time_constant_s")
+    deactivation_time_constant_s: float = _muscle_field("deactivation_time_constant_s")
     in_lever_m: float = _field(0.005, kind="load", unit="m", help="in-lever radius r (m)", numeric="in_lever")
     onset_s: float = _field(
         0.1, kind="excitation", unit="s", help="excitation onset (s)",
@@ -373,8 +421,17 @@ LOAD_EXTENSION_FIELDS = fields("load_extension")
 MEASUREMENT_FIELDS = fields("measurement")
 #: The muscle fields that switch an extension on (bools); the rest are numbers.
 MUSCLE_SWITCHES = tuple(f for f in MUSCLE_FIELDS if PARAMETERS[f].switch)
-#: The muscle's numbers that must be > 0 (the deactivation coefficient may be 0).
-_POSITIVE_MUSCLE_FIELDS = tuple(f for f in MUSCLE_FIELDS if PARAMETERS[f].bound == "> 0")
+#: The muscle's numbers that must be > 0 (a length not given, None, is checked only when given)
+#: and those that must be >= 0 (the deactivation coefficient, pennation, damping, the floor).
+_OPTIONAL_MUSCLE_FIELDS = tuple(f for f in MUSCLE_FIELDS if PARAMETERS[f].default is None)
+_POSITIVE_MUSCLE_FIELDS = tuple(
+    f for f in MUSCLE_FIELDS if PARAMETERS[f].bound == "> 0" and f not in _OPTIONAL_MUSCLE_FIELDS
+)
+_NON_NEGATIVE_MUSCLE_FIELDS = tuple(f for f in MUSCLE_FIELDS if PARAMETERS[f].bound == ">= 0")
+#: The laws (the paper's, the default; De Groote et al. 2016's, as OpenSim's DeGrooteFregly2016Muscle)
+#: and activation laws: a named choice's numeric holds its name's index.
+LAWS = ("paper", "degroote2016")
+CHOICES = {"law": LAWS, "activation_dynamics": ("paper", "degroote2016")}
 
 
 def _check_muscle(obj) -> None:
@@ -383,10 +440,35 @@ def _check_muscle(obj) -> None:
         value = getattr(obj, name)
         if not isinstance(value, bool):
             raise ValueError(f"{name} must be true or false, got {value!r}")
-    _require_positive(obj, _POSITIVE_MUSCLE_FIELDS)
-    c = obj.deactivation_coefficient
-    if not _is_real(c) or c < 0.0:
-        raise ValueError(f"deactivation_coefficient must be a finite number >= 0, got {c!r}")
+    for name, allowed in CHOICES.items():
+        if getattr(obj, name) not in allowed:
+            names = ", ".join(map(repr, allowed))
+            raise ValueError(f"{name} must be one of {names}, got {getattr(obj, name)!r}")
+    given = tuple(f for f in _OPTIONAL_MUSCLE_FIELDS if getattr(obj, f) is not None)
+    _require_positive(obj, _POSITIVE_MUSCLE_FIELDS + given)
+    for name in _NON_NEGATIVE_MUSCLE_FIELDS:
+        value = getattr(obj, name)
+        if not _is_real(value) or value < 0.0:
+            raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+    if not obj.pennation_at_optimal_rad < math.pi / 2:
+        angle = obj.pennation_at_optimal_rad
+        raise ValueError(f"pennation_at_optimal_rad must be below pi/2 (90 deg), got {angle!r}")
+    if obj.law == "degroote2016":
+        _check_degroote(obj)
+
+
+def _check_degroote(obj) -> None:
+    """What the De Groote law needs: both lengths, no paper-law extension, a fibre at rest well posed."""
+    missing = [f for f in _OPTIONAL_MUSCLE_FIELDS if getattr(obj, f) is None]
+    if missing:
+        raise ValueError(f"law='degroote2016' needs {' and '.join(missing)} (m)")
+    if obj.force_length or obj.shortening_deactivation:
+        raise ValueError("force_length and shortening_deactivation are the paper law's extensions only")
+    if not obj.min_activation < 1.0 or (obj.min_activation == 0.0 and obj.fiber_damping == 0.0):
+        raise ValueError(
+            f"min_activation must be in (0, 1), or 0 with fiber_damping > 0, got {obj.min_activation!r}:"
+            " with neither, a fibre at activation 0 has no finite velocity"
+        )
 
 
 def _require_positive(obj, names) -> None:

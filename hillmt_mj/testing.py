@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from hillmt_mj.params import Params
 from hillmt_mj.sim.metrics import AGREEMENT_RTOL
-from hillmt_mj.studies.check import against, compare, host
+from hillmt_mj.studies.check import against, compare, host, prescribed
 
 __all__ = ["assert_matches_reference", "assert_matches_table", "assert_unit_matches_reference"]
 
@@ -79,23 +79,47 @@ def assert_matches_table(
 
 
 def assert_unit_matches_reference(
-    model, *, clock: Params | None = None, tolerance: float = AGREEMENT_RTOL
-) -> compare.Comparison:
-    """Assert that a unit on your own single hinge matches the reference at the equivalent condition.
+    model,
+    data_or_recording=None,
+    prefix: str | None = None,
+    *,
+    clock: Params | None = None,
+    tolerance: float = AGREEMENT_RTOL,
+):
+    """Assert that a unit of your own host matches the reference.
 
-    The host must be one hinge with one unit (`attach`) and one drag site
-    (`add_drag`) and nothing else acting on it: then it is the paper's model
-    with mass I / R², EMA r / R (`hillmt_mj.studies.check.host`).
+    With `data_or_recording`, any host (multi-body, free-floating, a unit on
+    a spatial tendon): the unit's run is scored against the reference ODE of
+    the unit alone, driven by the MT length L_MT(t) recorded from that run
+    (`hillmt_mj.studies.check.prescribed`): its force, CE length and CE power
+    traces, each within `tolerance` of the reference trace's peak (or range).
+    Without, the host must be one hinge with one unit and one drag site and
+    nothing else acting on it: then it is the paper's model with mass I / R²,
+    EMA r / R, and its metrics are scored against the paper condition's
+    reference (`hillmt_mj.studies.check.host`).
 
     Args:
         model: the compiled host (RK4; its timestep is the engine's step).
-        clock: supplies the excitation's onset, duration and end time (s);
-            default: the paper's.
+        data_or_recording: an MjData to run from (under `Controller(model)`,
+            every unit given clock's burst), or a `mjstep.record` Recording of
+            a run you made; None: the single-hinge check.
+        prefix: the unit to check; default: the model's only unit.
+        clock: the excitation's onset, duration and end time (s); default:
+            the paper's.
         tolerance: the relative tolerance (1).
 
+    Returns:
+        The comparison (a `prescribed.UnitComparison`, or for the hinge a
+        `compare.Comparison`), when it passes.
+
     Raises:
-        ValueError: the host is not such a hinge (a free or multi-joint body).
-        AssertionError: a metric out of tolerance, as `assert_matches_reference`.
+        ValueError: (the hinge check) the host is not such a hinge; or no such unit.
+        AssertionError: a trace or metric out of tolerance; the message names it.
     """
-    result = host.check_hinge(model, clock=clock, tolerance=tolerance)
-    return _raise_unless_passed(result, "unit", "reference", "unit does not match the reference")
+    if data_or_recording is None:
+        result = host.check_hinge(model, clock=clock, tolerance=tolerance)
+        return _raise_unless_passed(result, "unit", "reference", "unit does not match the reference")
+    result = prescribed.check_unit(model, data_or_recording, prefix, clock=clock, tolerance=tolerance)
+    if not result.passed:
+        raise AssertionError(f"unit does not match the reference: {result.line()}")
+    return result

@@ -50,6 +50,9 @@ def test_bench_quick_runs_every_quick_measurement(tmp_path, monkeypatch):
     c = result["controller"]
     assert c["units"] == 10 and c["bare_us_per_step"] > 0.0
     assert c["default_over_bare"] == pytest.approx(c["default_us_per_step"] / c["bare_us_per_step"])
+    k = result["tendons"]
+    assert k["units"] == 10 and k["bare_us_per_step"] > 0.0
+    assert k["default_over_bare"] == pytest.approx(k["default_us_per_step"] / k["bare_us_per_step"])
     f = result["sweep_floor"]
     assert f["conditions"] == 8 and f["floor_s"] > 0.0 and min(f["sweep_process_s"]) > 0.0
     assert f["sweep_over_floor"] == pytest.approx(min(f["sweep_process_s"]) / f["floor_s"])

@@ -157,10 +157,16 @@ def _numeric_problems(found: dict[str, float]) -> list[str]:
         for n in found
         if n not in by_numeric and n not in NUMERIC_OTHERS
     ]
+    # A law numeric may be left out (the paper law, no lengths given): the files hold none.
     out += [
         f"the files lack {files.PREFIX}{n}, the numeric of {p.name!r}"
         for n, p in by_numeric.items()
-        if n not in found
+        if n not in found and p.kind != "muscle_law"
+    ]
+    out += [
+        f"the files hold {files.PREFIX}{n}, a law numeric"
+        for n, p in by_numeric.items()
+        if n in found and p.kind == "muscle_law"
     ]
     out += [
         f"{files.PREFIX}{n} = {found[n]!r} in the file, but Params' {p.name} = {p.default!r}"
@@ -185,14 +191,19 @@ def test_the_registry_is_every_params_field_and_its_default():
     for p in PARAMETERS.values():
         assert p.kind in KINDS, p
         assert p.default == getattr(default, p.name) and type(p.default) is type(getattr(default, p.name))
-        assert (p.bound is None) if p.switch else (p.bound in BOUNDS), p
+        assert (p.bound is None) if (p.switch or p.choices) else (p.bound in BOUNDS), p
+        assert p.choices is None or p.default in p.choices, p
         assert p.unit or p.switch, f"{p.name} has no unit"
         assert (p.flag is None) == (p.metavar is None) or p.switch, p
     # Muscle's fields carry the same entries as Params' (Params copies them).
     for f in dataclasses.fields(Muscle):
         assert f.metadata == Params.__dataclass_fields__[f.name].metadata
         assert f.default == PARAMETERS[f.name].default
-    assert fields("muscle", "muscle_extension") == tuple(f.name for f in dataclasses.fields(Muscle))
+    assert fields("muscle", "muscle_extension", "muscle_law") == tuple(
+        f.name for f in dataclasses.fields(Muscle)
+    )
+    # The law's fields have no option and no grid name (a unit's law is chosen in Python).
+    assert all(p.flag is None and not p.grid for p in parameters("muscle_law"))
     for attribute in ("flag", "numeric", "column"):
         taken = [getattr(p, attribute) for p in PARAMETERS.values() if getattr(p, attribute) is not None]
         assert len(taken) == len(set(taken)), f"two fields share a {attribute}"
@@ -278,7 +289,7 @@ def test_a_grid_file_takes_every_registry_grid_name(tmp_path):
 def test_the_model_files_numerics_are_the_registry_s():
     found = _numerics_in(files.MODEL_XML.read_text()) | _numerics_in(files.MUSCLE_XML.read_text())
     assert _numeric_problems(found) == []
-    maps = files.MUSCLE_NUMERICS | files.LOAD_NUMERICS | files.EXTENSION_NUMERICS
+    maps = files.MUSCLE_NUMERICS | files.LOAD_NUMERICS | files.EXTENSION_NUMERICS | files.LAW_NUMERICS
     maps[files.DYNAMIC_EMA] = "dynamic_ema"
     assert maps == {p.numeric: p.name for p in parameters() if p.numeric is not None}
 

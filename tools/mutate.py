@@ -130,6 +130,21 @@ TARGETS = {
         ["_tendon_joints", "simulate", "each", "_states_of", "record", "_roll_out"],
         [*ENGINE_TESTS, "tests/test_scale.py"],
     ),
+    # Issue 30: the De Groote unit (its composition of physics/degroote.py's curves) and the
+    # unit on a host's tendon, judged by the tendon tests (the law's curves by their own).
+    "hillmt_mj/physics/unit_law.py": (None, ["tests/test_tendon_unit.py"]),
+    "hillmt_mj/model/tendons.py": (None, ["tests/test_tendon_unit.py"]),
+}
+#: Issue 30's wiring of the law and the tendon path in modules mutated above for other regions:
+#: mutated with `--region` (a region list per file), judged by the tendon tests.
+TENDON_REGIONS = {
+    "hillmt_mj/model/components.py": ["_attach_on_tendon", "_prepare", "_check_rest"],
+    "hillmt_mj/model/readback.py": ["_at_rest"],
+    "hillmt_mj/control/callback.py": ["_Plan._degroote"],
+    "hillmt_mj/control/compiled.py": ["_degroote"],
+    "hillmt_mj/sim/unit_state.py": ["_spatial_kinematics", "tendon_moment_arms", "_degroote_states"],
+    "hillmt_mj/sim/reference.py": ["unit_rhs", "simulate_unit"],
+    "hillmt_mj/studies/check/prescribed.py": ["check_unit", "_error"],
 }
 
 BINOPS = {ast.Add: ast.Sub, ast.Sub: ast.Add, ast.Mult: ast.Div, ast.Div: ast.Mult, ast.Pow: ast.Mult}
@@ -287,6 +302,13 @@ def _copy_tree(dest: pathlib.Path) -> None:
     shutil.copy(ROOT / "pyproject.toml", dest / "pyproject.toml")
 
 
+def _clear_inlining_caches(workdir: pathlib.Path) -> None:
+    """Drop the compiled callback's numba cache: it inlines the physics kernels, and numba's cache
+    does not see an edit of a kernel inlined from another module (the mutant would run unmutated there)."""
+    for path in (workdir / "hillmt_mj" / "control").rglob("*.nb[ic]"):
+        path.unlink()
+
+
 def _pytest(workdir: pathlib.Path, tests: list[str], timeout_s: float) -> tuple[str, float]:
     env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
     cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-m", "not slow", "-p", "no:cacheprovider", *tests]
@@ -313,6 +335,8 @@ def run_file(file: str, *, workdir: pathlib.Path, log, regions=None, lines=None)
     try:
         for i, (mutant, tree) in enumerate(mutants, 1):
             (workdir / file).write_text(ast.unparse(tree) + "\n")
+            if file.startswith("hillmt_mj/physics/"):
+                _clear_inlining_caches(workdir)
             verdict, _ = _pytest(workdir, tests, timeout_s)
             results.append((mutant, verdict))
             mark = "SURVIVED" if verdict == "survived" else verdict
@@ -333,11 +357,20 @@ def main(argv: list[str] | None = None) -> int:
         help="mutate only this function (qualname; repeatable), e.g. a law just added",
     )
     parser.add_argument(
+        "--tendon",
+        action="store_true",
+        help="mutate issue 30's regions of modules mutated elsewhere (TENDON_REGIONS), by the tendon tests",
+    )
+    parser.add_argument(
         "--lines", metavar="A-B", help="mutate only lines A to B of the file (a branch just added, say)"
     )
     args = parser.parse_args(argv)
     lines = tuple(int(x) for x in args.lines.split("-")) if args.lines else None
     files = args.files or list(TARGETS)
+    if args.tendon:
+        files = args.files or list(TENDON_REGIONS)
+        for f in files:
+            TARGETS[f] = (TENDON_REGIONS[f], ["tests/test_tendon_unit.py"])
     unknown = [f for f in files if f not in TARGETS]
     if unknown:
         print(

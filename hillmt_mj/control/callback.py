@@ -28,7 +28,7 @@ import numpy as np
 from hillmt_mj.control import schedule as schedule_lib
 from hillmt_mj.control.install import InstallationError, installed  # noqa: F401 (installing lives there)
 from hillmt_mj.model import readback
-from hillmt_mj.physics import muscle
+from hillmt_mj.physics import muscle, unit_law
 
 #: What the units were validated for against the reference (docs/reuse.md):
 #: RK4 at steps up to the automatic timestep's largest pick on the paper grid.
@@ -93,6 +93,21 @@ class _Plan:
         self.work_adr = _as_index(ids("work_adr"))
         self.extensions = {name: values(name) for name in muscle.EXTENSION_FIELDS}
         self.deactivation = self.extensions["shortening_deactivation"] != 0.0
+        # The force actuators (units on a host's tendon, De Groote units): ctrl = -F each stage.
+        self.force_of = np.array(
+            [j for j, u in enumerate(units) if u.force >= 0 and u.muscle.law == "paper"], int
+        )
+        self.force = np.array([units[j].force for j in self.force_of], dtype=int)
+        # The De Groote units: their own rates (`unit_law`), written over the paper law's.
+        self.degroote = np.array([j for j, u in enumerate(units) if u.muscle.law == "degroote2016"], int)
+        group = [units[j] for j in self.degroote]
+        self.dg_ids = {
+            field: np.array([getattr(u, field) for u in group], dtype=int)
+            for field in ("excitation", "activation", "ce", "work", "force", "activation_adr", "ce_adr")
+        }
+        self.dg_parameters = np.array(
+            [unit_law.parameters(u.muscle, u.fiber_length0_m) for u in group], dtype=float
+        ).reshape(-1, 15)
         site = np.array([d.site for d in drags], dtype=int)
         body = np.array([d.body for d in drags], dtype=int)
         self.drag_site = _as_index(site)
@@ -142,6 +157,10 @@ class _Plan:
             d.ctrl[self.work] = np.where(
                 self.deactivation, muscle.shortening_work_rate(force, shortening), 0.0
             )
+            if self.force.size:
+                d.ctrl[self.force] = -force[self.force_of]
+            if self.degroote.size:
+                self._degroote(d, u[self.degroote])
         if self.drags:
             # cvel is [angular; linear at the subtree centre of mass of the
             # body's root], in the world frame: move the linear part to the site.
@@ -163,6 +182,21 @@ class _Plan:
                 d.xfrc_applied[self.drag_body, :3] = force
                 d.xfrc_applied[self.drag_body, 3:] = torque
         return high
+
+    def _degroote(self, d: mujoco.MjData, u: np.ndarray) -> None:
+        """The De Groote units' rates and MT force (`unit_law.rates_kernel`), over the paper law's."""
+        ids = self.dg_ids
+        rates = unit_law.rates(
+            d.actuator_length[ids["ce"]],
+            d.act[ids["activation_adr"]],
+            d.act[ids["ce_adr"]],
+            u,
+            self.dg_parameters,
+        )
+        d.ctrl[ids["activation"]] = rates[0]
+        d.ctrl[ids["ce"]] = rates[1]
+        d.ctrl[ids["work"]] = 0.0
+        d.ctrl[ids["force"]] = -rates[2]
 
     def clear(self, d: mujoco.MjData) -> None:
         """Take the drag this plan wrote out of d.xfrc_applied."""

@@ -38,7 +38,7 @@ from numba import types
 from numba.extending import intrinsic
 
 from hillmt_mj.control import layout, schedule
-from hillmt_mj.physics import muscle
+from hillmt_mj.physics import muscle, unit_law
 
 #: Models the native callback can hold at once.
 MAX_MODELS = 64
@@ -62,11 +62,14 @@ TABLE_LEN = _DATA + MAX_DATA
 # The plan's header (ints); then _UNIT ints per unit, 3 per drag, the drag rows.
 _HEADER = 9  # n_units, n_drags, shared, n_rows, nu, na, nbody, nsite, nsensordata
 # Per unit, ints: excitation, activation, ce, activation_adr, ce_adr, work, work_adr,
-# clock_adr (the unit's clock sensor in sensordata), schedule kind, its first float, its length;
+# clock_adr (the unit's clock sensor in sensordata), schedule kind, its first float, its length,
+# the force actuator (-1: none), the law (0: the paper's, unit_law.LAW_DEGROOTE);
 # floats: f_max, v_max, k, a, b, the extensions (muscle.EXTENSION_FIELDS less f_max),
-# MT rest length, the excitation's ctrlrange (lo, hi). Schedules' floats come last.
-_UNIT = 11
-_UNIT_FLOATS = 14
+# MT rest length, the excitation's ctrlrange (lo, hi), then the De Groote law's
+# `unit_law.parameters` (_LAW_FLOATS; zeros for a paper unit). Schedules' floats come last.
+_UNIT = 13
+_LAW_FLOATS = 15
+_UNIT_FLOATS = 14 + _LAW_FLOATS
 #: An activation above this is reported once (the paper's settles at u/b = 1.6).
 HIGH_ACTIVATION = 1.05
 _DRAG = 3  # site, body, root body
@@ -148,6 +151,9 @@ def _apply(ints, floats, data, table):
                 )
             # The excitation within its actuator's ctrlrange, as MuJoCo would clamp it.
             u = min(max(ctrl[ints[i]], floats[f + 12]), floats[f + 13])
+            if ints[i + 12] == unit_law.LAW_DEGROOTE:
+                _degroote(ints, floats, i, f + 14, ctrl, act, length[ints[i + 2]], activation, u)
+                continue
             # The CE actuator's length is the MT tendon's (gear 1), less its rest length.
             stretch = length[ints[i + 2]] - floats[f + 11] - act[ints[i + 4]]
             force = muscle.see_force_kernel(stretch, floats[f + 2])
@@ -171,6 +177,8 @@ def _apply(ints, floats, data, table):
             if floats[f + 9] != 0.0:
                 work_rate = muscle.shortening_work_rate_kernel(force, shortening)
             ctrl[ints[i + 5]] = work_rate
+            if ints[i + 11] >= 0:  # a force actuator carries the SEE force
+                ctrl[ints[i + 11]] = -force
     if n_drags:
         cvel = _field(data, table, 3, 6 * nbody)
         com = _field(data, table, 4, 3 * nbody)
@@ -221,6 +229,21 @@ def _apply(ints, floats, data, table):
                 else:
                     xfrc[6 * b + c] = out[c]
         _record(data, table)
+
+
+@_native
+def _degroote(ints, floats, i, g, ctrl, act, mt_length, activation, u):
+    """A De Groote unit's rates and MT force (`unit_law.rates_kernel`), its parameters at floats[g:]."""
+    rate, fiber_rate, force = unit_law.rates_kernel(
+        mt_length, activation, act[ints[i + 4]], u,
+        floats[g], floats[g + 1], floats[g + 2], floats[g + 3], floats[g + 4], floats[g + 5],
+        floats[g + 6], floats[g + 7], floats[g + 8], floats[g + 9], floats[g + 10], floats[g + 11],
+        floats[g + 12], floats[g + 13], floats[g + 14],
+    )  # fmt: skip
+    ctrl[ints[i + 1]] = rate
+    ctrl[ints[i + 2]] = fiber_rate
+    ctrl[ints[i + 5]] = 0.0
+    ctrl[ints[i + 11]] = -force
 
 
 @_native
@@ -320,11 +343,14 @@ def pack(plan, model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
         kind, data = plan.schedule_codes[j]
         ints += [u.excitation, u.activation, u.ce, u.activation_adr, u.ce_adr, u.work, u.work_adr]
         ints += [u.clock_adr, kind, tail_start + len(tail), len(data)]
-        tail += data
         m = u.muscle
+        degroote = m.law == "degroote2016"
+        ints += [u.force, unit_law.LAW_DEGROOTE if degroote else 0]
+        tail += data
         floats += [m.f_max_N, m.v_max_m_per_s, m.stiffness_N_per_m, m.act_a_s, m.act_b]
         floats += [float(getattr(m, name)) for name in muscle.EXTENSION_FIELDS[:-1]]
         floats += [u.mt_rest_length_m, float(plan.u_lo[j]), float(plan.u_hi[j])]
+        floats += list(unit_law.parameters(m, u.fiber_length0_m)) if degroote else [0.0] * _LAW_FLOATS
     for d in plan.drags:
         ints += [d.site, d.body, int(model.body_rootid[d.body])]
         floats += [d.beta_kg_per_m, *(d.normal or (0.0, 0.0, 0.0))]
@@ -410,6 +436,9 @@ def _act_dyn(data, i):
 def native_act_dyn():
     """mjcb_act_dyn as a ctypes function pointer: d(act)/dt = ctrl for the units' user-dyntype states.
 
+    The same function is the units' mjcb_act_bias: a force actuator's user
+    bias is its ctrl, the MT force the control callback wrote.
+
     The units' activation, CE length and CE work are dyntype="user", so their
     rates reach MuJoCo only through this callback, installed with the
     Controller: with no Controller installed they hold still.
@@ -450,7 +479,9 @@ def open_loop():
     if mujoco.get_mjcb_act_dyn() is not None:
         raise RuntimeError("open_loop: mjcb_act_dyn is installed already (inside a Controller's block?)")
     mujoco.set_mjcb_act_dyn(native_act_dyn())
+    mujoco.set_mjcb_act_bias(native_act_dyn())  # force actuators replay their recorded ctrl
     try:
         yield
     finally:
+        mujoco.set_mjcb_act_bias(None)
         mujoco.set_mjcb_act_dyn(None)

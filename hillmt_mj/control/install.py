@@ -74,8 +74,10 @@ def shared():
         compiled.reset_counters()
         mujoco.set_mjcb_control(control)
         mujoco.set_mjcb_act_dyn(act_dyn)
+        mujoco.set_mjcb_act_bias(act_dyn)  # a force actuator's user bias is its ctrl, as a rate is
         yield
     finally:
+        mujoco.set_mjcb_act_bias(None)
         mujoco.set_mjcb_act_dyn(None)
         mujoco.set_mjcb_control(previous)
         with _INSTALL_LOCK:
@@ -94,6 +96,10 @@ def _refuse_if_taken(holder) -> None:
     if mujoco.get_mjcb_act_dyn() is not None:
         raise InstallationError(
             "mjcb_act_dyn is installed by something else; hillmt_mj's units need it for their states"
+        )
+    if mujoco.get_mjcb_act_bias() is not None:
+        raise InstallationError(
+            "mjcb_act_bias is installed by something else; hillmt_mj's force actuators need it"
         )
 
 
@@ -208,8 +214,11 @@ def installed(callback, *data: mujoco.MjData):
         control = install()
         mujoco.set_mjcb_control(control)
         mujoco.set_mjcb_act_dyn(act_dyn)
+        # A force actuator's user bias is its ctrl (the MT force the callback writes), as a state's rate is.
+        mujoco.set_mjcb_act_bias(act_dyn)
         yield callback
     finally:
+        mujoco.set_mjcb_act_bias(None)
         mujoco.set_mjcb_act_dyn(None)
         mujoco.set_mjcb_control(previous)
         try:

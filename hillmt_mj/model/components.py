@@ -12,6 +12,7 @@ import pathlib
 
 import mujoco
 
+from hillmt_mj.model import tendons
 from hillmt_mj.model.files import (
     DRAG_MARK,
     MODEL_XML,
@@ -23,6 +24,7 @@ from hillmt_mj.model.files import (
 )
 from hillmt_mj.model.numerics import apply_muscle, apply_params, params_from_spec, set_numeric
 from hillmt_mj.params import Muscle, Params, is_real
+from hillmt_mj.physics import unit_law
 
 
 def attach(
@@ -32,6 +34,7 @@ def attach(
     params: Params | Muscle | None = None,
     joint: str | tuple[str, ...] | None = None,
     moment_arm_m: float | tuple[float, ...] | None = None,
+    tendon: str | None = None,
     frame: mujoco.MjsFrame | mujoco.MjsBody | None = None,
     path: str | pathlib.Path | None = None,
 ) -> None:
@@ -60,19 +63,34 @@ def attach(
             shortening turns the joint in its positive sense. The SEE is at
             rest (unstretched, not slack) at the host's reference pose
             qpos0, the joints' ``ref``.
+        tendon: a fixed or spatial tendon of the host (sites, wrapping geoms)
+            to put the muscle alone on, instead of joints: MuJoCo supplies its
+            length (the MT length) and its moment arms. Not with joint= or
+            moment_arm_m=. A tendon that another actuator drives already gets
+            a warning.
         frame: the host frame or body the paper unit is placed at; default:
             the world. Not with a joint: the muscle has no body to place.
         path: the unit's model file; default: mjcf/hillmt.xml, or with a
             joint the muscle-only mjcf/hillmt_muscle.xml.
 
     Raises:
-        ModelError: the prefix is taken, or the joint is not the host's.
-        ValueError: a parameter is out of range, or frame is given with joint.
+        ModelError: the prefix is taken, the joint or tendon is not the host's,
+            or no fibre length is in equilibrium at qpos0.
+        ValueError: a parameter is out of range, frame is given with joint or
+            tendon, or tendon with joint or moment_arm_m.
     """
     if not isinstance(prefix, str):
         raise ValueError(f"prefix must be a string, got {prefix!r}")
     if spec.numeric(prefix + PREFIX + "f_max") is not None:
         raise ModelError(f"the prefix {prefix!r} is already taken by a muscle-tendon unit of this spec")
+    if tendon is not None:
+        if joint is not None or moment_arm_m is not None:
+            raise ValueError(
+                "tendon= goes alone: MuJoCo gives a tendon's length and moment arms, so neither joint= nor"
+                " moment_arm_m= goes with it"
+            )
+        _attach_on_tendon(spec, prefix=prefix, params=params, tendon=tendon, frame=frame, path=path)
+        return
     if joint is None:
         if moment_arm_m is not None:
             raise ValueError("moment_arm_m goes with joint=: the paper unit's lever arms come from params")
@@ -94,25 +112,71 @@ def attach(
             raise ValueError(
                 "frame= goes with the paper unit (joint=None); a unit on joints has no body to place"
             )
-        if muscle is not None:
-            apply_muscle(child, muscle)
-        rest = _span_joints(spec, name=prefix + PREFIX + "mt", joint=joint, moment_arm_m=moment_arm_m)
+        _prepare(child, muscle)
+        span, rest = _joint_span(spec, joint=joint, moment_arm_m=moment_arm_m)
+        _check_rest(muscle, rest)
+        _span_joints(spec, name=prefix + PREFIX + "mt", span=span)
         # The SEE's rest at the host's reference pose: stretch = L - rest - l_ce.
         set_numeric(child, PREFIX + MT_REST_LENGTH, rest)
-        k = float(child.numeric(PREFIX + "stiffness").data[0])
-        child.actuator(PREFIX + "ce").biasprm[0] = k * rest
+        if child.actuator(PREFIX + "force") is None:
+            k = float(child.numeric(PREFIX + "stiffness").data[0])
+            child.actuator(PREFIX + "ce").biasprm[0] = k * rest
     if isinstance(frame, mujoco.MjsBody):
         frame = frame.add_frame()
     spec.attach(child, prefix=prefix, frame=frame if frame is not None else spec.worldbody.add_frame())
 
 
-def _span_joints(spec: mujoco.MjSpec, *, name: str, joint, moment_arm_m) -> float:
-    """Add the fixed MT tendon over host joints, before the unit that uses it; its rest length (m).
+def _attach_on_tendon(spec, *, prefix: str, params, tendon: str, frame, path) -> None:
+    """`attach(tendon=...)`: the muscle alone on a host's tendon, every check before any change."""
+    if frame is not None:
+        raise ValueError(
+            "frame= goes with the paper unit (joint=None); a unit on a tendon has no body to place"
+        )
+    if isinstance(params, Params):
+        params = params.muscle
+    tendons.host_tendon(spec, tendon)
+    child = load_spec(path if path is not None else MUSCLE_XML)
+    if child.worldbody.first_body() is not None:
+        raise ModelError("with tendon=, the unit's model file must hold the muscle alone (no bodies)")
+    tendons.add_force_actuator(child)
+    _prepare(child, params)
+    rest = tendons.length_at_rest(spec, tendon)
+    _check_rest(params, rest)
+    set_numeric(child, PREFIX + MT_REST_LENGTH, rest)
+    tendons.warn_if_driven(spec, tendon)
+    tendons.attach_on(spec, child, prefix=prefix, tendon=tendon, frame=spec.worldbody.add_frame())
+
+
+def _prepare(child: mujoco.MjSpec, muscle: Muscle | None) -> None:
+    """Write a muscle into the unit's spec; a De Groote unit's MT force goes on a force actuator."""
+    if muscle is not None and muscle.law != "paper" and child.actuator(PREFIX + "force") is None:
+        tendons.add_force_actuator(child)
+    if muscle is not None:
+        apply_muscle(child, muscle)
+
+
+def _check_rest(muscle: Muscle | None, mt_length_m: float) -> None:
+    """Refuse a unit with a slack length that has no force equilibrium at its MT length at qpos0."""
+    if muscle is not None and muscle.lengths_given:
+        unit_law.rest_fiber_length(muscle, mt_length_m)  # raises NoEquilibriumError, a ValueError
+
+
+def _span_joints(spec: mujoco.MjSpec, *, name: str, span) -> None:
+    """Add the fixed MT tendon over host joints (`_joint_span`), before the unit that uses it.
 
     It goes in first, in the host, because `MjSpec.attach` drops actuators
-    whose tendon the attached spec itself lacks. The rest length is the
-    tendon's length at the reference pose, sum -r_i ref_i (ref in radians
-    for a hinge, as MuJoCo converts it).
+    whose tendon the attached spec itself lacks.
+    """
+    tendon = spec.add_tendon(name=name)
+    for j, r in span:
+        tendon.wrap_joint(j, -float(r))
+
+
+def _joint_span(spec: mujoco.MjSpec, *, joint, moment_arm_m) -> tuple[list, float]:
+    """The (joint, moment arm) pairs a unit spans, checked, and its rest length (m); the spec unchanged.
+
+    The rest length is the tendon's length at the reference pose, sum -r_i
+    ref_i (ref in radians for a hinge, as MuJoCo converts it).
     """
     joints = (joint,) if isinstance(joint, str) else tuple(joint)
     arms = (moment_arm_m,) if is_real(moment_arm_m) else moment_arm_m
@@ -124,7 +188,7 @@ def _span_joints(spec: mujoco.MjSpec, *, name: str, joint, moment_arm_m) -> floa
         )
     if len(set(joints)) != len(joints):
         raise ValueError(f"joint names a joint twice: {joints!r}")
-    tendon = None
+    span = []
     rest = 0.0
     for j, r in zip(joints, arms, strict=True):
         host_joint = spec.joint(j)
@@ -139,10 +203,9 @@ def _span_joints(spec: mujoco.MjSpec, *, name: str, joint, moment_arm_m) -> floa
         ref = float(host_joint.ref)
         if host_joint.type == mujoco.mjtJoint.mjJNT_HINGE and spec.compiler.degree:
             ref = math.radians(ref)
-        tendon = tendon or spec.add_tendon(name=name)
-        tendon.wrap_joint(j, -float(r))
+        span.append((j, r))
         rest += -float(r) * ref
-    return rest
+    return span, rest
 
 
 def add_drag(

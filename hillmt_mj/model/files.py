@@ -34,7 +34,11 @@ PREFIX = "hillmt_"
 #: Muscle numeric name (after PREFIX) -> Muscle/Params field. These maps are
 #: the registry's (`hillmt_mj.params.PARAMETERS`, each field's `numeric`).
 MUSCLE_NUMERICS = {p.numeric: p.name for p in parameters("muscle", "muscle_extension")}
-assert tuple(MUSCLE_NUMERICS.values()) == MUSCLE_FIELDS
+#: The law's and a modeller's lengths (after PREFIX) -> Muscle field: a file may leave them out
+#: (the paper law, no lengths given); a named choice holds its name's index, a length not
+#: given is no numeric at all.
+LAW_NUMERICS = {p.numeric: p.name for p in parameters("muscle_law")}
+assert tuple(MUSCLE_NUMERICS.values()) + tuple(LAW_NUMERICS.values()) == MUSCLE_FIELDS
 #: The paper load's numerics (after PREFIX) -> Params field. The out-lever is
 #: stored as its own numeric, R; Params carries EMA = r / R. Beta is the plate
 #: drag element's (DRAG_MARK).
@@ -48,6 +52,11 @@ DYNAMIC_EMA = PARAMETERS["dynamic_ema"].numeric
 #: A unit's MT rest length (m), subtracted from its tendon's length in the SEE
 #: stretch: 0 (or absent) for a fixed tendon, L(phi0) for the crank's spatial one.
 MT_REST_LENGTH = "mt_rest_length"
+#: The actuator (after PREFIX) that carries the MT force of a unit on a host's tendon, or of a
+#: De Groote unit: its bias is user-computed (mjcb_act_bias), the force the Controller writes
+#: into its ctrl each stage; with no Controller installed it is 0. A paper unit on joints has
+#: none: its CE actuator's affine bias is the linear SEE.
+FORCE_ACTUATOR = "force"
 #: The crank's sites: the MT origin on the frame, its insertion on the pulley.
 MT_ORIGIN_SITE = PREFIX + "mt_origin"
 MT_INSERTION_SITE = PREFIX + "mt_insertion"

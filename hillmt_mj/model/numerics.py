@@ -8,11 +8,14 @@ import math
 from collections.abc import Callable
 
 import mujoco
+import numpy as np
 
 from hillmt_mj.model.files import (
     DRAG_MARK,
     DYNAMIC_EMA,
     EXTENSION_NUMERICS,
+    FORCE_ACTUATOR,
+    LAW_NUMERICS,
     LOAD_NUMERICS,
     MT_INSERTION_SITE,
     MT_ORIGIN_SITE,
@@ -24,12 +27,13 @@ from hillmt_mj.model.files import (
     PULLEY_MASS_SHARE,
     ModelError,
 )
-from hillmt_mj.params import KINDS, Muscle, Parameter, Params, parameters
+from hillmt_mj.params import KINDS, PARAMETERS, Muscle, Parameter, Params, parameters
 from hillmt_mj.physics import load
 
 #: The kinds whose numerics a unit's file may leave out, read then as Params'
-#: defaults: files from before the load extensions read as them off.
-_OPTIONAL_KINDS = ("load_extension",)
+#: defaults: files from before the load extensions read as them off, and a unit
+#: with no law numerics is the paper's, with no modeller's lengths.
+_OPTIONAL_KINDS = ("load_extension", "muscle_law")
 
 
 def apply_params(spec: mujoco.MjSpec, params: Params) -> None:
@@ -118,10 +122,39 @@ def apply_muscle(spec: mujoco.MjSpec, muscle: Muscle, *, name: str = PREFIX) -> 
     """
     for numeric, field in MUSCLE_NUMERICS.items():
         spec.numeric(name + numeric).data = [float(getattr(muscle, field))]  # a switch as 0.0/1.0
+    _write_law(spec, muscle, name)
     k = muscle.stiffness_N_per_m
     ce = spec.actuator(name + "ce")
+    if spec.actuator(name + FORCE_ACTUATOR) is not None:
+        return  # the force actuator carries the MT force: the CE actuator is a state alone
     ce.gainprm[0] = k
     ce.biasprm[:3] = [0.0, -k, 0.0]
+
+
+def _write_law(spec: mujoco.MjSpec, muscle: Muscle, name: str) -> None:
+    """The law numerics: written where they differ from the defaults or are there already.
+
+    A paper unit's spec thus stays as its file holds it (no law numerics); a
+    length not given is no numeric.
+    """
+    for numeric, field in LAW_NUMERICS.items():
+        full = name + numeric
+        value = encode(PARAMETERS[field], getattr(muscle, field))
+        present = spec.numeric(full)
+        if value is None:
+            if present is not None:
+                spec.delete(present)
+        elif present is not None or value != encode(PARAMETERS[field], PARAMETERS[field].default):
+            set_numeric(spec, full, value)
+
+
+def encode(parameter: Parameter, value) -> float | None:
+    """A field's value as its numeric holds it: a choice as its index, a switch as 0/1, None as none."""
+    if value is None:
+        return None
+    if parameter.choices is not None:
+        return float(parameter.choices.index(value))
+    return float(value)
 
 
 def read_params(model: mujoco.MjModel, *, prefix: str = "", template: Params | None = None) -> Params:
@@ -162,7 +195,8 @@ def _read_fields(source: mujoco.MjModel | mujoco.MjSpec, name: str, kinds: tuple
         if value is None:
             if p.kind not in _OPTIONAL_KINDS:
                 raise ModelError(f"the model has no numeric {full!r}")
-            value = float(p.default)
+            values[p.name] = p.default
+            continue
         values[p.name] = _field_value(full, p, value)
     return values
 
@@ -182,13 +216,53 @@ def _rest_ema(values: dict, out_lever_m: float) -> float:
 def read_muscle(model: mujoco.MjModel, *, prefix: str = "") -> Muscle:
     """Read a unit's muscle parameters from a compiled model's numerics."""
     name = prefix + PREFIX
-    muscle = Muscle(**_read_fields(model, name, ("muscle", "muscle_extension")))
-    _check_see(model, name, muscle.stiffness_N_per_m, numeric_or(model, name + MT_REST_LENGTH, 0.0))
+    values = _read_fields(model, name, ("muscle", "muscle_extension", "muscle_law"))
+    try:
+        muscle = Muscle(**values)
+    except ValueError as err:
+        raise ModelError(f"unit {prefix!r}'s numerics are not a muscle: {err}") from None
+    if has_force_actuator(model, name):
+        _check_force_actuator(model, name)
+    else:
+        _check_see(model, name, muscle.stiffness_N_per_m, numeric_or(model, name + MT_REST_LENGTH, 0.0))
     return muscle
 
 
+def has_force_actuator(model: mujoco.MjModel, name: str) -> bool:
+    """Whether the unit `name` (its prefix + PREFIX) carries its MT force on a force actuator."""
+    try:
+        model.actuator(name + FORCE_ACTUATOR)
+    except KeyError:
+        return False
+    return True
+
+
+def _check_force_actuator(model: mujoco.MjModel, name: str) -> None:
+    """Refuse a unit whose CE actuator also applies a force, or whose force actuator is not the callback's."""
+    ce = model.actuator(name + "ce").id
+    force = model.actuator(name + FORCE_ACTUATOR).id
+    if np.any(model.actuator_gainprm[ce, :3] != 0.0) or np.any(model.actuator_biasprm[ce, :3] != 0.0):
+        raise ModelError(
+            f"unit {name!r} has a force actuator, but its CE actuator applies a force too; attach it again"
+        )
+    if (
+        model.actuator_biastype[force] != mujoco.mjtBias.mjBIAS_USER
+        or model.actuator_gainprm[force, 0] != 0.0
+    ):
+        raise ModelError(f"unit {name!r}'s force actuator is not the Controller's (user bias, no gain)")
+    if model.actuator_trnid[force, 0] != model.actuator_trnid[ce, 0]:
+        raise ModelError(f"unit {name!r}'s force actuator and CE act on different tendons; attach it again")
+
+
 def _field_value(numeric: str, parameter: Parameter, value: float):
-    """A numeric's value as its Params field takes it: a switch 0/1 as a bool."""
+    """A numeric's value as its Params field takes it: a switch 0/1 as a bool, a choice's index as a name."""
+    if parameter.choices is not None:
+        if value not in range(len(parameter.choices)):
+            raise ModelError(
+                f"numeric {numeric!r} names a {parameter.name} by its index in"
+                f" {', '.join(parameter.choices)}; got {value!r}"
+            )
+        return parameter.choices[int(value)]
     if not parameter.switch:
         return value
     if value not in (0.0, 1.0):

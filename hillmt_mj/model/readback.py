@@ -7,9 +7,10 @@ import math
 
 import mujoco
 
-from hillmt_mj.model.files import DRAG_MARK, MT_REST_LENGTH, PREFIX, ModelError
-from hillmt_mj.model.numerics import SAVED_RTOL, numeric_or, read_muscle, read_params
+from hillmt_mj.model.files import DRAG_MARK, FORCE_ACTUATOR, MT_REST_LENGTH, PREFIX, ModelError
+from hillmt_mj.model.numerics import SAVED_RTOL, has_force_actuator, numeric_or, read_muscle, read_params
 from hillmt_mj.params import Muscle, Params
+from hillmt_mj.physics import unit_law
 
 
 @dataclasses.dataclass(frozen=True)
@@ -21,12 +22,23 @@ class Unit:
         excitation, activation, ce, work: actuator ids (work: the CE work
             state of shortening deactivation).
         activation_adr, ce_adr, work_adr: their addresses in mjData.act.
-        tendon: id of the MT tendon.
-        muscle: the unit's parameters, read from its numerics.
+        tendon: id of the MT tendon: the one its CE actuator acts on (its
+            own fixed tendon, or a host's tendon, `attach(tendon=...)`).
+        muscle: the unit's parameters, read from its numerics; for the paper
+            law with a slack length given, with L_opt the optimal fibre
+            length (if given) and lambda0 the rest fibre length over it.
         params: the paper load's condition, for a unit that drives the
             paper's pulley and plate; None for a unit on a host's own joint.
         mt_rest_length_m: the MT tendon's length at rest (m), which the SEE
-            stretch is measured from: 0 for a fixed tendon.
+            stretch is measured from: 0 for a fixed tendon. For a unit on a
+            host's tendon or joints, MuJoCo's own tendon length at qpos0
+            (tendon_length0, which its numeric matches to rounding): so the
+            stretch there is exactly 0, whatever the numeric's rounding.
+        force: the force actuator's id (`files.FORCE_ACTUATOR`), whose ctrl
+            the Controller sets to minus the MT force; -1 where the CE
+            actuator's affine bias is the SEE (a paper-law unit on joints).
+        fiber_length0_m: the fibre's (CE's) length at rest (m): lambda0 L_opt,
+            or with a slack length given, the force equilibrium's at qpos0.
         plate_body, plate_dof, plate_qpos: the plate's body id and its slide
             joint's dof and qpos addresses; None without the paper load.
         clock_adr: the address in mjData.sensordata of the unit's clock
@@ -50,6 +62,8 @@ class Unit:
     plate_qpos: int | None = None
     mt_rest_length_m: float = 0.0
     clock_adr: int = -1
+    force: int = -1
+    fiber_length0_m: float = 0.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -95,10 +109,14 @@ def find_units(model: mujoco.MjModel, *, template: Params | None = None) -> list
                 "activation": model.actuator(name + "activation").id,
                 "ce": model.actuator(name + "ce").id,
                 "work": model.actuator(name + "ce_work").id,
-                "tendon": model.tendon(name + "mt").id,
             }
         except KeyError as err:
             raise ModelError(f"muscle-tendon unit {prefix!r} lacks an element: {err}") from None
+        if model.actuator_trntype[ids["ce"]] != mujoco.mjtTrn.mjTRN_TENDON:
+            raise ModelError(f"muscle-tendon unit {prefix!r}: its CE actuator acts on no tendon")
+        ids["tendon"] = int(model.actuator_trnid[ids["ce"], 0])
+        if has_force_actuator(model, name):
+            ids["force"] = int(model.actuator(name + FORCE_ACTUATOR).id)
         paper_load = {}
         try:
             plate = model.body(name + "plate")
@@ -122,12 +140,19 @@ def find_units(model: mujoco.MjModel, *, template: Params | None = None) -> list
         muscle = read_muscle(model, prefix=prefix)
         rest = numeric_or(model, name + MT_REST_LENGTH, 0.0)
         length0 = float(model.tendon_length0[ids["tendon"]])
-        # A saved model holds 6 digits of each (numerics.SAVED_RTOL); a changed ref is far more.
-        if not paper_load and abs(rest - length0) > 1e-12 + SAVED_RTOL * abs(length0):
-            raise ModelError(
-                f"unit {prefix!r}: its SEE rest length {rest:.9g} m is not its MT tendon's length at the"
-                f" model's reference pose, {length0:.9g} m: a joint's ref changed after attach; attach again"
-            )
+        fiber0 = muscle.start_length_ratio * muscle.optimal_length_m
+        if not paper_load:
+            # A saved model holds 6 digits of each (numerics.SAVED_RTOL); a changed ref is far more.
+            if abs(rest - length0) > 1e-12 + SAVED_RTOL * abs(length0):
+                raise ModelError(
+                    f"unit {prefix!r}: its SEE rest length {rest:.9g} m is not its MT tendon's length at"
+                    f" the model's reference pose, {length0:.9g} m: a joint's ref changed after attach (or"
+                    " the host's tendon did); attach again"
+                )
+            # MuJoCo's own bits: the stretch at qpos0 is then exactly 0, however the numeric was
+            # rounded (a 1e-17 m stretch at activation 0 would send the CE off at its cap).
+            rest = length0
+            muscle, fiber0 = _at_rest(prefix, muscle, length0, fiber0)
         units.append(
             Unit(
                 prefix=prefix,
@@ -137,11 +162,31 @@ def find_units(model: mujoco.MjModel, *, template: Params | None = None) -> list
                 muscle=muscle,
                 mt_rest_length_m=rest,
                 clock_adr=clock,
+                fiber_length0_m=fiber0,
                 **ids,
                 **paper_load,
             )
         )
     return units
+
+
+def _at_rest(prefix: str, muscle: Muscle, length0: float, fiber0: float) -> tuple[Muscle, float]:
+    """The unit's muscle as the Controller runs it, and its fibre's rest length (m).
+
+    With a slack length given, the fibre starts in force equilibrium at qpos0
+    (`unit_law.rest_fiber_length`); the paper law's L_opt is then the optimal
+    fibre length where one is given, and lambda0 that rest length over it.
+    """
+    if not muscle.lengths_given:
+        return muscle, fiber0
+    try:
+        fiber0 = unit_law.rest_fiber_length(muscle, length0)
+    except unit_law.NoEquilibriumError as err:
+        raise ModelError(f"unit {prefix!r}: {err}") from None
+    if muscle.law == "paper":
+        optimal = muscle.optimal_fiber_length_m or muscle.optimal_length_m
+        muscle = dataclasses.replace(muscle, optimal_length_m=optimal, start_length_ratio=fiber0 / optimal)
+    return muscle, fiber0
 
 
 def find_drags(model: mujoco.MjModel) -> list[Drag]:

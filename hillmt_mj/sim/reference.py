@@ -1,4 +1,4 @@
-"""The reference: the paper's equations as an ODE solved by scipy.
+"""The reference: the paper's equations as an ODE solved by scipy, and any unit on a prescribed MT length.
 
 State y = [act, l_ce, x, v]: activation, CE length change (m), plate position
 (m) and velocity (m/s); with shortening deactivation on, a fifth state w, the
@@ -10,6 +10,10 @@ v |v| (Eq. 1), with m the virtual mass and, on the crank of the dynamic-EMA
 extension, the length change and EMA of `hillmt_mj.load`. The integration
 restarts at the excitation's edges so that the solver never steps across a
 discontinuity.
+
+`simulate_unit` drives one unit of any law on any host instead: its MT
+length L_MT(t) recorded from a MuJoCo run is the load, so what is checked is
+the unit's own ODE and how MuJoCo integrates it.
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from hillmt_mj.params import Params
-from hillmt_mj.physics import load, muscle
+from hillmt_mj.physics import load, muscle, unit_law
 from hillmt_mj.sim.states import MIN_LENGTH_RATIO, States, excitation, sample_times, steps_in
 
 #: The solver: LSODA switches to BDF where the problem is stiff. On the 45
@@ -107,7 +111,7 @@ def _walls(params: Params) -> list:
 ONSET_STEP_S = 1e-9
 
 
-def _leave_rest(params: Params, t0: float, y: np.ndarray, u: float):
+def _leave_rest(params, t0: float, y: np.ndarray, u: float):
     """Step the resting state across the singular point at the excitation onset.
 
     At rest act = 0 and F = 0, where the CE velocity is 0/0: the law gives 0
@@ -204,3 +208,102 @@ def simulate(
         ce_work_J=out[4] if n == 5 else np.zeros(time_s.size),
         end_reason=end_reason,
     )
+
+
+def unit_rhs(t: float, y: np.ndarray, unit, mt_length, u: float) -> np.ndarray:
+    """dy/dt of one unit (any law) on a prescribed MT length: y = [act, Delta L_CE (m)], and w (J).
+
+    Args:
+        t: time (s).
+        y: activation, the CE (fibre) state, and with shortening deactivation
+            on, the CE work (J).
+        unit: the `readback.Unit` (its muscle, rest lengths).
+        mt_length: L_MT(t) (m), a callable.
+        u: the excitation over this segment, within its ctrlrange.
+    """
+    m = unit.muscle
+    act, change = y[0], y[1]
+    length = float(mt_length(t))
+    if m.law == "degroote2016":
+        rate, fiber_rate, _ = unit_law.rates_kernel(
+            length, act, change, u, *unit_law.parameters(m, unit.fiber_length0_m)
+        )
+        return np.array([rate, fiber_rate])
+    work = y[2] if m.shortening_deactivation else 0.0
+    force = muscle.see_force(length - unit.mt_rest_length_m - change, stiffness_N_per_m=m.stiffness_N_per_m)
+    scale = muscle.capacity_scale(change, work, **muscle.extension_arguments(m))
+    shortening = muscle.ce_shortening_velocity(
+        force, act, f_max_N=m.f_max_N, v_max_m_per_s=m.v_max_m_per_s, capacity_scale=scale
+    )
+    rates = [muscle.activation_rate(u, act, a=m.act_a_s, b=m.act_b), -shortening]
+    if m.shortening_deactivation:
+        rates.append(muscle.shortening_work_rate(force, shortening))
+    return np.array(rates)
+
+
+def simulate_unit(
+    unit,
+    *,
+    time_s: np.ndarray,
+    mt_length_m: np.ndarray,
+    excitation: np.ndarray,
+    start: np.ndarray | None = None,
+    method: str = DEFAULT_METHOD,
+    rtol: float = DEFAULT_RTOL,
+    atol=DEFAULT_ATOL[:2],
+) -> np.ndarray:
+    """Integrate one unit's ODE on a prescribed MT length L_MT(t), recorded from a MuJoCo run.
+
+    L_MT(t) is the cubic spline through the samples; the excitation is held
+    over each sample interval, as ctrl over a step, and the solve restarts at
+    each change of it. Any law, any host: the load is wherever L_MT came from.
+
+    Args:
+        unit: the unit (`readback.Unit`).
+        time_s: the sample times (s), increasing, shape (n,).
+        mt_length_m: L_MT at each sample (m), shape (n,).
+        excitation: the excitation over [t_k, t_k+1) (1), within its ctrlrange, shape (n,).
+        start: the states at time_s[0]; default: at rest (zeros).
+        method, rtol, atol: the solver's; atol per state (act, the CE state).
+
+    Returns:
+        The states at each sample, shape (n_states, n): activation, CE state (m), and
+        with shortening deactivation, work (J).
+
+    Raises:
+        ReferenceError: the solver failed on a segment.
+    """
+    from scipy.integrate import solve_ivp
+    from scipy.interpolate import CubicSpline
+
+    time_s = np.asarray(time_s, dtype=float)
+    n = 3 if unit.muscle.law == "paper" and unit.muscle.shortening_deactivation else 2
+    if np.ndim(atol) == 1 and len(atol) < n:
+        atol = (*atol, WORK_ATOL_J)
+    spline = CubicSpline(time_s, np.asarray(mt_length_m, dtype=float))
+    u = np.asarray(excitation, dtype=float)
+    edges = [0, *(np.flatnonzero(np.diff(u)) + 1), time_s.size - 1]
+    out = np.empty((n, time_s.size))
+    y = np.zeros(n) if start is None else np.asarray(start, dtype=float)
+    out[:, 0] = y
+    for k0, k1 in zip(edges[:-1], edges[1:], strict=True):
+        if k1 <= k0:
+            continue
+        t0, t1, level = time_s[k0], time_s[k1], float(u[k0])
+        if unit.muscle.law == "paper" and level > 0.0 and y[0] == 0.0:
+            t0, y = _leave_rest(unit.muscle, t0, y, level)
+        sol = solve_ivp(
+            unit_rhs,
+            (t0, t1),
+            y,
+            method=method,
+            t_eval=np.clip(time_s[k0 + 1 : k1 + 1], t0, t1),
+            args=(unit, spline, level),
+            rtol=rtol,
+            atol=atol,
+        )
+        if sol.status != 0:
+            raise ReferenceError(f"{method} failed on [{t0}, {t1}] s: {sol.message}")
+        out[:, k0 + 1 : k1 + 1] = sol.y
+        y = sol.y[:, -1]
+    return out

@@ -19,7 +19,7 @@ import numpy as np
 
 from hillmt_mj.model import readback
 from hillmt_mj.model.files import ModelError
-from hillmt_mj.physics import load, muscle
+from hillmt_mj.physics import degroote, load, muscle, unit_law
 
 
 @dataclasses.dataclass(frozen=True)
@@ -78,15 +78,47 @@ def mt_kinematics(model: mujoco.MjModel, unit: readback.Unit, qpos, qvel) -> tup
         change = load.mt_length_change(p.out_lever_m * angle, p)
         return unit.mt_rest_length_m + change, -load.ema_at(p.out_lever_m * angle, p) * p.out_lever_m * rate
     start, n = model.tendon_adr[unit.tendon], model.tendon_num[unit.tendon]
+    if any(model.wrap_type[w] != mujoco.mjtWrap.mjWRAP_JOINT for w in range(start, start + n)):
+        return _spatial_kinematics(model, unit.tendon, qpos, qvel)
     length = np.zeros(qpos.shape[:-1])
     velocity = np.zeros(qvel.shape[:-1])
     for w in range(start, start + n):
-        if model.wrap_type[w] != mujoco.mjtWrap.mjWRAP_JOINT:
-            raise ModelError(f"unit {unit.prefix!r}: its MT tendon is not a fixed tendon of joints")
         joint = model.wrap_objid[w]
         length = length + model.wrap_prm[w] * qpos[..., model.jnt_qposadr[joint]]
         velocity = velocity + model.wrap_prm[w] * qvel[..., model.jnt_dofadr[joint]]
     return length, velocity
+
+
+def _spatial_kinematics(model: mujoco.MjModel, tendon: int, qpos, qvel) -> tuple:
+    """A spatial tendon's length (m) and lengthening velocity (m/s), MuJoCo's own, at each qpos and qvel.
+
+    MuJoCo's tendon pass on a scratch mjData (kinematics, then the tendon and
+    its Jacobian): the length and dL/dt = J qvel that a step starting there sees.
+    """
+    d = mujoco.MjData(model)
+    flat_q = qpos.reshape(-1, model.nq)
+    flat_v = qvel.reshape(-1, model.nv)
+    length = np.empty(flat_q.shape[0])
+    velocity = np.empty(flat_q.shape[0])
+    for k in range(flat_q.shape[0]):
+        d.qpos[:] = flat_q[k]
+        mujoco.mj_kinematics(model, d)
+        mujoco.mj_comPos(model, d)
+        mujoco.mj_tendon(model, d)
+        length[k] = d.ten_length[tendon]
+        velocity[k] = tendon_moment_arms(model, d, tendon) @ flat_v[k]
+    return length.reshape(qpos.shape[:-1]), velocity.reshape(qvel.shape[:-1])
+
+
+def tendon_moment_arms(model: mujoco.MjModel, data: mujoco.MjData, tendon: int) -> np.ndarray:
+    """A tendon's row of MuJoCo's tendon Jacobian, dL/dq (m per dof unit), dense, shape (nv,).
+
+    MuJoCo 4 holds ten_J sparse (the model's ten_J_rowadr, _rownnz, _colind).
+    """
+    row = np.zeros(model.nv)
+    adr, nnz = model.ten_J_rowadr[tendon], model.ten_J_rownnz[tendon]
+    row[model.ten_J_colind[adr : adr + nnz]] = data.ten_J[adr : adr + nnz]
+    return row
 
 
 def states_of(
@@ -100,6 +132,8 @@ def states_of(
         else (-np.inf, np.inf)
     )
     u = np.minimum(np.maximum(excitation, lo), hi)
+    if m.law == "degroote2016":
+        return _degroote_states(unit, u, activation, ce_change_m, mt_length_m, mt_velocity_m_per_s)
     stretch = mt_length_m - unit.mt_rest_length_m - ce_change_m
     force = muscle.see_force(stretch, stiffness_N_per_m=m.stiffness_N_per_m)
     scale = muscle.capacity_scale(
@@ -117,6 +151,35 @@ def states_of(
         "ce_velocity_m_per_s": shortening,
         "force_N": force,
         "see_stretch_m": stretch,
+        "mt_length_m": mt_length_m,
+        "mt_power_W": mt_power,
+        "ce_power_W": ce_power,
+        "see_power_W": mt_power - ce_power,
+    }
+
+
+def _degroote_states(unit, u, activation, fiber_change_m, mt_length_m, mt_velocity_m_per_s) -> dict:
+    """`UnitState`'s fields of a De Groote unit (`unit_law`): the fibre is the CE, the tendon the SEE."""
+    m = unit.muscle
+    _, fiber_rate, force = unit_law.rates(
+        mt_length_m, activation, fiber_change_m, u, unit_law.parameters(m, unit.fiber_length0_m)
+    )
+    fiber = unit.fiber_length0_m + np.asarray(fiber_change_m, dtype=float)
+    cos_alpha = degroote.cos_pennation(
+        fiber,
+        optimal_fiber_length_m=m.optimal_fiber_length_m,
+        pennation_at_optimal_rad=m.pennation_at_optimal_rad,
+    )
+    mt_power = force * -np.asarray(mt_velocity_m_per_s)
+    # The fibre's shortening along the tendon: d(L_f cos alpha)/dt = dL_f/dt / cos alpha (constant thickness).
+    ce_power = force * (-fiber_rate / cos_alpha)
+    return {
+        "excitation": u,
+        "activation": activation,
+        "ce_length_m": fiber,
+        "ce_velocity_m_per_s": -fiber_rate,
+        "force_N": force,
+        "see_stretch_m": np.asarray(mt_length_m) - fiber * cos_alpha - m.tendon_slack_length_m,
         "mt_length_m": mt_length_m,
         "mt_power_W": mt_power,
         "ce_power_W": ce_power,
@@ -183,5 +246,4 @@ def set_unit_state(
     if ce_length_m is not None:
         if not np.isfinite(ce_length_m) or ce_length_m <= 0.0:
             raise ValueError(f"ce_length_m must be a finite length > 0 (m), got {ce_length_m!r}")
-        m = unit.muscle
-        data.act[unit.ce_adr] = float(ce_length_m) - m.start_length_ratio * m.optimal_length_m
+        data.act[unit.ce_adr] = float(ce_length_m) - unit.fiber_length0_m

@@ -29,6 +29,8 @@ from hillmt_mj.studies.bench.processes import (
     whole_process,
 )
 from hillmt_mj.studies.bench.stepping import scaling, step_cost, threads_vs_processes
+from hillmt_mj.studies.bench.tendons import TARGET_OVER_BARE as TENDON_TARGET
+from hillmt_mj.studies.bench.tendons import tendon_cost
 from hillmt_mj.studies.bench.timing import BASELINE_RTOL, REPEATS
 from hillmt_mj.studies.bench.workers import sweep_workers
 
@@ -36,8 +38,8 @@ from hillmt_mj.studies.bench.workers import sweep_workers
 def run_all(*, quick: bool = False) -> dict:
     """Every measurement, as one dict.
 
-    `quick` runs (1), (2), (4), (7), (8), (9) and (10) once each ((9) and
-    (10) on 8 conditions), and skips (0), (3) and (5).
+    `quick` runs (1), (2), (4), (7), (8), (9), (10) and (11) once each ((9)
+    and (10) on 8 conditions), and skips (0), (3) and (5).
     """
     with _own_cache():
         grid = paper_grid_vs_lsoda(repeats=1 if quick else REPEATS)
@@ -52,6 +54,7 @@ def run_all(*, quick: bool = False) -> dict:
         repeats = 1 if quick else REPEATS
         result["threads_vs_processes"] = threads_vs_processes(grid["timestep_s"], repeats=repeats)
         result["controller"] = controller_cost(steps=200 if quick else 2000, repeats=repeats)
+        result["tendons"] = tendon_cost(steps=200 if quick else 2000, repeats=repeats)
         result["sweep_floor"] = sweep_over_floor(quick=quick, repeats=repeats)
         result["sweep_workers"] = sweep_workers(quick=quick, repeats=repeats)
         if not quick:
@@ -142,6 +145,14 @@ def format_text(result: dict) -> str:
             f" {c['default_us_per_step']:.1f} us ({c['default_over_bare']:.2f}x;"
             f" {_met(c['default_over_bare'] <= TARGET_OVER_BARE)}; target <= {TARGET_OVER_BARE:g}x),"
             f" its plain twin {c['plain_us_per_step']:.0f} us ({c['plain_over_bare']:.0f}x)"
+        )
+    if "tendons" in result:
+        c = result["tendons"]
+        lines.append(
+            f"(11) the default Controller, {c['units']} De Groote units on spatial tendons over wrapping"
+            f" cylinders, {c['steps']} steps: bare MuJoCo {c['bare_us_per_step']:.1f} us a step, the"
+            f" Controller {c['default_us_per_step']:.1f} us ({c['default_over_bare']:.2f}x;"
+            f" {_met(c['default_over_bare'] <= TENDON_TARGET)}; target <= {TENDON_TARGET:g}x)"
         )
     if "sweep_floor" in result:
         f = result["sweep_floor"]

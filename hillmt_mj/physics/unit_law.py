@@ -1,0 +1,260 @@
+"""A De Groote unit as a whole: its states' rates and its MT force from its MT length, written once.
+
+The curves are `degroote`'s (De Groote et al. 2016, as OpenSim 4.6's
+DeGrooteFregly2016Muscle); this module composes them into the unit the
+Controller drives: a massless fibre, at a pennation angle of constant
+thickness, in series with a nonlinear, tension-only tendon. The compiled
+callback, its numpy twin and the scipy reference all call `rates_kernel`, so
+the three share one law; `rest_fiber_length` finds the fibre length at which
+a unit starts in force equilibrium at qpos0.
+
+The state is the fibre length, as the change Delta L_f from that rest length
+(the CE actuator's state; 0 at the start), not the normalised tendon force:
+with the fibre length known, a slack tendon (force 0 over a whole range of
+tendon lengths) is still a definite state, and the fibre's velocity follows
+from the force balance; with the tendon force as the state, a slack tendon
+leaves the fibre length undetermined (docs/model.md, "The De Groote law").
+
+Sign convention: the fibre rate is a LENGTHENING velocity (m/s, positive
+when the fibre lengthens), `degroote`'s; the paper law's CE state is a
+length change too, so its rate is minus `muscle`'s shortening velocity.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+
+from hillmt_mj.physics import degroote, muscle
+
+#: Normalised fibre speed cap (in v_max L_opt per second), as the paper law's
+#: MAX_LENGTHENING_SPEED: beyond it a massless fibre at a tiny active force
+#: would move without bound; the cap keeps the ODE Lipschitz.
+MAX_SPEED_NORM = 10.0
+#: Index of the De Groote law (params.LAWS) and of its activation dynamics (params.ACTIVATION_DYNAMICS).
+LAW_DEGROOTE = 1
+ACTIVATION_DEGROOTE = 1
+#: Newton iterations of the damped force balance (it converges in 4 to 6).
+_NEWTON_ITERATIONS = 40
+
+_kernel = numba.njit(cache=True, nogil=True, error_model="numpy")
+
+
+@_kernel
+def _balance(v, active, damping, residual):
+    """active f_V(v) + damping v - residual: increasing in v."""
+    return active * degroote.force_velocity_kernel(v) + damping * v - residual
+
+
+@_kernel
+def fiber_velocity_norm_kernel(residual, active, damping):
+    """The normalised lengthening velocity v (1) at which active f_V(v) + damping v = residual.
+
+    residual is the force the fibre must give beyond its passive force, over
+    F_max (the tendon's along the fibre less f_PE); active is a f_L (>= 0).
+    Without damping, the closed form (the inverse force-velocity curve); with
+    it, Newton's method on the increasing balance, bracketed. Clipped to
+    +-MAX_SPEED_NORM.
+    """
+    if damping == 0.0:
+        v = degroote.inverse_force_velocity_kernel(residual / active)
+    else:
+        lo, hi = -MAX_SPEED_NORM, MAX_SPEED_NORM
+        if _balance(lo, active, damping, residual) >= 0.0:
+            return lo
+        if _balance(hi, active, damping, residual) <= 0.0:
+            return hi
+        v = 0.0
+        for _ in range(_NEWTON_ITERATIONS):
+            g = _balance(v, active, damping, residual)
+            if g > 0.0:
+                hi = v
+            else:
+                lo = v
+            step = 1e-7
+            slope = (
+                _balance(v + step, active, damping, residual) - _balance(v - step, active, damping, residual)
+            ) / (2.0 * step)
+            new = v - g / slope
+            if not lo < new < hi:
+                new = 0.5 * (lo + hi)  # Newton left the bracket: bisect
+            if abs(new - v) <= 1e-15 * (1.0 + abs(v)):
+                v = new
+                break
+            v = new
+    return min(max(v, -MAX_SPEED_NORM), MAX_SPEED_NORM)
+
+
+@_kernel
+def rates_kernel(
+    mt_length,
+    activation,
+    fiber_change,
+    excitation,
+    f_max,
+    v_max,
+    optimal_fiber_length,
+    tendon_slack_length,
+    tendon_stiffness,
+    passive_strain,
+    pennation_at_optimal,
+    damping,
+    min_activation,
+    activation_law,
+    act_a,
+    act_b,
+    tau_a,
+    tau_d,
+    fiber_length0,
+):
+    """A De Groote unit's (activation rate (1/s), fibre lengthening rate (m/s), MT force (N)).
+
+    Args:
+        mt_length: MT length L_MT (m), the tendon's as MuJoCo measures it.
+        activation: activation a (1).
+        fiber_change: the fibre state, L_f - fiber_length0 (m).
+        excitation: u (1), within its ctrlrange.
+        f_max: F_max (N).
+        v_max: the fibre's maximum shortening speed (m/s): OpenSim's
+            max_contraction_velocity times L_opt.
+        optimal_fiber_length, tendon_slack_length: L_opt, L_s (m).
+        tendon_stiffness: kT (1), `degroote.tendon_stiffness_kernel`.
+        passive_strain: the passive curve's strain at F_max (1).
+        pennation_at_optimal: alpha_opt (rad).
+        damping: fibre damping (1).
+        min_activation: the activation floor of the active force (1).
+        activation_law: 0 for Eq. 7 (a, b), ACTIVATION_DEGROOTE for De
+            Groote's (tau_a, tau_d; smoothing `degroote`'s default).
+        act_a, act_b: Eq. 7's a (s) and b (1).
+        tau_a, tau_d: De Groote's time constants (s).
+        fiber_length0: the fibre's rest length (m), `rest_fiber_length`.
+    """
+    fiber = fiber_length0 + fiber_change
+    length_norm = fiber / optimal_fiber_length
+    cos_alpha = degroote.cos_pennation_kernel(fiber, optimal_fiber_length, pennation_at_optimal)
+    tendon_norm = (mt_length - fiber * cos_alpha) / tendon_slack_length
+    tendon_force = degroote.tendon_force_length_kernel(tendon_norm, tendon_stiffness)
+    residual = tendon_force / cos_alpha - degroote.passive_force_length_kernel(length_norm, passive_strain)
+    active = muscle.maximum_kernel(activation, min_activation) * degroote.active_force_length_kernel(
+        length_norm
+    )
+    velocity = fiber_velocity_norm_kernel(residual, active, damping)
+    if activation_law == ACTIVATION_DEGROOTE:
+        rate = degroote.activation_rate_kernel(
+            excitation, activation, tau_a, tau_d, degroote.DEFAULT_ACTIVATION_SMOOTHING
+        )
+    else:
+        rate = muscle.activation_rate_kernel(excitation, activation, act_a, act_b)
+    return rate, velocity * v_max, f_max * tendon_force
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _rates_loop(out, args):
+    for i in range(out.shape[0]):
+        a = args[i]
+        r = rates_kernel(
+            a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10],
+            a[11], a[12], a[13], a[14], a[15], a[16], a[17], a[18],
+        )  # fmt: skip
+        out[i, 0], out[i, 1], out[i, 2] = r[0], r[1], r[2]
+
+
+def parameters(m, fiber_length0_m: float) -> tuple[float, ...]:
+    """`rates_kernel`'s arguments after the states, from a `Muscle` (or Params) and its fibre's rest (m)."""
+    return (
+        float(m.f_max_N),
+        float(m.v_max_m_per_s),
+        float(m.optimal_fiber_length_m),
+        float(m.tendon_slack_length_m),
+        float(degroote.tendon_stiffness_kernel(m.tendon_strain_at_f_max)),
+        float(m.passive_strain_at_f_max),
+        float(m.pennation_at_optimal_rad),
+        float(m.fiber_damping),
+        float(m.min_activation),
+        float(ACTIVATION_DEGROOTE if m.activation_dynamics == "degroote2016" else 0),
+        float(m.act_a_s),
+        float(m.act_b),
+        float(m.activation_time_constant_s),
+        float(m.deactivation_time_constant_s),
+        float(fiber_length0_m),
+    )
+
+
+def rates(mt_length_m, activation, fiber_change_m, excitation, parameters_) -> tuple:
+    """`rates_kernel` over arrays: (activation rate, fibre rate, force) arrays of the states' shape.
+
+    Args:
+        mt_length_m, activation, fiber_change_m, excitation: the states (arrays of one shape,
+            or floats).
+        parameters_: `parameters(...)` of one unit, or an array (n, 15) of one row per element.
+    """
+    import numpy as np
+
+    states = np.broadcast_arrays(
+        *(np.asarray(s, dtype=float) for s in (mt_length_m, activation, fiber_change_m, excitation))
+    )
+    shape = states[0].shape
+    n = int(np.prod(shape)) if shape else 1
+    table = np.empty((n, 19))
+    for k in range(4):
+        table[:, k] = states[k].reshape(-1)
+    table[:, 4:] = np.broadcast_to(np.asarray(parameters_, dtype=float), (n, 15))
+    out = np.empty((n, 3))
+    _rates_loop(out, table)
+    return tuple(out[:, k].reshape(shape) for k in range(3))
+
+
+class NoEquilibriumError(ValueError):
+    """No fibre length puts a unit in force equilibrium at its MT length at rest."""
+
+
+def rest_fiber_length(m, mt_length_m: float, *, activation: float = 0.0) -> float:
+    """The fibre length (m) at which a unit with a slack length starts in force equilibrium.
+
+    The paper law has no passive fibre force, so at activation 0 its
+    equilibrium is the SEE at its slack length: L_f = L_MT - L_s. The De
+    Groote law's is the fibre length at which its rate is 0 at `activation`
+    (OpenSim's equilibrateMuscles), found by bisection between the shortest
+    fibre (degroote.MIN_FIBER_LENGTH_NORM L_opt, or just past the pennation's
+    thickness) and the fibre that leaves the tendon at its slack length.
+
+    Raises:
+        NoEquilibriumError: the MT length is shorter than the slack length
+            plus the shortest fibre (along the tendon); the message names the lengths.
+    """
+    slack = m.tendon_slack_length_m
+    if m.law != "degroote2016":
+        fiber = mt_length_m - slack
+        if not fiber > 0.0:
+            raise NoEquilibriumError(
+                f"no equilibrium at qpos0: the MT length {mt_length_m:.6g} m is not longer than the tendon"
+                f" slack length {slack:.6g} m, so the fibre would have no length"
+            )
+        return fiber
+    l_opt, alpha = m.optimal_fiber_length_m, m.pennation_at_optimal_rad
+    thickness = l_opt * math.sin(alpha)
+    shortest = max(degroote.MIN_FIBER_LENGTH_NORM * l_opt, thickness * (1.0 + 1e-9))
+    along = shortest * float(degroote.cos_pennation_kernel(shortest, l_opt, alpha))
+    args = parameters(m, 0.0)
+
+    def rate(fiber):
+        return rates_kernel(mt_length_m, activation, fiber, 0.0, *args)[1]
+
+    if not mt_length_m - along > slack or not rate(shortest) > 0.0:
+        raise NoEquilibriumError(
+            f"no equilibrium at qpos0: the MT length {mt_length_m:.6g} m is shorter than the tendon slack"
+            f" length {slack:.6g} m plus the shortest fibre along the tendon, {along:.6g} m"
+            f" ({degroote.MIN_FIBER_LENGTH_NORM:g} L_opt)"
+        )
+    lo = shortest
+    hi = float(degroote.fiber_length_from_along_tendon_kernel(mt_length_m - slack, l_opt, alpha))
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if mid in (lo, hi):
+            break
+        if rate(mid) > 0.0:
+            lo = mid
+        else:
+            hi = mid
+    return lo if abs(rate(lo)) <= abs(rate(hi)) else hi
