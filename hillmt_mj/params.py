@@ -162,6 +162,8 @@ class Muscle:
     law: str = _law("paper", "name", "the unit's law: 'paper' or 'degroote2016'", "law", bound=None)
     optimal_fiber_length_m: float | None = _law(None, "m", "optimal fibre length (m)", "optimal_fiber_length")
     tendon_slack_length_m: float | None = _law(None, "m", "tendon slack length (m)", "tendon_slack_length")
+    # A unit on joints or on the paper's load: its own tendon gives length changes only.
+    mt_length_at_rest_m: float | None = _law(None, "m", "MT length at qpos0 (m)", "mt_length_at_rest")
     tendon_strain_at_f_max: float = _law(0.049, "1", "tendon strain at F_max", "tendon_strain_at_f_max")
     passive_strain_at_f_max: float = _law(0.6, "1", "fibre strain at F_max", "passive_strain_at_f_max")
     pennation_at_optimal_rad: float = _law(
@@ -264,6 +266,7 @@ class Params:
     law: str = _muscle_field("law")
     optimal_fiber_length_m: float | None = _muscle_field("optimal_fiber_length_m")
     tendon_slack_length_m: float | None = _muscle_field("tendon_slack_length_m")
+    mt_length_at_rest_m: float | None = _muscle_field("mt_length_at_rest_m")
     tendon_strain_at_f_max: float = _muscle_field("tendon_strain_at_f_max")
     passive_strain_at_f_max: float = _muscle_field("passive_strain_at_f_max")
     pennation_at_optimal_rad: float = _muscle_field("pennation_at_optimal_rad")
@@ -459,7 +462,7 @@ def _check_muscle(obj) -> None:
 
 def _check_degroote(obj) -> None:
     """What the De Groote law needs: both lengths, no paper-law extension, a fibre at rest well posed."""
-    missing = [f for f in _OPTIONAL_MUSCLE_FIELDS if getattr(obj, f) is None]
+    missing = [f for f in ("optimal_fiber_length_m", "tendon_slack_length_m") if getattr(obj, f) is None]
     if missing:
         raise ValueError(f"law='degroote2016' needs {' and '.join(missing)} (m)")
     if obj.force_length or obj.shortening_deactivation:

@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 
 import hillmt_mj
-from hillmt_mj.model import files, readback
+from hillmt_mj.model import files, pulley, readback
 from hillmt_mj.model.numerics import read_muscle
 from hillmt_mj.params import Muscle
 from hillmt_mj.physics import degroote, unit_law
 from hillmt_mj.sim import mjstep, unit_state
-from hillmt_mj.testing import assert_unit_matches_reference
+from hillmt_mj.testing import assert_matches_reference, assert_unit_matches_reference
 from tests.tendon_host import flexor_length_m, host_spec
 
 L0 = flexor_length_m()
@@ -257,13 +257,12 @@ def test_no_equilibrium_at_qpos0_is_refused_naming_the_lengths():
     )
     paper = Muscle(tendon_slack_length_m=L0 + 0.01)
     _refused(host_spec(), "not longer than the tendon slack length", tendon="flexor", params=paper)
+    # On joints, the MT length at rest is the modeller's (default: L_s + L_opt cos alpha_opt).
+    short = Muscle(**{**DEGROOTE.__dict__, "mt_length_at_rest_m": DEGROOTE.tendon_slack_length_m + 0.001})
     _refused(
-        host_spec(),
-        "shorter than the tendon slack length",
-        joint="elbow",
-        moment_arm_m=0.01,
-        params=long_slack,
+        host_spec(), "shorter than the tendon slack length", joint="elbow", moment_arm_m=0.01, params=short
     )
+    _refused(host_spec(), "mt_length_at_rest_m goes with joint=", tendon="flexor", params=short)
 
 
 @pytest.mark.parametrize(
@@ -343,7 +342,9 @@ DEGROOTE_ALL = Muscle(
 )
 
 
-@pytest.mark.parametrize(("residual", "active"), [(0.3, 0.5), (-0.2, 0.4), (0.5, 0.0), (0.9, 1.0), (2.0, 0.7)])
+@pytest.mark.parametrize(
+    ("residual", "active"), [(0.3, 0.5), (-0.2, 0.4), (0.5, 0.0), (0.9, 1.0), (2.0, 0.7)]
+)
 def test_the_damped_force_balance_is_solved(residual, active):
     v = unit_law.fiber_velocity_norm_kernel(residual, active, 0.1)
     balance = active * degroote.force_velocity_kernel(v) + 0.1 * v
@@ -364,3 +365,21 @@ def test_every_option_of_the_law_runs_alike_in_both_callbacks_and_matches_the_re
     # 1.6 (1 - exp(-0.3)) = 0.41.
     activation = runs[0].unit_states()["m/"]["activation"]
     assert activation[np.searchsorted(runs[0].time_s, 0.05)] > 0.6
+
+
+#: The paper's unit as a De Groote muscle: V_max 0.18 m/s = 10 L_opt/s, and the tendon's stretch at
+#: F_max (0.049 L_s) the paper SEE's, F_max / k = 8 mm.
+PAPER_AS_DEGROOTE = {"law": "degroote2016", "optimal_fiber_length_m": 0.018, "tendon_slack_length_m": 0.163}
+
+
+def test_a_degroote_unit_drives_the_paper_s_load_as_the_reference_does():
+    conditions = [
+        hillmt_mj.Params(mass_kg=3e-3, beta_kg_per_m=0.25, ema=0.1, **PAPER_AS_DEGROOTE),
+        hillmt_mj.Params(mass_kg=30e-3, beta_kg_per_m=2.5, ema=0.05, **PAPER_AS_DEGROOTE),
+    ]
+    result = assert_matches_reference(conditions, timestep_s=1e-4)
+    assert result.worst and all(w.scaled_error <= 1.0 for w in result.worst)
+    model = pulley.build_model(conditions[0])
+    (unit,) = readback.find_units(model)
+    assert unit.force >= 0 and unit.fiber_length0_m == pytest.approx(0.018, rel=0.05)
+    assert unit.mt_offset_m == pytest.approx(0.163 + 0.018, rel=1e-12)

@@ -106,8 +106,8 @@ class _Plan:
             for field in ("excitation", "activation", "ce", "work", "force", "activation_adr", "ce_adr")
         }
         self.dg_parameters = np.array(
-            [unit_law.parameters(u.muscle, u.fiber_length0_m) for u in group], dtype=float
-        ).reshape(-1, 15)
+            [unit_law.parameters(u.muscle, u.fiber_length0_m, u.mt_offset_m) for u in group], dtype=float
+        ).reshape(-1, unit_law.N_PARAMETERS)
         site = np.array([d.site for d in drags], dtype=int)
         body = np.array([d.body for d in drags], dtype=int)
         self.drag_site = _as_index(site)

@@ -68,7 +68,7 @@ _HEADER = 9  # n_units, n_drags, shared, n_rows, nu, na, nbody, nsite, nsensorda
 # MT rest length, the excitation's ctrlrange (lo, hi), then the De Groote law's
 # `unit_law.parameters` (_LAW_FLOATS; zeros for a paper unit). Schedules' floats come last.
 _UNIT = 13
-_LAW_FLOATS = 15
+_LAW_FLOATS = unit_law.N_PARAMETERS
 _UNIT_FLOATS = 14 + _LAW_FLOATS
 #: An activation above this is reported once (the paper's settles at u/b = 1.6).
 HIGH_ACTIVATION = 1.05
@@ -238,7 +238,7 @@ def _degroote(ints, floats, i, g, ctrl, act, mt_length, activation, u):
         mt_length, activation, act[ints[i + 4]], u,
         floats[g], floats[g + 1], floats[g + 2], floats[g + 3], floats[g + 4], floats[g + 5],
         floats[g + 6], floats[g + 7], floats[g + 8], floats[g + 9], floats[g + 10], floats[g + 11],
-        floats[g + 12], floats[g + 13], floats[g + 14],
+        floats[g + 12], floats[g + 13], floats[g + 14], floats[g + 15],
     )  # fmt: skip
     ctrl[ints[i + 1]] = rate
     ctrl[ints[i + 2]] = fiber_rate
@@ -350,7 +350,11 @@ def pack(plan, model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
         floats += [m.f_max_N, m.v_max_m_per_s, m.stiffness_N_per_m, m.act_a_s, m.act_b]
         floats += [float(getattr(m, name)) for name in muscle.EXTENSION_FIELDS[:-1]]
         floats += [u.mt_rest_length_m, float(plan.u_lo[j]), float(plan.u_hi[j])]
-        floats += list(unit_law.parameters(m, u.fiber_length0_m)) if degroote else [0.0] * _LAW_FLOATS
+        floats += (
+            list(unit_law.parameters(m, u.fiber_length0_m, u.mt_offset_m))
+            if degroote
+            else [0.0] * _LAW_FLOATS
+        )
     for d in plan.drags:
         ints += [d.site, d.body, int(model.body_rootid[d.body])]
         floats += [d.beta_kg_per_m, *(d.normal or (0.0, 0.0, 0.0))]

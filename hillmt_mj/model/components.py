@@ -102,7 +102,10 @@ def attach(
                 f"model file {str(path or MODEL_XML)!r} holds no paper load (pulley and plate);"
                 " a muscle-only file goes with joint="
             )
-        apply_params(child, params if params is not None else params_from_spec(child))
+        params = params if params is not None else params_from_spec(child)
+        _check_rest(params.muscle, 0.0, own=True)  # the pulley's tendon: a length change, 0 at rest
+        _prepare(child, params.muscle if params.law != "paper" else None)
+        apply_params(child, params)
     else:
         muscle = params.muscle if isinstance(params, Params) else params
         child = load_spec(path if path is not None else MUSCLE_XML)
@@ -114,7 +117,7 @@ def attach(
             )
         _prepare(child, muscle)
         span, rest = _joint_span(spec, joint=joint, moment_arm_m=moment_arm_m)
-        _check_rest(muscle, rest)
+        _check_rest(muscle, rest, own=True)
         _span_joints(spec, name=prefix + PREFIX + "mt", span=span)
         # The SEE's rest at the host's reference pose: stretch = L - rest - l_ce.
         set_numeric(child, PREFIX + MT_REST_LENGTH, rest)
@@ -140,8 +143,12 @@ def _attach_on_tendon(spec, *, prefix: str, params, tendon: str, frame, path) ->
         raise ModelError("with tendon=, the unit's model file must hold the muscle alone (no bodies)")
     tendons.add_force_actuator(child)
     _prepare(child, params)
+    if params is not None and params.mt_length_at_rest_m is not None:
+        raise ValueError(
+            "mt_length_at_rest_m goes with joint= or the paper's load: a host's tendon has its own length"
+        )
     rest = tendons.length_at_rest(spec, tendon)
-    _check_rest(params, rest)
+    _check_rest(params, rest, own=False)
     set_numeric(child, PREFIX + MT_REST_LENGTH, rest)
     tendons.warn_if_driven(spec, tendon)
     tendons.attach_on(spec, child, prefix=prefix, tendon=tendon, frame=spec.worldbody.add_frame())
@@ -155,10 +162,10 @@ def _prepare(child: mujoco.MjSpec, muscle: Muscle | None) -> None:
         apply_muscle(child, muscle)
 
 
-def _check_rest(muscle: Muscle | None, mt_length_m: float) -> None:
-    """Refuse a unit with a slack length that has no force equilibrium at its MT length at qpos0."""
+def _check_rest(muscle: Muscle | None, tendon_length_m: float, *, own: bool) -> None:
+    """Refuse a unit with a slack length that has no force equilibrium at qpos0 (`unit_law.at_rest`)."""
     if muscle is not None and muscle.lengths_given:
-        unit_law.rest_fiber_length(muscle, mt_length_m)  # raises NoEquilibriumError, a ValueError
+        unit_law.at_rest(muscle, tendon_length_m, own_tendon=own)  # raises NoEquilibriumError, a ValueError
 
 
 def _span_joints(spec: mujoco.MjSpec, *, name: str, span) -> None:

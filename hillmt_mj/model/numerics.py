@@ -48,7 +48,8 @@ def apply_params(spec: mujoco.MjSpec, params: Params) -> None:
     if params.dynamic_ema:
         _add_crank(spec, params)
         # The SEE force -k (L - rest - l_ce): the bias's constant term carries k rest.
-        spec.actuator(PREFIX + "ce").biasprm[0] = params.stiffness_N_per_m * rest
+        if spec.actuator(PREFIX + FORCE_ACTUATOR) is None:
+            spec.actuator(PREFIX + "ce").biasprm[0] = params.stiffness_N_per_m * rest
     else:
         spec.add_tendon(name=PREFIX + "mt").wrap_joint(PREFIX + "pulley_hinge", -r)
     spec.delete(old)
@@ -356,7 +357,10 @@ def _check_native(model: mujoco.MjModel, name: str, params: Params) -> None:
             raise ModelError(f"unit {name!r} has dynamic EMA off, but its MT tendon does not span one joint")
         _refuse("the MT tendon's in-lever r (m)", -model.wrap_prm[wrap], r, name)
     _refuse("the MT rest length (m)", numeric_or(model, name + MT_REST_LENGTH, 0.0), rest, name)
-    _check_see(model, name, params.stiffness_N_per_m, rest)
+    if has_force_actuator(model, name):
+        _check_force_actuator(model, name)
+    else:
+        _check_see(model, name, params.stiffness_N_per_m, rest)
 
 
 def params_from_spec(spec: mujoco.MjSpec) -> Params:

@@ -96,7 +96,7 @@ def build_batch(
     """
     if not conditions:
         raise ValueError("a batch needs at least one condition")
-    if not reuse or any(p.dynamic_ema for p in conditions):
+    if not reuse or any(p.dynamic_ema or p.law != "paper" for p in conditions):
         return _batch_spec(conditions, path, timestep_s).compile()
     key = (len(conditions), model_hash(path), timestep_s)
     with _TEMPLATES_LOCK:

@@ -39,6 +39,9 @@ class Unit:
             actuator's affine bias is the SEE (a paper-law unit on joints).
         fiber_length0_m: the fibre's (CE's) length at rest (m): lambda0 L_opt,
             or with a slack length given, the force equilibrium's at qpos0.
+        mt_offset_m: the MT length less the tendon's length (m): 0 on a host's
+            tendon; on the unit's own tendon, its MT length at rest less the
+            tendon's (`unit_law.at_rest`).
         plate_body, plate_dof, plate_qpos: the plate's body id and its slide
             joint's dof and qpos addresses; None without the paper load.
         clock_adr: the address in mjData.sensordata of the unit's clock
@@ -64,6 +67,7 @@ class Unit:
     clock_adr: int = -1
     force: int = -1
     fiber_length0_m: float = 0.0
+    mt_offset_m: float = 0.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -140,8 +144,11 @@ def find_units(model: mujoco.MjModel, *, template: Params | None = None) -> list
         muscle = read_muscle(model, prefix=prefix)
         rest = numeric_or(model, name + MT_REST_LENGTH, 0.0)
         length0 = float(model.tendon_length0[ids["tendon"]])
-        fiber0 = muscle.start_length_ratio * muscle.optimal_length_m
-        if not paper_load:
+        fiber0, offset = muscle.start_length_ratio * muscle.optimal_length_m, 0.0
+        own = model.tendon(ids["tendon"]).name == name + "mt"
+        if paper_load:
+            muscle, fiber0, offset = _at_rest(prefix, muscle, length0, fiber0, own=own)
+        else:
             # A saved model holds 6 digits of each (numerics.SAVED_RTOL); a changed ref is far more.
             if abs(rest - length0) > 1e-12 + SAVED_RTOL * abs(length0):
                 raise ModelError(
@@ -152,7 +159,11 @@ def find_units(model: mujoco.MjModel, *, template: Params | None = None) -> list
             # MuJoCo's own bits: the stretch at qpos0 is then exactly 0, however the numeric was
             # rounded (a 1e-17 m stretch at activation 0 would send the CE off at its cap).
             rest = length0
-            muscle, fiber0 = _at_rest(prefix, muscle, length0, fiber0)
+            muscle, fiber0, offset = _at_rest(prefix, muscle, length0, fiber0, own=own)
+        if muscle.law != "paper" and "force" not in ids:
+            raise ModelError(
+                f"unit {prefix!r} has the {muscle.law} law but no force actuator; attach it again"
+            )
         units.append(
             Unit(
                 prefix=prefix,
@@ -163,6 +174,7 @@ def find_units(model: mujoco.MjModel, *, template: Params | None = None) -> list
                 mt_rest_length_m=rest,
                 clock_adr=clock,
                 fiber_length0_m=fiber0,
+                mt_offset_m=offset,
                 **ids,
                 **paper_load,
             )
@@ -170,23 +182,24 @@ def find_units(model: mujoco.MjModel, *, template: Params | None = None) -> list
     return units
 
 
-def _at_rest(prefix: str, muscle: Muscle, length0: float, fiber0: float) -> tuple[Muscle, float]:
-    """The unit's muscle as the Controller runs it, and its fibre's rest length (m).
+def _at_rest(prefix: str, muscle: Muscle, length0: float, fiber0: float, *, own: bool):
+    """The unit's muscle as the Controller runs it, its fibre's rest length (m) and MT offset (m).
 
     With a slack length given, the fibre starts in force equilibrium at qpos0
-    (`unit_law.rest_fiber_length`); the paper law's L_opt is then the optimal
-    fibre length where one is given, and lambda0 that rest length over it.
+    (`unit_law.at_rest`; `own`: the unit's tendon is its own, a length change);
+    the paper law's L_opt is then the optimal fibre length where one is given,
+    and lambda0 that rest length over it.
     """
     if not muscle.lengths_given:
-        return muscle, fiber0
+        return muscle, fiber0, 0.0
     try:
-        fiber0 = unit_law.rest_fiber_length(muscle, length0)
+        fiber0, offset = unit_law.at_rest(muscle, length0, own_tendon=own)
     except unit_law.NoEquilibriumError as err:
         raise ModelError(f"unit {prefix!r}: {err}") from None
     if muscle.law == "paper":
         optimal = muscle.optimal_fiber_length_m or muscle.optimal_length_m
         muscle = dataclasses.replace(muscle, optimal_length_m=optimal, start_length_ratio=fiber0 / optimal)
-    return muscle, fiber0
+    return muscle, fiber0, offset
 
 
 def find_drags(model: mujoco.MjModel) -> list[Drag]:

@@ -26,15 +26,16 @@ import math
 
 import numba
 
+from hillmt_mj.params import CHOICES
 from hillmt_mj.physics import degroote, muscle
 
-#: Normalised fibre speed cap (in v_max L_opt per second), as the paper law's
+#: Normalised fibre speed cap (in v_max L_opt per second), the paper law's
 #: MAX_LENGTHENING_SPEED: beyond it a massless fibre at a tiny active force
 #: would move without bound; the cap keeps the ODE Lipschitz.
-MAX_SPEED_NORM = 10.0
-#: Index of the De Groote law (params.LAWS) and of its activation dynamics (params.ACTIVATION_DYNAMICS).
-LAW_DEGROOTE = 1
-ACTIVATION_DEGROOTE = 1
+MAX_SPEED_NORM = muscle.MAX_LENGTHENING_SPEED
+#: Index of the De Groote law and of its activation dynamics among their names (params.CHOICES).
+LAW_DEGROOTE = CHOICES["law"].index("degroote2016")
+ACTIVATION_DEGROOTE = CHOICES["activation_dynamics"].index("degroote2016")
 #: Newton iterations of the damped force balance (it converges in 4 to 6).
 _NEWTON_ITERATIONS = 40
 
@@ -107,11 +108,13 @@ def rates_kernel(
     tau_a,
     tau_d,
     fiber_length0,
+    mt_offset,
 ):
     """A De Groote unit's (activation rate (1/s), fibre lengthening rate (m/s), MT force (N)).
 
     Args:
-        mt_length: MT length L_MT (m), the tendon's as MuJoCo measures it.
+        mt_length: the unit's tendon's length as MuJoCo measures it (m); the MT
+            length is that plus mt_offset.
         activation: activation a (1).
         fiber_change: the fibre state, L_f - fiber_length0 (m).
         excitation: u (1), within its ctrlrange.
@@ -129,8 +132,12 @@ def rates_kernel(
         act_a, act_b: Eq. 7's a (s) and b (1).
         tau_a, tau_d: De Groote's time constants (s).
         fiber_length0: the fibre's rest length (m), `rest_fiber_length`.
+        mt_offset: the MT length less the tendon's (m), `at_rest`: 0 on a
+            host's tendon, which is the MT; on joints or the paper's load, the
+            MT length at qpos0 less the unit's own tendon's.
     """
     fiber = fiber_length0 + fiber_change
+    mt_length = mt_length + mt_offset
     length_norm = fiber / optimal_fiber_length
     cos_alpha = degroote.cos_pennation_kernel(fiber, optimal_fiber_length, pennation_at_optimal)
     tendon_norm = (mt_length - fiber * cos_alpha) / tendon_slack_length
@@ -155,12 +162,16 @@ def _rates_loop(out, args):
         a = args[i]
         r = rates_kernel(
             a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10],
-            a[11], a[12], a[13], a[14], a[15], a[16], a[17], a[18],
+            a[11], a[12], a[13], a[14], a[15], a[16], a[17], a[18], a[19],
         )  # fmt: skip
         out[i, 0], out[i, 1], out[i, 2] = r[0], r[1], r[2]
 
 
-def parameters(m, fiber_length0_m: float) -> tuple[float, ...]:
+#: How many parameters follow the four states in `rates_kernel`.
+N_PARAMETERS = 16
+
+
+def parameters(m, fiber_length0_m: float, mt_offset_m: float = 0.0) -> tuple[float, ...]:
     """`rates_kernel`'s arguments after the states, from a `Muscle` (or Params) and its fibre's rest (m)."""
     return (
         float(m.f_max_N),
@@ -178,6 +189,7 @@ def parameters(m, fiber_length0_m: float) -> tuple[float, ...]:
         float(m.activation_time_constant_s),
         float(m.deactivation_time_constant_s),
         float(fiber_length0_m),
+        float(mt_offset_m),
     )
 
 
@@ -187,7 +199,7 @@ def rates(mt_length_m, activation, fiber_change_m, excitation, parameters_) -> t
     Args:
         mt_length_m, activation, fiber_change_m, excitation: the states (arrays of one shape,
             or floats).
-        parameters_: `parameters(...)` of one unit, or an array (n, 15) of one row per element.
+        parameters_: `parameters(...)` of one unit, or an array (n, N_PARAMETERS), a row an element.
     """
     import numpy as np
 
@@ -196,13 +208,34 @@ def rates(mt_length_m, activation, fiber_change_m, excitation, parameters_) -> t
     )
     shape = states[0].shape
     n = int(np.prod(shape)) if shape else 1
-    table = np.empty((n, 19))
+    table = np.empty((n, 4 + N_PARAMETERS))
     for k in range(4):
         table[:, k] = states[k].reshape(-1)
-    table[:, 4:] = np.broadcast_to(np.asarray(parameters_, dtype=float), (n, 15))
+    table[:, 4:] = np.broadcast_to(np.asarray(parameters_, dtype=float), (n, N_PARAMETERS))
     out = np.empty((n, 3))
     _rates_loop(out, table)
     return tuple(out[:, k].reshape(shape) for k in range(3))
+
+
+def at_rest(m, tendon_length0_m: float, *, own_tendon: bool) -> tuple[float, float]:
+    """A unit's fibre rest length (m) and MT offset (m, `rates_kernel`'s mt_offset).
+
+    On a host's tendon (own_tendon False) the tendon is the MT: offset 0. On the
+    unit's own tendon (joints, the paper's load), whose length is a length
+    change, the MT length at qpos0 is `mt_length_at_rest_m`, by default the
+    tendon at its slack length plus the fibre at L_opt along it,
+    L_s + L_opt cos(alpha_opt).
+
+    Raises:
+        NoEquilibriumError: `rest_fiber_length`'s.
+    """
+    mt_length0 = tendon_length0_m
+    if own_tendon:
+        mt_length0 = m.mt_length_at_rest_m
+        if mt_length0 is None:
+            optimal = m.optimal_fiber_length_m or m.optimal_length_m
+            mt_length0 = m.tendon_slack_length_m + optimal * math.cos(m.pennation_at_optimal_rad)
+    return rest_fiber_length(m, mt_length0), mt_length0 - tendon_length0_m
 
 
 class NoEquilibriumError(ValueError):
@@ -236,7 +269,7 @@ def rest_fiber_length(m, mt_length_m: float, *, activation: float = 0.0) -> floa
     thickness = l_opt * math.sin(alpha)
     shortest = max(degroote.MIN_FIBER_LENGTH_NORM * l_opt, thickness * (1.0 + 1e-9))
     along = shortest * float(degroote.cos_pennation_kernel(shortest, l_opt, alpha))
-    args = parameters(m, 0.0)
+    args = parameters(m, 0.0, 0.0)
 
     def rate(fiber):
         return rates_kernel(mt_length_m, activation, fiber, 0.0, *args)[1]
@@ -258,3 +291,34 @@ def rest_fiber_length(m, mt_length_m: float, *, activation: float = 0.0) -> floa
         else:
             hi = mid
     return lo if abs(rate(lo)) <= abs(rate(hi)) else hi
+
+
+def on_paper_load(m) -> tuple[float, ...]:
+    """`rates_kernel`'s parameters of a unit on the paper's load (a `Params`), whose MT length is a change.
+
+    The kernel then takes the MT length change (m, 0 at rest) for its tendon
+    length: its offset is the MT length at rest (`at_rest` on a tendon of length 0).
+    """
+    fiber0, offset = at_rest(m, 0.0, own_tendon=True)
+    return parameters(m, fiber0, offset)
+
+
+def tendon_energy(m, tendon_length_m):
+    """Elastic energy of the tendon (J) at a length (m): F_max L_s times the integral of f_T from slack.
+
+    16-point Gauss-Legendre on the smooth exponential branch (exact to
+    rounding over a tendon's strains); 0 when slack.
+    """
+    import numpy as np
+
+    nodes, weights = np.polynomial.legendre.leggauss(16)
+    length = np.asarray(tendon_length_m, dtype=float)
+    stretch = np.maximum(length - m.tendon_slack_length_m, 0.0)
+    points = m.tendon_slack_length_m + stretch[..., None] * (nodes + 1.0) / 2.0
+    force = degroote.tendon_force(
+        points,
+        tendon_slack_length_m=m.tendon_slack_length_m,
+        f_max_N=m.f_max_N,
+        tendon_strain_at_f_max=m.tendon_strain_at_f_max,
+    )
+    return np.sum(force * weights, axis=-1) * stretch / 2.0

@@ -18,6 +18,8 @@ the unit's own ODE and how MuJoCo integrates it.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from hillmt_mj.params import Params
@@ -60,6 +62,11 @@ def rhs(t: float, y: np.ndarray, params: Params, u: float) -> np.ndarray:
         mt_length, ema = load.mt_length_change(x, params), load.ema_at(x, params)
     else:
         mt_length, ema = -params.ema * x, params.ema
+    if params.law == "degroote2016":
+        # The fibre on the MT length change (`unit_law.on_paper_load`), the tendon's force on the load.
+        rate, fiber_rate, force = unit_law.rates_kernel(mt_length, act, l_ce, u, *_on_paper_load(params))
+        drag = muscle.drag_force(v, beta_kg_per_m=params.beta_kg_per_m)
+        return np.array([rate, fiber_rate, v, (ema * force + drag) / params.virtual_mass_kg])
     force = muscle.see_force(mt_length - l_ce, stiffness_N_per_m=params.stiffness_N_per_m)
     scale = muscle.capacity_scale(l_ce, work, **muscle.extension_arguments(params))
     shortening = muscle.ce_shortening_velocity(
@@ -74,6 +81,12 @@ def rhs(t: float, y: np.ndarray, params: Params, u: float) -> np.ndarray:
     if params.shortening_deactivation:
         rates.append(muscle.shortening_work_rate(force, shortening))
     return np.array(rates)
+
+
+@functools.lru_cache(maxsize=256)
+def _on_paper_load(params: Params) -> tuple[float, ...]:
+    """`unit_law.on_paper_load`, once per condition (its rest length is a bisection)."""
+    return unit_law.on_paper_load(params)
 
 
 def n_states(params: Params) -> int:
@@ -168,7 +181,7 @@ def simulate(
             continue
         mask = (time_s > t0 + tol) & (time_s <= t1 + tol)
         t_eval = np.clip(time_s[mask], t0, t1)
-        if u > 0.0 and y[0] == 0.0:
+        if u > 0.0 and y[0] == 0.0 and params.law == "paper":  # De Groote's floor has no 0/0
             t0, y = _leave_rest(params, t0, y, u)
         sol = solve_ivp(
             rhs,
@@ -226,7 +239,7 @@ def unit_rhs(t: float, y: np.ndarray, unit, mt_length, u: float) -> np.ndarray:
     length = float(mt_length(t))
     if m.law == "degroote2016":
         rate, fiber_rate, _ = unit_law.rates_kernel(
-            length, act, change, u, *unit_law.parameters(m, unit.fiber_length0_m)
+            length, act, change, u, *unit_law.parameters(m, unit.fiber_length0_m, unit.mt_offset_m)
         )
         return np.array([rate, fiber_rate])
     work = y[2] if m.shortening_deactivation else 0.0

@@ -162,7 +162,11 @@ def _degroote_states(unit, u, activation, fiber_change_m, mt_length_m, mt_veloci
     """`UnitState`'s fields of a De Groote unit (`unit_law`): the fibre is the CE, the tendon the SEE."""
     m = unit.muscle
     _, fiber_rate, force = unit_law.rates(
-        mt_length_m, activation, fiber_change_m, u, unit_law.parameters(m, unit.fiber_length0_m)
+        mt_length_m,
+        activation,
+        fiber_change_m,
+        u,
+        unit_law.parameters(m, unit.fiber_length0_m, unit.mt_offset_m),
     )
     fiber = unit.fiber_length0_m + np.asarray(fiber_change_m, dtype=float)
     cos_alpha = degroote.cos_pennation(
@@ -179,7 +183,10 @@ def _degroote_states(unit, u, activation, fiber_change_m, mt_length_m, mt_veloci
         "ce_length_m": fiber,
         "ce_velocity_m_per_s": -fiber_rate,
         "force_N": force,
-        "see_stretch_m": np.asarray(mt_length_m) - fiber * cos_alpha - m.tendon_slack_length_m,
+        "see_stretch_m": np.asarray(mt_length_m)
+        + unit.mt_offset_m
+        - fiber * cos_alpha
+        - m.tendon_slack_length_m,
         "mt_length_m": mt_length_m,
         "mt_power_W": mt_power,
         "ce_power_W": ce_power,
