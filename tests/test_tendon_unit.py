@@ -383,3 +383,46 @@ def test_a_degroote_unit_drives_the_paper_s_load_as_the_reference_does():
     (unit,) = readback.find_units(model)
     assert unit.force >= 0 and unit.fiber_length0_m == pytest.approx(0.018, rel=0.05)
     assert unit.mt_offset_m == pytest.approx(0.163 + 0.018, rel=1e-12)
+
+
+@pytest.mark.parametrize("activation", [0.0, 0.5])
+def test_the_rest_fiber_length_balances_the_tendon_by_the_published_curves(activation):
+    """Far from L_opt (a long slack length leaves the fibre at about 0.6 L_opt), pennated: the tendon's
+    force equals the fibre's along it, each from physics/degroote.py's public curves."""
+    m = Muscle(**{**DEGROOTE.__dict__, "tendon_slack_length_m": L0 - 0.0165, "pennation_at_optimal_rad": 0.3})
+    fiber = unit_law.rest_fiber_length(m, L0, activation=activation)
+    assert 0.5 < fiber / m.optimal_fiber_length_m < 0.7
+    cos_alpha = degroote.cos_pennation(fiber, optimal_fiber_length_m=0.03, pennation_at_optimal_rad=0.3)
+    tendon = degroote.tendon_force(
+        L0 - fiber * cos_alpha, tendon_slack_length_m=m.tendon_slack_length_m, f_max_N=10.0
+    )
+    active = max(activation, m.min_activation) * degroote.active_force_length(
+        fiber, optimal_fiber_length_m=0.03
+    )
+    passive = degroote.passive_force_length(fiber, optimal_fiber_length_m=0.03)
+    assert tendon == pytest.approx(10.0 * cos_alpha * (active + passive), rel=1e-9)
+
+
+@pytest.mark.parametrize("muscle", [DEGROOTE, DEGROOTE_ALL], ids=["defaults", "every_option"])
+def test_the_numpy_controller_matches_the_reference_on_the_recorded_length(muscle):
+    model = _model(muscle, armature=10.0)
+    recording = _run(model, qvel=(-0.5, -1.0), t_end_s=0.15, compiled=False)
+    assert recording.unit_states()["m/"]["force_N"].max() > 0.2 * muscle.f_max_N
+    assert max(assert_unit_matches_reference(model, recording, "m/", tolerance=0.005).errors.values()) < 0.005
+
+
+def test_the_energy_stored_in_the_tendon_is_the_integral_of_its_force():
+    from scipy.integrate import quad
+
+    m = DEGROOTE
+    slack = m.tendon_slack_length_m
+    lengths = slack * np.array([0.98, 1.0, 1.01, 1.03, 1.049])
+    energy = unit_law.tendon_energy(m, lengths)
+
+    def force(length):
+        return float(degroote.tendon_force(length, tendon_slack_length_m=slack, f_max_N=m.f_max_N))
+
+    for length, value in zip(lengths, energy, strict=True):
+        expected = quad(force, slack, length, epsabs=0.0, epsrel=1e-12)[0] if length > slack else 0.0
+        assert value == pytest.approx(expected, rel=1e-10, abs=0.0)
+    assert energy[-1] > 0.0

@@ -63,6 +63,28 @@ ENGINE_TESTS = [
     "tests/test_load_extensions.py",  # the crank's rest length and hinge
     "tests/test_blade.py",  # the blade element's drag along its normal
 ]
+_TENDON = "tests/test_tendon_unit.py::test_"
+#: The tendon tests that judge the De Groote unit's law (fast, the numpy path).
+UNIT_LAW_TESTS = [
+    _TENDON + "the_rest_fiber_length_balances_the_tendon",
+    _TENDON + "the_rest_fiber_length_balances_the_tendon_by_the_published_curves",
+    _TENDON + "the_damped_force_balance_is_solved",
+    _TENDON + "the_numpy_controller_matches_the_reference_on_the_recorded_length",
+    _TENDON + "a_degroote_unit_starts_in_force_equilibrium_at_qpos0",
+    _TENDON + "no_equilibrium_at_qpos0_is_refused_naming_the_lengths",
+    _TENDON + "the_energy_stored_in_the_tendon_is_the_integral_of_its_force",
+]
+#: The tendon tests that judge the unit on a host's tendon: attach, its refusals, MuJoCo's length and arms.
+TENDON_PATH_TESTS = [
+    _TENDON + "every_actuator_of_the_unit_acts_on_the_host_s_tendon",
+    _TENDON + "the_mt_length_and_joint_torques_are_mujoco_s_over_a_moving_run",
+    _TENDON + "a_fixed_host_tendon_works_too",
+    _TENDON + "tendon_goes_with_neither_joint_nor_moment_arm",
+    _TENDON + "an_unknown_tendon_is_refused_naming_the_host_s",
+    _TENDON + "no_equilibrium_at_qpos0_is_refused_naming_the_lengths",
+    _TENDON + "a_tendon_driven_already_gets_a_one_line_warning_naming_it",
+    _TENDON + "without_a_controller_the_unit_on_a_tendon_is_inert",
+]
 #: file -> (regions to mutate (None: the whole module), tests that judge it).
 #: A region is a function or method qualname, or "name=" for a module constant.
 TARGETS = {
@@ -132,8 +154,10 @@ TARGETS = {
     ),
     # Issue 30: the De Groote unit (its composition of physics/degroote.py's curves) and the
     # unit on a host's tendon, judged by the tendon tests (the law's curves by their own).
-    "hillmt_mj/physics/unit_law.py": (None, ["tests/test_tendon_unit.py"]),
-    "hillmt_mj/model/tendons.py": (None, ["tests/test_tendon_unit.py"]),
+    # Judged by the tendon tests that reach the law through the numpy Controller, the reference and
+    # the rest length (the compiled callback inlines it, and is judged against the numpy one).
+    "hillmt_mj/physics/unit_law.py": (None, UNIT_LAW_TESTS),
+    "hillmt_mj/model/tendons.py": (None, TENDON_PATH_TESTS),
 }
 #: Issue 30's wiring of the law and the tendon path in modules mutated above for other regions:
 #: mutated with `--region` (a region list per file), judged by the tendon tests.
@@ -370,7 +394,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.tendon:
         files = args.files or list(TENDON_REGIONS)
         for f in files:
-            TARGETS[f] = (TENDON_REGIONS[f], ["tests/test_tendon_unit.py"])
+            TARGETS[f] = (TENDON_REGIONS[f], [*UNIT_LAW_TESTS, *TENDON_PATH_TESTS])
     unknown = [f for f in files if f not in TARGETS]
     if unknown:
         print(
