@@ -152,7 +152,8 @@ def format_text(result: dict) -> str:
             f"(11) the default Controller, {c['units']} De Groote units on spatial tendons over wrapping"
             f" cylinders, {c['steps']} steps: bare MuJoCo {c['bare_us_per_step']:.1f} us a step, the"
             f" Controller {c['default_us_per_step']:.1f} us ({c['default_over_bare']:.2f}x;"
-            f" {_met(c['default_over_bare'] <= TENDON_TARGET)}; target <= {TENDON_TARGET:g}x)"
+            f" {_met(c['default_over_bare'] <= TENDON_TARGET)}; target <= {TENDON_TARGET:g}x;"
+            f" in CPU time {c['cpu_default_over_bare']:.2f}x)"
         )
     if "sweep_floor" in result:
         f = result["sweep_floor"]

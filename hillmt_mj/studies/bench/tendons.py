@@ -72,30 +72,40 @@ def host(n_units: int) -> mujoco.MjModel:
 
 
 def tendon_cost(*, n_units: int = 10, steps: int = 2000, repeats: int = 3) -> dict:
-    """Microseconds a step: bare MuJoCo and the default Controller; best of repeats."""
+    """Microseconds a step, bare MuJoCo and the default Controller: best of interleaved repeats.
+
+    Wall time, and this process's CPU time besides: on a shared machine the
+    CPU time leaves out the waits for a core, which move the wall time by
+    tens of percent between runs.
+    """
     m = host(n_units)
     schedules = {f"u{i}/": Bursts(0.01, 0.1) for i in range(n_units)}
 
-    def bare() -> float:
-        d = mujoco.MjData(m)
-        start = time.perf_counter()
-        mujoco.mj_step(m, d, steps)
-        return time.perf_counter() - start
+    def timed(step) -> tuple[float, float]:
+        wall, cpu = time.perf_counter(), time.process_time()
+        step()
+        return time.perf_counter() - wall, time.process_time() - cpu
 
-    def controlled() -> float:
+    def bare() -> tuple[float, float]:
+        d = mujoco.MjData(m)
+        return timed(lambda: mujoco.mj_step(m, d, steps))
+
+    def controlled() -> tuple[float, float]:
         d = mujoco.MjData(m)
         with installed(Controller(m, excitation=schedules), d):
-            start = time.perf_counter()
-            mujoco.mj_step(m, d, steps)
-            return time.perf_counter() - start
+            return timed(lambda: mujoco.mj_step(m, d, steps))
 
     controlled()  # the compiled plan's first call, outside the timing
-    bare_s = min(bare() for _ in range(repeats))
-    default_s = min(controlled() for _ in range(repeats))
+    pairs = [(bare(), controlled()) for _ in range(repeats)]
+    bare_s = min(b[0] for b, _ in pairs)
+    default_s = min(c[0] for _, c in pairs)
+    bare_cpu = min(b[1] for b, _ in pairs)
+    default_cpu = min(c[1] for _, c in pairs)
     return {
         "units": n_units,
         "steps": steps,
         "bare_us_per_step": 1e6 * bare_s / steps,
         "default_us_per_step": 1e6 * default_s / steps,
         "default_over_bare": default_s / bare_s,
+        "cpu_default_over_bare": default_cpu / bare_cpu if bare_cpu > 0.0 else float("nan"),
     }

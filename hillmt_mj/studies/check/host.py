@@ -59,10 +59,17 @@ def equivalent(model: mujoco.MjModel, clock: Params | None = None) -> Hinge:
     if model.nv != 1 or model.njnt != 1 or model.jnt_type[0] != mujoco.mjtJoint.mjJNT_HINGE:
         raise ValueError(
             f"only a model of one hinge can be checked against the paper's ODE; this one has {model.nv}"
-            " degrees of freedom (a free or multi-joint body is not one inertia and one drag)"
+            " degrees of freedom (a free or multi-joint body is not one inertia and one drag): check its"
+            " unit on its recorded MT length, assert_unit_matches_reference(model, data_or_recording, prefix)"
         )
     if len(units) != 1 or len(drags) != 1:
         raise ValueError(f"need one unit and one drag site on the hinge, found {len(units)} and {len(drags)}")
+    start, n = model.tendon_adr[units[0].tendon], model.tendon_num[units[0].tendon]
+    if n != 1 or model.wrap_type[start] != mujoco.mjtWrap.mjWRAP_JOINT:
+        raise ValueError(
+            "the unit's tendon is not a constant moment arm on the hinge (a spatial tendon's changes with the"
+            " pose): check it on its recorded MT length, assert_unit_matches_reference(model, data, prefix)"
+        )
     if np.any(model.opt.gravity != 0.0) or model.jnt_stiffness[0] != 0.0 or model.dof_damping[0] != 0.0:
         raise ValueError("the paper's load has no gravity, joint spring or damping: set them to zero")
     d = mujoco.MjData(model)
