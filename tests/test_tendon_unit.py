@@ -15,6 +15,7 @@ from hillmt_mj.model import files, pulley, readback
 from hillmt_mj.model.numerics import read_muscle
 from hillmt_mj.params import Muscle
 from hillmt_mj.physics import degroote, unit_law
+from hillmt_mj.physics import muscle as muscle_law
 from hillmt_mj.sim import mjstep, unit_state
 from hillmt_mj.testing import assert_matches_reference, assert_unit_matches_reference
 from tests.tendon_host import flexor_length_m, host_spec
@@ -426,3 +427,41 @@ def test_the_energy_stored_in_the_tendon_is_the_integral_of_its_force():
         expected = quad(force, slack, length, epsabs=0.0, epsrel=1e-12)[0] if length > slack else 0.0
         assert value == pytest.approx(expected, rel=1e-10, abs=0.0)
     assert energy[-1] > 0.0
+
+
+@pytest.mark.parametrize("muscle", [DEGROOTE, DEGROOTE_ALL], ids=["defaults", "every_option"])
+def test_the_unit_s_rates_are_its_published_curves_composed(muscle):
+    """`rates_kernel` against the composition written out from degroote.py's and muscle.py's public laws,
+    with a nonzero MT offset (a unit on its own tendon) and a fibre away from L_opt."""
+    fiber0, offset, change, tendon_length, a, u = 0.027, 0.004, -0.002, L0 - 0.004, 0.3, 1.0
+    rate, fiber_rate, force = unit_law.rates(
+        tendon_length, a, change, u, unit_law.parameters(muscle, fiber0, offset)
+    )
+    fiber = fiber0 + change
+    alpha = muscle.pennation_at_optimal_rad
+    cos_alpha = float(
+        degroote.cos_pennation(fiber, optimal_fiber_length_m=0.03, pennation_at_optimal_rad=alpha)
+    )
+    tendon = tendon_length + offset - fiber * cos_alpha
+    expected_force = float(
+        degroote.tendon_force(tendon, tendon_slack_length_m=muscle.tendon_slack_length_m, f_max_N=10.0)
+    )
+    assert force == pytest.approx(expected_force, rel=1e-12)
+    # The fibre's force along the tendon at that velocity balances the tendon's.
+    along = float(
+        degroote.fiber_force(
+            max(a, muscle.min_activation),
+            fiber,
+            float(fiber_rate),
+            f_max_N=10.0,
+            optimal_fiber_length_m=0.03,
+            max_contraction_velocity_L_opt_per_s=muscle.v_max_m_per_s / 0.03,
+            fiber_damping=muscle.fiber_damping,
+        )
+    )
+    assert along * cos_alpha == pytest.approx(expected_force, rel=1e-9)
+    if muscle.activation_dynamics == "degroote2016":
+        expected_rate = degroote.activation_rate(u, a)
+    else:
+        expected_rate = muscle_law.activation_rate(u, a, a=muscle.act_a_s, b=muscle.act_b)
+    assert rate == pytest.approx(float(expected_rate), rel=1e-12)

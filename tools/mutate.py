@@ -73,6 +73,7 @@ UNIT_LAW_TESTS = [
     _TENDON + "a_degroote_unit_starts_in_force_equilibrium_at_qpos0",
     _TENDON + "no_equilibrium_at_qpos0_is_refused_naming_the_lengths",
     _TENDON + "the_energy_stored_in_the_tendon_is_the_integral_of_its_force",
+    _TENDON + "the_unit_s_rates_are_its_published_curves_composed",
 ]
 #: The tendon tests that judge the unit on a host's tendon: attach, its refusals, MuJoCo's length and arms.
 TENDON_PATH_TESTS = [
