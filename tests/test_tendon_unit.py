@@ -465,3 +465,17 @@ def test_the_unit_s_rates_are_its_published_curves_composed(muscle):
     else:
         expected_rate = muscle_law.activation_rate(u, a, a=muscle.act_a_s, b=muscle.act_b)
     assert rate == pytest.approx(float(expected_rate), rel=1e-12)
+
+
+def test_a_unit_on_its_own_tendon_starts_with_the_fibre_at_l_opt_along_the_slack_tendon():
+    """On joints or the paper's load the MT length at rest defaults to L_s + L_opt cos(alpha_opt)."""
+    m = Muscle(**{**DEGROOTE_ALL.__dict__, "optimal_length_m": 0.05})  # the paper law's L_opt is not used
+    fiber, offset = unit_law.at_rest(m, 0.002, own_tendon=True)
+    assert offset == pytest.approx(m.tendon_slack_length_m + 0.03 * np.cos(0.3) - 0.002, rel=1e-14)
+    assert fiber == unit_law.rest_fiber_length(m, offset + 0.002)
+    given = Muscle(**{**m.__dict__, "mt_length_at_rest_m": m.tendon_slack_length_m + 0.025})
+    assert unit_law.at_rest(given, 0.002, own_tendon=True)[1] == pytest.approx(
+        given.mt_length_at_rest_m - 0.002
+    )
+    # On a host's tendon, the tendon is the MT.
+    assert unit_law.at_rest(m, L0, own_tendon=False) == (unit_law.rest_fiber_length(m, L0), 0.0)

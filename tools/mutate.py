@@ -74,6 +74,7 @@ UNIT_LAW_TESTS = [
     _TENDON + "no_equilibrium_at_qpos0_is_refused_naming_the_lengths",
     _TENDON + "the_energy_stored_in_the_tendon_is_the_integral_of_its_force",
     _TENDON + "the_unit_s_rates_are_its_published_curves_composed",
+    _TENDON + "a_unit_on_its_own_tendon_starts_with_the_fibre_at_l_opt_along_the_slack_tendon",
 ]
 #: The tendon tests that judge the unit on a host's tendon: attach, its refusals, MuJoCo's length and arms.
 TENDON_PATH_TESTS = [
