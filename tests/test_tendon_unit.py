@@ -291,6 +291,7 @@ def test_a_tendon_driven_already_gets_a_one_line_warning_naming_it():
     with pytest.warns(UserWarning, match="tendon 'flexor' is driven already by actuator 'motor'") as caught:
         hillmt_mj.attach(spec, prefix="m/", tendon="flexor", params=PAPER)
     assert len(caught) == 1 and "\n" not in str(caught[0].message)
+    assert caught[0].filename == __file__  # it points at the attach call
     # A second unit on it is named too; a unit's state actuators drive nothing.
     with pytest.warns(UserWarning, match="'m/hillmt_force'"):
         hillmt_mj.attach(host_spec_with(spec), prefix="n/", tendon="flexor", params=PAPER)
