@@ -480,3 +480,29 @@ def test_a_unit_on_its_own_tendon_starts_with_the_fibre_at_l_opt_along_the_slack
     )
     # On a host's tendon, the tendon is the MT.
     assert unit_law.at_rest(m, L0, own_tendon=False) == (unit_law.rest_fiber_length(m, L0), 0.0)
+
+
+def test_a_degroote_unit_on_joints_carries_its_force_on_a_force_actuator_and_a_paper_one_does_not():
+    spec = host_spec()
+    hillmt_mj.attach(
+        spec, prefix="m/", joint=("shoulder", "elbow"), moment_arm_m=(0.01, 0.008), params=DEGROOTE
+    )
+    hillmt_mj.attach(spec, prefix="p/", joint="elbow", moment_arm_m=0.01, params=PAPER)
+    model = spec.compile()
+    degroote_unit, paper_unit = readback.find_units(model)
+    assert degroote_unit.force == model.actuator("m/hillmt_force").id and paper_unit.force == -1
+    assert degroote_unit.mt_offset_m == pytest.approx(DEGROOTE.tendon_slack_length_m + 0.03, rel=1e-12)
+    recording = _run(model, t_end_s=0.06)
+    assert recording.unit_states()["m/"]["force_N"].max() > 0.5
+
+
+def test_the_paper_law_with_a_modeller_s_lengths_starts_its_fibre_at_the_slack_tendon():
+    muscle = Muscle(optimal_fiber_length_m=0.025, tendon_slack_length_m=L0 - 0.02, optimal_length_m=0.05)
+    model = _model(muscle)
+    (unit,) = readback.find_units(model)
+    assert unit.fiber_length0_m == pytest.approx(0.02, rel=1e-12)
+    # Its L_opt is the optimal fibre length, lambda0 the rest fibre over it.
+    assert unit.muscle.optimal_length_m == 0.025
+    assert unit.muscle.start_length_ratio == pytest.approx(0.02 / 0.025, rel=1e-12)
+    state = hillmt_mj.unit_state(model, mujoco.MjData(model), "m/")
+    assert state.ce_length_m == pytest.approx(0.02, rel=1e-12) and state.force_N == 0.0

@@ -86,6 +86,9 @@ TENDON_PATH_TESTS = [
     _TENDON + "no_equilibrium_at_qpos0_is_refused_naming_the_lengths",
     _TENDON + "a_tendon_driven_already_gets_a_one_line_warning_naming_it",
     _TENDON + "without_a_controller_the_unit_on_a_tendon_is_inert",
+    _TENDON + "the_compiled_and_numpy_callbacks_give_the_same_bits_for_both_laws",
+    _TENDON + "a_degroote_unit_on_joints_carries_its_force_on_a_force_actuator_and_a_paper_one_does_not",
+    _TENDON + "the_paper_law_with_a_modeller_s_lengths_starts_its_fibre_at_the_slack_tendon",
 ]
 #: file -> (regions to mutate (None: the whole module), tests that judge it).
 #: A region is a function or method qualname, or "name=" for a module constant.
