@@ -63,6 +63,33 @@ ENGINE_TESTS = [
     "tests/test_load_extensions.py",  # the crank's rest length and hinge
     "tests/test_blade.py",  # the blade element's drag along its normal
 ]
+_TENDON = "tests/test_tendon_unit.py::test_"
+#: The tendon tests that judge the De Groote unit's law (fast, the numpy path).
+UNIT_LAW_TESTS = [
+    _TENDON + "the_rest_fiber_length_balances_the_tendon",
+    _TENDON + "the_rest_fiber_length_balances_the_tendon_by_the_published_curves",
+    _TENDON + "the_damped_force_balance_is_solved",
+    _TENDON + "the_numpy_controller_matches_the_reference_on_the_recorded_length",
+    _TENDON + "a_degroote_unit_starts_in_force_equilibrium_at_qpos0",
+    _TENDON + "no_equilibrium_at_qpos0_is_refused_naming_the_lengths",
+    _TENDON + "the_energy_stored_in_the_tendon_is_the_integral_of_its_force",
+    _TENDON + "the_unit_s_rates_are_its_published_curves_composed",
+    _TENDON + "a_unit_on_its_own_tendon_starts_with_the_fibre_at_l_opt_along_the_slack_tendon",
+]
+#: The tendon tests that judge the unit on a host's tendon: attach, its refusals, MuJoCo's length and arms.
+TENDON_PATH_TESTS = [
+    _TENDON + "every_actuator_of_the_unit_acts_on_the_host_s_tendon",
+    _TENDON + "the_mt_length_and_joint_torques_are_mujoco_s_over_a_moving_run",
+    _TENDON + "a_fixed_host_tendon_works_too",
+    _TENDON + "tendon_goes_with_neither_joint_nor_moment_arm",
+    _TENDON + "an_unknown_tendon_is_refused_naming_the_host_s",
+    _TENDON + "no_equilibrium_at_qpos0_is_refused_naming_the_lengths",
+    _TENDON + "a_tendon_driven_already_gets_a_one_line_warning_naming_it",
+    _TENDON + "without_a_controller_the_unit_on_a_tendon_is_inert",
+    _TENDON + "the_compiled_and_numpy_callbacks_give_the_same_bits_for_both_laws",
+    _TENDON + "a_degroote_unit_on_joints_carries_its_force_on_a_force_actuator_and_a_paper_one_does_not",
+    _TENDON + "the_paper_law_with_a_modeller_s_lengths_starts_its_fibre_at_the_slack_tendon",
+]
 #: file -> (regions to mutate (None: the whole module), tests that judge it).
 #: A region is a function or method qualname, or "name=" for a module constant.
 TARGETS = {
@@ -130,6 +157,23 @@ TARGETS = {
         ["_tendon_joints", "simulate", "each", "_states_of", "record", "_roll_out"],
         [*ENGINE_TESTS, "tests/test_scale.py"],
     ),
+    # Issue 30: the De Groote unit (its composition of physics/degroote.py's curves) and the
+    # unit on a host's tendon, judged by the tendon tests (the law's curves by their own).
+    # Judged by the tendon tests that reach the law through the numpy Controller, the reference and
+    # the rest length (the compiled callback inlines it, and is judged against the numpy one).
+    "hillmt_mj/physics/unit_law.py": (None, UNIT_LAW_TESTS),
+    "hillmt_mj/model/tendons.py": (None, TENDON_PATH_TESTS),
+}
+#: Issue 30's wiring of the law and the tendon path in modules mutated above for other regions:
+#: mutated with `--region` (a region list per file), judged by the tendon tests.
+TENDON_REGIONS = {
+    "hillmt_mj/model/components.py": ["_attach_on_tendon", "_prepare", "_check_rest"],
+    "hillmt_mj/model/readback.py": ["_at_rest"],
+    "hillmt_mj/control/callback.py": ["_Plan._degroote"],
+    "hillmt_mj/control/compiled.py": ["_degroote"],
+    "hillmt_mj/sim/unit_state.py": ["_spatial_kinematics", "tendon_moment_arms", "_degroote_states"],
+    "hillmt_mj/sim/reference.py": ["unit_rhs", "simulate_unit"],
+    "hillmt_mj/studies/check/prescribed.py": ["check_unit", "_error"],
 }
 
 BINOPS = {ast.Add: ast.Sub, ast.Sub: ast.Add, ast.Mult: ast.Div, ast.Div: ast.Mult, ast.Pow: ast.Mult}
@@ -287,6 +331,13 @@ def _copy_tree(dest: pathlib.Path) -> None:
     shutil.copy(ROOT / "pyproject.toml", dest / "pyproject.toml")
 
 
+def _clear_inlining_caches(workdir: pathlib.Path) -> None:
+    """Drop the compiled callback's numba cache: it inlines the physics kernels, and numba's cache
+    does not see an edit of a kernel inlined from another module (the mutant would run unmutated there)."""
+    for path in (workdir / "hillmt_mj" / "control").rglob("*.nb[ic]"):
+        path.unlink()
+
+
 def _pytest(workdir: pathlib.Path, tests: list[str], timeout_s: float) -> tuple[str, float]:
     env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
     cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-m", "not slow", "-p", "no:cacheprovider", *tests]
@@ -313,6 +364,8 @@ def run_file(file: str, *, workdir: pathlib.Path, log, regions=None, lines=None)
     try:
         for i, (mutant, tree) in enumerate(mutants, 1):
             (workdir / file).write_text(ast.unparse(tree) + "\n")
+            if file.startswith("hillmt_mj/physics/"):
+                _clear_inlining_caches(workdir)
             verdict, _ = _pytest(workdir, tests, timeout_s)
             results.append((mutant, verdict))
             mark = "SURVIVED" if verdict == "survived" else verdict
@@ -333,11 +386,20 @@ def main(argv: list[str] | None = None) -> int:
         help="mutate only this function (qualname; repeatable), e.g. a law just added",
     )
     parser.add_argument(
+        "--tendon",
+        action="store_true",
+        help="mutate issue 30's regions of modules mutated elsewhere (TENDON_REGIONS), by the tendon tests",
+    )
+    parser.add_argument(
         "--lines", metavar="A-B", help="mutate only lines A to B of the file (a branch just added, say)"
     )
     args = parser.parse_args(argv)
     lines = tuple(int(x) for x in args.lines.split("-")) if args.lines else None
     files = args.files or list(TARGETS)
+    if args.tendon:
+        files = args.files or list(TENDON_REGIONS)
+        for f in files:
+            TARGETS[f] = (TENDON_REGIONS[f], [*UNIT_LAW_TESTS, *TENDON_PATH_TESTS])
     unknown = [f for f in files if f not in TARGETS]
     if unknown:
         print(
