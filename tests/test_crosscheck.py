@@ -155,3 +155,17 @@ def test_an_opensim_twitch_runs_and_is_sampled_every_millisecond():
     force = samples["tendon_force_N"]
     assert force.max() > 5 * force[0] and force[-1] < 0.2 * force.max()
     assert math.isclose(samples["activation"][0], unit.ACTIVATION_FLOOR)
+
+
+def test_crosscheck_without_opensim_is_one_line_and_status_2(tmp_path):
+    code = (
+        "import sys; sys.modules['opensim'] = None\n"  # as if the extra were not installed
+        "from hillmt_mj.cli import main\n"
+        f"sys.exit(main(['crosscheck', '--out', {str(tmp_path / 'out')!r}]))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == [
+        "hillmt: error: crosscheck needs OpenSim 4.6: pip install 'hillmt_mj[opensim]' (or -e '.[opensim]')"
+    ]
+    assert not (tmp_path / "out").exists()

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 
 from hillmt_mj._version import __version__
+from hillmt_mj.cli.crosscheck import add_crosscheck_command
 from hillmt_mj.cli.options import (
     _add_condition_options,
     _add_load_extension_options,
@@ -88,6 +89,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_swim_commands(sub)
     _add_phasemap_command(sub)
     _add_check_command(sub)
+    add_crosscheck_command(sub)
     ext = sub.add_parser(
         "extensions",
         help="the paper's named extensions on its 45-point grid, and inertial-only loads:"

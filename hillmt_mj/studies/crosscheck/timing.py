@@ -1,0 +1,74 @@
+"""The 45 paper loads as whole processes on each side: OpenSim 4.6 against hillmt_mj.
+
+`python -m hillmt_mj.studies.crosscheck.timing opensim|hillmt_mj OUT.csv` runs
+one side's 45 loads (OpenSim at its crosscheck accuracy, 1 ms samples; ours
+through the MuJoCo engine, 1 ms samples) and writes each run's peak MT power;
+`measure` times each as a whole process, python's start and imports included.
+Both processes import hillmt_mj (the OpenSim side reads the unit and the loads
+from it): `measure` also times that import alone, so that OpenSim's own share
+can be read off.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import tempfile
+import time
+
+import pandas as pd
+
+SIDES = ("opensim", "hillmt_mj")
+_MODULE = "hillmt_mj.studies.crosscheck.timing"
+
+
+def _peaks(side: str) -> list[float]:
+    from hillmt_mj.studies.crosscheck import compare, opensim_side, ours
+    from hillmt_mj.studies.crosscheck.unit import Unit, paper_loads
+
+    unit, loads = Unit(), paper_loads()
+    if side == "opensim":
+        runs = [opensim_side.run_load(unit, load)[0] for load in loads]
+    else:
+        runs = ours.run_loads(unit, loads)
+    return [float(compare.mt_power_W(samples).max()) for samples in runs]
+
+
+def _timed(command: list[str]) -> float:
+    start = time.perf_counter()
+    subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
+    return time.perf_counter() - start
+
+
+def measure(*, repeats: int = 1) -> pd.DataFrame:
+    """Each side's 45 loads as a whole process, best of `repeats`; and `import hillmt_mj` alone.
+
+    Returns:
+        One row per side (and the import): side, runs, wall_s, command.
+    """
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for side in SIDES:
+            command = [sys.executable, "-m", _MODULE, side, f"{tmp}/{side}.csv"]
+            wall = min(_timed(command) for _ in range(repeats))
+            rows.append(
+                {"side": side, "runs": 45, "wall_s": wall, "command": f"python -m {_MODULE} {side} OUT.csv"}
+            )
+    import_only = [sys.executable, "-c", "import hillmt_mj"]
+    wall = min(_timed(import_only) for _ in range(repeats))
+    rows.append(
+        {
+            "side": "import hillmt_mj alone",
+            "runs": 45,
+            "wall_s": wall,
+            "command": 'python -c "import hillmt_mj"',
+        }
+    )
+    return pd.DataFrame(rows)
+
+
+if __name__ == "__main__":
+    _side, _out = sys.argv[1], sys.argv[2]
+    if _side not in SIDES:
+        raise SystemExit(f"usage: python -m {_MODULE} {{{'|'.join(SIDES)}}} OUT.csv")
+    pd.DataFrame({"peak_mt_power_W": _peaks(_side)}).to_csv(_out, index=False)
