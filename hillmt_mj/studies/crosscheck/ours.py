@@ -6,7 +6,7 @@ which lands from the h-tendon branch.
 
 from __future__ import annotations
 
-_MISSING = "hillmt crosscheck: this project's De Groote unit (Muscle(law='degroote2016')) is not in this build yet"
+_MISSING = "this project's De Groote unit (Muscle(law='degroote2016')) is not in this build yet"
 
 
 def run_prescribed(unit, trajectory):
