@@ -141,8 +141,9 @@ def test_the_opensim_prescribed_length_is_the_trajectory(trajectory):
         mid = 0.5 * (trajectory.step_start_s + trajectory.step_end_s)
         assert float(trajectory.length_m(mid, 0.0)) == pytest.approx(0.5 * trajectory.step_m, rel=1e-14)
     if trajectory.amplitude_m:
-        quarter = 0.25 / trajectory.frequency_Hz
-        assert float(trajectory.length_m(quarter, 0.0)) == pytest.approx(trajectory.amplitude_m, rel=1e-14)
+        half = 0.5 / trajectory.frequency_Hz
+        assert float(trajectory.length_m(half, 0.0)) == pytest.approx(2 * trajectory.amplitude_m, rel=1e-14)
+    assert float(trajectory.length_m(0.0, 0.0)) == 0.0  # at rest
 
 
 def test_an_opensim_twitch_runs_and_is_sampled_every_millisecond():

@@ -132,7 +132,9 @@ def build_prescribed(unit: Unit, trajectory: Trajectory) -> _Built:
             trajectory.step_start_s, trajectory.step_end_s, rest, rest + trajectory.step_m
         )
     elif trajectory.amplitude_m != 0.0:
-        function = osim.Sine(trajectory.amplitude_m, 2.0 * math.pi * trajectory.frequency_Hz, 0.0, rest)
+        # A sin(w t - pi/2) + rest + A = rest + A (1 - cos w t).
+        omega = 2.0 * math.pi * trajectory.frequency_Hz
+        function = osim.Sine(trajectory.amplitude_m, omega, -0.5 * math.pi, rest + trajectory.amplitude_m)
     else:
         function = osim.Constant(rest)
     coordinate.setDefaultValue(rest)

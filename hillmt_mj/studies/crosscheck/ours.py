@@ -1,17 +1,197 @@
-"""This project's side of the crosscheck: the De Groote unit under MuJoCo.
+"""This project's side of the crosscheck: the De Groote unit under MuJoCo, as a user builds it.
 
-Not yet wired: it needs `Muscle(law="degroote2016")` (issue 30, items 1-3),
-which lands from the h-tendon branch.
+- A prescribed MT length: a host of the user's own, a slider whose body
+  carries a spatial tendon's end, the unit put on that tendon
+  (`attach(tendon=...)`), and a Python loop of `mj_step` that sets the
+  slider's position and speed to L(t), L'(t) before every step (a kinematic
+  drive: the body is heavy, so the unit's pull cannot move it within a step).
+- The paper's loads: the project's own pulley model (`pulley.build_batch`)
+  with the unit's law, all 45 in one batch, run by `mjstep.record`.
+
+Both under the Controller, with the excitation a `Bursts` over the activation
+floor, each unit started at the floor's activation (`set_unit_state`): it is
+already in force equilibrium there (`attach`'s rest, at the floor's active
+force). Both sampled every SAMPLE_INTERVAL_S at the project's default step.
 """
 
 from __future__ import annotations
 
-_MISSING = "this project's De Groote unit (Muscle(law='degroote2016')) is not in this build yet"
+import math
+
+import mujoco
+import numpy as np
+
+import hillmt_mj
+from hillmt_mj.control import schedule as schedule_lib
+from hillmt_mj.model import pulley
+from hillmt_mj.params import Params
+from hillmt_mj.sim import mjstep
+from hillmt_mj.sim import unit_state as unit_state_lib
+from hillmt_mj.studies.crosscheck.unit import ACTIVATION_FLOOR, SAMPLE_INTERVAL_S, Load, Trajectory, Unit
+
+#: The MuJoCo step (s): the project's default.
+TIMESTEP_S = mjstep.DEFAULT_TIMESTEP_S
+SAMPLE_EVERY = round(SAMPLE_INTERVAL_S / TIMESTEP_S)
+PREFIX = "unit/"
+#: The driven slider's mass (kg): the unit's few newtons move it by nothing within a step.
+_DRIVEN_MASS_KG = 1e6
 
 
-def run_prescribed(unit, trajectory):
-    raise RuntimeError(_MISSING)
+def muscle(unit: Unit) -> hillmt_mj.Muscle:
+    """The unit as this project's `Muscle(law="degroote2016")`, with De Groote's activation dynamics."""
+    return hillmt_mj.Muscle(
+        law="degroote2016",
+        f_max_N=unit.f_max_N,
+        v_max_m_per_s=unit.max_contraction_velocity_L_opt_per_s * unit.optimal_fiber_length_m,
+        optimal_fiber_length_m=unit.optimal_fiber_length_m,
+        tendon_slack_length_m=unit.tendon_slack_length_m,
+        tendon_strain_at_f_max=unit.tendon_strain_at_f_max,
+        passive_strain_at_f_max=unit.passive_strain_at_f_max,
+        pennation_at_optimal_rad=unit.pennation_at_optimal_rad,
+        fiber_damping=unit.fiber_damping,
+        min_activation=ACTIVATION_FLOOR,
+        activation_dynamics="degroote2016",
+        activation_time_constant_s=0.015,
+        deactivation_time_constant_s=0.060,
+    )
 
 
-def run_loads(unit, loads):
-    raise RuntimeError(_MISSING)
+def _bursts(bursts) -> hillmt_mj.Bursts:
+    """Equal bursts at a constant period over the floor, as one `Bursts` schedule."""
+    onsets = [onset for onset, _ in bursts]
+    durations = {duration for _, duration in bursts}
+    periods = {round(b - a, 12) for a, b in zip(onsets, onsets[1:], strict=False)}
+    if len(durations) != 1 or len(periods) > 1:
+        raise ValueError(f"the bursts {bursts!r} are not equal bursts at a constant period")
+    period = periods.pop() if periods else None
+    return hillmt_mj.Bursts(
+        onsets[0], durations.pop(), period_s=period, count=len(bursts), baseline=ACTIVATION_FLOOR
+    )
+
+
+def _samples(fields: dict, time_s, mt_velocity_m_per_s, cos_alpha) -> dict:
+    """`opensim_side.COLUMNS` from a unit's `UnitState` fields over the samples."""
+    return {
+        "time_s": np.asarray(time_s, dtype=float),
+        "excitation": np.asarray(fields["excitation"]),
+        "activation": np.asarray(fields["activation"]),
+        "mt_length_m": np.asarray(fields["mt_length_m"]),
+        "mt_velocity_m_per_s": np.asarray(mt_velocity_m_per_s, dtype=float),
+        "tendon_force_N": np.asarray(fields["force_N"]),
+        "fiber_length_m": np.asarray(fields["ce_length_m"]),
+        "fiber_velocity_m_per_s": -np.asarray(fields["ce_velocity_m_per_s"]),
+        "tendon_length_m": np.asarray(fields["mt_length_m"]) - np.asarray(fields["ce_length_m"]) * cos_alpha,
+        "cos_pennation": cos_alpha,
+    }
+
+
+def _cos(unit: Unit, fiber_length_m) -> np.ndarray:
+    from hillmt_mj.physics import degroote
+
+    return np.asarray(
+        degroote.cos_pennation(
+            np.asarray(fiber_length_m),
+            optimal_fiber_length_m=unit.optimal_fiber_length_m,
+            pennation_at_optimal_rad=unit.pennation_at_optimal_rad,
+        ),
+        dtype=float,
+    ) * np.ones(np.shape(fiber_length_m))
+
+
+def driven_host(unit: Unit) -> mujoco.MjModel:
+    """The prescribed-length host: a spatial tendon from the origin to a heavy slider, with the unit."""
+    spec = mujoco.MjSpec()
+    spec.option.timestep = TIMESTEP_S
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    spec.option.gravity = [0.0, 0.0, 0.0]
+    spec.worldbody.add_site(name="origin", pos=[0.0, 0.0, 0.0])
+    body = spec.worldbody.add_body(name="slider", pos=[unit.rest_mt_length_m, 0.0, 0.0])
+    body.add_joint(name="slide", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1.0, 0.0, 0.0])
+    body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.005, 0, 0], mass=_DRIVEN_MASS_KG)
+    body.add_site(name="insertion", pos=[0.0, 0.0, 0.0])
+    tendon = spec.add_tendon(name="mt")
+    tendon.wrap_site("origin")
+    tendon.wrap_site("insertion")
+    hillmt_mj.attach(spec, prefix=PREFIX, tendon="mt", params=muscle(unit))
+    return spec.compile()
+
+
+def _speed(trajectory: Trajectory, t_s: float) -> float:
+    """L'(t) (m/s) of `Trajectory.length_m`."""
+    speed = 0.0
+    if trajectory.step_m:
+        width = trajectory.step_end_s - trajectory.step_start_s
+        x = min(max((t_s - trajectory.step_start_s) / width, 0.0), 1.0)
+        speed += trajectory.step_m * 30.0 * x * x * (1.0 - x) * (1.0 - x) / width
+    if trajectory.amplitude_m:
+        omega = 2.0 * math.pi * trajectory.frequency_Hz
+        speed += trajectory.amplitude_m * omega * math.sin(omega * t_s)
+    return speed
+
+
+def run_prescribed(unit: Unit, trajectory: Trajectory) -> dict:
+    """The unit on a prescribed MT length, stepped by MuJoCo under the Controller; `opensim_side.COLUMNS`."""
+    model = driven_host(unit)
+    data = mujoco.MjData(model)
+    controller = hillmt_mj.Controller(model, excitation={PREFIX: _bursts(trajectory.bursts)})
+    hillmt_mj.set_unit_state(model, data, PREFIX, activation=ACTIVATION_FLOOR)
+    joint = model.joint("slide")
+    qpos_adr, dof_adr = int(joint.qposadr[0]), int(joint.dofadr[0])
+    rest = unit.rest_mt_length_m
+    n_steps = round(trajectory.t_end_s / TIMESTEP_S)
+    times = np.arange(0, n_steps + 1, SAMPLE_EVERY) * TIMESTEP_S
+    qpos, qvel, act = (np.empty((len(times), n)) for n in (model.nq, model.nv, model.na))
+    with hillmt_mj.installed(controller, data):
+        for k in range(n_steps + 1):
+            t = k * TIMESTEP_S
+            # The kinematic drive: L(t) and L'(t) at the step's start.
+            data.qpos[qpos_adr] = float(trajectory.length_m(t, rest)) - rest
+            data.qvel[dof_adr] = _speed(trajectory, t)
+            if k % SAMPLE_EVERY == 0:
+                i = k // SAMPLE_EVERY
+                qpos[i], qvel[i], act[i] = data.qpos, data.qvel, data.act
+            if k < n_steps:
+                mujoco.mj_step(model, data)
+    # The excitation over the step that starts at each sample, as the schedule gives it.
+    excitation = schedule_lib.values(controller.schedules[PREFIX], times, timestep_s=TIMESTEP_S)
+    unit_ = unit_state_lib.find_unit(model, PREFIX)
+    fields = unit_state_lib.state_fields(model, unit_, qpos=qpos, qvel=qvel, act=act, excitation=excitation)
+    speeds = [_speed(trajectory, t) for t in times]
+    return _samples(fields, times, speeds, _cos(unit, fields["ce_length_m"]))
+
+
+def load_params(unit: Unit, load: Load) -> Params:
+    """One paper load with the unit, as `Params` (the pulley model's condition)."""
+    m = muscle(unit)
+    fields = {name: getattr(m, name) for name in m.__dataclass_fields__}
+    return Params(
+        mass_kg=load.mass_kg,
+        beta_kg_per_m=load.beta_kg_per_m,
+        ema=load.ema,
+        onset_s=load.onset_s,
+        duration_s=load.duration_s,
+        t_end_s=load.t_end_s,
+        **fields,
+    )
+
+
+def run_loads(unit: Unit, loads) -> list[dict]:
+    """The paper's loads with the unit, one batch on the pulley model; `opensim_side.COLUMNS` each."""
+    conditions = [load_params(unit, load) for load in loads]
+    clock = conditions[0]
+    model = pulley.build_batch(conditions, timestep_s=TIMESTEP_S)
+    data = mujoco.MjData(model)
+    prefixes = [pulley.batch_prefix(i) for i in range(len(conditions))]
+    burst = _bursts(((clock.onset_s, clock.duration_s),))
+    controller = hillmt_mj.Controller(model, excitation=dict.fromkeys(prefixes, burst))
+    for prefix in prefixes:
+        hillmt_mj.set_unit_state(model, data, prefix, activation=ACTIVATION_FLOOR)
+    recording = mjstep.record(model, data, controller, t_end_s=clock.t_end_s, sample_every=SAMPLE_EVERY)
+    states = recording.unit_states()
+    qpos, qvel, _ = recording
+    out = []
+    for unit_ in recording.units:
+        _, mt_velocity = unit_state_lib.mt_kinematics(model, unit_, qpos, qvel)
+        fields = states[unit_.prefix]
+        out.append(_samples(fields, recording.time_s, mt_velocity, _cos(unit, fields["ce_length_m"])))
+    return [out[[u.prefix for u in recording.units].index(p)] for p in prefixes]

@@ -64,8 +64,10 @@ class Trajectory:
     """A prescribed MT length L(t) with its excitation bursts.
 
     L(t) = rest + step_m S((t - step_start) / (step_end - step_start))
-    + amplitude sin(2 pi f t), S the quintic smooth step 10x^3 - 15x^4 + 6x^5
-    clamped to [0, 1] (OpenSim's StepFunction, SimTK::Function::Step).
+    + amplitude (1 - cos(2 pi f t)), S the quintic smooth step 10x^3 - 15x^4 + 6x^5
+    clamped to [0, 1] (OpenSim's StepFunction, SimTK::Function::Step). Each
+    starts at rest with no speed, where both sides start in equilibrium (OpenSim's
+    equilibrateMuscles would otherwise split an initial speed between fibre and tendon).
 
     Attributes:
         name: its label in the tables.
@@ -92,12 +94,14 @@ class Trajectory:
             (np.asarray(t_s, dtype=float) - self.step_start_s) / (self.step_end_s - self.step_start_s), 0, 1
         )
         smooth = x * x * x * (10.0 - 15.0 * x + 6.0 * x * x)
-        wave = self.amplitude_m * np.sin(2.0 * math.pi * self.frequency_Hz * np.asarray(t_s, dtype=float))
+        wave = self.amplitude_m * (
+            1.0 - np.cos(2.0 * math.pi * self.frequency_Hz * np.asarray(t_s, dtype=float))
+        )
         return rest_m + self.step_m * smooth + wave
 
 
 #: The prescribed-length settings: an isometric twitch, a lengthening ramp under a
-#: tetanus (20% of L_opt over 100 ms), and a 2 Hz sinusoid of +-10% L_opt under bursts.
+#: tetanus (20% of L_opt over 100 ms), and a 2 Hz sinusoid of 20% L_opt peak to peak under bursts.
 TRAJECTORIES = (
     Trajectory(name="twitch", bursts=((0.05, 0.02),), t_end_s=0.4),
     Trajectory(
