@@ -23,14 +23,16 @@ import numpy as np
 
 import hillmt_mj
 from hillmt_mj.control import schedule as schedule_lib
-from hillmt_mj.model import pulley
 from hillmt_mj.params import Params
 from hillmt_mj.sim import mjstep
 from hillmt_mj.sim import unit_state as unit_state_lib
 from hillmt_mj.studies.crosscheck.unit import ACTIVATION_FLOOR, SAMPLE_INTERVAL_S, Load, Trajectory, Unit
 
-#: The MuJoCo step (s): the project's default.
+#: The MuJoCo step (s): the project's default on the prescribed lengths; on the loads a quarter of
+#: it, where the unit is stiffest (a short fibre at the floor's activation: its stiffness grows as
+#: 1 / (a f_L)) and RK4 at the default chatters (docs/crosscheck).
 TIMESTEP_S = mjstep.DEFAULT_TIMESTEP_S
+LOAD_TIMESTEP_S = TIMESTEP_S / 4
 SAMPLE_EVERY = round(SAMPLE_INTERVAL_S / TIMESTEP_S)
 PREFIX = "unit/"
 #: The driven slider's mass (kg): the unit's few newtons move it by nothing within a step.
@@ -160,38 +162,72 @@ def run_prescribed(unit: Unit, trajectory: Trajectory) -> dict:
     return _samples(fields, times, speeds, _cos(unit, fields["ce_length_m"]))
 
 
-def load_params(unit: Unit, load: Load) -> Params:
-    """One paper load with the unit, as `Params` (the pulley model's condition)."""
-    m = muscle(unit)
-    fields = {name: getattr(m, name) for name in m.__dataclass_fields__}
-    return Params(
-        mass_kg=load.mass_kg,
-        beta_kg_per_m=load.beta_kg_per_m,
-        ema=load.ema,
-        onset_s=load.onset_s,
-        duration_s=load.duration_s,
-        t_end_s=load.t_end_s,
-        **fields,
+#: The paper's in-lever r (m), `Params.in_lever_m`: the out-lever is R = r / EMA.
+IN_LEVER_M = Params.in_lever_m
+#: The belt: the project's own (mjcf/hillmt.xml), as stiff as MuJoCo allows.
+_BELT_SOLREF = (1e-9, 1.0)
+_BELT_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
+
+
+def _add_pulley(spec: mujoco.MjSpec, prefix: str, load: Load, unit: Unit) -> None:
+    """One paper load as mjcf/hillmt.xml builds it (Fig. 1B), with the unit on a tendon of its pulley.
+
+    A pulley of in-lever r and out-lever R = r / EMA, a plate on a slide tied to
+    it by the belt (x = R theta, an equality), each carrying half the virtual
+    mass (the pulley as (m/2) R^2: docs/model.md), the plate's drag beta v^2
+    (`add_drag`), and a fixed tendon -r theta: the MT length. The hinge's
+    reference angle puts the tendon at the unit's rest length at qpos0.
+    """
+    r, big_r, half = IN_LEVER_M, IN_LEVER_M / load.ema, 0.5 * load.mass_kg
+    pulley_body = spec.worldbody.add_body(name=prefix + "pulley")
+    pulley_body.add_joint(
+        name=prefix + "hinge",
+        type=mujoco.mjtJoint.mjJNT_HINGE,
+        axis=[0, 0, 1],
+        ref=-unit.rest_mt_length_m / r,
     )
+    inertia = half * big_r * big_r
+    pulley_body.mass, pulley_body.inertia, pulley_body.explicitinertial = half, [inertia] * 3, True
+    plate = spec.worldbody.add_body(name=prefix + "plate", pos=[0.0, -big_r, 0.0])
+    plate.add_joint(name=prefix + "slide", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0])
+    plate.add_geom(
+        type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.011, 0.001, 0.011], mass=half, contype=0, conaffinity=0
+    )
+    plate.add_site(name=prefix + "plate_site")
+    belt = spec.add_equality(type=mujoco.mjtEq.mjEQ_JOINT, name1=prefix + "slide", name2=prefix + "hinge")
+    belt.data[:5] = [0.0, big_r, 0.0, 0.0, 0.0]
+    belt.solref, belt.solimp = list(_BELT_SOLREF), list(_BELT_SOLIMP)
+    tendon = spec.add_tendon(name=prefix + "mt")
+    tendon.wrap_joint(prefix + "hinge", -r)
+    hillmt_mj.add_drag(spec, site=prefix + "plate_site", beta_kg_per_m=load.beta_kg_per_m)
+    hillmt_mj.attach(spec, prefix=prefix, tendon=prefix + "mt", params=muscle(unit))
 
 
-def run_loads(unit: Unit, loads) -> list[dict]:
-    """The paper's loads with the unit, one batch on the pulley model; `opensim_side.COLUMNS` each."""
-    conditions = [load_params(unit, load) for load in loads]
-    clock = conditions[0]
-    model = pulley.build_batch(conditions, timestep_s=TIMESTEP_S)
+def load_model(unit: Unit, load: Load, *, timestep_s: float) -> mujoco.MjModel:
+    """One paper load with the unit (prefix PREFIX): its pulley, plate, drag and tendon."""
+    spec = mujoco.MjSpec()
+    spec.compiler.degree = False  # the hinge's reference angle is in radians
+    spec.option.timestep = timestep_s
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    spec.option.gravity = [0.0, 0.0, 0.0]
+    _add_pulley(spec, PREFIX, load, unit)
+    return spec.compile()
+
+
+def run_load(unit: Unit, load: Load, *, timestep_s: float = LOAD_TIMESTEP_S) -> dict:
+    """One paper load with the unit under the Controller, sampled every 1 ms; `opensim_side.COLUMNS`."""
+    model = load_model(unit, load, timestep_s=timestep_s)
     data = mujoco.MjData(model)
-    prefixes = [pulley.batch_prefix(i) for i in range(len(conditions))]
-    burst = _bursts(((clock.onset_s, clock.duration_s),))
-    controller = hillmt_mj.Controller(model, excitation=dict.fromkeys(prefixes, burst))
-    for prefix in prefixes:
-        hillmt_mj.set_unit_state(model, data, prefix, activation=ACTIVATION_FLOOR)
-    recording = mjstep.record(model, data, controller, t_end_s=clock.t_end_s, sample_every=SAMPLE_EVERY)
-    states = recording.unit_states()
+    controller = hillmt_mj.Controller(model, excitation={PREFIX: _bursts(((load.onset_s, load.duration_s),))})
+    hillmt_mj.set_unit_state(model, data, PREFIX, activation=ACTIVATION_FLOOR)
+    every = round(SAMPLE_INTERVAL_S / timestep_s)
+    recording = mjstep.record(model, data, controller, t_end_s=load.t_end_s, sample_every=every)
+    fields = recording.unit_states()[PREFIX]
     qpos, qvel, _ = recording
-    out = []
-    for unit_ in recording.units:
-        _, mt_velocity = unit_state_lib.mt_kinematics(model, unit_, qpos, qvel)
-        fields = states[unit_.prefix]
-        out.append(_samples(fields, recording.time_s, mt_velocity, _cos(unit, fields["ce_length_m"])))
-    return [out[[u.prefix for u in recording.units].index(p)] for p in prefixes]
+    _, mt_velocity = unit_state_lib.mt_kinematics(model, recording.units[0], qpos, qvel)
+    return _samples(fields, recording.time_s, mt_velocity, _cos(unit, fields["ce_length_m"]))
+
+
+def run_loads(unit: Unit, loads, *, timestep_s: float = LOAD_TIMESTEP_S) -> list[dict]:
+    """`run_load` of each load, one model each (a batch's equality constraints would be solved together)."""
+    return [run_load(unit, load, timestep_s=timestep_s) for load in loads]

@@ -7,7 +7,7 @@ import math
 import pandas as pd
 
 from hillmt_mj.studies import generated
-from hillmt_mj.studies.crosscheck import compare, opensim_side
+from hillmt_mj.studies.crosscheck import compare, opensim_side, ours
 from hillmt_mj.studies.crosscheck.unit import ACTIVATION_FLOOR, SAMPLE_INTERVAL_S, Unit
 
 REPORT = "CROSSCHECK.md"
@@ -80,29 +80,49 @@ def _prescribed_section(prescribed: pd.DataFrame) -> list[str]:
 
 
 def _loads_summary(loads: pd.DataFrame) -> list[str]:
+    n = len(loads)
     same = int((loads["class_ours"] == loads["class_opensim"]).sum())
     same_tight = int((loads["class_ours"] == loads["class_opensim_tight"]).sum())
+    same_coarse = int((loads["class_ours_default_step"] == loads["class_opensim_tight"]).sum())
     counts = loads["class_opensim"].value_counts()
     slack = loads[loads["opensim_end"] != "t_end"]
     whole = int((loads["ours_whole_run_class"] == loads["class_ours"]).sum())
+    step, coarse = ours.LOAD_TIMESTEP_S, ours.TIMESTEP_S
+    flipped = loads[loads["class_ours_default_step"] != loads["class_opensim_tight"]]
+    flipped_text = "; ".join(
+        f"m = {r['mass_kg'] * 1e3:g} g, β = {r['beta_kg_per_m']:g} kg/m, EMA = {r['ema']:g}"
+        f" ({r['class_ours_default_step']} against {r['class_opensim_tight']})"
+        for _, r in flipped.iterrows()
+    )
     lines = [
-        f"| measure | against OpenSim at {opensim_side.ACCURACY:g} | at {opensim_side.TIGHT_ACCURACY:g} |"
-        " target |",
-        "|---|---|---|---|",
-        f"| same class | {same} of {len(loads)} | {same_tight} of {len(loads)} | {len(loads)} of"
-        f" {len(loads)} |",
+        f"| measure | ours at {step * 1e6:g} µs against OpenSim at {opensim_side.ACCURACY:g} |"
+        f" at {opensim_side.TIGHT_ACCURACY:g} | ours at {coarse * 1e6:g} µs, against OpenSim at"
+        f" {opensim_side.TIGHT_ACCURACY:g} | target |",
+        "|---|---|---|---|---|",
+        f"| same class | {same} of {n} | {same_tight} of {n} | {same_coarse} of {n} | {n} of {n} |",
     ]
     for name, label in (("peak_mt_power_error", "peak MT power"), ("amplification_error", "amplification")):
-        worst = loads[name].abs().max()
-        worst_tight = loads[f"{name}_tight"].abs().max()
-        lines.append(f"| worst abs(Δ {label}) | {100 * worst:.4f}% | {100 * worst_tight:.4f}% | 0.5% |")
+        worst = [100 * loads[f"{name}{suffix}"].abs().max() for suffix in ("", "_tight", "_default_step")]
+        lines.append(f"| worst abs(Δ {label}) | {worst[0]:.4f}% | {worst[1]:.4f}% | {worst[2]:.4f}% | 0.5% |")
     lines += [
         "",
         "OpenSim's classes: "
         + ", ".join(f"{int(counts.get(c, 0))} {c}" for c in ("amplifying", "between", "attenuating"))
-        + f". {len(slack)} of the {len(loads)} OpenSim runs end before t_end, where its tendon goes slack"
+        + f". {len(slack)} of the {n} OpenSim runs end before t_end, where its tendon goes slack"
         " (see below); both sides are read up to OpenSim's last sample. Read over its whole run instead,"
-        f" our class is the same in {whole} of {len(loads)}.",
+        f" our class is the same in {whole} of {n}.",
+        "",
+        f"Our side runs the loads at {step * 1e6:g} µs, a quarter of the project's default step"
+        f" ({coarse * 1e6:g} µs, the column before the target). The unit is stiffest where its fibre is short"
+        " and its activation at the floor (the fibre's velocity follows the inverse force-velocity curve"
+        " of F / (a f_L), so its stiffness grows as 1 / (a f_L)). There RK4 at the default step can"
+        " chatter, its fibre velocity jumping between the ±10 V_max caps, and the spurious negative fibre"
+        " power turns a class to attenuating"
+        + (
+            f": at {coarse * 1e6:g} µs, {flipped_text}."
+            if len(flipped)
+            else f"; at {coarse * 1e6:g} µs, none does."
+        ),
     ]
     return lines
 
@@ -184,7 +204,7 @@ def render(prescribed: pd.DataFrame, loads: pd.DataFrame, timing: pd.DataFrame |
         "",
         "A slider whose coordinate is prescribed: an isometric twitch (a 20 ms burst), a lengthening ramp of"
         " 20% L_opt over 100 ms (OpenSim's StepFunction, a quintic smooth step) under a tetanus, and a 2 Hz"
-        " sinusoid of ±10% L_opt under three 100 ms bursts.",
+        " sinusoid of 20% L_opt peak to peak, lengthening from rest, under three 100 ms bursts.",
         "",
         *_prescribed_section(prescribed),
         "",
