@@ -1,17 +1,23 @@
 """This project's side of the crosscheck: the De Groote unit under MuJoCo, as a user builds it.
 
+Through the public face's own functions (`attach`, `add_drag`, `Controller`, `installed`,
+`set_unit_state`, `Muscle`, `Bursts`), imported from their modules: nothing under the face
+imports it (tests/test_architecture.py).
+
 - A prescribed MT length: a host of the user's own, a slider whose body
   carries a spatial tendon's end, the unit put on that tendon
   (`attach(tendon=...)`), and a Python loop of `mj_step` that sets the
   slider's position and speed to L(t), L'(t) before every step (a kinematic
   drive: the body is heavy, so the unit's pull cannot move it within a step).
-- The paper's loads: the project's own pulley model (`pulley.build_batch`)
-  with the unit's law, all 45 in one batch, run by `mjstep.record`.
+- The paper's loads: mjcf/hillmt.xml's load built again (its pulley, plate,
+  belt and drag), the unit on a fixed tendon of the pulley (the paper unit of
+  `pulley.build_model` has the paper law's relative MT length, no slack
+  length), one model per load, run by `mjstep.record`.
 
 Both under the Controller, with the excitation a `Bursts` over the activation
 floor, each unit started at the floor's activation (`set_unit_state`): it is
 already in force equilibrium there (`attach`'s rest, at the floor's active
-force). Both sampled every SAMPLE_INTERVAL_S at the project's default step.
+force). Both sampled every SAMPLE_INTERVAL_S.
 """
 
 from __future__ import annotations
@@ -21,9 +27,11 @@ import math
 import mujoco
 import numpy as np
 
-import hillmt_mj
 from hillmt_mj.control import schedule as schedule_lib
-from hillmt_mj.params import Params
+from hillmt_mj.control.callback import Controller, installed
+from hillmt_mj.control.schedule import Bursts
+from hillmt_mj.model.components import add_drag, attach
+from hillmt_mj.params import Muscle, Params
 from hillmt_mj.sim import mjstep
 from hillmt_mj.sim import unit_state as unit_state_lib
 from hillmt_mj.studies.crosscheck.unit import ACTIVATION_FLOOR, SAMPLE_INTERVAL_S, Load, Trajectory, Unit
@@ -39,9 +47,9 @@ PREFIX = "unit/"
 _DRIVEN_MASS_KG = 1e6
 
 
-def muscle(unit: Unit) -> hillmt_mj.Muscle:
+def muscle(unit: Unit) -> Muscle:
     """The unit as this project's `Muscle(law="degroote2016")`, with De Groote's activation dynamics."""
-    return hillmt_mj.Muscle(
+    return Muscle(
         law="degroote2016",
         f_max_N=unit.f_max_N,
         v_max_m_per_s=unit.max_contraction_velocity_L_opt_per_s * unit.optimal_fiber_length_m,
@@ -58,7 +66,7 @@ def muscle(unit: Unit) -> hillmt_mj.Muscle:
     )
 
 
-def _bursts(bursts) -> hillmt_mj.Bursts:
+def _bursts(bursts) -> Bursts:
     """Equal bursts at a constant period over the floor, as one `Bursts` schedule."""
     onsets = [onset for onset, _ in bursts]
     durations = {duration for _, duration in bursts}
@@ -66,9 +74,7 @@ def _bursts(bursts) -> hillmt_mj.Bursts:
     if len(durations) != 1 or len(periods) > 1:
         raise ValueError(f"the bursts {bursts!r} are not equal bursts at a constant period")
     period = periods.pop() if periods else None
-    return hillmt_mj.Bursts(
-        onsets[0], durations.pop(), period_s=period, count=len(bursts), baseline=ACTIVATION_FLOOR
-    )
+    return Bursts(onsets[0], durations.pop(), period_s=period, count=len(bursts), baseline=ACTIVATION_FLOOR)
 
 
 def _samples(fields: dict, time_s, mt_velocity_m_per_s, cos_alpha) -> dict:
@@ -114,7 +120,7 @@ def driven_host(unit: Unit) -> mujoco.MjModel:
     tendon = spec.add_tendon(name="mt")
     tendon.wrap_site("origin")
     tendon.wrap_site("insertion")
-    hillmt_mj.attach(spec, prefix=PREFIX, tendon="mt", params=muscle(unit))
+    attach(spec, prefix=PREFIX, tendon="mt", params=muscle(unit))
     return spec.compile()
 
 
@@ -135,15 +141,15 @@ def run_prescribed(unit: Unit, trajectory: Trajectory) -> dict:
     """The unit on a prescribed MT length, stepped by MuJoCo under the Controller; `opensim_side.COLUMNS`."""
     model = driven_host(unit)
     data = mujoco.MjData(model)
-    controller = hillmt_mj.Controller(model, excitation={PREFIX: _bursts(trajectory.bursts)})
-    hillmt_mj.set_unit_state(model, data, PREFIX, activation=ACTIVATION_FLOOR)
+    controller = Controller(model, excitation={PREFIX: _bursts(trajectory.bursts)})
+    unit_state_lib.set_unit_state(model, data, PREFIX, activation=ACTIVATION_FLOOR)
     joint = model.joint("slide")
     qpos_adr, dof_adr = int(joint.qposadr[0]), int(joint.dofadr[0])
     rest = unit.rest_mt_length_m
     n_steps = round(trajectory.t_end_s / TIMESTEP_S)
     times = np.arange(0, n_steps + 1, SAMPLE_EVERY) * TIMESTEP_S
     qpos, qvel, act = (np.empty((len(times), n)) for n in (model.nq, model.nv, model.na))
-    with hillmt_mj.installed(controller, data):
+    with installed(controller, data):
         for k in range(n_steps + 1):
             t = k * TIMESTEP_S
             # The kinematic drive: L(t) and L'(t) at the step's start.
@@ -199,8 +205,8 @@ def _add_pulley(spec: mujoco.MjSpec, prefix: str, load: Load, unit: Unit) -> Non
     belt.solref, belt.solimp = list(_BELT_SOLREF), list(_BELT_SOLIMP)
     tendon = spec.add_tendon(name=prefix + "mt")
     tendon.wrap_joint(prefix + "hinge", -r)
-    hillmt_mj.add_drag(spec, site=prefix + "plate_site", beta_kg_per_m=load.beta_kg_per_m)
-    hillmt_mj.attach(spec, prefix=prefix, tendon=prefix + "mt", params=muscle(unit))
+    add_drag(spec, site=prefix + "plate_site", beta_kg_per_m=load.beta_kg_per_m)
+    attach(spec, prefix=prefix, tendon=prefix + "mt", params=muscle(unit))
 
 
 def load_model(unit: Unit, load: Load, *, timestep_s: float) -> mujoco.MjModel:
@@ -218,8 +224,8 @@ def run_load(unit: Unit, load: Load, *, timestep_s: float = LOAD_TIMESTEP_S) -> 
     """One paper load with the unit under the Controller, sampled every 1 ms; `opensim_side.COLUMNS`."""
     model = load_model(unit, load, timestep_s=timestep_s)
     data = mujoco.MjData(model)
-    controller = hillmt_mj.Controller(model, excitation={PREFIX: _bursts(((load.onset_s, load.duration_s),))})
-    hillmt_mj.set_unit_state(model, data, PREFIX, activation=ACTIVATION_FLOOR)
+    controller = Controller(model, excitation={PREFIX: _bursts(((load.onset_s, load.duration_s),))})
+    unit_state_lib.set_unit_state(model, data, PREFIX, activation=ACTIVATION_FLOOR)
     every = round(SAMPLE_INTERVAL_S / timestep_s)
     recording = mjstep.record(model, data, controller, t_end_s=load.t_end_s, sample_every=every)
     fields = recording.unit_states()[PREFIX]
