@@ -67,23 +67,26 @@ def draw(frame: pd.DataFrame, *, title: str = "") -> Figure:
             twin = ax.twinx()
             difference = (frame[f"ours_{stem}"] - frame[f"opensim_{stem}"]) * scale
             twin.plot(t_ms, difference, color="#d73027", lw=0.7, label="ours − OpenSim")
-            twin.set_ylabel("difference", color="#d73027")
+            twin.set_ylabel("ours − OpenSim", color="#d73027")
             twin.tick_params(axis="y", colors="#d73027")
             twin.grid(False)
-        axes[0].legend(loc="upper right")
         axes[-1].set_xlabel("time (ms)")
+        handles = [line for line in axes[0].get_lines()]
+        handles += axes[0].figure.axes[len(ROWS)].get_lines()  # the first twin's difference
+        fig.legend(handles=handles, loc="upper center", ncol=3, bbox_to_anchor=(0.5, 0.955), fontsize=8)
         if title:
             fig.suptitle(title)
-        fig.tight_layout()
+        fig.tight_layout(rect=(0, 0, 1, 0.93))
     return fig
 
 
 def draw_loads(table: pd.DataFrame) -> Figure:
-    """The paper loads' peak MT power: ours against OpenSim's, and the relative difference.
+    """The paper loads' peak MT power: ours against OpenSim's, and the size of the difference.
 
     Args:
         table: the crosscheck table's load rows, with `peak_mt_power_W_opensim`,
-            `peak_mt_power_W_ours`, `peak_mt_power_error` (signed, 1) and `ema`.
+            `peak_mt_power_W_ours`, `peak_mt_power_error` (signed, 1) and, where
+            present, `peak_mt_power_error_default_step` (ours at the project's default step).
 
     Returns:
         The matplotlib Figure.
@@ -97,10 +100,28 @@ def draw_loads(table: pd.DataFrame) -> Figure:
         left.plot(span, span, color="0.6", lw=0.8)
         left.set_xlabel("OpenSim peak MT power (mW)")
         left.set_ylabel("hillmt_mj peak MT power (mW)")
-        right.scatter(np.arange(len(table)), table["peak_mt_power_error"] * 100.0, s=14, color="black")
-        right.axhline(0.5, color="0.5", ls="--", lw=0.8)
-        right.axhline(-0.5, color="0.5", ls="--", lw=0.8)
+        index = np.arange(len(table))
+        floor = 1e-9  # a difference of exactly 0 on a log axis
+        right.scatter(
+            index,
+            np.maximum(table["peak_mt_power_error"].abs() * 100.0, floor),
+            s=14,
+            color="black",
+            label="ours",
+        )
+        if "peak_mt_power_error_default_step" in table:
+            right.scatter(
+                index,
+                np.maximum(table["peak_mt_power_error_default_step"].abs() * 100.0, floor),
+                s=14,
+                facecolors="none",
+                edgecolors="0.5",
+                label="ours at the default step",
+            )
+        right.axhline(0.5, color="#d73027", ls="--", lw=0.8, label="target 0.5%")
+        right.set_yscale("log")
         right.set_xlabel("paper load (grid order)")
-        right.set_ylabel("peak MT power, ours − OpenSim (%)")
+        right.set_ylabel("abs(peak MT power, ours − OpenSim) (%)")
+        right.legend(loc="upper right", bbox_to_anchor=(1.0, 0.93), fontsize=8)
         fig.tight_layout()
     return fig

@@ -40,8 +40,9 @@ def load_title(row) -> str:
     )
 
 
-def _pct(x: float, digits: int = 3) -> str:
-    return f"{100.0 * x:+.{digits}f}%"
+def _pct(x: float) -> str:
+    """A small signed relative difference as a percentage, in two significant digits."""
+    return f"{100.0 * x:+.1e}%"
 
 
 def _unit_table(unit: Unit) -> list[str]:
@@ -111,6 +112,16 @@ def _loads_summary(loads: pd.DataFrame) -> list[str]:
         + f". {len(slack)} of the {n} OpenSim runs end before t_end, where its tendon goes slack"
         " (see below); both sides are read up to OpenSim's last sample. Read over its whole run instead,"
         f" our class is the same in {whole} of {n}.",
+        *(
+            [
+                "",
+                "No run amplifies with this unit (its largest amplification is"
+                f" {loads['amplification_opensim'].max():.3f}): the classes compared are between and"
+                " attenuating.",
+            ]
+            if not counts.get("amplifying", 0)
+            else []
+        ),
         "",
         f"Our side runs the loads at {step * 1e6:g} µs, a quarter of the project's default step"
         f" ({coarse * 1e6:g} µs, the column before the target). The unit is stiffest where its fibre is short"
@@ -243,7 +254,12 @@ def render(prescribed: pd.DataFrame, loads: pd.DataFrame, timing: pd.DataFrame |
         "",
         *_timing_section(timing),
         "",
-        "Timed on a shared machine: noisy, for the order of magnitude.",
+        "Each whole process: Python's start, the imports, the models built, the 45 runs and a table of"
+        " their peaks written. OpenSim integrates adaptively (Runge-Kutta-Merson at"
+        f" {opensim_side.ACCURACY:g}),"
+        f" stopped at each 1 ms sample; ours takes {round(0.5 / ours.LOAD_TIMESTEP_S):,} fixed RK4 steps of"
+        f" {ours.LOAD_TIMESTEP_S * 1e6:g} µs per run, a quarter of the project's default step (above)."
+        " Timed on a shared machine (2 cores among several users): noisy, for the order of magnitude.",
         "",
         "## Figures",
         "",

@@ -185,15 +185,23 @@ def read_tables(out: pathlib.Path) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataF
     )
 
 
+def figure_titles(prescribed: pd.DataFrame, loads: pd.DataFrame) -> dict[str, str]:
+    """Each figured run's name (its trace table's and figure's) and title, in the figures' order."""
+    titles = {name: f"prescribed MT length: {name}" for name in prescribed["trajectory"]}
+    titles |= {name: report.load_title(loads.iloc[i]) for name, i in report.figured_loads(loads).items()}
+    return titles
+
+
+def figure_names(prescribed: pd.DataFrame, loads: pd.DataFrame) -> list[str]:
+    """The figures' file names, in the report's order: each figured run's, then the loads'."""
+    return [f"crosscheck_{name}.png" for name in figure_titles(prescribed, loads)] + ["crosscheck_loads.png"]
+
+
 def draw_figures(out: pathlib.Path) -> list[str]:
     """The figures, from the folder's tables and traces; the paths written."""
     prescribed, loads, _ = read_tables(out)
     paths = []
-    titles = {name: f"prescribed MT length: {name}" for name in prescribed["trajectory"]}
-    titles |= {
-        name: report.load_title(loads.iloc[index]) for name, index in report.figured_loads(loads).items()
-    }
-    for name, title in titles.items():
+    for name, title in figure_titles(prescribed, loads).items():
         frame = read_table(out / TRACES / f"{name}.csv")
         paths += save(figure.draw(frame, title=title), out / f"crosscheck_{name}.png")
     paths += save(figure.draw_loads(loads), out / "crosscheck_loads.png")

@@ -46,20 +46,22 @@ def measure(*, repeats: int = 1) -> pd.DataFrame:
     Returns:
         One row per side (and the import): side, runs, wall_s, command.
     """
-    rows = []
+    from hillmt_mj.studies.crosscheck.unit import paper_loads
+
+    n, rows = len(paper_loads()), []
     with tempfile.TemporaryDirectory() as tmp:
         for side in SIDES:
             command = [sys.executable, "-m", _MODULE, side, f"{tmp}/{side}.csv"]
             wall = min(_timed(command) for _ in range(repeats))
             rows.append(
-                {"side": side, "runs": 45, "wall_s": wall, "command": f"python -m {_MODULE} {side} OUT.csv"}
+                {"side": side, "runs": n, "wall_s": wall, "command": f"python -m {_MODULE} {side} OUT.csv"}
             )
     import_only = [sys.executable, "-c", "import hillmt_mj"]
     wall = min(_timed(import_only) for _ in range(repeats))
     rows.append(
         {
             "side": "import hillmt_mj alone",
-            "runs": 45,
+            "runs": 0,
             "wall_s": wall,
             "command": 'python -c "import hillmt_mj"',
         }
