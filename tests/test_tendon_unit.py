@@ -11,12 +11,13 @@ import numpy as np
 import pytest
 
 import hillmt_mj
-from hillmt_mj.model import files, readback
+from hillmt_mj.model import files, pulley, readback
 from hillmt_mj.model.numerics import read_muscle
 from hillmt_mj.params import Muscle
 from hillmt_mj.physics import degroote, unit_law
+from hillmt_mj.physics import muscle as muscle_law
 from hillmt_mj.sim import mjstep, unit_state
-from hillmt_mj.testing import assert_unit_matches_reference
+from hillmt_mj.testing import assert_matches_reference, assert_unit_matches_reference
 from tests.tendon_host import flexor_length_m, host_spec
 
 L0 = flexor_length_m()
@@ -257,13 +258,12 @@ def test_no_equilibrium_at_qpos0_is_refused_naming_the_lengths():
     )
     paper = Muscle(tendon_slack_length_m=L0 + 0.01)
     _refused(host_spec(), "not longer than the tendon slack length", tendon="flexor", params=paper)
+    # On joints, the MT length at rest is the modeller's (default: L_s + L_opt cos alpha_opt).
+    short = Muscle(**{**DEGROOTE.__dict__, "mt_length_at_rest_m": DEGROOTE.tendon_slack_length_m + 0.001})
     _refused(
-        host_spec(),
-        "shorter than the tendon slack length",
-        joint="elbow",
-        moment_arm_m=0.01,
-        params=long_slack,
+        host_spec(), "shorter than the tendon slack length", joint="elbow", moment_arm_m=0.01, params=short
     )
+    _refused(host_spec(), "mt_length_at_rest_m goes with joint=", tendon="flexor", params=short)
 
 
 @pytest.mark.parametrize(
@@ -343,7 +343,9 @@ DEGROOTE_ALL = Muscle(
 )
 
 
-@pytest.mark.parametrize(("residual", "active"), [(0.3, 0.5), (-0.2, 0.4), (0.5, 0.0), (0.9, 1.0), (2.0, 0.7)])
+@pytest.mark.parametrize(
+    ("residual", "active"), [(0.3, 0.5), (-0.2, 0.4), (0.5, 0.0), (0.9, 1.0), (2.0, 0.7)]
+)
 def test_the_damped_force_balance_is_solved(residual, active):
     v = unit_law.fiber_velocity_norm_kernel(residual, active, 0.1)
     balance = active * degroote.force_velocity_kernel(v) + 0.1 * v
@@ -364,3 +366,102 @@ def test_every_option_of_the_law_runs_alike_in_both_callbacks_and_matches_the_re
     # 1.6 (1 - exp(-0.3)) = 0.41.
     activation = runs[0].unit_states()["m/"]["activation"]
     assert activation[np.searchsorted(runs[0].time_s, 0.05)] > 0.6
+
+
+#: The paper's unit as a De Groote muscle: V_max 0.18 m/s = 10 L_opt/s, and the tendon's stretch at
+#: F_max (0.049 L_s) the paper SEE's, F_max / k = 8 mm.
+PAPER_AS_DEGROOTE = {"law": "degroote2016", "optimal_fiber_length_m": 0.018, "tendon_slack_length_m": 0.163}
+
+
+def test_a_degroote_unit_drives_the_paper_s_load_as_the_reference_does():
+    conditions = [
+        hillmt_mj.Params(mass_kg=3e-3, beta_kg_per_m=0.25, ema=0.1, **PAPER_AS_DEGROOTE),
+        hillmt_mj.Params(mass_kg=30e-3, beta_kg_per_m=2.5, ema=0.05, **PAPER_AS_DEGROOTE),
+    ]
+    result = assert_matches_reference(conditions, timestep_s=1e-4)
+    assert result.worst and all(w.scaled_error <= 1.0 for w in result.worst)
+    model = pulley.build_model(conditions[0])
+    (unit,) = readback.find_units(model)
+    assert unit.force >= 0 and unit.fiber_length0_m == pytest.approx(0.018, rel=0.05)
+    assert unit.mt_offset_m == pytest.approx(0.163 + 0.018, rel=1e-12)
+
+
+@pytest.mark.parametrize("activation", [0.0, 0.5])
+def test_the_rest_fiber_length_balances_the_tendon_by_the_published_curves(activation):
+    """Far from L_opt (a long slack length leaves the fibre at about 0.6 L_opt), pennated: the tendon's
+    force equals the fibre's along it, each from physics/degroote.py's public curves."""
+    m = Muscle(**{**DEGROOTE.__dict__, "tendon_slack_length_m": L0 - 0.0165, "pennation_at_optimal_rad": 0.3})
+    fiber = unit_law.rest_fiber_length(m, L0, activation=activation)
+    assert 0.5 < fiber / m.optimal_fiber_length_m < 0.7
+    cos_alpha = degroote.cos_pennation(fiber, optimal_fiber_length_m=0.03, pennation_at_optimal_rad=0.3)
+    tendon = degroote.tendon_force(
+        L0 - fiber * cos_alpha, tendon_slack_length_m=m.tendon_slack_length_m, f_max_N=10.0
+    )
+    active = max(activation, m.min_activation) * degroote.active_force_length(
+        fiber, optimal_fiber_length_m=0.03
+    )
+    passive = degroote.passive_force_length(fiber, optimal_fiber_length_m=0.03)
+    assert tendon == pytest.approx(10.0 * cos_alpha * (active + passive), rel=1e-9)
+
+
+@pytest.mark.parametrize("muscle", [DEGROOTE, DEGROOTE_ALL], ids=["defaults", "every_option"])
+def test_the_numpy_controller_matches_the_reference_on_the_recorded_length(muscle):
+    model = _model(muscle, armature=10.0)
+    recording = _run(model, qvel=(-0.5, -1.0), t_end_s=0.15, compiled=False)
+    assert recording.unit_states()["m/"]["force_N"].max() > 0.2 * muscle.f_max_N
+    assert max(assert_unit_matches_reference(model, recording, "m/", tolerance=0.005).errors.values()) < 0.005
+
+
+def test_the_energy_stored_in_the_tendon_is_the_integral_of_its_force():
+    from scipy.integrate import quad
+
+    m = DEGROOTE
+    slack = m.tendon_slack_length_m
+    lengths = slack * np.array([0.98, 1.0, 1.01, 1.03, 1.049])
+    energy = unit_law.tendon_energy(m, lengths)
+
+    def force(length):
+        return float(degroote.tendon_force(length, tendon_slack_length_m=slack, f_max_N=m.f_max_N))
+
+    for length, value in zip(lengths, energy, strict=True):
+        expected = quad(force, slack, length, epsabs=0.0, epsrel=1e-12)[0] if length > slack else 0.0
+        assert value == pytest.approx(expected, rel=1e-10, abs=0.0)
+    assert energy[-1] > 0.0
+
+
+@pytest.mark.parametrize("muscle", [DEGROOTE, DEGROOTE_ALL], ids=["defaults", "every_option"])
+def test_the_unit_s_rates_are_its_published_curves_composed(muscle):
+    """`rates_kernel` against the composition written out from degroote.py's and muscle.py's public laws,
+    with a nonzero MT offset (a unit on its own tendon) and a fibre away from L_opt."""
+    fiber0, offset, change, tendon_length, a, u = 0.027, 0.004, -0.002, L0 - 0.004, 0.3, 1.0
+    rate, fiber_rate, force = unit_law.rates(
+        tendon_length, a, change, u, unit_law.parameters(muscle, fiber0, offset)
+    )
+    fiber = fiber0 + change
+    alpha = muscle.pennation_at_optimal_rad
+    cos_alpha = float(
+        degroote.cos_pennation(fiber, optimal_fiber_length_m=0.03, pennation_at_optimal_rad=alpha)
+    )
+    tendon = tendon_length + offset - fiber * cos_alpha
+    expected_force = float(
+        degroote.tendon_force(tendon, tendon_slack_length_m=muscle.tendon_slack_length_m, f_max_N=10.0)
+    )
+    assert force == pytest.approx(expected_force, rel=1e-12)
+    # The fibre's force along the tendon at that velocity balances the tendon's.
+    along = float(
+        degroote.fiber_force(
+            max(a, muscle.min_activation),
+            fiber,
+            float(fiber_rate),
+            f_max_N=10.0,
+            optimal_fiber_length_m=0.03,
+            max_contraction_velocity_L_opt_per_s=muscle.v_max_m_per_s / 0.03,
+            fiber_damping=muscle.fiber_damping,
+        )
+    )
+    assert along * cos_alpha == pytest.approx(expected_force, rel=1e-9)
+    if muscle.activation_dynamics == "degroote2016":
+        expected_rate = degroote.activation_rate(u, a)
+    else:
+        expected_rate = muscle_law.activation_rate(u, a, a=muscle.act_a_s, b=muscle.act_b)
+    assert rate == pytest.approx(float(expected_rate), rel=1e-12)
