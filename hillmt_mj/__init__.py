@@ -14,6 +14,7 @@ The subpackages, each one concern, data flowing down (docs/architecture.md):
 from hillmt_mj._version import __version__
 from hillmt_mj.control.callback import Controller, InstallationError, UnknownModelError, installed
 from hillmt_mj.control.schedule import Breakpoints, Bursts
+from hillmt_mj.model.compliant import make_compliant
 from hillmt_mj.model.components import add_drag, attach
 from hillmt_mj.model.files import ModelError
 from hillmt_mj.params import Muscle, Params
@@ -33,6 +34,7 @@ __all__ = [
     "add_drag",
     "attach",
     "installed",
+    "make_compliant",
     "set_unit_state",
     "unit_state",
 ]

@@ -11,35 +11,38 @@ none, and at the mapped V_max none.
 
 from __future__ import annotations
 
+import pathlib
+import re
 import warnings
 
 import mujoco
 import numpy as np
 import pytest
 
+import hillmt_mj
+import hillmt_mj.testing as hillmt_testing
+from hillmt_mj import make_compliant
 from hillmt_mj.model.files import ModelError
 from hillmt_mj.model.native import mapping_table, native_muscles
+from hillmt_mj.model.readback import find_units
+from hillmt_mj.physics import degroote
 
 myo_sim = pytest.importorskip("myo_sim")
 
 TRICEPS = ("soleus_r", "gasmed_r", "gaslat_r")
 
 
-def _quiet(call, *args):
+def _quiet(call, *args, **kwargs):
     with warnings.catch_warnings():
         # myo_sim composes the legs with an empty attach prefix, and MuJoCo says so on each compile.
         warnings.filterwarnings("ignore", message="Attaching a spec with an empty prefix")
-        return call(*args)
-
-
-def _leg_spec() -> mujoco.MjSpec:
-    return _quiet(myo_sim.load_spec, "myolegs")
+        return call(*args, **kwargs)
 
 
 @pytest.fixture(scope="module")
 def leg():
-    """myoLeg's spec and its compiled model, once per module (read-only: copy before changing)."""
-    spec = _leg_spec()
+    """myoLeg's spec and its compiled model, once per module (read-only: `spec.copy()` to change it)."""
+    spec = _quiet(myo_sim.load_spec, "myolegs")
     return spec, _quiet(spec.compile)
 
 
@@ -198,3 +201,338 @@ def test_a_missing_lengthrange_is_refused():
     spec.compiler.LRopt.mode = mujoco.mjtLRMode.mjLRMODE_NONE
     with pytest.raises(ModelError, match="muscle 'auto' has no length range"):
         native_muscles(spec, muscles="auto")
+
+
+# ---------------------------------------------------------------------------------------------------------
+# make_compliant: units on the native muscles' tendons.
+
+KNEE, ANKLE = "knee_angle_r", "ankle_angle_r"
+#: The validated range of the unit (docs/model.md): RK4 at most this step (s).
+RK4_STEP_S = 2.5e-4
+
+
+def _converted(leg, muscles, **kwargs):
+    """A copy of myoLeg's spec with `muscles` made compliant, its compiled model, and the mapping."""
+    spec, native = leg
+    spec = spec.copy()
+    table = _quiet(make_compliant, spec, muscles=muscles, model=native, **kwargs)
+    return spec, _quiet(spec.compile), table
+
+
+@pytest.fixture(scope="module")
+def triceps(leg):
+    """myoLeg with its right triceps surae made compliant (read-only)."""
+    return _converted(leg, list(TRICEPS))
+
+
+def _held(model, *, timestep_s):
+    """The model with its bodies moved only by the test: no gravity, contact or equality, heavy dofs.
+
+    Each step starts at the pose the test sets; the huge armature keeps the
+    units' pull from moving the bodies within a step, so every RK4 stage
+    sees the pose moving at the velocity set (the prescribed motion), and the
+    units see exactly the MT length that motion gives.
+    """
+    model.opt.timestep = timestep_s
+    model.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    model.opt.disableflags |= (
+        mujoco.mjtDisableBit.mjDSBL_GRAVITY
+        | mujoco.mjtDisableBit.mjDSBL_CONTACT
+        | mujoco.mjtDisableBit.mjDSBL_EQUALITY
+    )
+    model.dof_armature[:] = 1e9
+    return model
+
+
+def _pose(model, t_s, *, motion: bool):
+    """qpos, qvel at t: knee 0 -> 2 rad, ankle +-0.4 rad over 1 s (or qpos0 held), and its couplings."""
+    qpos, qvel = model.qpos0.copy(), np.zeros(model.nv)
+    if motion:
+        s = np.pi * t_s
+        targets = {
+            KNEE: (1 - np.cos(s), np.pi * np.sin(s)),
+            ANKLE: (0.4 * np.sin(2 * s), 0.8 * np.pi * np.cos(2 * s)),
+        }
+        for name, (q, dq) in targets.items():
+            joint = model.joint(name)
+            qpos[joint.qposadr[0]] += q
+            qvel[joint.dofadr[0]] = dq
+        knee = model.joint(KNEE)
+        x, dx = qpos[knee.qposadr[0]] - model.qpos0[knee.qposadr[0]], qvel[knee.dofadr[0]]
+        for i in range(model.neq):
+            # A joint equality: y - y0 = sum_k c_k (x - x0)^k (MuJoCo's polycoef), x the knee.
+            if model.eq_type[i] == mujoco.mjtEq.mjEQ_JOINT and model.eq_obj2id[i] == knee.id:
+                c = model.eq_data[i, :5]
+                y = model.joint(int(model.eq_obj1id[i]))
+                qpos[y.qposadr[0]] += sum(c[k] * x**k for k in range(5))
+                qvel[y.dofadr[0]] = sum(k * c[k] * x ** (k - 1) for k in range(1, 5)) * dx
+    return qpos, qvel
+
+
+def _run(model, *, t_end_s, excitation, motion: bool, activation0: float | None = None):
+    """Step the held model along the pose under its Controller, each unit's ctrl set by name each step.
+
+    `activation0`: every unit's starting activation (default: its rest, 0).
+
+    Returns:
+        The `mjstep.Recording` of the run (every step a sample).
+    """
+    from hillmt_mj.sim import mjstep
+
+    controller = _quiet(hillmt_mj.Controller, model)
+    units = controller.units
+    d = mujoco.MjData(model)
+    n = round(t_end_s / model.opt.timestep)
+    qpos, qvel = np.empty((n + 1, model.nq)), np.empty((n + 1, model.nv))
+    act, u = np.empty((n + 1, model.na)), np.empty((n + 1, len(units)))
+    exc = [model.actuator(unit.prefix + "hillmt_excitation").id for unit in units]
+    if activation0 is not None:
+        for unit in units:
+            hillmt_mj.set_unit_state(model, d, unit.prefix, activation=activation0)
+    with hillmt_mj.installed(controller, d):
+        for k in range(n + 1):
+            t = k * model.opt.timestep
+            d.qpos[:], d.qvel[:] = _pose(model, t, motion=motion)
+            d.ctrl[exc] = excitation(t)
+            qpos[k], qvel[k], act[k], u[k] = d.qpos, d.qvel, d.act, d.ctrl[exc]
+            if k < n:
+                mujoco.mj_step(model, d)
+    time_s = np.arange(n + 1) * model.opt.timestep
+    return mjstep.Recording(qpos, qvel, act, model=model, units=units, time_s=time_s, excitation=u)
+
+
+def test_triceps_become_units_on_their_own_tendons(leg, triceps):
+    _, native = leg
+    _, model, table = triceps
+    assert list(table["actuator"]) == ["gaslat_r", "gasmed_r", "soleus_r"]  # the model's order
+    units = {u.prefix: u for u in find_units(model)}
+    assert sorted(units) == ["gaslat_r/", "gasmed_r/", "soleus_r/"]
+    mapped = {m.actuator: m for m in native_muscles(native, muscles=list(TRICEPS))}
+    for row in table.itertuples():
+        unit, m = units[row.prefix], mapped[row.actuator]
+        with pytest.raises(KeyError):
+            model.actuator(row.actuator)  # the native actuator is gone
+        assert model.actuator(row.excitation_actuator).id == unit.excitation
+        assert model.tendon(int(unit.tendon)).name == m.tendon  # on the native muscle's own tendon
+        assert unit.muscle.law == "degroote2016"
+        assert unit.muscle.activation_dynamics == "degroote2016"
+        assert unit.muscle.f_max_N == pytest.approx(m.f_max_N, rel=1e-6)
+        assert unit.muscle.v_max_m_per_s == pytest.approx(m.v_max_m_per_s, rel=1e-6)
+        assert unit.muscle.optimal_fiber_length_m == pytest.approx(m.optimal_fiber_length_m, rel=1e-6)
+        assert unit.muscle.tendon_slack_length_m == pytest.approx(m.tendon_slack_length_m, rel=1e-6)
+        assert unit.muscle.tendon_strain_at_f_max == 0.049 == row.tendon_strain_at_f_max_1
+        assert unit.muscle.activation_time_constant_s == m.activation_time_constant_s == 0.01
+        assert unit.muscle.deactivation_time_constant_s == m.deactivation_time_constant_s == 0.04
+    # Every other muscle stays native, untouched.
+    kept = [native.actuator(i).name for i in range(native.nu) if native.actuator(i).name not in TRICEPS]
+    assert len(kept) == 77
+    for name in kept:
+        i, j = native.actuator(name).id, model.actuator(name).id
+        assert model.actuator_gaintype[j] == mujoco.mjtGain.mjGAIN_MUSCLE
+        np.testing.assert_array_equal(model.actuator_gainprm[j], native.actuator_gainprm[i])
+        assert model.actuator(name).trnid[0] == native.actuator(name).trnid[0]
+
+
+def test_a_strain_per_muscle(leg):
+    _, model, table = _converted(leg, ["soleus_r", "gasmed_r"], tendon_strain_at_f_max={"soleus_r": 0.06})
+    strains = dict(zip(table["actuator"], table["tendon_strain_at_f_max_1"], strict=True))
+    assert strains == {"gasmed_r": 0.049, "soleus_r": 0.06}
+    units = {u.prefix: u.muscle.tendon_strain_at_f_max for u in find_units(model)}
+    assert units == {"gasmed_r/": 0.049, "soleus_r/": 0.06}
+    with pytest.raises(ModelError, match="names muscles that are not converted: tibant_r"):
+        make_compliant(
+            leg[0].copy(), muscles="soleus_r", tendon_strain_at_f_max={"tibant_r": 0.05}, model=leg[1]
+        )
+
+
+def test_a_refused_muscle_changes_nothing(leg):
+    native_spec, model = leg
+    spec = native_spec.copy()
+    before = [a.name for a in spec.actuators]
+    # glmax3's range makes its rigid tendon negative: lengthrange0 - range0 L_opt < 0.
+    with pytest.raises(ModelError, match=r"muscle 'glmax3_r' maps to a tendon slack length of -259.71 mm"):
+        make_compliant(spec, muscles=["soleus_r", "glmax3_r"], model=model)
+    with pytest.raises(ModelError, match="muscle 'glmax3_r'"):
+        make_compliant(spec, muscles="*", model=model)
+    assert [a.name for a in spec.actuators] == before
+    assert spec.numeric("soleus_r/hillmt_f_max") is None
+
+
+def test_the_paper_activation_warns_of_u_over_b(leg):
+    spec, model = leg
+    with pytest.warns(UserWarning, match=r"settles at u/b = 1.6 u, not at u") as caught:
+        make_compliant(spec.copy(), muscles="soleus_r", activation_dynamics="paper", model=model)
+    ours = [w for w in caught if "make_compliant" in str(w.message)]
+    assert len(ours) == 1 and "\n" not in str(ours[0].message)
+
+
+@pytest.mark.slow
+def test_every_leg_muscle_converts(leg):
+    """All 78 leg muscles whose mapping has a tendon (glmax3_l and _r have none) become units that step."""
+    _, native = leg
+    names = [native.actuator(i).name for i in range(native.nu)]
+    spec, model, table = _converted(leg, [n for n in names if not n.startswith("glmax3")])
+    assert len(table) == 78
+    native_left = [model.actuator(i).name for i in range(model.nu) if model.actuator_gaintype[i] == 2]
+    assert native_left == ["glmax3_r", "glmax3_l"]
+    assert len(find_units(model)) == 78
+    held = _held(model, timestep_s=RK4_STEP_S)
+    recording = _run(held, t_end_s=0.01, excitation=lambda t: 0.2, motion=False)
+    assert np.isfinite(recording[2]).all()
+
+
+#: The resting tone (1), above the De Groote law's activation floor (Muscle.min_activation, 0.01).
+TONE = 0.05
+
+
+def _excitation(t_s):
+    """A tone, a burst of 0.6 from 0.1 s to 0.5 s, then a tone of 0.2."""
+    return TONE if t_s < 0.1 else 0.6 if t_s < 0.5 else 0.2
+
+
+@pytest.mark.slow
+def test_triceps_match_the_reference_under_prescribed_knee_and_ankle_motion(leg):
+    """Knee 0 -> 2 rad, ankle +-0.4 rad over 1 s, RK4 at 2.5e-4 s: each unit within 0.5% of its reference.
+
+    The units start at the tone's activation: from rest (activation 0) the
+    burst's onset crosses the law's activation floor, a kink in the rates
+    (max(a, 0.01)), and the first step after it puts the CE power 1.1% off
+    for the gastrocnemii at 2.5e-4 s (0.3% at 1.25e-4 s; the force 0.01%):
+    docs/reuse.md states it.
+    """
+    _, model, _ = _converted(leg, list(TRICEPS))
+    held = _held(model, timestep_s=RK4_STEP_S)
+    recording = _run(held, t_end_s=1.0, excitation=_excitation, motion=True, activation0=TONE)
+    lengths = {p: s["mt_length_m"] for p, s in recording.unit_states().items()}
+    # The motion stretches each path by centimetres (the gastrocnemii over the knee too).
+    assert all(np.ptp(v) > 0.01 for v in lengths.values()), {p: np.ptp(v) for p, v in lengths.items()}
+    for name in TRICEPS:
+        result = hillmt_testing.assert_unit_matches_reference(held, recording, name + "/", tolerance=0.005)
+        print(result.line(), result.errors)
+
+
+#: The isometric check's activation (1), and the stiff tendon's strain at F_max (1).
+ISOMETRIC_ACTIVATION = 0.2
+STIFF_STRAIN = 1e-4
+
+
+def _native_force_N(model, name, activation):
+    """The native muscle's isometric tension at qpos0 (N): MuJoCo's a FL + FP, times F_max."""
+    i = model.actuator(name).id
+    d = mujoco.MjData(model)
+    mujoco.mj_forward(model, d)
+    length = d.actuator_length[i]
+    gain = mujoco.mju_muscleGain(
+        length, 0.0, model.actuator_lengthrange[i], model.actuator_acc0[i], model.actuator_gainprm[i, :9]
+    )
+    bias = mujoco.mju_muscleBias(
+        length, model.actuator_lengthrange[i], model.actuator_acc0[i], model.actuator_biasprm[i, :9]
+    )
+    return -(activation * gain + bias)
+
+
+def _degroote_force_N(m, activation, fiber_length_m):
+    """De Groote's isometric fibre force (N) at a fibre length: F_max (a f_L + f_PE), no pennation."""
+    return float(
+        degroote.fiber_force(
+            activation,
+            fiber_length_m,
+            0.0,
+            f_max_N=m.f_max_N,
+            optimal_fiber_length_m=m.optimal_fiber_length_m,
+        )
+    )
+
+
+def test_isometric_force_at_qpos0_with_a_stiff_tendon(leg, record_property):
+    """Each triceps unit's steady force at qpos0 against the native muscle's, at the same activation.
+
+    Within 3% where the two laws' curves agree that well at the muscle's
+    length; where they do not, the unit is held to the De Groote curve (0.5%)
+    and the curves' difference is stated: the conversion is exact, the laws differ.
+    """
+    _, native = leg
+    _, model, table = _converted(leg, list(TRICEPS), tendon_strain_at_f_max=STIFF_STRAIN)
+    # The stiff tendon makes the fibre fast (its rate ~6e4 / s at activation 0.2, 20x that near the
+    # activation floor): start at the activation, and step inside RK4's stability (2e-5 s is not).
+    held = _held(model, timestep_s=1e-5)
+    recording = _run(
+        held,
+        t_end_s=0.01,
+        excitation=lambda t: ISOMETRIC_ACTIVATION,
+        motion=False,
+        activation0=ISOMETRIC_ACTIVATION,
+    )
+    states = recording.unit_states()
+    mapped = {m.actuator: m for m in native_muscles(native, muscles=list(TRICEPS))}
+    lines = []
+    for name in TRICEPS:
+        s, m = states[name + "/"], mapped[name]
+        a, force = float(s["activation"][-1]), float(s["force_N"][-1])
+        assert a == pytest.approx(ISOMETRIC_ACTIVATION, rel=1e-6)
+        assert abs(s["force_N"][-1] - s["force_N"][-200]) <= 1e-4 * force  # steady
+        fiber = float(s["ce_length_m"][-1])
+        # The tendon at 1e-4 strain: the fibre is the rigid muscle's, MT length minus slack length.
+        assert fiber == pytest.approx(
+            m.mt_length_qpos0_m - m.tendon_slack_length_m, abs=2 * STIFF_STRAIN * 0.5
+        )
+        native_N = _native_force_N(native, name, a)
+        curve_N = _degroote_force_N(m, a, m.mt_length_qpos0_m - m.tendon_slack_length_m)
+        curves = curve_N / native_N - 1
+        unit = force / native_N - 1
+        line = (
+            f"{name}: l/L_opt {m.fiber_length_qpos0_norm:.4f}, unit {force:.1f} N, native {native_N:.1f} N"
+            f" ({100 * unit:+.2f}%), De Groote curve {curve_N:.1f} N (curves differ {100 * curves:+.2f}%)"
+        )
+        lines.append(line)
+        record_property(name, line)
+        assert force == pytest.approx(_degroote_force_N(m, a, fiber), rel=5e-3), line
+        if abs(curves) <= 0.03:
+            assert abs(unit) <= 0.03, line
+        else:
+            assert abs(unit - curves) <= 0.005, line
+    print("\n".join(lines))
+
+
+@pytest.mark.slow
+@pytest.mark.filterwarnings("ignore:hillmt_mj. this model runs its muscle-tendon units at")
+def test_euler_at_2_ms_is_measured_out_of_range(leg):
+    """myoLeg's own options (Euler, 2 ms) on the prescribed run: out of the 0.5% range (docs/reuse.md)."""
+    from hillmt_mj.studies.check import prescribed
+
+    _, model, _ = _converted(leg, list(TRICEPS))
+    held = _held(model, timestep_s=2e-3)
+    held.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
+    recording = _run(held, t_end_s=1.0, excitation=_excitation, motion=True, activation0=TONE)
+    errors = {n: prescribed.check_unit(held, recording, n + "/", tolerance=0.005).errors for n in TRICEPS}
+    print({n: {k: f"{100 * v:.2f}%" for k, v in e.items()} for n, e in errors.items()})
+    # docs/reuse.md: the force 1.9-3.2% off, the CE power 16-46%: out of range, yet bounded (stable).
+    assert all(0.005 < e["force_N"] < 0.05 for e in errors.values()), errors
+    assert all(e["ce_power_W"] > 0.05 for e in errors.values()), errors
+
+
+@pytest.mark.slow
+def test_bench_times_the_myoleg():
+    from hillmt_mj.studies.bench.myoleg import myoleg_cost
+
+    result = _quiet(myoleg_cost, steps=20, repeats=1)
+    assert (
+        result["units_all"] == 78 and result["integrator"] == "mjINT_EULER" and result["timestep_s"] == 0.002
+    )
+    for key in ("native", "triceps", "all"):
+        assert result[f"{key}_us_per_step"] > 0.0
+    assert result["all_over_native"] == pytest.approx(
+        result["all_us_per_step"] / result["native_us_per_step"]
+    )
+
+
+@pytest.mark.slow
+def test_the_docs_example_runs():
+    """docs/reuse.md's "Compliant tendons" example: its ```py blocks (test_reuse runs the ```python ones)."""
+    text = (pathlib.Path(__file__).resolve().parents[1] / "docs" / "reuse.md").read_text()
+    section = text[text.index("## Compliant tendons for a MuJoCo musculoskeletal model") :]
+    end = section.find("\n## ", 3)
+    section = section if end < 0 else section[:end]
+    blocks = re.findall(r"```py\n(.*?)```", section, flags=re.S)
+    assert blocks
+    exec(compile("\n".join(blocks), "docs/reuse.md", "exec"), {"__name__": "docs_reuse_compliant"})  # noqa: S102

@@ -21,6 +21,7 @@ import mujoco
 
 from hillmt_mj.studies.bench.controller import TARGET_OVER_BARE, controller_cost
 from hillmt_mj.studies.bench.floor import TARGET_OVER_FLOOR, sweep_over_floor
+from hillmt_mj.studies.bench.myoleg import TARGET_ALL, TARGET_TRICEPS, myoleg_cost
 from hillmt_mj.studies.bench.processes import (
     TARGET_OVER_LSODA,
     _own_cache,
@@ -38,8 +39,9 @@ from hillmt_mj.studies.bench.workers import sweep_workers
 def run_all(*, quick: bool = False) -> dict:
     """Every measurement, as one dict.
 
-    `quick` runs (1), (2), (4), (7), (8), (9), (10) and (11) once each ((9)
-    and (10) on 8 conditions), and skips (0), (3) and (5).
+    `quick` runs (1), (2), (4), (7), (8), (9), (10), (11) and (12) once each ((9)
+    and (10) on 8 conditions, (12) 100 steps), and skips (0), (3) and (5).
+    (12) needs myo-sim (the test extra); without it, it is None.
     """
     with _own_cache():
         grid = paper_grid_vs_lsoda(repeats=1 if quick else REPEATS)
@@ -57,6 +59,7 @@ def run_all(*, quick: bool = False) -> dict:
         result["tendons"] = tendon_cost(steps=200 if quick else 2000, repeats=repeats)
         result["sweep_floor"] = sweep_over_floor(quick=quick, repeats=repeats)
         result["sweep_workers"] = sweep_workers(quick=quick, repeats=repeats)
+        result["myoleg"] = myoleg_cost(steps=100 if quick else 500, repeats=repeats)
         if not quick:
             result["whole_process"] = whole_process(grid["timestep_s"])
             # Both: on a machine whose second core is taken, one process can be the faster.
@@ -176,6 +179,20 @@ def format_text(result: dict) -> str:
             f" tables identical: {w['tables_identical']};"
             f" this machine's own 2-process ceiling: {w['machine_ceiling']:.2f}"
         )
+    if result.get("myoleg") is not None:
+        y = result["myoleg"]
+        lines.append(
+            f"(12) MyoSuite's myoLeg (myo-sim), {y['integrator']} at {y['timestep_s']:g} s,"
+            f" {y['steps']} steps, excitations 0.2: native {y['native_us_per_step']:.0f} us a step;"
+            f" triceps surae compliant"
+            f" {y['triceps_us_per_step']:.0f} us ({y['triceps_over_native']:.2f}x;"
+            f" {_met(y['triceps_over_native'] <= TARGET_TRICEPS)}; target <= {TARGET_TRICEPS:g}x);"
+            f" {y['units_all']} leg muscles compliant {y['all_us_per_step']:.0f} us"
+            f" ({y['all_over_native']:.2f}x; {_met(y['all_over_native'] <= TARGET_ALL)};"
+            f" target <= {TARGET_ALL:g}x)"
+        )
+    elif "myoleg" in result:
+        lines.append("(12) MyoSuite's myoLeg: skipped, myo-sim is not installed (pip install myo-sim)")
     if "replicate" in result:
         r, one = result["replicate"], result.get("replicate_one_job")
         also = f"; --jobs 1: {one['replicate_process_s']:.1f} s" if one else ""

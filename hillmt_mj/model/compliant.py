@@ -1,0 +1,165 @@
+"""`make_compliant`: a MuJoCo model's native muscles replaced by units with elastic tendons, on their tendons.
+
+Each selected `muscle` actuator is read as a unit's parameters
+(model/native.py: F_max, optimal fibre length, tendon slack length, V_max),
+deleted, and a unit with the De Groote (2016) law is attached in its place on
+the tendon it pulled (`attach(tendon=...)`), so MuJoCo keeps supplying the
+path's length and moment arms. Muscles left out stay native.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Iterable, Mapping
+
+import mujoco
+
+from hillmt_mj.model.components import attach
+from hillmt_mj.model.files import PREFIX, ModelError
+from hillmt_mj.model.native import NativeMuscle, compiled, mapping_table, native_muscles
+from hillmt_mj.params import Muscle
+
+#: OpenSim's DeGrooteFregly2016Muscle default (De Groote et al. 2016): the tendon's strain at F_max.
+DEFAULT_TENDON_STRAIN_AT_F_MAX = 0.049
+#: Each unit's attach prefix, from its native actuator's name.
+DEFAULT_PREFIX = "{actuator}/"
+
+
+def make_compliant(
+    spec: mujoco.MjSpec,
+    *,
+    muscles: str | Iterable[str],
+    law: str = "degroote2016",
+    tendon_strain_at_f_max: float | Mapping[str, float] = DEFAULT_TENDON_STRAIN_AT_F_MAX,
+    activation_dynamics: str = "degroote2016",
+    prefix: str = DEFAULT_PREFIX,
+    model: mujoco.MjModel | None = None,
+    **muscle_fields,
+):
+    """Replace native MuJoCo muscles by muscle-tendon units with elastic tendons, on their own tendons.
+
+    For each selected muscle (model/native.py gives the mapping):
+    F_max = `force` (or scale/acc0 where force < 0), L_opt = (lengthrange1 -
+    lengthrange0)/(range1 - range0), tendon slack length = lengthrange0 -
+    range0 L_opt, V_max = vmax L_opt; its activation time constants are its
+    dynprm's. The native actuator is deleted and a unit is attached under
+    ``prefix`` on the same tendon; it starts in force equilibrium at qpos0.
+
+    Drive a unit as the native muscle was driven: its excitation is the
+    actuator ``prefix + "hillmt_excitation"`` (``"soleus_r/hillmt_excitation"``
+    for the soleus by default), 0 to 1, the table's ``excitation_actuator``;
+    a controller that wrote ``data.actuator("soleus_r").ctrl`` writes that
+    name instead. Units move only under a `Controller` (hillmt_mj.installed).
+
+    The default activation law is De Groote's (activation tends to the
+    excitation, as a native muscle's does). ``activation_dynamics="paper"``
+    (Eq. 7) settles at u/b = 1.6 u: that is warned about, in one line.
+
+    Args:
+        spec: the host, changed in place (nothing is changed if a muscle is refused).
+        muscles: an actuator's name, an fnmatch pattern (``"*"``: every one),
+            or a list of them (model/native.py, `select_actuators`).
+        law: the units' law, "degroote2016" (the paper's linear tendon,
+            "paper", gets the stiffness F_max / (strain x slack length)).
+        tendon_strain_at_f_max: the tendon's strain at F_max (1), one for
+            all, or a dict muscle name -> strain (others keep the default 0.049).
+        activation_dynamics: "degroote2016" (default) or "paper" (Eq. 7).
+        prefix: each unit's attach prefix, ``{actuator}`` standing for the
+            native actuator's name.
+        model: the spec compiled as it is now, to spare compiling it again
+            (about 3.6 s for myoLeg); default: compiled here.
+        muscle_fields: further `Muscle` fields for every unit (e.g.
+            fiber_damping, passive_strain_at_f_max).
+
+    Returns:
+        The mapping (a pandas DataFrame, one row per converted muscle, units
+        in the column names; model/native.py's `mapping_table`), with the
+        unit's prefix, excitation actuator, law, activation law and tendon
+        strain at F_max.
+
+    Raises:
+        ModelError: a selected actuator is not a muscle on a tendon with
+            gear 1 and a length range; its mapping gives a tendon slack
+            length <= 0; or a strain is given for a muscle not selected.
+        ValueError: a unit's parameters are out of range (naming the muscle).
+    """
+    mapped = native_muscles(model if model is not None else compiled(spec), muscles=muscles)
+    strains = _strains(tendon_strain_at_f_max, [m.actuator for m in mapped])
+    if "{actuator}" not in prefix and len(mapped) > 1:
+        raise ValueError(f"prefix {prefix!r} must hold {{actuator}} when several muscles are converted")
+    units = []
+    for m in mapped:
+        unit_prefix = prefix.format(actuator=m.actuator)
+        units.append(
+            (m, unit_prefix, _muscle(m, law, strains[m.actuator], activation_dynamics, muscle_fields))
+        )
+    if activation_dynamics == "paper":
+        b = units[0][2].act_b if units else 0.625
+        warnings.warn(
+            f"make_compliant: the paper's activation (Eq. 7) settles at u/b = {1 / b:.3g} u, not at u as a"
+            " native muscle's does: at the same excitation the units pull up to that much harder",
+            stacklevel=2,
+        )
+    for _, unit_prefix, _ in units:
+        if spec.numeric(unit_prefix + PREFIX + "f_max") is not None:
+            raise ModelError(
+                f"the prefix {unit_prefix!r} is already taken by a muscle-tendon unit of this spec"
+            )
+    for m, unit_prefix, muscle in units:
+        spec.delete(spec.actuator(m.actuator))
+        attach(spec, prefix=unit_prefix, tendon=m.tendon, params=muscle)
+    return mapping_table(
+        [m for m, _, _ in units],
+        prefix=[p for _, p, _ in units],
+        excitation_actuator=[p + PREFIX + "excitation" for _, p, _ in units],
+        law=[law] * len(units),
+        activation_dynamics=[activation_dynamics] * len(units),
+        tendon_strain_at_f_max_1=[strains[m.actuator] for m, _, _ in units],
+        tendon_length_at_f_max_m=[m.tendon_slack_length_m * (1 + strains[m.actuator]) for m, _, _ in units],
+    )
+
+
+def _strains(strain: float | Mapping[str, float], names: list[str]) -> dict[str, float]:
+    """Muscle name -> its tendon strain at F_max."""
+    if isinstance(strain, Mapping):
+        unknown = sorted(set(strain) - set(names))
+        if unknown:
+            raise ModelError(
+                f"tendon_strain_at_f_max names muscles that are not converted: {', '.join(unknown)}"
+            )
+        return {n: float(strain.get(n, DEFAULT_TENDON_STRAIN_AT_F_MAX)) for n in names}
+    return dict.fromkeys(names, strain)
+
+
+def _muscle(m: NativeMuscle, law: str, strain, activation_dynamics: str, fields: dict) -> Muscle:
+    """The unit's `Muscle` for one native muscle; a refusal names it."""
+    if not m.tendon_slack_length_m > 0:
+        lo = m.lengthrange_m[0]
+        raise ModelError(
+            f"muscle {m.actuator!r} maps to a tendon slack length of {m.tendon_slack_length_m * 1e3:.2f} mm"
+            f" (lengthrange0 {lo * 1e3:.2f} mm - range0 {m.range_1[0]:.4g} x L_opt"
+            f" {m.optimal_fiber_length_m * 1e3:.2f} mm): no unit has a tendon that short; leave it native"
+        )
+    if not (isinstance(strain, (int, float)) and math.isfinite(strain) and strain > 0):
+        raise ValueError(
+            f"muscle {m.actuator!r}: tendon_strain_at_f_max must be a number > 0, got {strain!r}"
+        )
+    values = {
+        "f_max_N": m.f_max_N,
+        "v_max_m_per_s": m.v_max_m_per_s,
+        "optimal_fiber_length_m": m.optimal_fiber_length_m,
+        "tendon_slack_length_m": m.tendon_slack_length_m,
+        "law": law,
+        "tendon_strain_at_f_max": float(strain),
+        "activation_dynamics": activation_dynamics,
+        "activation_time_constant_s": m.activation_time_constant_s,
+        "deactivation_time_constant_s": m.deactivation_time_constant_s,
+        # The paper's linear tendon, where chosen: F_max at the given strain.
+        "stiffness_N_per_m": m.f_max_N / (float(strain) * m.tendon_slack_length_m),
+    }
+    values.update(fields)
+    try:
+        return Muscle(**values)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"muscle {m.actuator!r}: {err}") from None
