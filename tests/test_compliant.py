@@ -356,6 +356,9 @@ def test_a_refused_muscle_changes_nothing(leg):
         make_compliant(spec, muscles="*", model=model)
     assert [a.name for a in spec.actuators] == before
     assert spec.numeric("soleus_r/hillmt_f_max") is None
+    toy = mujoco.MjSpec.from_string(_TOY).compile()
+    with pytest.raises(ModelError, match="model= is not this spec compiled"):
+        make_compliant(spec, muscles="soleus_r", model=toy)
 
 
 def test_the_paper_activation_warns_of_u_over_b(leg):

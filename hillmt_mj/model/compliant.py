@@ -81,9 +81,12 @@ def make_compliant(
     Raises:
         ModelError: a selected actuator is not a muscle on a tendon with
             gear 1 and a length range; its mapping gives a tendon slack
-            length <= 0; or a strain is given for a muscle not selected.
+            length <= 0; a strain is given for a muscle not selected; or
+            `model` is not the spec compiled (its actuators differ).
         ValueError: a unit's parameters are out of range (naming the muscle).
     """
+    if model is not None:
+        _check_is_compiled(spec, model)
     mapped = native_muscles(model if model is not None else compiled(spec), muscles=muscles)
     strains = _strains(tendon_strain_at_f_max, [m.actuator for m in mapped])
     if "{actuator}" not in prefix and len(mapped) > 1:
@@ -118,6 +121,17 @@ def make_compliant(
         tendon_strain_at_f_max_1=[strains[m.actuator] for m, _, _ in units],
         tendon_length_at_f_max_m=[m.tendon_slack_length_m * (1 + strains[m.actuator]) for m, _, _ in units],
     )
+
+
+def _check_is_compiled(spec: mujoco.MjSpec, model: mujoco.MjModel) -> None:
+    """Refuse a `model=` that is not this spec compiled (another model's numbers would be mapped)."""
+    if not isinstance(model, mujoco.MjModel):
+        raise ValueError(f"model must be the spec's compiled mujoco.MjModel, got {type(model).__name__}")
+    names = [a.name for a in spec.actuators]
+    if names != [model.actuator(i).name for i in range(model.nu)]:
+        raise ModelError(
+            "model= is not this spec compiled (their actuators differ): leave it out to compile the spec here"
+        )
 
 
 def _strains(strain: float | Mapping[str, float], names: list[str]) -> dict[str, float]:
