@@ -361,6 +361,20 @@ def test_a_refused_muscle_changes_nothing(leg):
         make_compliant(spec, muscles="soleus_r", model=toy)
 
 
+def test_a_muscle_with_no_equilibrium_at_qpos0_is_refused_before_any_change(leg):
+    native_spec, native = leg
+    spec = native_spec.copy()
+    # The soleus's fibre at qpos0 made 0.155 L_opt long, below De Groote's shortest, 0.2 L_opt.
+    length0 = float(native.tendon_length0[native.tendon("soleus_r_tendon").id])
+    soleus = spec.actuator("soleus_r")
+    soleus.lengthrange = [length0 - 0.002, length0 + 0.05]
+    soleus.gainprm[0] = 0.1
+    model = _quiet(spec.compile)
+    with pytest.raises(ModelError, match="muscle 'soleus_r': no equilibrium at qpos0"):
+        make_compliant(spec, muscles=["gasmed_r", "soleus_r"], model=model)
+    assert spec.actuator("gasmed_r") is not None and spec.numeric("gasmed_r/hillmt_f_max") is None
+
+
 def test_the_paper_activation_warns_of_u_over_b(leg):
     spec, model = leg
     with pytest.warns(UserWarning, match=r"settles at u/b = 1.6 u, not at u") as caught:

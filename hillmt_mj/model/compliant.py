@@ -19,6 +19,7 @@ from hillmt_mj.model.components import attach
 from hillmt_mj.model.files import PREFIX, ModelError
 from hillmt_mj.model.native import NativeMuscle, compiled, mapping_table, native_muscles
 from hillmt_mj.params import Muscle
+from hillmt_mj.physics import unit_law
 
 #: OpenSim's DeGrooteFregly2016Muscle default (De Groote et al. 2016): the tendon's strain at F_max.
 DEFAULT_TENDON_STRAIN_AT_F_MAX = 0.049
@@ -81,8 +82,10 @@ def make_compliant(
     Raises:
         ModelError: a selected actuator is not a muscle on a tendon with
             gear 1 and a length range; its mapping gives a tendon slack
-            length <= 0; a strain is given for a muscle not selected; or
-            `model` is not the spec compiled (its actuators differ).
+            length <= 0 or no force equilibrium at qpos0 (the MT length
+            shorter than the slack length plus the shortest fibre); a strain
+            is given for a muscle not selected; or `model` is not the spec
+            compiled (its actuators differ).
         ValueError: a unit's parameters are out of range (naming the muscle).
     """
     if model is not None:
@@ -174,6 +177,12 @@ def _muscle(m: NativeMuscle, law: str, strain, activation_dynamics: str, fields:
     }
     values.update(fields)
     try:
-        return Muscle(**values)
+        muscle = Muscle(**values)
     except (TypeError, ValueError) as err:
         raise ValueError(f"muscle {m.actuator!r}: {err}") from None
+    try:
+        # attach checks this too, but only as it reaches the muscle: checked here, a refusal changes nothing.
+        unit_law.rest_fiber_length(muscle, m.mt_length_qpos0_m)
+    except unit_law.NoEquilibriumError as err:
+        raise ModelError(f"muscle {m.actuator!r}: {err}") from None
+    return muscle
