@@ -269,6 +269,11 @@ def _pose(model, t_s, *, motion: bool):
     return qpos, qvel
 
 
+def _native_names(units):
+    """The native muscle's name of each unit (prefix "soleus_r/" -> "soleus_r")."""
+    return [unit.prefix.removesuffix("/") for unit in units]
+
+
 def _run(model, *, t_end_s, excitation, motion: bool, activation0: float | None = None):
     """Step the held model along the pose under its Controller, each unit's ctrl set by name each step.
 
@@ -285,7 +290,8 @@ def _run(model, *, t_end_s, excitation, motion: bool, activation0: float | None 
     n = round(t_end_s / model.opt.timestep)
     qpos, qvel = np.empty((n + 1, model.nq)), np.empty((n + 1, model.nv))
     act, u = np.empty((n + 1, model.na)), np.empty((n + 1, len(units)))
-    exc = [model.actuator(unit.prefix + "hillmt_excitation").id for unit in units]
+    # Each unit's ctrl by the native muscle's name, as a controller of the native model wrote it.
+    exc = [model.actuator(name).id for name in _native_names(units)]
     if activation0 is not None:
         for unit in units:
             hillmt_mj.set_unit_state(model, d, unit.prefix, activation=activation0)
@@ -310,9 +316,12 @@ def test_triceps_become_units_on_their_own_tendons(leg, triceps):
     mapped = {m.actuator: m for m in native_muscles(native, muscles=list(TRICEPS))}
     for row in table.itertuples():
         unit, m = units[row.prefix], mapped[row.actuator]
-        with pytest.raises(KeyError):
-            model.actuator(row.actuator)  # the native actuator is gone
-        assert model.actuator(row.excitation_actuator).id == unit.excitation
+        # The native name is now the unit's excitation: ctrl written by it drives the unit.
+        assert row.excitation_actuator == row.actuator
+        excitation = model.actuator(row.actuator)
+        assert excitation.id == unit.excitation
+        assert model.actuator_gaintype[excitation.id] == mujoco.mjtGain.mjGAIN_FIXED
+        assert model.actuator_gainprm[excitation.id, 0] == 0.0  # an input: it applies no force itself
         assert model.tendon(int(unit.tendon)).name == m.tendon  # on the native muscle's own tendon
         assert unit.muscle.law == "degroote2016"
         assert unit.muscle.activation_dynamics == "degroote2016"
@@ -331,6 +340,21 @@ def test_triceps_become_units_on_their_own_tendons(leg, triceps):
         assert model.actuator_gaintype[j] == mujoco.mjtGain.mjGAIN_MUSCLE
         np.testing.assert_array_equal(model.actuator_gainprm[j], native.actuator_gainprm[i])
         assert model.actuator(name).trnid[0] == native.actuator(name).trnid[0]
+
+
+def test_ctrl_by_the_native_name_drives_the_unit_and_survives_a_save(triceps):
+    """A controller of the native model writes d.ctrl by the muscle's name; the unit follows, saved or not."""
+    spec, model, _ = triceps
+    saved = mujoco.MjModel.from_xml_string(_quiet(spec.to_xml))
+    for m in (model, saved):
+        held = _held(m, timestep_s=RK4_STEP_S)
+        d = mujoco.MjData(held)
+        with hillmt_mj.installed(_quiet(hillmt_mj.Controller, held), d):
+            d.actuator("soleus_r").ctrl = 0.5  # the others stay at 0
+            mujoco.mj_step(held, d, 200)
+        state = {p: hillmt_mj.unit_state(held, d, p + "/") for p in TRICEPS}
+        assert state["soleus_r"].excitation == 0.5 and state["soleus_r"].activation > 0.4
+        assert state["gasmed_r"].activation == 0.0 and state["gaslat_r"].activation == 0.0
 
 
 def test_a_strain_per_muscle(leg):

@@ -18,6 +18,7 @@ import mujoco
 from hillmt_mj.model.components import attach
 from hillmt_mj.model.files import PREFIX, ModelError
 from hillmt_mj.model.native import NativeMuscle, compiled, mapping_table, native_muscles
+from hillmt_mj.model.readback import EXCITATION_ALIAS
 from hillmt_mj.params import Muscle
 from hillmt_mj.physics import unit_law
 
@@ -47,11 +48,12 @@ def make_compliant(
     dynprm's. The native actuator is deleted and a unit is attached under
     ``prefix`` on the same tendon; it starts in force equilibrium at qpos0.
 
-    Drive a unit as the native muscle was driven: its excitation is the
-    actuator ``prefix + "hillmt_excitation"`` (``"soleus_r/hillmt_excitation"``
-    for the soleus by default), 0 to 1, the table's ``excitation_actuator``;
-    a controller that wrote ``data.actuator("soleus_r").ctrl`` writes that
-    name instead. Units move only under a `Controller` (hillmt_mj.installed).
+    Drive a unit as the native muscle was driven: its excitation actuator
+    takes the native muscle's name (0 to 1, within the native ctrlrange's
+    clamp [0, 1]), so a controller that wrote ``data.actuator("soleus_r").ctrl``
+    or ``data.ctrl`` by that name's id drives the unit; the unit's other
+    elements are under ``prefix`` ("soleus_r/" by default). Units move only
+    under a `Controller` (hillmt_mj.installed).
 
     The default activation law is De Groote's (activation tends to the
     excitation, as a native muscle's does). ``activation_dynamics="paper"``
@@ -115,10 +117,13 @@ def make_compliant(
     for m, unit_prefix, muscle in units:
         spec.delete(spec.actuator(m.actuator))
         attach(spec, prefix=unit_prefix, tendon=m.tendon, params=muscle)
+        # The unit's excitation takes the native name: ctrl written by it drives the unit.
+        spec.actuator(unit_prefix + PREFIX + "excitation").name = m.actuator
+        spec.add_numeric(name=unit_prefix + PREFIX + EXCITATION_ALIAS + m.actuator, data=[0.0])
     return mapping_table(
         [m for m, _, _ in units],
         prefix=[p for _, p, _ in units],
-        excitation_actuator=[p + PREFIX + "excitation" for _, p, _ in units],
+        excitation_actuator=[m.actuator for m, _, _ in units],
         law=[law] * len(units),
         activation_dynamics=[activation_dynamics] * len(units),
         tendon_strain_at_f_max_1=[strains[m.actuator] for m, _, _ in units],

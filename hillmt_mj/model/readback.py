@@ -12,6 +12,10 @@ from hillmt_mj.model.numerics import SAVED_RTOL, has_force_actuator, numeric_or,
 from hillmt_mj.params import Muscle, Params
 from hillmt_mj.physics import unit_law
 
+#: A unit's excitation under another name (after its prefix + PREFIX): the numeric
+#: EXCITATION_ALIAS + that actuator's name, as DRAG_MARK + a site's name marks drag.
+EXCITATION_ALIAS = "excitation_is:"
+
 
 @dataclasses.dataclass(frozen=True)
 class Unit:
@@ -109,7 +113,7 @@ def find_units(model: mujoco.MjModel, *, template: Params | None = None) -> list
         name = prefix + PREFIX
         try:
             ids = {
-                "excitation": model.actuator(name + "excitation").id,
+                "excitation": _excitation_id(model, name),
                 "activation": model.actuator(name + "activation").id,
                 "ce": model.actuator(name + "ce").id,
                 "work": model.actuator(name + "ce_work").id,
@@ -200,6 +204,27 @@ def _at_rest(prefix: str, muscle: Muscle, length0: float, fiber0: float, *, own:
         optimal = muscle.optimal_fiber_length_m or muscle.optimal_length_m
         muscle = dataclasses.replace(muscle, optimal_length_m=optimal, start_length_ratio=fiber0 / optimal)
     return muscle, fiber0, offset
+
+
+def _excitation_id(model: mujoco.MjModel, name: str) -> int:
+    """A unit's excitation actuator: ``name + "excitation"``, or the one its alias numeric names.
+
+    `make_compliant` gives a unit the native muscle's name, so that ctrl written
+    by that name drives it; the numeric ``name + EXCITATION_ALIAS + actuator``
+    records which (`name` is the unit's prefix + PREFIX).
+
+    Raises:
+        KeyError: neither is there.
+    """
+    try:
+        return model.actuator(name + "excitation").id
+    except KeyError:
+        mark = name + EXCITATION_ALIAS
+        for i in range(model.nnumeric):
+            numeric = model.numeric(i).name
+            if numeric.startswith(mark):
+                return model.actuator(numeric[len(mark) :]).id
+        raise
 
 
 def find_drags(model: mujoco.MjModel) -> list[Drag]:
