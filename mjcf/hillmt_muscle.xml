@@ -14,9 +14,11 @@
 
   The three states are dyntype="user": their rates reach MuJoCo only through
   the Controller's mjcb_act_dyn (d(act)/dt = ctrl, exactly what "integrator"
-  would do). With no Controller installed they hold still, so a rate left in
-  ctrl by an earlier Controller is never integrated, and the saved model
-  loads and steps in plain MuJoCo (the unit is then inert).
+  would do), and the SEE's force only through its mjcb_act_bias. With no
+  Controller installed the states hold still, so a rate left in ctrl by an
+  earlier Controller is never integrated, and the SEE applies no force: the
+  saved model loads and steps in plain MuJoCo, and the unit is then inert
+  (no force on the host, whatever its pose).
 -->
 <mujoco model="hillmt_muscle">
   <custom>
@@ -51,12 +53,16 @@
     <!-- CE activation act (1); its rate d(act)/dt (1/s) is set by the callback (Eq. 7). -->
     <general name="hillmt_activation" class="hillmt_state" tendon="hillmt_mt"/>
     <!-- CE length change l_ce (m), rate (m/s) set by the callback (Eq. 8).
-         The SEE in series: force (N) = k l_ce - k L_mt = -k * stretch, with
-         k = 1250 N/m; forcerange makes it tension-only (Eq. 10). Its lower
+         The SEE in series: force (N) = k l_ce + k rest - k L_mt = -k * stretch,
+         with k = 1250 N/m; forcerange makes it tension-only (Eq. 10). Its lower
          bound, 1e10 N, is never reached; it is finite because MuJoCo saves
-         -inf as 0, and would then refuse the saved model. -->
+         -inf as 0, and would then refuse the saved model.
+         The force is a user bias, biasprm = [k rest, -k, 0, k], that the
+         Controller's mjcb_act_bias computes (hillmt_mj/control/see.py), with
+         no gain: with no Controller installed MuJoCo's user bias is 0, so the
+         SEE does not pull and the unit is inert. -->
     <general name="hillmt_ce" class="hillmt_muscle" tendon="hillmt_mt" dyntype="user"
-             gaintype="fixed" gainprm="1250" biastype="affine" biasprm="0 -1250 0"
+             gaintype="fixed" gainprm="0" biastype="user" biasprm="0 -1250 0 1250"
              forcelimited="true" forcerange="-1e10 0"/>
     <!-- CE work done while shortening W (J), the state of shortening deactivation;
          its rate F max(v_CE, 0) (W) is set by the callback, 0 while that is off. -->

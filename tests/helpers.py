@@ -79,3 +79,25 @@ def run_host(m, clock: Params, *, controller=None):
 FORCE_LENGTH = {"force_length": True, "start_length_ratio": 1.1}
 DEACTIVATION = {"shortening_deactivation": True, "deactivation_coefficient": 2.0}
 BOTH = FORCE_LENGTH | DEACTIVATION
+
+
+# --- a rod hanging from a hinge, under gravity (tests/test_inert.py) ----------------------
+
+
+def hanging_arm(*, unit: bool, timestep_s: float, arm_kg: float = 0.5, arm_m: float = 0.3) -> mujoco.MjSpec:
+    """A uniform rod on a hinge (axis y), held out along +x at q = 0; a unit "u/" on the hinge, or none.
+
+    The unit's moment arm is -0.02 m, so the falling arm (q > 0) stretches its MT by 0.02 q (m):
+    a SEE that pulls is felt.
+    """
+    spec = mujoco.MjSpec()
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    spec.option.timestep = timestep_s
+    body = spec.worldbody.add_body(name="arm")
+    body.add_joint(name="hinge", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0.0, 1.0, 0.0])
+    body.add_geom(
+        type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=[0, 0, 0, arm_m, 0, 0], size=[0.01, 0, 0], mass=arm_kg
+    )
+    if unit:
+        hillmt_mj.attach(spec, prefix="u/", joint="hinge", moment_arm_m=-0.02)
+    return spec

@@ -93,9 +93,9 @@ def test_a_native_value_may_stray_by_a_saved_models_rounding_and_no_more(off, re
     # an SEE stiffness of 1250 N/m written 1e-4 off is an edit, not a rounding.
     m = pulley.build_model()
     ce = m.actuator(files.PREFIX + "ce").id
-    m.actuator_gainprm[ce, 0] *= 1.0 + off
+    m.actuator_biasprm[ce, 3] *= 1.0 + off  # the SEE's stiffness, in its user bias (control/see.py)
     if refused:
-        with pytest.raises(files.ModelError, match="SEE stiffness in the CE actuator's gain"):
+        with pytest.raises(files.ModelError, match="SEE stiffness in the CE actuator's bias"):
             callback.Controller(m)
     else:
         callback.Controller(m)

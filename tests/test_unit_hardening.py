@@ -221,11 +221,11 @@ def test_a_two_joint_unit_puts_force_times_each_moment_arm_on_each_joint():
     d.qpos[:] = [-0.2, -0.3]  # rad: both joints turned against the muscle, so the SEE is stretched
     with hillmt_mj.installed(hillmt_mj.Controller(m), d):
         mujoco.mj_forward(m, d)
+        state = hillmt_mj.unit_state(m, d, "pl/")
     tension_N = -d.actuator_force[m.actuator("pl/hillmt_ce").id]
-    state = hillmt_mj.unit_state(m, d, "pl/")
     # The MT length change is -sum r_i q_i; the SEE pulls k times it.
-    assert state.mt_length_m == -(0.003 * -0.2 + R_M * -0.3)
-    assert tension_N == pytest.approx(1250.0 * state.mt_length_m, rel=1e-12)
+    assert state.mt_length_change_m == -(0.003 * -0.2 + R_M * -0.3)
+    assert tension_N == pytest.approx(1250.0 * state.mt_length_change_m, rel=1e-12)
     assert state.force_N == tension_N
     knee, ankle = m.joint("knee").dofadr[0], m.joint("ankle").dofadr[0]
     assert d.qfrc_actuator[knee] == 0.003 * tension_N
@@ -267,24 +267,62 @@ def test_the_see_is_at_rest_at_the_hosts_reference_pose():
 def test_unit_state_is_the_raw_arrays_through_the_laws():
     m = crank().compile()
     d = mujoco.MjData(m)
-    steps(m, d, hillmt_mj.Controller(m), 1500, u=1.0)
-    s = hillmt_mj.unit_state(m, d, "leg/")
+    controller = hillmt_mj.Controller(m)
+    steps(m, d, controller, 1500, u=1.0)
+    with hillmt_mj.installed(controller, d):
+        s = hillmt_mj.unit_state(m, d, "leg/")  # driven: inside the block
+    assert s == hillmt_mj.unit_state(m, d, "leg/", driven=True)  # the same, read after the block
     act = d.act[m.actuator("leg/hillmt_activation").actadr[0]]
     l_ce = d.act[m.actuator("leg/hillmt_ce").actadr[0]]
     q, w = d.qpos[0], d.qvel[0]
     stretch = -R_M * q - l_ce
     force = 1250.0 * stretch if stretch > 0 else 0.0
-    assert s.activation == act and s.excitation == 1.0
-    assert s.ce_length_m == 0.02 + l_ce  # lambda0 L_opt + Delta L_CE (m)
-    assert s.mt_length_m == -R_M * q and s.see_stretch_m == stretch
+    assert s.driven and s.activation == act and s.excitation == 1.0
+    # Lengths absolute, their changes from rest besides: lambda0 L_opt = 0.02 m is the rest of both.
+    assert s.ce_length_m == 0.02 + l_ce and s.ce_length_change_m == l_ce
+    assert s.mt_length_change_m == -R_M * q and s.mt_length_m == 0.02 + -R_M * q
+    assert s.see_stretch_m == stretch and s.mt_velocity_m_per_s == -R_M * w
     assert s.force_N == pytest.approx(force, rel=1e-15)
     v = muscle.ce_shortening_velocity(force, act, f_max_N=10.0, v_max_m_per_s=0.18, capacity_scale=1.0)
-    assert s.ce_velocity_m_per_s == v
+    assert l_ce < 0.0 and v > 0.0  # shortening: the velocity is negative, as in the traces
+    assert s.ce_velocity_m_per_s == -v
     assert s.mt_power_W == pytest.approx(force * R_M * w, rel=1e-12)
     assert s.ce_power_W == pytest.approx(force * v, rel=1e-12)
     assert s.see_power_W == pytest.approx(s.mt_power_W - s.ce_power_W, rel=1e-12)
+    # Outside the block the unit is inert: the same lengths, its CE frozen, its SEE pulling nothing.
+    inert = hillmt_mj.unit_state(m, d, "leg/")
+    assert inert == hillmt_mj.unit_state(m, d, "leg/", driven=False) and not inert.driven
+    assert (inert.ce_length_m, inert.mt_length_m, inert.see_stretch_m) == (
+        s.ce_length_m,
+        s.mt_length_m,
+        s.see_stretch_m,
+    )
+    assert inert.mt_velocity_m_per_s == -R_M * w and inert.activation == act
+    assert inert.ce_velocity_m_per_s == 0.0 and inert.force_N == 0.0
+    assert inert.mt_power_W == inert.ce_power_W == inert.see_power_W == 0.0
     with pytest.raises(hillmt_mj.ModelError, match="no muscle-tendon unit 'arm/'"):
         hillmt_mj.unit_state(m, d, "arm/")
+
+
+def test_unit_state_of_the_trace_is_the_traces_convention():
+    """A unit on the paper's crank, recorded: its state arrays are the reference's traces, signs and all."""
+    m = crank().compile()
+    d = mujoco.MjData(m)
+    controller = hillmt_mj.Controller(m, excitation={"leg/": hillmt_mj.Bursts(0.1, 0.1)})
+    states = mjstep.record(m, d, controller, t_end_s=0.3).unit_states()["leg/"]
+    truth = run(hillmt_mj.Params(t_end_s=0.3), engine_name="reference").trace
+    rest = 0.02  # lambda0 L_opt (m)
+    for field, trace in (
+        ("ce_length_change_m", "ce_length_m"),
+        ("ce_velocity_m_per_s", "ce_velocity_m_per_s"),
+        ("mt_length_change_m", "mt_length_m"),
+        ("mt_velocity_m_per_s", "mt_velocity_m_per_s"),
+    ):
+        ours, theirs = states[field], getattr(truth, trace)
+        assert np.min(ours) == pytest.approx(np.min(theirs), rel=5e-3), field  # most negative: shortening
+        assert np.min(theirs) < 0.0
+    np.testing.assert_array_equal(states["ce_length_m"], rest + states["ce_length_change_m"])
+    np.testing.assert_array_equal(states["mt_length_m"], rest + states["mt_length_change_m"])
 
 
 def test_record_returns_every_units_state_as_arrays_and_a_frame():
@@ -294,13 +332,13 @@ def test_record_returns_every_units_state_as_arrays_and_a_frame():
     recording = mjstep.record(m, d, controller, t_end_s=0.03)
     qpos, qvel, act = recording
     states = recording.unit_states()["leg/"]
-    final = hillmt_mj.unit_state(m, d, "leg/")
+    final = hillmt_mj.unit_state(m, d, "leg/", driven=True)  # as the Controller stepped it
     for field in ("activation", "ce_length_m", "force_N", "mt_length_m", "mt_power_W"):
         assert states[field][-1] == getattr(final, field), field
     on = (recording.time_s >= 0.01 - DT_S / 2) & (recording.time_s < 0.02 - DT_S / 2)
     np.testing.assert_array_equal(states["excitation"], on.astype(float))
     frame = recording.frame()
-    assert frame.shape == (len(qpos), 10)
+    assert frame.shape == (len(qpos), 13)  # UnitState's fields less `driven`
     np.testing.assert_array_equal(frame[("leg/", "force_N")].to_numpy(), states["force_N"])
 
 

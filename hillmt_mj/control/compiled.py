@@ -25,7 +25,6 @@ Drag rows are written per mjData, which the table records by address
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import threading
 
@@ -293,6 +292,7 @@ def _apply_one(ints, floats, data):
 
 def apply(ints: np.ndarray, floats: np.ndarray, data: mujoco.MjData) -> None:
     """Run one packed plan on an MjData (the compiled `_Plan.__call__`)."""
+    data_offsets()  # the table must hold the offsets before any call (a direct call may come first)
     _apply_one(ints, floats, data._address)
 
 
@@ -332,15 +332,17 @@ def pack(plan, model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
     return np.array(ints, dtype=np.int64), np.array(floats + tail + [0.0], dtype=np.float64)
 
 
+@functools.cache
 def data_offsets() -> tuple[int, ...]:
-    """`layout.data_offsets`, written into the table the compiled code reads."""
+    """`layout.data_offsets`, written once into the table the compiled code reads."""
     offsets = layout.data_offsets()
     _TABLE[_OFFSETS : _OFFSETS + len(offsets)] = offsets
     return offsets
 
 
+@functools.cache
 def model_offsets() -> tuple[int, ...]:
-    """`layout.model_offsets`, written into the table the compiled code reads."""
+    """`layout.model_offsets`, written once into the table the compiled code reads."""
     offsets = layout.model_offsets()
     _TABLE[_MODEL_OFFSETS : _MODEL_OFFSETS + len(offsets)] = offsets
     return offsets
@@ -434,23 +436,3 @@ def written_data() -> tuple[set[int], int]:
     """mjData addresses given drag rows since `reset_counters`, and how many writes went unrecorded."""
     n = int(_TABLE[_N_DATA])
     return {int(a) for a in _TABLE[_DATA : _DATA + n]}, int(_TABLE[_DATA_OVERFLOW])
-
-
-@contextlib.contextmanager
-def open_loop():
-    """A block in which the units' states integrate the rates in ctrl, with no Controller.
-
-    For replaying recorded ctrl open loop (the benchmark's floor): only the
-    `native_act_dyn` is installed, d(act)/dt = ctrl, which is what a
-    dyntype="integrator" state would do.
-
-    Raises:
-        RuntimeError: mjcb_act_dyn is installed already (a Controller's block, say).
-    """
-    if mujoco.get_mjcb_act_dyn() is not None:
-        raise RuntimeError("open_loop: mjcb_act_dyn is installed already (inside a Controller's block?)")
-    mujoco.set_mjcb_act_dyn(native_act_dyn())
-    try:
-        yield
-    finally:
-        mujoco.set_mjcb_act_dyn(None)

@@ -60,11 +60,12 @@ def shared():
             else; inside, a Controller that runs from Python (numpy, or a
             `then`) is installed, which would need mjcb_control for itself.
     """
-    from hillmt_mj.control import compiled
+    from hillmt_mj.control import compiled, see
 
-    # Both pointers first, made in this thread: making them compiles probe models.
+    # The pointers first, made in this thread: making them compiles probe models.
     act_dyn = compiled.native_act_dyn()
     control = compiled.native_callback()
+    act_bias = see.native_see_bias()
     holder = _Shared()
     with _INSTALL_LOCK:
         _refuse_if_taken(_holder[0])
@@ -74,8 +75,10 @@ def shared():
         compiled.reset_counters()
         mujoco.set_mjcb_control(control)
         mujoco.set_mjcb_act_dyn(act_dyn)
+        mujoco.set_mjcb_act_bias(act_bias)
         yield
     finally:
+        mujoco.set_mjcb_act_bias(None)
         mujoco.set_mjcb_act_dyn(None)
         mujoco.set_mjcb_control(previous)
         with _INSTALL_LOCK:
@@ -94,6 +97,10 @@ def _refuse_if_taken(holder) -> None:
     if mujoco.get_mjcb_act_dyn() is not None:
         raise InstallationError(
             "mjcb_act_dyn is installed by something else; hillmt_mj's units need it for their states"
+        )
+    if mujoco.get_mjcb_act_bias() is not None:
+        raise InstallationError(
+            "mjcb_act_bias is installed by something else; hillmt_mj's units need it for their SEE's force"
         )
 
 
@@ -176,7 +183,7 @@ def installed(callback, *data: mujoco.MjData):
         finally:
             mujoco.set_mjcb_control(previous)
         return
-    from hillmt_mj.control import compiled
+    from hillmt_mj.control import compiled, see
 
     for d in data:
         callback.bind(d)
@@ -203,13 +210,16 @@ def installed(callback, *data: mujoco.MjData):
     previous = mujoco.get_mjcb_control()
     problem = None
     try:
-        # Both pointers first: making them compiles probe models, which calls any installed callback.
+        # The pointers first: making them compiles probe models, which calls any installed callback.
         act_dyn = compiled.native_act_dyn()
+        act_bias = see.native_see_bias()
         control = install()
         mujoco.set_mjcb_control(control)
         mujoco.set_mjcb_act_dyn(act_dyn)
+        mujoco.set_mjcb_act_bias(act_bias)
         yield callback
     finally:
+        mujoco.set_mjcb_act_bias(None)
         mujoco.set_mjcb_act_dyn(None)
         mujoco.set_mjcb_control(previous)
         try:
@@ -220,3 +230,27 @@ def installed(callback, *data: mujoco.MjData):
                 _holder[0] = None
     if problem is not None:
         raise problem
+
+
+@contextlib.contextmanager
+def open_loop():
+    """A block in which the units' states integrate the rates in ctrl, with no Controller.
+
+    For replaying recorded ctrl open loop (the benchmark's floor): only the
+    `native_act_dyn`, d(act)/dt = ctrl, which is what a dyntype="integrator"
+    state would do, and the SEE's force (`see.native_see_bias`) are installed.
+
+    Raises:
+        RuntimeError: mjcb_act_dyn is installed already (a Controller's block, say).
+    """
+    from hillmt_mj.control import compiled, see
+
+    if mujoco.get_mjcb_act_dyn() is not None:
+        raise RuntimeError("open_loop: mjcb_act_dyn is installed already (inside a Controller's block?)")
+    mujoco.set_mjcb_act_dyn(compiled.native_act_dyn())
+    mujoco.set_mjcb_act_bias(see.native_see_bias())
+    try:
+        yield
+    finally:
+        mujoco.set_mjcb_act_bias(None)
+        mujoco.set_mjcb_act_dyn(None)

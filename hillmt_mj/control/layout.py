@@ -25,11 +25,14 @@ DATA_FIELDS = (
     "xfrc_applied",
     "sensordata",
     "site_xmat",
+    "actuator_velocity",
 )
 #: What makes an unregistered model a copy of a registered one: these sizes
 #: and arrays equal (the plan's ids follow from them; the numerics are the units').
 MODEL_SIZES = ("nq", "nv", "nu", "na", "nbody", "nsite", "nsensordata", "nnumericdata")
 MODEL_ARRAYS = ("numeric_data", "actuator_gainprm", "actuator_biasprm")
+#: mjModel's arrays the SEE's bias callback (`see`) reads besides MODEL_ARRAYS' biasprm.
+BIAS_ARRAYS = ("actuator_actadr",)
 
 
 @functools.cache
@@ -95,7 +98,7 @@ def _probe_model(n: int) -> mujoco.MjModel:
 
 @functools.cache
 def model_offsets() -> tuple[int, ...]:
-    """Byte offsets in mjModel of MODEL_SIZES, then of MODEL_ARRAYS' pointers, found and checked once.
+    """Byte offsets in mjModel of MODEL_SIZES, then of MODEL_ARRAYS' and BIAS_ARRAYS' pointers, found once.
 
     The sizes are the struct's first fields, one int64 each in MuJoCo's field
     order; each array's pointer is found by its value in a probe model. Both
@@ -119,7 +122,7 @@ def model_offsets() -> tuple[int, ...]:
     if base is None:
         raise RuntimeError("hillmt_mj.compiled: cannot find mjModel's array pointers")
     arrays = {}
-    for name in MODEL_ARRAYS:
+    for name in MODEL_ARRAYS + BIAS_ARRAYS:
         offset = _find_word(m._address, getattr(m, name).ctypes.data, start=base)
         if offset is None:
             raise RuntimeError(f"hillmt_mj.compiled: cannot find mjModel.{name}'s pointer")
@@ -131,7 +134,7 @@ def model_offsets() -> tuple[int, ...]:
         for name, offset in arrays.items():
             if ctypes.c_uint64.from_address(m._address + offset).value != getattr(m, name).ctypes.data:
                 raise RuntimeError(f"hillmt_mj.compiled: mjModel.{name} is not where the callback reads it")
-    return tuple(sizes[n] for n in MODEL_SIZES) + tuple(arrays[n] for n in MODEL_ARRAYS)
+    return tuple(sizes[n] for n in MODEL_SIZES) + tuple(arrays[n] for n in MODEL_ARRAYS + BIAS_ARRAYS)
 
 
 def _find_word(address: int, value: int, *, start: int, limit: int = 1 << 16) -> int | None:

@@ -120,8 +120,9 @@ def apply_muscle(spec: mujoco.MjSpec, muscle: Muscle, *, name: str = PREFIX) -> 
         spec.numeric(name + numeric).data = [float(getattr(muscle, field))]  # a switch as 0.0/1.0
     k = muscle.stiffness_N_per_m
     ce = spec.actuator(name + "ce")
-    ce.gainprm[0] = k
-    ce.biasprm[:3] = [0.0, -k, 0.0]
+    # The SEE's force is a user bias (control/see.py): no gain, k in the bias's fourth slot.
+    ce.gainprm[0] = 0.0
+    ce.biasprm[:4] = [0.0, -k, 0.0, k]
 
 
 def read_params(model: mujoco.MjModel, *, prefix: str = "", template: Params | None = None) -> Params:
@@ -247,7 +248,12 @@ def _refuse(what: str, native: float, numeric: float, name: str) -> None:
 
 def _check_see(model: mujoco.MjModel, name: str, k: float, rest: float = 0.0) -> None:
     ce = model.actuator(name + "ce").id
-    _refuse("the SEE stiffness in the CE actuator's gain (N/m)", model.actuator_gainprm[ce, 0], k, name)
+    if model.actuator_biastype[ce] == mujoco.mjtBias.mjBIAS_USER:
+        # The SEE's force is the Controller's bias (control/see.py): k in its fourth slot, no gain.
+        _refuse("the SEE stiffness in the CE actuator's bias (N/m)", model.actuator_biasprm[ce, 3], k, name)
+        _refuse("the CE actuator's gain", model.actuator_gainprm[ce, 0], 0.0, name)
+    else:  # a model saved before the unit was inert: an affine bias and k in the gain
+        _refuse("the SEE stiffness in the CE actuator's gain (N/m)", model.actuator_gainprm[ce, 0], k, name)
     _refuse("the SEE stiffness in the CE actuator's bias (N/m)", -model.actuator_biasprm[ce, 1], k, name)
     _refuse(
         "k times the MT rest length in the CE actuator's bias (N)",

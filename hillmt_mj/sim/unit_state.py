@@ -5,9 +5,14 @@ ctrl), never from the stage values an RK4 step leaves in actuator_length or
 ten_length, and through the same laws the Controller applies: what the unit
 is doing at this instant, consistent with the next step.
 
-Sign conventions are the paper's (Fig. 2, `traces`): the CE velocity is
-positive when shortening; MT and CE powers are positive when the element
-delivers work (shortening under tension), the SEE's during recoil.
+One convention, the traces' (`traces`, the paper's Fig. 2): lengths are
+absolute (m), each with its change from rest as a separate ``*_change_m``
+field; velocities are the rates of those lengths, negative when shortening;
+MT and CE powers are positive when the element delivers work (shortening
+under tension), the SEE's during recoil.
+
+With no Controller installed the unit is inert (its CE frozen, its SEE
+pulling nothing: `control.see`), and its state says so.
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ import dataclasses
 import mujoco
 import numpy as np
 
+from hillmt_mj.control import see
 from hillmt_mj.model import readback
 from hillmt_mj.model.files import ModelError
 from hillmt_mj.physics import load, muscle
@@ -24,33 +30,51 @@ from hillmt_mj.physics import load, muscle
 
 @dataclasses.dataclass(frozen=True)
 class UnitState:
-    """One muscle-tendon unit at one instant.
+    """One muscle-tendon unit at one instant, in the traces' convention (`traces`).
+
+    Lengths are absolute, with their changes from rest (the CE at lambda0
+    L_opt, the MT at the host's reference pose) as ``*_change_m``; velocities
+    are those lengths' rates, negative when shortening. The paper's SEE is a
+    linear spring with no slack length, so the MT's length is the CE's plus
+    the SEE's stretch, and at rest it is the CE's rest length lambda0 L_opt.
 
     Attributes:
         excitation: neural excitation u (1), within its ctrlrange.
         activation: CE activation (1); the paper's law settles at u/b = 1.6.
         ce_length_m: CE length L_CE = lambda0 L_opt + Delta L_CE (m).
-        ce_velocity_m_per_s: CE shortening velocity (m/s), positive when shortening.
-        force_N: MT force, the SEE's tension (N), >= 0.
-        see_stretch_m: SEE stretch L_MT - rest - Delta L_CE (m); < 0 when slack.
-        mt_length_m: the MT tendon's length (m), as MuJoCo measures it; its
-            rest length at the reference pose is that less `see_stretch_m`
-            less Delta L_CE.
+        ce_length_change_m: Delta L_CE, the CE's change from its rest length
+            lambda0 L_opt (m); negative when shortened.
+        ce_velocity_m_per_s: d L_CE / dt (m/s), negative when shortening;
+            0 for an inert unit, whose CE is frozen.
+        force_N: MT force, the SEE's tension (N), >= 0; 0 for an inert unit.
+        see_stretch_m: SEE stretch L_MT - L_CE = Delta L_MT - Delta L_CE (m);
+            < 0 when slack.
+        mt_length_m: MT length L_MT = L_CE + SEE stretch = lambda0 L_opt +
+            Delta L_MT (m).
+        mt_length_change_m: Delta L_MT, the MT tendon's change from its
+            length at the host's reference pose (m); negative when shortened.
+        mt_velocity_m_per_s: d L_MT / dt (m/s), negative when shortening.
         mt_power_W: F times the MT shortening velocity (W).
         ce_power_W: F times the CE shortening velocity (W).
         see_power_W: the SEE's, MT less CE power (W); positive during recoil.
+        driven: whether a Controller drives the unit (`driven=` of
+            `unit_state`); False: the unit is inert.
     """
 
     excitation: float
     activation: float
     ce_length_m: float
+    ce_length_change_m: float
     ce_velocity_m_per_s: float
     force_N: float
     see_stretch_m: float
     mt_length_m: float
+    mt_length_change_m: float
+    mt_velocity_m_per_s: float
     mt_power_W: float
     ce_power_W: float
     see_power_W: float
+    driven: bool = True
 
 
 def find_unit(model: mujoco.MjModel, prefix: str) -> readback.Unit:
@@ -90,9 +114,26 @@ def mt_kinematics(model: mujoco.MjModel, unit: readback.Unit, qpos, qvel) -> tup
 
 
 def states_of(
-    model, unit, *, excitation, activation, ce_change_m, ce_work_J, mt_length_m, mt_velocity_m_per_s
+    model,
+    unit,
+    *,
+    excitation,
+    activation,
+    ce_change_m,
+    ce_work_J,
+    mt_length_m,
+    mt_velocity_m_per_s,
+    driven=True,
 ):
-    """`UnitState` fields as arrays of any shape, by the Controller's laws."""
+    """`UnitState` fields as arrays of any shape, by the Controller's laws (driven) or inert.
+
+    Args:
+        mt_length_m: the MT tendon's length as MuJoCo measures it (m).
+        mt_velocity_m_per_s: its rate (m/s), negative when shortening.
+        driven: False: no Controller drives the unit, so its CE holds still
+            and its SEE pulls nothing (a model saved before the unit was
+            inert, with an affine SEE, still pulls).
+    """
     m = unit.muscle
     lo, hi = (
         model.actuator_ctrlrange[unit.excitation]
@@ -100,7 +141,8 @@ def states_of(
         else (-np.inf, np.inf)
     )
     u = np.minimum(np.maximum(excitation, lo), hi)
-    stretch = mt_length_m - unit.mt_rest_length_m - ce_change_m
+    mt_change = mt_length_m - unit.mt_rest_length_m
+    stretch = mt_change - ce_change_m
     force = muscle.see_force(stretch, stiffness_N_per_m=m.stiffness_N_per_m)
     scale = muscle.capacity_scale(
         ce_change_m, ce_work_J, **{f: getattr(m, f) for f in muscle.EXTENSION_FIELDS}
@@ -108,23 +150,31 @@ def states_of(
     shortening = muscle.ce_shortening_velocity(
         force, activation, f_max_N=m.f_max_N, v_max_m_per_s=m.v_max_m_per_s, capacity_scale=scale
     )
+    if not driven:
+        shortening = np.zeros_like(shortening)  # the CE's state holds still without the Controller
+        if model.actuator_biastype[unit.ce] == mujoco.mjtBias.mjBIAS_USER:
+            force = np.zeros_like(force)  # the SEE's force is the Controller's bias (`control.see`)
     mt_power = force * -mt_velocity_m_per_s
     ce_power = force * shortening
+    rest_m = m.start_length_ratio * m.optimal_length_m
     return {
         "excitation": u,
         "activation": activation,
-        "ce_length_m": m.start_length_ratio * m.optimal_length_m + ce_change_m,
-        "ce_velocity_m_per_s": shortening,
+        "ce_length_m": rest_m + ce_change_m,
+        "ce_length_change_m": ce_change_m,
+        "ce_velocity_m_per_s": 0.0 - shortening,  # the traces' sign (0.0 -: no -0.0 for a frozen CE)
         "force_N": force,
         "see_stretch_m": stretch,
-        "mt_length_m": mt_length_m,
+        "mt_length_m": rest_m + mt_change,
+        "mt_length_change_m": mt_change,
+        "mt_velocity_m_per_s": mt_velocity_m_per_s,
         "mt_power_W": mt_power,
         "ce_power_W": ce_power,
         "see_power_W": mt_power - ce_power,
     }
 
 
-def state_fields(model, unit, *, qpos, qvel, act, excitation) -> dict:
+def state_fields(model, unit, *, qpos, qvel, act, excitation, driven=True) -> dict:
     """`UnitState`'s fields from integrated states: one sample (1-d qpos, qvel, act) or many (2-d, rows)."""
     act = np.asarray(act)
     length, velocity = mt_kinematics(model, unit, qpos, qvel)
@@ -137,16 +187,28 @@ def state_fields(model, unit, *, qpos, qvel, act, excitation) -> dict:
         ce_work_J=act[..., unit.work_adr],
         mt_length_m=length,
         mt_velocity_m_per_s=velocity,
+        driven=driven,
     )
 
 
-def unit_state(model: mujoco.MjModel, data: mujoco.MjData, prefix: str) -> UnitState:
+def unit_state(
+    model: mujoco.MjModel, data: mujoco.MjData, prefix: str, *, driven: bool | None = None
+) -> UnitState:
     """The state of the unit attached under `prefix`, read from data's integrated state.
+
+    Args:
+        model, data: the model and its data.
+        prefix: the unit's attach prefix.
+        driven: None (default): as the unit is now, driven inside a
+            Controller's `installed` block and inert outside one; True: as a
+            Controller drives it (to read, after a block, the state it
+            stepped); False: inert.
 
     Raises:
         ModelError: the model has no unit with that prefix.
     """
     unit = find_unit(model, prefix)
+    driven = see.installed() if driven is None else bool(driven)
     fields = state_fields(
         model,
         unit,
@@ -154,8 +216,9 @@ def unit_state(model: mujoco.MjModel, data: mujoco.MjData, prefix: str) -> UnitS
         qvel=data.qvel,
         act=data.act,
         excitation=float(data.ctrl[unit.excitation]),
+        driven=driven,
     )
-    return UnitState(**{k: float(v) for k, v in fields.items()})
+    return UnitState(**{k: float(v) for k, v in fields.items()}, driven=driven)
 
 
 def set_unit_state(

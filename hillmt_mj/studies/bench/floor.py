@@ -18,7 +18,7 @@ import tempfile
 import mujoco
 import numpy as np
 
-from hillmt_mj.control import callback, compiled
+from hillmt_mj.control import callback, install
 from hillmt_mj.control import schedule as schedule_lib
 from hillmt_mj.model import pulley
 from hillmt_mj.sim.states import steps_in
@@ -86,7 +86,7 @@ def _open_loop_s(roller, batch, dt: float, repeats: int) -> float:
     def replay():
         # The units' states are user-dyntype: mjcb_act_dyn alone integrates the recorded
         # rates (d act/dt = ctrl), as an integrator state would natively.
-        with compiled.open_loop():
+        with install.open_loop():
             roller.rollout(model, data, state0[None], control[None], control_spec=spec, state=out)
 
     return min(_timed(replay)[1] for _ in range(repeats))

@@ -11,7 +11,7 @@ import warnings
 import mujoco
 import numpy as np
 
-from hillmt_mj.control import callback, compiled
+from hillmt_mj.control import callback, install
 from hillmt_mj.model import pulley
 from hillmt_mj.params import paper_grid
 from hillmt_mj.sim import mjstep
@@ -64,7 +64,7 @@ def step_cost(dt: float, *, steps: int = 2000, repeats: int = 3) -> dict:
         d = mujoco.MjData(m)
         # The units' states are user-dyntype: the replay integrates its recorded rates through
         # mjcb_act_dyn alone (d act/dt = ctrl), what an integrator state would do natively.
-        with compiled.open_loop():
+        with install.open_loop():
             start = time.perf_counter()
             for k in range(steps):
                 d.ctrl[:] = ctrl[k]
