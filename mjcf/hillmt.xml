@@ -13,14 +13,17 @@
   mjcf/hillmt_muscle.xml, is included and spans the pulley through the fixed
   tendon hillmt_mt.
 
-  What MuJoCo integrates (RK4): the pulley angle, the plate position, and two
-  actuator activation states, the CE activation and the CE length change.
-  The CE is massless, so its length is an integrator state rather than a body.
-  The Hill force-velocity law, the activation law (Eq. 7) and the drag
-  (Eq. 2, applied through xfrc_applied at hillmt_plate_site) come from the
-  control callback in hillmt_mj/engine.py, which reads the hillmt_* numerics.
-  Keep the native values (masses, radii, gains) consistent with them, or build
-  through hillmt_mj.attach / hillmt_mj.model.build_model, which write them.
+  What MuJoCo integrates (RK4): the pulley angle, the plate position, and
+  three actuator states (dyntype="user"): the CE activation, the CE length
+  change and the CE work of shortening deactivation (0 while that is off).
+  The CE is massless, so its length is an actuator state rather than a body.
+  The Hill force-velocity law, the activation law (Eq. 7), the SEE's force
+  (Eq. 10) and the drag (Eq. 2, applied through xfrc_applied at
+  hillmt_plate_site) come from the Controller (hillmt_mj/control/callback.py,
+  hillmt_mj.Controller), which reads the hillmt_* numerics; without it the
+  unit is inert. Keep the native values (masses, radii, gains) consistent
+  with them, or build through hillmt_mj.attach or
+  hillmt_mj.model.pulley.build_model, which write them.
   docs/model.md maps each paper element to what is here.
 -->
 <mujoco model="hillmt">

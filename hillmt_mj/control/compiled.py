@@ -17,7 +17,7 @@ Two ways in:
   a process-wide table of registered models (`register`). Any mjData of a
   registered model works, in any thread, with no registration. A model that
   is not registered gets no control: the table counts those calls
-  (`unknown_calls`), and `engine.installed` raises after the block.
+  (`unknown_calls`), and `install.installed` raises after the block.
 
 Drag rows are written per mjData, which the table records by address
 (`written_data`), so that the Python side can take them out afterwards.

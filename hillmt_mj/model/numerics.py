@@ -242,7 +242,7 @@ def _refuse(what: str, native: float, numeric: float, name: str) -> None:
     if not (native == numeric or (finite and abs(native - numeric) <= SAVED_RTOL * abs(numeric))):
         raise ModelError(
             f"{what} is {native:.6g} in the model but its {name}* numerics give {numeric:.6g};"
-            " build it through hillmt_mj.attach or hillmt_mj.model.build_model to apply the numerics"
+            " build it through hillmt_mj.attach or hillmt_mj.model.pulley.build_model to apply the numerics"
         )
 
 
