@@ -88,7 +88,10 @@ TARGETS = {
     # The old model.py's transmission and the values written into the model,
     # now in four modules of hillmt_mj/model/.
     "hillmt_mj/model/files.py": (["PULLEY_MASS_SHARE="], MODEL_TESTS),
-    "hillmt_mj/model/numerics.py": (["apply_params", "apply_muscle", "_refuse"], MODEL_TESTS),
+    "hillmt_mj/model/numerics.py": (
+        ["apply_params", "apply_muscle", "_refuse", "_check_see"],
+        [*MODEL_TESTS, "tests/test_inert.py"],
+    ),
     "hillmt_mj/model/components.py": (
         ["_span_joints", "add_drag"],
         [*MODEL_TESTS, "tests/test_unit_hardening.py", "tests/test_blade.py"],
@@ -125,7 +128,12 @@ TARGETS = {
     ),
     # The blade element's normal, as written and read back.
     "hillmt_mj/model/readback.py": (["find_drags"], ["tests/test_blade.py", "tests/test_reuse.py"]),
-    "hillmt_mj/sim/unit_state.py": (["states_of", "mt_kinematics"], ["tests/test_unit_hardening.py"]),
+    "hillmt_mj/sim/unit_state.py": (
+        ["states_of", "mt_kinematics", "unit_state"],
+        ["tests/test_inert.py", "tests/test_unit_hardening.py"],
+    ),
+    # The SEE's force as the Controller's user bias: judged bit for bit against MuJoCo's affine one.
+    "hillmt_mj/control/see.py": (["_see_bias", "installed"], ["tests/test_inert.py"]),
     "hillmt_mj/sim/mjstep.py": (
         ["_tendon_joints", "simulate", "each", "_states_of", "record", "_roll_out"],
         [*ENGINE_TESTS, "tests/test_scale.py"],
