@@ -153,6 +153,17 @@ def test_a_ce_actuator_with_a_gain_besides_its_bias_is_refused():
         hillmt_mj.Controller(spec.compile())
 
 
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [("biastype", mujoco.mjtBias.mjBIAS_NONE), ("gaintype", mujoco.mjtGain.mjGAIN_AFFINE)],
+)
+def test_a_ce_actuator_that_is_not_the_see_is_refused(field, value):
+    spec = arm(unit=True)
+    setattr(spec.actuator("u/hillmt_ce"), field, value)
+    with pytest.raises(hillmt_mj.ModelError, match="the CE actuator u/hillmt_ce is not the SEE"):
+        hillmt_mj.Controller(spec.compile())
+
+
 def test_the_see_callback_is_installed_with_the_controller_only():
     m = arm(unit=True).compile()
     d = mujoco.MjData(m)

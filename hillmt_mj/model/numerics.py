@@ -248,7 +248,14 @@ def _refuse(what: str, native: float, numeric: float, name: str) -> None:
 
 def _check_see(model: mujoco.MjModel, name: str, k: float, rest: float = 0.0) -> None:
     ce = model.actuator(name + "ce").id
-    if model.actuator_biastype[ce] == mujoco.mjtBias.mjBIAS_USER:
+    bias = int(model.actuator_biastype[ce])
+    user, affine = int(mujoco.mjtBias.mjBIAS_USER), int(mujoco.mjtBias.mjBIAS_AFFINE)
+    if int(model.actuator_gaintype[ce]) != int(mujoco.mjtGain.mjGAIN_FIXED) or bias not in (user, affine):
+        raise ModelError(
+            f"the CE actuator {name}ce is not the SEE (a fixed gain and a user bias);"
+            " build it through hillmt_mj.attach"
+        )
+    if bias == user:
         # The SEE's force is the Controller's bias (control/see.py): k in its fourth slot, no gain.
         _refuse("the SEE stiffness in the CE actuator's bias (N/m)", model.actuator_biasprm[ce, 3], k, name)
         _refuse("the CE actuator's gain", model.actuator_gainprm[ce, 0], 0.0, name)

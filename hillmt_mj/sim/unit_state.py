@@ -152,7 +152,7 @@ def states_of(
     )
     if not driven:
         shortening = np.zeros_like(shortening)  # the CE's state holds still without the Controller
-        if model.actuator_biastype[unit.ce] == mujoco.mjtBias.mjBIAS_USER:
+        if int(model.actuator_biastype[unit.ce]) == int(mujoco.mjtBias.mjBIAS_USER):
             force = np.zeros_like(force)  # the SEE's force is the Controller's bias (`control.see`)
     mt_power = force * -mt_velocity_m_per_s
     ce_power = force * shortening
