@@ -171,3 +171,32 @@ def test_the_see_callback_is_installed_with_the_controller_only():
     with hillmt_mj.installed(hillmt_mj.Controller(m), d):
         assert see.installed()
     assert not see.installed() and mujoco.get_mjcb_act_bias() is None
+
+
+def test_the_see_bias_of_any_user_bias_actuator_is_its_hand_formula():
+    # Under a Controller every biastype="user" actuator is taken for a unit's CE (control/see.py):
+    # bias = prm[3] act + (prm[0] + prm[1] L + prm[2] V), and without a state, the affine part alone.
+    spec = arm(unit=False)
+    for name, dyntype in (
+        ("stateful", mujoco.mjtDyn.mjDYN_INTEGRATOR),
+        ("stateless", mujoco.mjtDyn.mjDYN_NONE),
+    ):
+        a = spec.add_actuator(name=name, target="hinge", trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        a.dyntype, a.gaintype, a.biastype = dyntype, mujoco.mjtGain.mjGAIN_FIXED, mujoco.mjtBias.mjBIAS_USER
+        a.gainprm[0] = 0.0
+        a.biasprm[:4] = [0.5, -2.0, 0.3, 4.0]
+    hillmt_mj.attach(spec, prefix="u/", joint="hinge", moment_arm_m=-0.02)  # after: the host's state first
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    d.qpos[0], d.qvel[0] = 0.2, -1.5  # rad, rad/s
+    stateful, stateless = m.actuator("stateful").id, m.actuator("stateless").id
+    assert m.actuator_actadr[stateful] == 0 and m.actuator_actadr[stateless] == -1
+    d.act[0] = 0.7
+    with hillmt_mj.installed(hillmt_mj.Controller(m), d):
+        mujoco.mj_forward(m, d)
+    length, velocity = d.actuator_length, d.actuator_velocity
+    assert length[stateful] == 0.2 and velocity[stateful] == -1.5
+    assert d.actuator_force[stateful] == 4.0 * 0.7 + (0.5 + -2.0 * 0.2 + 0.3 * -1.5)
+    assert d.actuator_force[stateless] == 0.5 + -2.0 * 0.2 + 0.3 * -1.5
+    mujoco.mj_forward(m, d)  # no Controller: MuJoCo's user bias is 0
+    assert d.actuator_force[stateful] == 0.0 and d.actuator_force[stateless] == 0.0
