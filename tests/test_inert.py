@@ -200,3 +200,15 @@ def test_the_see_bias_of_any_user_bias_actuator_is_its_hand_formula():
     assert d.actuator_force[stateless] == 0.5 + -2.0 * 0.2 + 0.3 * -1.5
     mujoco.mj_forward(m, d)  # no Controller: MuJoCo's user bias is 0
     assert d.actuator_force[stateful] == 0.0 and d.actuator_force[stateless] == 0.0
+
+
+def test_installed_refuses_while_something_else_holds_mjcb_act_bias():
+    m = arm(unit=True).compile()
+    mujoco.set_mjcb_act_bias(see.native_see_bias())  # someone else's, as far as installed can tell
+    try:
+        with pytest.raises(hillmt_mj.InstallationError, match="mjcb_act_bias is installed by something else"):
+            with hillmt_mj.installed(hillmt_mj.Controller(m)):
+                pass
+    finally:
+        mujoco.set_mjcb_act_bias(None)
+    assert mujoco.get_mjcb_control() is None and mujoco.get_mjcb_act_dyn() is None

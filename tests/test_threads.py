@@ -55,6 +55,7 @@ def test_two_threads_in_one_shared_installation_give_the_states_each_gives_alone
                 for field in FIELDS:
                     np.testing.assert_array_equal(getattr(a, field), getattr(b, field), err_msg=field)
     assert mujoco.get_mjcb_control() is None and mujoco.get_mjcb_act_dyn() is None
+    assert mujoco.get_mjcb_act_bias() is None
 
 
 def test_a_controller_that_runs_from_python_cannot_join_a_shared_installation():
@@ -82,6 +83,7 @@ def test_a_shared_installation_is_one_at_a_time():
             with install.shared():
                 pass
     assert mujoco.get_mjcb_control() is None and mujoco.get_mjcb_act_dyn() is None
+    assert mujoco.get_mjcb_act_bias() is None
 
 
 def test_one_controller_joins_from_one_thread_at_a_time():

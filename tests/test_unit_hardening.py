@@ -72,6 +72,7 @@ def test_no_rate_is_integrated_once_the_controller_is_gone(compiled):
     mujoco.mj_step(m, d, 5000)  # a viewer-style loop, with no Controller installed
     np.testing.assert_array_equal(d.act, held)
     assert mujoco.get_mjcb_control() is None and mujoco.get_mjcb_act_dyn() is None
+    assert mujoco.get_mjcb_act_bias() is None
 
 
 def test_one_installation_at_a_time_from_any_thread():
@@ -94,6 +95,7 @@ def test_one_installation_at_a_time_from_any_thread():
         release.set()
         thread.join()
     assert mujoco.get_mjcb_control() is None and mujoco.get_mjcb_act_dyn() is None
+    assert mujoco.get_mjcb_act_bias() is None
     crank().compile()  # nothing left installed to break a compile
     # The same Controller again in its own thread (a block around record) is fine.
     controller = hillmt_mj.Controller(m)
