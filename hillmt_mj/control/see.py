@@ -29,9 +29,9 @@ from numba.extending import intrinsic
 from hillmt_mj.control import compiled, layout
 
 #: Where the callback's arrays sit in the compiled table's offsets.
-_ACT = layout.DATA_FIELDS.index("act")
-_LENGTH = layout.DATA_FIELDS.index("actuator_length")
-_VELOCITY = layout.DATA_FIELDS.index("actuator_velocity")
+_ACT = compiled._OFFSETS + layout.DATA_FIELDS.index("act")
+_LENGTH = compiled._OFFSETS + layout.DATA_FIELDS.index("actuator_length")
+_VELOCITY = compiled._OFFSETS + layout.DATA_FIELDS.index("actuator_velocity")
 _BIASPRM = compiled._MODEL_OFFSETS + len(layout.MODEL_SIZES) + layout.MODEL_ARRAYS.index("actuator_biasprm")
 _ACTADR = compiled._MODEL_OFFSETS + len(layout.MODEL_SIZES) + len(layout.MODEL_ARRAYS)
 #: MuJoCo's biasprm per actuator (mjNBIAS).
@@ -49,26 +49,24 @@ def _i32(typingctx, address):
 
 
 @compiled._native
-def _pointer(struct, table, k):
-    """The pointer stored at the table's k-th offset in a struct."""
-    return numba.carray(compiled._i64(struct + table[k]), (1,))[0]
+def _array(struct, table, k):
+    """The address of the array whose pointer sits at the table's k-th offset in a struct."""
+    return compiled._i64(struct + table[k])[0]
 
 
 @compiled._native
 def _see_bias(model, data, i):
     table = numba.carray(compiled._i64(compiled._table_address()), (compiled.TABLE_LEN,))
-    prm = numba.carray(compiled._f64(_pointer(model, table, _BIASPRM)), (NBIAS * (i + 1),))
-    length = compiled._field(data, table, _LENGTH, i + 1)
-    velocity = compiled._field(data, table, _VELOCITY, i + 1)
-    p = NBIAS * i
+    prm = compiled._f64(_array(model, table, _BIASPRM) + 8 * NBIAS * i)  # this actuator's biasprm
+    length = compiled._f64(_array(data, table, _LENGTH))[i]
+    velocity = compiled._f64(_array(data, table, _VELOCITY))[i]
     # MuJoCo's affine bias, term for term: prm[0] + prm[1]*length + prm[2]*velocity.
-    bias = prm[p] + prm[p + 1] * length[i] + prm[p + 2] * velocity[i]
-    adr = numba.carray(_i32(_pointer(model, table, _ACTADR)), (i + 1,))[i]
+    bias = prm[0] + prm[1] * length + prm[2] * velocity
+    adr = _i32(_array(model, table, _ACTADR))[i]
     if adr < 0:  # no state: not a unit's CE
         return bias
-    act = compiled._field(data, table, _ACT, adr + 1)
     # MuJoCo's fixed gain times act, then plus the bias.
-    return prm[p + STIFFNESS_SLOT] * act[adr] + bias
+    return prm[STIFFNESS_SLOT] * compiled._f64(_array(data, table, _ACT))[adr] + bias
 
 
 @functools.cache
