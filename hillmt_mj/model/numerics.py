@@ -120,8 +120,7 @@ def apply_muscle(spec: mujoco.MjSpec, muscle: Muscle, *, name: str = PREFIX) -> 
         spec.numeric(name + numeric).data = [float(getattr(muscle, field))]  # a switch as 0.0/1.0
     k = muscle.stiffness_N_per_m
     ce = spec.actuator(name + "ce")
-    # The SEE's force is a user bias (control/see.py): no gain, k in the bias's fourth slot.
-    ce.gainprm[0] = 0.0
+    # The SEE's force is a user bias (control/see.py), k in its fourth slot; the file's gain is 0.
     ce.biasprm[:4] = [0.0, -k, 0.0, k]
 
 
@@ -246,7 +245,7 @@ def _refuse(what: str, native: float, numeric: float, name: str) -> None:
         )
 
 
-def _check_see(model: mujoco.MjModel, name: str, k: float, rest: float = 0.0) -> None:
+def _check_see(model: mujoco.MjModel, name: str, k: float, rest: float) -> None:
     ce = model.actuator(name + "ce").id
     bias = int(model.actuator_biastype[ce])
     user, affine = int(mujoco.mjtBias.mjBIAS_USER), int(mujoco.mjtBias.mjBIAS_AFFINE)
