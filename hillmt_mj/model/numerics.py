@@ -129,8 +129,8 @@ def apply_muscle(spec: mujoco.MjSpec, muscle: Muscle, *, name: str = PREFIX) -> 
     ce = spec.actuator(name + "ce")
     if spec.actuator(name + FORCE_ACTUATOR) is not None:
         return  # the force actuator carries the MT force: the CE actuator is a state alone
-    ce.gainprm[0] = k
-    ce.biasprm[:3] = [0.0, -k, 0.0]
+    # The SEE's force is a user bias (control/see.py), k in its fourth slot; the file's gain is 0.
+    ce.biasprm[:4] = [0.0, -k, 0.0, k]
 
 
 def _write_law(spec: mujoco.MjSpec, muscle: Muscle, name: str) -> None:
@@ -317,13 +317,25 @@ def _refuse(what: str, native: float, numeric: float, name: str) -> None:
     if not (native == numeric or (finite and abs(native - numeric) <= SAVED_RTOL * abs(numeric))):
         raise ModelError(
             f"{what} is {native:.6g} in the model but its {name}* numerics give {numeric:.6g};"
-            " build it through hillmt_mj.attach or hillmt_mj.model.build_model to apply the numerics"
+            " build it through hillmt_mj.attach or hillmt_mj.model.pulley.build_model to apply the numerics"
         )
 
 
-def _check_see(model: mujoco.MjModel, name: str, k: float, rest: float = 0.0) -> None:
+def _check_see(model: mujoco.MjModel, name: str, k: float, rest: float) -> None:
     ce = model.actuator(name + "ce").id
-    _refuse("the SEE stiffness in the CE actuator's gain (N/m)", model.actuator_gainprm[ce, 0], k, name)
+    bias = int(model.actuator_biastype[ce])
+    user, affine = int(mujoco.mjtBias.mjBIAS_USER), int(mujoco.mjtBias.mjBIAS_AFFINE)
+    if int(model.actuator_gaintype[ce]) != int(mujoco.mjtGain.mjGAIN_FIXED) or bias not in (user, affine):
+        raise ModelError(
+            f"the CE actuator {name}ce is not the SEE (a fixed gain and a user bias);"
+            " build it through hillmt_mj.attach"
+        )
+    if bias == user:
+        # The SEE's force is the Controller's bias (control/see.py): k in its fourth slot, no gain.
+        _refuse("the SEE stiffness in the CE actuator's bias (N/m)", model.actuator_biasprm[ce, 3], k, name)
+        _refuse("the CE actuator's gain", model.actuator_gainprm[ce, 0], 0.0, name)
+    else:  # a model saved before the unit was inert: an affine bias and k in the gain
+        _refuse("the SEE stiffness in the CE actuator's gain (N/m)", model.actuator_gainprm[ce, 0], k, name)
     _refuse("the SEE stiffness in the CE actuator's bias (N/m)", -model.actuator_biasprm[ce, 1], k, name)
     _refuse(
         "k times the MT rest length in the CE actuator's bias (N)",

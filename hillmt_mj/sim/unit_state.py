@@ -5,9 +5,14 @@ ctrl), never from the stage values an RK4 step leaves in actuator_length or
 ten_length, and through the same laws the Controller applies: what the unit
 is doing at this instant, consistent with the next step.
 
-Sign conventions are the paper's (Fig. 2, `traces`): the CE velocity is
-positive when shortening; MT and CE powers are positive when the element
-delivers work (shortening under tension), the SEE's during recoil.
+One convention, the traces' (`traces`, the paper's Fig. 2): lengths are
+absolute (m), each with its change from rest as a separate ``*_change_m``
+field; velocities are the rates of those lengths, negative when shortening;
+MT and CE powers are positive when the element delivers work (shortening
+under tension), the SEE's during recoil.
+
+With no Controller installed the unit is inert (its CE frozen, its SEE
+pulling nothing: `control.see`), and its state says so.
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ import dataclasses
 import mujoco
 import numpy as np
 
+from hillmt_mj.control import see
 from hillmt_mj.model import readback
 from hillmt_mj.model.files import ModelError
 from hillmt_mj.physics import degroote, load, muscle, unit_law
@@ -24,33 +30,54 @@ from hillmt_mj.physics import degroote, load, muscle, unit_law
 
 @dataclasses.dataclass(frozen=True)
 class UnitState:
-    """One muscle-tendon unit at one instant.
+    """One muscle-tendon unit at one instant, in the traces' convention (`traces`).
+
+    Lengths are absolute, with their changes from rest (the CE at lambda0
+    L_opt, the MT at the host's reference pose) as ``*_change_m``; velocities
+    are those lengths' rates, negative when shortening. The MT's length is
+    the CE's plus the tendon's: the paper's SEE is a linear spring with no
+    slack length, so at rest the MT is the CE's rest length lambda0 L_opt; a
+    unit given a slack length L_s adds it (its SEE stretch is then the
+    tendon's length less L_s). A De Groote unit's CE is its fibre, at
+    pennation alpha: L_MT = L_f cos(alpha) + L_s + stretch.
 
     Attributes:
         excitation: neural excitation u (1), within its ctrlrange.
         activation: CE activation (1); the paper's law settles at u/b = 1.6.
         ce_length_m: CE length L_CE = lambda0 L_opt + Delta L_CE (m).
-        ce_velocity_m_per_s: CE shortening velocity (m/s), positive when shortening.
-        force_N: MT force, the SEE's tension (N), >= 0.
-        see_stretch_m: SEE stretch L_MT - rest - Delta L_CE (m); < 0 when slack.
-        mt_length_m: the MT tendon's length (m), as MuJoCo measures it; its
-            rest length at the reference pose is that less `see_stretch_m`
-            less Delta L_CE.
+        ce_length_change_m: Delta L_CE, the CE's change from its rest length
+            lambda0 L_opt (m); negative when shortened.
+        ce_velocity_m_per_s: d L_CE / dt (m/s), negative when shortening;
+            0 for an inert unit, whose CE is frozen.
+        force_N: MT force, the SEE's tension (N), >= 0; 0 for an inert unit.
+        see_stretch_m: SEE stretch L_MT - L_CE = Delta L_MT - Delta L_CE (m);
+            < 0 when slack.
+        mt_length_m: MT length L_MT = L_CE + L_s + SEE stretch = lambda0
+            L_opt + L_s + Delta L_MT (m), L_s = 0 without a slack length.
+        mt_length_change_m: Delta L_MT, the MT tendon's change from its
+            length at the host's reference pose (m); negative when shortened.
+        mt_velocity_m_per_s: d L_MT / dt (m/s), negative when shortening.
         mt_power_W: F times the MT shortening velocity (W).
         ce_power_W: F times the CE shortening velocity (W).
         see_power_W: the SEE's, MT less CE power (W); positive during recoil.
+        driven: whether a Controller drives the unit (`driven=` of
+            `unit_state`); False: the unit is inert.
     """
 
     excitation: float
     activation: float
     ce_length_m: float
+    ce_length_change_m: float
     ce_velocity_m_per_s: float
     force_N: float
     see_stretch_m: float
     mt_length_m: float
+    mt_length_change_m: float
+    mt_velocity_m_per_s: float
     mt_power_W: float
     ce_power_W: float
     see_power_W: float
+    driven: bool = True
 
 
 def find_unit(model: mujoco.MjModel, prefix: str) -> readback.Unit:
@@ -122,9 +149,26 @@ def tendon_moment_arms(model: mujoco.MjModel, data: mujoco.MjData, tendon: int) 
 
 
 def states_of(
-    model, unit, *, excitation, activation, ce_change_m, ce_work_J, mt_length_m, mt_velocity_m_per_s
+    model,
+    unit,
+    *,
+    excitation,
+    activation,
+    ce_change_m,
+    ce_work_J,
+    mt_length_m,
+    mt_velocity_m_per_s,
+    driven=True,
 ):
-    """`UnitState` fields as arrays of any shape, by the Controller's laws."""
+    """`UnitState` fields as arrays of any shape, by the Controller's laws (driven) or inert.
+
+    Args:
+        mt_length_m: the MT tendon's length as MuJoCo measures it (m).
+        mt_velocity_m_per_s: its rate (m/s), negative when shortening.
+        driven: False: no Controller drives the unit, so its CE holds still
+            and its SEE pulls nothing (a model saved before the unit was
+            inert, with an affine SEE, still pulls).
+    """
     m = unit.muscle
     lo, hi = (
         model.actuator_ctrlrange[unit.excitation]
@@ -133,8 +177,9 @@ def states_of(
     )
     u = np.minimum(np.maximum(excitation, lo), hi)
     if m.law == "degroote2016":
-        return _degroote_states(unit, u, activation, ce_change_m, mt_length_m, mt_velocity_m_per_s)
-    stretch = mt_length_m - unit.mt_rest_length_m - ce_change_m
+        return _degroote_states(unit, u, activation, ce_change_m, mt_length_m, mt_velocity_m_per_s, driven)
+    mt_change = mt_length_m - unit.mt_rest_length_m
+    stretch = mt_change - ce_change_m
     force = muscle.see_force(stretch, stiffness_N_per_m=m.stiffness_N_per_m)
     scale = muscle.capacity_scale(
         ce_change_m, ce_work_J, **{f: getattr(m, f) for f in muscle.EXTENSION_FIELDS}
@@ -142,24 +187,39 @@ def states_of(
     shortening = muscle.ce_shortening_velocity(
         force, activation, f_max_N=m.f_max_N, v_max_m_per_s=m.v_max_m_per_s, capacity_scale=scale
     )
+    if not driven:
+        shortening = np.zeros_like(shortening)  # the CE's state holds still without the Controller
+        if int(model.actuator_biastype[unit.ce]) == int(mujoco.mjtBias.mjBIAS_USER):
+            force = np.zeros_like(force)  # the SEE's force is the Controller's bias (`control.see`)
     mt_power = force * -mt_velocity_m_per_s
     ce_power = force * shortening
+    rest_m = m.start_length_ratio * m.optimal_length_m
+    # The MT is the CE, then the SEE: at rest, the CE's rest length and the slack length (none: 0).
+    mt_rest_m = rest_m + (m.tendon_slack_length_m or 0.0)
     return {
         "excitation": u,
         "activation": activation,
-        "ce_length_m": m.start_length_ratio * m.optimal_length_m + ce_change_m,
-        "ce_velocity_m_per_s": shortening,
+        "ce_length_m": rest_m + ce_change_m,
+        "ce_length_change_m": ce_change_m,
+        "ce_velocity_m_per_s": 0.0 - shortening,  # the traces' sign (0.0 -: no -0.0 for a frozen CE)
         "force_N": force,
         "see_stretch_m": stretch,
-        "mt_length_m": mt_length_m,
+        "mt_length_m": mt_rest_m + mt_change,
+        "mt_length_change_m": mt_change,
+        "mt_velocity_m_per_s": mt_velocity_m_per_s,
         "mt_power_W": mt_power,
         "ce_power_W": ce_power,
         "see_power_W": mt_power - ce_power,
     }
 
 
-def _degroote_states(unit, u, activation, fiber_change_m, mt_length_m, mt_velocity_m_per_s) -> dict:
-    """`UnitState`'s fields of a De Groote unit (`unit_law`): the fibre is the CE, the tendon the SEE."""
+def _degroote_states(unit, u, activation, fiber_change_m, mt_length_m, mt_velocity_m_per_s, driven) -> dict:
+    """`UnitState`'s fields of a De Groote unit (`unit_law`): the fibre is the CE, the tendon the SEE.
+
+    The CE's length and velocity are the fibre's own (not along the tendon);
+    its power is the fibre's along the tendon, F d(L_f cos alpha)/dt. Inert
+    (not driven): the fibre holds still and the force actuator pulls nothing.
+    """
     m = unit.muscle
     _, fiber_rate, force = unit_law.rates(
         mt_length_m,
@@ -168,12 +228,16 @@ def _degroote_states(unit, u, activation, fiber_change_m, mt_length_m, mt_veloci
         u,
         unit_law.parameters(m, unit.fiber_length0_m, unit.mt_offset_m),
     )
-    fiber = unit.fiber_length0_m + np.asarray(fiber_change_m, dtype=float)
+    if not driven:
+        fiber_rate, force = np.zeros_like(fiber_rate), np.zeros_like(force)
+    change = np.asarray(fiber_change_m, dtype=float)
+    fiber = unit.fiber_length0_m + change
     cos_alpha = degroote.cos_pennation(
         fiber,
         optimal_fiber_length_m=m.optimal_fiber_length_m,
         pennation_at_optimal_rad=m.pennation_at_optimal_rad,
     )
+    mt = np.asarray(mt_length_m) + unit.mt_offset_m  # the MT's absolute length (m)
     mt_power = force * -np.asarray(mt_velocity_m_per_s)
     # The fibre's shortening along the tendon: d(L_f cos alpha)/dt = dL_f/dt / cos alpha (constant thickness).
     ce_power = force * (-fiber_rate / cos_alpha)
@@ -181,20 +245,20 @@ def _degroote_states(unit, u, activation, fiber_change_m, mt_length_m, mt_veloci
         "excitation": u,
         "activation": activation,
         "ce_length_m": fiber,
-        "ce_velocity_m_per_s": -fiber_rate,
+        "ce_length_change_m": change,
+        "ce_velocity_m_per_s": 0.0 + fiber_rate,  # the traces' sign (0.0 +: no -0.0 for a frozen fibre)
         "force_N": force,
-        "see_stretch_m": np.asarray(mt_length_m)
-        + unit.mt_offset_m
-        - fiber * cos_alpha
-        - m.tendon_slack_length_m,
-        "mt_length_m": mt_length_m,
+        "see_stretch_m": mt - fiber * cos_alpha - m.tendon_slack_length_m,
+        "mt_length_m": mt,
+        "mt_length_change_m": np.asarray(mt_length_m) - unit.mt_rest_length_m,
+        "mt_velocity_m_per_s": mt_velocity_m_per_s,
         "mt_power_W": mt_power,
         "ce_power_W": ce_power,
         "see_power_W": mt_power - ce_power,
     }
 
 
-def state_fields(model, unit, *, qpos, qvel, act, excitation) -> dict:
+def state_fields(model, unit, *, qpos, qvel, act, excitation, driven=True) -> dict:
     """`UnitState`'s fields from integrated states: one sample (1-d qpos, qvel, act) or many (2-d, rows)."""
     act = np.asarray(act)
     length, velocity = mt_kinematics(model, unit, qpos, qvel)
@@ -207,16 +271,28 @@ def state_fields(model, unit, *, qpos, qvel, act, excitation) -> dict:
         ce_work_J=act[..., unit.work_adr],
         mt_length_m=length,
         mt_velocity_m_per_s=velocity,
+        driven=driven,
     )
 
 
-def unit_state(model: mujoco.MjModel, data: mujoco.MjData, prefix: str) -> UnitState:
+def unit_state(
+    model: mujoco.MjModel, data: mujoco.MjData, prefix: str, *, driven: bool | None = None
+) -> UnitState:
     """The state of the unit attached under `prefix`, read from data's integrated state.
+
+    Args:
+        model, data: the model and its data.
+        prefix: the unit's attach prefix.
+        driven: None (default): as the unit is now, driven inside a
+            Controller's `installed` block and inert outside one; True: as a
+            Controller drives it (to read, after a block, the state it
+            stepped); False: inert.
 
     Raises:
         ModelError: the model has no unit with that prefix.
     """
     unit = find_unit(model, prefix)
+    driven = see.installed() if driven is None else bool(driven)
     fields = state_fields(
         model,
         unit,
@@ -224,8 +300,9 @@ def unit_state(model: mujoco.MjModel, data: mujoco.MjData, prefix: str) -> UnitS
         qvel=data.qvel,
         act=data.act,
         excitation=float(data.ctrl[unit.excitation]),
+        driven=driven,
     )
-    return UnitState(**{k: float(v) for k, v in fields.items()})
+    return UnitState(**{k: float(v) for k, v in fields.items()}, driven=driven)
 
 
 def set_unit_state(
