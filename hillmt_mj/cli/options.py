@@ -169,12 +169,15 @@ def _workers_option(parser):
 
 
 def _parallel_options(parser):
+    from hillmt_mj.sweeps.pool import default_jobs
+
     parser.add_argument(
         "--jobs",
         type=positive_int("--jobs"),
-        default=1,
+        default=default_jobs(),
         metavar="N",
-        help="workers: threads or processes, as --workers says (default 1)",
+        help="workers: threads or processes, as --workers says (default: this machine's cores,"
+        f" {default_jobs()} here)",
     )
     _workers_option(parser)
     parser.add_argument(

@@ -133,8 +133,14 @@ def _add_check_command(sub):
         metavar="FILE.xml",
         help="with --grid: the MJCF to build from (default: the package's)",
     )
+    from hillmt_mj.sweeps.pool import default_jobs
+
     ck.add_argument(
-        "--jobs", type=positive_int("--jobs"), default=1, metavar="N", help="worker processes (default 1)"
+        "--jobs",
+        type=positive_int("--jobs"),
+        default=default_jobs(),
+        metavar="N",
+        help=f"worker processes (default: this machine's cores, {default_jobs()} here)",
     )
     ck.add_argument(
         "--out", default=None, metavar="DIR", help="write CHECK.md, check.csv and metadata.json here"

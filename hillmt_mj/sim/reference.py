@@ -14,6 +14,7 @@ discontinuity.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from hillmt_mj.params import Params
@@ -48,7 +49,13 @@ def rhs(t: float, y: np.ndarray, params: Params, u: float) -> np.ndarray:
         params: the condition.
         u: excitation over this segment.
     """
-    del t
+    if np.ndim(y) == 1:
+        return compiled_rhs(params)(t, y, params, u)
+    return _rhs_on_arrays(y, params, u)
+
+
+def _rhs_on_arrays(y: np.ndarray, params: Params, u: float) -> np.ndarray:
+    """`rhs` for states by n (shape (4 or 5, n)): the laws' array forms."""
     act, l_ce, x, v = y[:4]
     work = y[4] if params.shortening_deactivation else 0.0
     if params.dynamic_ema:
@@ -70,6 +77,87 @@ def rhs(t: float, y: np.ndarray, params: Params, u: float) -> np.ndarray:
     if params.shortening_deactivation:
         rates.append(muscle.shortening_work_rate(force, shortening))
     return np.array(rates)
+
+
+# The constants `_rates_kernel` reads, by index, in the order `_constants` writes them.
+_K, _FMAX, _VMAX, _FL, _LOPT, _SHAPE, _START, _SD, _COEFF, _A, _B, _BETA, _MASS, _EMA = range(14)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _rates_kernel(y, u, c, mt_length, ema):
+    """dy/dt of one state vector y from the laws' scalar kernels: `_rhs_on_arrays`, bit for bit.
+
+    c: `_constants`; mt_length, ema: the crank's at y's x, or NaN for the
+    constant EMA (computed here from c).
+    """
+    act, l_ce, x, v = y[0], y[1], y[2], y[3]
+    sd = c[_SD] != 0.0
+    work = y[4] if sd else 0.0
+    if mt_length != mt_length:  # NaN: the constant EMA
+        ema = c[_EMA]
+        mt_length = -ema * x
+    force = muscle.see_force_kernel(mt_length - l_ce, c[_K])
+    scale = muscle.capacity_scale_kernel(
+        l_ce, work, c[_FL], c[_LOPT], c[_SHAPE], c[_START], c[_SD], c[_COEFF], c[_FMAX]
+    )
+    shortening = muscle.ce_shortening_velocity_kernel(force, act, c[_FMAX], c[_VMAX], scale)
+    out = np.empty(5 if sd else 4)
+    out[0] = muscle.activation_rate_kernel(u, act, c[_A], c[_B])
+    out[1] = -shortening
+    out[2] = v
+    out[3] = (ema * force + muscle.drag_kernel(v, abs(v), c[_BETA])) / c[_MASS]
+    if sd:
+        out[4] = muscle.shortening_work_rate_kernel(force, shortening)
+    return out
+
+
+def _constants(params: Params) -> np.ndarray:
+    """The condition's constants as `_rates_kernel` reads them (switches as 1.0 or 0.0)."""
+    ext = muscle.extension_arguments(params)
+    return np.array(
+        [
+            params.stiffness_N_per_m,
+            params.f_max_N,
+            params.v_max_m_per_s,
+            float(ext["force_length"]),
+            ext["optimal_length_m"],
+            ext["fl_shape"],
+            ext["start_length_ratio"],
+            float(ext["shortening_deactivation"]),
+            ext["deactivation_coefficient"],
+            params.act_a_s,
+            params.act_b,
+            params.beta_kg_per_m,
+            params.virtual_mass_kg,
+            params.ema,
+        ],
+        dtype=float,
+    )
+
+
+def compiled_rhs(params: Params):
+    """`rhs` for one condition and 1-D states, its constants read once: f(t, y, params, u) -> dy/dt.
+
+    One call of a compiled function per evaluation, where `rhs` on arrays
+    calls a law at a time through numba's type dispatch (which took 45 s of
+    a profiled `hillmt replicate`; issue 29). The same kernels, the same bits.
+    """
+    c = _constants(params)
+    if not params.dynamic_ema:
+        nan = float("nan")
+
+        def f(t, y, params, u):
+            return _rates_kernel(y, u, c, nan, nan)
+
+    else:
+
+        def f(t, y, params, u):
+            x = y[2]
+            return _rates_kernel(
+                y, u, c, float(load.mt_length_change(x, params)), float(load.ema_at(x, params))
+            )
+
+    return f
 
 
 def n_states(params: Params) -> int:
@@ -154,6 +242,7 @@ def simulate(
     if np.ndim(atol) == 1 and len(atol) < n:
         atol = (*atol, WORK_ATOL_J)
     walls = _walls(params)
+    fun = compiled_rhs(params)
     end_reason = "t_end"
     y = np.zeros(n)
     out = np.empty((n, time_s.size))
@@ -167,7 +256,7 @@ def simulate(
         if u > 0.0 and y[0] == 0.0:
             t0, y = _leave_rest(params, t0, y, u)
         sol = solve_ivp(
-            rhs,
+            fun,
             (t0, t1),
             y,
             method=method,

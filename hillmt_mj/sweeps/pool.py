@@ -15,6 +15,7 @@ from __future__ import annotations
 import concurrent.futures
 import contextlib
 import multiprocessing
+import os
 import signal
 
 #: What `--workers` runs the engine's batches on at --jobs > 1: "threads" of
@@ -23,6 +24,14 @@ import signal
 #: always go to processes: its right-hand side is Python, under the GIL.
 WORKERS = ("threads", "processes")
 DEFAULT_WORKERS = "threads"
+
+
+def default_jobs() -> int:
+    """The commands' default --jobs: the cores this process may run on (at least 1)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # no affinity mask on this platform
+        return max(1, os.cpu_count() or 1)
 
 
 def ignore_sigint() -> None:
