@@ -95,7 +95,7 @@ def test_automatic_timestep_meets_the_tolerance_on_every_run():
     jobs = sweep.grid_jobs(grid)
     choice = timestep.choose([j.params for j in jobs])
     assert choice.timestep_s in timestep.LADDER_S and choice.worst_scaled_error <= timestep.SAFETY
-    rows, _ = execute.run_batch(jobs, "mujoco", choice.timestep_s, {})
+    rows, _, _ = execute.run_batch(jobs, "mujoco", choice.timestep_s, {})
     for job, row in zip(jobs, rows, strict=True):
         truth = summarize(derive(reference.simulate(job.params, sample_dt_s=choice.timestep_s)))
         for name, floor in AGREEMENT_FLOORS.items():

@@ -133,3 +133,71 @@ def test_the_k_claim_fails_over_the_45_points_under_both_readings():
     assert set(points.reading) == set(inconsistency.READINGS)
     assert (points["points within 1.5% of -1%"] < 23).all()
     assert (points["points that rise"] > points["points that fall"]).all()
+
+
+def _two_stiffness_sweep():
+    """Four paper points at k = 1250 and 5000 N/m, a given step each (no choice is computed)."""
+    from hillmt_mj.sweeps import sweep, timestep
+
+    values = {"mass_kg": [0.3e-3, 3e-3], "beta_kg_per_m": [0.25], "ema": [0.05, 0.1]}
+    jobs = sweep.grid_jobs(values, stiffnesses=(5000.0,))
+
+    def given(dt):
+        return timestep.Choice(timestep_s=dt, worst_scaled_error=0.5, checked=1, tried=((dt, 0.5),))
+
+    steps = timestep.Steps(((1250.0, given(2.5e-4)), (5000.0, given(1.25e-4))))
+    return values, jobs, steps
+
+
+def test_a_step_per_stiffness_runs_each_group_at_its_step_and_records_it(tmp_path):
+    import json
+
+    from hillmt_mj.sweeps import execute
+
+    values, jobs, steps = _two_stiffness_sweep()
+    assert all(len({steps.step_for(j.params) for j in b}) == 1 for b in execute.batches(jobs, 3, steps))
+    assert [len(b) for b in execute.batches(jobs, 3, steps)] == [3, 1, 3, 1]
+    outcome = execute.run_sweep(
+        jobs, tmp_path, engine_name="mujoco", timestep_s=steps, grid=values, command=["test"], progress=False
+    )
+    table = pd.read_csv(outcome.table_path)
+    assert list(table.timestep_s) == [steps.step_for(j.params) for j in jobs] == [2.5e-4] * 4 + [1.25e-4] * 4
+    entry = json.loads((tmp_path / "metadata.json").read_text())["sweeps"]["mujoco"]
+    assert entry["timestep_s"] == [[1250.0, 2.5e-4], [5000.0, 1.25e-4]]
+    assert [g["timestep_s"] for g in entry["timestep_choice"]["groups"]] == [2.5e-4, 1.25e-4]
+    # The same runs alone at one step: the group's rows are those runs' rows.
+    alone = execute.run_sweep(
+        jobs[4:], tmp_path / "alone", engine_name="mujoco", timestep_s=1.25e-4, grid=values,
+        command=["test"], progress=False,
+    )  # fmt: skip
+    pd.testing.assert_frame_equal(
+        table.iloc[4:].drop(columns=["run", "base_run", "mt_power_change_pct"]).reset_index(drop=True),
+        pd.read_csv(alone.table_path).drop(columns=["run", "base_run", "mt_power_change_pct"]),
+    )
+
+
+def test_the_sweep_s_own_readings_are_a_second_stepping_s_bit_for_bit(tmp_path):
+    """The 10 ms reading taken from the sweep's own traces (issue 29) is what stepping again gives."""
+    from hillmt_mj.sweeps import execute
+
+    values, jobs, steps = _two_stiffness_sweep()
+    outcome = execute.run_sweep(
+        jobs, tmp_path, engine_name="mujoco", timestep_s=steps, grid=values, command=["test"],
+        progress=False, readings=sampling.READINGS, batch_size=3,
+    )  # fmt: skip
+    assert sorted(outcome.readings) == [j.run for j in jobs]
+    taken = sampling.reading_tables(jobs, steps, read=outcome.readings)
+    again = sampling.reading_tables(jobs, steps)  # every run stepped again, in batches of its own
+    assert list(taken) == list(again) == list(sampling.READINGS)
+    for reading in sampling.READINGS:
+        pd.testing.assert_frame_equal(taken[reading], again[reading], check_exact=True)
+    # A resume keeps its parts and steps nothing: the readings it lacks are stepped again.
+    resumed = execute.run_sweep(
+        jobs, tmp_path, engine_name="mujoco", timestep_s=steps, grid=values, command=["test"],
+        progress=False, readings=sampling.READINGS, batch_size=3, resume=True,
+    )  # fmt: skip
+    assert resumed.readings == {} and resumed.skipped == len(jobs)
+    partial = {run: r for run, r in outcome.readings.items() if run % 2}
+    mixed = sampling.reading_tables(jobs, steps, read=partial)
+    for reading in sampling.READINGS:
+        pd.testing.assert_frame_equal(mixed[reading], again[reading], check_exact=True)

@@ -10,7 +10,7 @@ import pytest
 
 from hillmt_mj import _version
 from hillmt_mj.model import files
-from hillmt_mj.params import paper_grid
+from hillmt_mj.params import Params, paper_grid
 from hillmt_mj.sweeps import timestep
 from tests.helpers import hillmt
 
@@ -31,9 +31,9 @@ def checks(monkeypatch):
     calls = []
     real = timestep._check
 
-    def counted(*args):
+    def counted(*args, **kwargs):
         calls.append(args)
-        return real(*args)
+        return real(*args, **kwargs)
 
     monkeypatch.setattr(timestep, "_check", counted)
     return calls
@@ -165,3 +165,56 @@ def test_the_sources_digest_covers_every_subpackage(tmp_path):
     package = pathlib.Path(timestep.__file__).resolve().parents[1]
     assert timestep._sources_digest() == timestep.sources_digest(package)
     assert (package / "physics" / "muscle.py").exists()  # a subpackage's file, which the digest reads
+
+
+#: Two stiffnesses of the small sweep: a step each (issue 29).
+TWO_STIFFNESSES = CONDITIONS + [p.replace(stiffness_N_per_m=5000.0) for p in CONDITIONS]
+
+
+def test_a_step_per_stiffness_is_each_group_s_own_choice(cache, checks):
+    steps = timestep.choose_by_group(TWO_STIFFNESSES)
+    assert [key for key, _ in steps.groups] == [1250.0, 5000.0] and len(checks) == 2
+    everywhere = timestep.spread(TWO_STIFFNESSES)
+    for key, choice in steps.groups:
+        members = [p for p in TWO_STIFFNESSES if p.stiffness_N_per_m == key]
+        among = [p for p in everywhere if p.stiffness_N_per_m == key]
+        box = timestep.checked_conditions(members, among=among)
+        assert all(p.stiffness_N_per_m == key for p in box) and choice.checked == len(box)
+        # The group's choice is the rule's on its own conditions, cached under its own key.
+        assert choice == timestep._check(box, timestep.LADDER_S, None, None)
+        assert (cache / f"timestep-{timestep.cache_key(box, ladder=timestep.LADDER_S)}.json").is_file()
+        for p in members:
+            assert steps.step_for(p) == choice.timestep_s
+    # The stiffer group needs the smaller step: what a step per group saves.
+    assert steps.step_for(TWO_STIFFNESSES[0]) > steps.step_for(TWO_STIFFNESSES[-1])
+    with pytest.raises(KeyError, match="stiffness_N_per_m"):
+        steps.step_for(CONDITIONS[0].replace(stiffness_N_per_m=2500.0))
+    recorded = steps.as_dict()
+    assert recorded["by"] == "stiffness_N_per_m" and len(recorded["groups"]) == 2
+    assert [g["timestep_s"] for g in recorded["groups"]] == [c.timestep_s for _, c in steps.groups]
+    again = timestep.choose_by_group(TWO_STIFFNESSES)
+    assert again == steps and again.from_cache and not steps.from_cache and len(checks) == 4
+
+
+def test_mujoco_s_warnings_on_rejected_steps_are_one_line(capfd):
+    """A step that goes unstable: MuJoCo's own warnings are counted and told once, not printed raw."""
+    notices = []
+    # A hundredth of the paper's lightest plate under its largest drag (the extensions' inertial
+    # set goes there): the ladder's top step goes unstable.
+    light = [Params(mass_kg=3e-5, beta_kg_per_m=2.5, ema=0.025)]
+    choice = timestep.choose(light, cache=False, warn=notices.append)
+    failed = [dt for dt, err in choice.tried if err == float("inf")]
+    out, err = capfd.readouterr()
+    assert failed and "WARNING" not in out + err
+    assert len(notices) == 1 and "MuJoCo warned" in notices[0] and f"{len(failed)} step(s)" in notices[0]
+    assert timestep.choose(CONDITIONS, cache=False, warn=notices.append) and len(notices) == 1
+    import mujoco
+
+    assert mujoco.get_mju_user_warning() is None  # MuJoCo's own handler is back
+
+
+def test_the_choice_shows_a_bar_only_when_asked(cache, capfd):
+    timestep.choose(CONDITIONS, cache=False, progress=True, label="my choice")
+    assert "my choice" in capfd.readouterr().err
+    timestep.choose(CONDITIONS, cache=False)
+    assert capfd.readouterr().err == ""

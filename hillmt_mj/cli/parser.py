@@ -222,3 +222,4 @@ def _add_swim_commands(sub):
         help="the frog free vs fixed across the plantaris EMA, energy budget: tables, figures, FROG.md",
     )
     study.add_argument("--out", required=True, metavar="DIR", help="output directory (e.g. docs/frog)")
+    study.add_argument("--no-progress", action="store_true", help="hide the progress bar")

@@ -115,6 +115,6 @@ def cmd_swim_study(args) -> int:
     from hillmt_mj.studies.frog import frog_study
 
     out = out_dir("--out", args.out)
-    frog_study.run(out)
+    frog_study.run(out, progress=not args.no_progress)
     print(f"wrote {out / 'FROG.md'}")
     return 0

@@ -133,3 +133,17 @@ def summarize(trace: Trace) -> Metrics:
             -trace.ce_velocity_m_per_s[int(np.argmax(trace.ce_power_W))] / p.v_max_m_per_s
         ),
     )
+
+
+def read_at(trace: Trace, interval_s: float, offset_s: float = 0.0) -> Metrics:
+    """The run's metrics as a recorder logging every interval_s from offset_s would read them.
+
+    On the aligned grid (offset 0) this is the parameter's own reading, the
+    run's params given `sample_interval_s` = interval_s; offset, the metrics of
+    `sampled`'s log (the second reading's readings, issue 24).
+    """
+    if offset_s == 0.0:
+        return summarize(
+            dataclasses.replace(trace, params=trace.params.replace(sample_interval_s=interval_s))
+        )
+    return summarize(sampled(trace, interval_s, offset_s=offset_s))

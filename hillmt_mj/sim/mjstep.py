@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import threading
+from collections.abc import Iterator
 
 import mujoco
 import numpy as np
@@ -22,6 +23,23 @@ DEFAULT_TIMESTEP_S = 1e-4
 
 class SimulationError(RuntimeError):
     """A run whose state went non-finite or that MuJoCo warned about."""
+
+
+@contextlib.contextmanager
+def counted_warnings() -> Iterator[list[str]]:
+    """MuJoCo's own warnings in the block, collected into the list it yields rather than printed.
+
+    MuJoCo prints each warning on stderr itself ("WARNING: Nan, Inf or huge
+    value in QACC ..."); a step that fails is a finding here, told once
+    (`timestep.choose`). The handler before the block comes back after it.
+    """
+    seen: list[str] = []
+    before = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(seen.append)
+    try:
+        yield seen
+    finally:
+        mujoco.set_mju_user_warning(before)
 
 
 def simulate(

@@ -11,25 +11,59 @@ from __future__ import annotations
 
 import ctypes
 import functools
+import itertools
 import math
 import sys
 
 from hillmt_mj.sim import integrate, mjstep
-from hillmt_mj.sim.metrics import summarize
+from hillmt_mj.sim.metrics import read_at, summarize
 from hillmt_mj.sim.states import domain_error
 from hillmt_mj.sim.traces import derive
-from hillmt_mj.sweeps import csvtext
+from hillmt_mj.sweeps import csvtext, timestep
 from hillmt_mj.sweeps.sweep import INPUT_COLUMNS, OPTIONAL_PARAMETERS, Job
 
 
+def step_of(timestep_s: float | timestep.Steps):
+    """params -> the engine's step (s): one for all, or each group's (`timestep.Steps`)."""
+    if isinstance(timestep_s, timestep.Steps):
+        return timestep_s.step_for
+    return lambda params: timestep_s
+
+
+def batches(jobs: list[Job], size: int, timestep_s: float | timestep.Steps | None = None) -> list[list[Job]]:
+    """Consecutive batches of at most `size` jobs, each of one step (a batched model has one clock).
+
+    With one step for all (or None), every batch but the last holds `size` jobs.
+    """
+    if not isinstance(timestep_s, timestep.Steps):
+        return [jobs[i : i + size] for i in range(0, len(jobs), size)]
+    step = step_of(timestep_s)
+    out = []
+    for _, run in itertools.groupby(jobs, key=lambda j: step(j.params)):
+        run = list(run)
+        out += [run[i : i + size] for i in range(0, len(run), size)]
+    return out
+
+
 def run_batch(
-    jobs: list[Job], engine_name: str, timestep_s: float, keep: dict[int, str], model_path: str | None = None
+    jobs: list[Job],
+    engine_name: str,
+    timestep_s: float,
+    keep: dict[int, str],
+    model_path: str | None = None,
+    readings: tuple[tuple[float, float], ...] = (),
 ):
     """Run one batch where it is sent: a worker process, a Dask worker or here.
 
+    Args:
+        readings: (interval s, offset s) of each further reading of the runs
+            (`metrics.read_at`), taken from the same traces as the rows.
+
     Returns:
-        (rows, traces): one table row per job, in order; and the CSV text of
-        the trace tables of the jobs named in `keep` (run -> name).
+        (rows, traces, read): one table row per job, in order; the CSV text
+        of the trace tables of the jobs named in `keep` (run -> name); and,
+        for each job whose row is ok, run -> {reading: its metrics' dict}
+        (empty without `readings`).
     """
     options = {
         "integrator": engine_name,
@@ -41,13 +75,13 @@ def run_batch(
         # A sweep's batches share their size and step: attach the copies once, write each batch in.
         "reuse_model": True,
     }
-    finished = _in_one(jobs, engine_name, timestep_s, keep, options)
+    finished = _in_one(jobs, engine_name, timestep_s, keep, options, readings)
     if finished is None:
         # A run (or its trace) failed: rerun one condition at a time, as `integrate.simulate_each` does.
-        rows, traces = [], {}
+        rows, traces, read = [], {}, {}
         for job, outcome in zip(jobs, _each(jobs, options), strict=True):
-            _finish(job, engine_name, timestep_s, outcome, keep, rows, traces)
-        finished = rows, traces
+            _finish(job, engine_name, timestep_s, outcome, keep, rows, traces, readings, read)
+        finished = rows, traces, read
     release_freed_memory()
     return finished
 
@@ -74,7 +108,7 @@ def _malloc_trim():
         return None
 
 
-def _in_one(jobs, engine_name, timestep_s, keep, options):
+def _in_one(jobs, engine_name, timestep_s, keep, options, readings=()):
     """The batch's (rows, traces) from one batched run, each trace dropped once summarized; None on a failure.
 
     The same rows as `integrate.simulate_each(..., then=derive)` gives, one run's trace at a time.
@@ -91,15 +125,15 @@ def _in_one(jobs, engine_name, timestep_s, keep, options):
             states = iter(integrate.simulate(conditions, **options))
     except integrate.FAILURES:
         return None
-    rows, traces = [], {}
+    rows, traces, read = [], {}, {}
     for job in jobs:
         try:
             outcome = derive(next(states))
         except integrate.FAILURES:
             return None
-        _finish(job, engine_name, timestep_s, outcome, keep, rows, traces)
+        _finish(job, engine_name, timestep_s, outcome, keep, rows, traces, readings, read)
         del outcome
-    return rows, traces
+    return rows, traces, read
 
 
 def _each(jobs: list[Job], options: dict) -> list:
@@ -107,8 +141,21 @@ def _each(jobs: list[Job], options: dict) -> list:
     return [o for j in jobs for o in integrate.simulate_each([j.params], then=derive, **options)]
 
 
-def _finish(job: Job, engine_name: str, timestep_s: float, outcome, keep, rows: list, traces: dict) -> None:
+def _finish(
+    job: Job,
+    engine_name: str,
+    timestep_s: float,
+    outcome,
+    keep,
+    rows: list,
+    traces: dict,
+    readings=(),
+    read: dict | None = None,
+) -> None:
     rows.append(_row(job, engine_name, timestep_s, outcome))
+    if readings and rows[-1]["status"] == "ok":
+        # From the trace in hand: a further reading costs no second stepping (issue 29).
+        read[job.run] = {r: read_at(outcome, *r).as_dict() for r in readings}
     if job.run in keep and not isinstance(outcome, str):
         # Formatted here, so that workers share the cost (a trace is 9,601 rows at dt = 6.25e-5 s).
         traces[keep[job.run]] = csvtext.float_frame_csv(outcome.to_frame(), float_format="%.10g")

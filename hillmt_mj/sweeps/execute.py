@@ -21,21 +21,28 @@ import itertools
 import json
 import math
 import pathlib
-import sys
 import threading
-
-import numpy as np
-import pandas as pd
 
 from hillmt_mj.model import pulley
 from hillmt_mj.sim import mjstep
 from hillmt_mj.sweeps import notice, parts, pool, provenance, sweep, timestep
-from hillmt_mj.sweeps.batch import release_freed_memory, run_batch
-from hillmt_mj.sweeps.folder import SweepFolder, atomic, read_table, write_atomically
+from hillmt_mj.sweeps.batch import batches, release_freed_memory, run_batch, step_of
+from hillmt_mj.sweeps.folder import SweepFolder, write_atomically
+from hillmt_mj.sweeps.parquet import PARQUET_ROW_GROUP  # noqa: F401 (also the old path)
+from hillmt_mj.sweeps.parquet import write_parquet as _write_parquet
 from hillmt_mj.sweeps.parts import IncompleteTableError, ResumeError
 from hillmt_mj.sweeps.sweep import Job
 
-__all__ = ["IncompleteTableError", "Outcome", "ResumeError", "execute", "run_batch", "run_sweep"]
+__all__ = [
+    "IncompleteTableError",
+    "Outcome",
+    "ResumeError",
+    "batches",
+    "execute",
+    "run_batch",
+    "run_sweep",
+    "step_of",
+]
 
 #: Most conditions per batch when none is given. With the compiled callback a
 #: copy-step costs the same from 64 copies to 256, while a batch's memory (its
@@ -54,17 +61,19 @@ WORKERS, DEFAULT_WORKERS = pool.WORKERS, pool.DEFAULT_WORKERS
 
 @dataclasses.dataclass(frozen=True)
 class Outcome:
-    """What a finished sweep reports."""
+    """What a finished sweep reports.
+
+    Attributes:
+        readings: run -> {(interval s, offset s): metrics' dict} of the
+            further readings asked for (`execute`'s `readings`), for the ok
+            runs this call stepped (none of the parts a resume kept).
+    """
 
     table_path: pathlib.Path
     runs: int
     failed: int
     skipped: int
-
-
-def batches(jobs: list[Job], size: int) -> list[list[Job]]:
-    """Consecutive batches of at most `size` jobs."""
-    return [jobs[i : i + size] for i in range(0, len(jobs), size)]
+    readings: dict = dataclasses.field(default_factory=dict, compare=False, repr=False)
 
 
 def default_batch_size(n_conditions: int, *, n_jobs: int = 1, scheduler: str | None = None) -> int:
@@ -85,7 +94,7 @@ def execute(
     out_dir: str | pathlib.Path,
     *,
     engine_name: str,
-    timestep_s: float,
+    timestep_s: float | timestep.Steps,
     fingerprint: dict,
     n_jobs: int = 1,
     scheduler: str | None = None,
@@ -97,6 +106,7 @@ def execute(
     warn=None,
     executor: concurrent.futures.Executor | None = None,
     workers: str = DEFAULT_WORKERS,
+    readings: tuple[tuple[float, float], ...] = (),
 ) -> Outcome:
     """Run jobs, write their parts and then the tables `sweep_{engine}.csv` and `.parquet`.
 
@@ -104,7 +114,9 @@ def execute(
         jobs: the sweep, in table order.
         out_dir: the sweep's directory; the command holds its lock (`lock.hold`).
         engine_name: "mujoco" or "reference".
-        timestep_s: the engine's step and the sample interval (s).
+        timestep_s: the engine's step and the sample interval (s), or a
+            step per group of stiffness (`timestep.Steps`): each batch
+            holds one group's jobs.
         fingerprint: what identifies the sweep (grid, model, versions, step);
             a resume refuses parts written under another.
         n_jobs: worker processes (spawned); 1 runs here.
@@ -134,42 +146,36 @@ def execute(
         ResumeError: `resume` with parts of a different sweep.
         IncompleteTableError: the parts do not give one verified row per job.
     """
-    from tqdm import tqdm
-
     out = SweepFolder(pathlib.Path(out_dir))
     out.root.mkdir(parents=True, exist_ok=True)
     warn = warn or notice.warn
     folder = out.parts(engine_name)
     keep = keep or {}
     size = batch_size or default_batch_size(len(jobs), n_jobs=n_jobs, scheduler=scheduler)
-    todo = batches(jobs, size)
+    todo = batches(jobs, size, timestep_s)
     manifest = parts.prepare(folder, fingerprint=fingerprint, resume=resume, batches=todo, warn=warn)
     pending = [b for b in todo if parts.name(b) not in manifest]
     skipped = len(jobs) - sum(len(b) for b in pending)
     out.traces.mkdir(parents=True, exist_ok=True)
 
-    bar = tqdm(
-        total=len(jobs),
-        initial=skipped,
-        desc=f"{engine_name} sweep",
-        unit="run",
-        disable=not progress,
-        file=sys.stderr,
-        smoothing=0.1,
+    bar = notice.bar(
+        total=len(jobs), initial=skipped, desc=f"{engine_name} sweep", unit="run", progress=progress
     )
     if workers not in WORKERS:
         raise ValueError(f"unknown workers {workers!r}; choose one of {', '.join(WORKERS)}")
     if workers == "threads" and engine_name == "mujoco" and scheduler is None and n_jobs > 1:
-        dispatched = _on_threads(pending, engine_name, timestep_s, keep, n_jobs, model_path)
+        dispatched = _on_threads(pending, engine_name, timestep_s, keep, n_jobs, model_path, readings)
     else:
         dispatched = _dispatch(
-            pending, engine_name, timestep_s, keep, max(n_jobs, 1), scheduler, model_path, executor
+            pending, engine_name, timestep_s, keep, max(n_jobs, 1), scheduler, model_path, executor, readings
         )
+    read: dict = {}
     with bar:
-        for batch, (rows, traces) in zip(pending, dispatched, strict=True):
+        for batch, (rows, traces, batch_read) in zip(pending, dispatched, strict=True):
             for name, text in traces.items():
                 write_atomically(out.trace(engine_name, name), text)
             parts.write(folder, batch, rows, manifest)
+            read.update(batch_read)
             bar.update(len(batch))
     if pending and engine_name == "mujoco":
         # The batches are done: their kept specs go before the table is assembled.
@@ -178,20 +184,30 @@ def execute(
     table_path = out.table(engine_name)
     runs, failed = parts.assemble(folder, todo, manifest, table_path, sweep.PowerChanges())
     _write_parquet(table_path)
-    return Outcome(table_path=table_path, runs=runs, failed=failed, skipped=skipped)
+    return Outcome(table_path=table_path, runs=runs, failed=failed, skipped=skipped, readings=read)
 
 
-def _arguments(pending, engine_name, timestep_s, keep, model_path) -> list[tuple]:
-    """`run_batch`'s arguments for each pending batch."""
+def _arguments(pending, engine_name, timestep_s, keep, model_path, readings=()) -> list[tuple]:
+    """`run_batch`'s arguments for each pending batch (each batch at its own step)."""
+    step = step_of(timestep_s)
     return [
-        (b, engine_name, timestep_s, {j.run: keep[j.run] for j in b if j.run in keep}, model_path)
+        (
+            b,
+            engine_name,
+            step(b[0].params),
+            {j.run: keep[j.run] for j in b if j.run in keep},
+            model_path,
+            tuple(readings),
+        )
         for b in pending
     ]
 
 
-def _dispatch(pending, engine_name, timestep_s, keep, workers, scheduler, model_path, executor=None):
-    """Yield each batch's (rows, traces) in batch order: on the cluster, `executor`, n workers or here."""
-    args = _arguments(pending, engine_name, timestep_s, keep, model_path)
+def _dispatch(
+    pending, engine_name, timestep_s, keep, workers, scheduler, model_path, executor=None, readings=()
+):
+    """Yield each batch's `run_batch` result in batch order: on the cluster, `executor`, n workers or here."""
+    args = _arguments(pending, engine_name, timestep_s, keep, model_path, readings)
     if scheduler is not None:
         from hillmt_mj.sweeps import cluster
 
@@ -204,8 +220,8 @@ def _dispatch(pending, engine_name, timestep_s, keep, workers, scheduler, model_
             yield from _windowed(executor, args, workers)
 
 
-def _on_threads(pending, engine_name, timestep_s, keep, n_threads: int, model_path):
-    """Yield each engine batch's (rows, traces) in batch order, run on n threads of this process.
+def _on_threads(pending, engine_name, timestep_s, keep, n_threads: int, model_path, readings=()):
+    """Yield each engine batch's `run_batch` result in batch order, run on n threads of this process.
 
     The compiled callback is installed once for all of them
     (`install.shared`); each batch's Controller registers its model into it.
@@ -216,7 +232,7 @@ def _on_threads(pending, engine_name, timestep_s, keep, n_threads: int, model_pa
     from hillmt_mj.control import install
 
     turn = threading.Lock()
-    args = [(turn, *a) for a in _arguments(pending, engine_name, timestep_s, keep, model_path)]
+    args = [(turn, *a) for a in _arguments(pending, engine_name, timestep_s, keep, model_path, readings)]
     with install.shared(), pool.threads(n_threads) as executor:
         yield from _windowed(executor, args, n_threads, task=_run_in_turn)
 
@@ -289,94 +305,12 @@ def _windowed(executor: concurrent.futures.Executor, args: list[tuple], workers:
             f.cancel()
 
 
-#: Rows per Parquet row group, and per chunk the table is read back in. The
-#: CSV is read twice, a chunk at a time: once for each column's type over
-#: the whole table, once to write; so the parent's memory does not grow with
-#: the sweep. Writing a 100,000-row table raised the peak RSS by 55 MB more
-#: than a 1,000-row one at 65,536 rows a chunk, 18 MB at 8,192
-#: (docs/performance.md).
-PARQUET_ROW_GROUP = 8192
-
-
-def _write_parquet(table_path: pathlib.Path, *, chunk_rows: int = PARQUET_ROW_GROUP) -> None:
-    """The Parquet copy of the table beside it, read back from the CSV so the two agree.
-
-    Streams: the file equals, byte for byte, what reading the whole CSV and
-    `to_parquet(index=False, row_group_size=chunk_rows)` writes (one row
-    group for tables up to `chunk_rows` rows, as `to_parquet` writes them).
-    A table whose columns' types the chunks cannot settle alone (a column of
-    numbers in one chunk and text in another) is read whole instead.
-    """
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    try:
-        dtypes, sample = _column_types(read_table(table_path, chunksize=chunk_rows))
-    except _UnsettledError:
-        dtypes = None
-    with atomic(table_path.with_suffix(".parquet")) as tmp:
-        if dtypes is None:  # no rows, or types only the whole table settles
-            read_table(table_path).to_parquet(tmp, index=False, row_group_size=chunk_rows)
-        else:
-            # The whole table's schema, types and pandas' metadata, from one row of its values.
-            one = pd.DataFrame({c: pd.Series([sample.get(c, np.nan)]).astype(t) for c, t in dtypes.items()})
-            schema = pa.Table.from_pandas(one, preserve_index=False).schema
-            with pq.ParquetWriter(tmp, schema) as writer:
-                for chunk in read_table(table_path, chunksize=chunk_rows):
-                    table = pa.Table.from_pandas(chunk.astype(dtypes), schema=schema, preserve_index=False)
-                    writer.write_table(table, row_group_size=chunk_rows)
-
-
-class _UnsettledError(Exception):
-    """A column's type differs between chunks in a way only the whole table settles."""
-
-
-def _column_types(chunks) -> tuple[dict | None, dict]:
-    """Each column's type over all chunks, as pandas infers it reading the whole table, and a value of each.
-
-    A column of text in one chunk and empty cells alone in another is text;
-    an int column with an empty cell in some chunk is float. Anything else
-    that differs raises _UnsettledError.
-    """
-    dtypes, sample = None, {}
-    for chunk in chunks:
-        filled = chunk.notna().any()
-        for column in chunk.columns:
-            if column not in sample and filled[column]:
-                sample[column] = chunk[column][chunk[column].notna()].iloc[0]
-        if dtypes is None:
-            dtypes, numbers = chunk.dtypes.to_dict(), {}
-        for column, other in chunk.dtypes.items():
-            mine = dtypes[column]
-            if not _is_text(other):
-                numbers[column] = numbers.get(column, False) or bool(filled[column])
-            if mine == other:
-                continue
-            if _is_text(mine) != _is_text(other):
-                if numbers.get(column):  # numbers in a text column: pandas keeps their text
-                    raise _UnsettledError(column)
-                dtypes[column] = mine if _is_text(mine) else other
-            elif (
-                not _is_text(mine)
-                and not pd.api.types.is_bool_dtype(mine)
-                and not pd.api.types.is_bool_dtype(other)
-            ):
-                dtypes[column] = np.result_type(mine, other)
-            else:
-                raise _UnsettledError(column)
-    return dtypes, sample
-
-
-def _is_text(dtype) -> bool:
-    return not pd.api.types.is_numeric_dtype(dtype)
-
-
 def run_sweep(
     jobs: list[Job],
     out_dir: str | pathlib.Path,
     *,
     engine_name: str,
-    timestep_s: float | str | timestep.Choice,
+    timestep_s: float | str | timestep.Choice | timestep.Steps,
     grid: dict,
     command: list[str],
     n_jobs: int = 1,
@@ -388,12 +322,14 @@ def run_sweep(
     keep_traces: dict[int, str] | None = None,
     executor: concurrent.futures.Executor | None = None,
     workers: str = DEFAULT_WORKERS,
+    readings: tuple[tuple[float, float], ...] = (),
 ) -> Outcome:
     """Run a sweep into out_dir: its table, the traces asked for and metadata.json.
 
     Args:
         timestep_s: the engine's step (s); "auto" to choose it on the
-            sweep's corners (`timestep.choose`); or a choice already made.
+            sweep's corners (`timestep.choose`); or a choice already made,
+            one (`timestep.Choice`) or a step per stiffness (`timestep.Steps`).
             The step is recorded in every row, the choice in metadata.json.
         keep_traces: run -> name of the runs whose traces to write to
             traces/ (the figures' runs: `analysis.common.figure_runs`); default: none.
@@ -407,15 +343,19 @@ def run_sweep(
     with pool.shared(n_jobs if scheduler is None else 1, executor) as executor:
         provenance.provenance()  # before anything is written, so our own writes do not count as changes
         if timestep_s == "auto":
-            choice = timestep.choose([j.params for j in jobs], model_path=model_path, executor=executor)
+            choice = timestep.choose(
+                [j.params for j in jobs], model_path=model_path, executor=executor, progress=progress
+            )
         else:
             choice = timestep_s
         if isinstance(choice, timestep.Choice):
-            timestep_s = choice.timestep_s
+            timestep_s = stamped = choice.timestep_s
+        elif isinstance(choice, timestep.Steps):
+            stamped = choice.as_steps()
         else:
-            choice = None
+            choice, stamped = None, timestep_s
         stamp = provenance.fingerprint(
-            grid=grid, engine_name=engine_name, timestep_s=timestep_s, n_runs=len(jobs), model_path=model_path
+            grid=grid, engine_name=engine_name, timestep_s=stamped, n_runs=len(jobs), model_path=model_path
         )
         outcome = execute(
             jobs,
@@ -432,6 +372,7 @@ def run_sweep(
             batch_size=batch_size,
             executor=executor,
             workers=workers,
+            readings=readings,
         )
         entry = {
             **stamp,

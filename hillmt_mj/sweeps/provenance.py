@@ -15,7 +15,7 @@ from hillmt_mj.sim import reference
 
 
 def fingerprint(
-    *, grid: dict, engine_name: str, timestep_s: float, n_runs: int, model_path: str | None = None
+    *, grid: dict, engine_name: str, timestep_s: float | list, n_runs: int, model_path: str | None = None
 ) -> dict:
     """What identifies a sweep's results: a resume must match it exactly."""
     import mujoco

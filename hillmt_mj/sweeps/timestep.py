@@ -9,12 +9,20 @@ checked condition: the corners of the conditions' parameter box (where the
 stiffest condition lies, since the stiffness is monotone in each parameter)
 and SPREAD conditions taken evenly through the sweep itself.
 
+A sweep of several SEE stiffnesses can take a step per stiffness instead
+(`choose_by_group`, `Steps`): each group of the same k is its own choice,
+on its own corners, so that the soft groups are not stepped at the stiffest
+group's step (`hillmt replicate`'s 180 runs at k = 1250 N/m pass at 2.5e-4 s,
+where k = 5000 needs 6.25e-5 s; issue 29).
+
 The choice costs more than a small sweep's own runs, so it is cached: one
 JSON file per key in the user cache directory (`cache_dir`). The key is a
 hash of everything the choice depends on: the checked conditions' Params,
 the ladder and the acceptance rule, the model's hash, the package's version
 and sources, and MuJoCo's version. A cache file that cannot be read is
-reported in one line and recomputed.
+reported in one line and recomputed. MuJoCo's own warnings on the steps that
+fail (an unstable step's "Nan, Inf or huge value in QACC") are counted and
+told in one line, not printed one by one.
 """
 
 from __future__ import annotations
@@ -50,6 +58,9 @@ BOX_PARAMETERS = GRID_PARAMETERS
 CACHE_ENV = "HILLMT_CACHE_DIR"
 #: The cache files' layout; a change of layout is a change of key.
 CACHE_FORMAT = 1
+#: What `choose_by_group` gives a step each: conditions of the same SEE stiffness (the CE's
+#: relaxation rate grows with k, so the stiffest group alone needs the smallest step).
+GROUP_PARAMETER = "stiffness_N_per_m"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -74,11 +85,59 @@ class Choice:
     def as_dict(self) -> dict:
         """The choice and its rule, as metadata.json records it (where it came from is recorded apart)."""
         evidence = {k: v for k, v in dataclasses.asdict(self).items() if k != "from_cache"}
+        return {"rule": self.rule(), **evidence}
+
+    @staticmethod
+    def rule() -> str:
+        """The acceptance rule in words."""
+        return (
+            f"largest of {len(LADDER_S)} halving steps from {LADDER_S[0]:g} s whose worst error"
+            f" is <= {SAFETY:g} x the 0.5% tolerance on the box's corners and {SPREAD} spread conditions"
+        )
+
+
+@dataclasses.dataclass(frozen=True)
+class Steps:
+    """A step per group of conditions of the same GROUP_PARAMETER, each its own `Choice`.
+
+    Attributes:
+        groups: (the group's GROUP_PARAMETER value, its choice), in the
+            order the groups first appear in the conditions.
+    """
+
+    groups: tuple[tuple[float, Choice], ...]
+
+    def step_for(self, params: Params) -> float:
+        """The step (s) of the group `params` belongs to.
+
+        Raises:
+            KeyError: no group has its GROUP_PARAMETER value.
+        """
+        value = getattr(params, GROUP_PARAMETER)
+        for key, choice in self.groups:
+            if key == value:
+                return choice.timestep_s
+        raise KeyError(f"no timestep chosen for {GROUP_PARAMETER} = {value!r}")
+
+    @property
+    def from_cache(self) -> bool:
+        """Whether every group's choice was read from the cache."""
+        return all(choice.from_cache for _, choice in self.groups)
+
+    def as_dict(self) -> dict:
+        """Each group's choice and the rule, as metadata.json records them."""
         return {
-            "rule": f"largest of {len(LADDER_S)} halving steps from {LADDER_S[0]:g} s whose worst error"
-            f" is <= {SAFETY:g} x the 0.5% tolerance on the box's corners and {SPREAD} spread conditions",
-            **evidence,
+            "by": GROUP_PARAMETER,
+            "rule": f"for each {GROUP_PARAMETER} apart, {Choice.rule()}",
+            "groups": [
+                {GROUP_PARAMETER: key, **{k: v for k, v in c.as_dict().items() if k != "rule"}}
+                for key, c in self.groups
+            ],
         }
+
+    def as_steps(self) -> list[list[float]]:
+        """[[group value, step s], ...]: the steps alone, as a sweep's fingerprint holds them."""
+        return [[key, c.timestep_s] for key, c in self.groups]
 
 
 def corners(conditions: list[Params]) -> list[Params]:
@@ -106,11 +165,20 @@ def corners(conditions: list[Params]) -> list[Params]:
     return out
 
 
-def checked_conditions(conditions: list[Params]) -> list[Params]:
-    """What `choose` checks: the box's corners, then up to SPREAD of the conditions taken evenly."""
+def spread(conditions: list[Params]) -> list[Params]:
+    """Up to SPREAD of the conditions, taken evenly through them."""
     stride = max(1, len(conditions) // SPREAD)
+    return conditions[::stride][:SPREAD]
+
+
+def checked_conditions(conditions: list[Params], *, among: list[Params] | None = None) -> list[Params]:
+    """What `choose` checks: the box's corners, then up to SPREAD of the conditions taken evenly.
+
+    among: the spread conditions instead (`choose_by_group`: the whole sweep's spread
+    that falls in the group).
+    """
     box = corners(conditions)
-    return box + [p for p in conditions[::stride][:SPREAD] if p not in box]
+    return box + [p for p in (spread(conditions) if among is None else among) if p not in box]
 
 
 def choose(
@@ -121,6 +189,8 @@ def choose(
     cache: bool = True,
     warn=None,
     executor: concurrent.futures.Executor | None = None,
+    progress: bool = False,
+    label: str = "timestep choice",
 ) -> Choice:
     """The largest step of `ladder` that is accurate on the checked conditions.
 
@@ -134,12 +204,81 @@ def choose(
             cache file); default: printed to stderr.
         executor: worker processes to run the reference solves on while
             the engine steps here (a command's shared pool); None: here.
+        progress: a progress bar on stderr while the choice is computed
+            (reference solves and steps tried); none for a cached choice.
+        label: the bar's name.
 
     Raises:
         ValueError: the excitation's timing is not a whole number of the
             ladder's largest step, or no step is accurate enough.
     """
     box = checked_conditions(conditions)
+    _check_timing(box, ladder)
+    warn = warn or notice.warn
+    show = {"progress": progress, "label": label, "warn": warn}
+    if not cache:
+        return _check(box, ladder, model_path, executor, **show)
+    path = _cache_path(box, ladder, model_path)
+    cached = _read_cached(path, ladder, warn)
+    if cached is not None:
+        return cached
+    choice = _check(box, ladder, model_path, executor, **show)
+    _store(path, choice, warn)
+    return choice
+
+
+def choose_by_group(
+    conditions: list[Params],
+    *,
+    ladder: tuple[float, ...] = LADDER_S,
+    model_path: str | None = None,
+    cache: bool = True,
+    warn=None,
+    executor: concurrent.futures.Executor | None = None,
+    progress: bool = False,
+    label: str = "timestep choice",
+) -> Steps:
+    """A step for each group of the conditions of the same GROUP_PARAMETER: `choose`'s rule, per group.
+
+    Each group checks the corners of its own box and the conditions of the
+    whole sweep's spread (`spread`) that fall in it, under the same ladder
+    and 0.5% rule, and is cached apart. The groups come in the order they
+    first appear. With `executor`, every group's reference solves are queued
+    on it at once, while the engine tries the groups' steps here one group
+    at a time. Arguments and errors: as `choose`'s; each bar names its group.
+    """
+    warn = warn or notice.warn
+    groups: dict[float, list[Params]] = {}
+    for p in conditions:
+        groups.setdefault(getattr(p, GROUP_PARAMETER), []).append(p)
+    everywhere = spread(conditions)
+    boxes = {
+        key: checked_conditions(members, among=[p for p in everywhere if getattr(p, GROUP_PARAMETER) == key])
+        for key, members in groups.items()
+    }
+    chosen, todo = {}, {}
+    for key, box in boxes.items():
+        _check_timing(box, ladder)
+        path = _cache_path(box, ladder, model_path) if cache else None
+        cached = _read_cached(path, ladder, warn) if cache else None
+        if cached is not None:
+            chosen[key] = cached
+        else:
+            todo[key] = (box, path)
+    queued = {}
+    if executor is not None:
+        # The reference's solves of every group at once: the workers keep busy while the engine steps.
+        queued = {key: [executor.submit(_truth, p, ladder[0]) for p in box] for key, (box, _) in todo.items()}
+    for key, (box, path) in todo.items():
+        show = {"progress": progress, "label": f"{label}, k = {key:g} N/m", "warn": warn}
+        chosen[key] = _check(box, ladder, model_path, executor, pending=queued.get(key), **show)
+        if path is not None:
+            _store(path, chosen[key], warn)
+    return Steps(tuple((key, chosen[key]) for key in boxes))
+
+
+def _check_timing(box: list[Params], ladder: tuple[float, ...]) -> None:
+    """ValueError where the excitation's timing is not a whole number of the ladder's largest step."""
     sample_dt = ladder[0]
     p = box[0]  # the batch shares one clock, so one condition's timing speaks for all
     for what, value in (("onset_s", p.onset_s), ("duration_s", p.duration_s), ("t_end_s", p.t_end_s)):
@@ -150,29 +289,59 @@ def choose(
                 f"automatic timestep: {what}={value!r} s must be a whole number of {sample_dt:g} s;"
                 " or give the timestep"
             ) from None
-    if not cache:
-        return _check(box, ladder, model_path, executor)
+
+
+def _cache_path(box: list[Params], ladder: tuple[float, ...], model_path: str | None) -> pathlib.Path:
+    return cache_dir() / f"timestep-{cache_key(box, ladder=ladder, model_path=model_path)}.json"
+
+
+def _check(
+    box: list[Params],
+    ladder: tuple[float, ...],
+    model_path: str | None,
+    executor,
+    *,
+    progress: bool = False,
+    label: str = "timestep choice",
+    warn=None,
+    pending: list | None = None,
+) -> Choice:
+    """Try the ladder's steps against the reference on `box`, largest first.
+
+    The bar counts the reference's solves and the steps tried (the last
+    rungs, never reached, are not waited for). MuJoCo's warnings on the
+    steps that fail are told in one line through `warn`. `pending`: the
+    reference's solves of `box` queued on `executor` already.
+    """
     warn = warn or notice.warn
-    path = cache_dir() / f"timestep-{cache_key(box, ladder=ladder, model_path=model_path)}.json"
-    cached = _read_cached(path, ladder, warn)
-    if cached is not None:
-        return cached
-    choice = _check(box, ladder, model_path, executor)
-    _store(path, choice, warn)
+    with notice.bar(total=len(box) + len(ladder), desc=label, unit="check", progress=progress) as bar:
+        with mjstep.counted_warnings() as seen:
+            choice, failed = _try_ladder(box, ladder, model_path, executor, bar, pending)
+        bar.total = bar.n  # the rungs below the accepted one are not tried
+    if seen:
+        warn(
+            f"{label}: MuJoCo warned {len(seen)} times on the {failed} step(s) that went unstable"
+            f" (first: {seen[0].strip()!r}); those steps were rejected"
+        )
     return choice
 
 
-def _check(box: list[Params], ladder: tuple[float, ...], model_path: str | None, executor) -> Choice:
-    """Try the ladder's steps against the reference on `box`, largest first."""
+def _try_ladder(box, ladder, model_path, executor, bar, pending=None) -> tuple[Choice, int]:
+    """`_check`'s work: (the choice, how many steps failed in MuJoCo)."""
     sample_dt = ladder[0]
     if executor is not None:
         # The reference solves run on the command's shared workers while the engine steps here.
-        pending = [executor.submit(_truth, p, sample_dt) for p in box]
+        if pending is None:
+            pending = [executor.submit(_truth, p, sample_dt) for p in box]
         truth = None
     else:
-        truth = [_or_none(_truth, p, sample_dt) for p in box]
-    tried = []
+        truth = []
+        for p in box:
+            truth.append(_or_none(_truth, p, sample_dt))
+            bar.update(1)
+    tried, failed = [], 0
     for dt in ladder:
+        bar.set_postfix_str(f"dt = {dt:g} s", refresh=False)
         try:
             # Each step is checked against the reference right here.
             states = integrate.simulate(
@@ -185,9 +354,15 @@ def _check(box: list[Params], ladder: tuple[float, ...], model_path: str | None,
             )
         except mjstep.SimulationError:
             tried.append((dt, float("inf")))
+            failed += 1
+            bar.update(1)
             continue
         if truth is None:
-            truth = [_result(f) for f in pending]
+            truth = []
+            for f in pending:
+                truth.append(_result(f))
+                bar.update(1)
+        bar.update(1)
         # A condition outside the model's domain (`states.domain_error`) checks no step: its
         # runs fail in any sweep, on either integrator.
         worst = max(
@@ -197,7 +372,8 @@ def _check(box: list[Params], ladder: tuple[float, ...], model_path: str | None,
         )
         tried.append((dt, worst))
         if worst <= SAFETY:
-            return Choice(timestep_s=dt, worst_scaled_error=worst, checked=len(box), tried=tuple(tried))
+            choice = Choice(timestep_s=dt, worst_scaled_error=worst, checked=len(box), tried=tuple(tried))
+            return choice, failed
     raise ValueError(
         f"automatic timestep: no step down to {ladder[-1]:g} s is accurate enough; give a timestep"
     )

@@ -74,29 +74,43 @@ def simulate_row(ema: float, body: str, *, strokes: int = 3):
     return row, swim, summary, budget
 
 
-def run(out: pathlib.Path, *, emas=EMAS) -> None:
-    """Simulate the study, write its tables, then its figures and FROG.md from them."""
+def run(out: pathlib.Path, *, emas=EMAS, progress: bool = False) -> None:
+    """Simulate the study, write its tables, then its figures and FROG.md from them.
+
+    progress: a bar on stderr, a swim at a time (each takes about a minute), then the figures.
+    """
     from hillmt_mj.studies.frog import outputs
+    from hillmt_mj.sweeps import notice
 
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
     rows, stroke_rows = [], []
-    for ema in emas:
-        for body in BODY_NAMES:
-            row, swim, summary, budget = simulate_row(ema, body)
-            rows.append(row)
-            stroke_rows += [
-                {"ema": ema, "body": body, "stroke": k + 1, **s} for k, s in enumerate(summary["strokes"])
-            ]
-            if np.isclose(ema, TRACE_EMA):
-                trace = _trace_columns(outputs.trace_frame(swim, every=TABLE_EVERY))
-                _write_csv(out / f"traces_{body}.csv", trace)
-                if body == "free":
-                    _write_csv(out / "budget_free.csv", budget.to_frame().iloc[::TABLE_EVERY])
-    _write_csv(out / "study.csv", pd.DataFrame(rows))
-    _write_csv(out / "strokes.csv", pd.DataFrame(stroke_rows))
-    draw(out)
-    report(out)
+    conditions = [(ema, body) for ema in emas for body in BODY_NAMES]
+    with notice.bar(total=len(conditions) + 1, desc="swim study", unit="step", progress=progress) as bar:
+        _swims(out, conditions, rows, stroke_rows, outputs, bar)
+        bar.set_postfix_str("figures and FROG.md")
+        _write_csv(out / "study.csv", pd.DataFrame(rows))
+        _write_csv(out / "strokes.csv", pd.DataFrame(stroke_rows))
+        draw(out)
+        report(out)
+        bar.update(1)
+
+
+def _swims(out: pathlib.Path, conditions, rows: list, stroke_rows: list, outputs, bar) -> None:
+    """Each condition's swim: its rows into `rows` and `stroke_rows`, its traces at TRACE_EMA."""
+    for ema, body in conditions:
+        bar.set_postfix_str(f"EMA {ema:g}, body {body}")
+        row, swim, summary, budget = simulate_row(ema, body)
+        rows.append(row)
+        stroke_rows += [
+            {"ema": ema, "body": body, "stroke": k + 1, **s} for k, s in enumerate(summary["strokes"])
+        ]
+        if np.isclose(ema, TRACE_EMA):
+            trace = _trace_columns(outputs.trace_frame(swim, every=TABLE_EVERY))
+            _write_csv(out / f"traces_{body}.csv", trace)
+            if body == "free":
+                _write_csv(out / "budget_free.csv", budget.to_frame().iloc[::TABLE_EVERY])
+        bar.update(1)
 
 
 def _write_csv(path: pathlib.Path, frame: pd.DataFrame) -> None:

@@ -20,7 +20,7 @@ from hillmt_mj.sim.metrics import AGREEMENT_FLOORS, scaled_error, summarize
 from hillmt_mj.sim.traces import derive
 from hillmt_mj.studies import generated
 from hillmt_mj.studies.replication import inconsistency, readings, report, sampling
-from hillmt_mj.sweeps import csvtext, execute, pool, provenance, sweep, timestep
+from hillmt_mj.sweeps import csvtext, execute, notice, pool, provenance, sweep, timestep
 from hillmt_mj.sweeps.folder import SweepFolder
 from hillmt_mj.sweeps.folder import read_table as read_table  # the old `replicate.read_table`
 
@@ -56,8 +56,10 @@ def replicate(
 ) -> int:
     """Write the tables, traces, figures and REPLICATION.md into out_dir.
 
-    The engine's step is chosen automatically (`timestep.choose`) and the
-    reference is sampled at the same step, so both tables share a time base.
+    The engine's step is chosen automatically for each SEE stiffness
+    (`timestep.choose_by_group`) and the reference is sampled at the same
+    step, so both tables share a time base, run by run. The 10 ms reading is
+    taken from the engine sweep's own traces (`execute.run_sweep`'s readings).
 
     Args:
         workers: what runs the engine's batches at n_jobs > 1, "threads" or
@@ -78,8 +80,8 @@ def replicate(
         provenance.provenance()  # before anything in the folder changes
         values = sweep.paper_grid_values()
         jobs = sweep.grid_jobs(values, sensitivity=True, stiffnesses=sweep.OTHER_STIFFNESSES_N_PER_M)
-        choice = timestep.choose([j.params for j in jobs], executor=executor)
-        failed = 0
+        choice = timestep.choose_by_group([j.params for j in jobs], executor=executor, progress=progress)
+        failed, read = 0, {}
         for name in ("mujoco", "reference"):
             outcome = execute.run_sweep(
                 jobs,
@@ -96,12 +98,18 @@ def replicate(
                 keep_traces=common.figure_runs(jobs),
                 executor=executor,
                 workers=workers,
+                readings=sampling.READINGS if name == "mujoco" else (),
             )
             failed += outcome.failed
+            read = read or outcome.readings
         tables = SweepFolder(out)
-        _second_reading(tables, jobs, choice.timestep_s)
+        _second_reading(tables, jobs, choice, read, progress=progress)
         figures = draw_figures(
-            out, out / "figures", n_jobs=n_jobs if scheduler is None else 1, executor=executor
+            out,
+            out / "figures",
+            n_jobs=n_jobs if scheduler is None else 1,
+            executor=executor,
+            progress=progress,
         )
         saved = {name: tables.read_table(name) for name in ("mujoco", "reference", sampling.SECOND_TABLE)}
         second = saved[sampling.SECOND_TABLE]
@@ -118,18 +126,22 @@ def replicate(
     return failed
 
 
-def _second_reading(tables: SweepFolder, jobs: list[sweep.Job], timestep_s: float) -> None:
-    """Write the second reading's tables: the engine's runs once more, each read under every sampling.
+def _second_reading(
+    tables: SweepFolder, jobs: list[sweep.Job], steps: timestep.Steps, read: dict, *, progress: bool = False
+) -> None:
+    """Write the second reading's tables: the engine's runs, each read under every sampling.
 
     sweep_mujoco_10ms.csv (the 10 ms reading), READINGS_CSV (every claim under every
     reading) and POWER_FORCE_CSV (the lowest-power run over time constants and masses).
+    `read`: the readings the engine sweep took of its own runs; the runs it lacks
+    (a resume's kept parts) are stepped again.
     """
-    read = sampling.reading_tables(jobs, timestep_s)
-    second = sampling.table_csv(read[(sampling.SECOND_S, 0.0)])
+    by_run = sampling.reading_tables(jobs, steps, read=read, progress=progress)
+    second = sampling.table_csv(by_run[(sampling.SECOND_S, 0.0)])
     tables.write(tables.table(sampling.SECOND_TABLE).name, second)
-    by_reading = sampling.claims_by_reading(tables.read_table("mujoco"), read)
+    by_reading = sampling.claims_by_reading(tables.read_table("mujoco"), by_run)
     tables.write(sampling.READINGS_CSV, by_reading.to_csv(index=False))
-    runs = inconsistency.power_force_runs(timestep_s)
+    runs = inconsistency.power_force_runs(steps.step_for(inconsistency.LOWEST_RUN))
     tables.write(inconsistency.POWER_FORCE_CSV, csvtext.float_frame_csv(runs, float_format="%.12g"))
 
 
@@ -139,6 +151,7 @@ def draw_figures(
     *,
     n_jobs: int = 1,
     executor: concurrent.futures.Executor | None = None,
+    progress: bool = False,
 ) -> list[str]:
     """Run every figure script's make() on the saved tables, on n_jobs worker processes.
 
@@ -146,14 +159,22 @@ def draw_figures(
     into the package as `hillmt_mj.analysis` (pyproject.toml). Each draws
     from the saved tables alone, so they can be drawn side by side; the
     paths come back in FIGURES order either way. `executor`: the command's
-    shared pool, where it has one.
+    shared pool, where it has one. `progress`: a bar on stderr, a figure at a time.
     """
     figures_dir.mkdir(parents=True, exist_ok=True)
-    if n_jobs <= 1 and executor is None:
-        return [path for name in FIGURES for path in _make_figure(name, tables_dir, figures_dir)]
-    with pool.workers(n_jobs, executor) as executor:
-        made = executor.map(_make_figure, FIGURES, [tables_dir] * len(FIGURES), [figures_dir] * len(FIGURES))
-        return [path for paths in made for path in paths]
+    with notice.bar(total=len(FIGURES), desc="figures", unit="figure", progress=progress) as bar:
+        if n_jobs <= 1 and executor is None:
+            made = []
+            for name in FIGURES:
+                made.append(_make_figure(name, tables_dir, figures_dir))
+                bar.update(1)
+        else:
+            with pool.workers(n_jobs, executor) as executor:
+                futures = [executor.submit(_make_figure, name, tables_dir, figures_dir) for name in FIGURES]
+                for _ in concurrent.futures.as_completed(futures):
+                    bar.update(1)
+                made = [f.result() for f in futures]
+    return [path for paths in made for path in paths]
 
 
 def _make_figure(name: str, tables_dir: pathlib.Path, figures_dir: pathlib.Path) -> list[str]:
@@ -194,6 +215,13 @@ def _agreement(e: pd.DataFrame, r: pd.DataFrame) -> pd.DataFrame:
         }
     )
     return pd.DataFrame(rows)
+
+
+def _steps_text(table: pd.DataFrame) -> str:
+    """The engine's steps by stiffness, as the report gives them: 'dt = 2.5e-04 s at k = 1250 N/m, ...'."""
+    steps = table.groupby("stiffness_N_per_m", sort=True)["timestep_s"].unique()
+    parts = [f"{'/'.join(f'{dt:g}' for dt in dts)} s at k = {k:g}" for k, dts in steps.items()]
+    return "dt = " + ", ".join(parts) + " N/m"
 
 
 def _claims_gap(claims: pd.DataFrame) -> float:
@@ -280,7 +308,6 @@ def render(
     spread = evidence.peak_mt_power_mW.max() - evidence.peak_mt_power_mW.min()
     pngs = [pathlib.Path(f) for f in figures if f.endswith(".png")]
     n_runs = len(engine_table)
-    dt = float(engine_table["timestep_s"].iloc[0])
     return "\n".join(
         [
             generated.header("replicate", "docs/replication"),
@@ -289,9 +316,10 @@ def render(
             "",
             "Generated by `hillmt replicate`; every number below is computed from the sweep tables beside",
             f"this file ({n_runs} runs per integrator: the 45-point grid, its 135 sensitivity runs and",
-            f"the grid at k = 1667, 2500 and 5000 N/m), by the MuJoCo engine (RK4, dt = {dt:g} s, the",
-            "largest step accurate on the grid's corners: metadata.json) and by the scipy reference",
-            f"({reference.DEFAULT_METHOD}, rtol = {reference.DEFAULT_RTOL:g}, sampled at the same times).",
+            "the grid at k = 1667, 2500 and 5000 N/m), by the MuJoCo engine (RK4; at each stiffness the",
+            f"largest step accurate on its runs' corners, metadata.json: {_steps_text(engine_table)})",
+            f"and by the scipy reference ({reference.DEFAULT_METHOD}, rtol = {reference.DEFAULT_RTOL:g},"
+            " sampled at the same times).",
             "A claim is reproduced when the engine's value is within 5% of a value the paper states",
             "(for a set of runs, every run's value) or, for a value the paper gives as '~X', within the",
             "larger of 5% and half a unit of the last digit it gives ('~5%': 4.5 to 5.5), so that no",

@@ -8,8 +8,11 @@ metric from the trace sampled every interval on t = 0, interval, 2 interval,
 It never changes a run: the faithful reading stays the model's answer, and
 this one is a hypothesis about how the paper measured.
 
-`reading_tables` runs the study's jobs once and reads each run under every
-reading of READINGS; `claims_by_reading` scores the claims under each.
+`reading_tables` reads each of the study's engine runs under every reading of
+READINGS: from the readings the sweep took of its own runs' traces where it
+has them (`execute.run_sweep(readings=READINGS)`, no second stepping; issue
+29), stepping again only the runs it lacks (a resumed sweep's kept parts).
+`claims_by_reading` scores the claims under each.
 """
 
 from __future__ import annotations
@@ -20,11 +23,11 @@ import io
 import pandas as pd
 
 from hillmt_mj.sim import integrate
-from hillmt_mj.sim.metrics import summarize
-from hillmt_mj.sim.traces import Trace, derive, sampled
+from hillmt_mj.sim.metrics import read_at
+from hillmt_mj.sim.traces import derive
 from hillmt_mj.studies.replication import report
 from hillmt_mj.studies.replication.readings import markdown
-from hillmt_mj.sweeps import csvtext, execute, parts, sweep
+from hillmt_mj.sweeps import csvtext, execute, notice, parts, sweep, timestep
 from hillmt_mj.sweeps.folder import read_table
 
 #: The second reading: 10 ms samples on a grid that holds t = 0 and the excitation onset.
@@ -44,16 +47,13 @@ def label(interval_s: float, offset_s: float) -> str:
     return name if offset_s == 0.0 else f"{name}, offset {offset_s * 1e3:g} ms"
 
 
-def _metrics(trace: Trace, interval_s: float, offset_s: float) -> dict:
-    if offset_s == 0.0:
-        # The aligned grid is the parameter's own reading: the run's params carry the interval.
-        at = dataclasses.replace(trace, params=trace.params.replace(sample_interval_s=interval_s))
-        return summarize(at).as_dict()
-    return summarize(sampled(trace, interval_s, offset_s=offset_s)).as_dict()
-
-
 def reading_tables(
-    jobs: list[sweep.Job], timestep_s: float, *, model_path: str | None = None
+    jobs: list[sweep.Job],
+    timestep_s: float | timestep.Steps,
+    *,
+    model_path: str | None = None,
+    read: dict | None = None,
+    progress: bool = False,
 ) -> dict[tuple[float, float], pd.DataFrame]:
     """Each reading's table of the jobs' runs on the engine, each run simulated once.
 
@@ -61,30 +61,50 @@ def reading_tables(
     the values their CSV form holds, so that the claims read them as they
     read the faithful tables.
 
+    Args:
+        jobs: the study's jobs, in table order.
+        timestep_s: the engine's step (s), or a step per stiffness.
+        read: run -> {reading: metrics' dict} taken already from the sweep's
+            own runs (`execute.Outcome.readings`); the jobs it lacks are
+            stepped here, in batches of one step each.
+        progress: a bar on stderr over the runs stepped here.
+
     Raises:
         One of `integrate.FAILURES`: a run failed (the paper's runs do not).
     """
+    read = dict(read or {})
+    step = execute.step_of(timestep_s)
+    missing = [j for j in jobs if j.run not in read]
+    with notice.bar(
+        total=len(missing), desc="10 ms reading", unit="run", progress=progress and bool(missing)
+    ) as bar:
+        for batch in execute.batches(missing, execute.DEFAULT_BATCH_SIZE, timestep_s):
+            states = integrate.simulate(
+                [j.params for j in batch],
+                integrator="mujoco",
+                timestep_s=step(batch[0].params),
+                model_path=model_path,
+            )
+            for job, s in zip(batch, states, strict=True):
+                trace = derive(s)
+                read[job.run] = {r: read_at(trace, *r).as_dict() for r in READINGS}
+            bar.update(len(batch))
     rows: dict[tuple[float, float], list[dict]] = {r: [] for r in READINGS}
-    for batch in execute.batches(jobs, execute.DEFAULT_BATCH_SIZE):
-        states = integrate.simulate(
-            [j.params for j in batch], integrator="mujoco", timestep_s=timestep_s, model_path=model_path
-        )
-        for job, s in zip(batch, states, strict=True):
-            trace = derive(s)
-            inputs = {c: getattr(job.params, c) for c in sweep.INPUT_COLUMNS}
-            head = {"run": job.run, "set": job.set, "base_run": job.base_run, **inputs}
-            for interval, offset in READINGS:
-                rows[(interval, offset)].append(
-                    {
-                        **head,
-                        "sample_interval_s": interval,
-                        "engine": "mujoco",
-                        "timestep_s": timestep_s,
-                        "status": sweep.STATUS_OK,
-                        "error": "",
-                        **_metrics(trace, interval, offset),
-                    }
-                )
+    for job in jobs:
+        inputs = {c: getattr(job.params, c) for c in sweep.INPUT_COLUMNS}
+        head = {"run": job.run, "set": job.set, "base_run": job.base_run, **inputs}
+        for interval, offset in READINGS:
+            rows[(interval, offset)].append(
+                {
+                    **head,
+                    "sample_interval_s": interval,
+                    "engine": "mujoco",
+                    "timestep_s": step(job.params),
+                    "status": sweep.STATUS_OK,
+                    "error": "",
+                    **read[job.run][(interval, offset)],
+                }
+            )
     # The columns of a sweep that sets the interval (any value away from 0 gives the same).
     first = jobs[0]
     first = dataclasses.replace(first, params=first.params.replace(sample_interval_s=SECOND_S))
