@@ -22,7 +22,8 @@ def test_bench_quick_runs_every_quick_measurement(tmp_path, monkeypatch):
     assert not user_cache.exists()  # the bench keeps its timestep cache to itself
     result = json.loads(out.stdout)
     assert result["quick"] is True
-    assert "dense_grid" not in result and "whole_process" not in result
+    assert "dense_grid" not in result and "whole_process" not in result and "sweep_workers" not in result
+    assert "replicate" not in result
     g, s = result["paper_grid"], result["step_cost"]
     for value in (
         g["engine_s"],
@@ -41,22 +42,20 @@ def test_bench_quick_runs_every_quick_measurement(tmp_path, monkeypatch):
     assert s["engine_over_native"] == pytest.approx(s["engine_us_per_step"] / s["native_us_per_step"])
     # The open-loop replay follows the run it replays (it holds each step's ctrl through RK4's stages).
     assert 0.0 <= s["replay_max_qpos_diff"] < s["max_abs_qpos"]
-    # Threads against processes: every way of running the two batches gives the same states.
+    assert g["runs"] == 15  # --quick: every third of the 45 paper runs
+    # One thread against two (--quick leaves rollout and the pool out): the same states.
     t = result["threads_vs_processes"]
-    assert t["same_results"] is True and t["faster"] in ("threads", "processes")
-    for key in ("serial_s", "threads_s", "rollout_1_thread_s", "rollout_2_threads_s", "processes_s"):
+    assert t["same_results"] is True and t["faster"] is None
+    for key in ("serial_s", "threads_s"):
         assert math.isfinite(t[key]) and t[key] > 0.0
-    assert t["processes_cold_s"] > t["processes_s"]
+    for key in ("rollout_1_thread_s", "rollout_2_threads_s", "processes_s", "processes_cold_s"):
+        assert t[key] is None
     c = result["controller"]
     assert c["units"] == 10 and c["bare_us_per_step"] > 0.0
     assert c["default_over_bare"] == pytest.approx(c["default_us_per_step"] / c["bare_us_per_step"])
     f = result["sweep_floor"]
     assert f["conditions"] == 8 and f["floor_s"] > 0.0 and min(f["sweep_process_s"]) > 0.0
     assert f["sweep_over_floor"] == pytest.approx(min(f["sweep_process_s"]) / f["floor_s"])
-    # --jobs 2 on threads and on processes, and --jobs 1: the same table, byte for byte.
-    w = result["sweep_workers"]
-    assert w["conditions"] == 8 and w["tables_identical"] is True and w["faster"] in ("threads", "processes")
-    assert min(w["threads_s"]) > 0.0 and min(w["processes_s"]) > 0.0 and min(w["one_job_s"]) > 0.0
 
 
 def test_bench_scale_refuses_a_size_it_cannot_lay_out():

@@ -22,6 +22,6 @@ def cmd_bench(args) -> int:
         result = {"machine": bench.machine(), "scale": scaled}
         print(json.dumps(result, indent=2) if args.json else bench.format_scale(result["scale"]))
         return 0
-    result = bench.run_all(quick=args.quick)
+    result = bench.run_all(quick=args.quick, progress=not args.no_progress)
     print(json.dumps(result, indent=2) if args.json else bench.format_text(result))
     return 0

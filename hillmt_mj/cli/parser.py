@@ -59,10 +59,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     bench = sub.add_parser("bench", help="time the engine against LSODA and native MuJoCo stepping")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
+    bench.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     bench.add_argument(
         "--quick",
         action="store_true",
-        help="a check that the benchmark runs, in seconds: not figures to quote",
+        help="a check that the benchmark runs, in seconds (under 20 on 2 cores): (1) on 15 of the 45 paper"
+        " runs, (2), (7) without processes, (8), (9) on 8 conditions, once each; not figures to quote",
     )
     bench.add_argument(
         "--scale",

@@ -31,35 +31,52 @@ from hillmt_mj.studies.bench.processes import (
 from hillmt_mj.studies.bench.stepping import scaling, step_cost, threads_vs_processes
 from hillmt_mj.studies.bench.timing import BASELINE_RTOL, REPEATS
 from hillmt_mj.studies.bench.workers import sweep_workers
+from hillmt_mj.sweeps import notice
+
+#: What `--quick` measures: a check that the benchmark runs, in seconds (issue 29: under 20 s on 2 cores).
+QUICK = (
+    "(1) and (4) on 15 of the paper grid's 45 runs (every third), the step choice made once;"
+    " (2) and (8) on 200 steps; (7) one thread against two only (no rollout, no spawned pool);"
+    " (9) on 8 conditions, one whole process; each once. (0), (3), (5) and (10) skipped"
+)
 
 
-def run_all(*, quick: bool = False) -> dict:
+def run_all(*, quick: bool = False, progress: bool = False) -> dict:
     """Every measurement, as one dict.
 
-    `quick` runs (1), (2), (4), (7), (8), (9) and (10) once each ((9) and
-    (10) on 8 conditions), and skips (0), (3) and (5).
+    `quick` runs what QUICK says. `progress`: a bar on stderr, an item at a time.
     """
-    with _own_cache():
-        grid = paper_grid_vs_lsoda(repeats=1 if quick else REPEATS)
-        result = {
-            "machine": machine(),
-            "quick": quick,
-            "paper_grid": grid,
-            "step_cost": step_cost(
-                grid["timestep_s"], steps=200 if quick else 2000, repeats=1 if quick else 3
-            ),
-        }
-        repeats = 1 if quick else REPEATS
-        result["threads_vs_processes"] = threads_vs_processes(grid["timestep_s"], repeats=repeats)
-        result["controller"] = controller_cost(steps=200 if quick else 2000, repeats=repeats)
-        result["sweep_floor"] = sweep_over_floor(quick=quick, repeats=repeats)
-        result["sweep_workers"] = sweep_workers(quick=quick, repeats=repeats)
+    repeats = 1 if quick else REPEATS
+    items = ["(1)", "(2)", "(7)", "(8)", "(9)"]
+    items += [] if quick else ["(10)", "(0)", "(5)", "(5) --jobs 1", "(3)"]
+    with _own_cache(), notice.bar(total=len(items), desc="bench", unit="item", progress=progress) as bar:
+
+        def item(name, measure):
+            bar.set_postfix_str(name)
+            value = measure()
+            bar.update(1)
+            return value
+
+        grid = item("(1)", lambda: paper_grid_vs_lsoda(repeats=repeats, quick=quick))
+        dt = grid["timestep_s"]
+        result = {"machine": machine(), "quick": quick, "paper_grid": grid}
+        result["step_cost"] = item(
+            "(2)", lambda: step_cost(dt, steps=200 if quick else 2000, repeats=1 if quick else 3)
+        )
+        result["threads_vs_processes"] = item(
+            "(7)", lambda: threads_vs_processes(dt, repeats=repeats, processes=not quick)
+        )
+        result["controller"] = item(
+            "(8)", lambda: controller_cost(steps=200 if quick else 2000, repeats=repeats)
+        )
+        result["sweep_floor"] = item("(9)", lambda: sweep_over_floor(quick=quick, repeats=repeats))
         if not quick:
-            result["whole_process"] = whole_process(grid["timestep_s"])
+            result["sweep_workers"] = item("(10)", lambda: sweep_workers(quick=quick, repeats=repeats))
+            result["whole_process"] = item("(0)", lambda: whole_process(dt))
             # Both: on a machine whose second core is taken, one process can be the faster.
-            result["replicate"] = replicate_process(2)
-            result["replicate_one_job"] = replicate_process(1)
-            result["dense_grid"] = scaling()
+            result["replicate"] = item("(5)", lambda: replicate_process(None))
+            result["replicate_one_job"] = item("(5) --jobs 1", lambda: replicate_process(1))
+            result["dense_grid"] = item("(3)", scaling)
     return result
 
 
@@ -97,8 +114,8 @@ def format_text(result: dict) -> str:
             f" sweep / hillmt_mj script = {w['cold_over_lsoda']:.2f} cold, {w['warm_over_lsoda']:.2f} warm"
         )
     lines += [
-        f"(1) paper grid, 45 runs in one process: engine {g['engine_s']:.2f} s with its step choice made"
-        f" afresh (dt = {g['timestep_s']:g} s; the choice alone {g['timestep_choice_s']:.2f} s),"
+        f"(1) paper grid, {g['runs']} runs in one process: engine {g['engine_s']:.2f} s with its step"
+        f" choice made afresh (dt = {g['timestep_s']:g} s; the choice alone {g['timestep_choice_s']:.2f} s),"
         f" {g['engine_warm_cache_s']:.2f} s with it cached, {g['engine_steps_only_s']:.2f} s without it;"
         f" LSODA rtol {BASELINE_RTOL:g}: {g['lsoda_s']:.2f} s; engine / LSODA = {g['engine_over_lsoda']:.2f}",
         f"(2) step cost, {s['copies']} copies, {s['steps']} steps: open-loop replay of the recorded ctrl and"
@@ -124,15 +141,22 @@ def format_text(result: dict) -> str:
     )
     if "threads_vs_processes" in result:
         t = result["threads_vs_processes"]
+        pooled = (
+            f" mujoco.rollout 1 thread {t['rollout_1_thread_s']:.2f} s, 2 threads"
+            f" {t['rollout_2_threads_s']:.2f} s; two spawned processes {t['processes_s']:.2f} s on a warm"
+            f" pool, {t['processes_cold_s']:.2f} s with its start-up;"
+            if t.get("processes_s") is not None
+            else " (--quick: no rollout, no spawned processes);"
+        )
+        speedups = f"speed-up threads {t['threads_speedup']:.2f}" + (
+            f", processes {t['processes_speedup']:.2f}; faster on a warm pool: {t['faster']}"
+            if t.get("processes_s") is not None
+            else ""
+        )
         lines.append(
             f"(7) two batches of {t['conditions_per_batch']} at dt = {t['timestep_s']:g} s: one thread"
             f" {t['serial_s']:.2f} s; two threads (mj_step on two mjData, compiled callback, no GIL)"
-            f" {t['threads_s']:.2f} s; mujoco.rollout 1 thread {t['rollout_1_thread_s']:.2f} s, 2 threads"
-            f" {t['rollout_2_threads_s']:.2f} s; two spawned processes {t['processes_s']:.2f} s"
-            f" on a warm pool,"
-            f" {t['processes_cold_s']:.2f} s with its start-up; speed-up threads {t['threads_speedup']:.2f},"
-            f" processes {t['processes_speedup']:.2f}; faster on a warm pool: {t['faster']};"
-            f" same results: {t['same_results']}"
+            f" {t['threads_s']:.2f} s;{pooled} {speedups}; same results: {t['same_results']}"
         )
     if "controller" in result:
         c = result["controller"]
@@ -169,12 +193,12 @@ def format_text(result: dict) -> str:
         r, one = result["replicate"], result.get("replicate_one_job")
         also = f"; --jobs 1: {one['replicate_process_s']:.1f} s" if one else ""
         lines.append(
-            f"(5) hillmt replicate --jobs {r['jobs']}, whole process, empty timestep cache:"
+            f"(5) hillmt replicate --jobs {r['jobs']} ({r['how']}), whole process, empty timestep cache:"
             f" {r['replicate_process_s']:.1f} s ({_met(r['replicate_process_s'] <= 30.0)}; target <= 30 s)"
             + also
         )
     if result.get("quick"):
-        lines.append("(quick: one repeat, 200 steps; (0), (3) and (5) skipped; not figures to quote)")
+        lines.append(f"(quick, not figures to quote: {QUICK})")
     return "\n".join(lines)
 
 

@@ -122,14 +122,16 @@ def whole_process(dt: float, *, repeats: int = REPEATS) -> dict:
     }
 
 
-def paper_grid_vs_lsoda(*, repeats: int = REPEATS) -> dict:
+def paper_grid_vs_lsoda(*, repeats: int = REPEATS, quick: bool = False) -> dict:
     """(1) and (4): the 45 paper runs on the engine and on LSODA, and their errors.
 
     The engine's time includes its timestep choice made afresh, as a sweep
     of a grid not yet cached pays it; `engine_warm_cache_s` reads the choice
     from the cache instead, and `engine_steps_only_s` leaves it out.
+    `quick`: every third of the 45 runs, and the choice timed once (the
+    engine's time is that choice's plus its steps').
     """
-    conditions = paper_grid()
+    conditions = paper_grid()[::3] if quick else paper_grid()
     choice, choose_s = _timed(lambda: timestep.choose(conditions, cache=False))
     dt = choice.timestep_s
     atol = tuple(a * BASELINE_RTOL / reference.DEFAULT_RTOL for a in reference.DEFAULT_ATOL)
@@ -154,8 +156,12 @@ def paper_grid_vs_lsoda(*, repeats: int = REPEATS) -> dict:
     # Interleaved, best of REPEATS: the least disturbed time of each.
     engine_times, warm_times, steps_times, lsoda_times = [], [], [], []
     for _ in range(repeats):
-        ours, seconds = _timed(ours_run)
-        engine_times.append(seconds)
+        if quick:  # the choice above, and the steps below: not a second choice
+            ours, seconds = _timed(ours_steps_only)
+            engine_times.append(choose_s + seconds)
+        else:
+            ours, seconds = _timed(ours_run)
+            engine_times.append(seconds)
         _, seconds = _timed(lambda: ours_run(cache=True))
         warm_times.append(seconds)
         _, seconds = _timed(ours_steps_only)
@@ -167,6 +173,7 @@ def paper_grid_vs_lsoda(*, repeats: int = REPEATS) -> dict:
     engine_error = max(worst_scaled_error(o, t) for o, t in zip(ours, truth, strict=True))
     lsoda_error = max(worst_scaled_error(b, t) for b, t in zip(baseline, truth, strict=True))
     return {
+        "runs": len(conditions),
         "timestep_s": dt,
         "timestep_choice_s": choose_s,
         "engine_s": engine_s,
@@ -179,14 +186,20 @@ def paper_grid_vs_lsoda(*, repeats: int = REPEATS) -> dict:
     }
 
 
-def replicate_process(n_jobs: int = 2) -> dict:
-    """(5): `hillmt replicate --jobs n_jobs` as a whole process, with an empty timestep cache."""
+def replicate_process(n_jobs: int | None = None) -> dict:
+    """(5): `hillmt replicate` as a whole process, with an empty timestep cache.
+
+    n_jobs: its --jobs; None: the default (`pool.default_jobs`, this machine's cores), as a user runs it.
+    """
+    from hillmt_mj.sweeps.pool import default_jobs
+
     with tempfile.TemporaryDirectory() as tmp:
         env = {**os.environ, timestep.CACHE_ENV: os.path.join(tmp, "cache")}
         cmd = [sys.executable, "-m", "hillmt_mj.cli", "replicate", "--out", os.path.join(tmp, "out")]
-        cmd += ["--jobs", str(n_jobs), "--no-progress"]
+        cmd += ["--no-progress"] + ([] if n_jobs is None else ["--jobs", str(n_jobs)])
         _, seconds = _timed(lambda: subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, env=env))
-    return {"jobs": n_jobs, "replicate_process_s": seconds}
+    how = "the default" if n_jobs is None else "given"
+    return {"jobs": default_jobs() if n_jobs is None else n_jobs, "how": how, "replicate_process_s": seconds}
 
 
 def scale_grid(n: int) -> dict:

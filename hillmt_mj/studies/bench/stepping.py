@@ -142,7 +142,7 @@ def _step_loop(m, d, exc, n_steps: int, on: int, off: int) -> None:
         mujoco.mj_step(m, d)
 
 
-def threads_vs_processes(dt: float, *, repeats: int = REPEATS) -> dict:
+def threads_vs_processes(dt: float, *, repeats: int = REPEATS, processes: bool = True) -> dict:
     """Item 2: the same two batches in one thread, in two threads, by mujoco.rollout, in two processes.
 
     The compiled callback holds no GIL, so threads can step two models at
@@ -151,7 +151,8 @@ def threads_vs_processes(dt: float, *, repeats: int = REPEATS) -> dict:
     processes are today's `--jobs 2` pool (spawned), timed on a warm pool
     (`processes_s`) and with its start-up (`processes_cold_s`, what a sweep
     pays once). Interleaved, best of `repeats`. The final plate positions of
-    every way must agree bit for bit.
+    every way must agree bit for bit. processes=False (`--quick`) leaves the
+    pool and rollout out: their fields are None.
     """
     import concurrent.futures
     import multiprocessing
@@ -213,14 +214,14 @@ def threads_vs_processes(dt: float, *, repeats: int = REPEATS) -> dict:
     times.update(processes_s=[], processes_cold_s=[])
     finals, steps = {}, [dt] * len(batches)
     for _ in range(repeats):
-        for key, fn in (
-            ("serial_s", serial),
-            ("threads_s", threads),
-            ("rollout_1_thread_s", lambda: rolled(1)),
-            ("rollout_2_threads_s", lambda: rolled(2)),
-        ):
+        ways = [("serial_s", serial), ("threads_s", threads)]
+        if processes:  # --quick: one thread against two alone
+            ways += [("rollout_1_thread_s", lambda: rolled(1)), ("rollout_2_threads_s", lambda: rolled(2))]
+        for key, fn in ways:
             finals[key], seconds = _timed(fn)
             times[key].append(seconds)
+        if not processes:
+            continue
         start = time.perf_counter()
         with concurrent.futures.ProcessPoolExecutor(max_workers=2, mp_context=context) as pool:
             list(pool.map(_ceiling_work, range(2)))  # both workers started and warm
@@ -230,13 +231,14 @@ def threads_vs_processes(dt: float, *, repeats: int = REPEATS) -> dict:
             )
         times["processes_s"].append(seconds)
         times["processes_cold_s"].append(cold + seconds)
-    best = {k: min(v) for k, v in times.items()}
+    best = {k: min(v) if v else None for k, v in times.items()}
+    pooled = best["processes_s"] is not None
     return {
         "conditions_per_batch": len(batches[0]),
         "timestep_s": dt,
         **best,
         "threads_speedup": best["serial_s"] / best["threads_s"],
-        "processes_speedup": best["serial_s"] / best["processes_s"],
-        "faster": "threads" if best["threads_s"] < best["processes_s"] else "processes",
+        "processes_speedup": best["serial_s"] / best["processes_s"] if pooled else None,
+        "faster": ("threads" if best["threads_s"] < best["processes_s"] else "processes") if pooled else None,
         "same_results": all(v == finals["serial_s"] for v in finals.values()),
     }
