@@ -132,7 +132,7 @@ def run(
         model_path=model_path,
         batch_size=batch_size,
     )
-    figures = draw_figures(out, engine_name=engine_name)
+    figures = draw_figures(out, engine_name=engine_name, progress=progress)
     folder = SweepFolder(out)
     table = folder.read_table(engine_name)
     text = report(table, engine=engine_name, figures=[pathlib.Path(p).name for p in figures])
@@ -140,19 +140,26 @@ def run(
     return outcome
 
 
-def draw_figures(out: pathlib.Path, *, engine_name: str) -> list[str]:
+def draw_figures(out: pathlib.Path, *, engine_name: str, progress: bool = False) -> list[str]:
     """The study's figures, one phase map per EMA, drawn from the table in `out` and saved there.
+
+    progress: a bar on stderr, a figure at a time.
 
     Returns:
         The paths written (PNG and PDF), in EMA order, largest first.
     """
+    from hillmt_mj.sweeps import notice
+
     table = common.load_sweep(out, engine_name)
     paths = []
-    for ema in figure.emas(table, map_set=MAP_SET):
-        fig = figure.draw(
-            table, ema=ema, map_set=MAP_SET, ratio_threshold=PAPER_RATIO_THRESHOLD, engine=engine_name
-        )
-        paths += common.save_figure(fig, out, figure.name(ema), engine_name)  # and closes it
+    emas = figure.emas(table, map_set=MAP_SET)
+    with notice.bar(total=len(emas), desc="figures", unit="figure", progress=progress) as bar:
+        for ema in emas:
+            fig = figure.draw(
+                table, ema=ema, map_set=MAP_SET, ratio_threshold=PAPER_RATIO_THRESHOLD, engine=engine_name
+            )
+            paths += common.save_figure(fig, out, figure.name(ema), engine_name)  # and closes it
+            bar.update(1)
     return paths
 
 

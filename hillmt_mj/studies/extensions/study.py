@@ -61,41 +61,52 @@ def run(
         progress=progress,
         batch_size=batch_size,
     )
-    write_report(out)
+    write_report(out, progress=progress)
     return outcome
 
 
-def write_report(out: pathlib.Path) -> str:
+def write_report(out: pathlib.Path, *, progress: bool = False) -> str:
     """Draw the figures and write EXTENSIONS.md from the table in `out`; returns the report's text."""
-    drawn = draw_figures(out)
+    drawn = draw_figures(out, progress=progress)
     table = read_table(out)
     text = report(table, figures=[pathlib.Path(p).name for p in drawn])
     SweepFolder(out).write(REPORT, text)
     return text
 
 
-def draw_figures(out: pathlib.Path) -> list[str]:
+def draw_figures(out: pathlib.Path, *, progress: bool = False) -> list[str]:
     """The study's figures, drawn from the table in `out` and saved there as PNGs.
 
     One per extension the table holds, in catalog order, then the inertial-only one when
-    both inertial-only sets are there.
+    both inertial-only sets are there. progress: a bar on stderr, a figure at a time.
 
     Returns:
         The paths written.
     """
+    from hillmt_mj.sweeps import notice
+
     table = read_table(out)
     sets = set(table["set"])
     paths = []
-    for ext in EXTENSIONS:
-        if ext.set in sets:
+    drawn = [ext for ext in EXTENSIONS if ext.set in sets]
+    inertial = {INERTIAL_SET, INERTIAL_DYNAMIC_SET} <= sets
+    with notice.bar(total=len(drawn) + inertial, desc="figures", unit="figure", progress=progress) as bar:
+        for ext in drawn:
             fig = figure.draw(pairs(table, ext.set), title=ext.title)
             paths += save(fig, common.figure_path(out, f"ext_{ext.set}"), formats=())
-    if {INERTIAL_SET, INERTIAL_DYNAMIC_SET} <= sets:
-        fig = figure.draw_inertial(
-            sweep.ok_rows(table[table["set"] == INERTIAL_SET]),
-            sweep.ok_rows(table[table["set"] == INERTIAL_DYNAMIC_SET]),
-            cited_amplification=GALANTIS_WOLEDGE_AMPLIFICATION,
-            beta_kg_per_m=INERTIAL_ONLY_BETA_KG_PER_M,
-        )
-        paths += save(fig, common.figure_path(out, "ext_inertial_only"), formats=())
+            bar.update(1)
+        if inertial:
+            paths += _draw_inertial(out, table)
+            bar.update(1)
     return paths
+
+
+def _draw_inertial(out: pathlib.Path, table) -> list[str]:
+    """The inertial-only figure, from both inertial-only sets."""
+    fig = figure.draw_inertial(
+        sweep.ok_rows(table[table["set"] == INERTIAL_SET]),
+        sweep.ok_rows(table[table["set"] == INERTIAL_DYNAMIC_SET]),
+        cited_amplification=GALANTIS_WOLEDGE_AMPLIFICATION,
+        beta_kg_per_m=INERTIAL_ONLY_BETA_KG_PER_M,
+    )
+    return save(fig, common.figure_path(out, "ext_inertial_only"), formats=())
