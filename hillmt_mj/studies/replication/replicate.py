@@ -25,6 +25,9 @@ from hillmt_mj.sweeps.folder import SweepFolder
 from hillmt_mj.sweeps.folder import read_table as read_table  # the old `replicate.read_table`
 
 FIGURES = ("fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "power_force")
+#: The figures drawn while the reference runs, the slowest first (fig4's nine log-scale panels
+#: take the longest): all but power_force, which draws the second reading's table.
+FIGURES_FIRST = ("fig4", "fig6", "fig8", "fig5", "fig7", "fig2", "fig3")
 #: Tolerances at which the reference is re-run to show a difference from the
 #: paper is not the solver's.
 TOLERANCE_CHECK_RTOLS = (1e-6, 1e-8, 1e-10, 1e-12)
@@ -81,35 +84,33 @@ def replicate(
         values = sweep.paper_grid_values()
         jobs = sweep.grid_jobs(values, sensitivity=True, stiffnesses=sweep.OTHER_STIFFNESSES_N_PER_M)
         choice = timestep.choose_by_group([j.params for j in jobs], executor=executor, progress=progress)
-        failed, read = 0, {}
-        for name in ("mujoco", "reference"):
-            outcome = execute.run_sweep(
-                jobs,
-                out,
-                engine_name=name,
-                timestep_s=choice,
-                grid=values,
-                command=command or ["hillmt", "replicate", "--out", str(out)],
-                n_jobs=n_jobs,
-                scheduler=scheduler,
-                resume=resume,
-                progress=progress,
-                batch_size=batch_size,
-                keep_traces=common.figure_runs(jobs),
-                executor=executor,
-                workers=workers,
-                readings=sampling.READINGS if name == "mujoco" else (),
-            )
-            failed += outcome.failed
-            read = read or outcome.readings
+        options = {
+            "timestep_s": choice,
+            "grid": values,
+            "command": command or ["hillmt", "replicate", "--out", str(out)],
+            "n_jobs": n_jobs,
+            "scheduler": scheduler,
+            "resume": resume,
+            "progress": progress,
+            "batch_size": batch_size,
+            "keep_traces": common.figure_runs(jobs),
+            "executor": executor,
+            "workers": workers,
+        }
+        engine = execute.run_sweep(jobs, out, engine_name="mujoco", readings=sampling.READINGS, **options)
         tables = SweepFolder(out)
-        _second_reading(tables, jobs, choice, read, progress=progress)
+        # The figures draw from the engine's tables alone: on the shared workers, while the second
+        # reading is read here and then the reference's batches queue behind them.
+        started = start_figures(out, out / "figures", executor, names=FIGURES_FIRST)
+        _second_reading(tables, jobs, choice, engine.readings, progress=progress)
+        failed = engine.failed + execute.run_sweep(jobs, out, engine_name="reference", **options).failed
         figures = draw_figures(
             out,
             out / "figures",
             n_jobs=n_jobs if scheduler is None else 1,
             executor=executor,
             progress=progress,
+            started=started,
         )
         saved = {name: tables.read_table(name) for name in ("mujoco", "reference", sampling.SECOND_TABLE)}
         second = saved[sampling.SECOND_TABLE]
@@ -145,6 +146,20 @@ def _second_reading(
     tables.write(inconsistency.POWER_FORCE_CSV, csvtext.float_frame_csv(runs, float_format="%.12g"))
 
 
+def start_figures(
+    tables_dir: pathlib.Path,
+    figures_dir: pathlib.Path,
+    executor: concurrent.futures.Executor | None,
+    *,
+    names: tuple[str, ...],
+) -> dict:
+    """Queue figure scripts' make() on `executor` now: name -> future; none without an executor."""
+    if executor is None:
+        return {}
+    figures_dir.mkdir(parents=True, exist_ok=True)
+    return {name: executor.submit(_make_figure, name, tables_dir, figures_dir) for name in names}
+
+
 def draw_figures(
     tables_dir: pathlib.Path,
     figures_dir: pathlib.Path,
@@ -152,6 +167,7 @@ def draw_figures(
     n_jobs: int = 1,
     executor: concurrent.futures.Executor | None = None,
     progress: bool = False,
+    started: dict | None = None,
 ) -> list[str]:
     """Run every figure script's make() on the saved tables, on n_jobs worker processes.
 
@@ -159,21 +175,26 @@ def draw_figures(
     into the package as `hillmt_mj.analysis` (pyproject.toml). Each draws
     from the saved tables alone, so they can be drawn side by side; the
     paths come back in FIGURES order either way. `executor`: the command's
-    shared pool, where it has one. `progress`: a bar on stderr, a figure at a time.
+    shared pool, where it has one; `started`: the figures `start_figures`
+    queued on it already. `progress`: a bar on stderr, a figure at a time.
     """
     figures_dir.mkdir(parents=True, exist_ok=True)
+    started = dict(started or {})
     with notice.bar(total=len(FIGURES), desc="figures", unit="figure", progress=progress) as bar:
-        if n_jobs <= 1 and executor is None:
+        if n_jobs <= 1 and executor is None and not started:
             made = []
             for name in FIGURES:
                 made.append(_make_figure(name, tables_dir, figures_dir))
                 bar.update(1)
         else:
             with pool.workers(n_jobs, executor) as executor:
-                futures = [executor.submit(_make_figure, name, tables_dir, figures_dir) for name in FIGURES]
-                for _ in concurrent.futures.as_completed(futures):
+                futures = {
+                    name: started.get(name) or executor.submit(_make_figure, name, tables_dir, figures_dir)
+                    for name in FIGURES
+                }
+                for _ in concurrent.futures.as_completed(futures.values()):
                     bar.update(1)
-                made = [f.result() for f in futures]
+                made = [futures[name].result() for name in FIGURES]
     return [path for paths in made for path in paths]
 
 
@@ -218,10 +239,19 @@ def _agreement(e: pd.DataFrame, r: pd.DataFrame) -> pd.DataFrame:
 
 
 def _steps_text(table: pd.DataFrame) -> str:
-    """The engine's steps by stiffness, as the report gives them: 'dt = 2.5e-04 s at k = 1250 N/m, ...'."""
-    steps = table.groupby("stiffness_N_per_m", sort=True)["timestep_s"].unique()
-    parts = [f"{'/'.join(f'{dt:g}' for dt in dts)} s at k = {k:g}" for k, dts in steps.items()]
-    return "dt = " + ", ".join(parts) + " N/m"
+    """The engine's steps by stiffness, as the report gives them: 'dt = 0.00025 s at k = 1250 N/m; ...'."""
+    by_step: dict[float, list[float]] = {}
+    for k, dt in table[["stiffness_N_per_m", "timestep_s"]].drop_duplicates().itertuples(index=False):
+        by_step.setdefault(float(dt), []).append(float(k))
+
+    def names(ks):
+        return " and ".join(
+            [", ".join(f"{k:g}" for k in ks[:-1]), f"{ks[-1]:g}"] if len(ks) > 1 else [f"{ks[0]:g}"]
+        )
+
+    return "dt = " + "; ".join(
+        f"{dt:g} s at k = {names(ks)} N/m" for dt, ks in sorted(by_step.items(), reverse=True)
+    )
 
 
 def _claims_gap(claims: pd.DataFrame) -> float:
@@ -317,9 +347,9 @@ def render(
             "Generated by `hillmt replicate`; every number below is computed from the sweep tables beside",
             f"this file ({n_runs} runs per integrator: the 45-point grid, its 135 sensitivity runs and",
             "the grid at k = 1667, 2500 and 5000 N/m), by the MuJoCo engine (RK4; at each stiffness the",
-            f"largest step accurate on its runs' corners, metadata.json: {_steps_text(engine_table)})",
-            f"and by the scipy reference ({reference.DEFAULT_METHOD}, rtol = {reference.DEFAULT_RTOL:g},"
-            " sampled at the same times).",
+            "largest step accurate on its runs' corners, metadata.json:",
+            f"{_steps_text(engine_table)}) and by the scipy reference",
+            f"({reference.DEFAULT_METHOD}, rtol = {reference.DEFAULT_RTOL:g}, sampled at the same times).",
             "A claim is reproduced when the engine's value is within 5% of a value the paper states",
             "(for a set of runs, every run's value) or, for a value the paper gives as '~X', within the",
             "larger of 5% and half a unit of the last digit it gives ('~5%': 4.5 to 5.5), so that no",
