@@ -38,3 +38,23 @@ def test_a_rerun_matches_its_committed_row():
         else:
             # The table keeps 10 significant digits.
             assert math.isclose(value, committed[name], rel_tol=1e-8, abs_tol=1e-12), name
+
+
+def test_the_study_shows_a_bar_a_swim_at_a_time(tmp_path, monkeypatch, capfd):
+    """swim-study's six swims take minutes: a bar names each and counts them (issue 29)."""
+    swum = []
+
+    def simulate_row(ema, body, *, strokes=3):
+        swum.append((ema, body))
+        return {"ema": ema, "body": body}, None, {"strokes": []}, None
+
+    monkeypatch.setattr(frog_study, "simulate_row", simulate_row)
+    monkeypatch.setattr(frog_study, "draw", lambda out: [])
+    monkeypatch.setattr(frog_study, "report", lambda out: out / "FROG.md")
+    frog_study.run(tmp_path, emas=(0.05,), progress=True)
+    err = capfd.readouterr().err
+    assert swum == [(0.05, "free"), (0.05, "fixed")]
+    assert "swim study" in err and "3/3" in err and "EMA 0.05, body fixed" in err
+    assert len(pd.read_csv(tmp_path / "study.csv")) == 2
+    frog_study.run(tmp_path, emas=(0.05,))
+    assert capfd.readouterr().err == ""  # no bar unless asked
