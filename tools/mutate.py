@@ -78,6 +78,7 @@ TARGETS = {
     "hillmt_mj/sim/reference.py": (
         None,
         [
+            "tests/test_reference_rhs.py",
             "tests/test_transmission.py",
             "tests/test_traces.py",
             "tests/test_muscle.py",
