@@ -89,10 +89,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     bench = sub.add_parser("bench", help="time the engine against LSODA and native MuJoCo stepping")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
+    bench.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     bench.add_argument(
         "--quick",
         action="store_true",
-        help="a check that the benchmark runs, in seconds: not figures to quote",
+        help="a check that the benchmark runs, in seconds (under 20 on 2 cores): (1) on 15 of the 45 paper"
+        " runs, (2), (7) without processes, (8), (9) on 8 conditions, once each; not figures to quote",
     )
     bench.add_argument(
         "--scale",
@@ -166,8 +168,14 @@ def _add_check_command(sub):
         metavar="FILE.xml",
         help="with --grid: the MJCF to build from (default: the package's)",
     )
+    from hillmt_mj.sweeps.pool import default_jobs
+
     ck.add_argument(
-        "--jobs", type=positive_int("--jobs"), default=1, metavar="N", help="worker processes (default 1)"
+        "--jobs",
+        type=positive_int("--jobs"),
+        default=default_jobs(),
+        metavar="N",
+        help=f"worker processes (default: this machine's cores, {default_jobs()} here)",
     )
     ck.add_argument(
         "--out", default=None, metavar="DIR", help="write CHECK.md, check.csv and metadata.json here"
@@ -251,3 +259,4 @@ def _add_swim_commands(sub):
     )
     study.add_argument("--out", required=True, metavar="DIR", help="output directory (e.g. docs/frog)")
     overwrite_option(study)
+    study.add_argument("--no-progress", action="store_true", help="hide the progress bar")

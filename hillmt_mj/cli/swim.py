@@ -117,6 +117,9 @@ def cmd_swim_study(args) -> int:
     from hillmt_mj.studies.frog import frog_study
 
     out = out_dir("--out", args.out)
-    folders.in_folder(folders.claim(args, out, "swim-study", grid=None), lambda: frog_study.run(out))
+    folders.in_folder(
+        folders.claim(args, out, "swim-study", grid=None),
+        lambda: frog_study.run(out, progress=not args.no_progress),
+    )
     print(f"wrote {out / 'FROG.md'}")
     return 0
