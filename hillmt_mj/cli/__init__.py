@@ -11,6 +11,7 @@ import sys
 from hillmt_mj.cli.bench import cmd_bench
 from hillmt_mj.cli.check import cmd_check
 from hillmt_mj.cli.extensions import cmd_extensions
+from hillmt_mj.cli.myo import cmd_myo
 from hillmt_mj.cli.options import EXIT_USAGE, UsageError
 from hillmt_mj.cli.parser import build_parser
 from hillmt_mj.cli.phasemap import cmd_phasemap
@@ -37,6 +38,7 @@ COMMANDS = {
     "phasemap": cmd_phasemap,
     "extensions": cmd_extensions,
     "check": cmd_check,
+    "myo": cmd_myo,
 }
 
 

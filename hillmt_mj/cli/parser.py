@@ -96,6 +96,13 @@ def build_parser() -> argparse.ArgumentParser:
     ext.add_argument("--out", required=True, metavar="DIR", help="output directory (e.g. docs/extensions)")
     _parallel_options(ext)
     ext.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    myo = sub.add_parser(
+        "myo",
+        help="the paper's question at the human ankle: myoLeg's triceps surae made compliant, inertial and"
+        " fluid loads, Achilles strain 2-10%%: tables, figures, MYO.md (needs myo-sim)",
+    )
+    myo.add_argument("--out", required=True, metavar="DIR", help="output directory (e.g. docs/myo)")
+    myo.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     return parser
 
 
