@@ -101,3 +101,27 @@ def test_rerun_reproduces_the_committed_tables(tmp_path):
             else:
                 assert now[column].tolist() == committed[column].tolist(), f"{name}:{column}"
     assert (tmp_path / study.REPORT).read_text() == report.render(tmp_path)
+
+
+def test_the_study_s_ankle_is_one_joint_pushed_by_the_triceps_alone_and_starts_in_equilibrium():
+    pytest.importorskip("myo_sim")
+    import mujoco
+
+    from hillmt_mj.sim.unit_state import unit_state
+    from hillmt_mj.studies.myo import ankle, runs
+
+    model, table = ankle.build(load="inertial", strain=0.06, mass_kg=10.0)
+    assert model.nq == model.nv == 1 and model.joint(0).name == "ankle_angle_r"
+    assert model.neq == 0 and not model.opt.gravity.any()
+    assert (model.opt.integrator, model.opt.timestep) == (mujoco.mjtIntegrator.mjINT_RK4, 2.5e-4)
+    assert sorted(table["actuator"]) == sorted(ankle.TRICEPS)
+    # Nothing but the units acts: no actuator left with MuJoCo's muscle gain.
+    assert not (model.actuator_gaintype == mujoco.mjtGain.mjGAIN_MUSCLE).any()
+    assert model.body(ankle.LOAD_BODY).mass[0] == 10.0
+    data = runs.start(model)
+    assert data.qpos[0] == runs.START_ANKLE_RAD
+    for name in ankle.TRICEPS:
+        state = unit_state(model, data, name + "/")
+        # Passive force held by the tendon: the fibre does not move at the start.
+        assert state.force_N > 0.0
+        assert abs(state.ce_velocity_m_per_s) < 1e-9
