@@ -18,22 +18,25 @@ LOAD_COLORS = {"inertial": "#fd8d3c", "fluid": "#4575b4"}
 
 
 def draw_amplification(runs: pd.DataFrame):
-    """Amplification against strain, one line per load."""
+    """Amplification against strain, one line per load and start pose (the first start's solid)."""
+    starts = list(dict.fromkeys(runs["start_ankle_rad"]))
     with plt.rc_context(STYLE):
-        fig, ax = plt.subplots(figsize=(4.5, 3.2))
-        for load, rows in runs.groupby("load", sort=False):
+        fig, ax = plt.subplots(figsize=(5.0, 3.4))
+        for (load, q0), rows in runs.groupby(["load", "start_ankle_rad"], sort=False):
+            main = q0 == starts[0]
             ax.plot(
                 100 * rows["tendon_strain_at_f_max"],
                 rows["amplification"],
-                "o-",
+                "o-" if main else ".:",
                 color=LOAD_COLORS.get(load),
-                label=load,
+                alpha=1.0 if main else 0.3 + 0.4 * (starts.index(q0) % 2),
+                label=f"{load}, start {q0:g} rad",
             )
         ax.axhline(1.0, **LIMIT_STYLE)
         ax.set_xlabel("Achilles strain at F_max (%)")
         ax.set_ylabel("peak MT power / peak CE power")
         ax.set_title("triceps surae at the ankle", loc="left")
-        ax.legend()
+        ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7)
         fig.tight_layout()
     return fig
 

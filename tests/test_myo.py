@@ -27,12 +27,12 @@ def test_committed_figures_are_drawn_from_the_committed_tables(tmp_path):
         assert (COMMITTED / name).stat().st_size > 0
     runs = pd.read_csv(COMMITTED / "runs.csv")
     fig = figures.draw_amplification(runs)
-    lines = {line.get_label(): line for line in fig.axes[0].get_lines()}
-    for load, rows in runs.groupby("load"):
-        np.testing.assert_array_equal(lines[load].get_ydata(), rows["amplification"].to_numpy())
-        np.testing.assert_array_equal(
-            lines[load].get_xdata(), 100 * rows["tendon_strain_at_f_max"].to_numpy()
-        )
+    lines = {ln.get_label(): ln for ln in fig.axes[0].get_lines() if not ln.get_label().startswith("_")}
+    assert len(lines) == runs.groupby(["load", "start_ankle_rad"]).ngroups
+    for (load, q0), rows in runs.groupby(["load", "start_ankle_rad"]):
+        line = lines[f"{load}, start {q0:g} rad"]
+        np.testing.assert_array_equal(line.get_ydata(), rows["amplification"].to_numpy())
+        np.testing.assert_array_equal(line.get_xdata(), 100 * rows["tendon_strain_at_f_max"].to_numpy())
     paths = figures.make(COMMITTED, tmp_path)
     assert sorted(pathlib.Path(p).name for p in paths) == sorted(figures.FIGURES)
 

@@ -34,10 +34,17 @@ class Run:
     traces: dict
 
 
-def run(*, load: str, strain: float, mass_kg: float = 0.0, beta_kg_per_m: float = 0.0) -> Run:
-    """Build the ankle at one strain and load, and run the burst from rest at START_ANKLE_RAD."""
+def run(
+    *,
+    load: str,
+    strain: float,
+    mass_kg: float = 0.0,
+    beta_kg_per_m: float = 0.0,
+    start_ankle_rad: float = START_ANKLE_RAD,
+) -> Run:
+    """Build the ankle at one strain and load, and run the burst from rest at start_ankle_rad (rad)."""
     model, _ = ankle.build(load=load, strain=strain, mass_kg=mass_kg, beta_kg_per_m=beta_kg_per_m)
-    data = start(model)
+    data = start(model, ankle_rad=start_ankle_rad)
     recording = mjstep.record(model, data, Controller(model), clock=CLOCK, sample_every=SAMPLE_EVERY)
     states = recording.unit_states()
     qpos, qvel, _ = recording
@@ -54,10 +61,10 @@ def run(*, load: str, strain: float, mass_kg: float = 0.0, beta_kg_per_m: float 
     return Run(model=model, recording=recording, traces=traces)
 
 
-def start(model: mujoco.MjModel) -> mujoco.MjData:
-    """The ankle at START_ANKLE_RAD, at rest, each unit's fibre in force equilibrium at its MT length."""
+def start(model: mujoco.MjModel, *, ankle_rad: float = START_ANKLE_RAD) -> mujoco.MjData:
+    """The ankle at ankle_rad (rad), at rest, each unit's fibre in force equilibrium at its MT length."""
     data = mujoco.MjData(model)
-    data.qpos[model.joint(ankle.ANKLE).qposadr[0]] = START_ANKLE_RAD
+    data.qpos[model.joint(ankle.ANKLE).qposadr[0]] = ankle_rad
     mujoco.mj_forward(model, data)
     for name in ankle.TRICEPS:
         unit = unit_state_lib.find_unit(model, name + "/")

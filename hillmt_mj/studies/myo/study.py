@@ -19,6 +19,9 @@ from hillmt_mj.studies.myo import ankle, runs
 
 #: The Achilles tendon's strain at F_max swept (1): 2-10%, every triceps muscle alike.
 STRAINS = (0.02, 0.04, 0.06, 0.08, 0.10)
+#: The start poses (rad): the study's (runs.START_ANKLE_RAD) first, then nearer neutral, where the
+#: passive force is lower but the fluid load's foot leaves the ankle's range.
+STARTS = (runs.START_ANKLE_RAD, 0.1, 0.0)
 #: The strain whose runs are checked against the reference (one per load).
 CHECK_STRAIN = 0.06
 REPORT = "MYO.md"
@@ -59,7 +62,7 @@ def loads_table(a: ankle.Ankle) -> tuple[pd.DataFrame, dict]:
     return pd.DataFrame(rows, columns=["quantity", "value", "unit", "what"]), loads
 
 
-def summarize(load: str, strain: float, run: runs.Run, a: ankle.Ankle) -> dict:
+def summarize(load: str, strain: float, run: runs.Run, a: ankle.Ankle, *, start_ankle_rad: float) -> dict:
     """One run's row: the paper's metrics on the triceps's summed traces (SI units)."""
     t = run.traces
     peak = int(np.argmax(t["force_N"]))
@@ -77,6 +80,7 @@ def summarize(load: str, strain: float, run: runs.Run, a: ankle.Ankle) -> dict:
     in_burst = t["time_s"] <= burst_end + 1e-12
     return {
         "load": load,
+        "start_ankle_rad": start_ankle_rad,
         "tendon_strain_at_f_max": strain,
         # The paper's tendon group: the stretch at F_max over V_max T, F-weighted over the triceps.
         "tendon_stretch_over_v_max_T": float(
@@ -120,25 +124,26 @@ def check(run: runs.Run, load: str, strain: float) -> list[dict]:
     return rows
 
 
-def simulate(*, strains=STRAINS, check_strain=CHECK_STRAIN, progress: bool = False):
+def simulate(*, strains=STRAINS, starts=STARTS, check_strain=CHECK_STRAIN, progress: bool = False):
     """Run the sweep: (loads table, runs table, traces table, check table)."""
     a = ankle.measure()
     loads_frame, loads = loads_table(a)
-    cases = [(load, s) for load in ankle.LOADS for s in strains]
+    cases = [(q0, load, s) for q0 in starts for load in ankle.LOADS for s in strains]
     bar = None
     if progress:
         from tqdm import tqdm
 
         bar = tqdm(total=len(cases), desc="hillmt myo", unit="run")
     rows, traces, checks = [], [], []
-    for load, strain in cases:
+    for q0, load, strain in cases:
         r = runs.run(
+            start_ankle_rad=q0,
             load=load,
             strain=strain,
             mass_kg=loads["mass_kg"] if load == "inertial" else 0.0,
             beta_kg_per_m=loads["beta_kg_per_m"] if load == "fluid" else 0.0,
         )
-        rows.append(summarize(load, strain, r, a))
+        rows.append(summarize(load, strain, r, a, start_ankle_rad=q0))
         frame = pd.DataFrame(
             {
                 k: r.traces[k]
@@ -147,8 +152,9 @@ def simulate(*, strains=STRAINS, check_strain=CHECK_STRAIN, progress: bool = Fal
         )
         frame.insert(0, "tendon_strain_at_f_max", strain)
         frame.insert(0, "load", load)
-        traces.append(frame)
-        if np.isclose(strain, check_strain):
+        if q0 == starts[0]:  # the figures draw the study's start pose's traces only
+            traces.append(frame)
+        if np.isclose(strain, check_strain) and q0 == starts[0]:
             checks += check(r, load, strain)
         if bar is not None:
             bar.update(1)
