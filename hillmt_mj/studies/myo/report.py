@@ -63,6 +63,18 @@ def _answer(runs: pd.DataFrame) -> str:
     return "**" + ". ".join(parts) + ".**"  # one sentence per load, in the table's order
 
 
+def _other_switches(every: pd.DataFrame) -> list[str]:
+    """A line on the headline's dependence on the start pose: the other starts' switches, if any."""
+    found = []
+    for (load, q0), rows in every.groupby(["load", "start_ankle_rad"], sort=False):
+        s = switch_strain(rows.sort_values("tendon_strain_at_f_max"))
+        if q0 != START_ANKLE_RAD and s is not None:
+            found.append(f"from {q0:g} rad the {load} load's tendon switches at {100 * s:.2f}%")
+    if not found:
+        return ["The other start poses change no verdict (The start pose, below).", ""]
+    return [f"The start pose matters: {'; '.join(found)} (The start pose, below).", ""]
+
+
 def _starts(every: pd.DataFrame) -> list[str]:
     """The start pose's section: amplification per load, start and strain, with the range kept or not."""
     strains = sorted(every["tendon_strain_at_f_max"].unique())
@@ -123,6 +135,7 @@ def render(tables_dir) -> str:
         "",
         _answer(runs),
         "",
+        *_other_switches(every),
         "## The loads, carried over from the paper",
         "",
         f"The paper's central condition ({1e3 * v('paper_mass_kg'):g} g, beta {v('paper_beta_kg_per_m'):g}"
@@ -154,7 +167,7 @@ def render(tables_dir) -> str:
         f" {1e3 * paper['recoil_onset_s']:.0f} ms after onset. Its amplification is over the CE power limit"
         " (Eq. 7's); here, with the De Groote curves, it is over the run's own peak CE power.",
         "",
-        "## Results",
+        f"## Results (start {START_ANKLE_RAD:g} rad)",
         "",
         "Amplification is the triceps's peak MT power (summed over the three units: the ankle's power) over"
         " its peak CE power. Classified as the paper does (hillmt_mj/sim/metrics.py): amplifying above 1,"
