@@ -18,6 +18,7 @@ from hillmt_mj.cli.bench import cmd_bench
 from hillmt_mj.cli.check import cmd_check
 from hillmt_mj.cli.crosscheck import cmd_crosscheck
 from hillmt_mj.cli.extensions import cmd_extensions
+from hillmt_mj.cli.myo import cmd_myo
 from hillmt_mj.cli.options import EXIT_USAGE, UsageError
 from hillmt_mj.cli.parser import build_parser
 from hillmt_mj.cli.phasemap import cmd_phasemap
@@ -45,6 +46,7 @@ COMMANDS = {
     "extensions": cmd_extensions,
     "check": cmd_check,
     "crosscheck": cmd_crosscheck,
+    "myo": cmd_myo,
 }
 
 

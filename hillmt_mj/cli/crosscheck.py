@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import importlib.util
 
-from hillmt_mj.cli.checks import in_folder, out_dir
-from hillmt_mj.cli.options import UsageError
+from hillmt_mj.cli import folders
+from hillmt_mj.cli.checks import out_dir
+from hillmt_mj.cli.options import UsageError, overwrite_option
 
 
 def add_crosscheck_command(sub) -> None:
@@ -20,6 +21,7 @@ def add_crosscheck_command(sub) -> None:
         "--no-timing", action="store_true", help="skip timing the 45 loads as whole processes on each side"
     )
     cc.add_argument("--no-progress", action="store_true", help="print no progress lines")
+    overwrite_option(cc)
 
 
 def cmd_crosscheck(args) -> int:
@@ -32,7 +34,10 @@ def cmd_crosscheck(args) -> int:
 
     out = out_dir("--out", args.out)
     progress = (lambda line: None) if args.no_progress else print
-    outcome = in_folder(out, lambda: study.run(out, progress=progress, with_timing=not args.no_timing))
+    outcome = folders.in_folder(
+        folders.claim(args, out, "crosscheck", grid=None),
+        lambda: study.run(out, progress=progress, with_timing=not args.no_timing),
+    )
     verdict = "every target met" if outcome.met else "a target missed"
     print(f"crosscheck: {verdict}: wrote {out / report.REPORT}")
     return 0 if outcome.met else 1

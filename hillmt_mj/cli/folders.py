@@ -120,6 +120,29 @@ OWNS = {
         ),
     ),
     "check": Owns(report="CHECK.md", patterns=("check.csv", "metadata.json", "CHECK.md")),
+    "crosscheck": Owns(
+        report="CROSSCHECK.md",
+        patterns=(
+            "prescribed.csv",
+            "loads.csv",
+            "timing.csv",
+            "traces/*.csv",
+            "crosscheck_*.png",
+            "CROSSCHECK.md",
+        ),
+    ),
+    "myo": Owns(
+        report="MYO.md",
+        patterns=(
+            "loads.csv",
+            "runs.csv",
+            "traces.csv",
+            "check.csv",
+            "paper_central.csv",
+            "myo_*.png",
+            "MYO.md",
+        ),
+    ),
 }
 ANY_COMMAND = tuple(dict.fromkeys(p for owns in OWNS.values() for p in owns.patterns))
 

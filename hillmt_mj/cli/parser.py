@@ -49,6 +49,10 @@ DESCRIPTIONS = {
     " sweep table, and exits 0 within tolerance, 1 not.",
     "extensions": "Runs each of the paper's named extensions on its 45-point grid, and inertial-only"
     " loads, and writes the table, a figure per extension and EXTENSIONS.md.",
+    "crosscheck": "Runs the De Groote unit in OpenSim 4.6 and in hillmt_mj, on prescribed MT lengths and"
+    " the paper's 45 loads, and writes CROSSCHECK.md with its tables and figures (needs opensim).",
+    "myo": "Asks the paper's question at the human ankle: myoLeg's triceps surae made compliant push an"
+    " inertial or a fluid load across Achilles strains, and MYO.md says where the tendon amplifies.",
 }
 
 
@@ -129,6 +133,14 @@ def build_parser() -> argparse.ArgumentParser:
     ext.add_argument("--out", required=True, metavar="DIR", help="output directory (e.g. docs/extensions)")
     _parallel_options(ext)
     ext.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    myo = sub.add_parser(
+        "myo",
+        help="the paper's question at the human ankle: myoLeg's triceps surae made compliant, inertial and"
+        " fluid loads, Achilles strain 2-10%%: tables, figures, MYO.md (needs myo-sim)",
+    )
+    myo.add_argument("--out", required=True, metavar="DIR", help="output directory (e.g. docs/myo)")
+    myo.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    overwrite_option(myo)
     for name, command in sub.choices.items():  # tests/test_docs.py checks every command has one
         command.description = DESCRIPTIONS.get(name, command.description)
     return parser
