@@ -17,114 +17,26 @@ import math
 import numbers
 import warnings
 
+from hillmt_mj.parameter import (  # noqa: F401 (re-exported: the registry's entries and bounds)
+    BOUNDS,
+    CHOICES,
+    KINDS,
+    LAWS,
+    PLAUSIBLE_FACTOR,
+    Parameter,
+    PlausibilityWarning,
+    entry,
+    law_field,
+)
 from hillmt_mj.physics import load
 
 #: The paper's factorial grid (section 2.2).
 PAPER_MASSES_KG = (0.3e-3, 3e-3, 30e-3)
 PAPER_BETAS_KG_PER_M = (2.5e-4, 2.5e-3, 2.5e-2, 2.5e-1, 2.5)
 PAPER_EMAS = (0.1, 0.05, 0.025)
-#: A load this many times beyond the paper's grid (above its largest value, below its
-#: smallest) is warned of (`PlausibilityWarning`): 3 for 3 g is a 3 kg plate, 100x the paper's.
-PLAUSIBLE_FACTOR = 10.0
-
-
-class PlausibilityWarning(UserWarning):
-    """A value run as given, but far from what the paper studied or the package validated.
-
-    `Params` warns of each line once per process; `hillmt` prints it as ``hillmt: warning: ...``.
-    """
-
-
 #: The lines Params has warned of: once each, however many copies are made (replace, a model
 #: read back). Python's own "once" cannot: each filter change anywhere resets its registries.
 _WARNED: set[str] = set()
-
-
-#: The kinds of parameter: the paper's load, muscle and excitation timing, and
-#: the extensions beyond the paper (docs/model.md), off by default.
-#: "measurement" is how the metrics read a run's traces, not the model (it never changes a run).
-#: "muscle_law": a unit's law and a modeller's lengths (no option, no grid name; numerics optional).
-KINDS = ("load", "muscle", "excitation", "muscle_extension", "load_extension", "measurement", "muscle_law")
-#: The CLI's checks on a number (Params checks the rest, e.g. phi0 < pi).
-BOUNDS = ("> 0", ">= 0", "(0, 1]")
-
-
-@dataclasses.dataclass(frozen=True, kw_only=True)
-class Parameter:
-    """One field of `Params` (and of `Muscle`, for the muscle's) as the package's lists see it.
-
-    Every list of parameters (the CLI's options, a grid's names and switches,
-    the MJCF numerics, the table columns) is derived from these entries, which
-    are the fields' metadata: a new parameter is one field here.
-
-    Attributes:
-        name: the field.
-        default: the field's dataclass default.
-        kind: one of KINDS.
-        unit: its SI unit ("1": dimensionless; "" for a switch).
-        help: its `hillmt simulate` option's help, with the unit.
-        numeric: its MJCF numeric's name after the "hillmt_" prefix, or None:
-            beta is held by a drag element, the EMA by the out-lever numeric,
-            the excitation timing by no file.
-        flag: its `hillmt simulate` option, or None.
-        metavar: that option's metavar; None for a switch (a bare flag).
-        bound: the numbers the CLI takes, one of BOUNDS; None for a switch.
-        grid: a sweep's grid file may set it (by its name).
-        column: its place among the paper table's input columns, or None: an
-            extension's column appears only where a sweep sets it.
-        acts_with: the fields that switch it on (any one): with each at its
-            default (off; a foot volume of 0) it changes no run, and the CLI
-            and grid files warn where it is set.
-        paper: the paper's grid values (section 2.2), or (): a value beyond
-            `plausible` is warned of (`PlausibilityWarning`).
-        warn_small: warn below the smallest too; not beta: a drag near zero is
-            the inertial-only load of the phase map and extensions (1e-9 kg/m).
-    """
-
-    name: str
-    default: float | bool | str | None
-    kind: str
-    unit: str
-    help: str
-    numeric: str | None = None
-    flag: str | None = None
-    metavar: str | None = None
-    bound: str | None = "> 0"
-    grid: bool = False
-    column: int | None = None
-    acts_with: tuple[str, ...] = ()
-    paper: tuple[float, ...] = ()
-    warn_small: bool = True
-
-    @property
-    def switch(self) -> bool:
-        """True for an on/off field (a bool; a 0/1 numeric, a bare flag, TOML booleans)."""
-        return isinstance(self.default, bool)
-
-    @property
-    def plausible(self) -> tuple[float, float] | None:
-        """The values run without a warning, (low, high), from the paper's grid; None: any."""
-        if not self.paper:
-            return None
-        low = min(self.paper) / PLAUSIBLE_FACTOR if self.warn_small else 0.0
-        return low, max(self.paper) * PLAUSIBLE_FACTOR
-
-    @property
-    def choices(self) -> tuple[str, ...] | None:
-        """A named choice's allowed names (its numeric holds the name's index), else None."""
-        return CHOICES.get(self.name)
-
-
-def _field(default, **metadata):
-    """A dataclass field whose metadata holds its `Parameter` entry (less name and default)."""
-    if isinstance(default, bool):
-        metadata.setdefault("bound", None)
-    return dataclasses.field(default=default, metadata={"parameter": metadata})
-
-
-def _law(default, unit: str, help: str, numeric: str, *, bound: str | None = "> 0"):
-    """A field of the unit's law (kind "muscle_law"): no option, no grid name; None: not given."""
-    return _field(default, kind="muscle_law", unit=unit, help=help, numeric=numeric, bound=bound)
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -150,70 +62,74 @@ class Muscle:
             (dimensionless, >= 0).
     """
 
-    f_max_N: float = _field(
+    f_max_N: float = entry(
         10.0, kind="muscle", unit="N", help="CE max isometric force (N)", numeric="f_max",
         flag="--f-max", metavar="N", grid=True, column=4,
     )
-    v_max_m_per_s: float = _field(
+    v_max_m_per_s: float = entry(
         0.18, kind="muscle", unit="m/s", help="CE max shortening velocity (m/s)", numeric="v_max",
         flag="--v-max", metavar="M_PER_S", grid=True, column=5,
     )
-    stiffness_N_per_m: float = _field(
+    stiffness_N_per_m: float = entry(
         1250.0, kind="muscle", unit="N/m", help="SEE stiffness k (N/m)", numeric="stiffness",
         flag="--stiffness", metavar="N_PER_M", grid=True, column=3,
     )
-    act_a_s: float = _field(
+    act_a_s: float = entry(
         0.0625, kind="muscle", unit="s", help="Eq. 7's coefficient a (s)", numeric="act_a"
     )
-    act_b: float = _field(0.625, kind="muscle", unit="1", help="Eq. 7's coefficient b (1)", numeric="act_b")
-    force_length: bool = _field(
+    act_b: float = entry(0.625, kind="muscle", unit="1", help="Eq. 7's coefficient b (1)", numeric="act_b")
+    force_length: bool = entry(
         False, kind="muscle_extension", unit="", help="scale the CE force by Thelen's f_L",
         numeric="force_length", flag="--force-length", grid=True,
     )
-    optimal_length_m: float = _field(
+    optimal_length_m: float = entry(
         0.02, kind="muscle_extension", unit="m", help="CE optimal length L_opt (m)",
         numeric="optimal_length", flag="--optimal-length", metavar="M", grid=True,
         acts_with=("force_length", "shortening_deactivation"),  # f_L's scale; D's work scale
     )
-    fl_shape: float = _field(
+    fl_shape: float = entry(
         0.45, kind="muscle_extension", unit="1", help="force-length shape factor gamma",
         numeric="fl_shape", flag="--fl-shape", metavar="GAMMA", grid=True, acts_with=("force_length",),
     )
-    start_length_ratio: float = _field(
+    start_length_ratio: float = entry(
         1.0, kind="muscle_extension", unit="1", help="CE rest length over L_opt",
         numeric="start_length_ratio", flag="--start-length-ratio", metavar="RATIO", grid=True,
         acts_with=("force_length",),
     )
-    shortening_deactivation: bool = _field(
+    shortening_deactivation: bool = entry(
         False, kind="muscle_extension", unit="", help="work-dependent shortening deactivation",
         numeric="shortening_deactivation", flag="--shortening-deactivation", grid=True,
     )
-    deactivation_coefficient: float = _field(
+    deactivation_coefficient: float = entry(
         1.0, kind="muscle_extension", unit="1", help="c of D = c W / (F_max L_opt)",
         numeric="deactivation_coefficient", flag="--deactivation-coefficient", metavar="C",
         bound=">= 0", grid=True, acts_with=("shortening_deactivation",),
     )
     # The unit's law and a modeller's lengths (docs/model.md, "The De Groote law"); the defaults are
     # OpenSim 4.6's DeGrooteFregly2016Muscle's (physics/degroote.py; tests/test_tendon_unit.py).
-    law: str = _law("paper", "name", "the unit's law: 'paper' or 'degroote2016'", "law", bound=None)
-    optimal_fiber_length_m: float | None = _law(None, "m", "optimal fibre length (m)", "optimal_fiber_length")
-    tendon_slack_length_m: float | None = _law(None, "m", "tendon slack length (m)", "tendon_slack_length")
+    law: str = law_field("paper", "name", "the unit's law: 'paper' or 'degroote2016'", "law", bound=None)
+    optimal_fiber_length_m: float | None = law_field(
+        None, "m", "optimal fibre length (m)", "optimal_fiber_length"
+    )
+    tendon_slack_length_m: float | None = law_field(
+        None, "m", "tendon slack length (m)", "tendon_slack_length"
+    )
     # A unit on joints or on the paper's load: its own tendon gives length changes only.
-    mt_length_at_rest_m: float | None = _law(None, "m", "MT length at qpos0 (m)", "mt_length_at_rest")
-    tendon_strain_at_f_max: float = _law(0.049, "1", "tendon strain at F_max", "tendon_strain_at_f_max")
-    passive_strain_at_f_max: float = _law(0.6, "1", "fibre strain at F_max", "passive_strain_at_f_max")
-    pennation_at_optimal_rad: float = _law(
+    mt_length_at_rest_m: float | None = law_field(None, "m", "MT length at qpos0 (m)", "mt_length_at_rest")
+    tendon_strain_at_f_max: float = law_field(0.049, "1", "tendon strain at F_max", "tendon_strain_at_f_max")
+    passive_strain_at_f_max: float = law_field(0.6, "1", "fibre strain at F_max", "passive_strain_at_f_max")
+    pennation_at_optimal_rad: float = law_field(
         0.0, "rad", "pennation angle at L_opt (rad), in [0, pi/2)", "pennation_at_optimal", bound=">= 0"
     )
-    fiber_damping: float = _law(0.0, "1", "fibre damping (1)", "fiber_damping", bound=">= 0")
-    min_activation: float = _law(0.01, "1", "activation floor (1)", "min_activation", bound=">= 0")
-    activation_dynamics: str = _law(
+    fiber_damping: float = law_field(0.0, "1", "fibre damping (1)", "fiber_damping", bound=">= 0")
+    min_activation: float = law_field(0.01, "1", "activation floor (1)", "min_activation", bound=">= 0")
+    activation_dynamics: str = law_field(
         "paper", "name", "activation law: 'paper' or 'degroote2016'", "activation_dynamics", bound=None
     )
-    activation_time_constant_s: float = _law(
+    activation_time_constant_s: float = law_field(
         0.015, "s", "activation time constant (s)", "activation_time_constant"
     )
-    deactivation_time_constant_s: float = _law(
+    deactivation_time_constant_s: float = law_field(
         0.060, "s", "deactivation time constant (s)", "deactivation_time_constant"
     )
 
@@ -273,18 +189,18 @@ class Params:
             reading").
     """
 
-    mass_kg: float = _field(
+    mass_kg: float = entry(
         3e-3, kind="load", unit="kg", help="plate virtual mass m (kg)", numeric="mass",
         flag="--mass", metavar="KG", grid=True, column=0, paper=PAPER_MASSES_KG,
     )
     # Held by the plate's drag element, not a numeric of the unit's own.
-    beta_kg_per_m: float = _field(
+    beta_kg_per_m: float = entry(
         0.25, kind="load", unit="kg/m", help="drag multiplier beta (kg/m)",
         flag="--beta", metavar="KG_PER_M", grid=True, column=1, paper=PAPER_BETAS_KG_PER_M,
         warn_small=False,
     )
     # The files hold the out-lever R instead: EMA = r / R.
-    ema: float = _field(
+    ema: float = entry(
         0.1, kind="load", unit="1", help="effective mechanical advantage r/R, in (0, 1]",
         flag="--ema", metavar="RATIO", bound="(0, 1]", grid=True, column=2, paper=PAPER_EMAS,
     )
@@ -312,50 +228,50 @@ class Params:
     activation_dynamics: str = _muscle_field("activation_dynamics")
     activation_time_constant_s: float = _muscle_field("activation_time_constant_s")
     deactivation_time_constant_s: float = _muscle_field("deactivation_time_constant_s")
-    in_lever_m: float = _field(0.005, kind="load", unit="m", help="in-lever radius r (m)", numeric="in_lever")
-    onset_s: float = _field(
+    in_lever_m: float = entry(0.005, kind="load", unit="m", help="in-lever radius r (m)", numeric="in_lever")
+    onset_s: float = entry(
         0.1, kind="excitation", unit="s", help="excitation onset (s)",
         flag="--onset", metavar="S", bound=">= 0", column=6,
     )
-    duration_s: float = _field(
+    duration_s: float = entry(
         0.1, kind="excitation", unit="s", help="excitation duration (s)",
         flag="--duration", metavar="S", column=7,
     )
-    t_end_s: float = _field(
+    t_end_s: float = entry(
         0.6, kind="excitation", unit="s", help="simulated time (s)", flag="--t-end", metavar="S", column=8
     )
-    dynamic_ema: bool = _field(
+    dynamic_ema: bool = entry(
         False, kind="load_extension", unit="",
         help="the in-lever is a crank: the EMA varies with the pulley angle, starting at --ema",
         numeric="dynamic_ema", flag="--dynamic-ema", grid=True,
     )
-    origin_distance_m: float = _field(
+    origin_distance_m: float = entry(
         0.015, kind="load_extension", unit="m", help="crank: MT origin's distance D from the axis (m)",
         numeric="origin_distance", flag="--origin-distance", metavar="M", grid=True,
         acts_with=("dynamic_ema",),
     )
-    insertion_angle_rad: float = _field(
+    insertion_angle_rad: float = entry(
         2.45, kind="load_extension", unit="rad",
         help="crank: angle phi0 origin-axis-insertion at rest (rad)",
         numeric="insertion_angle", flag="--insertion-angle", metavar="RAD", grid=True,
         acts_with=("dynamic_ema",),
     )
-    added_mass_coefficient: float = _field(
+    added_mass_coefficient: float = entry(
         1.0, kind="load_extension", unit="1", help="foot added mass coefficient C_a (1)",
         numeric="added_mass_coefficient", flag="--added-mass-coefficient", metavar="RATIO",
         bound=">= 0", grid=True, acts_with=("foot_volume_m3",),
     )
-    fluid_density_kg_per_m3: float = _field(
+    fluid_density_kg_per_m3: float = entry(
         1000.0, kind="load_extension", unit="kg/m^3", help="fluid density rho (kg/m^3)",
         numeric="fluid_density", flag="--fluid-density", metavar="KG_PER_M3", grid=True,
         acts_with=("foot_volume_m3",),
     )
-    foot_volume_m3: float = _field(
+    foot_volume_m3: float = entry(
         0.0, kind="load_extension", unit="m^3", help="foot volume V_foot (m^3); 0: no added mass",
         numeric="foot_volume", flag="--foot-volume", metavar="M3", bound=">= 0", grid=True,
     )
     # How the metrics read the traces: no numeric, since the model never sees it.
-    sample_interval_s: float = _field(
+    sample_interval_s: float = entry(
         0.0, kind="measurement", unit="s",
         help="read the metrics from the traces sampled every S seconds from t = 0 (s); 0: every step",
         flag="--sample-interval-s", metavar="S", bound=">= 0", grid=True,
@@ -499,10 +415,6 @@ _POSITIVE_MUSCLE_FIELDS = tuple(
     f for f in MUSCLE_FIELDS if PARAMETERS[f].bound == "> 0" and f not in _OPTIONAL_MUSCLE_FIELDS
 )
 _NON_NEGATIVE_MUSCLE_FIELDS = tuple(f for f in MUSCLE_FIELDS if PARAMETERS[f].bound == ">= 0")
-#: The laws (the paper's, the default; De Groote et al. 2016's, as OpenSim's DeGrooteFregly2016Muscle)
-#: and activation laws: a named choice's numeric holds its name's index.
-LAWS = ("paper", "degroote2016")
-CHOICES = {"law": LAWS, "activation_dynamics": ("paper", "degroote2016")}
 
 
 def _check_muscle(obj) -> None:

@@ -21,6 +21,8 @@ REPORTS = {
     "docs/extensions/EXTENSIONS.md": "extensions",
     "docs/extensions/phasemap/PHASEMAP.md": "phasemap",
     "docs/frog/FROG.md": "swim-study",
+    "docs/crosscheck/CROSSCHECK.md": "crosscheck",
+    "docs/myo/MYO.md": "myo",
 }
 
 
