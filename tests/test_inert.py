@@ -175,7 +175,8 @@ def test_the_see_callback_is_installed_with_the_controller_only():
 
 def test_the_see_bias_of_any_user_bias_actuator_is_its_hand_formula():
     # Under a Controller every biastype="user" actuator is taken for a unit's CE (control/see.py):
-    # bias = prm[3] act + (prm[0] + prm[1] L + prm[2] V), and without a state, the affine part alone.
+    # bias = prm[3] act + (prm[0] + prm[1] L + prm[2] V); without a state it is a unit's force
+    # actuator (model/tendons.py), whose bias is its ctrl, the force the Controller wrote.
     spec = arm(unit=False)
     for name, dyntype in (
         ("stateful", mujoco.mjtDyn.mjDYN_INTEGRATOR),
@@ -192,12 +193,13 @@ def test_the_see_bias_of_any_user_bias_actuator_is_its_hand_formula():
     stateful, stateless = m.actuator("stateful").id, m.actuator("stateless").id
     assert m.actuator_actadr[stateful] == 0 and m.actuator_actadr[stateless] == -1
     d.act[0] = 0.7
+    d.ctrl[stateless] = -3.25  # N
     with hillmt_mj.installed(hillmt_mj.Controller(m), d):
         mujoco.mj_forward(m, d)
     length, velocity = d.actuator_length, d.actuator_velocity
     assert length[stateful] == 0.2 and velocity[stateful] == -1.5
     assert d.actuator_force[stateful] == 4.0 * 0.7 + (0.5 + -2.0 * 0.2 + 0.3 * -1.5)
-    assert d.actuator_force[stateless] == 0.5 + -2.0 * 0.2 + 0.3 * -1.5
+    assert d.actuator_force[stateless] == -3.25
     mujoco.mj_forward(m, d)  # no Controller: MuJoCo's user bias is 0
     assert d.actuator_force[stateful] == 0.0 and d.actuator_force[stateless] == 0.0
 

@@ -121,7 +121,7 @@ def test_the_study_s_ankle_is_one_joint_pushed_by_the_triceps_alone_and_starts_i
     data = runs.start(model)
     assert data.qpos[0] == runs.START_ANKLE_RAD
     for name in ankle.TRICEPS:
-        state = unit_state(model, data, name + "/")
+        state = unit_state(model, data, name + "/", driven=True)  # as the Controller would step it
         # Passive force held by the tendon: the fibre does not move at the start.
         assert state.force_N > 0.0
         assert abs(state.ce_velocity_m_per_s) < 1e-9

@@ -212,7 +212,9 @@ def test_a_degroote_unit_starts_in_force_equilibrium_at_qpos0():
     model = _model(DEGROOTE)
     (unit,) = readback.find_units(model)
     d = mujoco.MjData(model)
-    state = hillmt_mj.unit_state(model, d, "m/")
+    # Outside a Controller's block the unit is inert (no force); driven, as a Controller steps it:
+    assert hillmt_mj.unit_state(model, d, "m/").force_N == 0.0
+    state = hillmt_mj.unit_state(model, d, "m/", driven=True)
     # The tendon carries the fibre's floor-activated and passive force, along the tendon.
     assert state.force_N > 0.0 and abs(state.ce_velocity_m_per_s) <= 1e-9 * DEGROOTE.v_max_m_per_s
     assert state.see_stretch_m > 0.0 and unit.fiber_length0_m + 0.0 == state.ce_length_m

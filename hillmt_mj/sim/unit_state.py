@@ -52,8 +52,10 @@ class UnitState:
         force_N: MT force, the SEE's tension (N), >= 0; 0 for an inert unit.
         see_stretch_m: SEE stretch L_MT - L_CE = Delta L_MT - Delta L_CE (m);
             < 0 when slack.
-        mt_length_m: MT length L_MT = L_CE + L_s + SEE stretch = lambda0
-            L_opt + L_s + Delta L_MT (m), L_s = 0 without a slack length.
+        mt_length_m: MT length (m): on a host's tendon (`attach(tendon=...)`),
+            MuJoCo's length of it; on the unit's own tendon, which measures
+            changes only, L_CE + L_s + SEE stretch = lambda0 L_opt + L_s +
+            Delta L_MT, L_s = 0 without a slack length.
         mt_length_change_m: Delta L_MT, the MT tendon's change from its
             length at the host's reference pose (m); negative when shortened.
         mt_velocity_m_per_s: d L_MT / dt (m/s), negative when shortening.
@@ -194,8 +196,12 @@ def states_of(
     mt_power = force * -mt_velocity_m_per_s
     ce_power = force * shortening
     rest_m = m.start_length_ratio * m.optimal_length_m
-    # The MT is the CE, then the SEE: at rest, the CE's rest length and the slack length (none: 0).
-    mt_rest_m = rest_m + (m.tendon_slack_length_m or 0.0)
+    if model.tendon(unit.tendon).name == unit.prefix + readback.PREFIX + "mt":
+        # The unit's own tendon measures changes only: the MT is the CE, then the SEE, at rest
+        # the CE's rest length and the slack length (none: 0).
+        mt_absolute = rest_m + (m.tendon_slack_length_m or 0.0) + mt_change
+    else:  # a host's tendon: MuJoCo's length is the MT's own
+        mt_absolute = mt_length_m
     return {
         "excitation": u,
         "activation": activation,
@@ -204,7 +210,7 @@ def states_of(
         "ce_velocity_m_per_s": 0.0 - shortening,  # the traces' sign (0.0 -: no -0.0 for a frozen CE)
         "force_N": force,
         "see_stretch_m": stretch,
-        "mt_length_m": mt_rest_m + mt_change,
+        "mt_length_m": mt_absolute,
         "mt_length_change_m": mt_change,
         "mt_velocity_m_per_s": mt_velocity_m_per_s,
         "mt_power_W": mt_power,
