@@ -42,8 +42,10 @@ def attach(
 
     The unit keeps its file's names after the prefix: drive it through ctrl
     of ``prefix + "hillmt_excitation"`` (0 to 1), and read the MT force (N,
-    negative: tension) from actuator_force of ``prefix + "hillmt_ce"``. The
-    host keeps its own options (timestep, integrator); `engine.Controller`
+    negative: tension) from actuator_force of ``prefix + "hillmt_ce"``, or of
+    ``prefix + "hillmt_force"`` for a unit on a host's tendon or under the De
+    Groote law (inside a Controller's block: outside one the unit is inert).
+    The host keeps its own options (timestep, integrator); `Controller`
     warns where they lie outside what the unit was validated for.
 
     Args:
