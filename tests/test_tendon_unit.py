@@ -146,6 +146,29 @@ def test_the_unit_matches_the_reference_driven_by_its_recorded_mt_length(muscle,
         assert_unit_matches_reference(model, _run(other, qvel=qvel, t_end_s=0.2), "m/", tolerance=0.005)
 
 
+def test_a_degroote_unit_on_its_own_tendon_matches_the_reference_on_its_absolute_mt_length():
+    """On joints (its own fixed tendon, which measures changes only), the unit's MT length is absolute.
+
+    The reference is driven by the tendon's measured length and the law's MT offset
+    (`unit_law`), not by `UnitState.mt_length_m`, which already holds that offset.
+    """
+    spec = host_spec(armature=10.0)
+    muscle = Muscle(**{**DEGROOTE.__dict__, "mt_length_at_rest_m": L0})
+    hillmt_mj.attach(
+        spec, prefix="m/", joint=("shoulder", "elbow"), moment_arm_m=(0.01, 0.012), params=muscle
+    )
+    model = spec.compile()
+    recording = _run(model, qvel=(-0.5, -1.0), t_end_s=0.2)
+    states = recording.unit_states()["m/"]
+    # At qpos0 the MT is its given rest length; it then follows -sum r_i q_i (m).
+    qpos, _, _ = recording
+    expected = L0 - (0.01 * qpos[:, 0] + 0.012 * qpos[:, 1])
+    np.testing.assert_allclose(states["mt_length_m"], expected, rtol=0, atol=1e-12)
+    assert states["force_N"].max() > 0.2 * muscle.f_max_N
+    result = assert_unit_matches_reference(model, recording, "m/", tolerance=0.005)
+    assert max(result.errors.values()) < 0.005
+
+
 def test_the_check_runs_a_given_mjdata_too():
     model = _model(DEGROOTE, armature=10.0)
     d = mujoco.MjData(model)

@@ -115,14 +115,16 @@ def check_unit(
     mine = unit_state_lib.state_fields(
         model, unit, qpos=qpos, qvel=qvel, act=act, excitation=recording.excitation[:, j]
     )
-    _, velocity = unit_state_lib.mt_kinematics(model, unit, qpos, qvel)  # the same kinematics on both sides
+    # The MT tendon's length as MuJoCo measures it (on the unit's own tendon a change from rest, which
+    # the law's offset turns absolute), the same kinematics on both sides.
+    length, velocity = unit_state_lib.mt_kinematics(model, unit, qpos, qvel)
     start = [act[0, unit.activation_adr], act[0, unit.ce_adr]]
     if unit.muscle.law == "paper" and unit.muscle.shortening_deactivation:
         start.append(act[0, unit.work_adr])
     states = reference.simulate_unit(
         unit,
         time_s=recording.time_s,
-        mt_length_m=mine["mt_length_m"],
+        mt_length_m=length,
         excitation=mine["excitation"],
         start=np.array(start),
     )
@@ -134,7 +136,7 @@ def check_unit(
         activation=states[0],
         ce_change_m=states[1],
         ce_work_J=work,
-        mt_length_m=mine["mt_length_m"],
+        mt_length_m=length,
         mt_velocity_m_per_s=velocity,
     )
     errors = {name: _error(mine[name], truth[name], scale) for name, scale in TRACES.items()}

@@ -87,7 +87,7 @@ def _samples(fields: dict, time_s, mt_velocity_m_per_s, cos_alpha) -> dict:
         "mt_velocity_m_per_s": np.asarray(mt_velocity_m_per_s, dtype=float),
         "tendon_force_N": np.asarray(fields["force_N"]),
         "fiber_length_m": np.asarray(fields["ce_length_m"]),
-        "fiber_velocity_m_per_s": -np.asarray(fields["ce_velocity_m_per_s"]),
+        "fiber_velocity_m_per_s": np.asarray(fields["ce_velocity_m_per_s"]),  # lengthening positive
         "tendon_length_m": np.asarray(fields["mt_length_m"]) - np.asarray(fields["ce_length_m"]) * cos_alpha,
         "cos_pennation": cos_alpha,
     }
