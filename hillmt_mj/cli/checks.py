@@ -27,9 +27,10 @@ def check_model(path):
     if path is None:
         return None
     from hillmt_mj.model import files, numerics, pulley
+    from hillmt_mj.sim.mjstep import counted_warnings
 
     try:
-        with plausible.mujoco_messages():  # MuJoCo's notice of build_model's empty prefix
+        with counted_warnings():  # MuJoCo's notice of build_model's empty prefix
             pulley.build_model(path=path)
         # build_model writes the numerics into the native values; the file's own must agree.
         numerics.check_file(path)

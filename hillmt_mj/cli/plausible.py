@@ -8,7 +8,6 @@ grid file's are `sweeps.sweep.read_grid`'s.
 
 from __future__ import annotations
 
-import contextlib
 import warnings
 
 from hillmt_mj.params import PARAMETERS, PlausibilityWarning, idle
@@ -62,20 +61,3 @@ def unstable(dt: float, reason) -> str:
         f"the run went unstable at --dt {dt:g} s ({str(reason).rstrip('.')}): use a smaller --dt"
         f" (validated: <= {VALIDATED_MAX_TIMESTEP_S:g} s with RK4)"
     )
-
-
-@contextlib.contextmanager
-def mujoco_messages():
-    """Collect what MuJoCo prints as a warning (mju_warning) in the block, instead of printing it.
-
-    Yields the list the messages go to; the previous handler is restored after.
-    """
-    import mujoco
-
-    caught: list[str] = []
-    previous = mujoco.get_mju_user_warning()
-    mujoco.set_mju_user_warning(caught.append)
-    try:
-        yield caught
-    finally:
-        mujoco.set_mju_user_warning(previous)

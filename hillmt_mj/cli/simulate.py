@@ -26,7 +26,7 @@ def cmd_simulate(args) -> int:
     check_plot("--plot", args.plot)
 
     from hillmt_mj.physics import muscle
-    from hillmt_mj.sim.mjstep import SimulationError
+    from hillmt_mj.sim.mjstep import SimulationError, counted_warnings
     from hillmt_mj.sim.runs import run
     from hillmt_mj.sweeps import sweep
 
@@ -34,7 +34,7 @@ def cmd_simulate(args) -> int:
     # unstable fails with one line that says so.
     step = plausible.step_warning(dt, args.engine)
     try:
-        with plausible.mujoco_messages() as raw:
+        with counted_warnings() as raw:
             result = run(
                 params, engine_name=args.engine, timestep_s=dt, model_path=model_path, warn=step is None
             )

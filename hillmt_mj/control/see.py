@@ -63,13 +63,13 @@ def _array(struct, table, k):
 def _see_bias(model, data, i):
     table = numba.carray(compiled._i64(compiled._table_address()), (compiled.TABLE_LEN,))
     prm = compiled._f64(_array(model, table, _BIASPRM) + 8 * NBIAS * i)  # this actuator's biasprm
-    length = compiled._f64(_array(data, table, _LENGTH))[i]
-    velocity = compiled._f64(_array(data, table, _VELOCITY))[i]
     adr = _i32(_array(model, table, _ACTADR))[i]
     if adr < 0:
         # No state: a unit's force actuator (model/tendons.py), whose bias is its ctrl, the MT
         # force (N, negative: tension) the control callback wrote at this stage.
         return compiled._f64(_array(data, table, _CTRL))[i]
+    length = compiled._f64(_array(data, table, _LENGTH))[i]
+    velocity = compiled._f64(_array(data, table, _VELOCITY))[i]
     # MuJoCo's affine bias, term for term: prm[0] + prm[1]*length + prm[2]*velocity.
     bias = prm[0] + prm[1] * length + prm[2] * velocity
     # MuJoCo's fixed gain times act, then plus the bias.
