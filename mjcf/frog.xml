@@ -39,10 +39,13 @@
   in the horizontal plane (slides x and y, yaw). Each foot's web is a
   vertical plate whose normal lies in that plane (local y of the foot), so
   the blade element of each foot meets the water face-on when the foot
-  sweeps. Contacts (bits: torso 1, left leg 2, right leg 4, midline 8): each
-  leg's segments touch the torso, and the body's midline behind it where they
-  would meet the other leg (frictionless soft contacts with a 2 ms time
-  constant); a leg never touches itself.
+  sweeps. Contacts (bits: torso 1, left leg 2, right leg 4, mirror 8): each
+  leg's segments touch the torso, and the mirror plane behind the body where
+  they would meet the other leg (frictionless soft contacts with a 2 ms time
+  constant); a leg never touches itself. The kick is modelled symmetric
+  (both legs get the same excitation), so the other leg is this leg's mirror
+  image and meets it exactly on the mirror plane y = 0: a leg against that
+  plane is the two legs against each other.
 -->
 <mujoco model="frog">
   <compiler angle="radian" autolimits="true"/>
@@ -80,11 +83,11 @@
       <!-- Torso: 22.5 g (kg), a uniform 65 x 30 x 20 mm ellipsoid (kg m^2). -->
       <inertial pos="0 0 0" mass="0.0225" diaginertia="1.4625e-6 5.2031e-6 5.7656e-6"/>
       <geom name="frog_torso_geom" type="ellipsoid" contype="1" conaffinity="6" size="0.0325 0.015 0.010" rgba="0.45 0.55 0.3 1"/>
-      <!-- The midline behind the body (m), invisible: each leg touches it where it would touch
-           the other, its mirror image. Two legs in contact would be one contact, which MuJoCo
-           computes from one leg's side, and the swim would lose its symmetry; each leg against
-           the midline is the same contact mirrored. -->
-      <geom name="frog_midline" type="box" size="0.08 0.0005 0.02" pos="-0.105 0 0" contype="8" conaffinity="6" group="5" rgba="1 1 1 0"/>
+      <!-- The mirror plane behind the body (m), invisible: each leg touches it where it would
+           touch the other, its mirror image (the kick is symmetric). Two legs in contact would be
+           one contact, which MuJoCo computes from one leg's side, and the swim would lose its
+           symmetry; each leg against the mirror plane is the same contact mirrored. -->
+      <geom name="frog_mirror" type="box" size="0.08 0.0005 0.02" pos="-0.105 0 0" contype="8" conaffinity="6" group="5" rgba="1 1 1 0"/>
       <!-- Where the water acts on the torso (two blade elements: along and across it). -->
       <site name="frog_torso_drag_x" pos="0 0 0"/>
       <site name="frog_torso_drag_y" pos="0 0 0"/>

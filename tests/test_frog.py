@@ -82,14 +82,18 @@ def test_the_right_leg_is_the_exact_mirror_image_of_the_left():
             )
 
 
-def test_the_frog_has_a_unit_per_muscle_and_leg_and_the_plantaris_spans_knee_and_ankle():
+def test_the_frog_has_a_unit_per_muscle_and_leg_and_the_plantaris_spans_knee_ankle_and_tmt():
     m = frog.build(frog.Frog())
     units = {u.prefix for u in hillmt_mj.Controller(m).units}
     assert units == set(frog.UNIT_PREFIXES)
     tendon = m.tendon("left/plantaris/hillmt_mt")
     start, n = m.tendon_adr[tendon.id], m.tendon_num[tendon.id]
     joints = {m.joint(m.wrap_objid[w]).name for w in range(start, start + n)}
-    assert joints == {"frog_left_knee", "frog_left_ankle"}
+    assert joints == {"frog_left_knee", "frog_left_ankle", "frog_left_tmt"}
+    # Every leg joint has a muscle on each side: none is moved by the water and the stops alone.
+    for joint in anatomy.JOINTS:
+        arms = [a for s in anatomy.MUSCLES for j, a in zip(s.joints, s.moment_arms_m, strict=True) if j == joint]
+        assert min(arms) < 0.0 < max(arms), joint
     arm = 0.07 * anatomy.ANKLE_OUT_LEVER_M
     assert 0.05 <= arm / anatomy.ANKLE_OUT_LEVER_M <= 0.087  # Richards & Clemente 2013
 

@@ -46,8 +46,18 @@ class MuscleSpec:
     source: str
 
 
+#: Every frog muscle's activation time constant (s): ASSUMPTION, a fast frog
+#: muscle's twitch at room temperature (tens of ms; no Xenopus value was read).
+#: Eq. 7 with b = 1 and a = this: activation follows excitation with this time
+#: constant both ways and settles at the excitation. NOT the paper's (a 0.0625 s,
+#: b 0.625: a 0.1 s time constant that settles at 1.6): with it the extensors,
+#: off after their burst, stay above 5% of their peak for about 0.3 s, so at
+#: a 0.3 s cycle they would still pull when the next one starts.
+ACTIVATION_TIME_S = 0.02
+
+
 def _assumed(f_max_N: float, optimal_length_m: float) -> Muscle:
-    """A muscle of the paper's kind (V_max 9 L_opt/s, the paper's activation) at an assumed size.
+    """A muscle of the paper's kind (V_max 9 L_opt/s) at an assumed size, with the frog's activation.
 
     Its SEE stretches 20% of L_opt at F_max, the paper's nominal tendon
     (Roberts & Marsh 2003, as the paper cites them): k = F_max / (0.2 L_opt).
@@ -58,12 +68,15 @@ def _assumed(f_max_N: float, optimal_length_m: float) -> Muscle:
         stiffness_N_per_m=f_max_N / (0.2 * optimal_length_m),
         force_length=True,
         optimal_length_m=optimal_length_m,
+        act_a_s=ACTIVATION_TIME_S,
+        act_b=1.0,
     )
 
 
 #: The plantaris longus: the paper's unit and parameters (F_max 10 N, V_max
-#: 0.18 m/s, k 1250 N/m, L_opt 2 cm, the paper's activation), force-length on.
-PLANTARIS = Muscle(force_length=True)
+#: 0.18 m/s, k 1250 N/m, L_opt 2 cm), force-length on, with the frog's
+#: activation (`ACTIVATION_TIME_S`), not the paper's.
+PLANTARIS = Muscle(force_length=True, act_a_s=ACTIVATION_TIME_S, act_b=1.0)
 #: The plantaris' ankle EMA: inside the 0.050-0.087 of Richards & Clemente
 #: (2013, gear ratios 11.5-20); 0.07, near the middle.
 PLANTARIS_ANKLE_EMA = 0.07
@@ -73,15 +86,22 @@ ANKLE_OUT_LEVER_M = 0.013 + 0.6 * 0.033
 #: The plantaris' knee moment arm (m): ASSUMPTION, a knee flexor of 1 mm (it
 #: arises behind the knee; its knee action in frogs is reported as variable).
 PLANTARIS_KNEE_ARM_M = -0.001
+#: The plantaris' tarsometatarsal moment arm (m): ASSUMPTION. In frogs its
+#: tendon runs on into the plantar aponeurosis of the foot, so it also
+#: straightens the foot on the tarsus; 1.5 mm, near its ankle arm.
+PLANTARIS_TMT_ARM_M = 0.0015
 
 MUSCLES = (
     MuscleSpec(
         name="plantaris",
-        joints=("knee", "ankle"),
-        moment_arms_m=(PLANTARIS_KNEE_ARM_M, PLANTARIS_ANKLE_EMA * ANKLE_OUT_LEVER_M),
+        joints=("knee", "ankle", "tmt"),
+        moment_arms_m=(PLANTARIS_KNEE_ARM_M, PLANTARIS_ANKLE_EMA * ANKLE_OUT_LEVER_M, PLANTARIS_TMT_ARM_M),
         muscle=PLANTARIS,
         group="extensor",
-        source="Richards & Sawicki 2012 (parameters); Richards & Clemente 2013 (ankle EMA); knee arm assumed",
+        source=(
+            "Richards & Sawicki 2012 (parameters); Richards & Clemente 2013 (ankle EMA);"
+            " knee and tarsometatarsal arms and the activation assumed"
+        ),
     ),
     MuscleSpec(
         name="hip_extensor",
@@ -128,6 +148,17 @@ MUSCLES = (
         muscle=_assumed(5.0, 0.020),
         group="flexor",
         source="ASSUMPTION: the tibialis anterior, sized as the other flexors",
+    ),
+    MuscleSpec(
+        name="tmt_flexor",
+        joints=("tmt",),
+        moment_arms_m=(-0.0015,),
+        muscle=_assumed(3.0, 0.010),
+        group="flexor",
+        source=(
+            "ASSUMPTION: the extensor digitorum longus and the short dorsal foot muscles lumped,"
+            " which fold the foot on the tarsus; smaller than the leg's flexors"
+        ),
     ),
 )
 
@@ -206,11 +237,30 @@ RESTING_ACTIVATION = 0.0
 #: The stroke cycle (s): inside the 0.23-0.76 s swimming cycles of Richards & Biewener (2007).
 PERIOD_S = 0.5
 STROKES = 3
-#: Within each cycle: the extensors' burst from its start, the paper's 100 ms
-#: (s); then the flexors', from 0.4 of the cycle for 0.2 of it (ASSUMPTION:
-#: the recovery follows the extension, 0.2 s and 0.1 s at the default 0.5 s;
-#: with flexors that fire at 0.3 of it the extensors, whose activation decays
-#: with the paper's 0.1 s time constant, still hold the leg and the next
-#: stroke starts half-extended).
-EXTENSOR_ONSET_S, EXTENSOR_BURST_S = 0.0, 0.1
-FLEXOR_ONSET_SHARE, FLEXOR_BURST_SHARE = 0.4, 0.2
+#: Within each cycle (ASSUMPTION: no Xenopus EMG timing could be read beyond
+#: the plantaris' being active in the power stroke, Richards & Biewener 2007):
+#: the extensors' burst from the cycle's start, 50 ms; the flexors', 50 ms
+#: from 0.4 of the cycle. The extensors are then off (below 5% of their peak)
+#: by 0.05 + 3 x 0.02 = 0.11 s, before the flexors start at 0.4 x 0.3 = 0.12 s
+#: even at a 0.3 s cycle; the flexors are off by 0.4 T + 0.11 s, before the
+#: next cycle for T >= 0.19 s. The burst is fixed in seconds, not a share of
+#: the cycle: the leg's extension takes as long whatever the glide after it.
+EXTENSOR_ONSET_S, EXTENSOR_BURST_S = 0.0, 0.05
+FLEXOR_ONSET_SHARE, FLEXOR_BURST_S = 0.4, 0.05
+
+#: The joints' passive tissue (capsule, ligaments, and the passive force of
+#: stretched muscle, which the paper's CE lacks): ASSUMPTION, a linear spring
+#: over the last `TISSUE_MARGIN_RAD` of each leg joint's range, zero inside
+#: it (a MuJoCo fixed tendon on the joint with a springlength dead band), whose
+#: moment at the limit is the leg's strongest muscle's isometric moment
+#: (`tissue_stiffness_N_m_per_rad`): tissue that can hold a joint at its limit
+#: against any one muscle. Without it the muscles, which extend a joint over
+#: its whole range in about 40 ms (V_max over the moment arm), ran every joint
+#: into its stops (measured: the knee past its limit for 0.69 s of a 1.5 s run).
+TISSUE_MARGIN_RAD = 0.25
+
+
+def tissue_stiffness_N_m_per_rad() -> float:
+    """The passive tissue's stiffness (N m/rad): the strongest F_max x |moment arm| over the margin."""
+    strongest = max(s.muscle.f_max_N * abs(a) for s in MUSCLES for a in s.moment_arms_m)
+    return strongest / TISSUE_MARGIN_RAD

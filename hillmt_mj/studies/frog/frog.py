@@ -117,8 +117,8 @@ class Frog:
 
     @property
     def extensor_burst_s(self) -> float:
-        """The extensors' burst (s): the paper's 100 ms, shortened to 0.4 of a short cycle."""
-        return min(anatomy.EXTENSOR_BURST_S, 0.4 * self.period_s)
+        """The extensors' burst (s): `anatomy.EXTENSOR_BURST_S` at every period."""
+        return anatomy.EXTENSOR_BURST_S
 
     @property
     def flexor_onset_s(self) -> float:
@@ -127,8 +127,8 @@ class Frog:
 
     @property
     def flexor_burst_s(self) -> float:
-        """The flexors' burst (s): 0.2 of a cycle (0.1 s of the default 0.5 s)."""
-        return anatomy.FLEXOR_BURST_SHARE * self.period_s
+        """The flexors' burst (s): `anatomy.FLEXOR_BURST_S` at every period."""
+        return anatomy.FLEXOR_BURST_S
 
 
 def _real(value) -> bool:
@@ -175,6 +175,8 @@ def build_spec(frog: Frog, *, path=None) -> mujoco.MjSpec:
                 spec.delete(j)  # welded in the start pose the file draws
             elif not frog.limits:
                 j.limited, j.stiffness, j.damping = mujoco.mjtLimited.mjLIMITED_FALSE, [0.0] * 3, [0.0] * 3
+            else:
+                _add_tissue(spec, j)
         for muscle in muscle_specs(frog):
             kept = [
                 (j, a) for j, a in zip(muscle.joints, muscle.moment_arms_m, strict=True) if j not in frog.held
@@ -203,6 +205,32 @@ def build_spec(frog: Frog, *, path=None) -> mujoco.MjSpec:
     spec.option.timestep = frog.timestep_s
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
     return spec
+
+
+def tissue_name(side: str, joint: str) -> str:
+    """The passive tissue's fixed tendon on a leg joint, e.g. frog_left_knee_tissue."""
+    return joint_name(side, joint) + "_tissue"
+
+
+def _add_tissue(spec: mujoco.MjSpec, joint) -> None:
+    """The joint's passive tissue: a spring on a fixed tendon, zero inside its dead band.
+
+    The dead band runs from the start pose (the leg folded at rest: the
+    tissue resists folding it further) to `anatomy.TISSUE_MARGIN_RAD` short
+    of full extension.
+    """
+    tendon = spec.add_tendon(name=joint.name + "_tissue")
+    tendon.wrap_joint(joint.name, 1.0)
+    tendon.springlength = [joint.ref, joint.range[1] - anatomy.TISSUE_MARGIN_RAD]
+    tendon.stiffness = [anatomy.tissue_stiffness_N_m_per_rad(), 0.0, 0.0]
+
+
+def tissue_energy_J(m: mujoco.MjModel, ten_length) -> float:
+    """Elastic energy held in every tendon spring with a dead band (J): 0.5 k (distance outside it)^2."""
+    low, high = m.tendon_lengthspring[:, 0], m.tendon_lengthspring[:, 1]
+    k = m.tendon_stiffness if m.tendon_stiffness.ndim == 1 else m.tendon_stiffness[:, 0]
+    outside = np.maximum(low - ten_length, 0.0) + np.maximum(ten_length - high, 0.0)
+    return float(np.sum(0.5 * k * outside * outside))
 
 
 def build(frog: Frog, *, path=None) -> mujoco.MjModel:
@@ -406,7 +434,7 @@ def _kinematics(m: mujoco.MjModel, qpos, qvel, act):
             mujoco.mj_mulM(m, d, mv, d.qvel)
             terms["kinetic_J"][k] = 0.5 * float(d.qvel @ mv)
             q = d.qpos[hinge] - m.qpos_spring[hinge]
-            terms["spring_J"][k] = 0.5 * float(np.sum(stiffness * q * q))
+            terms["spring_J"][k] = 0.5 * float(np.sum(stiffness * q * q)) + tissue_energy_J(m, d.ten_length)
             terms["damping_W"][k] = float(np.sum(damping * d.qvel * d.qvel))
             terms["drag_W"][k] = drag_power
             terms["limit_W"][k] = -float(d.qfrc_constraint @ d.qvel)
