@@ -236,13 +236,21 @@ def test_swim_json_trace_and_plot(tmp_path):
         "body_displacement_m",
         "body_peak_speed_m_per_s",
         "body_peak_speed_body_lengths_per_s",
+        "worst_time_beyond_limit_share",
+        "worst_beyond_limit_rad",
+        "power_strokes",
+        "contacts",
+        "activation_overlap_share_of_cycle",
+        "plantaris_ankle_ema",
+        "mass",
     }
+    assert [s["forward"] for s in out["power_strokes"]] == [s["displacement_m"] > 0 for s in out["strokes"]]
     assert set(out["units"]) == set(frog.UNIT_PREFIXES)
     for unit in out["units"].values():
         assert tuple(unit) == (*metrics.NAMES, "max_ce_strain")
     assert set(out["joints"]) == {frog.joint_name(s, j) for s in anatomy.SIDES for j in anatomy.JOINTS}
     for joint in out["joints"].values():
-        assert set(joint) == {"range_rad", "limit_rad"}
+        assert set(joint) == {"range_rad", "limit_rad", "time_beyond_limit_s", "max_beyond_limit_rad"}
     assert [s["start_s"] for s in out["strokes"]] == [0.0, 0.4]
     assert set(out["strokes"][0]) == {
         "start_s",

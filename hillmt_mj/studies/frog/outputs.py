@@ -9,9 +9,10 @@ import numpy as np
 
 from hillmt_mj.sim.metrics import summarize
 from hillmt_mj.sim.traces import derive
-from hillmt_mj.studies.frog import anatomy
+from hillmt_mj.studies.frog import anatomy, gait
 from hillmt_mj.studies.frog.anatomy import JOINTS, SIDES
 from hillmt_mj.studies.frog.frog import PREFIX, Swim, cumulative, joint_name
+from hillmt_mj.studies.frog.gait import body_speed_m_per_s, foot_thrust_N, heading  # noqa: F401 (their old home)
 
 
 def stroke_windows(swim: Swim) -> list[tuple[float, float]]:
@@ -80,30 +81,6 @@ def joint_ranges(swim: Swim) -> dict:
     return out
 
 
-def heading(swim: Swim) -> np.ndarray:
-    """The torso's forward direction in the world (x, y, 0) at every sample, shape (n, 3)."""
-    n = len(swim.time_s)
-    if swim.frog.body == "fixed":
-        return np.tile([1.0, 0.0, 0.0], (n, 1))
-    yaw = swim.qpos[:, swim.model.joint(PREFIX + "yaw").qposadr[0]]
-    return np.stack([np.cos(yaw), np.sin(yaw), np.zeros(n)], axis=1)
-
-
-def foot_thrust_N(swim: Swim) -> dict[str, np.ndarray]:
-    """Each foot's thrust (N): the water's force on its web along the torso's heading, shape (n,)."""
-    forward = heading(swim)
-    return {
-        side: np.einsum("ij,ij->i", swim.blade_force_N[anatomy.FOOT.site.format(side=side)], forward)
-        for side in SIDES
-    }
-
-
-def body_speed_m_per_s(swim: Swim) -> np.ndarray:
-    """The torso's speed along its heading (m/s), shape (n,)."""
-    v = np.concatenate([swim.body_velocity_m_per_s, np.zeros((len(swim.time_s), 1))], axis=1)
-    return np.einsum("ij,ij->i", v, heading(swim))
-
-
 def strokes(swim: Swim) -> list[dict]:
     """Each stroke cycle's start and end (s), body displacement (m), peak speed (m/s), thrust impulse (N s).
 
@@ -148,9 +125,12 @@ def summary(swim: Swim) -> dict:
     """The `hillmt swim --json` object (SI units)."""
     x = swim.body_position_m
     speed = float(np.max(body_speed_m_per_s(swim)))
+    extra = gait.summary_fields(swim)
+    limits = extra.pop("joint_limits")
+    joints = {name: {**joint, **limits[name]} for name, joint in joint_ranges(swim).items()}
     return {
         "units": unit_summaries(swim),
-        "joints": joint_ranges(swim),
+        "joints": joints,
         "strokes": strokes(swim),
         "body": swim.frog.body,
         "body_length_m": anatomy.BODY_LENGTH_M,
@@ -161,6 +141,7 @@ def summary(swim: Swim) -> dict:
         "period_s": swim.frog.period_s,
         "ankle_ema": swim.frog.ankle_ema,
         "timestep_s": swim.frog.timestep_s,
+        **extra,
     }
 
 
