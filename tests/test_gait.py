@@ -102,6 +102,9 @@ def test_a_stroke_runs_from_the_kinematic_onset_to_the_peak_body_speed():
     onset = np.ceil((0.1 + np.arcsin(0.1) * 0.1 / np.pi) / DT_S) * DT_S
     assert stroke["onset_s"] == pytest.approx(onset, abs=1e-12)
     assert stroke["extension_end_s"] == pytest.approx(0.2, abs=1e-12)
+    # The extension: the half sine's integral from the onset, 10 (0.1 / pi) (1 + cos(pi (onset - 0.1) / 0.1)).
+    angle = 10.0 * 0.1 / np.pi * (1.0 + np.cos(np.pi * (onset - 0.1) / 0.1))
+    assert stroke["extension_angle_rad"] == pytest.approx(angle, rel=1e-4)
     assert stroke["peak_speed_s"] == pytest.approx(0.25, abs=1e-12)
     assert stroke["peak_speed_m_per_s"] == pytest.approx(0.5)
     assert stroke["peak_thrust_share_of_extension"] == pytest.approx((0.13 - onset) / (0.2 - onset))

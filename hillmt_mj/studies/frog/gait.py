@@ -40,8 +40,9 @@ ACTIVE_SHARE = 0.05
 EXTENSION_JOINTS = ("hip", "knee", "ankle")
 #: `power_strokes`' fields other than "forward", each None for a cycle with no extension.
 STROKE_FIELDS = tuple(
-    "onset_s extension_end_s peak_speed_s peak_speed_m_per_s peak_thrust_share_of_extension mean_thrust_N"
-    " thrust_impulse_N_s rotational_thrust_impulse_N_s translational_thrust_impulse_N_s".split()
+    "onset_s extension_end_s extension_angle_rad peak_speed_s peak_speed_m_per_s"
+    " peak_thrust_share_of_extension mean_thrust_N thrust_impulse_N_s"
+    " rotational_thrust_impulse_N_s translational_thrust_impulse_N_s".split()
 )
 #: Richards & Clemente (2013): the plantaris' ankle EMA and its gear ratio 1/EMA in frogs.
 PUBLISHED_ANKLE_EMA = (0.050, 0.087)
@@ -94,10 +95,7 @@ def _cycles(swim: Swim) -> list[np.ndarray]:
 
 
 def _duration_s(flags: np.ndarray, t: np.ndarray) -> float:
-    """How long a per-sample flag holds (s): the trapezoid of its indicator, one sample step per set sample.
-
-    A run of N set samples inside the record counts N steps; one at either end of the record, N - 1/2.
-    """
+    """How long a per-sample flag holds (s): its indicator's trapezoid, N steps for N set samples inside."""
     return float(np.trapezoid(flags.astype(float), t)) if len(t) > 1 else 0.0
 
 
@@ -215,6 +213,7 @@ def power_strokes(swim: Swim) -> list[dict]:
       there already);
     - extension_end_s: the first sample after the peak where w falls back
       to <= 0 (the summed extension angle peaks), else the cycle's end;
+    - extension_angle_rad: the summed extension over it, w's integral (rad);
     - peak_speed_s, peak_speed_m_per_s: the body's peak speed along its
       heading between the onset and the cycle's end (s, m/s): the stroke's end;
     - peak_thrust_share_of_extension: (time of the left foot's peak thrust
@@ -256,6 +255,7 @@ def power_strokes(swim: Swim) -> list[dict]:
             stroke.update(
                 onset_s=float(t[onset]),
                 extension_end_s=float(t[end]),
+                extension_angle_rad=float(np.trapezoid(w[onset : end + 1], t[onset : end + 1])),
                 peak_speed_s=float(t[fastest]),
                 peak_speed_m_per_s=float(speed[fastest]),
                 peak_thrust_share_of_extension=(
@@ -307,6 +307,8 @@ def contact_forces(swim: Swim) -> dict[str, dict[str, float]]:
             d.qpos[:], d.qvel[:], d.act[:] = swim.qpos[k], swim.qvel[k], swim.act[k]
             d.xfrc_applied[:] = 0.0
             mujoco.mj_fwdPosition(m, d)
+            if not d.ncon:
+                continue  # nothing touches: no need for the forces
             mujoco.mj_fwdVelocity(m, d)
             for dr in drags:
                 f = swim.blade_force_N[m.site(dr.site).name][k]
