@@ -36,22 +36,33 @@
   torques at these speeds).
 
   Gravity is off: the frog is neutrally buoyant, at a fixed depth, and swims
-  in the horizontal plane (slides x and y, yaw). Each foot's web is a
+  straight ahead in the horizontal plane. The kick is modelled symmetric: both
+  legs get the same excitation, so the water's and the legs' sideways forces
+  and yawing moments on the torso cancel, and the torso slides along x alone
+  (its sideways slide and yaw were dropped: MuJoCo sums the two legs in
+  different orders, and that rounding, about 1e-16 of a force, alone moved
+  them; the inactive muscles' stiff modes grew it until left and right were
+  0.05 rad apart by 1.5 s, measured). Each foot's web is a
   vertical plate whose normal lies in that plane (local y of the foot), so
   the blade element of each foot meets the water face-on when the foot
   sweeps. Contacts (bits: torso 1, left leg 2, right leg 4, mirror 8): each
   leg's segments touch the torso, and the mirror plane behind the body where
   they would meet the other leg (frictionless soft contacts with a 2 ms time
-  constant); a leg never touches itself. The kick is modelled symmetric
-  (both legs get the same excitation), so the other leg is this leg's mirror
-  image and meets it exactly on the mirror plane y = 0: a leg against that
-  plane is the two legs against each other.
+  constant); a leg never touches itself. With the kick symmetric the other
+  leg is this leg's mirror image and meets it exactly on the mirror plane
+  y = 0: a leg against that plane is the two legs against each other. Each
+  leg has its own half-plane (frog_mirror_left, frog_mirror_right: a plane's
+  contact is exact arithmetic, so the two contacts are exact mirrors).
 -->
 <mujoco model="frog">
   <compiler angle="radian" autolimits="true"/>
 
-  <!-- RK4 at 1e-4 s: what the muscle-tendon unit was validated for (<= 2.5e-4 s). -->
-  <option timestep="0.0001" integrator="RK4" gravity="0 0 0"/>
+  <!-- RK4 at 2.5e-5 s: the muscles' resting tone bounds their stiffest mode (an almost
+       inactive CE stretched fast), and this step resolves it (hillmt_mj.studies.frog.anatomy,
+       RESTING_FORCE_N); at 1e-4 s it rang. -->
+  <!-- The CG solver: its steps treat the two legs' constraints alike (Newton's dense
+       factorisation eliminates one leg before the other, and that rounding parted them). -->
+  <option timestep="2.5e-5" integrator="RK4" gravity="0 0 0" solver="CG"/>
 
   <default>
     <default class="frog_">
@@ -73,21 +84,20 @@
   </default>
 
   <worldbody>
+    <!-- The mirror plane y = 0 (m), invisible, seen from each side by one leg only: where a leg
+         would touch the other, its mirror image. Two legs in contact would be one contact, which
+         MuJoCo computes from one leg's side, and the swim would lose its symmetry. -->
+    <geom name="frog_mirror_left" type="plane" size="0.2 0.2 0.01" zaxis="0 1 0" contype="0" conaffinity="2"
+          solref="0.002 1" condim="1" group="5" rgba="1 1 1 0"/>
+    <geom name="frog_mirror_right" type="plane" size="0.2 0.2 0.01" zaxis="0 -1 0" contype="0" conaffinity="4"
+          solref="0.002 1" condim="1" group="5" rgba="1 1 1 0"/>
     <body name="frog_torso" childclass="frog_">
-      <!-- The planar free joint (m, m, rad). Armature on the slides: the torso's added mass
-           (kg) along x (0.15 of the 20.4 g it displaces, a prolate body's) and y (0.5 of it),
-           exact while the body does not yaw (ASSUMPTION: textbook coefficients). -->
+      <!-- The forward slide (m). Armature: the torso's added mass along x (kg), 0.15 of the
+           20.4 g it displaces, a prolate body's (ASSUMPTION: textbook coefficient). -->
       <joint name="frog_x" type="slide" axis="1 0 0" limited="false" stiffness="0" damping="0" armature="0.00306"/>
-      <joint name="frog_y" type="slide" axis="0 1 0" limited="false" stiffness="0" damping="0" armature="0.0102"/>
-      <joint name="frog_yaw" type="hinge" axis="0 0 1" limited="false" stiffness="0" damping="0"/>
       <!-- Torso: 22.5 g (kg), a uniform 65 x 30 x 20 mm ellipsoid (kg m^2). -->
       <inertial pos="0 0 0" mass="0.0225" diaginertia="1.4625e-6 5.2031e-6 5.7656e-6"/>
       <geom name="frog_torso_geom" type="ellipsoid" contype="1" conaffinity="6" size="0.0325 0.015 0.010" rgba="0.45 0.55 0.3 1"/>
-      <!-- The mirror plane behind the body (m), invisible: each leg touches it where it would
-           touch the other, its mirror image (the kick is symmetric). Two legs in contact would be
-           one contact, which MuJoCo computes from one leg's side, and the swim would lose its
-           symmetry; each leg against the mirror plane is the same contact mirrored. -->
-      <geom name="frog_mirror" type="box" size="0.08 0.0005 0.02" pos="-0.105 0 0" contype="8" conaffinity="6" group="5" rgba="1 1 1 0"/>
       <!-- Where the water acts on the torso (two blade elements: along and across it). -->
       <site name="frog_torso_drag_x" pos="0 0 0"/>
       <site name="frog_torso_drag_y" pos="0 0 0"/>

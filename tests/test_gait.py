@@ -238,7 +238,6 @@ def test_the_masses_sum_as_in_the_xml_and_the_real_frog_is_30_g(swim):
     assert mass["added_mass_kg"] == {
         "feet": pytest.approx(2 * 2.475e-3, rel=1e-12),
         "torso_x": armature["frog_x"],
-        "torso_y": armature["frog_y"],
     }
     assert mass["body_mass_kg"] == pytest.approx(0.030, rel=1e-12)
     assert mass["model_mass_kg"] - mass["added_mass_kg"]["feet"] == pytest.approx(
@@ -252,7 +251,7 @@ def test_contacts_are_mirror_symmetric_and_none_without_contacts(swim):
     for partner in gait.PARTNERS:
         assert peaks["left"][partner] == pytest.approx(peaks["right"][partner], rel=1e-5, abs=1e-12)
         assert peaks["left"][partner] >= 0.0
-    assert gait.mirror_geom(swim.model) in ("frog_midline", "frog_mirror")
+    assert len(gait.mirror_geoms(swim.model)) == 2
     contacts = gait.contacts_summary(swim)
     worst = max(p["peak_contact_force_N"] for p in contacts["pairs"].values())
     assert contacts["peak_foot_thrust_N"] == pytest.approx(

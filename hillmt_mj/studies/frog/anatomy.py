@@ -227,26 +227,37 @@ TORSO_BLADES = (
     ),
 )
 
-#: Every muscle's activation between its bursts (1): none, as the paper's.
-#: A resting tone (`Frog(resting_activation=...)`, a `Bursts` baseline) is
-#: there to try, but 2% of one made the flexors, stretched while barely
-#: active, ride their force law's lengthening cap, which amplified rounding
-#: until left and right parted (yaw 6e-5 rad by 1.5 s, measured).
-RESTING_ACTIVATION = 0.0
+#: Every muscle's resting tone (N): ASSUMPTION, the same small force in every
+#: muscle between its bursts (its activation then settles at this over its
+#: F_max: 1% for the plantaris, 2% for the 5 N flexors), so that agonist and
+#: antagonist tones nearly cancel at each joint. Why a tone at all: a CE of
+#: the paper's kind that is stretched while almost inactive yields at a force
+#: that hardly changes with its speed, so its length is a stiff mode whose
+#: rate grows as 1 / activation; as activation decays towards 0 after a
+#: burst that rate passes any step's stability limit, and RK4 rang there
+#: (measured: the ankle flexor at 3% activation, stretched at 0.8 V_max,
+#: rang from step to step at dt 1e-4 s, and the rounding it amplified parted
+#: left from right by 0.05 rad within a stroke). The tone bounds the rate;
+#: `Frog.timestep_s`' 2.5e-5 s resolves it.
+RESTING_FORCE_N = 0.1
 
 #: The stroke cycle (s): inside the 0.23-0.76 s swimming cycles of Richards & Biewener (2007).
 PERIOD_S = 0.5
 STROKES = 3
 #: Within each cycle (ASSUMPTION: no Xenopus EMG timing could be read beyond
 #: the plantaris' being active in the power stroke, Richards & Biewener 2007):
-#: the extensors' burst from the cycle's start, 50 ms; the flexors', 50 ms
-#: from 0.4 of the cycle. The extensors are then off (below 5% of their peak)
-#: by 0.05 + 3 x 0.02 = 0.11 s, before the flexors start at 0.4 x 0.3 = 0.12 s
-#: even at a 0.3 s cycle; the flexors are off by 0.4 T + 0.11 s, before the
-#: next cycle for T >= 0.19 s. The burst is fixed in seconds, not a share of
-#: the cycle: the leg's extension takes as long whatever the glide after it.
+#: the extensors' burst from the cycle's start, 50 ms; the flexors' 50 ms
+#: burst as soon as the extensors are off, three activation time constants
+#: after their burst ends (0.05 + 3 x 0.02 = 0.11 s: activation down to 5%);
+#: then the frog glides, legs folded, to the cycle's end. Both are fixed in
+#: seconds at every period (the cycle's length is its glide), so the flexors
+#: are off by 0.16 + 0.06 = 0.22 s, inside the shortest published cycle.
+#: Flexors that fired later, into a leg at rest fully extended, folded the
+#: knee across the mirror plane: the tarsi pushed on it at 0.39 N, 2.6x the
+#: peak foot thrust (measured, onset 0.15 s of a 0.5 s cycle).
 EXTENSOR_ONSET_S, EXTENSOR_BURST_S = 0.0, 0.05
-FLEXOR_ONSET_SHARE, FLEXOR_BURST_S = 0.4, 0.05
+FLEXOR_BURST_S = 0.05
+FLEXOR_ONSET_S = EXTENSOR_ONSET_S + EXTENSOR_BURST_S + 3.0 * ACTIVATION_TIME_S
 
 #: The joints' passive tissue (capsule, ligaments, and the passive force of
 #: stretched muscle, which the paper's CE lacks): ASSUMPTION, a linear spring

@@ -42,7 +42,8 @@ FROG_SCENE_XML = MJCF_DIR / "frog_scene.xml"
 #: Names in mjcf/frog.xml start with this.
 PREFIX = "frog_"
 BODIES = ("free", "fixed")
-BODY_JOINTS = ("frog_x", "frog_y", "frog_yaw")
+#: The torso's one joint: the forward slide (the kick is symmetric: mjcf/frog.xml).
+BODY_JOINTS = ("frog_x",)
 #: Every unit's prefix, "{side}/{muscle}/": mirrored units carry their side.
 UNIT_PREFIXES = tuple(f"{side}/{spec.name}/" for side in SIDES for spec in anatomy.MUSCLES)
 
@@ -69,8 +70,9 @@ class Frog:
             legs' contacts, on (False: every hinge turns freely and nothing
             touches, as the paper's pulley).
         muscles: the muscles each leg gets (`anatomy.MUSCLES`' names); None: all.
-        resting_activation: every unit's activation between its bursts (1);
-            0 for the paper's excitation, off outside the burst.
+        resting_force_N: every unit's resting tone (N): its excitation between
+            bursts is this over its F_max (`anatomy.RESTING_FORCE_N`); 0 for
+            the paper's excitation, off outside the burst.
         timestep_s: integration step (s), RK4.
     """
 
@@ -81,8 +83,8 @@ class Frog:
     held: tuple[str, ...] = ()
     limits: bool = True
     muscles: tuple[str, ...] | None = None
-    resting_activation: float = anatomy.RESTING_ACTIVATION
-    timestep_s: float = 1e-4
+    resting_force_N: float = anatomy.RESTING_FORCE_N
+    timestep_s: float = 2.5e-5
 
     def __post_init__(self):
         if self.body not in BODIES:
@@ -100,8 +102,8 @@ class Frog:
         names = [m.name for m in anatomy.MUSCLES]
         if self.muscles is not None and any(name not in names for name in self.muscles):
             raise ValueError(f"muscles must be among {', '.join(names)}, got {self.muscles!r}")
-        if not _real(self.resting_activation) or not 0.0 <= self.resting_activation <= 0.2:
-            raise ValueError(f"resting_activation must be in [0, 0.2], got {self.resting_activation!r}")
+        if not _real(self.resting_force_N) or not 0.0 <= self.resting_force_N <= 0.5:
+            raise ValueError(f"resting_force_N must be in [0, 0.5] N, got {self.resting_force_N!r}")
         unknown = [j for j in self.held if j not in JOINTS]
         if unknown:
             raise ValueError(f"held joints must be among {', '.join(JOINTS)}, got {unknown[0]!r}")
@@ -122,8 +124,8 @@ class Frog:
 
     @property
     def flexor_onset_s(self) -> float:
-        """When the flexors fire in each cycle (s): 0.4 of it (0.2 s of the default 0.5 s)."""
-        return anatomy.FLEXOR_ONSET_SHARE * self.period_s
+        """When the flexors fire in each cycle (s): `anatomy.FLEXOR_ONSET_S` at every period."""
+        return anatomy.FLEXOR_ONSET_S
 
     @property
     def flexor_burst_s(self) -> float:
@@ -248,12 +250,19 @@ def schedules(frog: Frog, prefixes) -> dict:
             onset, burst = anatomy.EXTENSOR_ONSET_S, frog.extensor_burst_s
         else:
             onset, burst = frog.flexor_onset_s, frog.flexor_burst_s
-        # The resting tone: activation settles at u / b.
-        baseline = frog.resting_activation * muscle.muscle.act_b
+        baseline = resting_excitation(frog, muscle.muscle)
         out[prefix] = hillmt_mj.Bursts(
             onset, burst, period_s=frog.period_s, count=frog.strokes, baseline=baseline
         )
     return out
+
+
+def resting_excitation(frog: Frog, muscle) -> float:
+    """A muscle's excitation between bursts (1): frog.resting_force_N over F_max, times b.
+
+    Activation settles at u / b, so the CE's resting capacity F_max act is the tone.
+    """
+    return frog.resting_force_N / muscle.f_max_N * muscle.act_b
 
 
 @dataclasses.dataclass(frozen=True)
@@ -299,7 +308,8 @@ def simulate(frog: Frog) -> Swim:
     units = {u.prefix: u for u in hillmt_mj.Controller(m).units}
     controller = hillmt_mj.Controller(m, excitation=schedules(frog, units))
     for prefix in units:
-        hillmt_mj.set_unit_state(m, d, prefix, activation=frog.resting_activation)
+        muscle = next(s.muscle for s in anatomy.MUSCLES if s.name == prefix.split("/")[1])
+        hillmt_mj.set_unit_state(m, d, prefix, activation=resting_excitation(frog, muscle) / muscle.act_b)
     recording = record(m, d, controller, t_end_s=frog.t_end_s)
     qpos, qvel, act = recording
     time_s = recording.time_s
@@ -333,9 +343,9 @@ def simulate(frog: Frog) -> Swim:
         )
     n = len(time_s)
     if frog.body == "free":
-        adr = [m.joint(name).qposadr[0] for name in BODY_JOINTS[:2]]
-        dof = [m.joint(name).dofadr[0] for name in BODY_JOINTS[:2]]
-        position, velocity = qpos[:, adr].copy(), qvel[:, dof].copy()
+        x = m.joint(BODY_JOINTS[0])
+        position, velocity = np.zeros((n, 2)), np.zeros((n, 2))
+        position[:, 0], velocity[:, 0] = qpos[:, x.qposadr[0]], qvel[:, x.dofadr[0]]
     else:
         position, velocity = np.zeros((n, 2)), np.zeros((n, 2))
     return Swim(
@@ -454,7 +464,7 @@ PAPER_CHECK = dict(
     held=("hip", "knee", "tmt"),
     limits=False,
     muscles=("plantaris",),
-    resting_activation=0.0,
+    resting_force_N=0.0,
     strokes=1,
     period_s=0.6,
 )

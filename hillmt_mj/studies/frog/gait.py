@@ -27,9 +27,8 @@ from hillmt_mj.studies.frog import anatomy
 from hillmt_mj.studies.frog.anatomy import JOINTS, SIDES
 from hillmt_mj.studies.frog.frog import PREFIX, Swim, joint_name
 
-#: The mirror plane each leg touches where it would touch the other leg;
-#: `mirror_geom` takes issue 32's new name, "frog_mirror", where it is absent.
-MIRROR_GEOM = "frog_midline"
+#: The mirror plane each leg touches where it would touch the other leg (mjcf/frog.xml: a half-plane a leg).
+MIRROR_GEOMS = ("frog_mirror_left", "frog_mirror_right")
 #: Each foot's added mass (kg), in its inertial in mjcf/frog.xml (+ 0.525 g of foot = the paper's 3 g).
 FOOT_ADDED_MASS_KG = 2.475e-3
 #: A stroke's onset: the summed extension velocity rises through this share of its cycle's peak (1).
@@ -50,12 +49,11 @@ PUBLISHED_GEAR_RATIO = (11.5, 20.0)
 
 
 def heading(swim: Swim) -> np.ndarray:
-    """The torso's forward direction in the world (x, y, 0) at every sample, shape (n, 3)."""
-    n = len(swim.time_s)
-    if swim.frog.body == "fixed":
-        return np.tile([1.0, 0.0, 0.0], (n, 1))
-    yaw = swim.qpos[:, swim.model.joint(PREFIX + "yaw").qposadr[0]]
-    return np.stack([np.cos(yaw), np.sin(yaw), np.zeros(n)], axis=1)
+    """The torso's forward direction in the world (x, y, 0) at every sample, shape (n, 3).
+
+    Always +x: the torso slides along x alone (the kick is symmetric, mjcf/frog.xml).
+    """
+    return np.tile([1.0, 0.0, 0.0], (len(swim.time_s), 1))
 
 
 def foot_thrust_N(swim: Swim) -> dict[str, np.ndarray]:
@@ -270,9 +268,9 @@ def power_strokes(swim: Swim) -> list[dict]:
     return out
 
 
-def mirror_geom(model: mujoco.MjModel) -> str | None:
-    """The mirror plane's geom name in this model: MIRROR_GEOM, else issue 32's "frog_mirror", else None."""
-    return next((name for name in (MIRROR_GEOM, PREFIX + "mirror") if _has(model.geom, name)), None)
+def mirror_geoms(model: mujoco.MjModel) -> set[int]:
+    """The mirror plane's geoms in this model (`MIRROR_GEOMS`, one half-plane a leg)."""
+    return {model.geom(name).id for name in MIRROR_GEOMS if _has(model.geom, name)}
 
 
 #: Each leg's contact partners, as `contact_forces` names them.
@@ -297,7 +295,7 @@ def contact_forces(swim: Swim) -> dict[str, dict[str, float]]:
     m = swim.model
     leg = {s: {g for g in range(m.ngeom) if m.geom(g).name.startswith(PREFIX + s + "_")} for s in SIDES}
     torso = {m.geom(PREFIX + "torso_geom").id}
-    mirror = {m.geom(mirror_geom(m)).id} if mirror_geom(m) else set()
+    mirror = mirror_geoms(m)
     peaks = {side: dict.fromkeys(PARTNERS, 0.0) for side in SIDES}
     drags = readback.find_drags(m)
     d = mujoco.MjData(m)
@@ -465,7 +463,7 @@ def masses(swim: Swim) -> dict:
 
     Returns:
         {"body_mass_kg": the model's mass less the feet's added mass,
-        "added_mass_kg": {"feet", "torso_x", "torso_y"}, "model_mass_kg"}.
+        "added_mass_kg": {"feet", "torso_x"}, "model_mass_kg"}.
     """
     m = swim.model
     feet = sum(_has(m.body, f"{PREFIX}{side}_foot") for side in SIDES)
@@ -474,7 +472,7 @@ def masses(swim: Swim) -> dict:
         f"torso_{axis}": float(m.dof_armature[m.joint(PREFIX + axis).dofadr[0]])
         if _has(m.joint, PREFIX + axis)
         else None
-        for axis in ("x", "y")
+        for axis in ("x",)
     }
     return {
         "body_mass_kg": total - feet * FOOT_ADDED_MASS_KG,
