@@ -21,7 +21,7 @@ from hillmt_mj.sim import metrics
 from hillmt_mj.sim.metrics import summarize
 from hillmt_mj.sim.runs import run
 from hillmt_mj.sim.traces import derive
-from hillmt_mj.studies.frog import anatomy, frog, outputs
+from hillmt_mj.studies.frog import anatomy, frog, outputs, period_study
 from tests.helpers import HILLMT
 
 #: How far a soft limit gives under the muscles' impact (rad): measured up to
@@ -223,9 +223,9 @@ def test_the_energy_budget_closes_as_the_step_shrinks():
 
 def test_swim_json_trace_and_plot(tmp_path):
     trace, plot = tmp_path / "swim.csv", tmp_path / "swim.png"
-    done = _hillmt(
-        "swim", "--json", "--strokes", "2", "--period", "0.4", "--trace", str(trace), "--plot", str(plot)
-    )
+    period = period_study.SERVED_PERIODS_S[0]  # the shortest the model serves
+    options = ("--strokes", "2", "--period", f"{period:g}", "--trace", str(trace), "--plot", str(plot))
+    done = _hillmt("swim", "--json", *options)
     assert done.returncode == 0, done.stderr
     out = json.loads(done.stdout)
     assert set(out) >= {
@@ -243,7 +243,7 @@ def test_swim_json_trace_and_plot(tmp_path):
     assert set(out["joints"]) == {frog.joint_name(s, j) for s in anatomy.SIDES for j in anatomy.JOINTS}
     for joint in out["joints"].values():
         assert set(joint) == {"range_rad", "limit_rad"}
-    assert [s["start_s"] for s in out["strokes"]] == [0.0, 0.4]
+    assert [s["start_s"] for s in out["strokes"]] == [0.0, period]
     assert set(out["strokes"][0]) == {
         "start_s",
         "end_s",
@@ -301,11 +301,12 @@ def test_swim_video_is_written_and_rendering_does_not_change_the_run(tmp_path):
         pytest.skip(problem)
     pytest.importorskip("imageio_ffmpeg", reason="the [video] extra is not installed")
     video = tmp_path / "swim.mp4"
-    done = _hillmt("swim", "--strokes", "2", "--period", "0.3", "--json", "--video", str(video))
+    period = f"{period_study.SERVED_PERIODS_S[0]:g}"  # short, and served
+    done = _hillmt("swim", "--strokes", "2", "--period", period, "--json", "--video", str(video))
     assert done.returncode == 0, done.stderr
     assert video.stat().st_size > 10_000
     assert video.read_bytes()[4:8] == b"ftyp"  # an MP4 container
-    plain = _hillmt("swim", "--strokes", "2", "--period", "0.3", "--json")
+    plain = _hillmt("swim", "--strokes", "2", "--period", period, "--json")
     assert json.loads(done.stdout) == json.loads(plain.stdout)
 
 

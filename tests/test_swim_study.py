@@ -8,7 +8,7 @@ import pathlib
 import pandas as pd
 import pytest
 
-from hillmt_mj.studies.frog import frog_study
+from hillmt_mj.studies.frog import frog_study, period_study
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 COMMITTED = ROOT / "docs" / "frog"
@@ -41,20 +41,26 @@ def test_a_rerun_matches_its_committed_row():
 
 
 def test_the_study_shows_a_bar_a_swim_at_a_time(tmp_path, monkeypatch, capfd):
-    """swim-study's six swims take minutes: a bar names each and counts them (issue 29)."""
+    """swim-study's swims take minutes: a bar names each, and each period of the sweep, and counts them."""
     swum = []
 
     def simulate_row(ema, body, *, strokes=3):
         swum.append((ema, body))
         return {"ema": ema, "body": body}, None, {"strokes": []}, None
 
+    def simulate_period(period_s):
+        swum.append(period_s)
+        return {"period_s": period_s, "first_backward_stroke": None}
+
     monkeypatch.setattr(frog_study, "simulate_row", simulate_row)
+    monkeypatch.setattr(period_study, "simulate_row", simulate_period)
     monkeypatch.setattr(frog_study, "draw", lambda out: [])
     monkeypatch.setattr(frog_study, "report", lambda out: out / "FROG.md")
-    frog_study.run(tmp_path, emas=(0.05,), progress=True)
+    frog_study.run(tmp_path, emas=(0.05,), periods=(0.3, 0.5), progress=True)
     err = capfd.readouterr().err
-    assert swum == [(0.05, "free"), (0.05, "fixed")]
-    assert "swim study" in err and "3/3" in err and "EMA 0.05, body fixed" in err
+    assert swum == [(0.05, "free"), (0.05, "fixed"), 0.3, 0.5]
+    assert "swim study" in err and "5/5" in err and "EMA 0.05, body fixed" in err and "period 0.5 s" in err
     assert len(pd.read_csv(tmp_path / "study.csv")) == 2
-    frog_study.run(tmp_path, emas=(0.05,))
+    assert list(pd.read_csv(tmp_path / period_study.TABLE)["period_s"]) == [0.3, 0.5]
+    frog_study.run(tmp_path, emas=(0.05,), periods=(0.3,))
     assert capfd.readouterr().err == ""  # no bar unless asked

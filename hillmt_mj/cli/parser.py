@@ -246,7 +246,8 @@ def _add_swim_commands(sub):
         type=positive_float("--period"),
         default=0.5,
         metavar="S",
-        help="one stroke cycle (s), within 0.23-0.76 (Richards & Biewener 2007; default 0.5)",
+        help="one stroke cycle (s; default 0.5), within the periods the frog swims at"
+        " (docs/frog/periods.csv; published 0.23-0.76, Richards & Biewener 2007)",
     )
     swim.add_argument(
         "--ema",

@@ -12,7 +12,7 @@ from hillmt_mj.cli.options import EXIT_USAGE, UsageError
 
 
 def cmd_swim(args) -> int:
-    from hillmt_mj.studies.frog import frog, outputs
+    from hillmt_mj.studies.frog import frog, outputs, period_study
 
     if args.body not in frog.BODIES:
         raise UsageError(f"--body must be one of {', '.join(frog.BODIES)}, got {args.body!r}")
@@ -28,6 +28,12 @@ def cmd_swim(args) -> int:
         condition = frog.Frog(body=args.body, strokes=args.strokes, period_s=args.period, ankle_ema=args.ema)
     except ValueError as error:
         raise UsageError(str(error).replace("period_s", "--period").replace("ankle_ema", "--ema")) from None
+    lo, hi = period_study.SERVED_PERIODS_S
+    if not lo - 1e-9 <= condition.period_s <= hi + 1e-9:
+        raise UsageError(
+            f"--period {args.period:g}: the frog swims only at {period_study.served_text()}"
+            " (docs/frog/periods.csv: there every stroke after the first moves it forward)"
+        )
     swim = frog.simulate(condition)
     summary = outputs.summary(swim)
     if args.trace:

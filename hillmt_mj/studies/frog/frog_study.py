@@ -2,10 +2,11 @@
 
 `hillmt swim-study --out DIR` runs it (`run`): the frog of `frog.Frog`, body
 free and body fixed, at the plantaris' ankle EMA across its published range
-(`EMAS`, Richards & Clemente 2013), three strokes each. It writes the tables
-(`study.csv`, `strokes.csv`, and at `TRACE_EMA` `traces_{body}.csv` and
-`budget_free.csv`), then draws the figures from those tables alone (`draw`,
-which never simulates) and writes FROG.md from them (`report`).
+(`EMAS`, Richards & Clemente 2013), three strokes each, and the period sweep
+(`period_study`). It writes the tables (`study.csv`, `strokes.csv`,
+`periods.csv`, and at `TRACE_EMA` `traces_{body}.csv` and `budget_free.csv`),
+then draws the figures from those tables alone (`draw`, which never
+simulates) and writes FROG.md from them (`report`).
 Nothing is tuned: every coefficient is `anatomy`'s or mjcf/frog.xml's (docs/frog/SOURCES.md).
 """
 
@@ -18,6 +19,7 @@ import pandas as pd
 
 from hillmt_mj.analysis.plotting import COLORS, LIMIT_STYLE, STYLE, save
 from hillmt_mj.studies import generated
+from hillmt_mj.studies.frog import period_study
 from hillmt_mj.sweeps.folder import write_atomically
 
 #: The plantaris' ankle EMA: Richards & Clemente (2013)'s 0.050-0.087 (gear ratio 20-11.5) and the default.
@@ -74,10 +76,10 @@ def simulate_row(ema: float, body: str, *, strokes: int = 3):
     return row, swim, summary, budget
 
 
-def run(out: pathlib.Path, *, emas=EMAS, progress: bool = False) -> None:
+def run(out: pathlib.Path, *, emas=EMAS, periods=period_study.PERIODS_S, progress: bool = False) -> None:
     """Simulate the study, write its tables, then its figures and FROG.md from them.
 
-    progress: a bar on stderr, a swim at a time (each takes about a minute), then the figures.
+    progress: a bar on stderr, a swim or a period at a time (seconds to a minute each), then the figures.
     """
     from hillmt_mj.studies.frog import outputs
     from hillmt_mj.sweeps import notice
@@ -86,8 +88,10 @@ def run(out: pathlib.Path, *, emas=EMAS, progress: bool = False) -> None:
     out.mkdir(parents=True, exist_ok=True)
     rows, stroke_rows = [], []
     conditions = [(ema, body) for ema in emas for body in BODY_NAMES]
-    with notice.bar(total=len(conditions) + 1, desc="swim study", unit="step", progress=progress) as bar:
+    steps = len(conditions) + len(periods) + 1
+    with notice.bar(total=steps, desc="swim study", unit="step", progress=progress) as bar:
         _swims(out, conditions, rows, stroke_rows, outputs, bar)
+        period_study.sweep(out, bar, periods=periods)
         bar.set_postfix_str("figures and FROG.md")
         _write_csv(out / "study.csv", pd.DataFrame(rows))
         _write_csv(out / "strokes.csv", pd.DataFrame(stroke_rows))
@@ -198,7 +202,7 @@ def draw(out: pathlib.Path) -> list[str]:
         ax.legend(loc="upper left", fontsize=6)
         fig.tight_layout()
         written += save(fig, out / "budget.png")
-    return written
+    return written + period_study.draw(out)
 
 
 def _verdict(value: float, low: float, high: float) -> str:
@@ -416,6 +420,7 @@ def render(out: pathlib.Path) -> str:
             f"| {s.stroke} | {s.displacement_m * 1e3:.1f} | {s.peak_speed_m_per_s:.3f}"
             f" | {s.thrust_impulse_N_s * 1e3:.2f} |"
         )
+    lines += ["", *period_study.section(out, default_s=free.period_s)]
     lines += [
         "",
         "## The energy budget",
