@@ -249,18 +249,24 @@ def section(out: pathlib.Path, *, default_s: float) -> list[str]:
     lines = [
         "## Steady swimming across the published periods",
         "",
-        f"Body free, plantaris EMA {first.ankle_ema:g}, {int(first.strokes)} strokes at each period of",
-        f"Richards & Biewener (2007)'s swimming cycles ({table.period_s.min():g}–{table.period_s.max():g} s;",
-        "the frog's timing scales with the period as `frog.Frog` sets it). A stroke *moves the body",
-        "forward* when its body displacement and its thrust impulse (both feet) are both positive: a body",
-        "that only coasts on the last stroke's momentum moves forward too, since a drag of βv² never",
-        "stops it. The frog *swims* at a period when every stroke after the first moves it forward.",
-        f"The steady strokes are the last {int(first.steady_strokes)}: their mean displacement is the",
-        "steady stroke length, their displacement over their duration the mean speed, and the stroke is",
-        f"*steady* when the last stroke's length is within {STEADY_TOLERANCE:.0%} of the one before. Cost of",
-        "transport: every CE's positive work over the steady strokes over the frog's real mass",
-        f"({FROG_MASS_KG * 1e3:g} g, the feet's added mass left out) times their displacement; none where",
-        "that displacement is not positive.",
+        f"Body free, plantaris EMA {first.ankle_ema:g}, {int(first.strokes)} strokes at each period of"
+        " Richards & Biewener (2007)'s swimming cycles"
+        f" ({table.period_s.min():g}–{table.period_s.max():g} s),",
+        "the muscles timed for that period by `frog.Frog`. The definitions (`period_study`):",
+        "",
+        "- A stroke *moves the body forward* when both its body displacement and its thrust impulse",
+        "  (both feet) are positive: a body that only coasts on an earlier stroke moves forward too, since",
+        "  a drag of βv² never stops it.",
+        "- The frog *swims* at a period when every stroke after the first moves it forward.",
+        f"- The steady strokes are the last {int(first.steady_strokes)}: the steady stroke length is their"
+        " mean displacement, the",
+        "  mean speed their displacement over their duration, the peak speed the body's fastest in them.",
+        f"  The stroke is *steady* when the last stroke's length is within {STEADY_TOLERANCE:.0%} of the one"
+        " before.",
+        "- Cost of transport: every CE's positive work over the steady strokes, over the frog's real mass",
+        f"  ({FROG_MASS_KG * 1e3:g} g, the feet's added mass left out) times their displacement; none where"
+        " that is not",
+        "  positive.",
         "",
         "| period (s) | swims | every stroke forward | first stroke not forward | steady stroke length (mm)"
         " | last stroke's change | steady | mean speed (m/s) | peak speed (m/s)"
@@ -284,6 +290,18 @@ def section(out: pathlib.Path, *, default_s: float) -> list[str]:
         if swimming
         else "The frog swims at none of the swept periods."
     )
+    pushed_back = [r for r in table.itertuples() if not r.swims and r.min_thrust_impulse_after_first_N_s < 0]
+    if pushed_back:
+        cases = "; ".join(
+            f"at {r.period_s:g} s stroke {r.first_backward_stroke},"
+            f" {r.min_thrust_impulse_after_first_N_s * 1e3:.2f} N·ms"
+            for r in pushed_back
+        )
+        verdict += (
+            " Where it does not, the first stroke that does not move it forward, and the feet's least net"
+            f" thrust impulse over a later stroke: {cases} (negative: over that stroke the water's net push"
+            " on the feet is backwards)."
+        )
     late = [f"{r.period_s:g}" for r in table.itertuples() if r.swims and not r.every_stroke_forward]
     if late:
         verdict += f" At {_listed(late)} s the first stroke does not move it forward; every later one does."
