@@ -24,9 +24,9 @@ from hillmt_mj.sim.traces import derive
 from hillmt_mj.studies.frog import anatomy, frog, outputs, period_study
 from tests.helpers import HILLMT
 
-#: How far a soft limit gives under the muscles' impact (rad): measured up to
-#: 0.13 rad at the tarsometatarsal joint, whose foot the water flings.
-LIMIT_GIVE_RAD = 0.15
+#: Issue 32's bounds: no joint more than this far past a limit (rad), nor
+#: beyond one for more than this share of the run (1).
+LIMIT_PAST_RAD, LIMIT_TIME_SHARE = 0.05, 0.05
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +42,7 @@ def fixed():
 def test_the_frog_file_loads_and_steps_in_plain_mujoco_and_holds_no_muscle():
     m = mujoco.MjModel.from_xml_path(str(frog.FROG_XML))
     assert m.nu == 0 and m.na == 0 and m.ntendon == 0
-    assert m.njnt == 3 + 2 * len(anatomy.JOINTS)
+    assert m.njnt == len(frog.BODY_JOINTS) + 2 * len(anatomy.JOINTS)
     d = mujoco.MjData(m)
     mujoco.mj_step(m, d, 100)
     assert np.isfinite(d.qpos).all()
@@ -56,7 +56,7 @@ def test_the_right_leg_is_the_exact_mirror_image_of_the_left():
     d = mujoco.MjData(m)
     mirror = np.diag([1.0, -1.0, 1.0])
     for k in range(3):  # the start pose, and two others moved the same way on both sides
-        d.qpos[3:] = m.qpos0[3:] + 0.3 * k
+        d.qpos[1:] = m.qpos0[1:] + 0.3 * k  # qpos[0]: the torso's slide
         mujoco.mj_kinematics(m, d)
         for kind, count, pos in (("body", m.nbody, d.xpos), ("site", m.nsite, d.site_xpos)):
             for i in range(count):
@@ -105,7 +105,7 @@ def test_the_frog_file_saved_and_reloaded_runs_the_same_in_plain_mujoco():
     ends = []
     for model in (m, again):
         d = mujoco.MjData(model)
-        d.qvel[3:] = 5.0  # every leg joint moving (rad/s): the limits, springs and contacts all act
+        d.qvel[1:] = 5.0  # every leg joint moving (rad/s): the limits, springs and contacts all act
         mujoco.mj_step(model, d, 2000)
         ends.append(d.qpos.copy())
     # MuJoCo writes 6 significant digits (the bodies' quats): the saved frog is the same to that.
@@ -130,19 +130,23 @@ def test_the_built_frog_saved_and_reloaded_runs_the_same():
 
 
 @pytest.mark.parametrize("body", ["free", "fixed"])
-def test_every_joint_stays_inside_its_limits(request, body):
+def test_every_joint_turns_inside_its_range(request, body):
+    # The muscles, their tone and the joints' passive tissue keep every joint in its range;
+    # the soft limits beyond it are the bones' stops.
     swim = request.getfixturevalue(body)
-    for name, joint in outputs.joint_ranges(swim).items():
+    run_s = swim.time_s[-1] - swim.time_s[0]
+    for name, joint in outputs.summary(swim)["joints"].items():
         (lo, hi), (low, high) = joint["range_rad"], joint["limit_rad"]
-        assert low - LIMIT_GIVE_RAD <= lo and hi <= high + LIMIT_GIVE_RAD, (name, joint)
+        past = max(low - lo, hi - high, 0.0)
+        assert joint["max_beyond_limit_rad"] == pytest.approx(past, abs=1e-12), name
+        assert past <= LIMIT_PAST_RAD and joint["time_beyond_limit_s"] <= LIMIT_TIME_SHARE * run_s, (name, joint)
 
 
 def test_no_segment_passes_through_the_torso_or_the_other_leg(free):
     gaps = outputs.clearances_m(free, every=20)
     assert len(gaps) == 2 * 3 + 16
     worst = min(gaps, key=gaps.get)
-    # The legs meet at the body's midline, each against it, and keep clear of each other
-    # (0.38 mm at the closest, measured) and of the torso.
+    # The legs keep clear of each other and of the torso (and, measured, of the mirror plane).
     assert gaps[worst] > 0.0, (worst, gaps[worst])
 
 
@@ -162,23 +166,21 @@ def test_every_stroke_moves_the_body_forward(free):
 
 
 def test_left_and_right_are_identical(free):
-    # MuJoCo sums the two legs in different orders, so they differ by rounding from the
-    # first step; the flexors, stretched while barely active, sit at their force law's kink,
-    # which amplifies it: measured 5e-7 of a trace's peak over three strokes.
+    # The torso slides along x alone, the mirror is two exact half-planes and the CG solver
+    # treats both legs alike: the two legs' arithmetic is the same, bit for bit.
     for prefix in free.states:
         if not prefix.startswith("left/"):
             continue
         left, right = derive(free.states[prefix]), derive(free.states["right/" + prefix[5:]])
         for name in ("mt_force_N", "ce_length_m", "mt_length_m", "activation", "load_velocity_m_per_s"):
             a, b = getattr(left, name), getattr(right, name)
-            np.testing.assert_allclose(a, b, rtol=0, atol=1e-5 * np.abs(a).max(), err_msg=prefix + name)
+            np.testing.assert_array_equal(a, b, err_msg=prefix + name)
     thrust = outputs.foot_thrust_N(free)
-    np.testing.assert_allclose(
-        thrust["left"], thrust["right"], rtol=0, atol=1e-5 * np.abs(thrust["left"]).max()
-    )
-    # Mirror forces cancel sideways: the body neither drifts nor turns.
-    assert np.abs(free.body_position_m[:, 1]).max() < 1e-9
-    assert np.abs(free.qpos[:, free.model.joint("frog_yaw").qposadr[0]]).max() < 1e-9
+    np.testing.assert_array_equal(thrust["left"], thrust["right"])
+    m = free.model
+    for joint in anatomy.JOINTS:
+        left, right = (free.qpos[:, m.joint(frog.joint_name(side, joint)).qposadr[0]] for side in anatomy.SIDES)
+        np.testing.assert_array_equal(left, right, err_msg=joint)
 
 
 def test_the_held_body_does_not_move(fixed):
@@ -219,9 +221,9 @@ def test_a_blade_element_pushes_along_its_normal_only(free):
 @pytest.mark.slow
 def test_the_energy_budget_closes_as_the_step_shrinks():
     closures = [
-        outputs.budget(frog.simulate(frog.Frog(strokes=1, timestep_s=dt))).closure for dt in (1e-4, 2.5e-5)
+        outputs.budget(frog.simulate(frog.Frog(strokes=1, timestep_s=dt))).closure for dt in (2.5e-5, 1.25e-5)
     ]
-    # Soft-limit and contact impacts and the CE's force kink: first order in dt, measured 1.7% and 0.8%.
+    # The knee's soft limit and the CE's force kink: first order in dt.
     assert closures[0] < 0.04 and closures[1] < 0.6 * closures[0], closures
 
 

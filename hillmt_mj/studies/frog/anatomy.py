@@ -77,6 +77,8 @@ def _assumed(f_max_N: float, optimal_length_m: float) -> Muscle:
 #: 0.18 m/s, k 1250 N/m, L_opt 2 cm), force-length on, with the frog's
 #: activation (`ACTIVATION_TIME_S`), not the paper's.
 PLANTARIS = Muscle(force_length=True, act_a_s=ACTIVATION_TIME_S, act_b=1.0)
+#: The plantaris with the paper's activation too: the paper's unit exactly (`frog.PAPER_CHECK`).
+PAPER_PLANTARIS = Muscle(force_length=True)
 #: The plantaris' ankle EMA: inside the 0.050-0.087 of Richards & Clemente
 #: (2013, gear ratios 11.5-20); 0.07, near the middle.
 PLANTARIS_ANKLE_EMA = 0.07
@@ -256,6 +258,8 @@ STROKES = 3
 #: knee across the mirror plane: the tarsi pushed on it at 0.39 N, 2.6x the
 #: peak foot thrust (measured, onset 0.15 s of a 0.5 s cycle).
 EXTENSOR_ONSET_S, EXTENSOR_BURST_S = 0.0, 0.05
+#: The paper's burst (s), for the paper's unit (`frog.PAPER_CHECK`).
+PAPER_BURST_S = 0.1
 FLEXOR_BURST_S = 0.05
 FLEXOR_ONSET_S = EXTENSOR_ONSET_S + EXTENSOR_BURST_S + 3.0 * ACTIVATION_TIME_S
 

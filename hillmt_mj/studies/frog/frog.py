@@ -33,12 +33,15 @@ from hillmt_mj.params import Params
 from hillmt_mj.sim import unit_state
 from hillmt_mj.sim.mjstep import record
 from hillmt_mj.sim.states import States
-from hillmt_mj.studies.frog import anatomy
+from hillmt_mj.studies.frog import anatomy, replay
 from hillmt_mj.studies.frog.anatomy import JOINTS, SIDES
 
 FROG_XML = MJCF_DIR / "frog.xml"
 FROG_SCENE_XML = MJCF_DIR / "frog_scene.xml"
 
+#: A swim is sampled this often (s): the steps between resolve the muscles' stiff modes,
+#: the samples what the outputs read.
+SAMPLE_S = 1e-4
 #: Names in mjcf/frog.xml start with this.
 PREFIX = "frog_"
 BODIES = ("free", "fixed")
@@ -70,6 +73,8 @@ class Frog:
             legs' contacts, on (False: every hinge turns freely and nothing
             touches, as the paper's pulley).
         muscles: the muscles each leg gets (`anatomy.MUSCLES`' names); None: all.
+        paper_plantaris: the plantaris as the paper's unit: its activation
+            (`anatomy.PAPER_PLANTARIS`) and its 100 ms burst, instead of the frog's.
         resting_force_N: every unit's resting tone (N): its excitation between
             bursts is this over its F_max (`anatomy.RESTING_FORCE_N`); 0 for
             the paper's excitation, off outside the burst.
@@ -83,6 +88,7 @@ class Frog:
     held: tuple[str, ...] = ()
     limits: bool = True
     muscles: tuple[str, ...] | None = None
+    paper_plantaris: bool = False
     resting_force_N: float = anatomy.RESTING_FORCE_N
     timestep_s: float = 2.5e-5
 
@@ -114,13 +120,19 @@ class Frog:
             )
 
     @property
+    def sample_every(self) -> int:
+        """Steps between the swim's samples: every `SAMPLE_S`, or every step if that is not whole."""
+        steps = round(SAMPLE_S / self.timestep_s)
+        return steps if steps >= 1 and abs(steps * self.timestep_s - SAMPLE_S) < 1e-12 else 1
+
+    @property
     def t_end_s(self) -> float:
         return self.strokes * self.period_s
 
     @property
     def extensor_burst_s(self) -> float:
-        """The extensors' burst (s): `anatomy.EXTENSOR_BURST_S` at every period."""
-        return anatomy.EXTENSOR_BURST_S
+        """The extensors' burst (s): `anatomy.EXTENSOR_BURST_S` at every period; the paper's for its unit."""
+        return anatomy.PAPER_BURST_S if self.paper_plantaris else anatomy.EXTENSOR_BURST_S
 
     @property
     def flexor_onset_s(self) -> float:
@@ -148,7 +160,8 @@ def muscle_specs(frog: Frog):
             arms = tuple(
                 arm if j == "ankle" else a for j, a in zip(spec.joints, spec.moment_arms_m, strict=True)
             )
-            spec = dataclasses.replace(spec, moment_arms_m=arms)
+            muscle = anatomy.PAPER_PLANTARIS if frog.paper_plantaris else spec.muscle
+            spec = dataclasses.replace(spec, moment_arms_m=arms, muscle=muscle)
         out.append(spec)
     return tuple(out)
 
@@ -227,14 +240,6 @@ def _add_tissue(spec: mujoco.MjSpec, joint) -> None:
     tendon.stiffness = [anatomy.tissue_stiffness_N_m_per_rad(), 0.0, 0.0]
 
 
-def tissue_energy_J(m: mujoco.MjModel, ten_length) -> float:
-    """Elastic energy held in every tendon spring with a dead band (J): 0.5 k (distance outside it)^2."""
-    low, high = m.tendon_lengthspring[:, 0], m.tendon_lengthspring[:, 1]
-    k = m.tendon_stiffness if m.tendon_stiffness.ndim == 1 else m.tendon_stiffness[:, 0]
-    outside = np.maximum(low - ten_length, 0.0) + np.maximum(ten_length - high, 0.0)
-    return float(np.sum(0.5 * k * outside * outside))
-
-
 def build(frog: Frog, *, path=None) -> mujoco.MjModel:
     """The compiled frog (see `build_spec`)."""
     return build_spec(frog, path=path).compile()
@@ -310,10 +315,10 @@ def simulate(frog: Frog) -> Swim:
     for prefix in units:
         muscle = next(s.muscle for s in anatomy.MUSCLES if s.name == prefix.split("/")[1])
         hillmt_mj.set_unit_state(m, d, prefix, activation=resting_excitation(frog, muscle) / muscle.act_b)
-    recording = record(m, d, controller, t_end_s=frog.t_end_s)
+    recording = record(m, d, controller, t_end_s=frog.t_end_s, sample_every=frog.sample_every)
     qpos, qvel, act = recording
     time_s = recording.time_s
-    blades, velocities, normals, kinetics = _kinematics(m, qpos, qvel, act)
+    blades, velocities, normals, kinetics = replay.kinematics(m, qpos, qvel, act)
     feet = {side: anatomy.FOOT.site.format(side=side) for side in SIDES}
     states = {}
     for j, (prefix, unit) in enumerate(units.items()):
@@ -395,76 +400,22 @@ def unit_params(frog: Frog, muscle, distal_joint: str, arm_m: float) -> Params:
     )
 
 
-def _kinematics(m: mujoco.MjModel, qpos, qvel, act):
-    """Per sample: every blade's velocity, normal and force, and the energy terms of `outputs.budget`.
-
-    Recomputed from the recorded states in a scratch mjData with no control
-    callback installed; the blades' forces are put in xfrc_applied by hand (the
-    same law), and the units' SEEs pull through their bias callback (a unit is
-    inert without it: `control.see`), so that the limits' constraint forces are
-    the run's at each step's start.
-    """
-    from hillmt_mj.control import install
-    from hillmt_mj.model import readback
-    from hillmt_mj.physics import muscle
-
-    d = mujoco.MjData(m)
-    drags = readback.find_drags(m)
-    n = len(qpos)
-    names = [m.site(dr.site).name for dr in drags]
-    force = {name: np.empty((n, 3)) for name in names}
-    velocity = {name: np.empty((n, 3)) for name in names}
-    normal = {name: np.empty((n, 3)) for name in names}  # world frame
-    terms = {k: np.empty(n) for k in ("kinetic_J", "spring_J", "damping_W", "drag_W", "limit_W")}
-    res = np.zeros(6)
-    stiffness, damping = m.jnt_stiffness, m.dof_damping
-    hinge = m.jnt_qposadr
-    mv = np.empty(m.nv)
-    with install.open_loop():  # the SEEs' force; no Controller: the blades' is set by hand
-        for k in range(n):
-            d.qpos[:], d.qvel[:], d.act[:] = qpos[k], qvel[k], act[k]
-            d.xfrc_applied[:] = 0.0
-            mujoco.mj_fwdPosition(m, d)
-            mujoco.mj_fwdVelocity(m, d)
-            drag_power = 0.0
-            for dr, name in zip(drags, names, strict=True):
-                mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, dr.site, res, 0)
-                v = res[3:].copy()
-                n_w = d.site_xmat[dr.site].reshape(3, 3) @ np.asarray(dr.normal)
-                along = float(v @ n_w)
-                f = float(muscle.drag_force(along, beta_kg_per_m=dr.beta_kg_per_m)) * n_w
-                force[name][k], velocity[name][k], normal[name][k] = f, v, n_w
-                drag_power -= float(f @ v)
-                arm = d.site_xpos[dr.site] - d.xipos[dr.body]
-                d.xfrc_applied[dr.body, :3] += f
-                d.xfrc_applied[dr.body, 3:] += np.cross(arm, f)
-            mujoco.mj_fwdActuation(m, d)
-            mujoco.mj_fwdAcceleration(m, d)
-            mujoco.mj_fwdConstraint(m, d)
-            mujoco.mj_mulM(m, d, mv, d.qvel)
-            terms["kinetic_J"][k] = 0.5 * float(d.qvel @ mv)
-            q = d.qpos[hinge] - m.qpos_spring[hinge]
-            terms["spring_J"][k] = 0.5 * float(np.sum(stiffness * q * q)) + tissue_energy_J(m, d.ten_length)
-            terms["damping_W"][k] = float(np.sum(damping * d.qvel * d.qvel))
-            terms["drag_W"][k] = drag_power
-            terms["limit_W"][k] = -float(d.qfrc_constraint @ d.qvel)
-    return force, velocity, normal, terms
-
-
 def cumulative(y: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Running trapezoidal integral of y over t, starting at 0 (y's units times s)."""
     return np.concatenate([[0.0], np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(t))])
 
 
 #: The condition under which the plantaris alone is the paper's model: the
-#: body and the other joints held, the ankle free of limits, springs and
-#: tone, the plantaris' one 100 ms burst over the paper's 0.6 s.
+#: body and the other joints held, the ankle free of limits, springs, tissue
+#: and tone, the paper's unit (its activation) and its one 100 ms burst over
+#: the paper's 0.6 s.
 PAPER_CHECK = dict(
     body="fixed",
     held=("hip", "knee", "tmt"),
     limits=False,
     muscles=("plantaris",),
     resting_force_N=0.0,
+    paper_plantaris=True,
     strokes=1,
     period_s=0.6,
 )
@@ -499,7 +450,7 @@ def paper_equivalent(swim: Swim, *, side: str = "left") -> Params:
     inertia = float(full[ankle.dofadr[0], ankle.dofadr[0]])
     r = swim.frog.ankle_ema * anatomy.ANKLE_OUT_LEVER_M
     return Params(
-        **dataclasses.asdict(anatomy.PLANTARIS),
+        **dataclasses.asdict(next(s.muscle for s in muscle_specs(swim.frog) if s.name == "plantaris")),
         mass_kg=inertia / big_r**2,
         beta_kg_per_m=anatomy.FOOT.beta_kg_per_m * cos_phi**3,
         ema=r / big_r,

@@ -19,7 +19,7 @@ import pandas as pd
 
 from hillmt_mj.analysis.plotting import COLORS, LIMIT_STYLE, STYLE, save
 from hillmt_mj.studies import generated
-from hillmt_mj.studies.frog import period_study
+from hillmt_mj.studies.frog import period_study, published
 from hillmt_mj.sweeps.folder import write_atomically
 
 #: The plantaris' ankle EMA: Richards & Clemente (2013)'s 0.050-0.087 (gear ratio 20-11.5) and the default.
@@ -33,8 +33,8 @@ UNIT, MIRROR = "left/plantaris/", "right/plantaris/"
 TABLE_EVERY = 10
 #: The budget's parts (`outputs.Budget`) and their labels.
 BUDGET_LABELS = {"see_energy_J": "SEE elastic energy", "kinetic_J": "kinetic (added mass in)",
-                 "spring_J": "joints' springs", "damping_J": "joints' damping",
-                 "drag_J": "drag (into the water)", "limit_J": "soft joint limits"}  # fmt: skip
+                 "spring_J": "joints' springs and tissue", "damping_J": "joints' damping",
+                 "drag_J": "drag (into the water)", "limit_J": "soft stops and contacts"}  # fmt: skip
 BUDGET_PARTS = tuple(BUDGET_LABELS)
 BUDGET_COLORS = (COLORS["see"], COLORS["inertial"], "#984ea3", "0.6", COLORS["drag"], "#1a9641")
 BODY_STYLES = {"fixed": {"color": "0.45", "ls": "--"}, "free": {"color": "#1a9641", "ls": "-"}}
@@ -65,6 +65,14 @@ def simulate_row(ema: float, body: str, *, strokes: int = 3):
         "body_peak_speed_m_per_s": summary["body_peak_speed_m_per_s"],
         "body_peak_speed_body_lengths_per_s": summary["body_peak_speed_body_lengths_per_s"],
         **summary["validation"],
+        "worst_time_beyond_limit_share": summary["worst_time_beyond_limit_share"],
+        "worst_beyond_limit_rad": summary["worst_beyond_limit_rad"],
+        "worst_contact_to_thrust_ratio": summary["contacts"]["worst_contact_to_thrust_ratio"],
+        "activation_overlap_share_of_cycle": summary["activation_overlap_share_of_cycle"],
+        "plantaris_ankle_ema_min": summary["plantaris_ankle_ema"]["min"],
+        "plantaris_ankle_ema_max": summary["plantaris_ankle_ema"]["max"],
+        "body_mass_kg": summary["mass"]["body_mass_kg"],
+        "feet_added_mass_kg": summary["mass"]["added_mass_kg"]["feet"],
         "stroke_thrust_impulse_min_N_s": min(s["thrust_impulse_N_s"] for s in summary["strokes"]),
         "stroke_thrust_impulse_max_N_s": max(s["thrust_impulse_N_s"] for s in summary["strokes"]),
         "budget_ce_work_J": float(budget.ce_work_J[-1]),
@@ -72,6 +80,8 @@ def simulate_row(ema: float, body: str, *, strokes: int = 3):
         "budget_residual_J": float(budget.residual_J[-1]),
         "budget_closure": budget.closure,
         "timestep_s": swim.frog.timestep_s,
+        "units": len(swim.states),
+        "power_stroke_end_s": swim.frog.flexor_onset_s,
     }
     return row, swim, summary, budget
 
@@ -107,7 +117,8 @@ def _swims(out: pathlib.Path, conditions, rows: list, stroke_rows: list, outputs
         row, swim, summary, budget = simulate_row(ema, body)
         rows.append(row)
         stroke_rows += [
-            {"ema": ema, "body": body, "stroke": k + 1, **s} for k, s in enumerate(summary["strokes"])
+            {"ema": ema, "body": body, "stroke": k + 1, **s, **_power(p), "forward": period_study.forward(s)}
+            for k, (s, p) in enumerate(zip(summary["strokes"], summary["power_strokes"], strict=True))
         ]
         if np.isclose(ema, TRACE_EMA):
             trace = _trace_columns(outputs.trace_frame(swim, every=TABLE_EVERY))
@@ -115,6 +126,11 @@ def _swims(out: pathlib.Path, conditions, rows: list, stroke_rows: list, outputs
             if body == "free":
                 _write_csv(out / "budget_free.csv", budget.to_frame().iloc[::TABLE_EVERY])
         bar.update(1)
+
+
+def _power(stroke: dict) -> dict:
+    """A power stroke's fields for strokes.csv (`gait.power_strokes`; NaN where a cycle has no extension)."""
+    return {k: (np.nan if v is None else v) for k, v in stroke.items() if k != "forward"}
 
 
 def _write_csv(path: pathlib.Path, frame: pd.DataFrame) -> None:
@@ -198,52 +214,11 @@ def draw(out: pathlib.Path) -> list[str]:
         ax.plot(t_ms, budget["residual_J"] * 1e3, color="black", lw=0.8, label="residual")
         ax.set_xlabel("time (ms)")
         ax.set_ylabel("energy, running total (mJ)")
-        ax.set_title(f"energy budget, body free, EMA {TRACE_EMA:g}, all twelve units", fontsize=9)
+        ax.set_title(f"energy budget, body free, EMA {TRACE_EMA:g}, every unit", fontsize=9)
         ax.legend(loc="upper left", fontsize=6)
         fig.tight_layout()
         written += save(fig, out / "budget.png")
     return written + period_study.draw(out)
-
-
-def _verdict(value: float, low: float, high: float) -> str:
-    if value < low:
-        return "**below**"
-    if value > high:
-        return "**above**"
-    return "inside"
-
-
-#: Each published number the frog is set beside: (what, published, source and species, low, high,
-#: study.csv's column, whether per foot or both feet is in doubt, caveat).
-PUBLISHED = (
-    ("swimming speed (m/s)", "0.28–1.2", "Richards 2008, *X. laevis*", 0.28, 1.2,
-     "body_peak_speed_m_per_s", False, "the strokes' speeds against the model's peak"),
-    ("peak stroke velocity (BL/s)", "3.3–20.9", "Richards 2010, *X. laevis*", 3.3, 20.9,
-     "body_peak_speed_body_lengths_per_s", False, "SVL assumed 65 mm"),
-    ("peak foot thrust (N)", "0.09–0.69", "Richards 2008, *X. laevis*", 0.09, 0.69,
-     "peak_foot_thrust_N", True, "blade-element estimate; per foot or both unclear"),
-    ("maximum thrust per foot (N)", "up to 0.264", "Johansson & Lauder 2004, *Rana pipiens*", 0.0, 0.264,
-     "peak_foot_thrust_N", False, "across species"),
-    ("mean thrust per foot (N)", "0.034–0.071", "Johansson & Lauder 2004, *Rana pipiens*", 0.034, 0.071,
-     "mean_foot_thrust_in_extension_N", False, "across species"),
-    ("mean thrust (N)", "0.10 ± 0.04", "Stamhuis & Nauwelaerts 2005, *Rana esculenta*", 0.06, 0.14,
-     "mean_foot_thrust_in_extension_N", True, "across species; per foot or per frog unclear"),
-    ("peak thrust's share of the extension", "about 0.2 (taken as 0.1–0.3)",
-     "Nauwelaerts et al. 2005, *Rana esculenta*", 0.1, 0.3,
-     "peak_thrust_time_share_of_extension", False, "across species"),
-)  # fmt: skip
-
-
-def _validation_rows(r) -> list[str]:
-    lines = []
-    for what, published, source, low, high, column, both, caveat in PUBLISHED:
-        value = getattr(r, column)
-        text, verdict = f"{value:.3g}", _verdict(value, low, high)
-        if both:
-            text = f"{value:.3g} a foot, {2 * value:.3g} both"
-            verdict = f"{verdict} (a foot); {_verdict(2 * value, low, high)} (both)"
-        lines.append(f"| {what} | {published} | {source} | {text} | {verdict} | {caveat} |")
-    return lines
 
 
 def _span(study: pd.DataFrame, body: str) -> str:
@@ -347,16 +322,36 @@ def render(out: pathlib.Path) -> str:
         "This page is generated by `hillmt swim-study --out docs/frog` from the tables beside it",
         "(the figures too are drawn from the tables alone); do not edit it by hand.",
         "",
-        "The frog is `mjcf/frog.xml` (a 30 g *Xenopus laevis*: torso on a planar free joint, each",
-        "leg hip, knee, ankle and tarsometatarsal hinges with soft limits) with twelve Hill units",
-        "(`hillmt_mj/studies/frog/anatomy.py`): per leg the plantaris longus (the paper's unit and",
-        "parameters, across knee and ankle), hip and knee extensors, and three flexors for the",
-        "recovery; blade-element drag on the feet, thighs, shanks and torso. Each run is"
+        "The frog is `mjcf/frog.xml` (a 30 g *Xenopus laevis*: a torso that slides forward, each leg",
+        "hip, knee, ankle and tarsometatarsal hinges with passive tissue near the ends of their ranges",
+        f"and soft stops beyond) with {free.units} Hill units (`hillmt_mj/studies/frog/anatomy.py`): per",
+        "leg the plantaris longus (the paper's unit and parameters with the frog's activation, across",
+        "knee, ankle and tarsometatarsal joint), hip and knee extensors, and four flexors for the",
+        "recovery; blade-element drag on the feet, thighs, shanks and torso. The kick is symmetric, both",
+        "legs together, and each leg meets the other on the mirror plane between them. Each run is"
         f" {free.strokes} strokes of",
         f"{free.period_s:g} s (RK4, dt {free.timestep_s:g} s). Body *fixed* holds the torso still; body",
         "*free* lets it swim. The plantaris' metrics are the paper's, taken within its first power",
-        "stroke (0 to 0.2 s); `max_ce_strain` is over the whole run. Every number and its status is in",
-        "[SOURCES.md](SOURCES.md).",
+        f"stroke (0 to {free.power_stroke_end_s:g} s, until the flexors fire); `max_ce_strain` is over the",
+        "whole run. Every number and its status is in [SOURCES.md](SOURCES.md).",
+        "",
+        "## The stroke, made by the muscles",
+        "",
+        "Every joint has a muscle on each side of it; the extensors fire for the power stroke, the",
+        "flexors as soon as the extensors are off, and the passive tissue near the ends of each range",
+        "(SOURCES.md) takes what the leg's momentum leaves. Per run, the bounds of issue 32 (a joint",
+        f"past a limit for at most {published.LIMIT_TIME_SHARE:g} of the run and by at most"
+        f" {published.LIMIT_PAST_RAD:g} rad; no contact",
+        "force above the peak foot thrust; extensors and flexors active together for less than"
+        f" {published.OVERLAP_SHARE:g} of a",
+        "cycle, a unit counted active above 5% of its peak); a value past its bound is in bold:",
+        "",
+        *published.checks(study),
+        "",
+        f"The frog's own mass is {free.body_mass_kg * 1e3:.2f} g; the feet carry"
+        f" {free.feet_added_mass_kg * 1e3:.2f} g of added mass more (the",
+        "paper's 3 g virtual foot), which in MuJoCo is real mass in every direction, and the torso's",
+        "added mass is its slide's armature (SOURCES.md).",
         "",
         "## The question: does a moving body move the plantaris between attenuating and amplifying?",
         "",
@@ -377,57 +372,48 @@ def render(out: pathlib.Path) -> str:
         "",
         f"Body free, plantaris EMA {TRACE_EMA:g} (the frog's default); the model's foot numbers are the left",
         "foot's (the right is its mirror). Thrust is the water's force on the foot web along the torso's",
-        "heading; its mean is over the extension (0 to 0.2 s of the first stroke). Only the first three",
-        "rows are *Xenopus*; the *Rana* rows compare across species, other feet and another stroke.",
+        "heading. Every stroke number is under Richards (2008)'s definitions, as `gait.power_strokes`",
+        "reads them: a stroke runs from its onset, read from the joints, to the peak body speed, and",
+        "its extension from that onset until the legs stop extending; the model's value is the mean",
+        "over every stroke after the first (which starts from rest). The *Rana* rows compare across",
+        "species; the Johansson & Lauder row is their synchronous kick, the model's gait.",
         "",
-        "| quantity | published | source, species | model | model vs range | caveat |",
-        "|---|---|---|---|---|---|",
-        *_validation_rows(free),
+        *published.comparison(free),
         "",
         "Notes on the comparison:",
         "",
         "- Richards 2008's 0.28–1.2 m/s are the speeds of the strokes analysed, not peak stroke speeds;",
         "  the model's is its peak. Body lengths use the assumed SVL of 65 mm (the BL definition of",
         "  Richards 2010 was not seen).",
-        "- Richards 2008's peak thrust is a blade-element estimate, as is the model's, and includes",
-        "  the foot's long-axis rotation, which Richards 2008 finds gives most of *Xenopus*' thrust",
-        "  (net rotational impulse 6.1–29.3 N·ms a stroke against −7.0 to 4.1 N·ms from translation).",
-        "  The model has no long-axis rotation: its feet only translate and turn in the plane. Its net",
-        "  thrust impulse a stroke (both feet) runs "
-        f"{free.stroke_thrust_impulse_min_N_s * 1e3:.2f} to"
-        f" {free.stroke_thrust_impulse_max_N_s * 1e3:.2f} N·ms.",
+        "- The foot's thrust impulse is split additively by the source of the web's velocity: the",
+        "  tarsometatarsal joint's own motion (translational) and the foot's turning about it",
+        "  (rotational). Richards 2008's rotation is also the foot's about its long axis, which the",
+        "  planar model lacks; its definitions beyond the abstract could not be read (gait.py says so).",
         "- Johansson & Lauder's and Stamhuis & Nauwelaerts' are DPIV (vortex) estimates in ranid frogs",
         "  (*Rana pipiens*, *R. esculenta*); Nauwelaerts et al.'s timing is *R. esculenta*'s. Whether",
         "  Stamhuis & Nauwelaerts' 0.10 N is per foot or per frog is not stated in the abstract read,",
         "  nor whether Richards 2008's peak is per foot; both readings are given.",
-        "- The thrust peaks later in the extension than Nauwelaerts et al.'s ranid frogs': the",
-        "  paper's activation takes about 100 ms to rise and the tension peaks near 120 ms (Richards &",
-        "  Sawicki 2012), so with the 0.2 s extension of this stroke the force builds through its first",
-        "  half. How long Nauwelaerts et al.'s ranid extension lasts was not read. Not tuned.",
         "- Where the model is outside a range, nothing was tuned to bring it in. The likely reasons: the",
-        "  muscles other than the plantaris are assumed in size (SOURCES.md), the foot has no long-axis",
-        "  rotation and no added-mass (acceleration) thrust beyond its 3 g virtual mass, the drag",
-        "  coefficients of legs and torso are assumed, and the stroke is a fixed 0.1 s burst at an",
-        "  assumed period.",
+        "  muscles other than the plantaris are assumed in size, the excitation timing and the",
+        "  activation time constant are assumed (no *Xenopus* EMG timing could be read), the foot has",
+        "  no long-axis rotation, and the drag coefficients of legs and torso are assumed (SOURCES.md).",
         "",
         "Per stroke, body free, EMA " + f"{TRACE_EMA:g}:",
         "",
-        "| stroke | displacement (mm) | peak speed (m/s) | thrust impulse, both feet (N·ms) |",
-        "|---|---|---|---|",
+        *published.power_stroke_rows(
+            strokes[(strokes["body"] == "free") & np.isclose(strokes["ema"], TRACE_EMA)]
+        ),
+        "",
     ]
-    for s in strokes[(strokes["body"] == "free") & np.isclose(strokes["ema"], TRACE_EMA)].itertuples():
-        lines.append(
-            f"| {s.stroke} | {s.displacement_m * 1e3:.1f} | {s.peak_speed_m_per_s:.3f}"
-            f" | {s.thrust_impulse_N_s * 1e3:.2f} |"
-        )
     lines += ["", *period_study.section(out, default_s=free.period_s)]
     lines += [
         "",
         "## The energy budget",
         "",
-        "Running totals over the run, all twelve units and both legs: the CEs' net work goes into SEE",
+        f"Running totals over the run, all {free.units} units and both legs: the CEs' net work goes into SEE",
         "elastic energy, the frog's kinetic energy (added masses included), the joints' springs and",
-        "damping, the water (every blade element) and the soft joint limits; the residual is what they",
+        "passive tissue, their damping, the water (every blade element) and the soft stops and",
+        "contacts; the residual is what they",
         "leave unexplained. At the end of the run (mJ):",
         "",
         "| EMA | body | CE work | SEE | kinetic | springs | damping | drag | limits | residual"
@@ -452,12 +438,11 @@ def render(out: pathlib.Path) -> str:
         f"The budget closes to {_span(study, 'free')} of the CEs' work with the body free and to",
         f"{_span(study, 'fixed')} with it fixed (max |residual| over max CE work), not to the 1e-6 of",
         f"the paper's plate model. The residual is integration error at dt {free.timestep_s:g} s: RK4",
-        "steps across the soft joint limits' and the contacts' stiff impacts and across the kink in",
-        "the CE's force law. A smaller step shrinks it: the lead measured the closure to halve at",
-        "dt 2.5e-5 s (not rerun by this study). The residual grows in steps, once early in each",
-        "power stroke (the figure below). By the end the water has taken"
-        f" {_share(free, 'drag')} of the CEs' work with the body free ({_share(fixed, 'drag')} fixed)",
-        f"and the soft limits {_share(free, 'limit')} ({_share(fixed, 'limit')} fixed).",
+        "steps across the knee's soft stop and across the kinks in the CE's force law and the",
+        "tissue's dead band (tests/test_frog.py checks that a smaller step shrinks it). By the end",
+        f"the water has taken {_share(free, 'drag')} of the CEs' work with the body free"
+        f" ({_share(fixed, 'drag')} fixed) and the soft stops",
+        f"and contacts {_share(free, 'limit')} ({_share(fixed, 'limit')} fixed).",
         "",
         "![energy budget](budget.png)",
         "",
@@ -468,23 +453,32 @@ def render(out: pathlib.Path) -> str:
         "",
         "- The segment lengths, masses and joint ranges are assumed: no *Xenopus* values could be read.",
         "- Only the plantaris is the paper's muscle; the hip and knee extensors and the flexors are",
-        "  assumed in force, length and moment arm, and the plantaris' 1 mm knee arm is assumed.",
+        "  assumed in force, length and moment arm, and the plantaris' knee and tarsometatarsal arms",
+        "  are assumed. Every muscle has the frog's assumed 20 ms activation, not the paper's, and a",
+        "  0.1 N resting tone (SOURCES.md says why: without it the almost inactive muscles' stiff",
+        "  modes rang).",
+        "- The joints' passive tissue (a spring over the last 0.25 rad of each range, and against",
+        "  folding past the start pose) is assumed in form and size (SOURCES.md).",
+        "- The kick is symmetric: the torso slides forward only, and each leg meets the other on the",
+        "  mirror plane.",
         "- The ankle's out-lever (32.8 mm) is derived from the assumed tarsus and foot.",
         "- The torso's and legs' drag coefficients and the torso's added mass are textbook assumptions;",
         "  the foot's C_d 1 on 5 cm² is the paper's.",
-        "- The stroke period (0.5 s) is inside Richards & Biewener's 0.23–0.76 s; the flexors' timing",
-        "  is an assumption. No muscle has a resting tone: every activation starts at 0, as the paper's.",
+        f"- The stroke period ({free.period_s:g} s) is inside Richards & Biewener's 0.23–0.76 s; the",
+        f"  bursts (the extensors' from 0 s, the flexors' from {free.power_stroke_end_s:g} s) are",
+        "  assumptions.",
         "- Gravity is off (neutral buoyancy) and the frog swims in a plane.",
         "",
         "## Tables",
         "",
         "- `study.csv`: one row per EMA and body: the left plantaris' metrics (first power stroke) and",
         "  max CE strain, the body's motion, the validation numbers and the energy budget at the end.",
-        "- `strokes.csv`: per run and stroke, the body displacement, peak speed and thrust impulse.",
-        f"- `traces_{{free,fixed}}.csv`: at EMA {TRACE_EMA:g}, every {TABLE_EVERY}th step of",
+        "- `strokes.csv`: per run and stroke cycle, the body displacement, peak speed and thrust",
+        "  impulse, and the power stroke under Richards 2008's definitions (`gait.power_strokes`).",
+        f"- `traces_{{free,fixed}}.csv`: at EMA {TRACE_EMA:g}, every {TABLE_EVERY}th sample of",
         "  `outputs.trace_frame`: the body, the feet's thrust, the joints and the left plantaris",
         "  (the other units' columns are left out, to keep the tables small).",
-        f"- `budget_free.csv`: the budget's running totals, every {TABLE_EVERY}th step, body free,",
+        f"- `budget_free.csv`: the budget's running totals, every {TABLE_EVERY}th sample, body free,",
         f"  EMA {TRACE_EMA:g}.",
         "",
     ]

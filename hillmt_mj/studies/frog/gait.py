@@ -280,7 +280,7 @@ PARTNERS = ("torso", "mirror", "other_leg")
 def contact_forces(swim: Swim) -> dict[str, dict[str, float]]:
     """Each leg's peak normal contact force (N) over the run, per partner: torso, mirror plane, other leg.
 
-    The states replayed as each step's start saw them (as `frog._kinematics`:
+    The states replayed as each step's start saw them (as `replay.kinematics`:
     the SEEs' bias callback on, the blades' recorded forces applied by hand),
     MuJoCo's constraint pass gives each contact's normal force
     (mj_contactForce), summed over a pair's contacts at each sample. A leg

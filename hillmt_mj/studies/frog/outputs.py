@@ -107,17 +107,29 @@ def strokes(swim: Swim) -> list[dict]:
     return out
 
 
-def validation(swim: Swim) -> dict:
-    """The numbers docs/frog/FROG.md sets beside published frogs (N, s, 1)."""
-    t = swim.time_s
-    thrust = foot_thrust_N(swim)["left"]
-    ext = (t >= 0.0) & (t < swim.frog.flexor_onset_s)
-    extension = t[ext]
-    peak = int(np.argmax(thrust[ext]))
+def validation(swim: Swim, power_strokes: list[dict]) -> dict:
+    """The numbers docs/frog/FROG.md sets beside published frogs (N, N s, 1), the left foot's.
+
+    Each is under the published definition: the stroke runs from its onset to
+    the peak body speed and the extension is read from the joints
+    (`gait.power_strokes`, Richards 2008). The per-stroke numbers are the
+    mean over every stroke after the first (the first starts from rest);
+    with one stroke, that stroke's.
+    """
+    later = [s for s in power_strokes[1:] if s["onset_s"] is not None] or [
+        s for s in power_strokes if s["onset_s"] is not None
+    ]
+
+    def mean(key: str) -> float | None:
+        values = [s[key] for s in later if s[key] is not None]
+        return float(np.mean(values)) if values else None
+
     return {
-        "peak_foot_thrust_N": float(np.max(thrust)),
-        "mean_foot_thrust_in_extension_N": float(np.mean(thrust[ext])),
-        "peak_thrust_time_share_of_extension": float(extension[peak] / swim.frog.flexor_onset_s),
+        "peak_foot_thrust_N": float(np.max(foot_thrust_N(swim)["left"])),
+        "mean_foot_thrust_over_stroke_N": mean("mean_thrust_N"),
+        "peak_thrust_share_of_extension": mean("peak_thrust_share_of_extension"),
+        "rotational_thrust_impulse_N_s": mean("rotational_thrust_impulse_N_s"),
+        "translational_thrust_impulse_N_s": mean("translational_thrust_impulse_N_s"),
     }
 
 
@@ -137,7 +149,7 @@ def summary(swim: Swim) -> dict:
         "body_displacement_m": float(x[-1, 0] - x[0, 0]),
         "body_peak_speed_m_per_s": speed,
         "body_peak_speed_body_lengths_per_s": speed / anatomy.BODY_LENGTH_M,
-        "validation": validation(swim),
+        "validation": validation(swim, extra["power_strokes"]),
         "period_s": swim.frog.period_s,
         "ankle_ema": swim.frog.ankle_ema,
         "timestep_s": swim.frog.timestep_s,
