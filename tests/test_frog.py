@@ -92,7 +92,9 @@ def test_the_frog_has_a_unit_per_muscle_and_leg_and_the_plantaris_spans_knee_ank
     assert joints == {"frog_left_knee", "frog_left_ankle", "frog_left_tmt"}
     # Every leg joint has a muscle on each side: none is moved by the water and the stops alone.
     for joint in anatomy.JOINTS:
-        arms = [a for s in anatomy.MUSCLES for j, a in zip(s.joints, s.moment_arms_m, strict=True) if j == joint]
+        arms = [
+            a for s in anatomy.MUSCLES for j, a in zip(s.joints, s.moment_arms_m, strict=True) if j == joint
+        ]
         assert min(arms) < 0.0 < max(arms), joint
     arm = 0.07 * anatomy.ANKLE_OUT_LEVER_M
     assert 0.05 <= arm / anatomy.ANKLE_OUT_LEVER_M <= 0.087  # Richards & Clemente 2013
@@ -139,7 +141,10 @@ def test_every_joint_turns_inside_its_range(request, body):
         (lo, hi), (low, high) = joint["range_rad"], joint["limit_rad"]
         past = max(low - lo, hi - high, 0.0)
         assert joint["max_beyond_limit_rad"] == pytest.approx(past, abs=1e-12), name
-        assert past <= LIMIT_PAST_RAD and joint["time_beyond_limit_s"] <= LIMIT_TIME_SHARE * run_s, (name, joint)
+        assert past <= LIMIT_PAST_RAD and joint["time_beyond_limit_s"] <= LIMIT_TIME_SHARE * run_s, (
+            name,
+            joint,
+        )
 
 
 def test_no_segment_passes_through_the_torso_or_the_other_leg(free):
@@ -179,7 +184,9 @@ def test_left_and_right_are_identical(free):
     np.testing.assert_array_equal(thrust["left"], thrust["right"])
     m = free.model
     for joint in anatomy.JOINTS:
-        left, right = (free.qpos[:, m.joint(frog.joint_name(side, joint)).qposadr[0]] for side in anatomy.SIDES)
+        left, right = (
+            free.qpos[:, m.joint(frog.joint_name(side, joint)).qposadr[0]] for side in anatomy.SIDES
+        )
         np.testing.assert_array_equal(left, right, err_msg=joint)
 
 

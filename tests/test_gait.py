@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import hillmt_mj
-from hillmt_mj.studies.frog import anatomy, frog, gait, outputs
+from hillmt_mj.studies.frog import anatomy, frog, gait, outputs, replay
 
 DT_S = 1e-3
 
@@ -37,7 +37,7 @@ def _synthetic(qvel_by_dof=None, *, n=501, period_s=0.5, states=None, blade_forc
         qvel[:, dof] = v
     act = np.zeros((n, m.na))
     if blade_force_N is None:
-        blade_force_N, velocity, _, _ = frog._kinematics(m, qpos, qvel, act)
+        blade_force_N, velocity, _, _ = replay.kinematics(m, qpos, qvel, act)
     else:
         velocity = {}
     return frog.Swim(

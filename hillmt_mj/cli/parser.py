@@ -39,7 +39,7 @@ DESCRIPTIONS = {
     " from the saved tables and writes REPLICATION.md, a verdict per claim.",
     "bench": "Times the engine against LSODA and against native MuJoCo stepping, and prints the speed"
     " figures docs/performance.md records.",
-    "swim": "Swims a Xenopus frog for whole strokes, twelve Hill units on its hips, knees and ankles"
+    "swim": "Swims a Xenopus frog for whole strokes, fourteen Hill units on its hips, knees, ankles and feet"
     " against blade-element water, and prints what it did.",
     "swim-study": "Runs the frog's study, its body free against fixed across the plantaris' EMA with"
     " its energy budget, and writes its tables, figures and FROG.md.",
@@ -228,7 +228,7 @@ def _add_phasemap_command(sub):
 def _add_swim_commands(sub):
     swim = sub.add_parser(
         "swim",
-        help="a Xenopus swims whole strokes: twelve Hill units on hip, knee and ankle (the plantaris"
+        help="a Xenopus swims whole strokes: fourteen Hill units on hip, knee, ankle and foot (the plantaris"
         " the paper's), blade-element water; body free or fixed",
     )
     swim.add_argument(

@@ -1,10 +1,11 @@
-"""A swimming Xenopus built from the unit: mjcf/frog.xml, twelve Hill units and seven blade elements.
+"""A swimming Xenopus built from the unit: mjcf/frog.xml, fourteen Hill units and seven blade elements.
 
-The frog file holds the skeleton alone: a torso on a planar free joint
-(forward, sideways, yaw) and two legs of hip, knee, ankle and
-tarsometatarsal hinges with soft limits. `build_spec` puts the muscles of
-`anatomy.MUSCLES` on each leg with `hillmt_mj.attach` (the plantaris longus,
-the paper's unit, across knee and ankle) and the water on the feet, thighs,
+The frog file holds the skeleton alone: a torso that slides forward (the
+kick is symmetric) and two legs of hip, knee, ankle and tarsometatarsal
+hinges with soft limits. `build_spec` puts the muscles of `anatomy.MUSCLES`
+on each leg with `hillmt_mj.attach` (the plantaris longus, the paper's unit,
+across knee, ankle and tarsometatarsal joint), the joints' passive tissue,
+and the water on the feet, thighs,
 shanks and torso with `hillmt_mj.add_drag(normal=...)`, the way a user
 would. `simulate` runs whole strokes: each cycle the extensors fire, then
 the flexors, by schedules that run inside the callback.
@@ -61,7 +62,7 @@ class Frog:
     """One swimming condition.
 
     Attributes:
-        body: "free" (the torso on its planar free joint) or "fixed" (held still).
+        body: "free" (the torso slides forward) or "fixed" (held still).
         strokes: whole stroke cycles to run (>= 1).
         period_s: one cycle (s), within the 0.23-0.76 s of Richards & Biewener (2007).
         ankle_ema: the plantaris' ankle EMA, r / R with R the ankle's out-lever

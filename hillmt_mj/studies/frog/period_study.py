@@ -24,7 +24,7 @@ Definitions (each row):
       `mean_speed_m_per_s`: their displacement over their duration;
       `peak_speed_m_per_s`: the body's peak speed along its heading in them.
     - `cost_of_transport_J_per_kg_m`: every CE's positive work (the time
-      integral of its CE power where positive, summed over the twelve units)
+      integral of its CE power where positive, summed over every unit)
       over the steady strokes, over `FROG_MASS_KG` times their displacement;
       empty where that displacement is not > 0.
 """
