@@ -21,7 +21,7 @@ from hillmt_mj.sim import metrics
 from hillmt_mj.sim.metrics import summarize
 from hillmt_mj.sim.runs import run
 from hillmt_mj.sim.traces import derive
-from hillmt_mj.studies.frog import anatomy, frog, outputs, period_study
+from hillmt_mj.studies.frog import anatomy, frog, outputs, period_study, replay
 from tests.helpers import HILLMT
 
 #: Issue 32's bounds: no joint more than this far past a limit (rad), nor
@@ -397,3 +397,49 @@ def test_the_stills_are_rendered_by_the_code(tmp_path):
         pixels = matplotlib.image.imread(path)[..., :3]
         red = (pixels[..., 0] > 0.6) & (pixels[..., 1] < 0.3) & (pixels[..., 2] < 0.3)
         assert red.sum() > 200, path
+
+
+def test_the_joints_passive_tissue_is_a_dead_band_spring_of_the_strongest_muscles_moment():
+    m = frog.build(frog.Frog(strokes=1))
+    k = anatomy.tissue_stiffness_N_m_per_rad()
+    # The hip extensor's 10 N on its 3 mm arm, held at the limit by the last 0.25 rad.
+    assert k == pytest.approx(10.0 * 0.003 / 0.25, rel=1e-12)
+    d = mujoco.MjData(m)
+    for side in anatomy.SIDES:
+        for name in anatomy.JOINTS:
+            joint = m.joint(frog.joint_name(side, name))
+            tendon = m.tendon(frog.tissue_name(side, name))
+            low, high = m.jnt_range[joint.id]
+            np.testing.assert_allclose(
+                m.tendon_lengthspring[tendon.id], [m.qpos0[joint.qposadr[0]], high - 0.25]
+            )
+            for q, past in (
+                (high - 0.25 + 0.1, 0.1),
+                (high - 0.3, 0.0),
+                (m.qpos0[joint.qposadr[0]] - 0.05, -0.05),
+            ):
+                d.qpos[:] = m.qpos0
+                d.qpos[joint.qposadr[0]] = q
+                d.qvel[:] = 0.0
+                mujoco.mj_forward(m, d)
+                spring = m.jnt_stiffness[joint.id] * (q - m.qpos_spring[joint.qposadr[0]])
+                passive = d.qfrc_passive[joint.dofadr[0]] + spring  # the joint's own weak spring apart
+                assert passive == pytest.approx(-k * past, abs=1e-12), (side, name, q)
+                assert replay.tissue_energy_J(m, d.ten_length) == pytest.approx(0.5 * k * past**2, abs=1e-15)
+
+
+def test_the_resting_tone_is_the_same_force_in_every_muscle(fixed):
+    for spec in frog.muscle_specs(fixed.frog):
+        u = frog.resting_excitation(fixed.frog, spec.muscle)
+        # Activation settles at u / b, and F_max x activation is the tone.
+        assert spec.muscle.f_max_N * u / spec.muscle.act_b == pytest.approx(
+            anatomy.RESTING_FORCE_N, rel=1e-12
+        )
+    # The flexors start at their tone and keep it exactly until their burst.
+    before = fixed.time_s < fixed.frog.flexor_onset_s
+    for prefix, states in fixed.states.items():
+        spec = next(s for s in anatomy.MUSCLES if s.name == prefix.split("/")[1])
+        if spec.group == "flexor":
+            np.testing.assert_array_equal(
+                states.activation[before], anatomy.RESTING_FORCE_N / spec.muscle.f_max_N
+            )
