@@ -191,4 +191,12 @@
       </body>
     </body>
   </worldbody>
+
+  <!-- The thighs are jointed to the torso at its surface: the hip is not a contact (MuJoCo
+       leaves a child's contact with its parent out only while the parent moves; with the body
+       held, the torso is the world's, and the thigh pressed on it at 270 N, measured). -->
+  <contact>
+    <exclude body1="frog_torso" body2="frog_left_thigh"/>
+    <exclude body1="frog_torso" body2="frog_right_thigh"/>
+  </contact>
 </mujoco>
