@@ -80,6 +80,10 @@
       <default class="frog_path">
         <site group="4" size="0.001"/>
       </default>
+      <!-- The plantaris' spatial tendon's via points (frog_{side}_plantaris_path, below). -->
+      <default class="frog_plantaris_via">
+        <site group="4" size="0.0005"/>
+      </default>
     </default>
   </default>
 
@@ -118,6 +122,7 @@
         <site name="frog_left_knee_extensor_origin" class="frog_path" pos="0.003 0.003 0.003"/>
         <site name="frog_left_knee_flexor_origin" class="frog_path" pos="0.003 -0.003 -0.003"/>
         <site name="frog_left_plantaris_origin" class="frog_path" pos="0.019 -0.003 0.003"/>
+        <site name="frog_left_plantaris_knee_proximal" class="frog_plantaris_via" pos="0.021 0.0001 0"/>
 
         <!-- Knee: the shank folds the other way, so its axis is -z. -->
         <body name="frog_left_shank" pos="0.022 0 0" euler="0 0 2.5307">
@@ -129,6 +134,8 @@
           <site name="frog_left_knee_extensor_insertion" class="frog_path" pos="0.004 0.003 0.003"/>
           <site name="frog_left_knee_flexor_insertion" class="frog_path" pos="0.004 -0.003 -0.003"/>
           <site name="frog_left_ankle_flexor_origin" class="frog_path" pos="0.005 -0.003 -0.003"/>
+          <site name="frog_left_plantaris_knee_distal" class="frog_plantaris_via" pos="0.001 0.0001 0"/>
+          <site name="frog_left_plantaris_shank" class="frog_plantaris_via" pos="0.006 0.002 0"/>
 
           <body name="frog_left_tarsus" pos="0.021 0 0" euler="0 0 -2.618">
             <joint name="frog_left_ankle" axis="0 0 1" ref="-2.618" springref="-2.618" range="-2.7925 -0.2618"/>
@@ -137,6 +144,8 @@
             <geom name="frog_left_tarsus_geom" class="frog_skin" contype="2" conaffinity="9" size="0.002" fromto="0 0 0 0.013 0 0"/>
             <site name="frog_left_plantaris_insertion" class="frog_path" pos="0.003 -0.003 0.003"/>
             <site name="frog_left_ankle_flexor_insertion" class="frog_path" pos="0.004 0.003 -0.003"/>
+            <site name="frog_left_plantaris_heel" class="frog_plantaris_via" pos="-0.00476 0 0"/>
+            <site name="frog_left_plantaris_tmt_proximal" class="frog_plantaris_via" pos="0.012 0.00182 0"/>
 
             <body name="frog_left_foot" pos="0.013 0 0" euler="0 0 -0.5236">
               <joint name="frog_left_tmt" axis="0 0 1" ref="-0.5236" springref="-0.5236" range="-0.6981 0"/>
@@ -147,6 +156,7 @@
               <geom name="frog_left_web" class="frog_web" contype="2" conaffinity="9" size="0.0165 0.0006 0.0075" pos="0.0165 0 0"/>
               <!-- The web's centre of pressure, its blade element's normal along local y. -->
               <site name="frog_left_foot_drag" pos="0.0198 0 0"/>
+              <site name="frog_left_plantaris_tmt_distal" class="frog_plantaris_via" pos="0.001 0.00182 0"/>
             </body>
           </body>
         </body>
@@ -163,6 +173,7 @@
         <site name="frog_right_knee_extensor_origin" class="frog_path" pos="0.003 -0.003 0.003"/>
         <site name="frog_right_knee_flexor_origin" class="frog_path" pos="0.003 0.003 -0.003"/>
         <site name="frog_right_plantaris_origin" class="frog_path" pos="0.019 0.003 0.003"/>
+        <site name="frog_right_plantaris_knee_proximal" class="frog_plantaris_via" pos="0.021 -0.0001 0"/>
 
         <body name="frog_right_shank" pos="0.022 0 0" euler="0 0 -2.5307">
           <joint name="frog_right_knee" axis="0 0 1" ref="-2.5307" springref="-2.5307" range="-2.7053 -0.1745"/>
@@ -172,6 +183,8 @@
           <site name="frog_right_knee_extensor_insertion" class="frog_path" pos="0.004 -0.003 0.003"/>
           <site name="frog_right_knee_flexor_insertion" class="frog_path" pos="0.004 0.003 -0.003"/>
           <site name="frog_right_ankle_flexor_origin" class="frog_path" pos="0.005 0.003 -0.003"/>
+          <site name="frog_right_plantaris_knee_distal" class="frog_plantaris_via" pos="0.001 -0.0001 0"/>
+          <site name="frog_right_plantaris_shank" class="frog_plantaris_via" pos="0.006 -0.002 0"/>
 
           <body name="frog_right_tarsus" pos="0.021 0 0" euler="0 0 2.618">
             <joint name="frog_right_ankle" axis="0 0 -1" ref="-2.618" springref="-2.618" range="-2.7925 -0.2618"/>
@@ -179,16 +192,47 @@
             <geom name="frog_right_tarsus_geom" class="frog_skin" contype="4" conaffinity="9" size="0.002" fromto="0 0 0 0.013 0 0"/>
             <site name="frog_right_plantaris_insertion" class="frog_path" pos="0.003 0.003 0.003"/>
             <site name="frog_right_ankle_flexor_insertion" class="frog_path" pos="0.004 -0.003 -0.003"/>
+            <site name="frog_right_plantaris_heel" class="frog_plantaris_via" pos="-0.00476 0 0"/>
+            <site name="frog_right_plantaris_tmt_proximal" class="frog_plantaris_via" pos="0.012 -0.00182 0"/>
 
             <body name="frog_right_foot" pos="0.013 0 0" euler="0 0 0.5236">
               <joint name="frog_right_tmt" axis="0 0 -1" ref="-0.5236" springref="-0.5236" range="-0.6981 0"/>
               <inertial pos="0.0192225 0 0" mass="0.003" diaginertia="1.0e-8 6.2204e-8 5.2360e-8"/>
               <geom name="frog_right_web" class="frog_web" contype="4" conaffinity="9" size="0.0165 0.0006 0.0075" pos="0.0165 0 0"/>
               <site name="frog_right_foot_drag" pos="0.0198 0 0"/>
+              <site name="frog_right_plantaris_tmt_distal" class="frog_plantaris_via" pos="0.001 -0.00182 0"/>
             </body>
           </body>
         </body>
       </body>
     </body>
   </worldbody>
+
+  <!-- The plantaris' path, each leg's along its segments' +y side (the side the knee folds
+       towards, the ankle's and the tarsometatarsal joint's convex side): from its origin just
+       behind the knee, down the shank, over the heel, across the tarsometatarsal joint into the
+       plantar aponeurosis. Each straight piece crosses one joint, so each joint's moment arm
+       depends on that joint's angle alone. Sites only, no wrapping geoms: a straight piece
+       between two sites cannot change sides as a wrap can, and these stay on their side over
+       every joint's whole range (hillmt_mj.studies.frog.path gives the measured arms).
+       The heel's offset is frog.build_spec's: it sets the ankle's arm in the start pose from
+       Frog.ankle_ema; the 4.76 mm here is that of EMA 0.07. -->
+  <tendon>
+    <spatial name="frog_left_plantaris_path" width="0.0004" rgba="0.9 0.85 0.7 1">
+      <site site="frog_left_plantaris_knee_proximal"/>
+      <site site="frog_left_plantaris_knee_distal"/>
+      <site site="frog_left_plantaris_shank"/>
+      <site site="frog_left_plantaris_heel"/>
+      <site site="frog_left_plantaris_tmt_proximal"/>
+      <site site="frog_left_plantaris_tmt_distal"/>
+    </spatial>
+    <spatial name="frog_right_plantaris_path" width="0.0004" rgba="0.9 0.85 0.7 1">
+      <site site="frog_right_plantaris_knee_proximal"/>
+      <site site="frog_right_plantaris_knee_distal"/>
+      <site site="frog_right_plantaris_shank"/>
+      <site site="frog_right_plantaris_heel"/>
+      <site site="frog_right_plantaris_tmt_proximal"/>
+      <site site="frog_right_plantaris_tmt_distal"/>
+    </spatial>
+  </tendon>
 </mujoco>

@@ -41,7 +41,9 @@ def fixed():
 
 def test_the_frog_file_loads_and_steps_in_plain_mujoco_and_holds_no_muscle():
     m = mujoco.MjModel.from_xml_path(str(frog.FROG_XML))
-    assert m.nu == 0 and m.na == 0 and m.ntendon == 0
+    assert m.nu == 0 and m.na == 0
+    # Its only tendons: the plantaris' paths, which a unit goes on in frog.build_spec.
+    assert [m.tendon(i).name for i in range(m.ntendon)] == [f"frog_{s}_plantaris_path" for s in anatomy.SIDES]
     assert m.njnt == 3 + 2 * len(anatomy.JOINTS)
     d = mujoco.MjData(m)
     mujoco.mj_step(m, d, 100)
@@ -82,17 +84,25 @@ def test_the_right_leg_is_the_exact_mirror_image_of_the_left():
             )
 
 
-def test_the_frog_has_a_unit_per_muscle_and_leg_and_the_plantaris_spans_knee_ankle_and_tmt():
-    m = frog.build(frog.Frog())
-    units = {u.prefix for u in hillmt_mj.Controller(m).units}
-    assert units == set(frog.UNIT_PREFIXES)
-    tendon = m.tendon("left/plantaris/hillmt_mt")
-    start, n = m.tendon_adr[tendon.id], m.tendon_num[tendon.id]
-    joints = {m.joint(m.wrap_objid[w]).name for w in range(start, start + n)}
-    assert joints == {"frog_left_knee", "frog_left_ankle", "frog_left_tmt"}
+@pytest.mark.parametrize("on_path", [True, False])
+def test_the_frog_has_a_unit_per_muscle_and_leg_and_the_plantaris_spans_knee_ankle_and_tmt(on_path):
+    m = frog.build(frog.Frog(plantaris_path=on_path))
+    units = {u.prefix: u for u in hillmt_mj.Controller(m).units}
+    assert set(units) == set(frog.UNIT_PREFIXES)
+    tendon = units["left/plantaris/"].tendon
+    start, n = m.tendon_adr[tendon], m.tendon_num[tendon]
+    if on_path:  # its spatial tendon's sites: on the thigh, the shank, the tarsus and the foot
+        assert m.tendon(tendon).name == "frog_left_plantaris_path"
+        bodies = {m.body(m.site_bodyid[m.wrap_objid[w]]).name for w in range(start, start + n)}
+        assert bodies == {f"frog_left_{b}" for b in ("thigh", "shank", "tarsus", "foot")}
+    else:
+        joints = {m.joint(m.wrap_objid[w]).name for w in range(start, start + n)}
+        assert joints == {"frog_left_knee", "frog_left_ankle", "frog_left_tmt"}
     # Every leg joint has a muscle on each side: none is moved by the water and the stops alone.
     for joint in anatomy.JOINTS:
-        arms = [a for s in anatomy.MUSCLES for j, a in zip(s.joints, s.moment_arms_m, strict=True) if j == joint]
+        arms = [
+            a for s in anatomy.MUSCLES for j, a in zip(s.joints, s.moment_arms_m, strict=True) if j == joint
+        ]
         assert min(arms) < 0.0 < max(arms), joint
     arm = 0.07 * anatomy.ANKLE_OUT_LEVER_M
     assert 0.05 <= arm / anatomy.ANKLE_OUT_LEVER_M <= 0.087  # Richards & Clemente 2013

@@ -34,6 +34,7 @@ from hillmt_mj.sim import unit_state
 from hillmt_mj.sim.mjstep import record
 from hillmt_mj.sim.states import States
 from hillmt_mj.studies.frog import anatomy
+from hillmt_mj.studies.frog import path as plantaris_path
 from hillmt_mj.studies.frog.anatomy import JOINTS, SIDES
 
 FROG_XML = MJCF_DIR / "frog.xml"
@@ -74,6 +75,10 @@ class Frog:
             bursts is this over its F_max (`anatomy.RESTING_FORCE_N`); 0 for
             the paper's excitation, off outside the burst.
         timestep_s: integration step (s), RK4.
+        plantaris_path: the plantaris on its spatial tendon over knee, ankle
+            and tarsometatarsal joint (`path`: its ankle arm changes with the
+            pose, ankle_ema its EMA in the start pose); False: on the joints,
+            with constant moment arms (`muscle_specs`), the paper's pulley.
     """
 
     body: str = "free"
@@ -85,6 +90,7 @@ class Frog:
     muscles: tuple[str, ...] | None = None
     resting_force_N: float = anatomy.RESTING_FORCE_N
     timestep_s: float = 2.5e-5
+    plantaris_path: bool = True
 
     def __post_init__(self):
         if self.body not in BODIES:
@@ -166,6 +172,13 @@ def build_spec(frog: Frog, *, path=None) -> mujoco.MjSpec:
     spec = mujoco.MjSpec.from_file(str(path or FROG_XML))
     if spec.joint(joint_name("left", "ankle")) is None:
         raise ModelError(f"{str(path)!r} holds no frog (no joint {joint_name('left', 'ankle')})")
+    on_path = frog.plantaris_path and (frog.muscles is None or "plantaris" in frog.muscles)
+    if on_path:
+        arm = frog.ankle_ema * anatomy.ANKLE_OUT_LEVER_M
+        plantaris_path.set_heel(spec, ankle_arm_m=arm, xml=str(path or FROG_XML))
+    else:  # no unit on the paths: the model is the joint-attached frog's
+        for side in SIDES:
+            spec.delete(spec.tendon(plantaris_path.tendon_name(side)))
     if frog.body == "fixed":
         # No joint: the torso is welded to the world, its displacement exactly 0.
         for name in BODY_JOINTS:
@@ -184,6 +197,14 @@ def build_spec(frog: Frog, *, path=None) -> mujoco.MjSpec:
                 (j, a) for j, a in zip(muscle.joints, muscle.moment_arms_m, strict=True) if j not in frog.held
             ]
             if not kept:
+                continue
+            if on_path and muscle.name == "plantaris":
+                hillmt_mj.attach(
+                    spec,
+                    prefix=f"{side}/{muscle.name}/",
+                    params=muscle.muscle,
+                    tendon=plantaris_path.tendon_name(side),
+                )
                 continue
             hillmt_mj.attach(
                 spec,
@@ -467,6 +488,7 @@ PAPER_CHECK = dict(
     resting_force_N=0.0,
     strokes=1,
     period_s=0.6,
+    plantaris_path=False,
 )
 
 
