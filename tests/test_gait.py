@@ -172,7 +172,8 @@ def test_activation_overlap_is_the_hand_made_time_both_groups_are_active():
     assert gait.activation_overlap(dataclasses.replace(s, states=quiet)) == [0.0]
 
 
-def test_the_joint_attached_plantaris_has_its_constant_arm_over_the_law_of_cosines_lever(swim):
+def test_the_joint_attached_plantaris_has_its_constant_arm_over_the_law_of_cosines_lever():
+    swim = frog.simulate(frog.Frog(strokes=1, plantaris_path=False))
     m = swim.model
     tendon = m.tendon("left/plantaris/hillmt_mt").id
     on_joints = m.wrap_type[m.tendon_adr[tendon]] == mujoco.mjtWrap.mjWRAP_JOINT
