@@ -15,12 +15,20 @@ a point at e behind the axis gives r close to e sin(theta), theta the
 ankle's included angle. `set_heel` places it so that r in the start pose is
 Frog.ankle_ema times `anatomy.ANKLE_OUT_LEVER_M`.
 
-Measured (MuJoCo's ten_J, each joint swept over its whole range with the
-others at the start pose, and again at the extended pose; EMA 0.07, heel
-4.59 mm): knee -0.998 to -0.187 mm (-0.984 at the start pose, the
-joint-attached plantaris' -1 mm), ankle +0.847 to +4.59 mm (+2.296 at the
-start pose: EMA 0.026 to 0.140 over the ankle's range), tarsometatarsal
-+1.368 to +1.820 mm (+1.499 at the start pose), hip 0 (tests/test_frog_path.py).
+Measured (MuJoCo's ten_J, each joint swept over its whole range, 301
+angles, with the other joints at the start pose and again at the extended
+pose: the same to 1e-15 m; tests/test_frog_path.py):
+- knee -0.998 to -0.187 mm (-0.984 in the start pose; the joint-attached
+  plantaris' -1 mm), tarsometatarsal +1.368 to +1.820 mm (+1.499 in the
+  start pose; +1.5 mm), hip 0;
+- ankle, largest (= the heel's offset) near a right angle, smallest at
+  full extension: EMA 0.05, heel 3.15 mm: +0.51 to +3.15 mm; EMA 0.07,
+  heel 4.76 mm: +0.89 to +4.76 mm (EMA 0.027-0.145 of the 32.8 mm
+  out-lever); EMA 0.087, heel 6.35 mm: +1.39 to +6.35 mm.
+Over a swim (EMA 0.07, 3 strokes, `gait.plantaris_ankle_ema`, r over the
+ankle-to-web distance): 0.053-0.150 at a 0.5 s period, gear ratio 6.7-18.7
+(0.049-0.150 at 0.3 s, 0.052-0.150 at 0.7 s), against Richards & Clemente's
+0.05-0.087 (gear ratio 11.5-20): the heel's geometry, not tuned.
 """
 
 from __future__ import annotations
