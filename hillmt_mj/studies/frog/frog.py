@@ -172,13 +172,12 @@ def build_spec(frog: Frog, *, path=None) -> mujoco.MjSpec:
     spec = mujoco.MjSpec.from_file(str(path or FROG_XML))
     if spec.joint(joint_name("left", "ankle")) is None:
         raise ModelError(f"{str(path)!r} holds no frog (no joint {joint_name('left', 'ankle')})")
-    on_path = frog.plantaris_path and (frog.muscles is None or "plantaris" in frog.muscles)
-    if on_path:
-        arm = frog.ankle_ema * anatomy.ANKLE_OUT_LEVER_M
-        plantaris_path.set_heel(spec, ankle_arm_m=arm, xml=str(path or FROG_XML))
-    else:  # no unit on the paths: the model is the joint-attached frog's
-        for side in SIDES:
-            spec.delete(spec.tendon(plantaris_path.tendon_name(side)))
+    on_path = plantaris_path.prepare(
+        spec,
+        used=frog.plantaris_path and (frog.muscles is None or "plantaris" in frog.muscles),
+        ankle_arm_m=frog.ankle_ema * anatomy.ANKLE_OUT_LEVER_M,
+        xml=str(path or FROG_XML),
+    )
     if frog.body == "fixed":
         # No joint: the torso is welded to the world, its displacement exactly 0.
         for name in BODY_JOINTS:
@@ -199,20 +198,11 @@ def build_spec(frog: Frog, *, path=None) -> mujoco.MjSpec:
             if not kept:
                 continue
             if on_path and muscle.name == "plantaris":
-                hillmt_mj.attach(
-                    spec,
-                    prefix=f"{side}/{muscle.name}/",
-                    params=muscle.muscle,
-                    tendon=plantaris_path.tendon_name(side),
-                )
-                continue
-            hillmt_mj.attach(
-                spec,
-                prefix=f"{side}/{muscle.name}/",
-                params=muscle.muscle,
-                joint=tuple(joint_name(side, j) for j, _ in kept),
-                moment_arm_m=tuple(a for _, a in kept),
-            )
+                where = {"tendon": plantaris_path.tendon_name(side)}
+            else:
+                joints = tuple(joint_name(side, j) for j, _ in kept)
+                where = {"joint": joints, "moment_arm_m": tuple(a for _, a in kept)}
+            hillmt_mj.attach(spec, prefix=f"{side}/{muscle.name}/", params=muscle.muscle, **where)
         for blade in anatomy.LEG_BLADES:
             hillmt_mj.add_drag(
                 spec,

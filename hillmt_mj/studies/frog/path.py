@@ -104,6 +104,19 @@ def set_heel(spec: mujoco.MjSpec, *, ankle_arm_m: float, xml: str) -> float:
     return offset
 
 
+def prepare(spec: mujoco.MjSpec, *, used: bool, ankle_arm_m: float, xml: str) -> bool:
+    """Set both heels for `ankle_arm_m` (m) where the plantaris goes on its paths; else delete the paths.
+
+    Without a unit on them the model is the joint-attached frog's. Returns `used`.
+    """
+    if used:
+        set_heel(spec, ankle_arm_m=ankle_arm_m, xml=xml)
+    else:
+        for side in anatomy.SIDES:
+            spec.delete(spec.tendon(tendon_name(side)))
+    return used
+
+
 def moment_arms_m(m: mujoco.MjModel, d: mujoco.MjData, tendon: int) -> np.ndarray:
     """A tendon's moment arms r = -dL/dq at d's pose (m per dof unit), shape (nv,); d's kinematics done."""
     return -tendon_moment_arms(m, d, tendon)
