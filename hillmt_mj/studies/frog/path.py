@@ -29,6 +29,14 @@ Over a swim (EMA 0.07, 3 strokes, `gait.plantaris_ankle_ema`, r over the
 ankle-to-web distance): 0.053-0.150 at a 0.5 s period, gear ratio 6.7-18.7
 (0.049-0.150 at 0.3 s, 0.052-0.150 at 0.7 s), against Richards & Clemente's
 0.05-0.087 (gear ratio 11.5-20): the heel's geometry, not tuned.
+The swim on the path (3 strokes; the joint-attached plantaris' in brackets):
+stroke displacements 0.3 s: 61, 26, 38 mm (62, 46, 37); 0.5 s: 80, -3.1,
+42 mm (76, 53, 51); 0.7 s: 95, -30, 50 mm (86, 62, 58). At 0.5 and 0.7 s
+the second stroke goes backwards: the ankle re-folds less in the recovery
+(-1.17 rad at 0.5 s against -1.80 on the joints), the plantaris' arm near
+a right angle being twice its start's. Unchanged: the knee alone past a
+limit, 1.2-2.1% of a run, 0.041 rad at most; no contact; activation
+overlap 0.8-1.9% of a cycle; left and right identical (0.0).
 """
 
 from __future__ import annotations
