@@ -35,6 +35,7 @@ from hillmt_mj.sim import unit_state
 from hillmt_mj.sim.mjstep import record
 from hillmt_mj.sim.states import States
 from hillmt_mj.studies.frog import anatomy, replay
+from hillmt_mj.studies.frog import path as plantaris_path
 from hillmt_mj.studies.frog.anatomy import JOINTS, SIDES
 
 FROG_XML = MJCF_DIR / "frog.xml"
@@ -80,6 +81,10 @@ class Frog:
             bursts is this over its F_max (`anatomy.RESTING_FORCE_N`); 0 for
             the paper's excitation, off outside the burst.
         timestep_s: integration step (s), RK4.
+        plantaris_path: the plantaris on its spatial tendon over knee, ankle
+            and tarsometatarsal joint (`path`: its ankle arm changes with the
+            pose, ankle_ema its EMA in the start pose); False: on the joints,
+            with constant moment arms (`muscle_specs`), the paper's pulley.
     """
 
     body: str = "free"
@@ -92,6 +97,7 @@ class Frog:
     paper_plantaris: bool = False
     resting_force_N: float = anatomy.RESTING_FORCE_N
     timestep_s: float = 2.5e-5
+    plantaris_path: bool = True
 
     def __post_init__(self):
         if self.body not in BODIES:
@@ -180,6 +186,12 @@ def build_spec(frog: Frog, *, path=None) -> mujoco.MjSpec:
     spec = mujoco.MjSpec.from_file(str(path or FROG_XML))
     if spec.joint(joint_name("left", "ankle")) is None:
         raise ModelError(f"{str(path)!r} holds no frog (no joint {joint_name('left', 'ankle')})")
+    on_path = plantaris_path.prepare(
+        spec,
+        used=frog.plantaris_path and (frog.muscles is None or "plantaris" in frog.muscles),
+        ankle_arm_m=frog.ankle_ema * anatomy.ANKLE_OUT_LEVER_M,
+        xml=str(path or FROG_XML),
+    )
     if frog.body == "fixed":
         # No joint: the torso is welded to the world, its displacement exactly 0.
         for name in BODY_JOINTS:
@@ -199,13 +211,12 @@ def build_spec(frog: Frog, *, path=None) -> mujoco.MjSpec:
             ]
             if not kept:
                 continue
-            hillmt_mj.attach(
-                spec,
-                prefix=f"{side}/{muscle.name}/",
-                params=muscle.muscle,
-                joint=tuple(joint_name(side, j) for j, _ in kept),
-                moment_arm_m=tuple(a for _, a in kept),
-            )
+            if on_path and muscle.name == "plantaris":
+                where = {"tendon": plantaris_path.tendon_name(side)}
+            else:
+                joints = tuple(joint_name(side, j) for j, _ in kept)
+                where = {"joint": joints, "moment_arm_m": tuple(a for _, a in kept)}
+            hillmt_mj.attach(spec, prefix=f"{side}/{muscle.name}/", params=muscle.muscle, **where)
         for blade in anatomy.LEG_BLADES:
             hillmt_mj.add_drag(
                 spec,
@@ -419,6 +430,7 @@ PAPER_CHECK = dict(
     paper_plantaris=True,
     strokes=1,
     period_s=0.6,
+    plantaris_path=False,
 )
 
 
