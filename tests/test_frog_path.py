@@ -18,12 +18,12 @@ EXTENDED = "extended"
 
 @pytest.fixture(scope="module")
 def model():
-    return frog.build(frog.Frog())
+    return frog.build(frog.Frog(plantaris_path=True))
 
 
 @pytest.fixture(scope="module")
 def swim():
-    return frog.simulate(frog.Frog(strokes=1))
+    return frog.simulate(frog.Frog(strokes=1, plantaris_path=True))
 
 
 def _arms(m, d, qpos, side):
@@ -76,7 +76,7 @@ def test_each_joints_arm_keeps_its_sign_over_its_whole_range(model, side, pose):
 
 @pytest.mark.parametrize("ema", [0.05, 0.07, 0.087])
 def test_the_start_pose_ankle_arm_is_ankle_ema_times_the_out_lever(ema):
-    m = frog.build(frog.Frog(ankle_ema=ema))
+    m = frog.build(frog.Frog(ankle_ema=ema, plantaris_path=True))
     d = mujoco.MjData(m)
     for side in anatomy.SIDES:
         arms = _arms(m, d, m.qpos0, side)

@@ -113,6 +113,7 @@ OWNS = {
             "traces_fixed.csv",
             "budget_free.csv",
             "periods.csv",
+            "path.csv",
             "ema.png",
             "workloop.png",
             "swim.png",

@@ -84,7 +84,10 @@ class Frog:
         plantaris_path: the plantaris on its spatial tendon over knee, ankle
             and tarsometatarsal joint (`path`: its ankle arm changes with the
             pose, ankle_ema its EMA in the start pose); False: on the joints,
-            with constant moment arms (`muscle_specs`), the paper's pulley.
+            with constant moment arms (`muscle_specs`), the paper's pulley: the
+            default, since on its path the frog's second stroke goes backwards
+            (FROG.md, path.csv: the resting tones' moments at the ankle no
+            longer cancel where the path's arm grows).
     """
 
     body: str = "free"
@@ -97,7 +100,7 @@ class Frog:
     paper_plantaris: bool = False
     resting_force_N: float = anatomy.RESTING_FORCE_N
     timestep_s: float = 2.5e-5
-    plantaris_path: bool = True
+    plantaris_path: bool = False
 
     def __post_init__(self):
         if self.body not in BODIES:

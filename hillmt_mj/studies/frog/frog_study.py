@@ -46,11 +46,11 @@ def _trace_columns(frame: pd.DataFrame) -> pd.DataFrame:
     return frame[keep]
 
 
-def simulate_row(ema: float, body: str, *, strokes: int = 3):
+def simulate_row(ema: float, body: str, *, strokes: int = 3, plantaris_path: bool = False):
     """One condition: (its study.csv row, the Swim, its summary, its Budget)."""
     from hillmt_mj.studies.frog import frog, outputs
 
-    swim = frog.simulate(frog.Frog(body=body, ankle_ema=ema, strokes=strokes))
+    swim = frog.simulate(frog.Frog(body=body, ankle_ema=ema, strokes=strokes, plantaris_path=plantaris_path))
     summary = outputs.summary(swim)
     budget = outputs.budget(swim)
     left, right = summary["units"][UNIT], summary["units"][MIRROR]
@@ -81,6 +81,14 @@ def simulate_row(ema: float, body: str, *, strokes: int = 3):
         "budget_closure": budget.closure,
         "timestep_s": swim.frog.timestep_s,
         "units": len(swim.states),
+        "plantaris_path": plantaris_path,
+        "ankle_at_first_cycle_end_rad": float(
+            swim.qpos[
+                np.searchsorted(swim.time_s, swim.frog.period_s - 1e-9),
+                swim.model.joint("frog_left_ankle").qposadr[0],
+            ]
+        ),
+        **{f"stroke_{k + 1}_displacement_m": s["displacement_m"] for k, s in enumerate(summary["strokes"])},
         "power_stroke_end_s": swim.frog.flexor_onset_s,
     }
     return row, swim, summary, budget
@@ -98,9 +106,12 @@ def run(out: pathlib.Path, *, emas=EMAS, periods=period_study.PERIODS_S, progres
     out.mkdir(parents=True, exist_ok=True)
     rows, stroke_rows = [], []
     conditions = [(ema, body) for ema in emas for body in BODY_NAMES]
-    steps = len(conditions) + len(periods) + 1
+    steps = len(conditions) + len(periods) + 2
     with notice.bar(total=steps, desc="swim study", unit="step", progress=progress) as bar:
         _swims(out, conditions, rows, stroke_rows, outputs, bar)
+        bar.set_postfix_str("the plantaris on its tendon path")
+        _write_csv(out / "path.csv", pd.DataFrame([simulate_row(TRACE_EMA, "free", plantaris_path=True)[0]]))
+        bar.update(1)
         period_study.sweep(out, bar, periods=periods)
         bar.set_postfix_str("figures and FROG.md")
         _write_csv(out / "study.csv", pd.DataFrame(rows))
@@ -347,6 +358,8 @@ def render(out: pathlib.Path) -> str:
         "cycle, a unit counted active above 5% of its peak); a value past its bound is in bold:",
         "",
         *published.checks(study),
+        "",
+        *published.path_paragraph(next(pd.read_csv(out / "path.csv").itertuples()), free),
         "",
         f"The frog's own mass is {free.body_mass_kg * 1e3:.2f} g; the feet carry"
         f" {free.feet_added_mass_kg * 1e3:.2f} g of added mass more (the",

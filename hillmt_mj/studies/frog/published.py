@@ -125,3 +125,37 @@ def _mark(value: float, bound: float, fmt: str) -> str:
     """The value, in bold with its bound where it passes it."""
     text = format(value, fmt)
     return text if value <= bound else f"**{text} (> {bound:g})**"
+
+
+def path_paragraph(path, free) -> list[str]:
+    """The plantaris on its tendon path (path.csv's row) beside the default frog's (study.csv's, free)."""
+    strokes = sorted(c for c in path._fields if c.startswith("stroke_") and c.endswith("_displacement_m"))
+    on_path = [getattr(path, c) * 1e3 for c in strokes]
+    on_joints = [getattr(free, c) * 1e3 for c in strokes]
+    backwards = [k + 1 for k, d in enumerate(on_path) if d <= 0.0]
+    lines = [
+        "**The plantaris along its tendon path** (`Frog(plantaris_path=True)`, `path.csv`; the path and",
+        "its measured moment arms: `hillmt_mj/studies/frog/path.py`). Its ankle EMA runs"
+        f" {path.plantaris_ankle_ema_min:.3f}–{path.plantaris_ankle_ema_max:.3f}",
+        f"over the extensions (gear ratio {1 / path.plantaris_ankle_ema_max:.1f}–"
+        f"{1 / path.plantaris_ankle_ema_min:.1f}), against Richards & Clemente's 0.050–0.087",
+        "(11.5–20): the heel's geometry, not tuned. On its joints, the default, the plantaris' EMA runs",
+        f"{free.plantaris_ankle_ema_min:.3f}–{free.plantaris_ankle_ema_max:.3f}, only the out-lever"
+        " changing with the foot's pose. The stroke displacements (mm) are",
+        f"{_mm(on_path)} on the path against {_mm(on_joints)} on the joints.",
+    ]
+    if backwards:
+        lines += [
+            f"On the path stroke {', '.join(map(str, backwards))} goes backwards, so the default frog keeps",
+            "the plantaris on its joints. Why: the path's ankle arm grows towards a right angle (to",
+            "about twice its start value), so in the glide the resting tones' moments at the ankle no",
+            "longer cancel and the plantaris' tone unfolds the ankle: at the end of the first cycle the",
+            f"ankle is at {path.ankle_at_first_cycle_end_rad:.2f} rad on the path against"
+            f" {free.ankle_at_first_cycle_end_rad:.2f} rad on the joints",
+            "(0 is straight), and the next power stroke starts half-extended. Nothing was tuned to hide it.",
+        ]
+    return lines
+
+
+def _mm(values: list[float]) -> str:
+    return ", ".join(f"{v:.1f}" for v in values)
