@@ -144,6 +144,7 @@
             <geom name="frog_left_tarsus_geom" class="frog_skin" contype="2" conaffinity="9" size="0.002" fromto="0 0 0 0.013 0 0"/>
             <site name="frog_left_plantaris_insertion" class="frog_path" pos="0.003 -0.003 0.003"/>
             <site name="frog_left_ankle_flexor_insertion" class="frog_path" pos="0.004 0.003 -0.003"/>
+            <site name="frog_left_tmt_flexor_origin" class="frog_path" pos="0.007 -0.002 -0.002"/>
             <site name="frog_left_plantaris_heel" class="frog_plantaris_via" pos="-0.00476 0 0"/>
             <site name="frog_left_plantaris_tmt_proximal" class="frog_plantaris_via" pos="0.012 0.00182 0"/>
 
@@ -156,6 +157,7 @@
               <geom name="frog_left_web" class="frog_web" contype="2" conaffinity="9" size="0.0165 0.0006 0.0075" pos="0.0165 0 0"/>
               <!-- The web's centre of pressure, its blade element's normal along local y. -->
               <site name="frog_left_foot_drag" pos="0.0198 0 0"/>
+              <site name="frog_left_tmt_flexor_insertion" class="frog_path" pos="0.006 -0.002 -0.002"/>
               <site name="frog_left_plantaris_tmt_distal" class="frog_plantaris_via" pos="0.001 0.00182 0"/>
             </body>
           </body>
@@ -192,6 +194,7 @@
             <geom name="frog_right_tarsus_geom" class="frog_skin" contype="4" conaffinity="9" size="0.002" fromto="0 0 0 0.013 0 0"/>
             <site name="frog_right_plantaris_insertion" class="frog_path" pos="0.003 0.003 0.003"/>
             <site name="frog_right_ankle_flexor_insertion" class="frog_path" pos="0.004 -0.003 -0.003"/>
+            <site name="frog_right_tmt_flexor_origin" class="frog_path" pos="0.007 0.002 -0.002"/>
             <site name="frog_right_plantaris_heel" class="frog_plantaris_via" pos="-0.00476 0 0"/>
             <site name="frog_right_plantaris_tmt_proximal" class="frog_plantaris_via" pos="0.012 -0.00182 0"/>
 
@@ -200,6 +203,7 @@
               <inertial pos="0.0192225 0 0" mass="0.003" diaginertia="1.0e-8 6.2204e-8 5.2360e-8"/>
               <geom name="frog_right_web" class="frog_web" contype="4" conaffinity="9" size="0.0165 0.0006 0.0075" pos="0.0165 0 0"/>
               <site name="frog_right_foot_drag" pos="0.0198 0 0"/>
+              <site name="frog_right_tmt_flexor_insertion" class="frog_path" pos="0.006 0.002 -0.002"/>
               <site name="frog_right_plantaris_tmt_distal" class="frog_plantaris_via" pos="0.001 -0.00182 0"/>
             </body>
           </body>

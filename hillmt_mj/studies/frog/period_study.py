@@ -53,7 +53,7 @@ STEADY_TOLERANCE = 0.05
 FROG_MASS_KG = 0.030
 #: The periods `hillmt swim --period` accepts (s), (lo, hi): those the committed periods.csv shows
 #: the frog swims at (`served`); update it from that table when the model changes.
-SERVED_PERIODS_S = (0.4, 0.76)
+SERVED_PERIODS_S = (0.3, 0.76)
 TABLE = "periods.csv"
 SWIM_COLOR, NO_SWIM_COLOR = "#1a9641", "#d7191c"
 FIGURE = "periods.png"
