@@ -16,6 +16,8 @@ import math
 
 from hillmt_mj.params import Muscle
 
+#: Each foot's added mass (kg), in its inertial in mjcf/frog.xml (+ 0.525 g of foot = the paper's 3 g).
+FOOT_ADDED_MASS_KG = 2.475e-3
 #: Snout-vent length (m): ASSUMPTION, the low end of adult males' 60-80 mm
 #: (a 30 g frog is a small adult).
 BODY_LENGTH_M = 0.065

@@ -29,8 +29,6 @@ from hillmt_mj.studies.frog.frog import PREFIX, Swim, joint_name
 
 #: The mirror plane each leg touches where it would touch the other leg (mjcf/frog.xml: a half-plane a leg).
 MIRROR_GEOMS = ("frog_mirror_left", "frog_mirror_right")
-#: Each foot's added mass (kg), in its inertial in mjcf/frog.xml (+ 0.525 g of foot = the paper's 3 g).
-FOOT_ADDED_MASS_KG = 2.475e-3
 #: A stroke's onset: the summed extension velocity rises through this share of its cycle's peak (1).
 ONSET_SHARE = 0.1
 #: A unit is "active" while its activation exceeds this share of its own peak over the run (1).
@@ -213,7 +211,10 @@ def power_strokes(swim: Swim) -> list[dict]:
       to <= 0 (the summed extension angle peaks), else the cycle's end;
     - extension_angle_rad: the summed extension over it, w's integral (rad);
     - peak_speed_s, peak_speed_m_per_s: the body's peak speed along its
-      heading between the onset and the cycle's end (s, m/s): the stroke's end;
+      heading between the onset and the recovery's onset (the first sample
+      after the extension where w falls below -ONSET_SHARE of its peak),
+      else the cycle's end (s, m/s): the stroke's end (later, the torso's
+      speed spikes as the legs fold: not the power stroke's);
     - peak_thrust_share_of_extension: (time of the left foot's peak thrust
       within the extension - onset) / (extension_end - onset) (1);
     - mean_thrust_N: the left foot's thrust averaged over the stroke, onset
@@ -245,7 +246,9 @@ def power_strokes(swim: Swim) -> list[dict]:
             onset = first + (int(below[-1]) + 1 if len(below) else 0)
             falls = np.flatnonzero(w[peak : last + 1] <= 0.0)
             end = peak + int(falls[0]) if len(falls) else last
-            fastest = onset + int(np.argmax(speed[onset : last + 1]))
+            folds = np.flatnonzero(w[end : last + 1] < -ONSET_SHARE * w[peak])
+            recovery = end + int(folds[0]) if len(folds) else last
+            fastest = onset + int(np.argmax(speed[onset : recovery + 1]))
             top = onset + int(np.argmax(split["thrust_N"][onset : end + 1]))
             s = slice(onset, fastest + 1)
             duration = float(t[fastest] - t[onset])
@@ -457,7 +460,7 @@ def plantaris_ankle_ema(swim: Swim, strokes: list[dict]) -> dict | None:
 def masses(swim: Swim) -> dict:
     """The frog's real mass and its added masses (kg).
 
-    The feet's added mass (FOOT_ADDED_MASS_KG each) is lumped into their
+    The feet's added mass (`anatomy.FOOT_ADDED_MASS_KG` each) is lumped into their
     inertials in mjcf/frog.xml, real mass in every direction; the torso's is
     its slides' armature (None with the body fixed: no slides).
 
@@ -475,8 +478,8 @@ def masses(swim: Swim) -> dict:
         for axis in ("x",)
     }
     return {
-        "body_mass_kg": total - feet * FOOT_ADDED_MASS_KG,
-        "added_mass_kg": {"feet": feet * FOOT_ADDED_MASS_KG, **slides},
+        "body_mass_kg": total - feet * anatomy.FOOT_ADDED_MASS_KG,
+        "added_mass_kg": {"feet": feet * anatomy.FOOT_ADDED_MASS_KG, **slides},
         "model_mass_kg": total,
     }
 

@@ -159,3 +159,32 @@ def path_paragraph(path, free) -> list[str]:
 
 def _mm(values: list[float]) -> str:
     return ", ".join(f"{v:.1f}" for v in values)
+
+
+def assumptions(free) -> list[str]:
+    """FROG.md's section on the assumptions that matter most, for the default frog's study.csv row."""
+    return [
+        "## Assumptions",
+        "",
+        "Every number of `mjcf/frog.xml` and `anatomy.py`, with its status (VERIFIED, DERIVED or",
+        "ASSUMPTION) and source, is in [SOURCES.md](SOURCES.md). The ones that matter most here:",
+        "",
+        "- The segment lengths, masses and joint ranges are assumed: no *Xenopus* values could be read.",
+        "- Only the plantaris is the paper's muscle; the hip and knee extensors and the flexors are",
+        "  assumed in force, length and moment arm, and the plantaris' knee and tarsometatarsal arms",
+        "  are assumed. Every muscle has the frog's assumed 20 ms activation, not the paper's, and a",
+        "  0.1 N resting tone (SOURCES.md says why: without it the almost inactive muscles' stiff",
+        "  modes rang).",
+        "- The joints' passive tissue (a spring over the last 0.25 rad of each range, and against",
+        "  folding past the start pose) is assumed in form and size (SOURCES.md).",
+        "- The kick is symmetric: the torso slides forward only, and each leg meets the other on the",
+        "  mirror plane.",
+        "- The ankle's out-lever (32.8 mm) is derived from the assumed tarsus and foot.",
+        "- The torso's and legs' drag coefficients and the torso's added mass are textbook assumptions;",
+        "  the foot's C_d 1 on 5 cm² is the paper's.",
+        f"- The stroke period ({free.period_s:g} s) is inside Richards & Biewener's 0.23–0.76 s; the",
+        f"  bursts (the extensors' from 0 s, the flexors' from {free.power_stroke_end_s:g} s) are",
+        "  assumptions.",
+        "- Gravity is off (neutral buoyancy) and the frog swims in a plane.",
+        "",
+    ]
