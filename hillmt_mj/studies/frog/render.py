@@ -199,14 +199,18 @@ def write_video(path, frog, time_s, qpos, act, *, size=VIDEO_SIZE, fps=FPS, slow
     return len(samples)
 
 
-def frog_still(path, *, at_s: float = 0.06, size=STILL_SIZE) -> None:
-    """A PNG of the Xenopus frog, body free, mid-stroke (at_s, s: the extensors firing, legs half out)."""
+def frog_still(path, *, at_s: float | None = None, size=STILL_SIZE) -> None:
+    """A PNG of the Xenopus frog, body free, mid-stroke.
+
+    at_s: when (s); default the end of the extensors' burst, their activation's peak, legs half out.
+    """
     import matplotlib.image
     import numpy as np
 
     from hillmt_mj.studies.frog import frog as frog_lib
 
     swim = frog_lib.simulate(frog_lib.Frog(strokes=1))
+    at_s = swim.frog.extensor_burst_s if at_s is None else at_s
     k = int(np.clip(np.searchsorted(swim.time_s, at_s - 1e-12), 0, len(swim.time_s) - 1))
     painter = FrogPainter(swim.frog, size=size)
     try:
