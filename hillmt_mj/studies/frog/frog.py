@@ -260,12 +260,17 @@ def build(frog: Frog, *, path=None) -> mujoco.MjModel:
     return build_spec(frog, path=path).compile()
 
 
+def spec_of(frog: Frog, prefix: str) -> anatomy.MuscleSpec:
+    """A unit's muscle in this condition (`muscle_specs`: the plantaris at its EMA, with its activation)."""
+    name = prefix.split("/")[1]
+    return next(spec for spec in muscle_specs(frog) if spec.name == name)
+
+
 def schedules(frog: Frog, prefixes) -> dict:
     """Each unit's excitation: extensors then flexors, every cycle, frog.strokes times."""
-    muscles = {m.name: m for m in anatomy.MUSCLES}
     out = {}
     for prefix in prefixes:
-        muscle = muscles[prefix.split("/")[1]]
+        muscle = spec_of(frog, prefix)
         if muscle.group == "extensor":
             onset, burst = anatomy.EXTENSOR_ONSET_S, frog.extensor_burst_s
         else:
@@ -328,7 +333,7 @@ def simulate(frog: Frog) -> Swim:
     units = {u.prefix: u for u in hillmt_mj.Controller(m).units}
     controller = hillmt_mj.Controller(m, excitation=schedules(frog, units))
     for prefix in units:
-        muscle = next(s.muscle for s in anatomy.MUSCLES if s.name == prefix.split("/")[1])
+        muscle = spec_of(frog, prefix).muscle
         hillmt_mj.set_unit_state(m, d, prefix, activation=resting_excitation(frog, muscle) / muscle.act_b)
     recording = record(m, d, controller, t_end_s=frog.t_end_s, sample_every=frog.sample_every)
     qpos, qvel, act = recording
@@ -337,8 +342,8 @@ def simulate(frog: Frog) -> Swim:
     feet = {side: anatomy.FOOT.site.format(side=side) for side in SIDES}
     states = {}
     for j, (prefix, unit) in enumerate(units.items()):
-        side, name = prefix.split("/")[:2]
-        muscle = next(s for s in muscle_specs(frog) if s.name == name)
+        side = prefix.split("/")[0]
+        muscle = spec_of(frog, prefix)
         kept = [
             (jn, a) for jn, a in zip(muscle.joints, muscle.moment_arms_m, strict=True) if jn not in frog.held
         ]

@@ -23,7 +23,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from hillmt_mj.studies.frog import anatomy
+from hillmt_mj.studies.frog import anatomy, replay
 from hillmt_mj.studies.frog.anatomy import JOINTS, SIDES
 from hillmt_mj.studies.frog.frog import PREFIX, Swim, joint_name
 
@@ -312,12 +312,8 @@ def contact_forces(swim: Swim) -> dict[str, dict[str, float]]:
                 continue  # nothing touches: no need for the forces
             mujoco.mj_fwdVelocity(m, d)
             for dr in drags:
-                f = swim.blade_force_N[m.site(dr.site).name][k]
-                d.xfrc_applied[dr.body, :3] += f
-                d.xfrc_applied[dr.body, 3:] += np.cross(d.site_xpos[dr.site] - d.xipos[dr.body], f)
-            mujoco.mj_fwdActuation(m, d)
-            mujoco.mj_fwdAcceleration(m, d)
-            mujoco.mj_fwdConstraint(m, d)
+                replay.push(d, dr, swim.blade_force_N[m.site(dr.site).name][k])
+            replay.finish(m, d)
             now = {side: dict.fromkeys(PARTNERS, 0.0) for side in SIDES}
             for i in range(d.ncon):
                 pair = set(d.contact.geom[i])

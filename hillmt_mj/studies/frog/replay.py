@@ -17,6 +17,19 @@ def tissue_energy_J(m: mujoco.MjModel, ten_length) -> float:
     return float(np.sum(0.5 * k * outside * outside))
 
 
+def push(d: mujoco.MjData, drag, force) -> None:
+    """Add a blade's force (N, world frame) at its site to its body's xfrc_applied, as the callback does."""
+    d.xfrc_applied[drag.body, :3] += force
+    d.xfrc_applied[drag.body, 3:] += np.cross(d.site_xpos[drag.site] - d.xipos[drag.body], force)
+
+
+def finish(m: mujoco.MjModel, d: mujoco.MjData) -> None:
+    """The rest of mj_forward after the blades' forces are in: actuation, acceleration, constraints."""
+    mujoco.mj_fwdActuation(m, d)
+    mujoco.mj_fwdAcceleration(m, d)
+    mujoco.mj_fwdConstraint(m, d)
+
+
 def kinematics(m: mujoco.MjModel, qpos, qvel, act):
     """Per sample: every blade's velocity, normal and force, and the energy terms of `outputs.budget`.
 
@@ -57,12 +70,8 @@ def kinematics(m: mujoco.MjModel, qpos, qvel, act):
                 f = float(muscle.drag_force(along, beta_kg_per_m=dr.beta_kg_per_m)) * n_w
                 force[name][k], velocity[name][k], normal[name][k] = f, v, n_w
                 drag_power -= float(f @ v)
-                arm = d.site_xpos[dr.site] - d.xipos[dr.body]
-                d.xfrc_applied[dr.body, :3] += f
-                d.xfrc_applied[dr.body, 3:] += np.cross(arm, f)
-            mujoco.mj_fwdActuation(m, d)
-            mujoco.mj_fwdAcceleration(m, d)
-            mujoco.mj_fwdConstraint(m, d)
+                push(d, dr, f)
+            finish(m, d)
             mujoco.mj_mulM(m, d, mv, d.qvel)
             terms["kinetic_J"][k] = 0.5 * float(d.qvel @ mv)
             q = d.qpos[hinge] - m.qpos_spring[hinge]
