@@ -306,6 +306,27 @@ def test_unit_state_is_the_raw_arrays_through_the_laws():
         hillmt_mj.unit_state(m, d, "arm/")
 
 
+def test_unit_state_of_a_paper_unit_with_a_slack_tendon_measures_the_whole_mt():
+    """On its own tendon the MT is the CE at rest (lambda0 L_opt) plus the slack length, plus the change."""
+    spec = empty_host()
+    body = spec.worldbody.add_body(name="crank")
+    body.add_joint(name="hinge", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0.0, 0.0, 1.0])
+    body.mass, body.inertia, body.explicitinertial = MASS_KG, [MASS_KG * BIG_R_M**2] * 3, True
+    params = hillmt_mj.Muscle(optimal_fiber_length_m=0.025, tendon_slack_length_m=0.03)
+    hillmt_mj.attach(spec, prefix="leg/", params=params, joint="hinge", moment_arm_m=R_M)
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    rest = hillmt_mj.unit_state(m, d, "leg/")
+    assert rest.ce_length_m == pytest.approx(0.025, rel=1e-15) and rest.see_stretch_m == 0.0
+    assert rest.mt_length_m == pytest.approx(0.025 + 0.03, rel=1e-15) and rest.mt_length_change_m == 0.0
+    d.qpos[0] = 0.1
+    mujoco.mj_forward(m, d)
+    moved = hillmt_mj.unit_state(m, d, "leg/")
+    assert moved.mt_length_change_m == pytest.approx(-R_M * 0.1, rel=1e-12)
+    assert moved.mt_length_m == pytest.approx(0.055 - R_M * 0.1, rel=1e-12)
+
+
 def test_unit_state_of_the_trace_is_the_traces_convention():
     """A unit on the paper's crank, recorded: its state arrays are the reference's traces, signs and all."""
     m = crank().compile()
