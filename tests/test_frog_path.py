@@ -171,3 +171,33 @@ def test_the_right_path_is_the_left_mirrored(model):
         for site in path.SITES:
             left, right = (d.site_xpos[model.site(site.format(side=s)).id] for s in anatomy.SIDES)
             np.testing.assert_allclose(right, mirror @ left, rtol=0, atol=1e-15, err_msg=site)
+
+
+def test_the_replay_pulls_the_path_plantaris_as_the_controller_does(swim):
+    # The budget's and the contacts' replay run with no Controller; a unit on a tendon pulls
+    # through its force actuator's ctrl, which only the control callback writes. The replay
+    # writes it from the recorded CE state: the actuators' generalized forces are the run's.
+    import hillmt_mj
+    from hillmt_mj.control import install
+    from hillmt_mj.studies.frog import replay
+
+    m = swim.model
+    states = swim.states["left/plantaris/"]
+    k = int(np.argmax(states.mt_length_m - states.ce_length_m))  # the SEE at its most stretched
+    live, replayed = mujoco.MjData(m), mujoco.MjData(m)
+    for d in (live, replayed):
+        d.qpos[:], d.qvel[:], d.act[:] = swim.qpos[k], swim.qvel[k], swim.act[k]
+    units = [u.prefix for u in hillmt_mj.Controller(m).units]
+    with hillmt_mj.installed(hillmt_mj.Controller(m, excitation=frog.schedules(swim.frog, units)), live):
+        mujoco.mj_forward(m, live)
+    with install.open_loop():
+        mujoco.mj_fwdPosition(m, replayed)
+        mujoco.mj_fwdVelocity(m, replayed)
+        replay.finish(m, replayed, replay.tendon_units(m))
+    ankle = m.joint(frog.joint_name("left", "ankle")).dofadr[0]
+    pulling = [u for u in replay.tendon_units(m) if u.prefix == "left/plantaris/"][0]
+    assert -replayed.actuator_force[pulling.force] > 1.0  # N: the plantaris pulls hard here
+    np.testing.assert_allclose(replayed.qfrc_actuator, live.qfrc_actuator, rtol=1e-12, atol=1e-15)
+    assert replayed.qfrc_actuator[ankle] != 0.0
+    replay.finish(m, replayed)  # without the units: the plantaris is slack, its pull missing
+    assert abs(replayed.qfrc_actuator[ankle] - live.qfrc_actuator[ankle]) > 1e-4  # N m

@@ -303,6 +303,7 @@ def contact_forces(swim: Swim) -> dict[str, dict[str, float]]:
     drags = readback.find_drags(m)
     d = mujoco.MjData(m)
     f6 = np.zeros(6)
+    units = replay.tendon_units(m)
     with install.open_loop():  # the SEEs' force; the blades' is set by hand
         for k in range(len(swim.time_s)):
             d.qpos[:], d.qvel[:], d.act[:] = swim.qpos[k], swim.qvel[k], swim.act[k]
@@ -313,7 +314,7 @@ def contact_forces(swim: Swim) -> dict[str, dict[str, float]]:
             mujoco.mj_fwdVelocity(m, d)
             for dr in drags:
                 replay.push(d, dr, swim.blade_force_N[m.site(dr.site).name][k])
-            replay.finish(m, d)
+            replay.finish(m, d, units)
             now = {side: dict.fromkeys(PARTNERS, 0.0) for side in SIDES}
             for i in range(d.ncon):
                 pair = set(d.contact.geom[i])

@@ -23,8 +23,35 @@ def push(d: mujoco.MjData, drag, force) -> None:
     d.xfrc_applied[drag.body, 3:] += np.cross(d.site_xpos[drag.site] - d.xipos[drag.body], force)
 
 
-def finish(m: mujoco.MjModel, d: mujoco.MjData) -> None:
-    """The rest of mj_forward after the blades' forces are in: actuation, acceleration, constraints."""
+def tendon_units(m: mujoco.MjModel) -> list:
+    """The units that pull through a force actuator (a host's tendon: `hillmt_mj.attach(tendon=...)`).
+
+    Raises:
+        ValueError: one has the De Groote law, whose force needs its own solve (the frog has none).
+    """
+    from hillmt_mj.model import readback
+
+    units = [u for u in readback.find_units(m) if u.force >= 0]
+    for u in units:
+        if u.muscle.law != "paper":
+            raise ValueError(
+                f"replay: unit {u.prefix!r} has the {u.muscle.law} law; only the paper's is replayed"
+            )
+    return units
+
+
+def finish(m: mujoco.MjModel, d: mujoco.MjData, units=()) -> None:
+    """The rest of mj_forward after the blades' forces are in: actuation, acceleration, constraints.
+
+    `units` (`tendon_units`) get their force actuators' ctrl as the control
+    callback writes it, minus the SEE force (N), from the recorded CE state:
+    with no Controller installed nothing else sets it, and the unit would not pull.
+    """
+    from hillmt_mj.physics import muscle
+
+    for u in units:
+        stretch = d.actuator_length[u.ce] - u.mt_rest_length_m - d.act[u.ce_adr]
+        d.ctrl[u.force] = -muscle.see_force(stretch, stiffness_N_per_m=u.muscle.stiffness_N_per_m)
     mujoco.mj_fwdActuation(m, d)
     mujoco.mj_fwdAcceleration(m, d)
     mujoco.mj_fwdConstraint(m, d)
@@ -55,6 +82,7 @@ def kinematics(m: mujoco.MjModel, qpos, qvel, act):
     stiffness, damping = m.jnt_stiffness, m.dof_damping
     hinge = m.jnt_qposadr
     mv = np.empty(m.nv)
+    units = tendon_units(m)
     with install.open_loop():  # the SEEs' force; no Controller: the blades' is set by hand
         for k in range(n):
             d.qpos[:], d.qvel[:], d.act[:] = qpos[k], qvel[k], act[k]
@@ -71,7 +99,7 @@ def kinematics(m: mujoco.MjModel, qpos, qvel, act):
                 force[name][k], velocity[name][k], normal[name][k] = f, v, n_w
                 drag_power -= float(f @ v)
                 push(d, dr, f)
-            finish(m, d)
+            finish(m, d, units)
             mujoco.mj_mulM(m, d, mv, d.qvel)
             terms["kinetic_J"][k] = 0.5 * float(d.qvel @ mv)
             q = d.qpos[hinge] - m.qpos_spring[hinge]
