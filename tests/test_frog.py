@@ -264,6 +264,7 @@ def test_swim_json_trace_and_plot(tmp_path):
         "activation_overlap_share_of_cycle",
         "plantaris_ankle_ema",
         "mass",
+        "stiff_modes",
     }
     assert [s["forward"] for s in out["power_strokes"]] == [s["displacement_m"] > 0 for s in out["strokes"]]
     assert set(out["units"]) == set(frog.UNIT_PREFIXES)
@@ -451,3 +452,27 @@ def test_the_resting_tone_is_the_same_force_in_every_muscle(fixed):
             np.testing.assert_array_equal(
                 states.activation[before], anatomy.RESTING_FORCE_N / spec.muscle.f_max_N
             )
+
+
+def test_the_tone_floor_is_rk4s_limit_on_the_stiff_mode():
+    # The paper's plantaris lengthening at V_max (|g'| = 39.05) at the frog's 2.5e-5 s:
+    # k V_max |g'| dt / 2.785 = 1250 x 0.18 x 39.05 x 2.5e-5 / 2.785 N.
+    floor = anatomy.tone_floor_N(anatomy.PLANTARIS, timestep_s=2.5e-5)
+    assert floor == pytest.approx(1250.0 * 0.18 * 39.05 * 2.5e-5 / 2.785, rel=1e-9)
+    # At the floor the CE's rate times the step is RK4's limit.
+    from hillmt_mj.physics import muscle as law
+
+    p = anatomy.PLANTARIS
+    rate = law.ce_relaxation_rate_per_s(
+        float(law.force_velocity(-1.0)) * floor,
+        floor / p.f_max_N,
+        f_max_N=p.f_max_N,
+        v_max_m_per_s=p.v_max_m_per_s,
+        stiffness_N_per_m=p.stiffness_N_per_m,
+    )
+    assert rate * 2.5e-5 == pytest.approx(anatomy.RK4_REAL_LIMIT, rel=1e-9)
+    # The ring measured at dt 1e-4 s: the 5 N ankle flexor at 3% activation, lengthening at
+    # 0.8 V_max, was below this floor (4.1%).
+    ankle = next(s.muscle for s in anatomy.MUSCLES if s.name == "ankle_flexor")
+    ring = anatomy.tone_floor_N(ankle, timestep_s=1e-4, lengthening_share_of_v_max=0.8)
+    assert ring / ankle.f_max_N == pytest.approx(0.041, abs=5e-4) and ring / ankle.f_max_N > 0.03

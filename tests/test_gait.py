@@ -275,6 +275,7 @@ def test_the_summary_carries_the_gait_and_is_strict_json(swim):
         "activation_overlap_share_of_cycle",
         "plantaris_ankle_ema",
         "mass",
+        "stiff_modes",
     }
     assert len(summary["power_strokes"]) == swim.frog.strokes
     assert 0.0 <= summary["activation_overlap_share_of_cycle"] <= 1.0
@@ -284,3 +285,29 @@ def test_the_summary_carries_the_gait_and_is_strict_json(swim):
     assert summary["mass"]["added_mass_kg"]["torso_x"] is None
     assert set(summary["joints"]) == {"frog_left_ankle", "frog_right_ankle"}
     json.dumps(summary, allow_nan=False)
+
+
+def test_the_stiff_modes_are_k_vmax_slope_dt_over_capacity_at_each_sample(swim):
+    # Eq. 8b by hand at the worst unit's worst sample: rate x dt = k V_max |g'(f)| dt / C.
+    from hillmt_mj.physics import muscle as law
+    from hillmt_mj.sim.traces import derive
+
+    modes = outputs.stiff_modes(swim)
+    assert modes["rk4_limit"] == anatomy.RK4_REAL_LIMIT
+    assert set(modes["units"]) == set(swim.states)
+    worst = modes["worst_unit"]
+    assert modes["worst_rate_times_step"] == max(u["max_rate_times_step"] for u in modes["units"].values())
+    states = swim.states[worst]
+    m = states.params
+    k = int(np.flatnonzero(states.time_s == modes["units"][worst]["at_s"])[0])
+    lam = (m.optimal_length_m + states.ce_length_m[k] + 0.0) / m.optimal_length_m  # start ratio 1
+    capacity = m.f_max_N * states.activation[k] * np.exp(-((lam - 1.0) ** 2) / m.fl_shape)
+    f = derive(states).mt_force_N[k] / capacity
+    c = 7.56 / 0.25
+    slope = 5.0 / (1 + 4 * f) ** 2 if f <= 1.0 else 0.8 * (1 + c) / (0.8 + c * (1.8 - f)) ** 2
+    hand = m.stiffness_N_per_m * m.v_max_m_per_s * slope * swim.frog.timestep_s / capacity
+    assert m.start_length_ratio == 1.0 and not m.shortening_deactivation
+    assert law.inverse_force_velocity(f) > -law.MAX_LENGTHENING_SPEED  # below the cap
+    assert modes["units"][worst]["max_rate_times_step"] == pytest.approx(hand, rel=1e-9)
+    for unit in modes["units"].values():
+        assert 0.0 <= unit["share_of_samples_past_rk4_limit"] <= 1.0

@@ -81,3 +81,39 @@ def test_vector_drag_is_minus_beta_speed_times_velocity():
     v = np.array([[3.0, 4.0, 0.0], [0.0, 0.0, -1.0]])
     f = muscle.drag_force(v, beta_kg_per_m=np.array([2.0, 0.5]), axis=-1)
     np.testing.assert_array_equal(f, [[-30.0, -40.0, 0.0], [0.0, 0.0, 0.5]])
+
+
+def test_inverse_force_velocity_slope_on_hand_values_and_the_laws_own_difference():
+    # Shortening: -(1 + 4) / (1 + 4 f)^2; lengthening (Eq. 8b): -0.8 (1 + c) / (0.8 + c (1.8 - f))^2.
+    c = 7.56 / 0.25
+    f = np.array([0.0, 0.5, 1.2, 1.8])
+    hand = [-5.0, -5.0 / 9.0, -0.8 * (1 + c) / (0.8 + c * 0.6) ** 2, -0.8 * (1 + c) / 0.64]
+    np.testing.assert_allclose(muscle.inverse_force_velocity_slope(f), hand, rtol=1e-12)
+    assert muscle.inverse_force_velocity_slope(1.8) == pytest.approx(-39.05, rel=1e-12)
+    # Past the cap the speed is held: no slope.
+    assert muscle.inverse_force_velocity_slope(muscle.LENGTHENING_FORCE_ASYMPTOTE) == 0.0
+    h = 1e-7
+    inside = np.array([0.2, 0.9, 1.1, 1.5, 1.8, 1.82])
+    difference = (muscle.inverse_force_velocity(inside + h) - muscle.inverse_force_velocity(inside - h)) / (
+        2 * h
+    )
+    np.testing.assert_allclose(muscle.inverse_force_velocity_slope(inside), difference, rtol=1e-5)
+
+
+def test_ce_relaxation_rate_is_k_vmax_slope_over_capacity():
+    # The paper's unit (k 1250 N/m, V_max 0.18 m/s, F_max 10 N) at 1% activation, lengthening at V_max
+    # (f = 1.8: 0.18 N): 1250 x 0.18 x 39.05 / 0.1 N = 87862.5 1/s.
+    rate = muscle.ce_relaxation_rate_per_s(
+        0.18, 0.01, f_max_N=10.0, v_max_m_per_s=0.18, stiffness_N_per_m=1250.0
+    )
+    assert rate == pytest.approx(1250.0 * 0.18 * 39.05 / 0.1, rel=1e-9)
+    # Half the capacity (f_L = 0.5 at twice the force ratio's force) ...
+    halved = muscle.ce_relaxation_rate_per_s(
+        0.09, 0.01, f_max_N=10.0, v_max_m_per_s=0.18, stiffness_N_per_m=1250.0, capacity_scale=0.5
+    )
+    assert halved == pytest.approx(2.0 * rate, rel=1e-9)
+    # No capacity: the speed does not follow the force (at rest or at the cap).
+    assert (
+        muscle.ce_relaxation_rate_per_s(0.5, 0.0, f_max_N=10.0, v_max_m_per_s=0.18, stiffness_N_per_m=1250.0)
+        == 0.0
+    )

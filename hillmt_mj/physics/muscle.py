@@ -245,6 +245,51 @@ def inverse_force_velocity(force_ratio):
     return _apply(inverse_force_velocity_kernel, _inverse_force_velocity_loop, force_ratio)
 
 
+def inverse_force_velocity_slope(force_ratio):
+    """d(speed ratio)/d(force ratio) of `inverse_force_velocity` (dimensionless, <= 0).
+
+    Shortening (f <= 1): -(1 + c_s) / (1 + c_s f)^2, c_s = 4 (-5 at f = 0).
+    Lengthening (Eq. 8b): -0.8 (1 + c) / (0.8 + c (1.8 - f))^2, c = 30.24
+    (-39.05 at f = 1.8, lengthening at V_max), and 0 where the lengthening
+    cap holds the speed. The linearised CE is stiffest where it is steepest:
+    see `ce_relaxation_rate_per_s`.
+
+    Args:
+        force_ratio: CE force over F_max * activation (dimensionless, >= 0).
+    """
+    f = np.asarray(force_ratio, dtype=float)
+    shortening = -(1.0 + _SHORTENING_CURVATURE) / (1.0 + _SHORTENING_CURVATURE * f) ** 2
+    denominator = 0.8 + _LENGTHENING_CURVATURE * (1.8 - f)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lengthening = -0.8 * (1.0 + _LENGTHENING_CURVATURE) / denominator**2
+    capped = inverse_force_velocity(f) <= -MAX_LENGTHENING_SPEED
+    return np.where(f <= 1.0, shortening, np.where(capped, 0.0, lengthening))
+
+
+def ce_relaxation_rate_per_s(
+    force_N, activation, *, f_max_N, v_max_m_per_s, stiffness_N_per_m, capacity_scale=1.0
+):
+    """How fast a massless CE's length relaxes onto its SEE's force (1/s): the unit's stiff mode.
+
+    With F = k (L - L_CE) and dL_CE/dt = -V_max g(F / C), C = F_max act s the
+    capacity, the linearised rate is k V_max |g'(F / C)| / C: it grows as
+    1 / activation, steepest where a stretched, almost inactive CE yields.
+    An explicit step dt holds it while rate x dt stays inside its stability
+    limit (RK4: 2.785). Where C = 0 the CE's speed does not follow its force
+    smoothly (it rests, or yields at the cap: `ce_shortening_velocity`) and
+    the rate is 0.
+
+    Args:
+        force_N: the MT force (N, >= 0); activation: act (1).
+        f_max_N, v_max_m_per_s, stiffness_N_per_m: F_max (N), V_max (m/s), k (N/m).
+        capacity_scale: the extensions' factor s (1).
+    """
+    capacity = f_max_N * np.asarray(activation, dtype=float) * capacity_scale
+    with np.errstate(divide="ignore", invalid="ignore"):
+        slope = np.abs(inverse_force_velocity_slope(np.asarray(force_N) / capacity))
+        return np.where(capacity > 0.0, stiffness_N_per_m * v_max_m_per_s * slope / capacity, 0.0)
+
+
 def ce_shortening_velocity(force_N, activation, *, f_max_N, v_max_m_per_s, capacity_scale=1.0):
     """CE shortening velocity of a massless CE carrying `force_N` (Eqs. 5, 6).
 

@@ -242,8 +242,36 @@ TORSO_BLADES = (
 #: (measured: the ankle flexor at 3% activation, stretched at 0.8 V_max,
 #: rang from step to step at dt 1e-4 s, and the rounding it amplified parted
 #: left from right by 0.05 rad within a stroke). The tone bounds the rate;
-#: `Frog.timestep_s`' 2.5e-5 s resolves it.
+#: `Frog.timestep_s`' 2.5e-5 s resolves it. It does not hold every CE
+#: inside RK4's limit at every speed (`tone_floor_N`, lengthening at V_max:
+#: 0.079 N for the plantaris and the 5 N flexors, 0.126 N for the knee
+#: extensor, 0.158 N for the hip extensor, 0.047 N for the tarsometatarsal
+#: flexor): `gait.stiff_modes` reports where a swim passes it (the default
+#: frog: 0.1% of its samples, flexors lengthening past V_max), and halving the
+#: step moved its stroke displacements by 0.1 mm at most (measured).
 RESTING_FORCE_N = 0.1
+#: RK4's stability limit on the negative real axis, |lambda dt| (1).
+RK4_REAL_LIMIT = 2.785
+
+
+def tone_floor_N(muscle: Muscle, *, timestep_s: float, lengthening_share_of_v_max: float = 1.0) -> float:
+    """The least resting force (N) at which RK4 at `timestep_s` holds a CE lengthening at that speed.
+
+    The CE's stiff mode (`muscle.ce_relaxation_rate_per_s`) is k V_max |g'(f)| / C,
+    C = F_max act the capacity, f the force ratio at which it lengthens at s
+    V_max: stable under RK4 while rate x dt <= `RK4_REAL_LIMIT`, so C must be
+    at least k V_max |g'(f)| dt / RK4_REAL_LIMIT. |g'| is 39.05 at V_max (Eq. 8b).
+    At optimal length (f_L = 1; more where it is below).
+
+    Measured against it: the 5 N ankle flexor rang at 3% activation, lengthening at
+    0.8 V_max, at dt 1e-4 s; the floor there is 4.1% (0.205 N).
+    """
+    from hillmt_mj.physics import muscle as law
+
+    ratio = law.force_velocity(-lengthening_share_of_v_max)
+    slope = abs(float(law.inverse_force_velocity_slope(ratio)))
+    return muscle.stiffness_N_per_m * muscle.v_max_m_per_s * slope * timestep_s / RK4_REAL_LIMIT
+
 
 #: The stroke cycle (s): inside the 0.23-0.76 s swimming cycles of Richards & Biewener (2007).
 PERIOD_S = 0.5

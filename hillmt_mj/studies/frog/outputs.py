@@ -153,7 +153,52 @@ def summary(swim: Swim) -> dict:
         "period_s": swim.frog.period_s,
         "ankle_ema": swim.frog.ankle_ema,
         "timestep_s": swim.frog.timestep_s,
+        "stiff_modes": stiff_modes(swim),
         **extra,
+    }
+
+
+def stiff_modes(swim: Swim) -> dict:
+    """Each unit's CE stiff mode times the step, against RK4's stability limit, over the swim's samples.
+
+    The rate is `muscle.ce_relaxation_rate_per_s` at each sample's force,
+    activation and force-length factor; RK4 holds it while rate x dt <=
+    `anatomy.RK4_REAL_LIMIT` (2.785). Past it the step amplifies the CE's
+    length error instead of damping it (a stretched, almost inactive CE:
+    anatomy.RESTING_FORCE_N). Read at the samples (every `frog.SAMPLE_S`), not every step.
+
+    Returns:
+        {"rk4_limit", "worst_rate_times_step" (1), "worst_unit", "units": prefix ->
+        {"max_rate_times_step" (1), "at_s" (s), "share_of_samples_past_rk4_limit" (1)}}.
+    """
+    from hillmt_mj.physics import muscle as law
+
+    dt = swim.frog.timestep_s
+    units = {}
+    for prefix, states in swim.states.items():
+        m = states.params
+        scale = law.capacity_scale(states.ce_length_m, states.ce_work_J, **law.extension_arguments(m))
+        rate = law.ce_relaxation_rate_per_s(
+            derive(states).mt_force_N,
+            states.activation,
+            f_max_N=m.f_max_N,
+            v_max_m_per_s=m.v_max_m_per_s,
+            stiffness_N_per_m=m.stiffness_N_per_m,
+            capacity_scale=scale,
+        )
+        z = rate * dt
+        k = int(np.argmax(z))
+        units[prefix] = {
+            "max_rate_times_step": float(z[k]),
+            "at_s": float(states.time_s[k]),
+            "share_of_samples_past_rk4_limit": float(np.mean(z > anatomy.RK4_REAL_LIMIT)),
+        }
+    worst = max(units, key=lambda p: units[p]["max_rate_times_step"])
+    return {
+        "rk4_limit": anatomy.RK4_REAL_LIMIT,
+        "worst_rate_times_step": units[worst]["max_rate_times_step"],
+        "worst_unit": worst,
+        "units": units,
     }
 
 
