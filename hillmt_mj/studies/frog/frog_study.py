@@ -27,6 +27,9 @@ EMAS = (0.05, 0.07, 0.087)
 #: The EMA of the trace and budget tables (the frog's default, `anatomy.PLANTARIS_ANKLE_EMA`).
 TRACE_EMA = 0.07
 BODY_NAMES = ("free", "fixed")
+#: Strokes the plantaris on its tendon path swims (path.csv): enough to show whether a
+#: stroke that goes backwards is the start's transient or the steady cycle's.
+PATH_STROKES = 10
 #: The unit the study is about, and its mirror.
 UNIT, MIRROR = "left/plantaris/", "right/plantaris/"
 #: Every this many steps go into the trace and budget tables.
@@ -110,7 +113,10 @@ def run(out: pathlib.Path, *, emas=EMAS, periods=period_study.PERIODS_S, progres
     with notice.bar(total=steps, desc="swim study", unit="step", progress=progress) as bar:
         _swims(out, conditions, rows, stroke_rows, outputs, bar)
         bar.set_postfix_str("the plantaris on its tendon path")
-        _write_csv(out / "path.csv", pd.DataFrame([simulate_row(TRACE_EMA, "free", plantaris_path=True)[0]]))
+        _write_csv(
+            out / "path.csv",
+            pd.DataFrame([simulate_row(TRACE_EMA, "free", strokes=PATH_STROKES, plantaris_path=True)[0]]),
+        )
         bar.update(1)
         period_study.sweep(out, bar, periods=periods)
         bar.set_postfix_str("figures and FROG.md")

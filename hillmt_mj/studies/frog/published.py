@@ -129,9 +129,10 @@ def _mark(value: float, bound: float, fmt: str) -> str:
 
 def path_paragraph(path, free) -> list[str]:
     """The plantaris on its tendon path (path.csv's row) beside the default frog's (study.csv's, free)."""
-    strokes = sorted(c for c in path._fields if c.startswith("stroke_") and c.endswith("_displacement_m"))
-    on_path = [getattr(path, c) * 1e3 for c in strokes]
-    on_joints = [getattr(free, c) * 1e3 for c in strokes]
+    count = sum(1 for c in path._fields if c.startswith("stroke_") and c.endswith("_displacement_m"))
+    on_path = [getattr(path, f"stroke_{k}_displacement_m") * 1e3 for k in range(1, count + 1)]
+    shared = sum(1 for c in free._fields if c.startswith("stroke_") and c.endswith("_displacement_m"))
+    on_joints = [getattr(free, f"stroke_{k}_displacement_m") * 1e3 for k in range(1, min(shared, count) + 1)]
     backwards = [k + 1 for k, d in enumerate(on_path) if d <= 0.0]
     lines = [
         "**The plantaris along its tendon path** (`Frog(plantaris_path=True)`, `path.csv`; the path and",
@@ -141,13 +142,21 @@ def path_paragraph(path, free) -> list[str]:
         f"{1 / path.plantaris_ankle_ema_min:.1f}), against Richards & Clemente's 0.050–0.087",
         "(11.5–20): the heel's geometry, not tuned. On its joints, the default, the plantaris' EMA runs",
         f"{free.plantaris_ankle_ema_min:.3f}–{free.plantaris_ankle_ema_max:.3f}, only the out-lever"
-        " changing with the foot's pose. The stroke displacements (mm) are",
-        f"{_mm(on_path)} on the path against {_mm(on_joints)} on the joints.",
+        f" changing with the foot's pose. Over {count} strokes on the path the displacements (mm) are",
+        f"{_mm(on_path)}; the first {len(on_joints)} on the joints are {_mm(on_joints)}.",
     ]
     if backwards:
+        later = on_path[backwards[-1] :]
+        steady = (
+            f" After it every stroke goes forward ({min(later):.1f}–{max(later):.1f} mm;"
+            f" the last, {later[-1]:.1f}):"
+            " a transient of the start, not the steady cycle."
+            if later and min(later) > 0.0
+            else ""
+        )
         lines += [
             f"On the path stroke {', '.join(map(str, backwards))} goes backwards, so the default frog keeps",
-            "the plantaris on its joints. Why: the path's ankle arm grows towards a right angle (to",
+            f"the plantaris on its joints.{steady} Why: the path's ankle arm grows towards a right angle (to",
             "about twice its start value), so in the glide the resting tones' moments at the ankle no",
             "longer cancel and the plantaris' tone unfolds the ankle: at the end of the first cycle the",
             f"ankle is at {path.ankle_at_first_cycle_end_rad:.2f} rad on the path against"
