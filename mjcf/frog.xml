@@ -1,7 +1,8 @@
 <!--
   Xenopus laevis, a 30 g adult, swimming in the horizontal plane: the skeleton
   alone. hillmt_mj.studies.frog.frog builds the swimmer from it with
-  hillmt_mj.attach (twelve muscle-tendon units, six a leg) and
+  hillmt_mj.attach (fourteen muscle-tendon units, seven a leg; the plantaris
+  on its spatial tendon below, the others on their joints) and
   hillmt_mj.add_drag (a blade element on each foot, thigh and shank, two on
   the torso). Open it alone in the viewer: python -m mujoco.viewer, this file.
 
@@ -76,7 +77,7 @@
         <geom type="box" rgba="0.35 0.45 0.25 0.85"/>
       </default>
 
-      <!-- Where a muscle is drawn from and to (rendering only; the units are fixed tendons). -->
+      <!-- Where a muscle is drawn from and to (rendering only: the units on joints are fixed tendons). -->
       <default class="frog_path">
         <site group="4" size="0.001"/>
       </default>
@@ -220,7 +221,8 @@
        between two sites cannot change sides as a wrap can, and these stay on their side over
        every joint's whole range (hillmt_mj.studies.frog.path gives the measured arms).
        The heel's offset is frog.build_spec's: it sets the ankle's arm in the start pose from
-       Frog.ankle_ema; the 4.76 mm here is that of EMA 0.07. -->
+       Frog.ankle_ema; the 4.76 mm here is that of EMA 0.07. The frog's default puts the
+       plantaris here; Frog(plantaris_path=False) puts it on its joints and deletes the paths. -->
   <tendon>
     <spatial name="frog_left_plantaris_path" width="0.0004" rgba="0.9 0.85 0.7 1">
       <site site="frog_left_plantaris_knee_proximal"/>

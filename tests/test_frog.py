@@ -17,7 +17,7 @@ import pandas as pd
 import pytest
 
 import hillmt_mj
-from hillmt_mj.sim import metrics
+from hillmt_mj.sim import metrics, unit_state
 from hillmt_mj.sim.metrics import summarize
 from hillmt_mj.sim.runs import run
 from hillmt_mj.sim.traces import derive
@@ -437,21 +437,48 @@ def test_the_joints_passive_tissue_is_a_dead_band_spring_of_the_strongest_muscle
                 assert replay.tissue_energy_J(m, d.ten_length) == pytest.approx(0.5 * k * past**2, abs=1e-15)
 
 
-def test_the_resting_tone_is_the_same_force_in_every_muscle(fixed):
+def test_the_resting_tone_is_the_extensors_force_and_twice_it_in_the_flexors(fixed):
     for spec in frog.muscle_specs(fixed.frog):
-        u = frog.resting_excitation(fixed.frog, spec.muscle)
+        u = frog.resting_excitation(fixed.frog, spec)
         # Activation settles at u / b, and F_max x activation is the tone.
-        assert spec.muscle.f_max_N * u / spec.muscle.act_b == pytest.approx(
-            anatomy.RESTING_FORCE_N, rel=1e-12
+        tone = anatomy.RESTING_FORCE_N * (2.0 if spec.group == "flexor" else 1.0)
+        assert spec.muscle.f_max_N * u / spec.muscle.act_b == pytest.approx(tone, rel=1e-12), spec.name
+
+
+@pytest.mark.parametrize("on_path", [True, False])
+@pytest.mark.parametrize("ema", [0.05, 0.07, 0.087])
+def test_the_resting_tones_flex_every_leg_joint_in_the_start_pose(on_path, ema):
+    # The glide's pose is held: settled at rest (every SEE carrying its unit's tone) the units'
+    # net moment on each leg joint flexes it, onto its passive tissue there (anatomy.FLEXOR_TONE_RATIO).
+    condition = frog.Frog(ankle_ema=ema, plantaris_path=on_path, strokes=1)
+    m = frog.build(condition)
+    d = mujoco.MjData(m)
+    units = {u.prefix: u for u in hillmt_mj.Controller(m).units}
+    for prefix, unit in units.items():
+        # Settled between bursts: the CE has shortened until its SEE carries the tone, F / k.
+        spec = frog.spec_of(condition, prefix)
+        stretch = frog.resting_force_N(condition, spec) / spec.muscle.stiffness_N_per_m
+        hillmt_mj.set_unit_state(
+            m,
+            d,
+            prefix,
+            activation=frog.resting_excitation(condition, spec) / spec.muscle.act_b,
+            ce_length_m=unit.fiber_length0_m - stretch,
         )
-    # The flexors start at their tone and keep it exactly until their burst.
-    before = fixed.time_s < fixed.frog.flexor_onset_s
-    for prefix, states in fixed.states.items():
-        spec = next(s for s in anatomy.MUSCLES if s.name == prefix.split("/")[1])
-        if spec.group == "flexor":
-            np.testing.assert_array_equal(
-                states.activation[before], anatomy.RESTING_FORCE_N / spec.muscle.f_max_N
-            )
+    with hillmt_mj.installed(hillmt_mj.Controller(m, excitation=frog.schedules(condition, units)), d):
+        mujoco.mj_forward(m, d)
+        # By hand: each unit's tone F times its arm r = -dL/dq, summed per joint.
+        moments = np.zeros(m.nv)
+        for prefix in units:
+            tone = frog.resting_force_N(condition, frog.spec_of(condition, prefix))
+            assert hillmt_mj.unit_state(m, d, prefix).force_N == pytest.approx(tone, rel=1e-9)
+            # r = -dL/dq of the unit's MT tendon (its own fixed tendon, or the plantaris' path).
+            moments += tone * -unit_state.tendon_moment_arms(m, d, units[prefix].tendon)
+    for side in anatomy.SIDES:
+        for joint in anatomy.JOINTS:
+            dof = m.joint(frog.joint_name(side, joint)).dofadr[0]
+            assert moments[dof] < 0.0, (side, joint, moments[dof])  # flexing (extension is +)
+            assert d.qfrc_actuator[dof] == pytest.approx(moments[dof], rel=1e-6, abs=1e-12)
 
 
 def test_the_tone_floor_is_rk4s_limit_on_the_stiff_mode():

@@ -150,8 +150,10 @@ def test_the_thrust_split_adds_up_to_the_recorded_thrust_in_a_swim(swim):
 
 def test_activation_overlap_is_the_hand_made_time_both_groups_are_active():
     t = np.arange(501) * DT_S
-    # Every extensor on (1) to 0.2 s, then decaying with a 0.05 s time constant: above 5% of its
-    # peak until 0.2 + 0.05 ln 20 s. Every flexor on from 0.15 s to 0.45 s.
+    # Every extensor on (1) to 0.2 s, then decaying with a 0.05 s time constant: active while 5% of
+    # its rise above its resting tone's activation r, a > r + 0.05 (1 - r): the last to stop are the
+    # 10 N extensors (r = 0.1 N / 10 N = 0.01), at 0.2 + 0.05 ln(1 / 0.0595) s. Every flexor on from
+    # 0.15 s to 0.45 s.
     extensor = np.where(t <= 0.2, 1.0, np.exp(-(t - 0.2) / 0.05))
     flexor = np.where((t >= 0.15 - 1e-12) & (t <= 0.45 + 1e-12), 0.8, 0.0)
     groups = {spec.name: spec.group for spec in anatomy.MUSCLES}
@@ -162,7 +164,8 @@ def test_activation_overlap_is_the_hand_made_time_both_groups_are_active():
     }
     s = _synthetic(blade_force_N={}, states=states)
     (share,) = gait.activation_overlap(s)
-    both = (0.2 + 0.05 * np.log(20.0)) - 0.15
+    rest = 0.01
+    both = (0.2 + 0.05 * np.log(1.0 / (rest + 0.05 * (1.0 - rest)))) - 0.15
     assert share == pytest.approx(both / 0.5, abs=DT_S / 0.5)  # to one sample
     # No flexor ever active: no overlap.
     quiet = {

@@ -44,7 +44,7 @@ def test_the_study_shows_a_bar_a_swim_at_a_time(tmp_path, monkeypatch, capfd):
     """swim-study's swims take minutes: a bar names each, and each period of the sweep, and counts them."""
     swum = []
 
-    def simulate_row(ema, body, *, strokes=3, plantaris_path=False):
+    def simulate_row(ema, body, *, strokes=3, plantaris_path=True):
         swum.append((ema, body, plantaris_path))
         return {"ema": ema, "body": body}, None, {"strokes": [], "power_strokes": []}, None
 
@@ -58,8 +58,8 @@ def test_the_study_shows_a_bar_a_swim_at_a_time(tmp_path, monkeypatch, capfd):
     monkeypatch.setattr(frog_study, "report", lambda out: out / "FROG.md")
     frog_study.run(tmp_path, emas=(0.05,), periods=(0.3, 0.5), progress=True)
     err = capfd.readouterr().err
-    # The two bodies, the plantaris on its tendon path once, then the periods.
-    assert swum == [(0.05, "free", False), (0.05, "fixed", False), (0.07, "free", True), 0.3, 0.5]
+    # The two bodies, the plantaris on its joints once, then the periods.
+    assert swum == [(0.05, "free", True), (0.05, "fixed", True), (0.07, "free", False), 0.3, 0.5]
     assert "swim study" in err and "6/6" in err and "EMA 0.05, body fixed" in err and "period 0.5 s" in err
     assert len(pd.read_csv(tmp_path / "study.csv")) == 2
     assert list(pd.read_csv(tmp_path / period_study.TABLE)["period_s"]) == [0.3, 0.5]

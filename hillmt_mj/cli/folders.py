@@ -113,7 +113,8 @@ OWNS = {
             "traces_fixed.csv",
             "budget_free.csv",
             "periods.csv",
-            "path.csv",
+            "joints.csv",
+            "path.csv",  # the plantaris on its path, before it was the default
             "ema.png",
             "workloop.png",
             "swim.png",

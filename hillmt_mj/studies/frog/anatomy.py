@@ -231,10 +231,10 @@ TORSO_BLADES = (
     ),
 )
 
-#: Every muscle's resting tone (N): ASSUMPTION, the same small force in every
+#: Every extensor's resting tone (N): ASSUMPTION, a small force in every
 #: muscle between its bursts (its activation then settles at this over its
-#: F_max: 1% for the plantaris, 2% for the 5 N flexors), so that agonist and
-#: antagonist tones nearly cancel at each joint. Why a tone at all: a CE of
+#: F_max: 1% for the plantaris); the flexors' is `FLEXOR_TONE_RATIO` times
+#: this. Why a tone at all: a CE of
 #: the paper's kind that is stretched while almost inactive yields at a force
 #: that hardly changes with its speed, so its length is a stiff mode whose
 #: rate grows as 1 / activation; as activation decays towards 0 after a
@@ -250,6 +250,20 @@ TORSO_BLADES = (
 #: frog: 0.1% of its samples, flexors lengthening past V_max), and halving the
 #: step moved its stroke displacements by 0.1 mm at most (measured).
 RESTING_FORCE_N = 0.1
+#: The flexors' resting tone over the extensors' (1): ASSUMPTION, a postural
+#: tone. In the glide the flexors hold the legs folded: at twice the
+#: extensors' tone the net resting moment at every leg joint flexes it in the
+#: start pose, onto its passive tissue there, so each cycle starts from that
+#: pose (no Xenopus EMG of the glide was found). With equal tones nothing
+#: holds the glide's pose, and the gait depended on where it drifted
+#: (measured, 3 strokes): with the plantaris on its path the ankle unfolded
+#: in the glide (the path's ankle arm is twice its start value near a right
+#: angle) and stroke 2 went backwards (-3.1 mm at 0.5 s, -30 mm at 0.7 s);
+#: on its joints at EMA 0.05 the tarsi struck the mirror plane at 2.8 times
+#: the peak foot thrust. Not tuned: every ratio from 1.5 to 3 (0.15-0.3 N)
+#: swam every stroke forward at 0.5 and 0.7 s on the path with no contact
+#: (steady strokes 36-37 mm at 0.5 s); `test_frog` holds the flexing moment.
+FLEXOR_TONE_RATIO = 2.0
 #: RK4's stability limit on the negative real axis, |lambda dt| (1).
 RK4_REAL_LIMIT = 2.785
 

@@ -77,17 +77,17 @@ class Frog:
         muscles: the muscles each leg gets (`anatomy.MUSCLES`' names); None: all.
         paper_plantaris: the plantaris as the paper's unit: its activation
             (`anatomy.PAPER_PLANTARIS`) and its 100 ms burst, instead of the frog's.
-        resting_force_N: every unit's resting tone (N): its excitation between
-            bursts is this over its F_max (`anatomy.RESTING_FORCE_N`); 0 for
-            the paper's excitation, off outside the burst.
+        resting_force_N: every extensor's resting tone (N): its excitation
+            between bursts is this over its F_max (`anatomy.RESTING_FORCE_N`);
+            0 for the paper's excitation, off outside the burst.
+        flexor_tone_ratio: the flexors' resting tone over the extensors'
+            (`anatomy.FLEXOR_TONE_RATIO`: they hold the legs folded in the glide).
         timestep_s: integration step (s), RK4.
         plantaris_path: the plantaris on its spatial tendon over knee, ankle
             and tarsometatarsal joint (`path`: its ankle arm changes with the
-            pose, ankle_ema its EMA in the start pose); False: on the joints,
-            with constant moment arms (`muscle_specs`), the paper's pulley: the
-            default, since on its path the frog's second stroke goes backwards
-            (FROG.md, path.csv: the resting tones' moments at the ankle no
-            longer cancel where the path's arm grows).
+            pose, ankle_ema its EMA in the start pose), the default; False: on
+            the joints, with constant moment arms (`muscle_specs`), the paper's
+            pulley (FROG.md compares them: joints.csv).
     """
 
     body: str = "free"
@@ -99,8 +99,9 @@ class Frog:
     muscles: tuple[str, ...] | None = None
     paper_plantaris: bool = False
     resting_force_N: float = anatomy.RESTING_FORCE_N
+    flexor_tone_ratio: float = anatomy.FLEXOR_TONE_RATIO
     timestep_s: float = 2.5e-5
-    plantaris_path: bool = False
+    plantaris_path: bool = True
 
     def __post_init__(self):
         if self.body not in BODIES:
@@ -120,6 +121,8 @@ class Frog:
             raise ValueError(f"muscles must be among {', '.join(names)}, got {self.muscles!r}")
         if not _real(self.resting_force_N) or not 0.0 <= self.resting_force_N <= 0.5:
             raise ValueError(f"resting_force_N must be in [0, 0.5] N, got {self.resting_force_N!r}")
+        if not _real(self.flexor_tone_ratio) or not 0.0 <= self.flexor_tone_ratio <= 5.0:
+            raise ValueError(f"flexor_tone_ratio must be in [0, 5], got {self.flexor_tone_ratio!r}")
         unknown = [j for j in self.held if j not in JOINTS]
         if unknown:
             raise ValueError(f"held joints must be among {', '.join(JOINTS)}, got {unknown[0]!r}")
@@ -275,19 +278,24 @@ def schedules(frog: Frog, prefixes) -> dict:
             onset, burst = anatomy.EXTENSOR_ONSET_S, frog.extensor_burst_s
         else:
             onset, burst = frog.flexor_onset_s, frog.flexor_burst_s
-        baseline = resting_excitation(frog, muscle.muscle)
+        baseline = resting_excitation(frog, muscle)
         out[prefix] = hillmt_mj.Bursts(
             onset, burst, period_s=frog.period_s, count=frog.strokes, baseline=baseline
         )
     return out
 
 
-def resting_excitation(frog: Frog, muscle) -> float:
-    """A muscle's excitation between bursts (1): frog.resting_force_N over F_max, times b.
+def resting_force_N(frog: Frog, spec: anatomy.MuscleSpec) -> float:
+    """A muscle's resting tone (N): frog.resting_force_N, times frog.flexor_tone_ratio for a flexor."""
+    return frog.resting_force_N * (frog.flexor_tone_ratio if spec.group == "flexor" else 1.0)
+
+
+def resting_excitation(frog: Frog, spec: anatomy.MuscleSpec) -> float:
+    """A muscle's excitation between bursts (1): its resting tone over F_max, times b.
 
     Activation settles at u / b, so the CE's resting capacity F_max act is the tone.
     """
-    return frog.resting_force_N / muscle.f_max_N * muscle.act_b
+    return resting_force_N(frog, spec) / spec.muscle.f_max_N * spec.muscle.act_b
 
 
 @dataclasses.dataclass(frozen=True)
@@ -333,8 +341,8 @@ def simulate(frog: Frog) -> Swim:
     units = {u.prefix: u for u in hillmt_mj.Controller(m).units}
     controller = hillmt_mj.Controller(m, excitation=schedules(frog, units))
     for prefix in units:
-        muscle = spec_of(frog, prefix).muscle
-        hillmt_mj.set_unit_state(m, d, prefix, activation=resting_excitation(frog, muscle) / muscle.act_b)
+        spec = spec_of(frog, prefix)
+        hillmt_mj.set_unit_state(m, d, prefix, activation=resting_excitation(frog, spec) / spec.muscle.act_b)
     recording = record(m, d, controller, t_end_s=frog.t_end_s, sample_every=frog.sample_every)
     qpos, qvel, act = recording
     time_s = recording.time_s

@@ -27,9 +27,9 @@ EMAS = (0.05, 0.07, 0.087)
 #: The EMA of the trace and budget tables (the frog's default, `anatomy.PLANTARIS_ANKLE_EMA`).
 TRACE_EMA = 0.07
 BODY_NAMES = ("free", "fixed")
-#: Strokes the plantaris on its tendon path swims (path.csv): enough to show whether a
-#: stroke that goes backwards is the start's transient or the steady cycle's.
-PATH_STROKES = 10
+#: Strokes the frog with the plantaris on its joints swims (joints.csv, beside the default's
+#: path): enough to tell a start's transient from the steady cycle.
+JOINTS_STROKES = 10
 #: The unit the study is about, and its mirror.
 UNIT, MIRROR = "left/plantaris/", "right/plantaris/"
 #: Every this many steps go into the trace and budget tables.
@@ -49,7 +49,7 @@ def _trace_columns(frame: pd.DataFrame) -> pd.DataFrame:
     return frame[keep]
 
 
-def simulate_row(ema: float, body: str, *, strokes: int = 3, plantaris_path: bool = False):
+def simulate_row(ema: float, body: str, *, strokes: int = 3, plantaris_path: bool = True):
     """One condition: (its study.csv row, the Swim, its summary, its Budget)."""
     from hillmt_mj.studies.frog import frog, outputs
 
@@ -112,11 +112,9 @@ def run(out: pathlib.Path, *, emas=EMAS, periods=period_study.PERIODS_S, progres
     steps = len(conditions) + len(periods) + 2
     with notice.bar(total=steps, desc="swim study", unit="step", progress=progress) as bar:
         _swims(out, conditions, rows, stroke_rows, outputs, bar)
-        bar.set_postfix_str("the plantaris on its tendon path")
-        _write_csv(
-            out / "path.csv",
-            pd.DataFrame([simulate_row(TRACE_EMA, "free", strokes=PATH_STROKES, plantaris_path=True)[0]]),
-        )
+        bar.set_postfix_str("the plantaris on its joints")
+        joints = simulate_row(TRACE_EMA, "free", strokes=JOINTS_STROKES, plantaris_path=False)[0]
+        _write_csv(out / "joints.csv", pd.DataFrame([joints]))
         bar.update(1)
         period_study.sweep(out, bar, periods=periods)
         bar.set_postfix_str("figures and FROG.md")
@@ -361,11 +359,12 @@ def render(out: pathlib.Path) -> str:
         f" {published.LIMIT_PAST_RAD:g} rad; no contact",
         "force above the peak foot thrust; extensors and flexors active together for less than"
         f" {published.OVERLAP_SHARE:g} of a",
-        "cycle, a unit counted active above 5% of its peak); a value past its bound is in bold:",
+        "cycle, a unit counted active while it is 5% of its burst above its resting tone); a value",
+        "past its bound is in bold:",
         "",
         *published.checks(study),
         "",
-        *published.path_paragraph(next(pd.read_csv(out / "path.csv").itertuples()), free),
+        *published.path_paragraph(free, next(pd.read_csv(out / "joints.csv").itertuples())),
         "",
         f"The frog's own mass is {free.body_mass_kg * 1e3:.2f} g; the feet carry"
         f" {free.feet_added_mass_kg * 1e3:.2f} g of added mass more (the",
@@ -477,6 +476,8 @@ def render(out: pathlib.Path) -> str:
         "  (the other units' columns are left out, to keep the tables small).",
         f"- `budget_free.csv`: the budget's running totals, every {TABLE_EVERY}th sample, body free,",
         f"  EMA {TRACE_EMA:g}.",
+        "- `joints.csv`: study.csv's columns for the plantaris on its joints (constant arms), body free,",
+        f"  EMA {TRACE_EMA:g}, {JOINTS_STROKES} strokes.",
         "",
     ]
     return "\n".join(lines)

@@ -25,7 +25,7 @@ import numpy as np
 
 from hillmt_mj.studies.frog import anatomy, replay
 from hillmt_mj.studies.frog.anatomy import JOINTS, SIDES
-from hillmt_mj.studies.frog.frog import PREFIX, Swim, joint_name
+from hillmt_mj.studies.frog.frog import PREFIX, Swim, joint_name, resting_excitation, spec_of
 
 #: The mirror plane each leg touches where it would touch the other leg (mjcf/frog.xml: a half-plane a leg).
 MIRROR_GEOMS = ("frog_mirror_left", "frog_mirror_right")
@@ -354,19 +354,22 @@ def contacts_summary(swim: Swim) -> dict:
 def activation_overlap(swim: Swim) -> list[float]:
     """Per cycle, the share of the period (1) during which an extensor and a flexor are both active.
 
-    A unit is active while its activation exceeds ACTIVE_SHARE (5%) of its
-    own peak activation over the run (a unit never activated never is);
+    A unit is active while its activation exceeds its resting tone's
+    (`frog.resting_excitation` over b) by more than ACTIVE_SHARE (5%) of its
+    burst's rise (its peak over the run less that rest): a burst, not the
+    tone a muscle holds between bursts (a unit never activated never is);
     extensor or flexor is its muscle's `group` in anatomy.MUSCLES. The time
     is the trapezoid of the both-active indicator over the cycle's samples.
     """
-    groups = {spec.name: spec.group for spec in anatomy.MUSCLES}
     t, period = swim.time_s, swim.frog.period_s
     active = {"extensor": np.zeros(len(t), bool), "flexor": np.zeros(len(t), bool)}
     for prefix, states in swim.states.items():
+        spec = spec_of(swim.frog, prefix)
         a = states.activation
-        peak = float(a.max())
-        if peak > 0.0:
-            active[groups[prefix.split("/")[1]]] |= a > ACTIVE_SHARE * peak
+        rest = resting_excitation(swim.frog, spec) / spec.muscle.act_b
+        rise = float(a.max()) - rest
+        if rise > 0.0:
+            active[spec.group] |= a - rest > ACTIVE_SHARE * rise
     both = active["extensor"] & active["flexor"]
     return [_duration_s(both[k], t[k]) / period for k in _cycles(swim)]
 

@@ -26,17 +26,21 @@ pose: the same to 1e-15 m; tests/test_frog_path.py):
   heel 4.76 mm: +0.89 to +4.76 mm (EMA 0.027-0.145 of the 32.8 mm
   out-lever); EMA 0.087, heel 6.35 mm: +1.39 to +6.35 mm.
 Over a swim (EMA 0.07, 3 strokes, `gait.plantaris_ankle_ema`, r over the
-ankle-to-web distance): 0.053-0.150 at a 0.5 s period, gear ratio 6.7-18.7
-(0.049-0.150 at 0.3 s, 0.052-0.150 at 0.7 s), against Richards & Clemente's
-0.05-0.087 (gear ratio 11.5-20): the heel's geometry, not tuned.
-The swim on the path (3 strokes; the joint-attached plantaris' in brackets):
-stroke displacements 0.3 s: 61, 26, 38 mm (62, 46, 37); 0.5 s: 80, -3.1,
-42 mm (76, 53, 51); 0.7 s: 95, -30, 50 mm (86, 62, 58). At 0.5 and 0.7 s
-the second stroke goes backwards: the ankle re-folds less in the recovery
-(-1.17 rad at 0.5 s against -1.80 on the joints), the plantaris' arm near
-a right angle being twice its start's. Unchanged: the knee alone past a
-limit, 1.2-2.1% of a run, 0.041 rad at most; no contact; activation
-overlap 0.8-1.9% of a cycle; left and right identical (0.0).
+ankle-to-web distance): 0.050-0.150 at a 0.5 s period, gear ratio 6.7-19.9,
+against Richards & Clemente's 0.05-0.087 (gear ratio 11.5-20): the heel's
+geometry, not tuned (FROG.md; the top is near a right angle).
+The swim on the path, the default (3 strokes, the flexors' resting tone twice
+the extensors', `anatomy.FLEXOR_TONE_RATIO`): stroke displacements 0.23 s:
+49.9, 30.6, 23.6 mm; 0.3 s: 52.2, 34.1, 31.6; 0.5 s: 58.6, 40.8, 37.7
+(ten strokes: steady at 37.5); 0.7 s: 64.7, 44.1, 41.5; no contact; the
+knee alone past a limit, 0.04 rad at most. With equal tones the glide's pose
+drifted: the ankle unfolded (the arm near a right angle is twice its
+start's), and the second stroke went backwards (0.5 s: 80, -3.1, 42 mm;
+0.7 s: 95, -30, 50), strokes 3-10 forward; lowering the plantaris' tone
+alone to 0.05 N also swam (73, 30, 74 mm), and so did an ankle flexor 1.5
+times as strong, but twice as strong its tarsi struck the mirror plane at
+15 times the peak foot thrust: the gait was decided by where the glide left
+the legs, which the flexors' postural tone now fixes.
 """
 
 from __future__ import annotations

@@ -12,6 +12,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from hillmt_mj.studies.frog.gait import PUBLISHED_ANKLE_EMA
+
 #: Issue 32's bounds on a stroke made by the muscles.
 LIMIT_PAST_RAD, LIMIT_TIME_SHARE, OVERLAP_SHARE = 0.05, 0.05, 0.10
 
@@ -127,42 +129,37 @@ def _mark(value: float, bound: float, fmt: str) -> str:
     return text if value <= bound else f"**{text} (> {bound:g})**"
 
 
-def path_paragraph(path, free) -> list[str]:
-    """The plantaris on its tendon path (path.csv's row) beside the default frog's (study.csv's, free)."""
-    count = sum(1 for c in path._fields if c.startswith("stroke_") and c.endswith("_displacement_m"))
-    on_path = [getattr(path, f"stroke_{k}_displacement_m") * 1e3 for k in range(1, count + 1)]
-    shared = sum(1 for c in free._fields if c.startswith("stroke_") and c.endswith("_displacement_m"))
-    on_joints = [getattr(free, f"stroke_{k}_displacement_m") * 1e3 for k in range(1, min(shared, count) + 1)]
-    backwards = [k + 1 for k, d in enumerate(on_path) if d <= 0.0]
+def path_paragraph(free, joints) -> list[str]:
+    """The plantaris on its tendon path (the default: study.csv's free row) beside it on its joints."""
+
+    def displacements(row):
+        count = sum(1 for c in row._fields if c.startswith("stroke_") and c.endswith("_displacement_m"))
+        return [getattr(row, f"stroke_{k}_displacement_m") * 1e3 for k in range(1, count + 1)]
+
+    on_path, on_joints = displacements(free), displacements(joints)
+    high = free.plantaris_ankle_ema_max
     lines = [
-        "**The plantaris along its tendon path** (`Frog(plantaris_path=True)`, `path.csv`; the path and",
-        "its measured moment arms: `hillmt_mj/studies/frog/path.py`). Its ankle EMA runs"
-        f" {path.plantaris_ankle_ema_min:.3f}–{path.plantaris_ankle_ema_max:.3f}",
-        f"over the extensions (gear ratio {1 / path.plantaris_ankle_ema_max:.1f}–"
-        f"{1 / path.plantaris_ankle_ema_min:.1f}), against Richards & Clemente's 0.050–0.087",
-        "(11.5–20): the heel's geometry, not tuned. On its joints, the default, the plantaris' EMA runs",
-        f"{free.plantaris_ankle_ema_min:.3f}–{free.plantaris_ankle_ema_max:.3f}, only the out-lever"
-        f" changing with the foot's pose. Over {count} strokes on the path the displacements (mm) are",
-        f"{_mm(on_path)}; the first {len(on_joints)} on the joints are {_mm(on_joints)}.",
+        "**The plantaris along its tendon path**, the default (the path and its measured moment arms:",
+        "`hillmt_mj/studies/frog/path.py`). Its ankle EMA runs"
+        f" {free.plantaris_ankle_ema_min:.3f}–{high:.3f}",
+        f"over the extensions (gear ratio {1 / high:.1f}–{1 / free.plantaris_ankle_ema_min:.1f}), against"
+        " Richards & Clemente's 0.050–0.087",
+        "(11.5–20): the heel's geometry, not tuned"
+        + (
+            f"; its top is {high / PUBLISHED_ANKLE_EMA[1]:.1f} times theirs, near a right angle, where a"
+            " heel on the tarsus' line gives its largest arm."
+            if high > PUBLISHED_ANKLE_EMA[1]
+            else "."
+        ),
+        "On its joints (`Frog(plantaris_path=False)`: constant arms, the paper's pulley; `joints.csv`,"
+        f" {len(on_joints)} strokes) its EMA",
+        f"runs {joints.plantaris_ankle_ema_min:.3f}–{joints.plantaris_ankle_ema_max:.3f}, only the"
+        " out-lever changing with the foot's pose. The stroke displacements (mm) are",
+        f"{_mm(on_path)} on the path and {_mm(on_joints)} on the joints.",
     ]
+    backwards = [k + 1 for k, d in enumerate(on_joints) if d <= 0.0]
     if backwards:
-        later = on_path[backwards[-1] :]
-        steady = (
-            f" After it every stroke goes forward ({min(later):.1f}–{max(later):.1f} mm;"
-            f" the last, {later[-1]:.1f}):"
-            " a transient of the start, not the steady cycle."
-            if later and min(later) > 0.0
-            else ""
-        )
-        lines += [
-            f"On the path stroke {', '.join(map(str, backwards))} goes backwards, so the default frog keeps",
-            f"the plantaris on its joints.{steady} Why: the path's ankle arm grows towards a right angle (to",
-            "about twice its start value), so in the glide the resting tones' moments at the ankle no",
-            "longer cancel and the plantaris' tone unfolds the ankle: at the end of the first cycle the",
-            f"ankle is at {path.ankle_at_first_cycle_end_rad:.2f} rad on the path against"
-            f" {free.ankle_at_first_cycle_end_rad:.2f} rad on the joints",
-            "(0 is straight), and the next power stroke starts half-extended. Nothing was tuned to hide it.",
-        ]
+        lines.append(f"On the joints stroke {', '.join(map(str, backwards))} goes backwards.")
     return lines
 
 
@@ -182,8 +179,9 @@ def assumptions(free) -> list[str]:
         "- Only the plantaris is the paper's muscle; the hip and knee extensors and the flexors are",
         "  assumed in force, length and moment arm, and the plantaris' knee and tarsometatarsal arms",
         "  are assumed. Every muscle has the frog's assumed 20 ms activation, not the paper's, and a",
-        "  0.1 N resting tone (SOURCES.md says why: without it the almost inactive muscles' stiff",
-        "  modes rang).",
+        "  resting tone, 0.1 N in the extensors (SOURCES.md says why: without it the almost inactive",
+        "  muscles' stiff modes rang) and twice that in the flexors, which hold the legs folded in the",
+        "  glide (with equal tones the glide's pose drifted: anatomy.FLEXOR_TONE_RATIO).",
         "- The joints' passive tissue (a spring over the last 0.25 rad of each range, and against",
         "  folding past the start pose) is assumed in form and size (SOURCES.md).",
         "- The kick is symmetric: the torso slides forward only, and each leg meets the other on the",
