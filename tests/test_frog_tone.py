@@ -12,8 +12,10 @@ from hillmt_mj.sim import unit_state
 from hillmt_mj.studies.frog import anatomy, frog
 
 
-def test_the_resting_tone_is_the_extensors_force_and_twice_it_in_the_flexors():
-    condition = frog.Frog(body="fixed")
+@pytest.mark.parametrize("paper_plantaris", [False, True])
+def test_the_resting_tone_is_the_extensors_force_and_twice_it_in_the_flexors(paper_plantaris):
+    # The paper's plantaris settles at u / b with b = 0.625: its excitation is the tone's share times b.
+    condition = frog.Frog(body="fixed", paper_plantaris=paper_plantaris)
     for spec in frog.muscle_specs(condition):
         u = frog.resting_excitation(condition, spec)
         # Activation settles at u / b, and F_max x activation is the tone.

@@ -26,9 +26,11 @@ def swim():
     return frog.simulate(frog.Frog(strokes=1))
 
 
-def _synthetic(qvel_by_dof=None, *, n=501, period_s=0.5, states=None, blade_force_N=None, body=None):
+def _synthetic(
+    qvel_by_dof=None, *, n=501, period_s=0.5, states=None, blade_force_N=None, body=None, condition=None
+):
     """A Swim of the real frog at its start pose, with hand-made velocities and forces, DT_S apart."""
-    condition = frog.Frog(strokes=1, period_s=period_s)
+    condition = condition or frog.Frog(strokes=1, period_s=period_s)
     m = frog.build(condition)
     time_s = np.arange(n) * DT_S
     qpos = np.tile(m.qpos0, (n, 1))
@@ -150,11 +152,11 @@ def test_the_thrust_split_adds_up_to_the_recorded_thrust_in_a_swim(swim):
 
 def test_activation_overlap_is_the_hand_made_time_both_groups_are_active():
     t = np.arange(501) * DT_S
-    # Every extensor on (1) to 0.2 s, then decaying with a 0.05 s time constant: active while 5% of
-    # its rise above its resting tone's activation r, a > r + 0.05 (1 - r): the last to stop are the
-    # 10 N extensors (r = 0.1 N / 10 N = 0.01), at 0.2 + 0.05 ln(1 / 0.0595) s. Every flexor on from
-    # 0.15 s to 0.45 s.
-    extensor = np.where(t <= 0.2, 1.0, np.exp(-(t - 0.2) / 0.05))
+    # Every extensor at 0.2 to 0.2 s, then decaying with a 0.05 s time constant: active while 5% of
+    # its rise above its resting tone's activation r, a > r + 0.05 (0.2 - r): the last to stop are the
+    # 10 N extensors (r = 0.1 N / 10 N = 0.01; the paper's plantaris, b = 0.625, settles there too),
+    # at 0.2 + 0.05 ln(0.2 / (0.01 + 0.05 x 0.19)) s. Every flexor on from 0.15 s to 0.45 s.
+    extensor = np.where(t <= 0.2, 0.2, 0.2 * np.exp(-(t - 0.2) / 0.05))
     flexor = np.where((t >= 0.15 - 1e-12) & (t <= 0.45 + 1e-12), 0.8, 0.0)
     groups = {spec.name: spec.group for spec in anatomy.MUSCLES}
     states = {
@@ -162,10 +164,11 @@ def test_activation_overlap_is_the_hand_made_time_both_groups_are_active():
         for side in anatomy.SIDES
         for name, group in groups.items()
     }
-    s = _synthetic(blade_force_N={}, states=states)
+    condition = frog.Frog(strokes=1, period_s=0.5, paper_plantaris=True)
+    s = _synthetic(blade_force_N={}, states=states, condition=condition)
     (share,) = gait.activation_overlap(s)
     rest = 0.01
-    both = (0.2 + 0.05 * np.log(1.0 / (rest + 0.05 * (1.0 - rest)))) - 0.15
+    both = (0.2 + 0.05 * np.log(0.2 / (rest + 0.05 * (0.2 - rest)))) - 0.15
     assert share == pytest.approx(both / 0.5, abs=DT_S / 0.5)  # to one sample
     # No flexor ever active: no overlap.
     quiet = {
@@ -312,5 +315,14 @@ def test_the_stiff_modes_are_k_vmax_slope_dt_over_capacity_at_each_sample(swim):
     assert m.start_length_ratio == 1.0 and not m.shortening_deactivation
     assert law.inverse_force_velocity(f) > -law.MAX_LENGTHENING_SPEED  # below the cap
     assert modes["units"][worst]["max_rate_times_step"] == pytest.approx(hand, rel=1e-9)
+    # And it is the largest over the run's samples (the same hand formula at every sample).
+    lam = (m.optimal_length_m + states.ce_length_m) / m.optimal_length_m
+    capacity = m.f_max_N * states.activation * np.exp(-((lam - 1.0) ** 2) / m.fl_shape)
+    f = derive(states).mt_force_N / capacity
+    lengthening = 0.8 * (1 + c) / (0.8 + c * (1.8 - f)) ** 2
+    slope = np.where(f <= 1.0, 5.0 / (1 + 4 * f) ** 2, lengthening)
+    slope = np.where(law.inverse_force_velocity(f) <= -law.MAX_LENGTHENING_SPEED, 0.0, slope)
+    every = m.stiffness_N_per_m * m.v_max_m_per_s * slope * swim.frog.timestep_s / capacity
+    assert modes["units"][worst]["max_rate_times_step"] == pytest.approx(float(np.max(every)), rel=1e-9)
     for unit in modes["units"].values():
         assert 0.0 <= unit["share_of_samples_past_rk4_limit"] <= 1.0

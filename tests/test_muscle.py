@@ -86,8 +86,9 @@ def test_vector_drag_is_minus_beta_speed_times_velocity():
 def test_inverse_force_velocity_slope_on_hand_values_and_the_laws_own_difference():
     # Shortening: -(1 + 4) / (1 + 4 f)^2; lengthening (Eq. 8b): -0.8 (1 + c) / (0.8 + c (1.8 - f))^2.
     c = 7.56 / 0.25
-    f = np.array([0.0, 0.5, 1.2, 1.8])
-    hand = [-5.0, -5.0 / 9.0, -0.8 * (1 + c) / (0.8 + c * 0.6) ** 2, -0.8 * (1 + c) / 0.64]
+    # At the isometric kink, f = 1, the steeper shortening side (-0.2, not -0.04): a monitor errs stiff.
+    f = np.array([0.0, 0.5, 1.0, 1.2, 1.8])
+    hand = [-5.0, -5.0 / 9.0, -0.2, -0.8 * (1 + c) / (0.8 + c * 0.6) ** 2, -0.8 * (1 + c) / 0.64]
     np.testing.assert_allclose(muscle.inverse_force_velocity_slope(f), hand, rtol=1e-12)
     assert muscle.inverse_force_velocity_slope(1.8) == pytest.approx(-39.05, rel=1e-12)
     # Past the cap the speed is held: no slope.

@@ -251,7 +251,9 @@ def inverse_force_velocity_slope(force_ratio):
     Shortening (f <= 1): -(1 + c_s) / (1 + c_s f)^2, c_s = 4 (-5 at f = 0).
     Lengthening (Eq. 8b): -0.8 (1 + c) / (0.8 + c (1.8 - f))^2, c = 30.24
     (-39.05 at f = 1.8, lengthening at V_max), and 0 where the lengthening
-    cap holds the speed. The linearised CE is stiffest where it is steepest:
+    cap holds the speed. At the isometric kink, f = 1, the steeper shortening
+    side (-0.2; the lengthening side's is -0.04), so that a stiffness read
+    from it errs stiff. The linearised CE is stiffest where it is steepest:
     see `ce_relaxation_rate_per_s`.
 
     Args:
