@@ -246,9 +246,10 @@ TORSO_BLADES = (
 #: inside RK4's limit at every speed (`tone_floor_N`, lengthening at V_max:
 #: 0.079 N for the plantaris and the 5 N flexors, 0.126 N for the knee
 #: extensor, 0.158 N for the hip extensor, 0.047 N for the tarsometatarsal
-#: flexor): `gait.stiff_modes` reports where a swim passes it (the default
-#: frog: 0.1% of its samples, flexors lengthening past V_max), and halving the
-#: step moved its stroke displacements by 0.1 mm at most (measured).
+#: flexor): `outputs.stiff_modes` reports where a swim passes it (the default
+#: frog: its knee flexor at 1.17 times the limit, at 0.07% of its samples),
+#: and halving the step left its stroke displacements the same to 0.1 mm
+#: (58.6, 40.8, 37.7 mm; measured).
 RESTING_FORCE_N = 0.1
 #: The flexors' resting tone over the extensors' (1): ASSUMPTION, a postural
 #: tone. In the glide the flexors hold the legs folded: at twice the
