@@ -98,3 +98,18 @@ def test_the_gait_does_not_hang_on_the_flexor_tone_ratio(ratio):
     else:
         assert all(forward), forward
         assert gait.contacts_summary(swim)["worst_contact_to_thrust_ratio"] == 0.0
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("flexor_tone_ratio", -1.0, "flexor_tone_ratio must be in [0, 5], got -1.0"),
+        ("flexor_tone_ratio", float("nan"), "flexor_tone_ratio must be in [0, 5], got nan"),
+        ("flexor_tone_ratio", True, "flexor_tone_ratio must be in [0, 5], got True"),
+        ("resting_force_N", 0.6, "resting_force_N must be in [0, 0.5] N, got 0.6"),
+    ],
+)
+def test_a_tone_out_of_range_is_refused_in_one_line(field, value, message):
+    with pytest.raises(ValueError) as err:
+        frog.Frog(**{field: value})
+    assert str(err.value) == message
