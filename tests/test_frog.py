@@ -435,3 +435,14 @@ def test_the_joints_passive_tissue_is_a_dead_band_spring_of_the_strongest_muscle
                 passive = d.qfrc_passive[joint.dofadr[0]] + spring  # the joint's own weak spring apart
                 assert passive == pytest.approx(-k * past, abs=1e-12), (side, name, q)
                 assert replay.tissue_energy_J(m, d.ten_length) == pytest.approx(0.5 * k * past**2, abs=1e-15)
+
+
+def test_the_flexors_start_at_their_tone_and_keep_it_exactly_until_their_burst(fixed):
+    # Twice the extensors' tone (anatomy.FLEXOR_TONE_RATIO), activation F_tone / F_max.
+    before = fixed.time_s < fixed.frog.flexor_onset_s
+    for prefix, states in fixed.states.items():
+        spec = next(s for s in anatomy.MUSCLES if s.name == prefix.split("/")[1])
+        if spec.group == "flexor":
+            np.testing.assert_array_equal(
+                states.activation[before], 2.0 * anatomy.RESTING_FORCE_N / spec.muscle.f_max_N
+            )
