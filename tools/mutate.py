@@ -173,7 +173,10 @@ TARGETS = {
     "hillmt_mj/physics/unit_law.py": (None, UNIT_LAW_TESTS),
     "hillmt_mj/model/tendons.py": (None, TENDON_PATH_TESTS),
     # Issue 32: the frog's tones, its stiff-mode monitor, its activation overlap and the replay's pull.
-    "hillmt_mj/studies/frog/frog.py": (["resting_force_N", "resting_excitation"], ["tests/test_frog_tone.py"]),
+    "hillmt_mj/studies/frog/frog.py": (
+        ["resting_force_N", "resting_activation", "resting_excitation"],
+        ["tests/test_frog_tone.py"],
+    ),
     "hillmt_mj/studies/frog/anatomy.py": (["tone_floor_N"], ["tests/test_frog_tone.py"]),
     "hillmt_mj/studies/frog/gait.py": (["activation_overlap"], ["tests/test_gait.py"]),
     "hillmt_mj/studies/frog/outputs.py": (["stiff_modes"], ["tests/test_gait.py"]),

@@ -263,7 +263,7 @@ RESTING_FORCE_N = 0.1
 #: on its joints at EMA 0.05 the tarsi struck the mirror plane at 2.8 times
 #: the peak foot thrust. Not tuned: every ratio from 1.5 to 3 (0.15-0.3 N)
 #: swam every stroke forward at 0.5 and 0.7 s on the path with no contact
-#: (steady strokes 36-37 mm at 0.5 s); `test_frog` holds the flexing moment.
+#: (steady strokes 36-37 mm at 0.5 s); `test_frog_tone` holds the flexing moment.
 FLEXOR_TONE_RATIO = 2.0
 #: RK4's stability limit on the negative real axis, |lambda dt| (1).
 RK4_REAL_LIMIT = 2.785

@@ -290,12 +290,14 @@ def resting_force_N(frog: Frog, spec: anatomy.MuscleSpec) -> float:
     return frog.resting_force_N * (frog.flexor_tone_ratio if spec.group == "flexor" else 1.0)
 
 
-def resting_excitation(frog: Frog, spec: anatomy.MuscleSpec) -> float:
-    """A muscle's excitation between bursts (1): its resting tone over F_max, times b.
+def resting_activation(frog: Frog, spec: anatomy.MuscleSpec) -> float:
+    """A muscle's activation between bursts (1): its resting tone over F_max (its CE's capacity, the tone)."""
+    return resting_force_N(frog, spec) / spec.muscle.f_max_N
 
-    Activation settles at u / b, so the CE's resting capacity F_max act is the tone.
-    """
-    return resting_force_N(frog, spec) / spec.muscle.f_max_N * spec.muscle.act_b
+
+def resting_excitation(frog: Frog, spec: anatomy.MuscleSpec) -> float:
+    """A muscle's excitation between bursts (1): `resting_activation` times b (act settles at u / b)."""
+    return resting_activation(frog, spec) * spec.muscle.act_b
 
 
 @dataclasses.dataclass(frozen=True)
@@ -342,7 +344,7 @@ def simulate(frog: Frog) -> Swim:
     controller = hillmt_mj.Controller(m, excitation=schedules(frog, units))
     for prefix in units:
         spec = spec_of(frog, prefix)
-        hillmt_mj.set_unit_state(m, d, prefix, activation=resting_excitation(frog, spec) / spec.muscle.act_b)
+        hillmt_mj.set_unit_state(m, d, prefix, activation=resting_activation(frog, spec))
     recording = record(m, d, controller, t_end_s=frog.t_end_s, sample_every=frog.sample_every)
     qpos, qvel, act = recording
     time_s = recording.time_s

@@ -25,7 +25,7 @@ import numpy as np
 
 from hillmt_mj.studies.frog import anatomy, replay
 from hillmt_mj.studies.frog.anatomy import JOINTS, SIDES
-from hillmt_mj.studies.frog.frog import PREFIX, Swim, joint_name, resting_excitation, spec_of
+from hillmt_mj.studies.frog.frog import PREFIX, Swim, joint_name, resting_activation, spec_of
 
 #: The mirror plane each leg touches where it would touch the other leg (mjcf/frog.xml: a half-plane a leg).
 MIRROR_GEOMS = ("frog_mirror_left", "frog_mirror_right")
@@ -355,7 +355,7 @@ def activation_overlap(swim: Swim) -> list[float]:
     """Per cycle, the share of the period (1) during which an extensor and a flexor are both active.
 
     A unit is active while its activation exceeds its resting tone's
-    (`frog.resting_excitation` over b) by more than ACTIVE_SHARE (5%) of its
+    (`frog.resting_activation`) by more than ACTIVE_SHARE (5%) of its
     burst's rise (its peak over the run less that rest): a burst, not the
     tone a muscle holds between bursts (a unit never activated never is);
     extensor or flexor is its muscle's `group` in anatomy.MUSCLES. The time
@@ -366,7 +366,7 @@ def activation_overlap(swim: Swim) -> list[float]:
     for prefix, states in swim.states.items():
         spec = spec_of(swim.frog, prefix)
         a = states.activation
-        rest = resting_excitation(swim.frog, spec) / spec.muscle.act_b
+        rest = resting_activation(swim.frog, spec)
         rise = float(a.max()) - rest
         if rise > 0.0:
             active[spec.group] |= a - rest > ACTIVE_SHARE * rise
