@@ -29,9 +29,11 @@ def test_installed_restores_the_previous_callback_even_when_raising():
 
 def test_runs_are_identical_before_and_after_a_run_that_raised():
     first = mjstep.simulate([SHORT])[0]
-    # A timestep far too large for the lightest load blows the state up.
+    # A timestep far too large for the lightest load blows the explicit unit step up.
     with pytest.raises(mjstep.SimulationError):
-        mjstep.simulate([Params(mass_kg=0.3e-3, beta_kg_per_m=2.5e-4, ema=0.1)], timestep_s=0.05)
+        mjstep.simulate(
+            [Params(mass_kg=0.3e-3, beta_kg_per_m=2.5e-4, ema=0.1)], timestep_s=0.05, unit_step="explicit"
+        )
     assert mujoco.get_mjcb_control() is None
     second = mjstep.simulate([SHORT])[0]
     for name in ("activation", "ce_length_m", "mt_length_m", "load_position_m", "load_velocity_m_per_s"):

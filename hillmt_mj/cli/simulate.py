@@ -26,6 +26,7 @@ def cmd_simulate(args) -> int:
     check_plot("--plot", args.plot)
 
     from hillmt_mj.physics import muscle
+    from hillmt_mj.sim import resolution
     from hillmt_mj.sim.mjstep import SimulationError, counted_warnings
     from hillmt_mj.sim.runs import run
     from hillmt_mj.sweeps import sweep
@@ -38,8 +39,17 @@ def cmd_simulate(args) -> int:
             result = run(
                 params, engine_name=args.engine, timestep_s=dt, model_path=model_path, warn=step is None
             )
+        # The engine's run again at half the step: a step that does not resolve it fails, never a
+        # confident wrong answer (`sim.resolution`).
+        change = None
+        if args.engine == "mujoco":
+            change = resolution.step_change_1(result, params, timestep_s=dt, engine_name=args.engine,
+                                              model_path=model_path, warn=False)  # fmt: skip
     except SimulationError as err:
         raise RuntimeError(plausible.unstable(dt, f"MuJoCo: {raw[0]}" if raw else err)) from None
+    reason = None if change is None else resolution.unresolved(change, dt)
+    if reason:
+        raise RuntimeError(reason)
     for line in ([step] if step else []) + [f"MuJoCo: {m}" for m in raw]:
         plausible.warn(line)
     metrics = result.metrics.as_dict()
@@ -50,6 +60,7 @@ def cmd_simulate(args) -> int:
         **extension_inputs(params),
         "engine": args.engine,
         "timestep_s": dt,
+        **({} if change is None else {"step_change_1": change}),
     }
     if params.force_length:
         # Where the run ended (at t_end or the CE's minimum length), as a sweep's table records it.

@@ -28,12 +28,44 @@ import numpy as np
 from hillmt_mj.control import schedule as schedule_lib
 from hillmt_mj.control.install import InstallationError, installed  # noqa: F401 (installing lives there)
 from hillmt_mj.model import readback
-from hillmt_mj.physics import muscle, unit_law
+from hillmt_mj.physics import muscle, unit_law, unit_step
 
-#: What the units were validated for against the reference (docs/reuse.md):
-#: RK4 at steps up to the automatic timestep's largest pick on the paper grid.
+#: What the units' explicit rates were validated for against the reference (docs/reuse.md):
+#: RK4 at steps up to the automatic timestep's largest pick on the paper grid. The implicit
+#: unit step (`unit_step`) is validated at any step under every integrator (docs/model.md).
 VALIDATED_INTEGRATORS = (mujoco.mjtIntegrator.mjINT_RK4,)
 VALIDATED_MAX_TIMESTEP_S = 2.5e-4
+#: How a Controller advances its units' states (`Controller(unit_step=...)`).
+UNIT_STEPS = ("auto", "implicit", "explicit")
+
+
+def implicit_units(unit_step_: str, integrator: int, laws: np.ndarray, blocks: np.ndarray, timestep_s: float):
+    """Which units take the implicit step (`unit_step`) on a host of this integrator and step: (n,) bools.
+
+    "implicit" and "explicit" mean every unit. "auto" is implicit on MuJoCo's
+    Euler, implicit and implicitfast integrators, whose explicit update of act
+    diverges on a CE's stiff mode at a host's step. Under RK4 it keeps the
+    explicit rates, whose fourth order the committed tables were made with,
+    for each unit whose fastest relaxation RK4 holds
+    (`unit_step.explicit_rate_bound_per_s` x step <= `unit_step.RK4_STABILITY_LIMIT`),
+    and takes the implicit step for the others (a stiff tendon, 1e6 N/m on the
+    paper's unit at 0.1 ms). Per unit, so a run never depends on its batch.
+
+    Args:
+        unit_step_: one of UNIT_STEPS.
+        integrator: the host's mjtIntegrator.
+        laws: (n,) law codes; blocks: (n, unit_step.BLOCK) float blocks.
+        timestep_s: the host's step (s).
+    """
+    n = len(laws)
+    if unit_step_ != "auto":
+        return np.full(n, unit_step_ == "implicit")
+    if integrator != mujoco.mjtIntegrator.mjINT_RK4:
+        return np.ones(n, dtype=bool)
+    pairs = zip(laws, blocks, strict=True)
+    bounds = np.array([unit_step.explicit_rate_bound_per_s(int(w), b) for w, b in pairs])
+    return bounds * timestep_s > unit_step.RK4_STABILITY_LIMIT
+
 
 #: How many models other than its own a Controller keeps plans for.
 _MAX_PLANS = 64
@@ -46,12 +78,14 @@ HIGH_ACTIVATION = 1.05
 class _Plan:
     """What the callback does to one compiled model: index arrays and parameters."""
 
-    def __init__(self, model: mujoco.MjModel, schedules: dict | None = None, units=None):
+    def __init__(self, model: mujoco.MjModel, schedules: dict | None = None, units=None, unit_step_="auto"):
         units = readback.find_units(model) if units is None else units
         drags = readback.find_drags(model)
         self.units = units
         self.drags = drags
         self.fingerprint = _fingerprint(model)
+        self.rk4 = model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+        self.timestep_s = float(model.opt.timestep)
         schedules = schedules or {}
         for prefix in schedules:
             unit = next((u for u in units if u.prefix == prefix), None)
@@ -68,6 +102,38 @@ class _Plan:
         ranges = model.actuator_ctrlrange[exc] if units else np.zeros((0, 2))
         self.u_lo = np.where(limited, ranges[:, 0], -np.inf)
         self.u_hi = np.where(limited, ranges[:, 1], np.inf)
+        self.laws = np.array(
+            [unit_law.LAW_DEGROOTE if u.muscle.law == "degroote2016" else 0 for u in units], dtype=np.int64
+        )
+        self.blocks = np.array(
+            [
+                unit_step.block(
+                    u.muscle,
+                    mt_rest_length_m=u.mt_rest_length_m,
+                    u_lo=float(lo),
+                    u_hi=float(hi),
+                    fiber_length0_m=u.fiber_length0_m,
+                    mt_offset_m=u.mt_offset_m,
+                )  # fmt: skip
+                for u, lo, hi in zip(units, self.u_lo, self.u_hi, strict=True)
+            ],
+            dtype=float,
+        ).reshape(-1, unit_step.BLOCK)
+        self.implicit_units = implicit_units(
+            unit_step_, model.opt.integrator, self.laws, self.blocks, self.timestep_s
+        )
+        self.implicit = bool(self.implicit_units.any())
+        if self.implicit and self.rk4:
+            if any(u.clock_adr < 0 for u in units):
+                raise readback.ModelError(
+                    "the implicit unit step under RK4 reads each unit's clock sensor (prefix + hillmt_clock),"
+                    " which this model lacks: rebuild it with hillmt_mj.attach"
+                )
+            if model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_SENSOR:
+                raise readback.ModelError(
+                    "the implicit unit step under RK4 reads the clock sensor, and this model disables"
+                    " sensors: enable them, or use unit_step='explicit'"
+                )
 
         def ids(field):
             return np.array([getattr(u, field) for u in units], dtype=int)
@@ -120,6 +186,13 @@ class _Plan:
         self.drag_shared = len(set(body.tolist())) < len(drags)
         self.drag_rows = np.unique(body)
         self._packed = None
+        if self.implicit:
+            self.clock = units[0].clock_adr
+            j = np.flatnonzero(self.implicit_units)
+            # The implicit units' rate actuators: what the explicit rates of the others must not overwrite.
+            self.held = np.concatenate([ids(f)[j] for f in ("activation", "ce", "work")])
+            self.force_units = np.array([i for i in j if units[i].force >= 0], dtype=int)
+            self.force_ids = np.array([units[i].force for i in self.force_units], dtype=int)
 
     def packed(self, model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
         """The plan as the compiled callback reads it (`compiled.pack`), built once."""
@@ -144,23 +217,14 @@ class _Plan:
                     )
             # The excitation within its actuator's ctrlrange, as MuJoCo would clamp it.
             u = np.minimum(np.maximum(d.ctrl[self.excitation], self.u_lo), self.u_hi)
-            # The CE actuator's length is the MT tendon's (gear 1): less its rest
-            # length (0 for a fixed tendon, whose length is the change), the MT length change.
-            stretch = d.actuator_length[self.ce] - self.mt_rest - d.act[self.ce_adr]
-            force = muscle.see_force(stretch, stiffness_N_per_m=self.k)
-            d.ctrl[self.activation] = muscle.activation_rate(u, act, a=self.a, b=self.b)
-            scale = muscle.capacity_scale(d.act[self.ce_adr], d.act[self.work_adr], **self.extensions)
-            shortening = muscle.ce_shortening_velocity(
-                force, act, f_max_N=self.f_max, v_max_m_per_s=self.v_max, capacity_scale=scale
-            )
-            d.ctrl[self.ce] = -shortening
-            d.ctrl[self.work] = np.where(
-                self.deactivation, muscle.shortening_work_rate(force, shortening), 0.0
-            )
-            if self.force.size:
-                d.ctrl[self.force] = -force[self.force_of]
-            if self.degroote.size:
-                self._degroote(d, u[self.degroote])
+            if not self.implicit:
+                self._explicit(d, u, act)
+            else:
+                if not self.implicit_units.all():
+                    held = d.ctrl[self.held]
+                    self._explicit(d, u, act)
+                    d.ctrl[self.held] = held
+                self._implicit(d, u, act)
         if self.drags:
             # cvel is [angular; linear at the subtree centre of mass of the
             # body's root], in the world frame: move the linear part to the site.
@@ -182,6 +246,48 @@ class _Plan:
                 d.xfrc_applied[self.drag_body, :3] = force
                 d.xfrc_applied[self.drag_body, 3:] = torque
         return high
+
+    def _explicit(self, d: mujoco.MjData, u: np.ndarray, act: np.ndarray) -> None:
+        """The states' rates from the laws at this stage (the explicit step), and the force actuators'."""
+        # The CE actuator's length is the MT tendon's (gear 1): less its rest
+        # length (0 for a fixed tendon, whose length is the change), the MT length change.
+        stretch = d.actuator_length[self.ce] - self.mt_rest - d.act[self.ce_adr]
+        force = muscle.see_force(stretch, stiffness_N_per_m=self.k)
+        d.ctrl[self.activation] = muscle.activation_rate(u, act, a=self.a, b=self.b)
+        scale = muscle.capacity_scale(d.act[self.ce_adr], d.act[self.work_adr], **self.extensions)
+        shortening = muscle.ce_shortening_velocity(
+            force, act, f_max_N=self.f_max, v_max_m_per_s=self.v_max, capacity_scale=scale
+        )
+        d.ctrl[self.ce] = -shortening
+        d.ctrl[self.work] = np.where(self.deactivation, muscle.shortening_work_rate(force, shortening), 0.0)
+        if self.force.size:
+            d.ctrl[self.force] = -force[self.force_of]
+        if self.degroote.size:
+            self._degroote(d, u[self.degroote])
+
+    def _implicit(self, d: mujoco.MjData, u: np.ndarray, act: np.ndarray) -> None:
+        """The implicit step's rates (`unit_step.step_rates`), held over RK4's later stages; the MT forces.
+
+        Under RK4 a later stage's d.time is past the clock sensor's step-start
+        time: the rates written at the first stage stay in ctrl, so that all
+        four stages carry one rate and RK4 lands on the map.
+        """
+        ce_state, work = d.act[self.ce_adr], d.act[self.work_adr]
+        length = d.actuator_length[self.ce]
+        later = self.rk4 and d.time - d.sensordata[self.clock] > 0.25 * self.timestep_s
+        if not later:
+            rates = unit_step.step_rates(
+                self.laws, self.blocks, self.timestep_s, u, act, ce_state, work, length,
+                d.actuator_velocity[self.ce],
+            )  # fmt: skip
+            d.ctrl[self.activation] = rates[:, 0]
+            d.ctrl[self.ce] = rates[:, 1]
+            d.ctrl[self.work] = rates[:, 2]
+        if self.force_units.size:
+            j = self.force_units
+            d.ctrl[self.force_ids] = -unit_step.forces(
+                self.laws[j], self.blocks[j], ce_state[j], act[j], length[j], work[j]
+            )
 
     def _degroote(self, d: mujoco.MjData, u: np.ndarray) -> None:
         """The De Groote units' rates and MT force (`unit_law.rates_kernel`), over the paper law's."""
@@ -243,6 +349,13 @@ class Controller:
         compiled: run the compiled callback rather than the numpy one.
         warn_unvalidated: warn (once) where a model's integrator or timestep
             lies outside what the units were validated for.
+        unit_step: how the units' states advance over a host step:
+            "implicit", the stiff-stable map of `hillmt_mj.physics.unit_step`
+            (exact activation, an L-stable second-order fibre) that every
+            integrator lands on; "explicit", the laws' rates at each stage;
+            "auto" (default): `implicit_units` chooses per unit, implicit on
+            Euler, implicit and implicitfast, and under RK4 where its explicit
+            step cannot hold the unit's fastest relaxation.
 
     Raises:
         ModelError: a unit or drag element of the model is malformed.
@@ -257,14 +370,19 @@ class Controller:
         excitation=None,
         compiled: bool = True,
         warn_unvalidated: bool = True,
+        unit_step: str = "auto",
     ):
+        if unit_step not in UNIT_STEPS:  # a bad name fails here, in one line
+            names = ", ".join(map(repr, UNIT_STEPS))
+            raise ValueError(f"unit_step must be one of {names}, got {unit_step!r}")
+        self.unit_step = unit_step
         self.model = model
         self.then = then
         self.compiled = compiled
         self._registered = None
         units = readback.find_units(model)
         self._schedules = schedule_lib.schedules(excitation, [u.prefix for u in units])
-        self._plan = _Plan(model, self._schedules, units)
+        self._plan = _Plan(model, self._schedules, units, unit_step)
         self._plans: dict[int, tuple[mujoco.MjModel, _Plan]] = {}
         self._written: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
         self._warned = not warn_unvalidated
@@ -294,7 +412,7 @@ class Controller:
         held = self._plans.get(id(m))
         if held is not None and held[0] is m:
             return held[1]
-        plan = _Plan(m, self._schedules)
+        plan = _Plan(m, self._schedules, unit_step_=self.unit_step)
         self._warn_if_unvalidated(m, plan)
         if len(self._plans) >= _MAX_PLANS:
             self._plans.pop(next(iter(self._plans)))
@@ -304,10 +422,10 @@ class Controller:
     def _refresh(self) -> None:
         """Read again every held model whose numerics or timestep changed since it was read."""
         if self._plan.fingerprint != _fingerprint(self.model):
-            self._plan = _Plan(self.model, self._schedules)
+            self._plan = _Plan(self.model, self._schedules, unit_step_=self.unit_step)
         for key, (m, plan) in list(self._plans.items()):
             if plan.fingerprint != _fingerprint(m):
-                self._plans[key] = (m, _Plan(m, self._schedules))
+                self._plans[key] = (m, _Plan(m, self._schedules, unit_step_=self.unit_step))
 
     def __call__(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
         plan = self.plan(m)
@@ -455,6 +573,6 @@ def _fingerprint(model: mujoco.MjModel) -> bytes:
         model.actuator_gainprm,
         model.actuator_biasprm,
         model.actuator_ctrlrange,
-        np.array([model.opt.timestep]),
+        np.array([model.opt.timestep, model.opt.integrator, model.opt.disableflags]),
     )
     return b"".join(np.ascontiguousarray(p).tobytes() for p in parts)

@@ -37,7 +37,7 @@ from numba import types
 from numba.extending import intrinsic
 
 from hillmt_mj.control import layout, schedule
-from hillmt_mj.physics import muscle, unit_law
+from hillmt_mj.physics import muscle, unit_law, unit_step
 
 #: Models the native callback can hold at once.
 MAX_MODELS = 64
@@ -53,22 +53,27 @@ _N_DATA = 34  # mjData addresses recorded
 _DATA_OVERFLOW = 35  # drag writes to an mjData past MAX_DATA
 _HIGH_ACTIVATION = 36  # set once a unit's activation passes HIGH_ACTIVATION
 _COPIES = 37  # calls with an unregistered copy of a registered model
+_TIME = 38  # byte offset of mjData's time (layout.time_offset)
 _SLOTS = 40  # MAX_MODELS slots: model address, ints address, ints length, floats address, floats length
 _SLOT = 5
 _DATA = _SLOTS + _SLOT * MAX_MODELS
 TABLE_LEN = _DATA + MAX_DATA
 
 # The plan's header (ints); then _UNIT ints per unit, 3 per drag, the drag rows.
-_HEADER = 9  # n_units, n_drags, shared, n_rows, nu, na, nbody, nsite, nsensordata
+# n_units, n_drags, shared, n_rows, nu, na, nbody, nsite, nsensordata, then whether any
+# unit takes the implicit step (`unit_step`) and whether the host is RK4. The plan's last
+# float is the host's timestep (s).
+_HEADER = 11
 # Per unit, ints: excitation, activation, ce, activation_adr, ce_adr, work, work_adr,
 # clock_adr (the unit's clock sensor in sensordata), schedule kind, its first float, its length,
-# the force actuator (-1: none), the law (0: the paper's, unit_law.LAW_DEGROOTE);
+# the force actuator (-1: none), the law (0: the paper's, unit_law.LAW_DEGROOTE), its step
+# (1: implicit, `unit_step`; 0: the explicit rates);
 # floats: f_max, v_max, k, a, b, the extensions (muscle.EXTENSION_FIELDS less f_max),
 # MT rest length, the excitation's ctrlrange (lo, hi), then the De Groote law's
 # `unit_law.parameters` (_LAW_FLOATS; zeros for a paper unit). Schedules' floats come last.
-_UNIT = 13
+_UNIT = 14
 _LAW_FLOATS = unit_law.N_PARAMETERS
-_UNIT_FLOATS = 14 + _LAW_FLOATS
+_UNIT_FLOATS = unit_step.BLOCK
 #: An activation above this is reported once (the paper's settles at u/b = 1.6).
 HIGH_ACTIVATION = 1.05
 _DRAG = 3  # site, body, root body
@@ -137,6 +142,15 @@ def _apply(ints, floats, data, table):
         act = _field(data, table, 1, na)
         length = _field(data, table, 2, nu)
         sensordata = _field(data, table, 8, nsensor)
+        velocity = _field(data, table, 10, nu)
+        implicit = ints[9] != 0
+        h = floats[floats.shape[0] - 1]
+        # Under RK4 the implicit rate, read at the step's first stage, is held over its later three
+        # (d.time is past the clock's step-start time there), so that RK4 lands on the map too.
+        later = False
+        if implicit and ints[10] != 0 and n_units:
+            time = numba.carray(_f64(data + table[_TIME]), (1,))[0]
+            later = time - sensordata[ints[_HEADER + 7]] > 0.25 * h
         for j in range(n_units):
             i, f = _HEADER + _UNIT * j, _UNIT_FLOATS * j
             activation = act[ints[i + 3]]
@@ -150,6 +164,9 @@ def _apply(ints, floats, data, table):
                 )
             # The excitation within its actuator's ctrlrange, as MuJoCo would clamp it.
             u = min(max(ctrl[ints[i]], floats[f + 12]), floats[f + 13])
+            if ints[i + 13] != 0:
+                _implicit(ints, floats, i, f, ctrl, act, length, velocity, activation, u, h, later)
+                continue
             if ints[i + 12] == unit_law.LAW_DEGROOTE:
                 _degroote(ints, floats, i, f + 14, ctrl, act, length[ints[i + 2]], activation, u)
                 continue
@@ -228,6 +245,24 @@ def _apply(ints, floats, data, table):
                 else:
                     xfrc[6 * b + c] = out[c]
         _record(data, table)
+
+
+@_native
+def _implicit(ints, floats, i, f, ctrl, act, length, velocity, activation, u, h, later):
+    """A unit's implicit step rates (`unit_step.step_rates_kernel`) and its force actuator's MT force."""
+    p = floats[f : f + _UNIT_FLOATS]
+    law = ints[i + 12]
+    mt_length = length[ints[i + 2]]
+    if not later:
+        r = unit_step.step_rates_kernel(
+            law, p, h, u, activation, act[ints[i + 4]], act[ints[i + 6]], mt_length, velocity[ints[i + 2]]
+        )
+        ctrl[ints[i + 1]] = r[0]
+        ctrl[ints[i + 2]] = r[1]
+        ctrl[ints[i + 5]] = r[2]
+    if ints[i + 11] >= 0:  # the MT force at this stage's states
+        state, work = act[ints[i + 4]], act[ints[i + 6]]
+        ctrl[ints[i + 11]] = -unit_step.fiber_velocity_kernel(law, p, state, activation, mt_length, work)[1]
 
 
 @_native
@@ -336,6 +371,7 @@ def pack(plan, model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
     """A `_Plan`'s indices and parameters as the flat (int64, float64) arrays `apply` reads."""
     header = [len(plan.units), len(plan.drags), int(plan.drag_shared), len(plan.drag_rows)]
     ints = header + [model.nu, model.na, model.nbody, model.nsite, model.nsensordata]
+    ints += [int(plan.implicit), int(model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4)]
     floats = []
     tail = []  # the schedules' floats, placed after the drags'
     tail_start = _UNIT_FLOATS * len(plan.units) + _DRAG_FLOATS * len(plan.drags)
@@ -343,23 +379,15 @@ def pack(plan, model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
         kind, data = plan.schedule_codes[j]
         ints += [u.excitation, u.activation, u.ce, u.activation_adr, u.ce_adr, u.work, u.work_adr]
         ints += [u.clock_adr, kind, tail_start + len(tail), len(data)]
-        m = u.muscle
-        degroote = m.law == "degroote2016"
-        ints += [u.force, unit_law.LAW_DEGROOTE if degroote else 0]
+        ints += [u.force, int(plan.laws[j]), int(plan.implicit_units[j])]
         tail += data
-        floats += [m.f_max_N, m.v_max_m_per_s, m.stiffness_N_per_m, m.act_a_s, m.act_b]
-        floats += [float(getattr(m, name)) for name in muscle.EXTENSION_FIELDS[:-1]]
-        floats += [u.mt_rest_length_m, float(plan.u_lo[j]), float(plan.u_hi[j])]
-        floats += (
-            list(unit_law.parameters(m, u.fiber_length0_m, u.mt_offset_m))
-            if degroote
-            else [0.0] * _LAW_FLOATS
-        )
+        floats += list(plan.blocks[j])
     for d in plan.drags:
         ints += [d.site, d.body, int(model.body_rootid[d.body])]
         floats += [d.beta_kg_per_m, *(d.normal or (0.0, 0.0, 0.0))]
     ints += [int(r) for r in plan.drag_rows]
-    return np.array(ints, dtype=np.int64), np.array(floats + tail + [0.0], dtype=np.float64)
+    floats += tail + [float(model.opt.timestep)]  # the host's step, last
+    return np.array(ints, dtype=np.int64), np.array(floats, dtype=np.float64)
 
 
 @functools.cache
@@ -367,6 +395,7 @@ def data_offsets() -> tuple[int, ...]:
     """`layout.data_offsets`, written once into the table the compiled code reads."""
     offsets = layout.data_offsets()
     _TABLE[_OFFSETS : _OFFSETS + len(offsets)] = offsets
+    _TABLE[_TIME] = layout.time_offset()
     return offsets
 
 

@@ -69,6 +69,33 @@ def data_offsets() -> tuple[int, ...]:
     return tuple(found[f] for f in DATA_FIELDS)
 
 
+@functools.cache
+def time_offset() -> int:
+    """Byte offset of mjData's `time` (a double in the struct), found on a probe by its value and checked.
+
+    The implicit unit step reads it under RK4, beside the clock sensor's
+    step-start time, to tell the step's later stages from its first.
+
+    Raises:
+        RuntimeError: the layout is not what the callback relies on.
+    """
+    probes = [mujoco.MjData(_probe_model(n)) for n in (1, 3)]
+    marks = (1234.5678901234567, -9876.54321098765)
+    probes[0].time = marks[0]
+    found = None
+    for offset in range(0, 1 << 22, 8):
+        if ctypes.c_double.from_address(probes[0]._address + offset).value == marks[0]:
+            found = offset
+            break
+    if found is None:
+        raise RuntimeError("hillmt_mj.compiled: cannot find mjData.time")
+    for d, mark in zip(probes, marks, strict=True):
+        d.time = mark
+        if ctypes.c_double.from_address(d._address + found).value != mark:
+            raise RuntimeError("hillmt_mj.compiled: mjData.time is not where the compiled callback reads it")
+    return found
+
+
 def _pointer_at(d: mujoco.MjData, offset: int) -> int:
     return ctypes.c_uint64.from_address(d._address + offset).value
 

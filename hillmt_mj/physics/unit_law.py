@@ -136,6 +136,47 @@ def rates_kernel(
             host's tendon, which is the MT; on joints or the paper's load, the
             MT length at qpos0 less the unit's own tendon's.
     """
+    fiber_rate, force = fiber_rate_kernel(
+        mt_length, activation, fiber_change, f_max, v_max, optimal_fiber_length, tendon_slack_length,
+        tendon_stiffness, passive_strain, pennation_at_optimal, damping, min_activation, fiber_length0,
+        mt_offset,
+    )  # fmt: skip
+    return activation_rate_kernel(excitation, activation, activation_law, act_a, act_b, tau_a, tau_d), (
+        fiber_rate
+    ), force
+
+
+@_kernel
+def activation_rate_kernel(excitation, activation, activation_law, act_a, act_b, tau_a, tau_d):
+    """d activation / dt (1/s) of a De Groote unit: De Groote's dynamics or Eq. 7 (`rates_kernel`'s args)."""
+    if activation_law == ACTIVATION_DEGROOTE:
+        return degroote.activation_rate_kernel(
+            excitation, activation, tau_a, tau_d, degroote.DEFAULT_ACTIVATION_SMOOTHING
+        )
+    return muscle.activation_rate_kernel(excitation, activation, act_a, act_b)
+
+
+@_kernel
+def fiber_rate_kernel(
+    mt_length,
+    activation,
+    fiber_change,
+    f_max,
+    v_max,
+    optimal_fiber_length,
+    tendon_slack_length,
+    tendon_stiffness,
+    passive_strain,
+    pennation_at_optimal,
+    damping,
+    min_activation,
+    fiber_length0,
+    mt_offset,
+):
+    """A De Groote unit's (fibre lengthening rate (m/s), MT force (N)) from the force balance.
+
+    The arguments are `rates_kernel`'s, less the excitation and the activation law's.
+    """
     fiber = fiber_length0 + fiber_change
     mt_length = mt_length + mt_offset
     length_norm = fiber / optimal_fiber_length
@@ -147,13 +188,7 @@ def rates_kernel(
         length_norm
     )
     velocity = fiber_velocity_norm_kernel(residual, active, damping)
-    if activation_law == ACTIVATION_DEGROOTE:
-        rate = degroote.activation_rate_kernel(
-            excitation, activation, tau_a, tau_d, degroote.DEFAULT_ACTIVATION_SMOOTHING
-        )
-    else:
-        rate = muscle.activation_rate_kernel(excitation, activation, act_a, act_b)
-    return rate, velocity * v_max, f_max * tendon_force
+    return velocity * v_max, f_max * tendon_force
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")

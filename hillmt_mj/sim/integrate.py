@@ -28,6 +28,7 @@ def simulate(
     model_path: str | None = None,
     warn_unvalidated: bool = True,
     reuse_model: bool = False,
+    unit_step: str = "auto",
 ) -> list[States]:
     """Run conditions on one integrator; both give States on the same time base.
 
@@ -44,6 +45,7 @@ def simulate(
             range; False where the caller checks it against the reference.
         reuse_model: MuJoCo: write the conditions into a batch of the same
             size compiled earlier in this process (`mjstep.simulate`).
+        unit_step: MuJoCo: how the units advance over a step (`Controller(unit_step=...)`).
 
     Returns:
         One `States` per condition, in order.
@@ -60,6 +62,7 @@ def simulate(
             sample_every=round(sample_dt_s / timestep_s),
             model_path=model_path,
             warn_unvalidated=warn_unvalidated,
+            unit_step=unit_step,
             reuse_model=reuse_model,
         )
     if integrator == "reference":

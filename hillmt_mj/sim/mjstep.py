@@ -51,6 +51,7 @@ def simulate(
     compiled: bool = True,
     warn_unvalidated: bool = True,
     reuse_model: bool = False,
+    unit_step: str = "auto",
 ) -> list[States]:
     """Run conditions side by side in one batched model.
 
@@ -71,6 +72,7 @@ def simulate(
         reuse_model: write the conditions into a batch of the same size
             attached earlier in this process (`pulley.build_batch(reuse=True)`):
             the same model and states, without attaching N copies again.
+        unit_step: how the units advance over a step (`Controller(unit_step=...)`).
 
     Returns:
         N `States`, sampled every `sample_every * timestep_s` seconds.
@@ -87,6 +89,7 @@ def simulate(
             compiled=compiled,
             warn_unvalidated=warn_unvalidated,
             reuse_model=reuse_model,
+            unit_step=unit_step,
         )
     )
 
@@ -100,6 +103,7 @@ def each(
     compiled: bool = True,
     warn_unvalidated: bool = True,
     reuse_model: bool = False,
+    unit_step: str = "auto",
 ):
     """`simulate`, its States made one at a time as they are asked for: the same States.
 
@@ -126,6 +130,7 @@ def each(
         excitation=dict.fromkeys(prefixes, burst),
         compiled=compiled,
         warn_unvalidated=warn_unvalidated,
+        unit_step=unit_step,
     )
     units = controller.units
     hinge_qpos, hinge_dof, hinge_coef = _tendon_joints(model, units)

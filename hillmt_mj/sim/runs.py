@@ -28,6 +28,7 @@ def run_many(
     timestep_s: float = mjstep.DEFAULT_TIMESTEP_S,
     model_path: str | None = None,
     warn: bool = True,
+    unit_step: str = "auto",
 ) -> list[Result]:
     """Run conditions on one integrator; the engine runs them as one batch.
 
@@ -39,6 +40,7 @@ def run_many(
         model_path: the MJCF the engine builds from; default: the package's.
         warn: warn where the engine's step lies outside the validated range
             (False: the caller says so itself, as `hillmt simulate` does).
+        unit_step: the engine's unit step (`Controller(unit_step=...)`).
 
     Raises:
         DomainError: a run left the model's domain (`states.domain_error`).
@@ -49,6 +51,7 @@ def run_many(
         timestep_s=timestep_s,
         model_path=model_path,
         warn_unvalidated=warn,
+        unit_step=unit_step,
     )
     results = []
     for s in states:

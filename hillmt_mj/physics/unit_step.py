@@ -1,0 +1,320 @@
+"""One host step of a unit's states, stable at any step: the map the implicit unit step lands on.
+
+A massless CE (or fibre) relaxes onto its tendon's force at a rate that grows
+as 1/activation (`muscle.ce_relaxation_rate_per_s`): up to ~10^4 /s in a
+converted myoLeg, so that an explicit step of a host's size (Euler at 2 ms)
+rings and diverges. `step_kernel` advances a unit over one host step h with
+
+- the activation integrated exactly for the step's excitation, held over the
+  step as MuJoCo holds ctrl: Eq. 7 in closed form, De Groote's (or MuJoCo's)
+  nonlinear law by RK4 on [0, gamma h] and [gamma h, h] (its rate is at most
+  1/(0.5 tau_a), so at h = 2 ms RK4's error is ~1e-5 of a step's change);
+- the fibre by Alexander's (1977) two-stage SDIRK method, gamma = 1 - 1/sqrt 2:
+  L-stable (a stiff mode at any rate x step is damped, never amplified) and
+  second order, each stage a scalar Newton solve of the law's own force
+  balance (`fiber_velocity_kernel`), bracketed by the law's speed caps;
+- the MT length over the step taken as L + V tau from the step's start (V:
+  MuJoCo's actuator_velocity), second order like the scheme;
+- the CE work of shortening deactivation (the paper law's extension) by the
+  same stages, explicitly: it is never stiff.
+
+`Controller(unit_step="implicit")` returns (Phi_h(y) - y) / h as the states'
+rate, so that a host's Euler, implicit and implicitfast integrators (act +=
+h rate) land exactly on this map, and under RK4 the rate is held over the
+step's four stages (read at its first, `control/`), so that RK4 lands there too.
+
+A unit's parameters are one float block (`compiled`'s per-unit floats), read
+through the indices below; `law` is 0 for the paper's, `unit_law.LAW_DEGROOTE`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+
+from hillmt_mj.physics import muscle, unit_law
+
+# The per-unit float block (compiled.pack writes it in this order).
+F_MAX, V_MAX, STIFFNESS, ACT_A, ACT_B = 0, 1, 2, 3, 4
+#: Where the muscle extensions' 6 values start (muscle.EXTENSION_FIELDS less f_max).
+EXTENSIONS = 5
+MT_REST = 11
+U_LO, U_HI = 12, 13
+#: Where the De Groote law's `unit_law.parameters` start.
+LAW = 14
+BLOCK = LAW + unit_law.N_PARAMETERS
+
+#: Alexander's SDIRK2 gamma: both stages' diagonal, and the first stage's time.
+GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
+#: The largest activation change (1) one SDIRK2 step takes; a host step with more is cut (`step_kernel`).
+MAX_ACTIVATION_CHANGE = 0.05
+MAX_SUBSTEPS = 8
+#: Secant iterations at most per stage (a stage converges in 3 to 6).
+_ITERATIONS = 60
+#: RK4's stability limit on the real axis: an explicit step h holds a mode of rate r while r h <= this.
+RK4_STABILITY_LIMIT = 2.785
+#: Eq. 8's inverse's steepest slope, |g'| at F = 0 (1 + c_s = 5, `muscle.inverse_force_velocity_slope`).
+_STEEPEST_SLOPE = float(abs(muscle.inverse_force_velocity_slope(0.0)))
+
+_kernel = numba.njit(cache=True, nogil=True, error_model="numpy")
+
+
+@_kernel
+def fiber_velocity_kernel(law, p, length, activation, mt_length, work):
+    """(lengthening rate of the CE state (m/s), MT force (N), CE shortening velocity (m/s)).
+
+    The paper law's state is the CE length change (its rate minus Eq. 8's
+    shortening velocity); De Groote's the fibre length change.
+    """
+    if law == unit_law.LAW_DEGROOTE:
+        rate, force = unit_law.fiber_rate_kernel(
+            mt_length, activation, length,
+            p[LAW], p[LAW + 1], p[LAW + 2], p[LAW + 3], p[LAW + 4], p[LAW + 5], p[LAW + 6],
+            p[LAW + 7], p[LAW + 8], p[LAW + 14], p[LAW + 15],
+        )  # fmt: skip
+        return rate, force, -rate
+    force = muscle.see_force_kernel(mt_length - p[MT_REST] - length, p[STIFFNESS])
+    e = EXTENSIONS
+    scale = muscle.capacity_scale_kernel(
+        length, work, p[e], p[e + 1], p[e + 2], p[e + 3], p[e + 4], p[e + 5], p[F_MAX]
+    )
+    shortening = muscle.ce_shortening_velocity_kernel(force, activation, p[F_MAX], p[V_MAX], scale)
+    return -shortening, force, shortening
+
+
+@_kernel
+def _speed_caps(law, p):
+    """The fastest shortening and lengthening of the state (m/s): the bracket of every stage's root."""
+    if law == unit_law.LAW_DEGROOTE:
+        cap = unit_law.MAX_SPEED_NORM * p[LAW + 1]
+        return cap, cap
+    return p[V_MAX], muscle.MAX_LENGTHENING_SPEED * p[V_MAX]
+
+
+@_kernel
+def _activation_rate(law, p, u, a):
+    if law == unit_law.LAW_DEGROOTE:
+        q = LAW
+        return unit_law.activation_rate_kernel(u, a, p[q + 9], p[q + 10], p[q + 11], p[q + 12], p[q + 13])
+    return muscle.activation_rate_kernel(u, a, p[ACT_A], p[ACT_B])
+
+
+@_kernel
+def _rk4(law, p, u, a, h):
+    k1 = _activation_rate(law, p, u, a)
+    k2 = _activation_rate(law, p, u, a + 0.5 * h * k1)
+    k3 = _activation_rate(law, p, u, a + 0.5 * h * k2)
+    k4 = _activation_rate(law, p, u, a + h * k3)
+    return a + h * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0
+
+
+@_kernel
+def activation_at_kernel(law, p, u, a0, h):
+    """The activation at the first stage (gamma h) and at the step's end (h) for excitation u held."""
+    eq7 = law != unit_law.LAW_DEGROOTE or p[LAW + 9] != unit_law.ACTIVATION_DEGROOTE
+    if eq7:
+        a_s, b = (p[ACT_A], p[ACT_B]) if law != unit_law.LAW_DEGROOTE else (p[LAW + 10], p[LAW + 11])
+        # Eq. 7, a da/dt + b act = u, in closed form: it relaxes onto u/b at rate b/a.
+        target = u / b
+        return (
+            target + (a0 - target) * math.exp(-b * GAMMA * h / a_s),
+            target + (a0 - target) * math.exp(-b * h / a_s),
+        )
+    first = _rk4(law, p, u, a0, GAMMA * h)
+    return first, _rk4(law, p, u, first, (1.0 - GAMMA) * h)
+
+
+@_kernel
+def _stage(law, p, base, gh, activation, mt_length, work, guess):
+    """The root x of x = base + gh V(x) (V: `fiber_velocity_kernel`), and V(x) there.
+
+    V falls as x grows wherever the tendon is taut (a longer CE, a slacker
+    tendon, a slower lengthening), so g(x) = x - base - gh V(x) rises; its root
+    lies within base + gh [-shortening cap, +lengthening cap]. The secant
+    method, seeded with a finite-difference slope, one law evaluation an
+    iteration, kept inside a bracket that each iterate narrows: a step that
+    would leave it (at the tendon's slack kink, say) bisects instead.
+    """
+    shortening, lengthening = _speed_caps(law, p)
+    lo, hi = base - gh * shortening, base + gh * lengthening
+    # 1e-10 of the bracket: ~1e-12 m at a 2 ms step, a force error below 1e-9 F_max on a stiff tendon.
+    tolerance = 1e-10 * (hi - lo) + 1e-300
+    x = min(max(guess, lo), hi)
+    v = fiber_velocity_kernel(law, p, x, activation, mt_length, work)[0]
+    g = x - base - gh * v
+    dx = 1e-7 * (hi - lo) + 1e-300
+    dx = -dx if x + dx > hi else dx
+    slope = 1.0 - gh * (fiber_velocity_kernel(law, p, x + dx, activation, mt_length, work)[0] - v) / dx
+    for _ in range(_ITERATIONS):
+        if abs(g) <= tolerance:
+            break
+        if g > 0.0:
+            hi = x
+        else:
+            lo = x
+        new = x - g / slope if slope > 0.0 else 0.5 * (lo + hi)
+        if not lo < new < hi:
+            new = 0.5 * (lo + hi)
+        v_new = fiber_velocity_kernel(law, p, new, activation, mt_length, work)[0]
+        g_new = new - base - gh * v_new
+        if new != x:
+            slope = (g_new - g) / (new - x)
+        x, v, g = new, v_new, g_new
+        if hi - lo <= tolerance:
+            break
+    return x, v
+
+
+def block(
+    muscle_, *, mt_rest_length_m: float, u_lo: float, u_hi: float, fiber_length0_m: float, mt_offset_m: float
+) -> list[float]:
+    """A unit's float block (this module's layout, BLOCK floats): its law's parameters and ctrlrange.
+
+    Args:
+        muscle_: the unit's `Muscle` parameters.
+        mt_rest_length_m: the MT length (m) at which a paper unit's tendon is slack with dL_CE = 0.
+        u_lo, u_hi: the excitation's ctrlrange (1; +-inf where unlimited).
+        fiber_length0_m, mt_offset_m: a De Groote unit's fibre length and MT length offset at
+            its states' zero (m; `unit_law.parameters`).
+    """
+    m = muscle_
+    out = [m.f_max_N, m.v_max_m_per_s, m.stiffness_N_per_m, m.act_a_s, m.act_b]
+    out += [float(getattr(m, name)) for name in muscle.EXTENSION_FIELDS[:-1]]
+    out += [mt_rest_length_m, u_lo, u_hi]
+    if m.law == "degroote2016":
+        return out + list(unit_law.parameters(m, fiber_length0_m, mt_offset_m))
+    return out + [0.0] * unit_law.N_PARAMETERS
+
+
+def explicit_rate_bound_per_s(law: int, p) -> float:
+    """The paper law's CE relaxation rate (1/s), fully active and unloaded: what RK4 must hold explicitly.
+
+    k V_max |g'(0)| / (F_max a_max), a_max = u_hi / b the steady activation at the
+    largest excitation, |g'(0)| = 5 Eq. 8's steepest slope
+    (`muscle.ce_relaxation_rate_per_s`). Measured on the paper's pulley (m = 3 g,
+    beta = 0.25 kg/m, EMA = 0.1; docs/model.md): explicit RK4 matches the
+    reference to 2e-6 while this rate x h <= 2.8, and is 50-140% off at 4.2
+    and above. Lower activations give faster rates still, but there the CE's
+    speed saturates at its caps and the explicit step holds. De Groote's law
+    has no such bound here (0.0): under RK4 its units keep the explicit rates,
+    as its crosscheck validated them (docs/model.md).
+
+    Args:
+        law: 0 for the paper's law, `unit_law.LAW_DEGROOTE`.
+        p: the unit's float block.
+    """
+    if law == unit_law.LAW_DEGROOTE:
+        return 0.0
+    # An unlimited excitation is read at 1, the paper's full excitation.
+    steady = (p[U_HI] if p[U_HI] < math.inf else 1.0) / p[ACT_B]
+    return p[STIFFNESS] * p[V_MAX] * _STEEPEST_SLOPE / (p[F_MAX] * steady) if steady > 0.0 else 0.0
+
+
+@_kernel
+def step_kernel(law, p, h, u, a0, l0, w0, mt_length, mt_velocity):
+    """A unit's states after one host step h (s): (activation (1), CE/fibre state (m), CE work (J)).
+
+    Where the activation changes by more than MAX_ACTIVATION_CHANGE over the
+    step (the steps just after an excitation changes), the step is cut into
+    that many SDIRK2 substeps (at most MAX_SUBSTEPS), each with the activation
+    exact at its own ends: the fibre's error concentrates there, and nowhere
+    else does the cost grow.
+
+    Args:
+        law: 0 for the paper's law, `unit_law.LAW_DEGROOTE`.
+        p: the unit's float block (see the module's indices).
+        h: the host's timestep (s), > 0.
+        u: the excitation (1), within its ctrlrange, held over the step.
+        a0, l0, w0: the states at the step's start: activation (1), the CE
+            (fibre) length change (m), the CE work of shortening deactivation (J).
+        mt_length: the unit's tendon's length at the step's start (m), as its
+            actuator measures it; mt_velocity: its rate (m/s).
+    """
+    change = abs(activation_at_kernel(law, p, u, a0, h)[1] - a0)
+    n = min(1 + int(change / MAX_ACTIVATION_CHANGE), MAX_SUBSTEPS)
+    if n == 1:
+        return _sdirk2(law, p, h, u, a0, l0, w0, mt_length, mt_velocity)
+    a, x, w = a0, l0, w0
+    for k in range(n):
+        a, x, w = _sdirk2(law, p, h / n, u, a, x, w, mt_length + (k * h / n) * mt_velocity, mt_velocity)
+    return a, x, w
+
+
+@_kernel
+def _sdirk2(law, p, h, u, a0, l0, w0, mt_length, mt_velocity):
+    """One SDIRK2 step of h (s), `step_kernel`'s arguments: (activation, CE state, CE work) at its end."""
+    a1, a2 = activation_at_kernel(law, p, u, a0, h)
+    deactivation = law != unit_law.LAW_DEGROOTE and p[EXTENSIONS + 4] != 0.0
+    gh = GAMMA * h
+    # Stage 1, at gamma h: x1 = l0 + gamma h V1.
+    w1 = w0
+    if deactivation:
+        _, force, shortening = fiber_velocity_kernel(law, p, l0, a0, mt_length, w0)
+        w1 = w0 + gh * muscle.shortening_work_rate_kernel(force, shortening)
+    x1, v1 = _stage(law, p, l0, gh, a1, mt_length + gh * mt_velocity, w1, l0)
+    # Stage 2, at h: x2 = l0 + (1 - gamma) h V1 + gamma h V2; the step ends there (stiffly accurate).
+    p1 = 0.0
+    w2 = w0
+    if deactivation:
+        _, force, shortening = fiber_velocity_kernel(law, p, x1, a1, mt_length + gh * mt_velocity, w1)
+        p1 = muscle.shortening_work_rate_kernel(force, shortening)
+        w2 = w0 + h * p1
+    base = l0 + (1.0 - GAMMA) * h * v1
+    x2, _ = _stage(law, p, base, gh, a2, mt_length + h * mt_velocity, w2, x1 + (1.0 - GAMMA) * h * v1)
+    if deactivation:
+        _, force, shortening = fiber_velocity_kernel(law, p, x2, a2, mt_length + h * mt_velocity, w2)
+        w2 = w0 + h * ((1.0 - GAMMA) * p1 + GAMMA * muscle.shortening_work_rate_kernel(force, shortening))
+    return a2, x2, w2
+
+
+@_kernel
+def step_rates_kernel(law, p, h, u, a0, l0, w0, mt_length, mt_velocity):
+    """(Phi_h(y) - y) / h for each state: the rates on which act += h rate lands on `step_kernel`."""
+    a, x, w = step_kernel(law, p, h, u, a0, l0, w0, mt_length, mt_velocity)
+    return (a - a0) / h, (x - l0) / h, (w - w0) / h
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _step_rates_loop(out, laws, blocks, h, u, a, x, w, mt_length, mt_velocity):
+    for i in range(out.shape[0]):
+        r = step_rates_kernel(laws[i], blocks[i], h, u[i], a[i], x[i], w[i], mt_length[i], mt_velocity[i])
+        out[i, 0], out[i, 1], out[i, 2] = r[0], r[1], r[2]
+
+
+def step_rates(laws, blocks, h, u, a, x, w, mt_length, mt_velocity):
+    """`step_rates_kernel` over units: an (n, 3) array of (activation, CE state, CE work) rates.
+
+    Args:
+        laws: (n,) int law codes; blocks: (n, BLOCK) float blocks; h: the step (s);
+        u, a, x, w, mt_length, mt_velocity: (n,) floats, `step_kernel`'s.
+    """
+    import numpy as np
+
+    n = len(laws)
+    out = np.empty((n, 3))
+    if n:
+        _step_rates_loop(
+            out, np.asarray(laws, dtype=np.int64), np.ascontiguousarray(blocks, dtype=float), float(h),
+            *(np.ascontiguousarray(v, dtype=float) for v in (u, a, x, w, mt_length, mt_velocity)),
+        )  # fmt: skip
+    return out
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _forces_loop(out, laws, blocks, x, a, mt_length, w):
+    for i in range(out.shape[0]):
+        out[i] = fiber_velocity_kernel(laws[i], blocks[i], x[i], a[i], mt_length[i], w[i])[1]
+
+
+def forces(laws, blocks, x, a, mt_length, w):
+    """Each unit's MT force (N, >= 0: tension) at its states: (n,) floats, `fiber_velocity_kernel`'s."""
+    import numpy as np
+
+    out = np.empty(len(laws))
+    if len(laws):
+        _forces_loop(
+            out, np.asarray(laws, dtype=np.int64), np.ascontiguousarray(blocks, dtype=float),
+            *(np.ascontiguousarray(v, dtype=float) for v in (x, a, mt_length, w)),
+        )  # fmt: skip
+    return out
