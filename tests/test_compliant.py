@@ -225,7 +225,7 @@ def triceps(leg):
     return _converted(leg, list(TRICEPS))
 
 
-def _held(model, *, timestep_s):
+def _held(model, *, timestep_s, integrator=mujoco.mjtIntegrator.mjINT_RK4):
     """The model with its bodies moved only by the test: no gravity, contact or equality, heavy dofs.
 
     Each step starts at the pose the test sets; the huge armature keeps the
@@ -234,7 +234,7 @@ def _held(model, *, timestep_s):
     units see exactly the MT length that motion gives.
     """
     model.opt.timestep = timestep_s
-    model.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    model.opt.integrator = integrator
     model.opt.disableflags |= (
         mujoco.mjtDisableBit.mjDSBL_GRAVITY
         | mujoco.mjtDisableBit.mjDSBL_CONTACT
@@ -274,10 +274,11 @@ def _native_names(units):
     return [unit.prefix.removesuffix("/") for unit in units]
 
 
-def _run(model, *, t_end_s, excitation, motion: bool, activation0: float | None = None):
+def _run(model, *, t_end_s, excitation, motion: bool, activation0: float | None = None, pose_delay_s=0.0):
     """Step the held model along the pose under its Controller, each unit's ctrl set by name each step.
 
-    `activation0`: every unit's starting activation (default: its rest, 0).
+    `activation0`: every unit's starting activation (default: its rest, 0); `pose_delay_s`:
+    the motion's first pose held that long (s) before it starts.
 
     Returns:
         The `mjstep.Recording` of the run (every step a sample).
@@ -298,7 +299,9 @@ def _run(model, *, t_end_s, excitation, motion: bool, activation0: float | None 
     with hillmt_mj.installed(controller, d):
         for k in range(n + 1):
             t = k * model.opt.timestep
-            d.qpos[:], d.qvel[:] = _pose(model, t, motion=motion)
+            d.qpos[:], d.qvel[:] = _pose(model, max(t - pose_delay_s, 0.0), motion=motion)
+            if t < pose_delay_s:
+                d.qvel[:] = 0.0
             d.ctrl[exc] = excitation(t)
             qpos[k], qvel[k], act[k], u[k] = d.qpos, d.qvel, d.act, d.ctrl[exc]
             if k < n:
@@ -424,6 +427,94 @@ def test_every_leg_muscle_converts(leg):
 
 #: The resting tone (1), above the De Groote law's activation floor (Muscle.min_activation, 0.01).
 TONE = 0.05
+
+
+def _whole_leg(leg):
+    """myoLeg with every convertible muscle (78: all but glmax3_r, glmax3_l) made compliant."""
+    _, native = leg
+    names = [native.actuator(i).name for i in range(native.nu)]
+    return _converted(leg, [n for n in names if not n.startswith("glmax3")])[1]
+
+
+def _free_run(model, *, t_end_s, unit_step="auto", seed=0):
+    """Step the leg at its own options under random excitations (new every 50 ms); its MjData."""
+    controller = _quiet(hillmt_mj.Controller, model, unit_step=unit_step)
+    exc = [model.actuator(name).id for name in _native_names(controller.units)]
+    rng = np.random.default_rng(seed)
+    d = mujoco.MjData(model)
+    every = round(0.05 / model.opt.timestep)
+    with hillmt_mj.installed(controller, d):
+        for k in range(round(t_end_s / model.opt.timestep)):
+            if k % every == 0:
+                d.ctrl[exc] = rng.uniform(0.0, 1.0, len(exc))
+            mujoco.mj_step(model, d)
+            if any(w.number for w in d.warning):
+                break
+    return d
+
+
+@pytest.mark.slow
+def test_the_whole_leg_runs_10_s_at_its_own_step(leg):
+    """78 units at myoLeg's own options (Euler, 2 ms; gravity, contact, equalities): finite, no warning.
+
+    The explicit unit step diverges there within a few steps (MuJoCo warns and resets the data).
+    """
+    model = _whole_leg(leg)
+    _, native = leg
+    assert (model.opt.timestep, model.opt.integrator, model.opt.disableflags) == (
+        native.opt.timestep, native.opt.integrator, native.opt.disableflags,
+    ) == (0.002, mujoco.mjtIntegrator.mjINT_EULER, 0)  # fmt: skip
+    d = _free_run(model, t_end_s=10.0)
+    assert [w.number for w in d.warning] == [0] * len(d.warning)
+    assert d.time == pytest.approx(10.0, abs=1e-9)
+    assert np.isfinite(d.act).all() and np.isfinite(d.qpos).all()
+    assert np.ptp(d.act) > 0.0
+    explicit = _free_run(model, t_end_s=0.1, unit_step="explicit")
+    assert any(w.number for w in explicit.warning) or not np.isfinite(explicit.act).all()
+
+
+def _burst_from_tone(t_s):
+    """A tone until 0.2 s, a burst of 0.6 to 0.5 s, then 0 (the excitation falls to rest)."""
+    return TONE if t_s < 0.2 else 0.6 if t_s < 0.5 else 0.0
+
+
+@pytest.mark.slow
+def test_every_leg_unit_matches_the_reference_at_the_leg_s_own_step(leg):
+    """Knee 0 -> 2 rad, ankle +-0.4 rad over 1 s, Euler at 2 ms: force within 1% of peak, median <= 0.2%.
+
+    The units first settle for 0.1 s at the tone, at the motion's first pose held (qpos0 with
+    the knee's couplings): they are attached in equilibrium at qpos0 with no activation
+    (`hillmt_mj.equilibrate` is issue 39). At raw qpos0, which breaks the patella's couplings,
+    the vasti's tendons are slack and go taut in the motion's first steps: the step where one
+    does is off by up to 4.9% of peak force (vaslat_r; docs/model.md).
+    """
+    settle_s, dt = 0.1, 2e-3
+    held = _held(_whole_leg(leg), timestep_s=dt, integrator=mujoco.mjtIntegrator.mjINT_EULER)
+    recording = _run(
+        held, t_end_s=1.0 + settle_s, excitation=_burst_from_tone, motion=True, activation0=TONE,
+        pose_delay_s=settle_s,
+    )  # fmt: skip
+    k0 = round(settle_s / dt)
+    qpos, qvel, act = recording
+    from hillmt_mj.sim import mjstep
+
+    settled = mjstep.Recording(
+        qpos[k0:], qvel[k0:], act[k0:], model=held, units=recording.units,
+        time_s=recording.time_s[k0:] - recording.time_s[k0], excitation=recording.excitation[k0:],
+    )  # fmt: skip
+    from hillmt_mj.studies.check import prescribed
+
+    errors = {u.prefix: prescribed.check_unit(held, settled, u.prefix).errors for u in settled.units}
+    worst = {name: max(errors, key=lambda p: errors[p][name]) for name in prescribed.TRACES}
+    report = {name: (p, errors[p][name]) for name, p in worst.items()}
+    force = np.array([e["force_N"] for e in errors.values()])
+    assert len(force) == 78
+    # Measured: force median 0.038%, max 0.064%; CE length max 0.094%.
+    assert force.max() <= 0.01 and np.median(force) <= 0.002, report
+    assert max(e["ce_length_m"] for e in errors.values()) <= 0.01, report
+    # CE power, force x the fibre's velocity over a step, is not asked for: 1.4% at most (glmin1_r),
+    # median 0.3%, where a burst's onset or end falls within a step (docs/model.md).
+    assert max(e["ce_power_W"] for e in errors.values()) <= 0.02, report
 
 
 def _excitation(t_s):

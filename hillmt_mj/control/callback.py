@@ -32,9 +32,11 @@ from hillmt_mj.physics import muscle, unit_law, unit_step
 
 #: What the units' explicit rates were validated for against the reference (docs/reuse.md):
 #: RK4 at steps up to the automatic timestep's largest pick on the paper grid. The implicit
-#: unit step (`unit_step`) is validated at any step under every integrator (docs/model.md).
+#: unit step (`unit_step`) is stable at any step under every integrator (docs/model.md).
 VALIDATED_INTEGRATORS = (mujoco.mjtIntegrator.mjINT_RK4,)
 VALIDATED_MAX_TIMESTEP_S = 2.5e-4
+#: The implicit step's: every integrator at MyoSuite's 2 ms (myoLeg, a unit on a host's tendon).
+VALIDATED_IMPLICIT_MAX_TIMESTEP_S = 2e-3
 #: How a Controller advances its units' states (`Controller(unit_step=...)`).
 UNIT_STEPS = ("auto", "implicit", "explicit")
 
@@ -534,9 +536,11 @@ class Controller:
         if self._warned or not plan.units:
             return
         problems = []
-        if m.opt.integrator not in VALIDATED_INTEGRATORS:
+        explicit = not plan.implicit_units.all()
+        if explicit and m.opt.integrator not in VALIDATED_INTEGRATORS:
             problems.append(f"integrator {mujoco.mjtIntegrator(m.opt.integrator).name}")
-        if m.opt.timestep > VALIDATED_MAX_TIMESTEP_S:
+        limit = VALIDATED_MAX_TIMESTEP_S if explicit else VALIDATED_IMPLICIT_MAX_TIMESTEP_S
+        if m.opt.timestep > limit:
             problems.append(f"timestep {m.opt.timestep:g} s")
         if m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_REFSAFE and any(u.params for u in plan.units):
             problems.append("refsafe disabled (the paper unit's belt needs it)")
@@ -545,7 +549,8 @@ class Controller:
             warnings.warn(
                 f"hillmt_mj: this model runs its muscle-tendon units at {', '.join(problems)}; they were"
                 f" validated against the reference with RK4 at steps <= {VALIDATED_MAX_TIMESTEP_S:g} s"
-                " (docs/reuse.md), so expect errors above the 0.5% tolerance",
+                f" (explicit), and at steps <= {VALIDATED_IMPLICIT_MAX_TIMESTEP_S:g} s under every"
+                " integrator (unit_step='implicit', docs/model.md), so expect errors above the 0.5% tolerance",
                 stacklevel=3,
             )
 

@@ -7,8 +7,8 @@ rings and diverges. `step_kernel` advances a unit over one host step h with
 
 - the activation integrated exactly for the step's excitation, held over the
   step as MuJoCo holds ctrl: Eq. 7 in closed form, De Groote's (or MuJoCo's)
-  nonlinear law by RK4 on [0, gamma h] and [gamma h, h] (its rate is at most
-  1/(0.5 tau_a), so at h = 2 ms RK4's error is ~1e-5 of a step's change);
+  nonlinear law by RK4 on [0, gamma h] and [gamma h, h], three steps each
+  (at h = 2 ms from rest, within 1e-6 of the activation);
 - the fibre by Alexander's (1977) two-stage SDIRK method, gamma = 1 - 1/sqrt 2:
   L-stable (a stiff mode at any rate x step is damped, never amplified) and
   second order, each stage a scalar Newton solve of the law's own force
@@ -50,6 +50,9 @@ GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
 #: The largest activation change (1) one SDIRK2 step takes; a host step with more is cut (`step_kernel`).
 MAX_ACTIVATION_CHANGE = 0.05
 MAX_SUBSTEPS = 8
+#: RK4 steps per stage of a nonlinear activation law: at a 2 ms step from rest, 5e-7 of the
+#: activation (one step: 4e-5; `tests/test_unit_step.py` against Radau).
+_RK4_STEPS = 3
 #: Secant iterations at most per stage (a stage converges in 3 to 6).
 _ITERATIONS = 60
 #: RK4's stability limit on the real axis: an explicit step h holds a mode of rate r while r h <= this.
@@ -93,6 +96,13 @@ def _speed_caps(law, p):
 
 
 @_kernel
+def _at_cap(law, p, v):
+    """Whether a state's rate v (m/s) sits at one of the law's speed caps."""
+    shortening, lengthening = _speed_caps(law, p)
+    return v <= -shortening * (1.0 - 1e-9) or v >= lengthening * (1.0 - 1e-9)
+
+
+@_kernel
 def _activation_rate(law, p, u, a):
     if law == unit_law.LAW_DEGROOTE:
         q = LAW
@@ -102,11 +112,15 @@ def _activation_rate(law, p, u, a):
 
 @_kernel
 def _rk4(law, p, u, a, h):
-    k1 = _activation_rate(law, p, u, a)
-    k2 = _activation_rate(law, p, u, a + 0.5 * h * k1)
-    k3 = _activation_rate(law, p, u, a + 0.5 * h * k2)
-    k4 = _activation_rate(law, p, u, a + h * k3)
-    return a + h * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0
+    """The activation after h (s) under excitation u, by RK4 in `_RK4_STEPS` steps."""
+    dt = h / _RK4_STEPS
+    for _ in range(_RK4_STEPS):
+        k1 = _activation_rate(law, p, u, a)
+        k2 = _activation_rate(law, p, u, a + 0.5 * dt * k1)
+        k3 = _activation_rate(law, p, u, a + 0.5 * dt * k2)
+        k4 = _activation_rate(law, p, u, a + dt * k3)
+        a = a + dt * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0
+    return a
 
 
 @_kernel
@@ -231,20 +245,25 @@ def step_kernel(law, p, h, u, a0, l0, w0, mt_length, mt_velocity):
         mt_length: the unit's tendon's length at the step's start (m), as its
             actuator measures it; mt_velocity: its rate (m/s).
     """
-    change = abs(activation_at_kernel(law, p, u, a0, h)[1] - a0)
-    n = min(1 + int(change / MAX_ACTIVATION_CHANGE), MAX_SUBSTEPS)
+    a1, a2 = activation_at_kernel(law, p, u, a0, h)
+    n = min(1 + int(abs(a2 - a0) / MAX_ACTIVATION_CHANGE), MAX_SUBSTEPS)
     if n == 1:
-        return _sdirk2(law, p, h, u, a0, l0, w0, mt_length, mt_velocity)
+        return _sdirk2(law, p, h, a0, a1, a2, l0, w0, mt_length, mt_velocity)
     a, x, w = a0, l0, w0
     for k in range(n):
-        a, x, w = _sdirk2(law, p, h / n, u, a, x, w, mt_length + (k * h / n) * mt_velocity, mt_velocity)
+        first, end = activation_at_kernel(law, p, u, a, h / n)
+        start = mt_length + (k * h / n) * mt_velocity
+        a, x, w = _sdirk2(law, p, h / n, a, first, end, x, w, start, mt_velocity)
     return a, x, w
 
 
 @_kernel
-def _sdirk2(law, p, h, u, a0, l0, w0, mt_length, mt_velocity):
-    """One SDIRK2 step of h (s), `step_kernel`'s arguments: (activation, CE state, CE work) at its end."""
-    a1, a2 = activation_at_kernel(law, p, u, a0, h)
+def _sdirk2(law, p, h, a0, a1, a2, l0, w0, mt_length, mt_velocity):
+    """One SDIRK2 step of h (s): (activation, CE state, CE work) at its end.
+
+    `step_kernel`'s arguments, the activation given at the step's start (a0),
+    first stage (a1, at gamma h) and end (a2).
+    """
     deactivation = law != unit_law.LAW_DEGROOTE and p[EXTENSIONS + 4] != 0.0
     gh = GAMMA * h
     # Stage 1, at gamma h: x1 = l0 + gamma h V1.
@@ -261,7 +280,12 @@ def _sdirk2(law, p, h, u, a0, l0, w0, mt_length, mt_velocity):
         p1 = muscle.shortening_work_rate_kernel(force, shortening)
         w2 = w0 + h * p1
     base = l0 + (1.0 - GAMMA) * h * v1
-    x2, _ = _stage(law, p, base, gh, a2, mt_length + h * mt_velocity, w2, x1 + (1.0 - GAMMA) * h * v1)
+    x2, v2 = _stage(law, p, base, gh, a2, mt_length + h * mt_velocity, w2, x1 + (1.0 - GAMMA) * h * v1)
+    if _at_cap(law, p, v2):
+        # Stage 1's mean speed carried a transient that stage 2 could cancel only beyond the law's
+        # speed cap (a tendon far from its balance, or going slack): the linear theory behind
+        # L-stability fails there, and a backward-Euler step from stage 1 lands instead.
+        x2, _ = _stage(law, p, x1, (1.0 - GAMMA) * h, a2, mt_length + h * mt_velocity, w2, x1)
     if deactivation:
         _, force, shortening = fiber_velocity_kernel(law, p, x2, a2, mt_length + h * mt_velocity, w2)
         w2 = w0 + h * ((1.0 - GAMMA) * p1 + GAMMA * muscle.shortening_work_rate_kernel(force, shortening))

@@ -1,0 +1,251 @@
+"""The implicit unit step (`physics.unit_step`), pinned on closed forms and independent ODE solves,
+and the host's integrators landing on it.
+
+- the activation over a step: Eq. 7's closed form, De Groote's by RK4, each against scipy;
+- the fibre: L-stable (a tendon stiff beyond any step lands on its force balance, a hand value
+  in one 2 ms step) and second order (against Radau over the same law);
+- Euler, implicitfast and RK4 hosts land on the map (act after mj_step = `step_kernel`'s);
+- the compiled callback and the numpy one give the same bits;
+- `unit_step="auto"`'s choice per unit, on the bound's hand value;
+- a unit on a host's tendon at a host's 2 ms step, against the reference driven by its MT length.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import hillmt_mj
+from hillmt_mj.control import callback
+from hillmt_mj.model import pulley
+from hillmt_mj.params import Muscle, Params
+from hillmt_mj.physics import unit_law, unit_step
+from hillmt_mj.sim import mjstep
+from hillmt_mj.testing import assert_unit_matches_reference
+from tests.tendon_host import flexor_length_m, host_spec
+
+PAPER = Params(mass_kg=0.003, beta_kg_per_m=0.25, ema=0.1)
+L0 = flexor_length_m()
+DEGROOTE = Muscle(
+    law="degroote2016",
+    f_max_N=10.0,
+    v_max_m_per_s=0.3,
+    optimal_fiber_length_m=0.03,
+    tendon_slack_length_m=L0 - 0.029,
+)
+DEGROOTE_ACTIVATION = Muscle(**{**DEGROOTE.__dict__, "activation_dynamics": "degroote2016"})
+
+
+def _plan(model, unit_step_="implicit"):
+    return callback._Plan(model, unit_step_=unit_step_)
+
+
+def _paper_block(**changes) -> tuple[int, np.ndarray]:
+    plan = _plan(pulley.build_model(PAPER))
+    block = plan.blocks[0].copy()
+    for index, value in changes.items():
+        block[getattr(unit_step, index)] = value
+    return int(plan.laws[0]), block
+
+
+def _tendon_model(muscle, *, integrator=mujoco.mjtIntegrator.mjINT_RK4, timestep_s=None):
+    spec = host_spec()
+    if timestep_s is not None:
+        spec.option.timestep = timestep_s
+    spec.option.integrator = integrator
+    hillmt_mj.attach(spec, prefix="m/", tendon="flexor", params=muscle)
+    return spec.compile()
+
+
+# --- the activation ------------------------------------------------------------------------
+
+
+def test_eq7_activation_over_a_step_is_its_closed_form_and_an_ode_solve_s():
+    law, p = _paper_block()
+    a_s, b = p[unit_step.ACT_A], p[unit_step.ACT_B]
+    assert (a_s, b) == (PAPER.act_a_s, PAPER.act_b)
+    h, u, a0 = 0.01, 1.0, 0.2
+    first, end = unit_step.activation_at_kernel(law, p, u, a0, h)
+    solved = solve_ivp(lambda t, a: (u - b * a) / a_s, (0.0, h), [a0], rtol=1e-12, atol=1e-14,
+                       t_eval=[unit_step.GAMMA * h, h]).y[0]  # fmt: skip
+    np.testing.assert_allclose([first, end], solved, rtol=1e-10)
+    # By hand: a relaxes onto u / b = 1.6 at rate b / a_s = 10 /s.
+    assert end == pytest.approx(1.6 - 1.4 * math.exp(-0.1), rel=1e-14)
+
+
+@pytest.mark.parametrize(("u", "a0"), [(1.0, 0.01), (0.0, 1.0), (0.3, 0.6)])
+def test_de_groote_s_activation_over_a_2_ms_step_matches_an_ode_solve(u, a0):
+    model = _tendon_model(DEGROOTE_ACTIVATION)
+    plan = _plan(model)
+    law, p = int(plan.laws[0]), plan.blocks[0]
+    assert p[unit_step.LAW + 9] == unit_law.ACTIVATION_DEGROOTE
+    h = 2e-3
+    rate = [p[unit_step.LAW + 9 + k] for k in range(5)]
+
+    def f(t, a):
+        return [unit_law.activation_rate_kernel(u, a[0], *rate)]
+
+    solved = solve_ivp(f, (0.0, h), [a0], method="Radau", rtol=1e-12, atol=1e-14,
+                       t_eval=[unit_step.GAMMA * h, h]).y[0]  # fmt: skip
+    got = unit_step.activation_at_kernel(law, p, u, a0, h)
+    np.testing.assert_allclose(got, solved, rtol=1e-6, atol=1e-9)
+    assert abs(got[1] - a0) > 1e-3  # it moved
+
+
+# --- the fibre -------------------------------------------------------------------------------
+
+
+def test_a_tendon_stiff_beyond_any_step_lands_on_its_force_balance_in_one_step():
+    """k = 1e9 N/m (relaxation ~3e7 /s) at a 2 ms step, the MT length held: F = F_max a, by hand.
+
+    Started 1e6 N from it: the CE lengthens at its cap through stage 1, and the step lands 0.13%
+    above the balance, still lengthening where Eq. 8b's eccentric side is shallow.
+    """
+    k = 1e9
+    law, p = _paper_block(STIFFNESS=k)
+    a = 1.6  # the steady activation at u = 1: it does not move over the step
+    mt_length = p[unit_step.MT_REST] + 1e-3  # the CE state starts at 0: the tendon is 1 mm long
+    h = 2e-3
+    # The explicit rate would shorten the CE by ~V_max h = 0.36 mm, 360x the balance's 1 um.
+    got_a, x, work = unit_step.step_kernel(law, p, h, 1.0, a, 0.0, 0.0, mt_length, 0.0)
+    balance = 1e-3 - PAPER.f_max_N * a / k  # k (L - L_rest - x) = F_max a, v = 0
+    assert got_a == pytest.approx(a, rel=1e-15)
+    force = k * (1e-3 - x)
+    assert force == pytest.approx(PAPER.f_max_N * a, rel=2e-3)
+    assert x == pytest.approx(balance, abs=1e-10)
+    assert work == 0.0
+
+
+def _fibre_error(law, p, n_steps, *, t_end=0.02, u=1.0, a0=1.5, mt_velocity=-0.02, l0=-2e-4):
+    """The CE state's error at t_end after n_steps implicit steps, against Radau on the same law."""
+    mt0 = p[unit_step.MT_REST]
+    a_s, b = p[unit_step.ACT_A], p[unit_step.ACT_B]
+
+    def activation(t):
+        return u / b + (a0 - u / b) * math.exp(-b * t / a_s)
+
+    def f(t, y):
+        rate = unit_step.fiber_velocity_kernel(law, p, y[0], activation(t), mt0 + mt_velocity * t, 0.0)[0]
+        return [rate]
+
+    exact = solve_ivp(f, (0.0, t_end), [l0], method="Radau", rtol=1e-12, atol=1e-15).y[0, -1]
+    h = t_end / n_steps
+    a, x, w = a0, l0, 0.0
+    for k in range(n_steps):
+        a, x, w = unit_step.step_kernel(law, p, h, u, a, x, w, mt0 + mt_velocity * k * h, mt_velocity)
+    return abs(x - exact)
+
+
+def test_the_fibre_step_is_second_order():
+    """Halving the step divides the error by about 4 (first order: 2), the MT length moving."""
+    law, p = _paper_block()
+    errors = [_fibre_error(law, p, n) for n in (10, 20, 40)]
+    ratios = [errors[0] / errors[1], errors[1] / errors[2]]
+    assert all(3.3 < r < 4.7 for r in ratios), (errors, ratios)
+
+
+# --- the hosts' integrators land on the map --------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "integrator",
+    [mujoco.mjtIntegrator.mjINT_EULER, mujoco.mjtIntegrator.mjINT_IMPLICITFAST, mujoco.mjtIntegrator.mjINT_RK4],
+    ids=["euler", "implicitfast", "rk4"],
+)
+@pytest.mark.parametrize("muscle", [Muscle(f_max_N=5.0), DEGROOTE], ids=["paper", "degroote"])
+def test_a_host_step_lands_the_states_on_the_implicit_map(integrator, muscle):
+    model = _tendon_model(muscle, integrator=integrator, timestep_s=2e-3)
+    controller = hillmt_mj.Controller(model, unit_step="implicit", warn_unvalidated=False)
+    (unit,) = controller.units
+    plan = controller.plan(model)
+    d = mujoco.MjData(model)
+    d.qvel[:] = (2.0, -3.0)  # rad/s: the MT length moves over the step
+    adr = [unit.activation_adr, unit.ce_adr, unit.work_adr]
+    with hillmt_mj.installed(controller, d):
+        for _ in range(3):  # some steps first, from rest, so the states are not at their start
+            d.ctrl[unit.excitation] = 0.7
+            mujoco.mj_step(model, d)
+        mujoco.mj_forward(model, d)
+        before = d.act[adr].copy()
+        length, velocity = d.actuator_length[unit.ce], d.actuator_velocity[unit.ce]
+        mujoco.mj_step(model, d)
+    expected = unit_step.step_kernel(
+        int(plan.laws[0]), plan.blocks[0], 2e-3, 0.7, *before, length, velocity
+    )
+    np.testing.assert_allclose(d.act[adr], expected, rtol=1e-12, atol=1e-15)
+    assert abs(d.act[adr[1]] - before[1]) > 1e-9  # the fibre moved
+
+
+def test_the_compiled_implicit_step_gives_the_numpy_one_s_bits():
+    for integrator in (mujoco.mjtIntegrator.mjINT_EULER, mujoco.mjtIntegrator.mjINT_RK4):
+        model = _tendon_model(DEGROOTE, integrator=integrator, timestep_s=1e-3)
+        runs = []
+        for compiled in (True, False):
+            d = mujoco.MjData(model)
+            d.qvel[:] = (0.5, 1.0)
+            controller = hillmt_mj.Controller(
+                model, excitation={"m/": hillmt_mj.Bursts(0.02, 0.1)}, compiled=compiled, unit_step="implicit"
+            )
+            runs.append(mjstep.record(model, d, controller, t_end_s=0.2))
+        for a, b in zip(runs[0], runs[1], strict=True):
+            np.testing.assert_array_equal(a, b)
+        assert np.ptp(runs[0][2]) > 0.0
+
+
+# --- "auto" ---------------------------------------------------------------------------------
+
+
+def test_auto_is_implicit_off_rk4_and_under_rk4_where_the_explicit_rate_cannot_hold():
+    law, p = _paper_block()
+    # k V_max |g'(0)| / (F_max u_hi / b) = 1250 x 0.18 x 5 / (10 x 1.6), by hand.
+    assert unit_step.explicit_rate_bound_per_s(law, p) == pytest.approx(70.3125, rel=1e-12)
+    stiff = p.copy()
+    stiff[unit_step.STIFFNESS] = 1e6
+    laws, blocks = np.array([law, law]), np.stack([p, stiff])
+    rk4, euler = mujoco.mjtIntegrator.mjINT_RK4, mujoco.mjtIntegrator.mjINT_EULER
+    np.testing.assert_array_equal(callback.implicit_units("auto", rk4, laws, blocks, 1e-4), [False, True])
+    np.testing.assert_array_equal(callback.implicit_units("auto", euler, laws, blocks, 1e-4), [True, True])
+    np.testing.assert_array_equal(callback.implicit_units("explicit", euler, laws, blocks, 1e-4), [False, False])
+    # At the bound's edge: 2.785 / 70.3125 /s = 39.6 ms.
+    assert not callback.implicit_units("auto", rk4, laws[:1], blocks[:1], 0.0396)[0]
+    assert callback.implicit_units("auto", rk4, laws[:1], blocks[:1], 0.0397)[0]
+
+
+def test_a_batch_mixing_explicit_and_implicit_units_runs_each_as_alone():
+    """A stiff copy beside a paper one: each copy's states are those of its run alone."""
+    stiff = Params(mass_kg=0.003, beta_kg_per_m=0.25, ema=0.1, stiffness_N_per_m=1e6)
+    short = {"t_end_s": 0.25}
+    together = mjstep.simulate([Params(**{**PAPER.__dict__, **short}), Params(**{**stiff.__dict__, **short})])
+    for p, batched in zip([PAPER, stiff], together, strict=True):
+        (alone,) = mjstep.simulate([Params(**{**p.__dict__, **short})])
+        for name in ("activation", "ce_length_m", "load_velocity_m_per_s"):
+            np.testing.assert_array_equal(getattr(batched, name), getattr(alone, name))
+
+
+def test_an_unknown_unit_step_is_refused_in_one_line():
+    model = pulley.build_model(PAPER)
+    with pytest.raises(ValueError, match=r"^unit_step must be one of 'auto', 'implicit', 'explicit', got 'rk4'$"):
+        hillmt_mj.Controller(model, unit_step="rk4")
+
+
+# --- a host's own step ----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("muscle", [Muscle(f_max_N=5.0), DEGROOTE], ids=["paper", "degroote"])
+def test_a_unit_on_a_host_s_tendon_at_a_2_ms_euler_step_matches_the_reference(muscle):
+    """The host's own options (Euler, 2 ms): within 1% of the reference driven by the recorded MT length."""
+    model = _tendon_model(muscle, integrator=mujoco.mjtIntegrator.mjINT_EULER, timestep_s=2e-3)
+    d = mujoco.MjData(model)
+    d.qvel[:] = (0.5, 1.0)
+    controller = hillmt_mj.Controller(model, excitation={"m/": hillmt_mj.Bursts(0.02, 0.1)})
+    recording = mjstep.record(model, d, controller, t_end_s=0.3)
+    assert_unit_matches_reference(model, recording, "m/", tolerance=0.01)
+    explicit = hillmt_mj.Controller(model, excitation={"m/": hillmt_mj.Bursts(0.02, 0.1)}, unit_step="explicit")
+    with pytest.raises((mjstep.SimulationError, AssertionError)):  # what the implicit step fixes
+        d = mujoco.MjData(model)
+        d.qvel[:] = (0.5, 1.0)
+        assert_unit_matches_reference(model, mjstep.record(model, d, explicit, t_end_s=0.3), "m/", tolerance=0.01)
