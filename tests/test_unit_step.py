@@ -153,7 +153,7 @@ def test_the_fibre_step_is_second_order():
 
 @pytest.mark.parametrize(
     "integrator",
-    [mujoco.mjtIntegrator.mjINT_EULER, mujoco.mjtIntegrator.mjINT_IMPLICITFAST, mujoco.mjtIntegrator.mjINT_RK4],
+    [getattr(mujoco.mjtIntegrator, f"mjINT_{name}") for name in ("EULER", "IMPLICITFAST", "RK4")],
     ids=["euler", "implicitfast", "rk4"],
 )
 @pytest.mark.parametrize("muscle", [Muscle(f_max_N=5.0), DEGROOTE], ids=["paper", "degroote"])
@@ -173,9 +173,7 @@ def test_a_host_step_lands_the_states_on_the_implicit_map(integrator, muscle):
         before = d.act[adr].copy()
         length, velocity = d.actuator_length[unit.ce], d.actuator_velocity[unit.ce]
         mujoco.mj_step(model, d)
-    expected = unit_step.step_kernel(
-        int(plan.laws[0]), plan.blocks[0], 2e-3, 0.7, *before, length, velocity
-    )
+    expected = unit_step.step_kernel(int(plan.laws[0]), plan.blocks[0], 2e-3, 0.7, *before, length, velocity)
     np.testing.assert_allclose(d.act[adr], expected, rtol=1e-12, atol=1e-15)
     assert abs(d.act[adr[1]] - before[1]) > 1e-9  # the fibre moved
 
@@ -207,9 +205,10 @@ def test_auto_is_implicit_off_rk4_and_under_rk4_where_the_explicit_rate_cannot_h
     stiff[unit_step.STIFFNESS] = 1e6
     laws, blocks = np.array([law, law]), np.stack([p, stiff])
     rk4, euler = mujoco.mjtIntegrator.mjINT_RK4, mujoco.mjtIntegrator.mjINT_EULER
-    np.testing.assert_array_equal(callback.implicit_units("auto", rk4, laws, blocks, 1e-4), [False, True])
-    np.testing.assert_array_equal(callback.implicit_units("auto", euler, laws, blocks, 1e-4), [True, True])
-    np.testing.assert_array_equal(callback.implicit_units("explicit", euler, laws, blocks, 1e-4), [False, False])
+    choose = callback.implicit_units
+    np.testing.assert_array_equal(choose("auto", rk4, laws, blocks, 1e-4), [False, True])
+    np.testing.assert_array_equal(choose("auto", euler, laws, blocks, 1e-4), [True, True])
+    np.testing.assert_array_equal(choose("explicit", euler, laws, blocks, 1e-4), [False, False])
     # At the bound's edge: 2.785 / 70.3125 /s = 39.6 ms.
     assert not callback.implicit_units("auto", rk4, laws[:1], blocks[:1], 0.0396)[0]
     assert callback.implicit_units("auto", rk4, laws[:1], blocks[:1], 0.0397)[0]
@@ -228,7 +227,8 @@ def test_a_batch_mixing_explicit_and_implicit_units_runs_each_as_alone():
 
 def test_an_unknown_unit_step_is_refused_in_one_line():
     model = pulley.build_model(PAPER)
-    with pytest.raises(ValueError, match=r"^unit_step must be one of 'auto', 'implicit', 'explicit', got 'rk4'$"):
+    line = r"^unit_step must be one of 'auto', 'implicit', 'explicit', got 'rk4'$"
+    with pytest.raises(ValueError, match=line):
         hillmt_mj.Controller(model, unit_step="rk4")
 
 
@@ -244,8 +244,10 @@ def test_a_unit_on_a_host_s_tendon_at_a_2_ms_euler_step_matches_the_reference(mu
     controller = hillmt_mj.Controller(model, excitation={"m/": hillmt_mj.Bursts(0.02, 0.1)})
     recording = mjstep.record(model, d, controller, t_end_s=0.3)
     assert_unit_matches_reference(model, recording, "m/", tolerance=0.01)
-    explicit = hillmt_mj.Controller(model, excitation={"m/": hillmt_mj.Bursts(0.02, 0.1)}, unit_step="explicit")
+    burst = {"m/": hillmt_mj.Bursts(0.02, 0.1)}
+    explicit = hillmt_mj.Controller(model, excitation=burst, unit_step="explicit")
     with pytest.raises((mjstep.SimulationError, AssertionError)):  # what the implicit step fixes
         d = mujoco.MjData(model)
         d.qvel[:] = (0.5, 1.0)
-        assert_unit_matches_reference(model, mjstep.record(model, d, explicit, t_end_s=0.3), "m/", tolerance=0.01)
+        recording = mjstep.record(model, d, explicit, t_end_s=0.3)
+        assert_unit_matches_reference(model, recording, "m/", tolerance=0.01)

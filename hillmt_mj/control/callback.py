@@ -550,7 +550,8 @@ class Controller:
                 f"hillmt_mj: this model runs its muscle-tendon units at {', '.join(problems)}; they were"
                 f" validated against the reference with RK4 at steps <= {VALIDATED_MAX_TIMESTEP_S:g} s"
                 f" (explicit), and at steps <= {VALIDATED_IMPLICIT_MAX_TIMESTEP_S:g} s under every"
-                " integrator (unit_step='implicit', docs/model.md), so expect errors above the 0.5% tolerance",
+                " integrator (unit_step='implicit', docs/model.md), so expect errors above the 0.5%"
+                " tolerance",
                 stacklevel=3,
             )
 
