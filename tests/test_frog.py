@@ -390,7 +390,7 @@ def test_the_stills_are_rendered_by_the_code(tmp_path):
     if problem:
         pytest.skip(problem)
     done = subprocess.run(
-        [sys.executable, "-m", "hillmt_mj.render", "stills", "--out", str(tmp_path)],
+        [sys.executable, "-m", "hillmt_mj.studies.frog.render", "stills", "--out", str(tmp_path)],
         capture_output=True,
         text=True,
         timeout=600,

@@ -20,7 +20,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import hillmt_mj
-from hillmt_mj.control import callback
+from hillmt_mj.control import plan as plan_lib
 from hillmt_mj.model import pulley
 from hillmt_mj.params import Muscle, Params
 from hillmt_mj.physics import unit_law, unit_step
@@ -41,7 +41,7 @@ DEGROOTE_ACTIVATION = Muscle(**{**DEGROOTE.__dict__, "activation_dynamics": "deg
 
 
 def _plan(model, unit_step_="implicit"):
-    return callback._Plan(model, unit_step_=unit_step_)
+    return plan_lib.Plan(model, unit_step_=unit_step_)
 
 
 def _paper_block(**changes) -> tuple[int, np.ndarray]:
@@ -205,13 +205,13 @@ def test_auto_is_implicit_off_rk4_and_under_rk4_where_the_explicit_rate_cannot_h
     stiff[unit_step.STIFFNESS] = 1e6
     laws, blocks = np.array([law, law]), np.stack([p, stiff])
     rk4, euler = mujoco.mjtIntegrator.mjINT_RK4, mujoco.mjtIntegrator.mjINT_EULER
-    choose = callback.implicit_units
+    choose = plan_lib.implicit_units
     np.testing.assert_array_equal(choose("auto", rk4, laws, blocks, 1e-4), [False, True])
     np.testing.assert_array_equal(choose("auto", euler, laws, blocks, 1e-4), [True, True])
     np.testing.assert_array_equal(choose("explicit", euler, laws, blocks, 1e-4), [False, False])
     # At the bound's edge: 2.785 / 70.3125 /s = 39.6 ms.
-    assert not callback.implicit_units("auto", rk4, laws[:1], blocks[:1], 0.0396)[0]
-    assert callback.implicit_units("auto", rk4, laws[:1], blocks[:1], 0.0397)[0]
+    assert not plan_lib.implicit_units("auto", rk4, laws[:1], blocks[:1], 0.0396)[0]
+    assert plan_lib.implicit_units("auto", rk4, laws[:1], blocks[:1], 0.0397)[0]
 
 
 def test_a_batch_mixing_explicit_and_implicit_units_runs_each_as_alone():

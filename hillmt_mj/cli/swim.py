@@ -86,7 +86,7 @@ def _line(label: str, value) -> None:
 
 
 def _render_video(swim, path):
-    """Render in a child process, whose MUJOCO_GL is set before MuJoCo loads (hillmt_mj.render)."""
+    """Render in a child process (studies.frog.render), whose MUJOCO_GL is set before MuJoCo loads."""
     import os
     import subprocess
     import tempfile

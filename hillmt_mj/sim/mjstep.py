@@ -10,7 +10,8 @@ import mujoco
 import numpy as np
 
 from hillmt_mj.control import schedule as schedule_lib
-from hillmt_mj.control.callback import Controller, _as_index, installed
+from hillmt_mj.control.callback import Controller, installed
+from hillmt_mj.control.plan import _as_index
 from hillmt_mj.model import files, pulley, readback
 from hillmt_mj.params import Params
 from hillmt_mj.physics import load
