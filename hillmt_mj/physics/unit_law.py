@@ -141,9 +141,11 @@ def rates_kernel(
         tendon_stiffness, passive_strain, pennation_at_optimal, damping, min_activation, fiber_length0,
         mt_offset,
     )  # fmt: skip
-    return activation_rate_kernel(excitation, activation, activation_law, act_a, act_b, tau_a, tau_d), (
-        fiber_rate
-    ), force
+    return (
+        activation_rate_kernel(excitation, activation, activation_law, act_a, act_b, tau_a, tau_d),
+        (fiber_rate),
+        force,
+    )
 
 
 @_kernel
