@@ -93,3 +93,26 @@ def test_sweep_on_a_dask_scheduler_gives_the_local_table(tmp_path):
     table = (tmp_path / "dask" / "sweep_mujoco.csv").read_bytes()
     assert table == (tmp_path / "local" / "sweep_mujoco.csv").read_bytes()
     assert len(pd.read_csv(tmp_path / "dask" / "sweep_mujoco.csv")) == 4
+
+
+def test_a_timed_myoleg_run_that_reset_warned_or_went_non_finite_is_refused():
+    """(12) checks what it timed ran: d.time at the end, no MuJoCo warning, finite states."""
+    import mujoco
+
+    from hillmt_mj.studies.bench.myoleg import NotRunError, _check_ran
+
+    m = mujoco.MjModel.from_xml_string(
+        "<mujoco><worldbody><body><freejoint/><geom size='.1'/></body></worldbody></mujoco>"
+    )
+    d = mujoco.MjData(m)
+    mujoco.mj_step(m, d, 10)
+    _check_ran(m, d, 10, "ok")
+    with pytest.raises(NotRunError, match=r"d.time = 0.02 s of 0.04 s"):
+        _check_ran(m, d, 20, "reset")
+    d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number = 1
+    with pytest.raises(NotRunError, match="mjWARN_BADQACC"):
+        _check_ran(m, d, 10, "warned")
+    d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number = 0
+    d.qpos[0] = float("nan")
+    with pytest.raises(NotRunError, match="finite states False"):
+        _check_ran(m, d, 10, "nan")

@@ -274,7 +274,7 @@ def _native_names(units):
     return [unit.prefix.removesuffix("/") for unit in units]
 
 
-def _run(model, *, t_end_s, excitation, motion: bool, activation0: float | None = None, pose_delay_s=0.0):
+def _run(model, *, t_end_s, excitation, motion: bool, activation0=None, pose_delay_s=0.0, unit_step="auto"):
     """Step the held model along the pose under its Controller, each unit's ctrl set by name each step.
 
     `activation0`: every unit's starting activation (default: its rest, 0); `pose_delay_s`:
@@ -285,7 +285,7 @@ def _run(model, *, t_end_s, excitation, motion: bool, activation0: float | None 
     """
     from hillmt_mj.sim import mjstep
 
-    controller = _quiet(hillmt_mj.Controller, model)
+    controller = _quiet(hillmt_mj.Controller, model, unit_step=unit_step)
     units = controller.units
     d = mujoco.MjData(model)
     n = round(t_end_s / model.opt.timestep)
@@ -628,19 +628,25 @@ def test_isometric_force_at_qpos0_with_a_stiff_tendon(leg, record_property):
 
 @pytest.mark.slow
 @pytest.mark.filterwarnings("ignore:hillmt_mj. this model runs its muscle-tendon units at")
-def test_euler_at_2_ms_is_measured_out_of_range(leg):
-    """myoLeg's own options (Euler, 2 ms) on the prescribed run: out of the 0.5% range (docs/reuse.md)."""
+def test_euler_at_2_ms_is_in_range_with_the_implicit_step_and_out_of_it_without(leg):
+    """myoLeg's own options (Euler, 2 ms) on the prescribed run: the triceps within 0.5% (docs/model.md).
+
+    The explicit rates there were the measured gap (docs/reuse.md): force 1.9-3.2% off, CE power 16-46%.
+    """
     from hillmt_mj.studies.check import prescribed
 
     _, model, _ = _converted(leg, list(TRICEPS))
-    held = _held(model, timestep_s=2e-3)
-    held.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
-    recording = _run(held, t_end_s=1.0, excitation=_excitation, motion=True, activation0=TONE)
-    errors = {n: prescribed.check_unit(held, recording, n + "/", tolerance=0.005).errors for n in TRICEPS}
-    print({n: {k: f"{100 * v:.2f}%" for k, v in e.items()} for n, e in errors.items()})
-    # docs/reuse.md: the force 1.9-3.2% off, the CE power 16-46%: out of range, yet bounded (stable).
-    assert all(0.005 < e["force_N"] < 0.05 for e in errors.values()), errors
-    assert all(e["ce_power_W"] > 0.05 for e in errors.values()), errors
+    held = _held(model, timestep_s=2e-3, integrator=mujoco.mjtIntegrator.mjINT_EULER)
+    errors = {}
+    for step in ("implicit", "explicit"):
+        recording = _run(
+            held, t_end_s=1.0, excitation=_excitation, motion=True, activation0=TONE, unit_step=step
+        )
+        errors[step] = {n: prescribed.check_unit(held, recording, n + "/").errors for n in TRICEPS}
+    print(errors)
+    assert all(e["force_N"] <= 0.005 and e["ce_length_m"] <= 0.005 for e in errors["implicit"].values())
+    assert all(0.005 < e["force_N"] < 0.05 for e in errors["explicit"].values()), errors
+    assert all(e["ce_power_W"] > 0.05 for e in errors["explicit"].values()), errors
 
 
 @pytest.mark.slow
@@ -652,7 +658,7 @@ def test_bench_times_the_myoleg():
         result["units_all"] == 78 and result["integrator"] == "mjINT_EULER" and result["timestep_s"] == 0.002
     )
     for key in ("native", "triceps", "all"):
-        assert result[f"{key}_us_per_step"] > 0.0
+        assert result[f"{key}_us_per_step"] > 0.0  # and each ran: d.time reached, no warning (NotRunError)
     assert result["all_over_native"] == pytest.approx(
         result["all_us_per_step"] / result["native_us_per_step"]
     )

@@ -5,7 +5,12 @@ muscles) on its own integrator and step (Euler, 2 ms), every excitation at
 0.2, from qpos0: stepped as it comes (bare MuJoCo, native muscles), with the
 triceps surae converted (`make_compliant`, under the default Controller), and
 with every leg muscle converted that has a tendon (78: glmax3_l and _r map to
-a negative slack length and stay native).
+a negative slack length and stay native). The units take the implicit step
+(`physics.unit_step`), the Controller's choice on Euler.
+
+Each timed run is checked to have run: `d.time` reached the steps' end (MuJoCo
+resets the data on a divergence and goes on from 0), no MuJoCo warning was
+raised, and every state is finite. A run that fails the check gives no ratio.
 """
 
 from __future__ import annotations
@@ -14,11 +19,13 @@ import time
 import warnings
 
 import mujoco
+import numpy as np
 
 from hillmt_mj.control.callback import Controller, installed
 from hillmt_mj.model.compliant import make_compliant
 
-#: Issue 31's targets: the converted triceps at most 1.1x the native step, every leg muscle at most 2x.
+#: Issue 31's and 38's targets: the converted triceps at most 1.1x the native step, every leg muscle
+#: at most 2x (38 aims for 1.5x).
 TARGET_TRICEPS = 1.1
 TARGET_ALL = 2.0
 TRICEPS = ("soleus_r", "gasmed_r", "gaslat_r")
@@ -41,8 +48,27 @@ def _compile(spec):
         return spec.compile()
 
 
+class NotRunError(RuntimeError):
+    """A timed run did not run as timed: reset, warned or not finite."""
+
+
+def _check_ran(m: mujoco.MjModel, d: mujoco.MjData, steps: int, key: str) -> None:
+    warned = {mujoco.mjtWarning(i).name: w.number for i, w in enumerate(d.warning) if w.number}
+    end = steps * m.opt.timestep
+    finite = bool(np.isfinite(d.act).all() and np.isfinite(d.qpos).all())
+    if warned or abs(d.time - end) > 1e-9 * end or not finite:
+        raise NotRunError(
+            f"(12) {key}: the timed run did not run: d.time = {d.time:g} s of {end:g} s, MuJoCo warnings"
+            f" {warned or 'none'}, finite states {finite}"
+        )
+
+
 def myoleg_cost(*, steps: int = 500, repeats: int = 3) -> dict | None:
-    """Microseconds a step of the three models, best of repeats; None without myo-sim installed."""
+    """Microseconds a step of the three models, best of repeats; None without myo-sim installed.
+
+    Raises:
+        NotRunError: a timed run reset, warned or went non-finite.
+    """
     try:
         import myo_sim  # noqa: F401
     except ImportError:
@@ -60,7 +86,9 @@ def myoleg_cost(*, steps: int = 500, repeats: int = 3) -> dict | None:
         d.ctrl[:] = EXCITATION
         start = time.perf_counter()
         mujoco.mj_step(native, d, steps)
-        return time.perf_counter() - start
+        elapsed = time.perf_counter() - start
+        _check_ran(native, d, steps, "native")
+        return elapsed
 
     def converted(key: str) -> float:
         m, excitations = models[key]
@@ -70,15 +98,13 @@ def myoleg_cost(*, steps: int = 500, repeats: int = 3) -> dict | None:
                 d.ctrl[i] = EXCITATION  # the muscles left native
         for name in excitations:
             d.actuator(name).ctrl = EXCITATION
-        with warnings.catch_warnings():
-            # Timed on the leg's own options on purpose: the Controller's note that they lie outside
-            # the validated range (docs/reuse.md gives the errors there) is not news here.
-            warnings.filterwarnings("ignore", message="hillmt_mj: this model runs its muscle-tendon units")
-            controller = Controller(m)
+        controller = Controller(m)
         with installed(controller, d):
             start = time.perf_counter()
             mujoco.mj_step(m, d, steps)
-            return time.perf_counter() - start
+            elapsed = time.perf_counter() - start
+        _check_ran(m, d, steps, key)
+        return elapsed
 
     times = {"native": [], "triceps": [], "all": []}
     for _ in range(repeats):  # interleaved: the machine's noise falls on all three alike
