@@ -140,15 +140,17 @@ def activation_at_kernel(law, p, u, a0, h):
 
 
 @_kernel
-def _stage(law, p, base, gh, activation, mt_length, work, guess):
-    """The root x of x = base + gh V(x) (V: `fiber_velocity_kernel`), and V(x) there.
+def _stage(law, p, base, gh, activation, mt_length, work, guess, slope):
+    """The root x of x = base + gh V(x) (V: `fiber_velocity_kernel`), V(x) there, and g's last slope.
 
     V falls as x grows wherever the tendon is taut (a longer CE, a slacker
     tendon, a slower lengthening), so g(x) = x - base - gh V(x) rises; its root
     lies within base + gh [-shortening cap, +lengthening cap]. The secant
     method, seeded with a finite-difference slope, one law evaluation an
     iteration, kept inside a bracket that each iterate narrows: a step that
-    would leave it (at the tendon's slack kink, say) bisects instead.
+    would leave it (at the tendon's slack kink, say) bisects instead. A
+    slope > 0 given (the previous stage's) seeds it in place of the
+    finite difference: one evaluation fewer.
     """
     shortening, lengthening = _speed_caps(law, p)
     lo, hi = base - gh * shortening, base + gh * lengthening
@@ -157,9 +159,10 @@ def _stage(law, p, base, gh, activation, mt_length, work, guess):
     x = min(max(guess, lo), hi)
     v = fiber_velocity_kernel(law, p, x, activation, mt_length, work)[0]
     g = x - base - gh * v
-    dx = 1e-7 * (hi - lo) + 1e-300
-    dx = -dx if x + dx > hi else dx
-    slope = 1.0 - gh * (fiber_velocity_kernel(law, p, x + dx, activation, mt_length, work)[0] - v) / dx
+    if not slope > 0.0:
+        dx = 1e-7 * (hi - lo) + 1e-300
+        dx = -dx if x + dx > hi else dx
+        slope = 1.0 - gh * (fiber_velocity_kernel(law, p, x + dx, activation, mt_length, work)[0] - v) / dx
     for _ in range(_ITERATIONS):
         if abs(g) <= tolerance:
             break
@@ -177,7 +180,7 @@ def _stage(law, p, base, gh, activation, mt_length, work, guess):
         x, v, g = new, v_new, g_new
         if hi - lo <= tolerance:
             break
-    return x, v
+    return x, v, slope
 
 
 def block(
@@ -271,7 +274,7 @@ def _sdirk2(law, p, h, a0, a1, a2, l0, w0, mt_length, mt_velocity):
     if deactivation:
         _, force, shortening = fiber_velocity_kernel(law, p, l0, a0, mt_length, w0)
         w1 = w0 + gh * muscle.shortening_work_rate_kernel(force, shortening)
-    x1, v1 = _stage(law, p, l0, gh, a1, mt_length + gh * mt_velocity, w1, l0)
+    x1, v1, slope = _stage(law, p, l0, gh, a1, mt_length + gh * mt_velocity, w1, l0, 0.0)
     # Stage 2, at h: x2 = l0 + (1 - gamma) h V1 + gamma h V2; the step ends there (stiffly accurate).
     p1 = 0.0
     w2 = w0
@@ -280,12 +283,13 @@ def _sdirk2(law, p, h, a0, a1, a2, l0, w0, mt_length, mt_velocity):
         p1 = muscle.shortening_work_rate_kernel(force, shortening)
         w2 = w0 + h * p1
     base = l0 + (1.0 - GAMMA) * h * v1
-    x2, v2 = _stage(law, p, base, gh, a2, mt_length + h * mt_velocity, w2, x1 + (1.0 - GAMMA) * h * v1)
+    guess = x1 + (1.0 - GAMMA) * h * v1
+    x2, v2, _ = _stage(law, p, base, gh, a2, mt_length + h * mt_velocity, w2, guess, slope)
     if _at_cap(law, p, v2):
         # Stage 1's mean speed carried a transient that stage 2 could cancel only beyond the law's
         # speed cap (a tendon far from its balance, or going slack): the linear theory behind
         # L-stability fails there, and a backward-Euler step from stage 1 lands instead.
-        x2, _ = _stage(law, p, x1, (1.0 - GAMMA) * h, a2, mt_length + h * mt_velocity, w2, x1)
+        x2 = _stage(law, p, x1, (1.0 - GAMMA) * h, a2, mt_length + h * mt_velocity, w2, x1, 0.0)[0]
     if deactivation:
         _, force, shortening = fiber_velocity_kernel(law, p, x2, a2, mt_length + h * mt_velocity, w2)
         w2 = w0 + h * ((1.0 - GAMMA) * p1 + GAMMA * muscle.shortening_work_rate_kernel(force, shortening))
