@@ -12,7 +12,9 @@ and the host's integrators landing on it.
 
 from __future__ import annotations
 
+import json
 import math
+import re
 
 import mujoco
 import numpy as np
@@ -24,8 +26,9 @@ from hillmt_mj.control import plan as plan_lib
 from hillmt_mj.model import pulley
 from hillmt_mj.params import Muscle, Params
 from hillmt_mj.physics import unit_law, unit_step
-from hillmt_mj.sim import mjstep
+from hillmt_mj.sim import mjstep, resolution
 from hillmt_mj.testing import assert_unit_matches_reference
+from tests.helpers import hillmt
 from tests.tendon_host import flexor_length_m, host_spec
 
 PAPER = Params(mass_kg=0.003, beta_kg_per_m=0.25, ema=0.1)
@@ -251,3 +254,31 @@ def test_a_unit_on_a_host_s_tendon_at_a_2_ms_euler_step_matches_the_reference(mu
         d.qvel[:] = (0.5, 1.0)
         recording = mjstep.record(model, d, explicit, t_end_s=0.3)
         assert_unit_matches_reference(model, recording, "m/", tolerance=0.01)
+
+
+# --- never a confident wrong answer ------------------------------------------------------------
+
+
+def _simulate(*args):
+    done = hillmt("simulate", "--mass", "0.003", "--beta", "0.25", "--ema", "0.1", "--json", *args)
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout)
+
+
+@pytest.mark.parametrize("stiffness", ["1e6", "1e7"])
+def test_simulate_with_a_stiff_tendon_lands_within_half_a_percent_of_the_reference(stiffness):
+    """Before the implicit step: 1e6 N/m answered 1.89, "amplifying", and 1e7 every metric 0 (exit 0)."""
+    ours = _simulate("--stiffness", stiffness)
+    truth = _simulate("--stiffness", stiffness, "--engine", "reference")
+    assert ours["amplification"] == pytest.approx(truth["amplification"], rel=5e-3)
+    assert ours["classification"] == truth["classification"] == "between"
+    assert 0.0 < ours["step_change_1"] <= resolution.TOLERANCE_1
+
+
+def test_simulate_fails_a_step_that_does_not_resolve_its_run():
+    """A light load at 1 ms: stable, and 0.77% off the reference; its step change is 3.5%."""
+    done = hillmt("simulate", "--mass", "0.0003", "--beta", "0.00025", "--ema", "0.1", "--dt", "0.001")
+    assert done.returncode == 1
+    (line,) = [line for line in done.stderr.splitlines() if "does not resolve" in line]
+    assert re.search(r"its metrics move by \d+\.\d+% at half the step", line), done.stderr
+    assert done.stdout == ""

@@ -140,11 +140,17 @@ TARGETS = {
     # The compiled callback's physics: judged by its bit-for-bit comparison
     # with the numpy path, whose own mutants the tests above pin.
     "hillmt_mj/control/compiled.py": (["_apply", "pack"], ["tests/test_compiled.py", "tests/test_blade.py"]),
-    # The old engine.py: the numpy callback's laws and drag, and the stepping loop.
+    # The old engine.py: the numpy callback's laws and drag (now the Plan's), and the stepping loop.
+    "hillmt_mj/control/plan.py": (
+        ["Plan.__call__", "Plan._explicit", "Plan._implicit", "implicit_units", "fingerprint"],
+        [*ENGINE_TESTS, "tests/test_unit_hardening.py", "tests/test_unit_step.py"],
+    ),
     "hillmt_mj/control/callback.py": (
-        ["_Plan.__call__", "Controller._refresh", "_fingerprint"],
+        ["Controller._refresh"],
         [*ENGINE_TESTS, "tests/test_unit_hardening.py"],
     ),
+    # Issue 38: the implicit unit step, judged on closed forms, Radau and the hosts' landing.
+    "hillmt_mj/physics/unit_step.py": (None, ["tests/test_unit_step.py"]),
     "hillmt_mj/control/install.py": (
         ["installed", "_joined"],
         [*ENGINE_TESTS, "tests/test_unit_hardening.py", "tests/test_threads.py"],
@@ -187,7 +193,7 @@ TARGETS = {
 TENDON_REGIONS = {
     "hillmt_mj/model/components.py": ["_attach_on_tendon", "_prepare", "_check_rest"],
     "hillmt_mj/model/readback.py": ["_at_rest"],
-    "hillmt_mj/control/callback.py": ["_Plan._degroote"],
+    "hillmt_mj/control/plan.py": ["Plan._degroote"],
     "hillmt_mj/control/compiled.py": ["_degroote"],
     "hillmt_mj/sim/unit_state.py": ["_spatial_kinematics", "tendon_moment_arms", "_degroote_states"],
     "hillmt_mj/sim/reference.py": ["unit_rhs", "simulate_unit"],
