@@ -10,6 +10,7 @@ import copy
 import pathlib
 import pickle
 import re
+import warnings
 
 import mujoco
 import numpy as np
@@ -243,7 +244,14 @@ def test_unvalidated_host_options_warn_once():
     body.add_geom(size=[0.01, 0, 0], mass=0.01)
     hillmt_mj.attach(spec, prefix="m/", joint="j", moment_arm_m=0.005)
     m = spec.compile()
+    # The implicit unit step ("auto" on Euler) is validated at the host's 2 ms; the explicit rates are not.
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        hillmt_mj.Controller(m)
     with pytest.warns(UserWarning, match=r"integrator mjINT_EULER, timestep 0.002 s.*validated"):
+        hillmt_mj.Controller(m, unit_step="explicit")
+    m.opt.timestep = 0.005
+    with pytest.warns(UserWarning, match=r"at timestep 0.005 s; they were validated.*<= 0.002 s under every"):
         hillmt_mj.Controller(m)
 
 
