@@ -131,6 +131,36 @@ def grid_values(option_value):
         raise UsageError(f"--grid: {err}") from None
 
 
+def check_out_dir(option, path):
+    """Refuse an output folder that cannot be created or written, creating nothing."""
+    out = pathlib.Path(path).absolute()
+    existing = next(p for p in (out, *out.parents) if p.exists())
+    if not existing.is_dir():
+        raise UsageError(f"{option}: cannot create directory {path!r}: Not a directory")
+    if not can_write(existing):
+        raise UsageError(f"{option}: directory {str(existing)!r} is not writable")
+
+
+def chosen_step(args, jobs, *, model_path, executor=None):
+    """--dt, or for --dt auto the step chosen on the grid (`timestep.choose`); none fits: a usage error.
+
+    Chosen before the output folder is touched, so that a grid no step fits leaves nothing behind.
+    """
+    if args.dt != "auto":
+        return args.dt
+    from hillmt_mj.sweeps import timestep
+
+    try:
+        return timestep.choose(
+            [j.params for j in jobs],
+            model_path=model_path,
+            executor=executor,
+            progress=not getattr(args, "no_progress", False),
+        )
+    except ValueError as err:
+        raise UsageError(f"--dt: {err}") from None
+
+
 def out_dir(option, path):
     out = pathlib.Path(path)
     try:
