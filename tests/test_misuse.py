@@ -5,6 +5,11 @@ now a one-line refusal (exit 2 for bad input, 1 for a failed run, no
 traceback) with nothing written before it, or the right result.
 """
 
+import contextlib
+import http.server
+import threading
+import time
+
 import pytest
 
 from tests.helpers import hillmt
@@ -45,3 +50,30 @@ def test_a_grid_no_automatic_step_fits_is_refused_before_the_folder_is_touched(t
         hillmt("sweep", "--grid", grid, "--out", str(out), "--jobs", "1", "--no-progress"), "--dt"
     )
     assert list(out.iterdir()) == []
+
+
+@contextlib.contextmanager
+def _http_server():
+    """A plain HTTP server on a free loopback port, for the block: its address as tcp://HOST:PORT."""
+    server = http.server.HTTPServer(("127.0.0.1", 0), http.server.SimpleHTTPRequestHandler)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    try:
+        yield f"tcp://127.0.0.1:{server.server_address[1]}"
+    finally:
+        server.shutdown()
+        server.server_close()
+
+
+def test_a_scheduler_address_where_an_http_server_listens_is_one_line_in_bounded_time(tmp_path):
+    # Item 2: Dask's own connect timeout never ends a handshake the peer does not answer.
+    grid = _grid(tmp_path, "mass_kg = [0.003]\nbeta_kg_per_m = [0.25]\nema = [0.1]\n")
+    out = tmp_path / "o"
+    with _http_server() as address:
+        start = time.monotonic()
+        done = hillmt("sweep", "--grid", grid, "--out", str(out), "--scheduler", address, "--no-progress")
+        elapsed_s = time.monotonic() - start
+    _one_line_error(done, "--scheduler", "no Dask scheduler answers", address)
+    # CONNECT_TIMEOUT_S (5 s) and GRACE_S (1 s), and the process's start; it hung 100 s and more.
+    assert elapsed_s < 30.0, elapsed_s
+    assert not out.exists()

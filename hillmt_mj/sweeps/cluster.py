@@ -6,11 +6,14 @@ extra (`pip install 'hillmt_mj[distributed]'`). Workers need only the installed 
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 
 #: How long a connection to the scheduler may take (s): an address with nothing behind it fails
 #: in this time, not Dask's default 30 s.
 CONNECT_TIMEOUT_S = 5.0
+#: How long past CONNECT_TIMEOUT_S a connection that Dask's timeout does not end is waited for (s).
+GRACE_S = 1.0
 
 
 class ClusterError(RuntimeError):
@@ -34,19 +37,39 @@ def probe(address: str, *, timeout_s: float = CONNECT_TIMEOUT_S) -> None:
 
 
 def _connect(address, timeout_s: float):
-    """A Client of the scheduler at `address`, or a ClusterError saying why there is none."""
+    """A Client of the scheduler at `address`, or a ClusterError saying why there is none.
+
+    Dask's own timeout does not cover every server: a peer that accepts the
+    connection and never answers the handshake (an HTTP server) held Client()
+    for 100 s and more. So the Client is made on a thread that is given up
+    after `timeout_s` and a grace of GRACE_S.
+    """
     from distributed import Client
 
-    try:
-        return Client(address, timeout=timeout_s)
-    # Whatever answers at the address (nothing, a refusal, another server's bytes) is the cluster's
-    # side of the seam: each is one line, not Dask's chained tracebacks.
-    except Exception as err:
+    made: dict = {}
+
+    def connect():
+        try:
+            made["client"] = Client(address, timeout=timeout_s)
+        # Whatever answers at the address (nothing, a refusal, another server's bytes) is the cluster's
+        # side of the seam: each is one line, not Dask's chained tracebacks.
+        except Exception as err:
+            made["error"] = err
+
+    thread = threading.Thread(target=connect, name="hillmt-dask-connect", daemon=True)
+    thread.start()
+    thread.join(timeout_s + GRACE_S)
+    if "client" in made:
+        return made["client"]
+    err = made.get("error")
+    if err is None:
+        reason = "something accepts the connection but does not answer as a Dask scheduler"
+    else:
         reason = str(err).splitlines()[0] if str(err) else type(err).__name__
-        raise ClusterError(
-            f"no Dask scheduler answers at {address!r} within {timeout_s:g} s ({reason});"
-            " start one (dask scheduler) or check the address"
-        ) from None
+    raise ClusterError(
+        f"no Dask scheduler answers at {address!r} within {timeout_s:g} s ({reason});"
+        " start one (dask scheduler) or check the address"
+    )
 
 
 def _call(function: Callable, args: tuple):
