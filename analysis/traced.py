@@ -7,7 +7,7 @@ to `execute.run_sweep(keep_traces=...)`.
 
 from __future__ import annotations
 
-import numpy as np
+from collections.abc import Iterable
 
 from hillmt_mj.sweeps.sweep import Job
 
@@ -21,14 +21,22 @@ FIGURE_RUNS = {
 }
 
 
-def figure_runs(jobs: list[Job]) -> dict[int, str]:
-    """Run index -> figure key of the grid runs the figures trace: the `keep_traces` of their sweep."""
+def figure_runs(jobs: Iterable[Job]) -> dict[int, str]:
+    """Run index -> figure key of the grid runs the figures trace: the `keep_traces` of their sweep.
+
+    One pass, keeping no job (a grid made one job at a time, `sweep.GridJobs`).
+    """
     found = {}
     for job in jobs:
         if job.set != "grid":
             continue
         p = job.params
-        for key, (m, beta, ema) in FIGURE_RUNS.items():
-            if np.allclose((p.mass_kg, p.beta_kg_per_m, p.ema), (m, beta, ema), rtol=1e-9):
+        for key, figure in FIGURE_RUNS.items():
+            if all(_close(a, b) for a, b in zip((p.mass_kg, p.beta_kg_per_m, p.ema), figure, strict=True)):
                 found[job.run] = key
     return found
+
+
+def _close(a: float, b: float) -> bool:
+    """np.isclose(a, b, rtol=1e-9) (and its atol, 1e-8), without numpy's cost per call on a large grid."""
+    return abs(a - b) <= 1e-8 + 1e-9 * abs(b)

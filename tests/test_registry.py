@@ -45,6 +45,7 @@ SWEEP_OTHERS = {
     "scheduler",
     "resume",
     "overwrite",
+    "yes",
     "batch_size",
     "out",
     "no_progress",

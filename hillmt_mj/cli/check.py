@@ -55,8 +55,9 @@ def _check(args, out) -> int:
 
 
 def _grid_check(args, compare):
-    values, jobs = grid_jobs(args)
     model_path = check_model(args.model)
+    # Both integrators run every condition; check.csv holds one row of each.
+    values, jobs = grid_jobs(args, model_path=model_path, engines=("mujoco", "reference"), copies=1)
     try:
         result = compare.check_conditions(
             [j.params for j in jobs],

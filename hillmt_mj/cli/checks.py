@@ -103,19 +103,49 @@ def extension_inputs(params) -> dict:
     return out | {name: v for name, v in measured.items() if v != PARAMETERS[name].default}
 
 
-def grid_jobs(args) -> tuple[dict, list]:
-    """The grid's values and jobs from --grid and --sensitivity, with a given --dt checked against them."""
+def grid_jobs(args, *, model_path=None, engines=None, copies=2) -> tuple[dict, object]:
+    """The grid's values and jobs from --grid and --sensitivity, with a given --dt checked against them.
+
+    The grid is counted before it is expanded: above `sweep.LARGE_GRID_RUNS`
+    runs it is refused, without --yes, with the count and what a first batch
+    predicts (`estimate.first_batch`: on `engines`, default --engine, with each
+    row in `copies` files). The jobs come one at a time (`sweep.GridJobs`);
+    each is built once here to check it, and none is kept.
+    """
     from hillmt_mj.sweeps import sweep
 
     values = grid_values(args.grid)
+    jobs = sweep.GridJobs(values, sensitivity=args.sensitivity)
+    if len(jobs) > sweep.LARGE_GRID_RUNS and not args.yes:
+        raise UsageError(_too_large(args, values, jobs, model_path, engines or (args.engine,), copies))
     try:
-        jobs = sweep.grid_jobs(values, sensitivity=args.sensitivity)
+        jobs.check(progress=not getattr(args, "no_progress", False))
     except ValueError as err:
         raise UsageError(f"--grid: {err}") from None
     if args.dt != "auto":
         check_steps(jobs[0].params, args.dt)
         plausible.warn_step(args.dt, getattr(args, "engine", "mujoco"))  # check: both integrators
     return values, jobs
+
+
+def _too_large(args, values, jobs, model_path, engines, copies) -> str:
+    """The refusal of a grid above `sweep.LARGE_GRID_RUNS` runs: its count and a first batch's prediction."""
+    from hillmt_mj.sweeps import estimate, sweep, timestep
+
+    axes = " x ".join(str(len(v)) for v in values.values())
+    sens = f" x {1 + len(sweep.SENSITIVITY_PARAMETERS)} (--sensitivity)" if args.sensitivity else ""
+    auto = args.dt == "auto"
+    step = timestep.LADDER_S[0] if auto else args.dt
+    try:
+        predicted = estimate.first_batch(
+            jobs, engines=engines, timestep_s=step, copies=copies, model_path=model_path
+        ).line(args.jobs, largest_step=auto)
+    except ValueError as err:
+        raise UsageError(f"--grid: {err}") from None
+    return (
+        f"--grid: {len(jobs):,} runs ({axes}{sens}) is more than {sweep.LARGE_GRID_RUNS:,};"
+        f" {predicted}; give --yes to run it"
+    )
 
 
 def grid_values(option_value):
@@ -148,11 +178,11 @@ def chosen_step(args, jobs, *, model_path, executor=None):
     """
     if args.dt != "auto":
         return args.dt
-    from hillmt_mj.sweeps import timestep
+    from hillmt_mj.sweeps import sweep, timestep
 
     try:
         return timestep.choose(
-            [j.params for j in jobs],
+            sweep.conditions_of(jobs),
             model_path=model_path,
             executor=executor,
             progress=not getattr(args, "no_progress", False),

@@ -199,6 +199,18 @@ def _parallel_options(parser):
     )
 
 
+def yes_option(parser):
+    """--yes: run a grid above `sweep.LARGE_GRID_RUNS` runs, which is refused without it."""
+    from hillmt_mj.sweeps.sweep import LARGE_GRID_RUNS
+
+    parser.add_argument(
+        "--yes",
+        action="store_true",
+        help=f"run a grid of more than {LARGE_GRID_RUNS:,} runs (without it such a grid is refused with its"
+        " count and the time and disk a first batch of its runs predicts)",
+    )
+
+
 def overwrite_option(parser):
     """--overwrite: the one way into a folder that holds another command's or another grid's results."""
     parser.add_argument(

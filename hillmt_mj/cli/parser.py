@@ -21,6 +21,7 @@ from hillmt_mj.cli.options import (
     positive_float,
     positive_int,
     timestep_option,
+    yes_option,
 )
 
 #: What `hillmt --help` opens with.
@@ -85,6 +86,7 @@ def build_parser() -> argparse.ArgumentParser:
     _parallel_options(sw)
     sw.add_argument("--out", required=True, metavar="DIR", help="output directory")
     sw.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    yes_option(sw)
 
     rep = sub.add_parser("replicate", help="reproduce the paper's results: sweeps, figures, REPLICATION.md")
     rep.add_argument("--out", required=True, metavar="DIR", help="output directory")
@@ -192,6 +194,7 @@ def _add_check_command(sub):
     ck.add_argument(
         "--out", default=None, metavar="DIR", help="write CHECK.md, check.csv and metadata.json here"
     )
+    yes_option(ck)
     overwrite_option(ck)
 
 

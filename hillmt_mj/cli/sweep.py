@@ -20,8 +20,8 @@ def cmd_sweep(args) -> int:
     from hillmt_mj.sweeps import pool
 
     check_engine(args.engine)
-    values, jobs = grid_jobs(args)
     model_path = check_model(args.model)
+    values, jobs = grid_jobs(args, model_path=model_path)
     check_scheduler(args.scheduler)
     check_out_dir("--out", args.out)
     # One pool for the timestep choice's reference solves and the sweep, started once.

@@ -14,6 +14,7 @@ import functools
 import itertools
 import math
 import sys
+from collections.abc import Iterator, Sequence
 
 from hillmt_mj.sim import integrate, mjstep
 from hillmt_mj.sim.metrics import read_at, summarize
@@ -30,19 +31,37 @@ def step_of(timestep_s: float | timestep.Steps):
     return lambda params: timestep_s
 
 
-def batches(jobs: list[Job], size: int, timestep_s: float | timestep.Steps | None = None) -> list[list[Job]]:
+def batches(jobs: Sequence[Job], size: int, timestep_s: float | timestep.Steps | None = None) -> Batches:
     """Consecutive batches of at most `size` jobs, each of one step (a batched model has one clock).
 
     With one step for all (or None), every batch but the last holds `size` jobs.
     """
-    if not isinstance(timestep_s, timestep.Steps):
-        return [jobs[i : i + size] for i in range(0, len(jobs), size)]
-    step = step_of(timestep_s)
-    out = []
-    for _, run in itertools.groupby(jobs, key=lambda j: step(j.params)):
-        run = list(run)
-        out += [run[i : i + size] for i in range(0, len(run), size)]
-    return out
+    return Batches(jobs, size, timestep_s)
+
+
+class Batches:
+    """A sweep's batches (`batches`), made one at a time on each pass over them.
+
+    Each batch is a list of its jobs; none is kept between passes, so that a
+    grid of jobs made one at a time (`sweep.GridJobs`) stays unexpanded.
+    """
+
+    def __init__(self, jobs: Sequence[Job], size: int, timestep_s: float | timestep.Steps | None = None):
+        self._jobs, self._size, self._timestep_s = jobs, size, timestep_s
+
+    def __bool__(self) -> bool:
+        return len(self._jobs) > 0
+
+    def __iter__(self) -> Iterator[list[Job]]:
+        size = self._size
+        if not isinstance(self._timestep_s, timestep.Steps):
+            for i in range(0, len(self._jobs), size):
+                yield list(self._jobs[i : i + size])
+            return
+        step = step_of(self._timestep_s)
+        for _, run in itertools.groupby(self._jobs, key=lambda j: step(j.params)):
+            while chunk := list(itertools.islice(run, size)):
+                yield chunk
 
 
 def run_batch(

@@ -6,12 +6,18 @@ extra (`pip install 'hillmt_mj[distributed]'`). Workers need only the installed 
 
 from __future__ import annotations
 
+import collections
+import itertools
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 
 #: How long a connection to the scheduler may take (s): an address with nothing behind it fails
 #: in this time, not Dask's default 30 s.
 CONNECT_TIMEOUT_S = 5.0
+#: Batches in flight on the cluster per worker thread it has when the sweep starts, and at least
+#: MIN_IN_FLIGHT (workers that join later get batches from the window's next ones).
+IN_FLIGHT_PER_THREAD = 2
+MIN_IN_FLIGHT = 8
 #: How long past CONNECT_TIMEOUT_S a connection that Dask's timeout does not end is waited for (s).
 GRACE_S = 1.0
 
@@ -76,13 +82,15 @@ def _call(function: Callable, args: tuple):
     return function(*args)
 
 
-def run(function: Callable, args: list[tuple], address: str):
+def run(function: Callable, args: Iterable[tuple], address: str):
     """Yield `function(*a)` for each batch's arguments `a`, in order, run on the cluster at `address`.
 
     Args:
         function: the batch function (`execute.run_batch`); a module-level
             function, so that the workers import it by name.
-        args: one argument tuple per batch.
+        args: one argument tuple per batch, taken as the cluster has room: a few batches per
+            worker thread are in flight (IN_FLIGHT_PER_THREAD), so that the batches' jobs are
+            never all held here at once.
         address: a Dask scheduler address ("tcp://host:8786"), or a
             `distributed.LocalCluster` / `Client`-compatible address object.
 
@@ -97,9 +105,18 @@ def run(function: Callable, args: list[tuple], address: str):
             " (or -e '.[distributed]' in a checkout)"
         ) from None
     with _connect(address, CONNECT_TIMEOUT_S) as client:
-        futures = client.map(_call, [function] * len(args), args, pure=False)
+        todo = iter(args)
+        room = max(MIN_IN_FLIGHT, IN_FLIGHT_PER_THREAD * sum(client.nthreads().values()))
+        window = collections.deque(
+            client.submit(_call, function, a, pure=False) for a in itertools.islice(todo, room)
+        )
         try:
-            for f in futures:
-                yield f.result()
+            while window:
+                result = window.popleft().result()
+                following = next(todo, None)
+                if following is not None:
+                    window.append(client.submit(_call, function, following, pure=False))
+                yield result
+                del result
         finally:
-            client.cancel(futures)
+            client.cancel(list(window))

@@ -22,6 +22,7 @@ import json
 import math
 import pathlib
 import threading
+from collections.abc import Iterable, Iterator
 
 from hillmt_mj.model import pulley
 from hillmt_mj.sim import mjstep
@@ -154,8 +155,12 @@ def execute(
     size = batch_size or default_batch_size(len(jobs), n_jobs=n_jobs, scheduler=scheduler)
     todo = batches(jobs, size, timestep_s)
     manifest = parts.prepare(folder, fingerprint=fingerprint, resume=resume, batches=todo, warn=warn)
-    pending = [b for b in todo if parts.name(b) not in manifest]
-    skipped = len(jobs) - sum(len(b) for b in pending)
+    kept = set(manifest)  # the parts a resume keeps: verified, each one of this sweep's batches
+    skipped = sum(record["rows"] for record in manifest.values())
+
+    def pending():  # made one batch at a time, on each pass: the grid is never held whole
+        return (b for b in todo if parts.name(b) not in kept)
+
     out.traces.mkdir(parents=True, exist_ok=True)
 
     bar = notice.bar(
@@ -164,20 +169,28 @@ def execute(
     if workers not in WORKERS:
         raise ValueError(f"unknown workers {workers!r}; choose one of {', '.join(WORKERS)}")
     if workers == "threads" and engine_name == "mujoco" and scheduler is None and n_jobs > 1:
-        dispatched = _on_threads(pending, engine_name, timestep_s, keep, n_jobs, model_path, readings)
+        dispatched = _on_threads(pending(), engine_name, timestep_s, keep, n_jobs, model_path, readings)
     else:
         dispatched = _dispatch(
-            pending, engine_name, timestep_s, keep, max(n_jobs, 1), scheduler, model_path, executor, readings
+            pending(),
+            engine_name,
+            timestep_s,
+            keep,
+            max(n_jobs, 1),
+            scheduler,
+            model_path,
+            executor,
+            readings,
         )
     read: dict = {}
     with bar:
-        for batch, (rows, traces, batch_read) in zip(pending, dispatched, strict=True):
+        for batch, (rows, traces, batch_read) in zip(pending(), dispatched, strict=True):
             for name, text in traces.items():
                 write_atomically(out.trace(engine_name, name), text)
             parts.write(folder, batch, rows, manifest)
             read.update(batch_read)
             bar.update(len(batch))
-    if pending and engine_name == "mujoco":
+    if skipped < len(jobs) and engine_name == "mujoco":
         # The batches are done: their kept specs go before the table is assembled.
         pulley.forget_templates()
         release_freed_memory()
@@ -187,10 +200,10 @@ def execute(
     return Outcome(table_path=table_path, runs=runs, failed=failed, skipped=skipped, readings=read)
 
 
-def _arguments(pending, engine_name, timestep_s, keep, model_path, readings=()) -> list[tuple]:
-    """`run_batch`'s arguments for each pending batch (each batch at its own step)."""
+def _arguments(pending, engine_name, timestep_s, keep, model_path, readings=()) -> Iterator[tuple]:
+    """`run_batch`'s arguments for each pending batch (each batch at its own step), one at a time."""
     step = step_of(timestep_s)
-    return [
+    return (
         (
             b,
             engine_name,
@@ -200,7 +213,7 @@ def _arguments(pending, engine_name, timestep_s, keep, model_path, readings=()) 
             tuple(readings),
         )
         for b in pending
-    ]
+    )
 
 
 def _dispatch(
@@ -232,7 +245,7 @@ def _on_threads(pending, engine_name, timestep_s, keep, n_threads: int, model_pa
     from hillmt_mj.control import install
 
     turn = threading.Lock()
-    args = [(turn, *a) for a in _arguments(pending, engine_name, timestep_s, keep, model_path, readings)]
+    args = ((turn, *a) for a in _arguments(pending, engine_name, timestep_s, keep, model_path, readings))
     with install.shared(), pool.threads(n_threads) as executor:
         yield from _windowed(executor, args, n_threads, task=_run_in_turn)
 
@@ -281,7 +294,7 @@ def _worker_installed():
                 block.__exit__(None, None, None)
 
 
-def _windowed(executor: concurrent.futures.Executor, args: list[tuple], workers: int, task=None):
+def _windowed(executor: concurrent.futures.Executor, args: Iterable[tuple], workers: int, task=None):
     """Yield task(*a) (default run_batch) for each a in order, from `executor`, a few in flight at a time.
 
     Each future is dropped once its rows are handed on, so the parent holds
@@ -344,7 +357,7 @@ def run_sweep(
         provenance.provenance()  # before anything is written, so our own writes do not count as changes
         if timestep_s == "auto":
             choice = timestep.choose(
-                [j.params for j in jobs], model_path=model_path, executor=executor, progress=progress
+                sweep.conditions_of(jobs), model_path=model_path, executor=executor, progress=progress
             )
         else:
             choice = timestep_s

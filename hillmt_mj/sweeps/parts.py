@@ -145,9 +145,10 @@ def _warn_of_other_cuts(recorded: dict, batches: list[list[Job]], warn) -> None:
     other = [r for p, r in recorded.items() if p not in names and isinstance(r, dict)]
     sizes = [r["rows"] for r in other if isinstance(r.get("rows"), int) and r["rows"] > 0]
     if sizes and batches:
+        first = next(iter(batches))
         warn(
             f"--resume: {len(other)} finished parts were cut at --batch-size {max(sizes)}, this run at"
-            f" {len(batches[0])}; their runs rerun (resume with --batch-size {max(sizes)} to keep them)"
+            f" {len(first)}; their runs rerun (resume with --batch-size {max(sizes)} to keep them)"
         )
 
 
@@ -199,9 +200,14 @@ def _parse(data: bytes) -> pd.DataFrame:
     return read_table(io.BytesIO(data))
 
 
+def encode(rows: list[dict]) -> bytes:
+    """A part's bytes: its rows as CSV, in PART_COLUMNS."""
+    return pd.DataFrame(rows, columns=PART_COLUMNS).to_csv(index=False, float_format=FLOAT_FORMAT).encode()
+
+
 def write(parts: pathlib.Path, batch: list[Job], rows: list[dict], manifest: dict[str, dict]) -> None:
     """Write a batch's part, then record it in the manifest."""
-    data = pd.DataFrame(rows, columns=PART_COLUMNS).to_csv(index=False, float_format=FLOAT_FORMAT).encode()
+    data = encode(rows)
     write_atomically(parts / name(batch), data)
     manifest[name(batch)] = record(data, batch)
     _write_manifest(parts, manifest)
@@ -238,7 +244,7 @@ def assemble(
         IncompleteTableError: a part is unrecorded or changed since it was
             checked; no table is written.
     """
-    table_columns = list(columns([j for b in batches for j in b]))
+    table_columns = list(columns(j for b in batches for j in b))  # one pass, no job kept
     runs = failed = 0
     expected = sum(len(b) for b in batches)
     with atomic(table_path) as tmp, open(tmp, "w") as f:

@@ -8,11 +8,12 @@ summary metric, the engine and its timestep, and the run's status.
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import math
+import operator
 import pathlib
 import tomllib
 import warnings
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 
@@ -207,6 +208,116 @@ def _is_number(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
+#: Runs above which a command asks for --yes before it runs a grid (`cli.checks.grid_jobs`): a
+#: 100,000-run sweep costs about 15 min of CPU time at 10 ms a run and writes about 0.2 GB.
+LARGE_GRID_RUNS = 100_000
+
+
+def grid_size(
+    values: dict[str, list], *, sensitivity: bool = False, stiffnesses: tuple[float, ...] = ()
+) -> int:
+    """How many runs `grid_jobs` gives, from the axes' lengths alone (nothing is expanded)."""
+    points = math.prod(len(values[n]) for n in GRID_PARAMETERS + OPTIONAL_PARAMETERS if n in values)
+    return points * (1 + (len(SENSITIVITY_PARAMETERS) if sensitivity else 0) + len(stiffnesses))
+
+
+class GridJobs(Sequence):
+    """The jobs of a grid, its sensitivity and its stiffness runs, made one at a time when asked for.
+
+    A read-only sequence: its length is counted from the axes (`grid_size`),
+    and job i is decoded from i (mixed radix over the axes, the last fastest,
+    as `itertools.product` runs). No job is kept, so memory stays flat
+    however large the grid; each is built anew (`Params.replace`) each time
+    it is reached. Order, runs and conditions: `grid_jobs`'s.
+    """
+
+    def __init__(self, values, *, sensitivity=False, stiffnesses=(), base=None):
+        self._base = base or Params()
+        self._names = tuple(n for n in GRID_PARAMETERS + OPTIONAL_PARAMETERS if n in values)
+        self._axes = tuple(tuple(values[n]) for n in self._names)
+        self._points = math.prod(len(a) for a in self._axes)
+        self._raised = SENSITIVITY_PARAMETERS if sensitivity else ()
+        self._stiffnesses = tuple(stiffnesses)
+        self._n = grid_size(values, sensitivity=sensitivity, stiffnesses=stiffnesses)
+
+    def __len__(self) -> int:
+        return self._n
+
+    def __getitem__(self, index):
+        if isinstance(index, slice):
+            return [self._job(i) for i in range(*index.indices(self._n))]
+        i = operator.index(index)
+        if i < 0:
+            i += self._n
+        if not 0 <= i < self._n:
+            raise IndexError(f"job {index} of {self._n}")
+        return self._job(i)
+
+    def __iter__(self):
+        return (self._job(i) for i in range(self._n))
+
+    def _point(self, g: int) -> Params:
+        point = {}
+        for name, axis in zip(reversed(self._names), reversed(self._axes), strict=True):
+            g, k = divmod(g, len(axis))
+            point[name] = axis[k]
+        return self._base.replace(**point)
+
+    def _job(self, i: int) -> Job:
+        n, raised = self._points, len(self._raised)
+        if i < n:
+            return Job(i, "grid", i, self._point(i))
+        if i < n * (1 + raised):
+            g, k = divmod(i - n, raised)
+            name = self._raised[k]
+            p = self._point(g)
+            value = getattr(p, name) * (1.0 + SENSITIVITY_STEP)
+            return Job(i, SENSITIVITY_SETS[name], g, p.replace(**{name: value}))
+        k, g = divmod(i - n * (1 + raised), n)
+        return Job(i, "stiffness", g, self._point(g).replace(stiffness_N_per_m=self._stiffnesses[k]))
+
+    def params(self) -> Sequence:
+        """The jobs' conditions, as a sequence made one at a time as this one is."""
+        return _Conditions(self)
+
+    def check(self, *, progress: bool = False) -> None:
+        """Build every job once, keeping none.
+
+        Args:
+            progress: a progress bar on stderr where the grid is above LARGE_GRID_RUNS
+                (some 40 us a job: 40 s for a million).
+
+        Raises:
+            ValueError: a grid point is not a valid condition.
+        """
+        from hillmt_mj.sweeps import notice
+
+        shown = progress and self._n > LARGE_GRID_RUNS
+        with notice.bar(total=self._n, desc="checking the grid", unit="job", progress=shown) as bar:
+            for i in range(0, self._n, _CHECKED_AT_ONCE):
+                for _ in self[i : i + _CHECKED_AT_ONCE]:
+                    pass
+                bar.update(min(_CHECKED_AT_ONCE, self._n - i))
+
+
+#: Jobs `GridJobs.check` builds between two updates of its bar.
+_CHECKED_AT_ONCE = 10_000
+
+
+class _Conditions(Sequence):
+    """The conditions of a GridJobs, one at a time."""
+
+    def __init__(self, jobs: GridJobs):
+        self._jobs = jobs
+
+    def __len__(self) -> int:
+        return len(self._jobs)
+
+    def __getitem__(self, index):
+        found = self._jobs[index]
+        return [j.params for j in found] if isinstance(index, slice) else found.params
+
+
 def grid_jobs(
     values: dict[str, list[float]],
     *,
@@ -220,31 +331,17 @@ def grid_jobs(
         values: parameter name -> values; the product runs in GRID_PARAMETERS
             order (mass-major, as the paper's tables).
         sensitivity: add, for each grid point, one run per parameter of
-            SENSITIVITY_PARAMETERS raised by 10%.
+            SENSITIVITY_PARAMETERS raised by 10% (after all the grid's runs).
         stiffnesses: repeat the grid at each of these SEE stiffnesses (N/m).
         base: the defaults of the parameters the grid leaves out.
+
+    Returns:
+        A list; `GridJobs` gives the same jobs one at a time, for a grid too large to hold.
 
     Raises:
         ValueError: a grid point is not a valid condition.
     """
-    base = base or Params()
-    names = [n for n in GRID_PARAMETERS + OPTIONAL_PARAMETERS if n in values]
-    points = [
-        dict(zip(names, combo, strict=True)) for combo in itertools.product(*(values[n] for n in names))
-    ]
-    jobs = [Job(i, "grid", i, base.replace(**point)) for i, point in enumerate(points)]
-    grid = list(jobs)
-    if sensitivity:
-        for job in grid:
-            for name in SENSITIVITY_PARAMETERS:
-                raised = getattr(job.params, name) * (1.0 + SENSITIVITY_STEP)
-                jobs.append(
-                    Job(len(jobs), SENSITIVITY_SETS[name], job.run, job.params.replace(**{name: raised}))
-                )
-    for k in stiffnesses:
-        for job in grid:
-            jobs.append(Job(len(jobs), "stiffness", job.run, job.params.replace(stiffness_N_per_m=k)))
-    return jobs
+    return list(GridJobs(values, sensitivity=sensitivity, stiffnesses=stiffnesses, base=base))
 
 
 def extension_columns(jobs: list[Job]) -> tuple[str, ...]:
@@ -271,9 +368,23 @@ def with_columns(
     return base[:at] + extensions + base[at:after] + ends + base[after:]
 
 
-def columns(jobs: list[Job]) -> tuple[str, ...]:
-    """A sweep's table columns: COLUMNS, with `extension_columns` after INPUT_COLUMNS and `end_columns`."""
-    return with_columns(COLUMNS, extension_columns(jobs), end_columns(jobs))
+def columns(jobs: Iterable[Job]) -> tuple[str, ...]:
+    """A sweep's table columns: COLUMNS, with `extension_columns` after INPUT_COLUMNS and `end_columns`.
+
+    One pass over the jobs, keeping none (a grid made one job at a time: `GridJobs`).
+    """
+    default = Params()
+    found, ends = set(), False
+    for job in jobs:
+        found.update(n for n in OPTIONAL_PARAMETERS if getattr(job.params, n) != getattr(default, n))
+        ends = ends or bool(job.params.force_length)
+    extensions = tuple(n for n in OPTIONAL_PARAMETERS if n in found)
+    return with_columns(COLUMNS, extensions, END_COLUMNS if ends else ())
+
+
+def conditions_of(jobs: Sequence[Job]) -> Sequence[Params]:
+    """The jobs' conditions: made one at a time for a `GridJobs`, else a list."""
+    return jobs.params() if isinstance(jobs, GridJobs) else [j.params for j in jobs]
 
 
 class PowerChanges:

@@ -36,6 +36,7 @@ import json
 import math
 import os
 import pathlib
+from collections.abc import Iterable, Sequence
 
 from hillmt_mj.model import files
 from hillmt_mj.params import Params
@@ -140,24 +141,29 @@ class Steps:
         return [[key, c.timestep_s] for key, c in self.groups]
 
 
-def corners(conditions: list[Params]) -> list[Params]:
+def corners(conditions: Iterable[Params]) -> list[Params]:
     """The corners of the box the conditions span (at most 2^6 each, no repeats).
 
     Conditions that differ outside the box (an extension on, another timing)
     are other models: each such group gets the corners of its own box, in the
     order the groups first appear.
     """
-    groups: dict[Params, list[Params]] = {}
+    # Each group's first condition and its box's [min, max] per parameter, in one pass keeping no
+    # condition (a grid made one at a time, `sweep.GridJobs`, stays unexpanded).
+    groups: dict[Params, tuple[Params, dict[str, list]]] = {}
+    origin = None
     for p in conditions:
-        key = p.replace(**{name: getattr(conditions[0], name) for name in BOX_PARAMETERS})
-        groups.setdefault(key, []).append(p)
+        origin = p if origin is None else origin
+        key = p.replace(**{name: getattr(origin, name) for name in BOX_PARAMETERS})
+        if key not in groups:
+            groups[key] = (p, {name: [getattr(p, name)] * 2 for name in BOX_PARAMETERS})
+            continue
+        for name, span in groups[key][1].items():
+            value = getattr(p, name)
+            span[0], span[1] = min(span[0], value), max(span[1], value)
     out = []
-    for members in groups.values():
-        first = members[0]
-        spans = {}
-        for name in BOX_PARAMETERS:
-            values = [getattr(p, name) for p in members]
-            spans[name] = sorted({min(values), max(values)})
+    for first, box in groups.values():
+        spans = {name: sorted(set(span)) for name, span in box.items()}
         for combo in itertools.product(*spans.values()):
             corner = first.replace(**dict(zip(spans, combo, strict=True)))
             if corner not in out:
@@ -165,10 +171,10 @@ def corners(conditions: list[Params]) -> list[Params]:
     return out
 
 
-def spread(conditions: list[Params]) -> list[Params]:
+def spread(conditions: Sequence[Params]) -> list[Params]:
     """Up to SPREAD of the conditions, taken evenly through them."""
     stride = max(1, len(conditions) // SPREAD)
-    return conditions[::stride][:SPREAD]
+    return list(conditions[::stride][:SPREAD])
 
 
 def checked_conditions(conditions: list[Params], *, among: list[Params] | None = None) -> list[Params]:
