@@ -145,17 +145,17 @@ def test_drag_sites_on_one_body_add_up():
     d.xfrc_applied[body] = 9.0  # whatever was there before is replaced, not added to
     controller = hillmt_mj.Controller(m)
     mujoco.mj_forward(m, d)
-    controller(m, d)
-    anchor = d.xanchor[m.joint("spin").id]
-    total = np.zeros(6)
-    for name, beta in (("a", 0.5), ("b", 2.0)):
-        p = d.site_xpos[m.site(name).id]
-        v = np.cross([0.0, 0.0, 3.0], p - anchor)
-        f = -beta * np.linalg.norm(v) * v
-        total += np.concatenate([f, np.cross(p - d.xipos[body], f)])
-    np.testing.assert_allclose(d.xfrc_applied[body], total, rtol=1e-12, atol=1e-15)
-    controller.release()
-    assert not d.xfrc_applied.any()
+    with hillmt_mj.installed(controller, d):
+        controller(m, d)
+        anchor = d.xanchor[m.joint("spin").id]
+        total = np.zeros(6)
+        for name, beta in (("a", 0.5), ("b", 2.0)):
+            p = d.site_xpos[m.site(name).id]
+            v = np.cross([0.0, 0.0, 3.0], p - anchor)
+            f = -beta * np.linalg.norm(v) * v
+            total += np.concatenate([f, np.cross(p - d.xipos[body], f)])
+        np.testing.assert_allclose(d.xfrc_applied[body], total, rtol=1e-12, atol=1e-15)
+    assert not d.xfrc_applied.any()  # the block takes its drag back out
 
 
 def test_host_actuators_and_callback_are_left_alone_and_chained():

@@ -25,6 +25,7 @@ import weakref
 import mujoco
 import numpy as np
 
+from hillmt_mj.control import install
 from hillmt_mj.control import schedule as schedule_lib
 from hillmt_mj.control.install import InstallationError, installed  # noqa: F401 (installing lives there)
 from hillmt_mj.model import readback
@@ -225,8 +226,9 @@ class Controller:
     a model it meets for the first time inside MuJoCo, unnamed, cannot be
     read there, so such calls do nothing and `installed` raises
     `UnknownModelError` after the block.
-    With `then`, or called as a Python callable, it runs the compiled plan
-    from Python (any model, read on first sight) and then `then`.
+    With `then`, or called as a Python callable (inside its block only: outside one
+    it raises `InstallationError`), it runs the compiled plan from Python (any
+    model, read on first sight) and then `then`.
     ``compiled=False`` runs the plain numpy twin, the test oracle: the same
     laws and the same bits, a Python call per control call, and any model
     read on first sight.
@@ -310,6 +312,13 @@ class Controller:
                 self._plans[key] = (m, _Plan(m, self._schedules))
 
     def __call__(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        if not install.is_installed(self):
+            # Outside its block the units' states hold still, and the drag it would write stays in
+            # d.xfrc_applied for every later plain mj_step: refused rather than half done.
+            raise InstallationError(
+                "a Controller runs only inside its block, `with hillmt_mj.installed(controller, d):`"
+                " (there the units' states move, and its drag is taken out of d.xfrc_applied after)"
+            )
         plan = self.plan(m)
         if self.compiled:
             from hillmt_mj.control import compiled

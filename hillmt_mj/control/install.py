@@ -85,6 +85,14 @@ def shared():
             _holder[0] = None
 
 
+def is_installed(callback) -> bool:
+    """Whether callback is installed now (`installed`), alone or joined to a `shared` installation."""
+    holder = _holder[0]
+    if isinstance(holder, _Shared):
+        return id(callback) in holder.joined
+    return holder is not None and holder[0] is callback
+
+
 def _refuse_if_taken(holder) -> None:
     """Raise InstallationError where the callbacks are taken (call under _INSTALL_LOCK)."""
     if holder is not None:
@@ -150,6 +158,22 @@ def _joined(callback, holder: _Shared):
         raise problem
 
 
+def _check_arguments(callback, data) -> None:
+    """Refuse, before anything is installed, a callback that is none and data that are not mjData."""
+    if not callable(callback):
+        got = "None" if callback is None else f"{type(callback).__name__} {callback!r}"
+        raise ValueError(
+            f"installed needs a hillmt_mj.Controller (or a control callable f(m, d)), got {got}:"
+            " installed(hillmt_mj.Controller(m), d)"
+        )
+    for d in data:
+        if not isinstance(d, mujoco.MjData):
+            raise ValueError(
+                f"installed(controller, *data): each of data must be a mujoco.MjData the block steps,"
+                f" got {type(d).__name__}"
+            )
+
+
 @contextlib.contextmanager
 def installed(callback, *data: mujoco.MjData):
     """Install `callback` as mjcb_control for a block; restore the old one after.
@@ -173,7 +197,12 @@ def installed(callback, *data: mujoco.MjData):
     goes in as its native function pointer, and raises `UnknownModelError`
     after the block if that met a model it had not read. Any other callable
     is simply installed as mjcb_control for the block.
+
+    Raises:
+        ValueError: at entry, callback is not callable (None, a string) or
+            one of data is not an mjData; nothing is installed.
     """
+    _check_arguments(callback, data)
     install = getattr(callback, "_install", None)
     if install is None:
         previous = mujoco.get_mjcb_control()

@@ -90,6 +90,16 @@ def make_compliant(
             compiled (its actuators differ).
         ValueError: a unit's parameters are out of range (naming the muscle).
     """
+    if not isinstance(spec, mujoco.MjSpec):
+        raise ValueError(
+            f"spec must be the host's mujoco.MjSpec (make_compliant edits it before it is compiled), got"
+            f" {type(spec).__name__}"
+            + (
+                ": pass the MjSpec it was compiled from, and the MjModel as model="
+                if isinstance(spec, mujoco.MjModel)
+                else ""
+            )
+        )
     if model is not None:
         _check_is_compiled(spec, model)
     mapped = native_muscles(model if model is not None else compiled(spec), muscles=muscles)

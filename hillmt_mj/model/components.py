@@ -8,6 +8,7 @@ pulley-and-plate unit of mjcf/hillmt.xml, into any host spec under a prefix.
 from __future__ import annotations
 
 import math
+import numbers
 import pathlib
 
 import mujoco
@@ -81,8 +82,15 @@ def attach(
         ValueError: a parameter is out of range, frame is given with joint or
             tendon, or tendon with joint or moment_arm_m.
     """
+    if not isinstance(spec, mujoco.MjSpec):
+        raise ValueError(f"spec must be a mujoco.MjSpec (the host before it is compiled), got {_kind(spec)}")
     if not isinstance(prefix, str):
         raise ValueError(f"prefix must be a string, got {prefix!r}")
+    if params is not None and not isinstance(params, (Params, Muscle)):
+        raise ValueError(
+            f"params must be a hillmt_mj.Params or a hillmt_mj.Muscle, got {_kind(params)}"
+            + (f": Params(**{params!r}) or Muscle(**{params!r})" if isinstance(params, dict) else "")
+        )
     if spec.numeric(prefix + PREFIX + "f_max") is not None:
         raise ModelError(f"the prefix {prefix!r} is already taken by a muscle-tendon unit of this spec")
     if tendon is not None:
@@ -129,6 +137,11 @@ def attach(
     if isinstance(frame, mujoco.MjsBody):
         frame = frame.add_frame()
     spec.attach(child, prefix=prefix, frame=frame if frame is not None else spec.worldbody.add_frame())
+
+
+def _kind(value) -> str:
+    """A wrong argument's type, for an error: its class's name (None for None)."""
+    return "None" if value is None else type(value).__name__
 
 
 def _attach_on_tendon(spec, *, prefix: str, params, tendon: str, frame, path) -> None:
@@ -188,7 +201,9 @@ def _joint_span(spec: mujoco.MjSpec, *, joint, moment_arm_m) -> tuple[list, floa
     ref_i (ref in radians for a hinge, as MuJoCo converts it).
     """
     joints = (joint,) if isinstance(joint, str) else tuple(joint)
-    arms = (moment_arm_m,) if is_real(moment_arm_m) else moment_arm_m
+    # One number for one joint, NaN and infinity included: they are refused below as not finite.
+    one = isinstance(moment_arm_m, numbers.Real) and not isinstance(moment_arm_m, bool)
+    arms = (moment_arm_m,) if one else moment_arm_m
     if not joints or not all(isinstance(j, str) for j in joints):
         raise ValueError(f"joint must be a joint's name or a tuple of names, got {joint!r}")
     if not isinstance(arms, (tuple, list)) or len(arms) != len(joints):

@@ -92,6 +92,18 @@ class Drag:
     normal: tuple[float, float, float] | None = None
 
 
+def require_model(model) -> None:
+    """Refuse what is not a compiled model (None, an MjSpec) in one line, before any attribute of it is read.
+
+    Raises:
+        ValueError: model is not a mujoco.MjModel.
+    """
+    if not isinstance(model, mujoco.MjModel):
+        compile_it = ": compile it first (spec.compile())" if isinstance(model, mujoco.MjSpec) else ""
+        got = "None" if model is None else type(model).__name__
+        raise ValueError(f"expected a compiled mujoco.MjModel, got {got}{compile_it}")
+
+
 def find_units(model: mujoco.MjModel, *, template: Params | None = None) -> list[Unit]:
     """Every muscle-tendon unit in a compiled model, in id order.
 
@@ -102,7 +114,9 @@ def find_units(model: mujoco.MjModel, *, template: Params | None = None) -> list
     Raises:
         ModelError: a unit lacks an element, or its native values contradict
             its numerics.
+        ValueError: model is not a compiled mujoco.MjModel (`require_model`).
     """
+    require_model(model)
     units = []
     marker = PREFIX + "f_max"
     for i in range(model.nnumeric):
