@@ -1,7 +1,7 @@
 """Whose results an output folder holds: a command refuses another command's or another grid's.
 
 Each command that writes a folder (`sweep`, `replicate`, `phasemap`,
-`extensions`, `swim-study`, `check --out`) takes it under its lock, before any
+`extensions`, `swim-study`, `check --out`, `crosscheck`, `myo`) takes it under its lock, before any
 work (`Claim.then`): it reads who made the folder, refuses it with one line
 and exit status 2 if it holds another command's or another grid's results,
 and otherwise records itself there in `hillmt-folder.json` (`folder.OWNER`):
@@ -12,7 +12,8 @@ and otherwise records itself there in `hillmt-folder.json` (`folder.OWNER`):
 command whose grid is fixed by the code). The same command and grid may
 write the folder again, and `--resume` continues it. `--overwrite` removes
 what the folder's maker and this command own there (`OWNS`: tables, parts,
-traces, figures, reports, metadata, each named by pattern) and nothing else.
+traces, figures, reports, metadata, each named by pattern: the names hillmt
+gives, so a user's file in traces/ or parts/ is not one) and nothing else.
 A folder written before the record existed is read from its metadata.json's
 command and grid, or from its report.
 """
@@ -45,6 +46,20 @@ FIGURE_FILES = (
     "figures/phase_ema*.pdf",
     "figures/ext_*.png",
 )
+#: The engines a sweep folder holds results of (`sweeps.engines`).
+ENGINES = ("mujoco", "reference")
+#: The traces a sweep writes: each engine's run of each figure (`analysis.traced.FIGURE_RUNS`), by name,
+#: so that a trace of the user's own in traces/ is not taken for one.
+TRACE_FILES = tuple(
+    f"traces/{engine}_{key}.csv" for engine in ENGINES for key in ("fig2", "fig5a", "fig5b", "fig6a", "fig6b")
+)
+#: What a sweep writes in its part folders (`sweeps.parts`): the fingerprint, the manifest, and the
+#: parts it records, by their names (`parts.PART_GLOB`: first and last run, 8 digits each); nothing else.
+PART_FILES = tuple(
+    f"parts/{engine}/{name}"
+    for engine in ENGINES
+    for name in ("fingerprint.json", "manifest.json", "runs_" + "[0-9]" * 8 + "_" + "[0-9]" * 8 + ".csv")
+)
 #: What every sweep writes (`execute.run_sweep`), and the figures drawn from its tables.
 SWEEP_FILES = (
     "sweep_mujoco.csv",
@@ -52,9 +67,20 @@ SWEEP_FILES = (
     "sweep_reference.csv",
     "sweep_reference.parquet",
     "metadata.json",
-    "parts/",
-    "traces/*.csv",
+    *PART_FILES,
+    *TRACE_FILES,
     *FIGURE_FILES,
+)
+#: The traces `hillmt crosscheck` writes: its prescribed lengths' (`crosscheck.unit.TRAJECTORIES`)
+#: and its figured loads' (`crosscheck.report.figured_loads`).
+CROSSCHECK_TRACES = tuple(
+    f"traces/{name}.csv"
+    for name in (
+        "twitch",
+        "ramp",
+        "sine",
+        *(f"load_{pick}" for pick in ("worst", "amplifying", "between", "attenuating")),
+    )
 )
 
 
@@ -130,7 +156,7 @@ OWNS = {
             "prescribed.csv",
             "loads.csv",
             "timing.csv",
-            "traces/*.csv",
+            *CROSSCHECK_TRACES,
             "crosscheck_*.png",
             "CROSSCHECK.md",
         ),

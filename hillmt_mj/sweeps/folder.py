@@ -159,7 +159,8 @@ class SweepFolder:
                 shutil.rmtree(path)
             else:
                 path.unlink(missing_ok=True)
-        parents = {p.parent for p in gone if p.parent != self.root}
+        # Each folder a removed file was in, and the folders above it up to the root, deepest first.
+        parents = {q for p in gone for q in p.parents if q != self.root and self.root in q.parents}
         for parent in sorted(parents, key=lambda p: len(p.parts), reverse=True):
             with contextlib.suppress(OSError):  # not empty: a file of the user's own stays, and its folder
                 parent.rmdir()

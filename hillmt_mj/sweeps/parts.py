@@ -15,16 +15,19 @@ import hashlib
 import io
 import json
 import pathlib
-import shutil
 from collections.abc import Callable
 
 import pandas as pd
 
-from hillmt_mj.sweeps.folder import MANIFEST, atomic, read_table, write_atomically
+from hillmt_mj.sweeps.folder import MANIFEST, SweepFolder, atomic, read_table, write_atomically
 from hillmt_mj.sweeps.sweep import COLUMNS, END_COLUMNS, OPTIONAL_PARAMETERS, Job, columns, with_columns
 
 FLOAT_FORMAT = "%.12g"
 FINGERPRINT = "fingerprint.json"
+#: A part's file name (`name`) as a glob: runs_FIRST_LAST.csv, each run number 8 digits.
+PART_GLOB = "runs_" + "[0-9]" * 8 + "_" + "[0-9]" * 8 + ".csv"
+#: What a sweep writes in a part folder, as `SweepFolder.matching` reads it (`cli.folders.PART_FILES`).
+OWN_FILES = (FINGERPRINT, MANIFEST, PART_GLOB)
 #: A part's columns: the table's, every optional parameter (the extensions, the sample interval)
 #: after the inputs and the run's end after "error" (the table keeps only those its sweep
 #: sets, `sweep.columns`), and no sensitivity column (`sweep.PowerChanges`, at assembly).
@@ -37,6 +40,11 @@ class ResumeError(ValueError):
 
 class IncompleteTableError(RuntimeError):
     """The parts do not add up to one verified row per job."""
+
+
+def clear(parts: pathlib.Path) -> None:
+    """Remove what a sweep wrote in the part folder (`OWN_FILES`) and nothing else: a user's file stays."""
+    SweepFolder(parts).remove(OWN_FILES)
 
 
 def name(batch: list[Job]) -> str:
@@ -67,9 +75,8 @@ def prepare(
             manifest = _verify(parts, batches, warn)
             _write_manifest(parts, manifest)
             return manifest
-    if parts.exists():
-        shutil.rmtree(parts)
-    parts.mkdir(parents=True)
+    clear(parts)
+    parts.mkdir(parents=True, exist_ok=True)
     write_atomically(parts / FINGERPRINT, json.dumps(fingerprint, indent=2, sort_keys=True) + "\n")
     _write_manifest(parts, {})
     return {}
