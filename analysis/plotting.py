@@ -95,7 +95,7 @@ def draw_trace_rows(
 
 
 def save(fig, path, *, formats=None) -> list[str]:
-    """Save a figure to `path`, and beside it in each extra format; close it.
+    """Save a figure to `path` (PNG where it has no extension), and beside it in each extra format; close it.
 
     Returns:
         The paths written.
@@ -105,6 +105,8 @@ def save(fig, path, *, formats=None) -> list[str]:
     path = pathlib.Path(path)
     paths = [path] + [path.with_suffix("." + f) for f in (formats or ())]
     for p in paths:
-        fig.savefig(p, bbox_inches="tight")
+        # The format named, so that a path with no extension is written as PNG to that very name
+        # (matplotlib would add ".png" to it).
+        fig.savefig(p, bbox_inches="tight", **({} if p.suffix else {"format": "png"}))
     plt.close(fig)
     return [str(p) for p in paths]

@@ -24,6 +24,7 @@ def test_bench_quick_runs_every_quick_measurement(tmp_path, monkeypatch):
     assert result["quick"] is True
     assert "dense_grid" not in result and "whole_process" not in result and "sweep_workers" not in result
     assert "replicate" not in result
+    assert "myoleg" not in result  # skipped as --quick, not "myo-sim is not installed" (issue 40, item 8)
     g, s = result["paper_grid"], result["step_cost"]
     for value in (
         g["engine_s"],

@@ -56,7 +56,7 @@ def check_plot(option, path):
     """`check_writable`, and refuse an image type matplotlib cannot write (by the file's extension)."""
     check_writable(option, path)
     if path is None or not pathlib.Path(path).suffix:
-        return  # no extension: matplotlib writes a .png
+        return  # no extension: written as PNG to that name (`plotting.save`)
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     kinds = FigureCanvasAgg.get_supported_filetypes()

@@ -117,14 +117,16 @@ def timestep_option(text):
     return "auto" if text == "auto" else positive_float("--dt")(text)
 
 
-def positive_int(name):
+def positive_int(name, *, minimum: int = 1):
+    """A whole number >= minimum (default 1): the option's one lower bound, whatever the value below it."""
+
     def parse(text):
         try:
             value = int(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{name} must be a whole number, got {text!r}") from None
-        if value < 1:
-            raise argparse.ArgumentTypeError(f"{name} must be >= 1, got {text!r}")
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"{name} must be >= {minimum}, got {text!r}")
         return value
 
     return parse

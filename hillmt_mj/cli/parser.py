@@ -209,7 +209,7 @@ def _add_phasemap_command(sub):
     pm.add_argument("--out", required=True, metavar="DIR", help="output directory")
     pm.add_argument(
         "--resolution",
-        type=positive_int("--resolution"),
+        type=positive_int("--resolution", minimum=2),  # phasemap.MIN_RESOLUTION: a contour needs two
         default=60,
         metavar="N",
         help="points per axis of each EMA's map: mass 0.3-30 g and beta 2.5e-4-2.5 kg/m, log-spaced"
@@ -249,8 +249,9 @@ def _add_swim_commands(sub):
         type=positive_float("--period"),
         default=0.5,
         metavar="S",
-        help="one stroke cycle (s; default 0.5), within the periods the frog swims at"
-        " (docs/frog/periods.csv; published 0.23-0.76, Richards & Biewener 2007)",
+        # The range `period_study.SERVED_PERIODS_S` accepts (not imported here: it pulls in matplotlib).
+        help="one stroke cycle (s; default 0.5), within 0.3-0.76 s: the periods the frog swims at"
+        " (docs/frog/periods.csv), of the published 0.23-0.76 s (Richards & Biewener 2007)",
     )
     swim.add_argument(
         "--ema",

@@ -19,8 +19,6 @@ def cmd_phasemap(args) -> int:
     from hillmt_mj.studies import phasemap
 
     check_engine(args.engine)
-    if args.resolution < phasemap.MIN_RESOLUTION:
-        raise UsageError(f"--resolution must be >= {phasemap.MIN_RESOLUTION}, got {args.resolution}")
     if len(set(args.ema)) != len(args.ema):
         raise UsageError(f"--ema must not repeat a value, got {' '.join(f'{e:g}' for e in args.ema)}")
     if args.dt != "auto":

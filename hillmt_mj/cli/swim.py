@@ -42,13 +42,9 @@ def cmd_swim(args) -> int:
         from hillmt_mj.analysis import plotting
         from hillmt_mj.studies.frog import plots
 
-        title = (
-            f"Xenopus, body {args.body}: {args.strokes} strokes of {args.period:g} s,"
-            f" plantaris EMA {args.ema:g}"
-        )
         figure = plots.swim_figure(
             outputs.trace_frame(swim, every=10),
-            title=title,
+            title=plot_title(args),
             limits={name: tuple(j["limit_rad"]) for name, j in summary["joints"].items()},
             foot_paths=outputs.foot_paths_m(swim, every=10),
         )
@@ -79,6 +75,25 @@ def _print_summary(summary: dict) -> None:
     for prefix, metrics in summary["units"].items():
         for name, value in metrics.items():
             _line(prefix + name, value)
+    # The stiff modes, as --json has them: a step that rings is seen here too, not only there.
+    modes = summary["stiff_modes"]
+    worst = modes["units"][modes["worst_unit"]]
+    past = (
+        f"past it at {worst['at_s']:.4g} s, {worst['share_of_samples_past_rk4_limit']:.2%} of the samples"
+        if modes["worst_rate_times_step"] > modes["rk4_limit"]
+        else "within it"
+    )
+    limit = f"RK4's limit {modes['rk4_limit']:g}: {past}"
+    _line(
+        "stiff_modes worst_rate_times_step",
+        f"{modes['worst_rate_times_step']:.6g} ({modes['worst_unit']}; {limit})",
+    )
+
+
+def plot_title(args) -> str:
+    """The --plot figure's title: the body, the strokes (1 stroke, 3 strokes), the period and the EMA."""
+    strokes = f"{args.strokes} stroke" + ("" if args.strokes == 1 else "s")
+    return f"Xenopus, body {args.body}: {strokes} of {args.period:g} s, plantaris EMA {args.ema:g}"
 
 
 def _line(label: str, value) -> None:

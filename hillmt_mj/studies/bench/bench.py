@@ -75,9 +75,9 @@ def run_all(*, quick: bool = False, progress: bool = False) -> dict:
         )
         result["sweep_floor"] = item("(9)", lambda: sweep_over_floor(quick=quick, repeats=repeats))
         result["tendons"] = item("(11)", lambda: tendon_cost(steps=200 if quick else 2000, repeats=repeats))
-        # (12) needs myo-sim (the test extra); without it, it is None.
-        result["myoleg"] = None if quick else item("(12)", lambda: myoleg_cost(steps=500, repeats=repeats))
-        if not quick:
+        if not quick:  # --quick skips (12), as QUICK says, whether or not myo-sim is installed
+            # (12) needs myo-sim (the test extra); without it, it is None.
+            result["myoleg"] = item("(12)", lambda: myoleg_cost(steps=500, repeats=repeats))
             result["sweep_workers"] = item("(10)", lambda: sweep_workers(quick=quick, repeats=repeats))
             result["whole_process"] = item("(0)", lambda: whole_process(dt))
             # Both: on a machine whose second core is taken, one process can be the faster.
