@@ -498,3 +498,107 @@ def test_the_readme_does_not_claim_every_frog_joint_stays_in_its_range():
     readme = " ".join((ROOT / "README.md").read_text().split())
     assert "every joint turns inside its range." not in readme
     assert "every joint turns inside its range or at most 0.05 rad past it" in readme
+
+
+# --- item 9: swim-study --resume ----------------------------------------------------------------
+
+
+def _fake_study(monkeypatch, calls):
+    """The study with each step's physics replaced by a row of its name (the tables and the record real)."""
+    from hillmt_mj.studies.frog import frog_study, period_study
+
+    def swim(out, ema, body, outputs):
+        calls.append(("swim", ema, body))
+        if np.isclose(ema, frog_study.TRACE_EMA):
+            (out / f"traces_{body}.csv").write_text(f"t,{body}\n0,{ema!r}\n")
+            if body == "free":
+                (out / "budget_free.csv").write_text("t,J\n0,1\n")
+        return {"row": {"ema": ema, "body": body, "x": 0.1 + ema}, "strokes": [{"ema": ema, "stroke": 1}]}
+
+    def joints(ema, body, **options):
+        calls.append(("joints",))
+        return ({"ema": ema, "strokes": options["strokes"]},)
+
+    def period(period_s):
+        calls.append(("period", period_s))
+        if period_s == 0.6 and ("stop",) in calls:
+            raise KeyboardInterrupt  # the study stopped midway
+        return {"period_s": period_s, "first_backward_stroke": None, "swims": True, "np": np.float64(1 / 3)}
+
+    monkeypatch.setattr(frog_study, "_swim", swim)
+    monkeypatch.setattr(frog_study, "simulate_row", joints)
+    monkeypatch.setattr(period_study, "simulate_row", period)
+    monkeypatch.setattr(frog_study, "draw", lambda out: [])
+    monkeypatch.setattr(frog_study, "report", lambda out: None)
+    return lambda out, **kw: frog_study.run(out, emas=(0.05, 0.07), periods=(0.5, 0.6), **kw)
+
+
+def test_a_stopped_swim_study_resumes_from_its_finished_steps(tmp_path, monkeypatch):
+    # Item 9: the study runs past 5 min, and a stopped one started over.
+    from hillmt_mj.studies.frog import steps
+
+    calls = []
+    run = _fake_study(monkeypatch, calls)
+    whole = tmp_path / "whole"
+    run(whole)
+    tables = {p.name: p.read_bytes() for p in whole.iterdir()}
+    assert steps.STEPS_FILE not in tables  # a finished study leaves no record
+    assert len(calls) == 4 + 1 + 2
+
+    calls[:] = [("stop",)]
+    out = tmp_path / "o"
+    with pytest.raises(KeyboardInterrupt):
+        run(out)
+    assert (out / steps.STEPS_FILE).is_file()
+    calls[:] = []
+    warned = []
+    run(out, resume=True, warn=warned.append)
+    assert calls == [("period", 0.6)]  # the four swims, the joints and the 0.5 s period are kept
+    assert warned == ["--resume: 6 of 7 steps kept from before"]
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == tables
+
+    # A table a kept step wrote that has changed since: that step runs again; a plain run runs all.
+    calls[:] = [("stop",)]
+    with pytest.raises(KeyboardInterrupt):
+        run(out)
+    (out / "traces_free.csv").write_text("edited\n")
+    calls[:] = []
+    run(out, resume=True, warn=warned.append)
+    assert calls == [("swim", 0.07, "free"), ("period", 0.6)]
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == tables
+
+
+def test_a_swim_study_record_of_other_code_is_not_resumed(tmp_path, monkeypatch):
+    from hillmt_mj.studies.frog import steps
+
+    calls = [("stop",)]
+    run = _fake_study(monkeypatch, calls)
+    out = tmp_path / "o"
+    with pytest.raises(KeyboardInterrupt):
+        run(out)
+    monkeypatch.setattr(steps, "fingerprint", lambda: {"package_sources_sha256": "edited"})
+    calls[:], warned = [], []
+    run(out, resume=True, warn=warned.append)
+    assert len(calls) == 7
+    assert warned == [f"--resume: {out / steps.STEPS_FILE} was written by other code; every step runs"]
+
+
+@pytest.mark.slow
+def test_a_kept_swim_row_is_the_row_itself():
+    # What a resumed study puts in its tables is what the swim gave, to the bit (JSON's float repr).
+    import json
+
+    from hillmt_mj.studies.frog import frog_study, steps
+
+    row = frog_study.simulate_row(frog_study.TRACE_EMA, "free", strokes=1)[0]
+    kept = json.loads(json.dumps(steps._plain(row)))
+    assert pd.DataFrame([kept]).to_csv(index=False) == pd.DataFrame([row]).to_csv(index=False)
+    assert kept.keys() == row.keys() and all(type(kept[k]) is type(row[k]) or kept[k] == row[k] for k in row)
+
+
+def test_swim_study_takes_resume_or_overwrite_not_both(tmp_path):
+    _one_line_error(
+        hillmt("swim-study", "--out", str(tmp_path / "o"), "--resume", "--overwrite"),
+        "--overwrite: not allowed with argument --resume",
+    )
+    assert not (tmp_path / "o").exists()

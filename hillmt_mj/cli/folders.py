@@ -141,6 +141,7 @@ OWNS = {
             "periods.csv",
             "joints.csv",
             "path.csv",  # the plantaris on its path, before it was the default
+            "swim-study-steps.json",  # the finished steps of a study stopped midway (`frog.steps`)
             "ema.png",
             "workloop.png",
             "swim.png",

@@ -275,5 +275,11 @@ def _add_swim_commands(sub):
         help="the frog free vs fixed across the plantaris EMA, energy budget: tables, figures, FROG.md",
     )
     study.add_argument("--out", required=True, metavar="DIR", help="output directory (e.g. docs/frog)")
-    overwrite_option(study)
+    either = study.add_mutually_exclusive_group()
+    either.add_argument(
+        "--resume",
+        action="store_true",
+        help="keep the swims an interrupted swim-study of the same code finished in --out",
+    )
+    overwrite_option(either)
     study.add_argument("--no-progress", action="store_true", help="hide the progress bar")

@@ -136,11 +136,12 @@ def _render_video(swim, path):
 
 def cmd_swim_study(args) -> int:
     from hillmt_mj.studies.frog import frog_study
+    from hillmt_mj.sweeps import notice
 
     out = out_dir("--out", args.out)
     folders.in_folder(
         folders.claim(args, out, "swim-study", grid=None),
-        lambda: frog_study.run(out, progress=not args.no_progress),
+        lambda: frog_study.run(out, progress=not args.no_progress, resume=args.resume, warn=notice.warn),
     )
     print(f"wrote {out / 'FROG.md'}")
     return 0

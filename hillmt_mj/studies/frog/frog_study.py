@@ -13,13 +13,14 @@ Nothing is tuned: every coefficient is `anatomy`'s or mjcf/frog.xml's (docs/frog
 from __future__ import annotations
 
 import pathlib
+from collections.abc import Callable
 
 import numpy as np
 import pandas as pd
 
 from hillmt_mj.analysis.plotting import COLORS, LIMIT_STYLE, STYLE, save
 from hillmt_mj.studies import generated
-from hillmt_mj.studies.frog import period_study, published
+from hillmt_mj.studies.frog import period_study, published, steps
 from hillmt_mj.sweeps.folder import write_atomically
 
 #: The plantaris' ankle EMA: Richards & Clemente (2013)'s 0.050-0.087 (gear ratio 20-11.5) and the default.
@@ -97,50 +98,79 @@ def simulate_row(ema: float, body: str, *, strokes: int = 3, plantaris_path: boo
     return row, swim, summary, budget
 
 
-def run(out: pathlib.Path, *, emas=EMAS, periods=period_study.PERIODS_S, progress: bool = False) -> None:
+def run(
+    out: pathlib.Path,
+    *,
+    emas=EMAS,
+    periods=period_study.PERIODS_S,
+    progress: bool = False,
+    resume: bool = False,
+    warn: Callable[[str], None] = print,
+) -> None:
     """Simulate the study, write its tables, then its figures and FROG.md from them.
 
     progress: a bar on stderr, a swim or a period at a time (seconds to a minute each), then the figures.
+    resume: take each step a stopped run of this code finished from the folder (`steps.Steps`);
+        warn says where it cannot.
     """
     from hillmt_mj.studies.frog import outputs
     from hillmt_mj.sweeps import notice
 
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    done = steps.Steps(out, resume=resume, warn=warn)
     rows, stroke_rows = [], []
     conditions = [(ema, body) for ema in emas for body in BODY_NAMES]
-    steps = len(conditions) + len(periods) + 2
-    with notice.bar(total=steps, desc="swim study", unit="step", progress=progress) as bar:
-        _swims(out, conditions, rows, stroke_rows, outputs, bar)
+    total = len(conditions) + len(periods) + 2
+    with notice.bar(total=total, desc="swim study", unit="step", progress=progress) as bar:
+        _swims(out, conditions, rows, stroke_rows, outputs, bar, done)
         bar.set_postfix_str("the plantaris on its joints")
-        joints = simulate_row(TRACE_EMA, "free", strokes=JOINTS_STROKES, plantaris_path=False)[0]
-        _write_csv(out / "joints.csv", pd.DataFrame([joints]))
+        joints = done.get("joints")
+        if joints is None:
+            joints = simulate_row(TRACE_EMA, "free", strokes=JOINTS_STROKES, plantaris_path=False)[0]
+            _write_csv(out / "joints.csv", pd.DataFrame([joints]))
+            done.put("joints", joints, files=("joints.csv",))
         bar.update(1)
-        period_study.sweep(out, bar, periods=periods)
+        period_study.sweep(out, bar, periods=periods, done=done)
         bar.set_postfix_str("figures and FROG.md")
         _write_csv(out / "study.csv", pd.DataFrame(rows))
         _write_csv(out / "strokes.csv", pd.DataFrame(stroke_rows))
         draw(out)
         report(out)
         bar.update(1)
+    if done.kept:
+        warn(f"--resume: {done.kept} of {total - 1} steps kept from before")
+    done.finish()
 
 
-def _swims(out: pathlib.Path, conditions, rows: list, stroke_rows: list, outputs, bar) -> None:
+def _swims(out: pathlib.Path, conditions, rows: list, stroke_rows: list, outputs, bar, done) -> None:
     """Each condition's swim: its rows into `rows` and `stroke_rows`, its traces at TRACE_EMA."""
     for ema, body in conditions:
         bar.set_postfix_str(f"EMA {ema:g}, body {body}")
-        row, swim, summary, budget = simulate_row(ema, body)
-        rows.append(row)
-        stroke_rows += [
-            {"ema": ema, "body": body, "stroke": k + 1, **s, **_power(p), "forward": period_study.forward(s)}
-            for k, (s, p) in enumerate(zip(summary["strokes"], summary["power_strokes"], strict=True))
-        ]
-        if np.isclose(ema, TRACE_EMA):
-            trace = _trace_columns(outputs.trace_frame(swim, every=TABLE_EVERY))
-            _write_csv(out / f"traces_{body}.csv", trace)
-            if body == "free":
-                _write_csv(out / "budget_free.csv", budget.to_frame().iloc[::TABLE_EVERY])
+        name = f"swim ema={ema!r} body={body}"
+        kept = done.get(name)
+        if kept is None:
+            kept = _swim(out, ema, body, outputs)
+            files = (f"traces_{body}.csv",) + (("budget_free.csv",) if body == "free" else ())
+            done.put(name, kept, files=files if np.isclose(ema, TRACE_EMA) else ())
+        rows.append(kept["row"])
+        stroke_rows += kept["strokes"]
         bar.update(1)
+
+
+def _swim(out: pathlib.Path, ema: float, body: str, outputs) -> dict:
+    """One condition's swim: its study.csv row and strokes.csv rows; at TRACE_EMA its tables written."""
+    row, swim, summary, budget = simulate_row(ema, body)
+    strokes = [
+        {"ema": ema, "body": body, "stroke": k + 1, **s, **_power(p), "forward": period_study.forward(s)}
+        for k, (s, p) in enumerate(zip(summary["strokes"], summary["power_strokes"], strict=True))
+    ]
+    if np.isclose(ema, TRACE_EMA):
+        trace = _trace_columns(outputs.trace_frame(swim, every=TABLE_EVERY))
+        _write_csv(out / f"traces_{body}.csv", trace)
+        if body == "free":
+            _write_csv(out / "budget_free.csv", budget.to_frame().iloc[::TABLE_EVERY])
+    return {"row": row, "strokes": strokes}
 
 
 def _power(stroke: dict) -> dict:

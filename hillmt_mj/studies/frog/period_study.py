@@ -120,12 +120,22 @@ def simulate_row(period_s: float, *, strokes: int = STROKES) -> dict:
     return row(frog.simulate(frog.Frog(body="free", period_s=period_s, strokes=strokes)))
 
 
-def sweep(out: pathlib.Path, bar, *, periods=PERIODS_S) -> pd.DataFrame:
-    """Every period's row, one at a time on `bar` (a `notice.bar`), into out/periods.csv."""
+def sweep(out: pathlib.Path, bar, *, periods=PERIODS_S, done=None) -> pd.DataFrame:
+    """Every period's row, one at a time on `bar` (a `notice.bar`), into out/periods.csv.
+
+    done: the study's finished steps (`steps.Steps`): a period's row is taken from there where
+    it is kept, and recorded there as it finishes.
+    """
     rows = []
     for period_s in periods:
         bar.set_postfix_str(f"period {period_s:g} s")
-        rows.append(simulate_row(period_s))
+        name = f"period {period_s!r}"
+        found = done.get(name) if done is not None else None
+        if found is None:
+            found = simulate_row(period_s)
+            if done is not None:
+                done.put(name, found)
+        rows.append(found)
         bar.update(1)
     frame = pd.DataFrame(rows)
     # A whole-number column, empty where no stroke went backwards.
