@@ -509,11 +509,15 @@ def _fake_study(monkeypatch, calls):
 
     def swim(out, ema, body, outputs):
         calls.append(("swim", ema, body))
+        written = []
         if np.isclose(ema, frog_study.TRACE_EMA):
             (out / f"traces_{body}.csv").write_text(f"t,{body}\n0,{ema!r}\n")
+            written.append(f"traces_{body}.csv")
             if body == "free":
                 (out / "budget_free.csv").write_text("t,J\n0,1\n")
-        return {"row": {"ema": ema, "body": body, "x": 0.1 + ema}, "strokes": [{"ema": ema, "stroke": 1}]}
+                written.append("budget_free.csv")
+        row = {"ema": ema, "body": body, "x": 0.1 + ema}
+        return {"row": row, "strokes": [{"ema": ema, "stroke": 1}]}, tuple(written)
 
     def joints(ema, body, **options):
         calls.append(("joints",))

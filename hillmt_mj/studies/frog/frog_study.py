@@ -12,8 +12,8 @@ Nothing is tuned: every coefficient is `anatomy`'s or mjcf/frog.xml's (docs/frog
 
 from __future__ import annotations
 
+import functools
 import pathlib
-from collections.abc import Callable
 
 import numpy as np
 import pandas as pd
@@ -42,12 +42,6 @@ BUDGET_LABELS = {"see_energy_J": "SEE elastic energy", "kinetic_J": "kinetic (ad
 BUDGET_PARTS = tuple(BUDGET_LABELS)
 BUDGET_COLORS = (COLORS["see"], COLORS["inertial"], "#984ea3", "0.6", COLORS["drag"], "#1a9641")
 BODY_STYLES = {"fixed": {"color": "0.45", "ls": "--"}, "free": {"color": "#1a9641", "ls": "-"}}
-
-
-def _trace_columns(frame: pd.DataFrame) -> pd.DataFrame:
-    """The trace table's columns: the body, feet, joints and left plantaris (not the other units')."""
-    keep = [c for c in frame.columns if "/" not in c or c.startswith(UNIT)]
-    return frame[keep]
 
 
 def simulate_row(ema: float, body: str, *, strokes: int = 3, plantaris_path: bool = True):
@@ -98,38 +92,31 @@ def simulate_row(ema: float, body: str, *, strokes: int = 3, plantaris_path: boo
     return row, swim, summary, budget
 
 
-def run(
-    out: pathlib.Path,
-    *,
-    emas=EMAS,
-    periods=period_study.PERIODS_S,
-    progress: bool = False,
-    resume: bool = False,
-    warn: Callable[[str], None] = print,
-) -> None:
+def run(out, *, emas=EMAS, periods=period_study.PERIODS_S, progress=False, resume=False, warn=print):
     """Simulate the study, write its tables, then its figures and FROG.md from them.
 
-    progress: a bar on stderr, a swim or a period at a time (seconds to a minute each), then the figures.
-    resume: take each step a stopped run of this code finished from the folder (`steps.Steps`);
-        warn says where it cannot.
+    progress: a bar on stderr, a swim or a period at a time (seconds to a minute each), then the figures;
+    resume: keep the steps a stopped run of this code finished (`steps.Steps`; warn says where not).
     """
     from hillmt_mj.studies.frog import outputs
     from hillmt_mj.sweeps import notice
 
-    out = pathlib.Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    (out := pathlib.Path(out)).mkdir(parents=True, exist_ok=True)
     done = steps.Steps(out, resume=resume, warn=warn)
     rows, stroke_rows = [], []
     conditions = [(ema, body) for ema in emas for body in BODY_NAMES]
     total = len(conditions) + len(periods) + 2
     with notice.bar(total=total, desc="swim study", unit="step", progress=progress) as bar:
-        _swims(out, conditions, rows, stroke_rows, outputs, bar, done)
+        for ema, body in conditions:
+            bar.set_postfix_str(f"EMA {ema:g}, body {body}")
+            kept = done.run(
+                f"swim ema={ema!r} body={body}", functools.partial(_swim, out, ema, body, outputs)
+            )
+            rows.append(kept["row"])
+            stroke_rows += kept["strokes"]
+            bar.update(1)
         bar.set_postfix_str("the plantaris on its joints")
-        joints = done.get("joints")
-        if joints is None:
-            joints = simulate_row(TRACE_EMA, "free", strokes=JOINTS_STROKES, plantaris_path=False)[0]
-            _write_csv(out / "joints.csv", pd.DataFrame([joints]))
-            done.put("joints", joints, files=("joints.csv",))
+        done.run("joints", functools.partial(_joints, out))
         bar.update(1)
         period_study.sweep(out, bar, periods=periods, done=done)
         bar.set_postfix_str("figures and FROG.md")
@@ -138,39 +125,31 @@ def run(
         draw(out)
         report(out)
         bar.update(1)
-    if done.kept:
-        warn(f"--resume: {done.kept} of {total - 1} steps kept from before")
-    done.finish()
+    done.finish(of=total - 1)
 
 
-def _swims(out: pathlib.Path, conditions, rows: list, stroke_rows: list, outputs, bar, done) -> None:
-    """Each condition's swim: its rows into `rows` and `stroke_rows`, its traces at TRACE_EMA."""
-    for ema, body in conditions:
-        bar.set_postfix_str(f"EMA {ema:g}, body {body}")
-        name = f"swim ema={ema!r} body={body}"
-        kept = done.get(name)
-        if kept is None:
-            kept = _swim(out, ema, body, outputs)
-            files = (f"traces_{body}.csv",) + (("budget_free.csv",) if body == "free" else ())
-            done.put(name, kept, files=files if np.isclose(ema, TRACE_EMA) else ())
-        rows.append(kept["row"])
-        stroke_rows += kept["strokes"]
-        bar.update(1)
+def _swim(out: pathlib.Path, ema: float, body: str, outputs) -> tuple[dict, tuple[str, ...]]:
+    """A condition's swim: its study.csv and strokes.csv rows, and the tables it writes at TRACE_EMA.
 
-
-def _swim(out: pathlib.Path, ema: float, body: str, outputs) -> dict:
-    """One condition's swim: its study.csv row and strokes.csv rows; at TRACE_EMA its tables written."""
+    The trace table's columns: the body, feet, joints and left plantaris (not the other units').
+    """
     row, swim, summary, budget = simulate_row(ema, body)
     strokes = [
         {"ema": ema, "body": body, "stroke": k + 1, **s, **_power(p), "forward": period_study.forward(s)}
         for k, (s, p) in enumerate(zip(summary["strokes"], summary["power_strokes"], strict=True))
     ]
-    if np.isclose(ema, TRACE_EMA):
-        trace = _trace_columns(outputs.trace_frame(swim, every=TABLE_EVERY))
-        _write_csv(out / f"traces_{body}.csv", trace)
-        if body == "free":
-            _write_csv(out / "budget_free.csv", budget.to_frame().iloc[::TABLE_EVERY])
-    return {"row": row, "strokes": strokes}
+    if not np.isclose(ema, TRACE_EMA):
+        return {"row": row, "strokes": strokes}, ()
+    trace = outputs.trace_frame(swim, every=TABLE_EVERY)
+    tables = {f"traces_{body}.csv": trace[[c for c in trace.columns if "/" not in c or c.startswith(UNIT)]]}
+    tables |= {"budget_free.csv": budget.to_frame().iloc[::TABLE_EVERY]} if body == "free" else {}
+    return {"row": row, "strokes": strokes}, tuple(_write_csv(out / n, t) for n, t in tables.items())
+
+
+def _joints(out: pathlib.Path) -> tuple[dict, tuple[str, ...]]:
+    """The plantaris on its joints: joints.csv's row, written."""
+    joints = simulate_row(TRACE_EMA, "free", strokes=JOINTS_STROKES, plantaris_path=False)[0]
+    return joints, (_write_csv(out / "joints.csv", pd.DataFrame([joints])),)
 
 
 def _power(stroke: dict) -> dict:
@@ -178,8 +157,9 @@ def _power(stroke: dict) -> dict:
     return {k: (np.nan if v is None else v) for k, v in stroke.items() if k != "forward"}
 
 
-def _write_csv(path: pathlib.Path, frame: pd.DataFrame) -> None:
+def _write_csv(path: pathlib.Path, frame: pd.DataFrame) -> str:
     write_atomically(path, frame.to_csv(index=False, float_format="%.10g", lineterminator="\n"))
+    return path.name
 
 
 def draw(out: pathlib.Path) -> list[str]:

@@ -31,6 +31,7 @@ Definitions (each row):
 
 from __future__ import annotations
 
+import functools
 import pathlib
 
 import numpy as np
@@ -120,6 +121,11 @@ def simulate_row(period_s: float, *, strokes: int = STROKES) -> dict:
     return row(frog.simulate(frog.Frog(body="free", period_s=period_s, strokes=strokes)))
 
 
+def _step(period_s: float) -> tuple[dict, tuple[str, ...]]:
+    """A period's step of the study (`steps.Steps.run`): its row, and no table of its own."""
+    return simulate_row(period_s), ()
+
+
 def sweep(out: pathlib.Path, bar, *, periods=PERIODS_S, done=None) -> pd.DataFrame:
     """Every period's row, one at a time on `bar` (a `notice.bar`), into out/periods.csv.
 
@@ -129,13 +135,10 @@ def sweep(out: pathlib.Path, bar, *, periods=PERIODS_S, done=None) -> pd.DataFra
     rows = []
     for period_s in periods:
         bar.set_postfix_str(f"period {period_s:g} s")
-        name = f"period {period_s!r}"
-        found = done.get(name) if done is not None else None
-        if found is None:
-            found = simulate_row(period_s)
-            if done is not None:
-                done.put(name, found)
-        rows.append(found)
+        if done is None:
+            rows.append(simulate_row(period_s))
+        else:
+            rows.append(done.run(f"period {period_s!r}", functools.partial(_step, period_s)))
         bar.update(1)
     frame = pd.DataFrame(rows)
     # A whole-number column, empty where no stroke went backwards.

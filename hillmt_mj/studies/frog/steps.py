@@ -42,6 +42,7 @@ class Steps:
         self.path = self.out / STEPS_FILE
         self.key = fingerprint()
         self.kept = 0
+        self._warn = warn
         self._done: dict[str, dict] = self._read(warn) if resume else {}
 
     def _read(self, warn) -> dict[str, dict]:
@@ -79,8 +80,19 @@ class Steps:
         # Keys in their order, not sorted: a row's order is its table's column order.
         write_atomically(self.path, json.dumps(record, indent=1) + "\n")
 
-    def finish(self) -> None:
-        """The study is whole: its record goes."""
+    def run(self, name: str, compute: Callable[[], tuple[dict, tuple[str, ...]]]) -> dict:
+        """The step's payload: kept (`get`), else compute() -> (payload, the tables it wrote), recorded."""
+        kept = self.get(name)
+        if kept is not None:
+            return kept
+        payload, files = compute()
+        self.put(name, payload, files=files)
+        return payload
+
+    def finish(self, *, of: int) -> None:
+        """The study is whole (of steps in all): say how many were kept, and its record goes."""
+        if self.kept:
+            self._warn(f"--resume: {self.kept} of {of} steps kept from before")
         self.path.unlink(missing_ok=True)
 
 
