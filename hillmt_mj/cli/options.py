@@ -117,14 +117,16 @@ def timestep_option(text):
     return "auto" if text == "auto" else positive_float("--dt")(text)
 
 
-def positive_int(name):
+def positive_int(name, *, minimum: int = 1):
+    """A whole number >= minimum (default 1): the option's one lower bound, whatever the value below it."""
+
     def parse(text):
         try:
             value = int(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{name} must be a whole number, got {text!r}") from None
-        if value < 1:
-            raise argparse.ArgumentTypeError(f"{name} must be >= 1, got {text!r}")
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"{name} must be >= {minimum}, got {text!r}")
         return value
 
     return parse
@@ -196,6 +198,18 @@ def _parallel_options(parser):
         default=None,
         metavar="N",
         help="conditions per batch (default: up to 128; a batch is the unit of work a kill can lose)",
+    )
+
+
+def yes_option(parser):
+    """--yes: run a grid above `sweep.LARGE_GRID_RUNS` runs, which is refused without it."""
+    from hillmt_mj.sweeps.sweep import LARGE_GRID_RUNS
+
+    parser.add_argument(
+        "--yes",
+        action="store_true",
+        help=f"run a grid of more than {LARGE_GRID_RUNS:,} runs (without it such a grid is refused with its"
+        " count and the time and disk a first batch of its runs predicts)",
     )
 
 

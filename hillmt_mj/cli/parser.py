@@ -21,6 +21,7 @@ from hillmt_mj.cli.options import (
     positive_float,
     positive_int,
     timestep_option,
+    yes_option,
 )
 
 #: What `hillmt --help` opens with.
@@ -85,6 +86,7 @@ def build_parser() -> argparse.ArgumentParser:
     _parallel_options(sw)
     sw.add_argument("--out", required=True, metavar="DIR", help="output directory")
     sw.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    yes_option(sw)
 
     rep = sub.add_parser("replicate", help="reproduce the paper's results: sweeps, figures, REPLICATION.md")
     rep.add_argument("--out", required=True, metavar="DIR", help="output directory")
@@ -192,6 +194,7 @@ def _add_check_command(sub):
     ck.add_argument(
         "--out", default=None, metavar="DIR", help="write CHECK.md, check.csv and metadata.json here"
     )
+    yes_option(ck)
     overwrite_option(ck)
 
 
@@ -206,7 +209,7 @@ def _add_phasemap_command(sub):
     pm.add_argument("--out", required=True, metavar="DIR", help="output directory")
     pm.add_argument(
         "--resolution",
-        type=positive_int("--resolution"),
+        type=positive_int("--resolution", minimum=2),  # phasemap.MIN_RESOLUTION: a contour needs two
         default=60,
         metavar="N",
         help="points per axis of each EMA's map: mass 0.3-30 g and beta 2.5e-4-2.5 kg/m, log-spaced"
@@ -246,8 +249,9 @@ def _add_swim_commands(sub):
         type=positive_float("--period"),
         default=0.5,
         metavar="S",
-        help="one stroke cycle (s; default 0.5), within the periods the frog swims at"
-        " (docs/frog/periods.csv; published 0.23-0.76, Richards & Biewener 2007)",
+        # The range `period_study.SERVED_PERIODS_S` accepts (not imported here: it pulls in matplotlib).
+        help="one stroke cycle (s; default 0.5), within 0.3-0.76 s: the periods the frog swims at"
+        " (docs/frog/periods.csv), of the published 0.23-0.76 s (Richards & Biewener 2007)",
     )
     swim.add_argument(
         "--ema",
@@ -271,5 +275,11 @@ def _add_swim_commands(sub):
         help="the frog free vs fixed across the plantaris EMA, energy budget: tables, figures, FROG.md",
     )
     study.add_argument("--out", required=True, metavar="DIR", help="output directory (e.g. docs/frog)")
-    overwrite_option(study)
+    either = study.add_mutually_exclusive_group()
+    either.add_argument(
+        "--resume",
+        action="store_true",
+        help="keep the swims an interrupted swim-study of the same code finished in --out",
+    )
+    overwrite_option(either)
     study.add_argument("--no-progress", action="store_true", help="hide the progress bar")

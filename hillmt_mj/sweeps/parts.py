@@ -15,16 +15,19 @@ import hashlib
 import io
 import json
 import pathlib
-import shutil
 from collections.abc import Callable
 
 import pandas as pd
 
-from hillmt_mj.sweeps.folder import MANIFEST, atomic, read_table, write_atomically
+from hillmt_mj.sweeps.folder import MANIFEST, SweepFolder, atomic, read_table, write_atomically
 from hillmt_mj.sweeps.sweep import COLUMNS, END_COLUMNS, OPTIONAL_PARAMETERS, Job, columns, with_columns
 
 FLOAT_FORMAT = "%.12g"
 FINGERPRINT = "fingerprint.json"
+#: A part's file name (`name`) as a glob: runs_FIRST_LAST.csv, each run number 8 digits.
+PART_GLOB = "runs_" + "[0-9]" * 8 + "_" + "[0-9]" * 8 + ".csv"
+#: What a sweep writes in a part folder, as `SweepFolder.matching` reads it (`cli.folders.PART_FILES`).
+OWN_FILES = (FINGERPRINT, MANIFEST, PART_GLOB)
 #: A part's columns: the table's, every optional parameter (the extensions, the sample interval)
 #: after the inputs and the run's end after "error" (the table keeps only those its sweep
 #: sets, `sweep.columns`), and no sensitivity column (`sweep.PowerChanges`, at assembly).
@@ -37,6 +40,11 @@ class ResumeError(ValueError):
 
 class IncompleteTableError(RuntimeError):
     """The parts do not add up to one verified row per job."""
+
+
+def clear(parts: pathlib.Path) -> None:
+    """Remove what a sweep wrote in the part folder (`OWN_FILES`) and nothing else: a user's file stays."""
+    SweepFolder(parts).remove(OWN_FILES)
 
 
 def name(batch: list[Job]) -> str:
@@ -67,9 +75,8 @@ def prepare(
             manifest = _verify(parts, batches, warn)
             _write_manifest(parts, manifest)
             return manifest
-    if parts.exists():
-        shutil.rmtree(parts)
-    parts.mkdir(parents=True)
+    clear(parts)
+    parts.mkdir(parents=True, exist_ok=True)
     write_atomically(parts / FINGERPRINT, json.dumps(fingerprint, indent=2, sort_keys=True) + "\n")
     _write_manifest(parts, {})
     return {}
@@ -145,9 +152,10 @@ def _warn_of_other_cuts(recorded: dict, batches: list[list[Job]], warn) -> None:
     other = [r for p, r in recorded.items() if p not in names and isinstance(r, dict)]
     sizes = [r["rows"] for r in other if isinstance(r.get("rows"), int) and r["rows"] > 0]
     if sizes and batches:
+        first = next(iter(batches))
         warn(
             f"--resume: {len(other)} finished parts were cut at --batch-size {max(sizes)}, this run at"
-            f" {len(batches[0])}; their runs rerun (resume with --batch-size {max(sizes)} to keep them)"
+            f" {len(first)}; their runs rerun (resume with --batch-size {max(sizes)} to keep them)"
         )
 
 
@@ -199,9 +207,14 @@ def _parse(data: bytes) -> pd.DataFrame:
     return read_table(io.BytesIO(data))
 
 
+def encode(rows: list[dict]) -> bytes:
+    """A part's bytes: its rows as CSV, in PART_COLUMNS."""
+    return pd.DataFrame(rows, columns=PART_COLUMNS).to_csv(index=False, float_format=FLOAT_FORMAT).encode()
+
+
 def write(parts: pathlib.Path, batch: list[Job], rows: list[dict], manifest: dict[str, dict]) -> None:
     """Write a batch's part, then record it in the manifest."""
-    data = pd.DataFrame(rows, columns=PART_COLUMNS).to_csv(index=False, float_format=FLOAT_FORMAT).encode()
+    data = encode(rows)
     write_atomically(parts / name(batch), data)
     manifest[name(batch)] = record(data, batch)
     _write_manifest(parts, manifest)
@@ -238,7 +251,7 @@ def assemble(
         IncompleteTableError: a part is unrecorded or changed since it was
             checked; no table is written.
     """
-    table_columns = list(columns([j for b in batches for j in b]))
+    table_columns = list(columns(j for b in batches for j in b))  # one pass, no job kept
     runs = failed = 0
     expected = sum(len(b) for b in batches)
     with atomic(table_path) as tmp, open(tmp, "w") as f:
