@@ -242,7 +242,7 @@ def test_the_power_limit_is_the_largest_power_of_the_force_velocity_curve():
 
     x = np.linspace(0.0, 1.0, 100001)
     power = x * np.array([degroote.force_velocity_kernel(-v) for v in x])
-    assert compare.power_limit_speed_ratio() == pytest.approx(x[np.argmax(power)], abs=2e-5)
+    assert compare.power_limit(UNIT)[1] == pytest.approx(x[np.argmax(power)], abs=2e-5)
     v_max = UNIT.max_contraction_velocity_L_opt_per_s * UNIT.optimal_fiber_length_m
     assert compare.power_limit_W(UNIT) == pytest.approx(UNIT.f_max_N * v_max * power.max(), rel=1e-9)
 

@@ -6,7 +6,7 @@ import dataclasses
 
 import numpy as np
 
-from hillmt_mj.physics import muscle
+from hillmt_mj.physics import laws
 from hillmt_mj.sim.traces import Trace, sampled
 
 #: CE power below -ATTENUATION_TOL_W during recoil counts as absorption (W):
@@ -29,7 +29,8 @@ class Metrics:
         peak_force_N: max MT force.
         peak_elastic_energy_J: max of F^2 / 2k.
         ce_work_J: time integral of the positive part of CE power.
-        amplification: peak_mt_power_W over the CE power limit.
+        amplification: peak_mt_power_W over the CE power limit of the run's
+            own law (`ce_power_limit_W`).
         classification: "amplifying" (amplification > 1), "attenuating" (CE
             power negative during recoil) or "between" (paper, section 2.2).
         recoil_onset_s: time of peak MT force after excitation onset.
@@ -91,6 +92,15 @@ def worst_scaled_error(metrics: Metrics, truth: Metrics) -> float:
     )
 
 
+def ce_power_limit_W(params) -> float:
+    """The CE power limit of the condition's own law (W), which the amplification divides by.
+
+    The paper's: F_max V_max max_x x f(x) = 171.9 mW at its defaults (section 2.1); De Groote's:
+    F_max v_max max_x x f_V(-x) = 224.6 mW at the same F_max and v_max (`laws`).
+    """
+    return laws.law_of(params).ce_power_limit(f_max_N=params.f_max_N, v_max_m_per_s=params.v_max_m_per_s)[0]
+
+
 def summarize(trace: Trace) -> Metrics:
     """The summary metrics of one run's traces.
 
@@ -102,7 +112,7 @@ def summarize(trace: Trace) -> Metrics:
     if p.sample_interval_s > 0.0:
         trace = sampled(trace, p.sample_interval_s)
     t = trace.time_s
-    limit_W, _ = muscle.ce_power_limit(f_max_N=p.f_max_N, v_max_m_per_s=p.v_max_m_per_s)
+    limit_W = ce_power_limit_W(p)
     peak = int(np.argmax(trace.mt_force_N))
     recoil = slice(peak, None)
     peak_mt = float(np.max(trace.mt_power_W))

@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 
 from hillmt_mj.params import Params
-from hillmt_mj.physics import degroote, load, muscle, unit_law
+from hillmt_mj.physics import laws, load, muscle
 from hillmt_mj.sim.states import States
 
 
@@ -85,17 +85,15 @@ class Trace:
 def derive(states: States) -> Trace:
     """Compute every trace of a run from its sampled states."""
     p = states.params
-    if p.law == "degroote2016":
-        force, ce_velocity, stretch, energy = _degroote(states)
-    else:
-        stretch = states.mt_length_m - states.ce_length_m
-        force = muscle.see_force(stretch, stiffness_N_per_m=p.stiffness_N_per_m)
-        # The CE force law with the extensions' factor (exactly 1 while they are off).
-        scale = muscle.capacity_scale(states.ce_length_m, _ce_work(states), **muscle.extension_arguments(p))
-        ce_velocity = -muscle.ce_shortening_velocity(
-            force, states.activation, f_max_N=p.f_max_N, v_max_m_per_s=p.v_max_m_per_s, capacity_scale=scale
-        )
-        energy = force**2 / (2.0 * p.stiffness_N_per_m)
+    unit = laws.law_of(p).unit_traces(
+        p,
+        mt_length_m=states.mt_length_m,
+        ce_length_m=states.ce_length_m,
+        activation=states.activation,
+        excitation=states.excitation,
+        ce_work_J=_ce_work(states),
+    )
+    force, ce_velocity, stretch = unit.force_N, unit.ce_velocity_m_per_s, unit.see_stretch_m
     v = states.load_velocity_m_per_s
     drag = muscle.drag_force(v, beta_kg_per_m=p.beta_kg_per_m)
     load_force = load.ema_at(states.load_position_m, p) * force
@@ -125,31 +123,9 @@ def derive(states: States) -> Trace:
         ce_power_W=ce_power,
         see_power_W=mt_power - ce_power,
         drag_power_W=-drag * v,
-        elastic_energy_J=energy,
+        elastic_energy_J=unit.elastic_energy_J,
         end_reason=states.end_reason,
     )
-
-
-def _degroote(states: States) -> tuple:
-    """A De Groote unit's force (N), fibre velocity along the tendon (m/s, lengthening), tendon stretch
-    beyond slack (m) and elastic energy (J), from its states on the paper's load (`unit_law`).
-
-    The states' CE length is the fibre's change from rest; the excitation is held over each step.
-    """
-    p = states.params
-    args = unit_law.on_paper_load(p)
-    _, fiber_rate, force = unit_law.rates(
-        states.mt_length_m, states.activation, states.ce_length_m, states.excitation, args
-    )
-    fiber0, offset = args[-2], args[-1]
-    fiber = fiber0 + states.ce_length_m
-    cos_alpha = degroote.cos_pennation(
-        fiber,
-        optimal_fiber_length_m=p.optimal_fiber_length_m,
-        pennation_at_optimal_rad=p.pennation_at_optimal_rad,
-    )
-    tendon = states.mt_length_m + offset - fiber * cos_alpha
-    return force, fiber_rate / cos_alpha, tendon - p.tendon_slack_length_m, unit_law.tendon_energy(p, tendon)
 
 
 def _ce_work(states: States) -> np.ndarray | float:

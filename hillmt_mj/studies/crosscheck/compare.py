@@ -20,12 +20,10 @@ to its last sample.
 from __future__ import annotations
 
 import dataclasses
-import functools
 
 import numpy as np
-from scipy import optimize
 
-from hillmt_mj.physics import degroote
+from hillmt_mj.physics import laws
 from hillmt_mj.sim.metrics import ATTENUATION_TOL_W
 from hillmt_mj.studies.crosscheck.unit import Unit
 
@@ -35,23 +33,15 @@ FORCE_TOL_OF_PEAK = 5e-3
 METRIC_RTOL = 5e-3
 
 
-@functools.cache
-def power_limit_speed_ratio() -> float:
-    """The shortening speed over v_max L_opt at which x f_V(-x) is largest (1): about 0.29."""
-    res = optimize.minimize_scalar(
-        lambda x: -x * degroote.force_velocity_kernel(-x),
-        bounds=(0.0, 1.0),
-        method="bounded",
-        options={"xatol": 1e-12},
-    )
-    return float(res.x)
+def power_limit(unit: Unit) -> tuple[float, float]:
+    """The De Groote CE's power limit at full activation and optimal length: (W, v / v_max) (`laws`)."""
+    v_max = unit.max_contraction_velocity_L_opt_per_s * unit.optimal_fiber_length_m
+    return laws.BY_NAME["degroote2016"].ce_power_limit(f_max_N=unit.f_max_N, v_max_m_per_s=v_max)
 
 
 def power_limit_W(unit: Unit) -> float:
     """The De Groote CE's power limit at full activation and optimal length (W)."""
-    x = power_limit_speed_ratio()
-    v_max = unit.max_contraction_velocity_L_opt_per_s * unit.optimal_fiber_length_m
-    return unit.f_max_N * v_max * x * degroote.force_velocity_kernel(-x)
+    return power_limit(unit)[0]
 
 
 def window(samples: dict, end_s: float) -> dict:

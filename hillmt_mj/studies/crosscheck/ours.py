@@ -10,9 +10,13 @@ imports it (tests/test_architecture.py).
   slider's position and speed to L(t), L'(t) before every step (a kinematic
   drive: the body is heavy, so the unit's pull cannot move it within a step).
 - The paper's loads: mjcf/hillmt.xml's load built again (its pulley, plate,
-  belt and drag), the unit on a fixed tendon of the pulley (the paper unit of
-  `pulley.build_model` has the paper law's relative MT length, no slack
-  length), one model per load, run by `mjstep.record`.
+  belt and drag), the unit on a fixed tendon of the pulley, as a user puts a
+  unit on a host's own tendon (`attach(tendon=...)`, its MT length that
+  tendon's), one model per load, run by `mjstep.record`. (`pulley.build_model`
+  runs a De Groote unit on the paper's load too, with its slack length, on the
+  unit's own tendon of MT length changes, `mt_length_at_rest_m` at qpos0; that
+  is the path `hillmt simulate --law degroote2016` takes. Here the crosscheck
+  takes the user's path instead, and its own step, LOAD_TIMESTEP_S.)
 
 Both under the Controller, with the excitation a `Bursts` over the activation
 floor, each unit started at the floor's activation (`set_unit_state`): it is

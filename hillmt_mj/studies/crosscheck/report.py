@@ -231,7 +231,7 @@ def render(prescribed: pd.DataFrame, loads: pd.DataFrame, timing: pd.DataFrame |
         " (not the"
         " paper's 0.1 s: the floor's force would pull a light load before it), 0.5 s in all. Amplification is"
         " peak MT power over this law's CE power limit, F_max V_max max_x x f_V(−x)"
-        f" = {compare.power_limit_W(unit) * 1e3:.4f} mW at x = {compare.power_limit_speed_ratio():.4f}; the"
+        f" = {compare.power_limit_W(unit) * 1e3:.4f} mW at x = {compare.power_limit(unit)[1]:.4f}; the"
         " classes are the paper's (section 2.2), CE power read as the fibre's.",
         "",
         *_loads_summary(loads),
