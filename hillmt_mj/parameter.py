@@ -25,7 +25,7 @@ class PlausibilityWarning(UserWarning):
 #: The kinds of parameter: the paper's load, muscle and excitation timing, and
 #: the extensions beyond the paper (docs/model.md), off by default.
 #: "measurement" is how the metrics read a run's traces, not the model (it never changes a run).
-#: "muscle_law": a unit's law and a modeller's lengths (no option, no grid name; numerics optional).
+#: "muscle_law": a unit's law and a modeller's lengths (numerics optional; off the paper's tables).
 KINDS = ("load", "muscle", "excitation", "muscle_extension", "load_extension", "measurement", "muscle_law")
 #: The CLI's checks on a number (Params checks the rest, e.g. phi0 < pi).
 BOUNDS = ("> 0", ">= 0", "(0, 1]")
@@ -50,7 +50,8 @@ class Parameter:
             the excitation timing by no file.
         flag: its `hillmt simulate` option, or None.
         metavar: that option's metavar; None for a switch (a bare flag).
-        bound: the numbers the CLI takes, one of BOUNDS; None for a switch.
+        bound: the numbers the CLI takes, one of BOUNDS; None for a switch or a
+            named choice (`choices`).
         grid: a sweep's grid file may set it (by its name).
         column: its place among the paper table's input columns, or None: an
             extension's column appears only where a sweep sets it.
@@ -104,9 +105,17 @@ def entry(default, **metadata):
     return dataclasses.field(default=default, metadata={"parameter": metadata})
 
 
-def law_field(default, unit: str, help: str, numeric: str, *, bound: str | None = "> 0"):
-    """A field of the unit's law (kind "muscle_law"): no option, no grid name; None: not given."""
-    return entry(default, kind="muscle_law", unit=unit, help=help, numeric=numeric, bound=bound)
+def law_field(default, unit: str, help: str, numeric: str, metavar: str, *, bound="> 0", acts_with=("law",)):
+    """A field of the unit's law (kind "muscle_law"); None: not given.
+
+    Its option is its numeric's name, dashed (``--tendon-slack-length``), and a grid names it as
+    the field. It acts with `acts_with` (the law, by default: the De Groote law's own fields).
+    """
+    flag = "--" + numeric.replace("_", "-")
+    return entry(
+        default, kind="muscle_law", unit=unit, help=help, numeric=numeric, bound=bound, flag=flag,
+        metavar=metavar, grid=True, acts_with=acts_with,
+    )  # fmt: skip
 
 
 #: The laws (the paper's, the default; De Groote et al. 2016's, as OpenSim's DeGrooteFregly2016Muscle)

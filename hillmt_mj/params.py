@@ -107,30 +107,50 @@ class Muscle:
     )
     # The unit's law and a modeller's lengths (docs/model.md, "The De Groote law"); the defaults are
     # OpenSim 4.6's DeGrooteFregly2016Muscle's (physics/degroote.py; tests/test_tendon_unit.py).
-    law: str = law_field("paper", "name", "the unit's law: 'paper' or 'degroote2016'", "law", bound=None)
+    # Each has an option and a grid name; each acts only with the De Groote law (the time constants:
+    # with its activation dynamics).
+    law: str = law_field(
+        "paper", "name", "the unit's law: 'paper' or 'degroote2016' (De Groote et al. 2016)", "law", "NAME",
+        bound=None, acts_with=(),
+    )
     optimal_fiber_length_m: float | None = law_field(
-        None, "m", "optimal fibre length (m)", "optimal_fiber_length"
+        None, "m", "De Groote: optimal fibre length (m)", "optimal_fiber_length", "M"
     )
     tendon_slack_length_m: float | None = law_field(
-        None, "m", "tendon slack length (m)", "tendon_slack_length"
+        None, "m", "De Groote: tendon slack length (m)", "tendon_slack_length", "M"
     )
     # A unit on joints or on the paper's load: its own tendon gives length changes only.
-    mt_length_at_rest_m: float | None = law_field(None, "m", "MT length at qpos0 (m)", "mt_length_at_rest")
-    tendon_strain_at_f_max: float = law_field(0.049, "1", "tendon strain at F_max", "tendon_strain_at_f_max")
-    passive_strain_at_f_max: float = law_field(0.6, "1", "fibre strain at F_max", "passive_strain_at_f_max")
-    pennation_at_optimal_rad: float = law_field(
-        0.0, "rad", "pennation angle at L_opt (rad), in [0, pi/2)", "pennation_at_optimal", bound=">= 0"
+    mt_length_at_rest_m: float | None = law_field(
+        None, "m", "De Groote: MT length at rest (m); default slack + L_opt cos(pennation)",
+        "mt_length_at_rest", "M",
     )
-    fiber_damping: float = law_field(0.0, "1", "fibre damping (1)", "fiber_damping", bound=">= 0")
-    min_activation: float = law_field(0.01, "1", "activation floor (1)", "min_activation", bound=">= 0")
+    tendon_strain_at_f_max: float = law_field(
+        0.049, "1", "De Groote: tendon strain at F_max", "tendon_strain_at_f_max", "RATIO"
+    )
+    passive_strain_at_f_max: float = law_field(
+        0.6, "1", "De Groote: fibre strain at F_max", "passive_strain_at_f_max", "RATIO"
+    )
+    pennation_at_optimal_rad: float = law_field(
+        0.0, "rad", "De Groote: pennation at L_opt (rad), in [0, pi/2)", "pennation_at_optimal", "RAD",
+        bound=">= 0",
+    )
+    fiber_damping: float = law_field(
+        0.0, "1", "De Groote: fibre damping (1)", "fiber_damping", "RATIO", bound=">= 0"
+    )
+    min_activation: float = law_field(
+        0.01, "1", "De Groote: activation floor (1)", "min_activation", "RATIO", bound=">= 0"
+    )
     activation_dynamics: str = law_field(
-        "paper", "name", "activation law: 'paper' or 'degroote2016'", "activation_dynamics", bound=None
+        "paper", "name", "activation law: 'paper' (Eq. 7) or 'degroote2016'", "activation_dynamics", "NAME",
+        bound=None,
     )
     activation_time_constant_s: float = law_field(
-        0.015, "s", "activation time constant (s)", "activation_time_constant"
+        0.015, "s", "De Groote activation time constant (s)", "activation_time_constant", "S",
+        acts_with=("activation_dynamics",),
     )
     deactivation_time_constant_s: float = law_field(
-        0.060, "s", "deactivation time constant (s)", "deactivation_time_constant"
+        0.060, "s", "De Groote deactivation time constant (s)", "deactivation_time_constant", "S",
+        acts_with=("activation_dynamics",),
     )
 
     def __post_init__(self):

@@ -41,7 +41,7 @@ def test_the_degroote_law_s_limit_is_224_6_mW_by_dense_sampling():
     power, x = laws.BY_NAME["degroote2016"].ce_power_limit(f_max_N=10.0, v_max_m_per_s=0.18)
     assert power == pytest.approx(10.0 * 0.18 * DEGROOTE_SHAPE.max(), rel=1e-10)
     assert x == pytest.approx(X[np.argmax(DEGROOTE_SHAPE)], abs=2e-6)
-    assert power == pytest.approx(0.2246, abs=5e-5)
+    assert power == pytest.approx(0.2246, abs=5e-5) and x == pytest.approx(0.3639, abs=1e-4)
     # It scales as F_max v_max, as the paper's does.
     assert laws.BY_NAME["degroote2016"].ce_power_limit(f_max_N=5.0, v_max_m_per_s=0.36)[0] == pytest.approx(
         power, rel=1e-12

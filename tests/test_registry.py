@@ -51,6 +51,8 @@ SWEEP_OTHERS = {
 }
 #: Numerics of a unit's file that hold no Params field (the out-lever R: EMA = r / R).
 NUMERIC_OTHERS = {files.OUT_LEVER, files.MT_REST_LENGTH}
+#: The run's energy balance, which `hillmt simulate` prints after the metrics and a table holds.
+ENERGY = "energy_residual_1"
 #: What `hillmt simulate --json` prints besides parameters and metrics.
 JSON_OTHERS = {"virtual_mass_kg", "engine", "timestep_s"}
 
@@ -59,6 +61,9 @@ JSON_OTHERS = {"virtual_mass_kg", "engine", "timestep_s"}
 SIMULATE_FLAGS = (
     "--mass --beta --ema --stiffness --f-max --v-max --onset --duration --t-end --force-length"
     " --shortening-deactivation --optimal-length --fl-shape --start-length-ratio --deactivation-coefficient"
+    " --law --optimal-fiber-length --tendon-slack-length --mt-length-at-rest --tendon-strain-at-f-max"
+    " --passive-strain-at-f-max --pennation-at-optimal --fiber-damping --min-activation --activation-dynamics"
+    " --activation-time-constant --deactivation-time-constant"
     " --dynamic-ema --origin-distance --insertion-angle --added-mass-coefficient --fluid-density"
     " --foot-volume --sample-interval-s"
 ).split()
@@ -84,6 +89,21 @@ EXTENSION_VALUES = {
     "fluid_density_kg_per_m3": 1100.0,
     "foot_volume_m3": 1e-6,
     "sample_interval_s": 0.01,
+}
+#: A value away from its default for each field of the unit's law (one valid De Groote condition).
+LAW_VALUES = {
+    "law": "degroote2016",
+    "optimal_fiber_length_m": 0.02,
+    "tendon_slack_length_m": 0.1633,
+    "mt_length_at_rest_m": 0.184,
+    "tendon_strain_at_f_max": 0.04,
+    "passive_strain_at_f_max": 0.5,
+    "pennation_at_optimal_rad": 0.1,
+    "fiber_damping": 0.01,
+    "min_activation": 0.02,
+    "activation_dynamics": "degroote2016",
+    "activation_time_constant_s": 0.02,
+    "deactivation_time_constant_s": 0.05,
 }
 
 
@@ -135,9 +155,16 @@ def _default_problems(parser: argparse.ArgumentParser) -> list[str]:
                 out.append(f"{action.option_strings[0]} should be required, without a default")
         elif action.default != value or type(action.default) is not type(value):
             out.append(f"{action.option_strings[0]} defaults to {action.default!r}, Params to {value!r}")
-        elif not p.switch and not (action.help or "").endswith(f"; default {value:g}"):
-            out.append(f"{action.option_strings[0]}'s help {action.help!r} lacks the default {value:g}")
+        elif not p.switch and not (action.help or "").endswith(_default_text(value)):
+            out.append(f"{action.option_strings[0]}'s help {action.help!r} lacks the default {value!r}")
     return out
+
+
+def _default_text(value) -> str:
+    """How an option's help ends: its default, a named choice by its name, a length not given so."""
+    if value is None:
+        return "; not given by default"
+    return f"; default {value}" if isinstance(value, str) else f"; default {value:g}"
 
 
 def _numerics_in(xml_text: str) -> dict[str, float]:
@@ -203,8 +230,9 @@ def test_the_registry_is_every_params_field_and_its_default():
     assert fields("muscle", "muscle_extension", "muscle_law") == tuple(
         f.name for f in dataclasses.fields(Muscle)
     )
-    # The law's fields have no option and no grid name (a unit's law is chosen in Python).
-    assert all(p.flag is None and not p.grid for p in parameters("muscle_law"))
+    # The law's fields: an option named after the numeric (`--law`, `--tendon-slack-length`), a grid name.
+    assert all(p.flag == "--" + p.numeric.replace("_", "-") and p.grid for p in parameters("muscle_law"))
+    assert set(LAW_VALUES) == set(fields("muscle_law"))
     for attribute in ("flag", "numeric", "column"):
         taken = [getattr(p, attribute) for p in PARAMETERS.values() if getattr(p, attribute) is not None]
         assert len(taken) == len(set(taken)), f"two fields share a {attribute}"
@@ -228,6 +256,15 @@ def test_simulate_s_options_are_the_registry_s_flags():
 
 def test_sweep_s_options_set_no_parameter_outside_the_registry():
     assert _option_problems(_subparser(build_parser(), "sweep"), SWEEP_OTHERS) == []
+
+
+@pytest.mark.parametrize("command", ["simulate", "sweep", "check"])
+def test_the_law_s_options_are_the_registry_s_on_each_command(command):
+    sub = _subparser(build_parser(), command)
+    laws = [a.dest for a in _parameter_options(sub) if PARAMETERS[a.dest].kind == "muscle_law"]
+    assert _problems(laws, fields("muscle_law"), command) == []
+    assert _default_problems(sub) == []
+    assert _option_problems(sub, {a.dest for a in sub._actions if a.dest not in PARAMETERS}) == []
 
 
 def test_every_cli_default_is_params_default():
@@ -262,23 +299,36 @@ def test_grid_names_and_switches_are_the_registry_s():
     # The product runs in the paper table's order, then the extensions in Params'.
     assert sweep.GRID_PARAMETERS == tuple(f for f in paper_inputs() if PARAMETERS[f].grid)
     assert sweep.EXTENSION_PARAMETERS == fields("muscle_extension", "load_extension")
-    assert sweep.OPTIONAL_PARAMETERS == fields("muscle_extension", "load_extension", "measurement")
+    assert sweep.OPTIONAL_PARAMETERS == fields(
+        "muscle_extension", "muscle_law", "load_extension", "measurement"
+    )
+    assert sweep.LAW_PARAMETERS == fields("muscle_law")
     switches = [p.name for p in parameters() if p.grid and p.switch]
     assert _problems(sweep._SWITCHES, switches, "_SWITCHES") == []
 
 
 def test_a_grid_file_takes_every_registry_grid_name(tmp_path):
     lines = ["[grid]"]
+    given = {}  # a length not given (None) has no TOML: a value of its own
     for p in parameters():
         if p.grid:
-            value = str(p.default).lower() if p.switch else f"[{p.default!r}]"
+            value = given.setdefault(p.name, LAW_VALUES[p.name]) if p.default is None else p.default
+            value = str(value).lower() if p.switch else f"[{value!r}]"
             lines.append(f"{p.name} = {value}")
     path = tmp_path / "all.toml"
     path.write_text("\n".join(lines) + "\n")
     values = sweep.read_grid(path)
     assert _problems(values, [p.name for p in parameters() if p.grid], "read_grid") == []
     (job,) = sweep.grid_jobs(values)
-    assert job.params == Params()
+    assert job.params == Params(**given)
+    # The law's names: a name or a list of names, one of its choices.
+    path.write_text(
+        '[grid]\nlaw = "degroote2016"\noptimal_fiber_length_m = [0.02]\ntendon_slack_length_m = [0.1633]\n'
+    )
+    assert sweep.read_grid(path)["law"] == ["degroote2016"]
+    path.write_text("[grid]\nlaw = ['paper', 'degrote']\n")
+    with pytest.raises(sweep.GridError, match="law is one of 'paper', 'degroote2016', or a list of them"):
+        sweep.read_grid(path)
     path.write_text("[grid]\npennation_rad = [0.1]\n")
     with pytest.raises(sweep.GridError, match="unknown parameter 'pennation_rad'"):
         sweep.read_grid(path)
@@ -349,11 +399,16 @@ def test_table_and_part_columns_are_the_registry_s():
     inputs = [p.name for p in placed]
     assert _problems(sweep.INPUT_COLUMNS, inputs, "INPUT_COLUMNS") == []
     assert _problems(_input_segment(sweep.COLUMNS), inputs, "COLUMNS") == []
-    extensions = [p.name for p in parameters("muscle_extension", "load_extension", "measurement") if p.grid]
+    kinds = ("muscle_extension", "muscle_law", "load_extension", "measurement")
+    extensions = [p.name for p in parameters(*kinds) if p.grid]
     assert _problems(_input_segment(parts.PART_COLUMNS), inputs + extensions, "PART_COLUMNS") == []
-    job = sweep.Job(0, "grid", 0, Params(**EXTENSION_VALUES))
-    assert _problems(sweep.extension_columns([job]), extensions, "extension_columns") == []
-    assert _problems(_input_segment(sweep.columns([job])), inputs + extensions, "columns") == []
+    # The paper law's extensions and the De Groote law exclude each other: a job of each.
+    jobs = [
+        sweep.Job(0, "grid", 0, Params(**EXTENSION_VALUES)),
+        sweep.Job(1, "grid", 1, Params(**LAW_VALUES)),
+    ]
+    assert _problems(sweep.extension_columns(jobs), extensions, "extension_columns") == []
+    assert _problems(_input_segment(sweep.columns(jobs)), inputs + extensions, "columns") == []
     assert sweep.extension_columns([sweep.Job(0, "grid", 0, Params())]) == ()
     assert muscle.EXTENSION_FIELDS == fields("muscle_extension") + ("f_max_N",)
     keyword_only = [
@@ -392,12 +447,20 @@ def test_simulate_json_keys_are_the_registry_s(capsys):
     times = ["--onset", "0.01", "--duration", "0.01", "--t-end", "0.03", "--dt", "1e-3", "--json"]
     assert main([*base, *times, "--force-length", "--sample-interval-s", "0.01"]) == 0
     keys = list(json.loads(capsys.readouterr().out))
-    inputs = [k for k in keys if k not in NAMES + sweep.END_COLUMNS]
-    assert keys[len(inputs) :] == [*NAMES, *sweep.END_COLUMNS]  # force-length on: where the run ended
+    inputs = [k for k in keys if k not in (*NAMES, ENERGY, *sweep.END_COLUMNS)]
+    # The metrics, the run's energy balance, and (force-length on) where the run ended.
+    assert keys[len(inputs) :] == [*NAMES, ENERGY, *sweep.END_COLUMNS]
     assert inputs == JSON_INPUTS
     listed = [k for k in inputs if k not in JSON_OTHERS]
-    flagged = sorted(p.name for p in parameters() if p.flag is not None)
+    # The law's fields are printed where the law is not the paper's (below).
+    flagged = sorted(p.name for p in parameters() if p.flag is not None and p.kind != "muscle_law")
     assert _problems(sorted(listed), flagged, "--json") == []
+    lengths = ["--optimal-fiber-length", "0.02", "--tendon-slack-length", "0.1633"]
+    assert main([*base, *times, "--law", "degroote2016", *lengths]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    law_keys = [k for k in printed if k in fields("muscle_law")]
+    assert law_keys == list(fields("muscle_law")) and printed["law"] == "degroote2016"
+    assert printed["optimal_fiber_length_m"] == 0.02 and printed["mt_length_at_rest_m"] is None
     # A paper run prints no muscle extension.
     assert main([*base, *times]) == 0
     paper = list(json.loads(capsys.readouterr().out))

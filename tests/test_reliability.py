@@ -97,16 +97,25 @@ def _grid(tmp_path, text):
 
 def test_failed_runs_are_flagged_and_the_sweep_goes_on(tmp_path):
     grid = _grid(tmp_path, "[grid]\nmass_kg = [0.0003, 0.03]\nbeta_kg_per_m = [2.5e-4]\nema = [0.1]\n")
-    # 0.05 s steps are far too long for the 0.3 g plate; the 30 g one survives them.
+    # 0.05 s steps are far too long for the 0.3 g plate: MuJoCo warns. The 30 g one survives them,
+    # but its energy books do not close (`sim.energy`): its own reason, in its own row.
     out = hillmt("sweep", "--grid", grid, "--dt", "0.05", "--out", str(tmp_path / "o"), "--no-progress")
     assert out.returncode == 1, out.stderr
-    assert "2 runs, 1 failed" in out.stdout
+    assert "2 runs, 2 failed" in out.stdout
     assert "Traceback" not in out.stderr
     table = pd.read_csv(tmp_path / "o" / "sweep_mujoco.csv", keep_default_na=False, na_values=[""])
+    unstable, survived = table.iloc[0], table.iloc[1]
+    assert unstable.status == "failed" and "MuJoCo warned" in unstable.error
+    assert np.isnan(unstable.peak_mt_power_W) and pd.isna(unstable.classification)  # empty cells
+    assert survived.status == "failed" and survived.error.startswith("energy balance off by")
+    assert np.isnan(survived.peak_mt_power_W) and np.isnan(survived.energy_residual_1)
+    # At 1 ms the 30 g plate's run checks out beside the 0.3 g one's, which still does not.
+    out = hillmt("sweep", "--grid", grid, "--dt", "0.001", "--out", str(tmp_path / "p"), "--no-progress")
+    assert out.returncode == 1 and "2 runs, 1 failed" in out.stdout, out.stdout + out.stderr
+    table = pd.read_csv(tmp_path / "p" / "sweep_mujoco.csv", keep_default_na=False, na_values=[""])
     failed, ok = table.iloc[0], table.iloc[1]
-    assert failed.status == "failed" and "MuJoCo warned" in failed.error
-    assert np.isnan(failed.peak_mt_power_W) and pd.isna(failed.classification)  # empty cells
-    assert ok.status == "ok" and np.isfinite(ok.peak_mt_power_W)
+    assert failed.status == "failed" and failed.error.startswith("energy balance off by")
+    assert ok.status == "ok" and np.isfinite(ok.peak_mt_power_W) and abs(ok.energy_residual_1) <= 5e-3
 
 
 def _sha256(path):

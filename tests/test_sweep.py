@@ -1,5 +1,6 @@
 """Sweeps through the real console script, grid files, and the claims report."""
 
+import csv
 import json
 import pathlib
 import shutil
@@ -10,6 +11,7 @@ import pytest
 
 from hillmt_mj.analysis import common
 from hillmt_mj.model import files
+from hillmt_mj.sim import energy
 from hillmt_mj.sim.metrics import AGREEMENT_RTOL, NAMES
 from hillmt_mj.studies.check import against, compare
 from hillmt_mj.studies.replication import inconsistency, replicate, report, sampling
@@ -148,10 +150,35 @@ def _same_scaled(made, committed, *, noise, where):
         assert abs(made - committed) <= noise, (where, made, committed, noise)
 
 
+ENERGY = "energy_residual_1"
+
+
+def _cells_as_committed(made_path, committed_path) -> bool:
+    """The made table's cells are the committed one's, string for string (its bytes, as written).
+
+    A table committed before the energy balance (issue 40) lacks `energy_residual_1`: the made
+    one's column is checked against the tolerance instead, and left out of the comparison.
+    """
+    made, committed = (list(csv.reader(p.read_text().splitlines())) for p in (made_path, committed_path))
+    if ENERGY in made[0] and ENERGY not in committed[0]:
+        at = made[0].index(ENERGY)
+        residuals = [float(row[at]) for row in made[1:] if row[at]]
+        assert residuals and max(map(abs, residuals)) <= energy.ENERGY_RESIDUAL_TOL, made_path
+        made = [row[:at] + row[at + 1 :] for row in made]
+    return made == committed
+
+
 def _assert_reference_tables_agree(made, committed, tolerance):
-    """Each metric within the reference's own tolerance (`against`'s, floors scaled alike), all else equal."""
+    """Each metric within the reference's own tolerance (`against`'s, floors scaled alike), all else equal.
+
+    A committed table without `energy_residual_1` (made before issue 40): the made one's is checked
+    against the energy tolerance and left out.
+    """
     floors = against.reference_floors(tolerance)
     inexact = [n for n in NAMES if pd.api.types.is_numeric_dtype(committed[n])]
+    if ENERGY in made and ENERGY not in committed:
+        assert (made.loc[made["status"] == "ok", ENERGY].abs() <= energy.ENERGY_RESIDUAL_TOL).all()
+        made = made.drop(columns=[ENERGY])
     assert list(made.columns) == list(committed.columns)
     rest = [c for c in committed.columns if c not in inexact and c != POWER_CHANGE]
     pd.testing.assert_frame_equal(made[rest], committed[rest], check_exact=True)
@@ -182,7 +209,7 @@ def test_committed_replication_is_what_the_code_produces(tmp_path):
     out = hillmt("replicate", "--out", str(tmp_path), "--no-progress")
     assert out.returncode == 0, out.stderr
     for name in ENGINE_TABLES:
-        assert (tmp_path / name).read_bytes() == (COMMITTED / name).read_bytes(), name
+        assert _cells_as_committed(tmp_path / name, COMMITTED / name), name
     made, committed = (json.loads((d / "metadata.json").read_text()) for d in (tmp_path, COMMITTED))
     tolerance = against.reference_tolerance(committed)
     tables = SweepFolder(COMMITTED)

@@ -10,7 +10,7 @@ import pathlib
 import sys
 
 from hillmt_mj.cli import folders
-from hillmt_mj.cli.checks import check_model, grid_jobs, grid_values, out_dir
+from hillmt_mj.cli.checks import check_model, grid_jobs, grid_values_of, out_dir
 from hillmt_mj.cli.options import UsageError
 
 
@@ -27,7 +27,7 @@ def cmd_check(args) -> int:
     if args.against is not None:
         grid = {"against": str(pathlib.Path(args.against).resolve())}
     else:
-        grid = {"grid": grid_values(args.grid), "sensitivity": args.sensitivity}
+        grid = {"grid": grid_values_of(args), "sensitivity": args.sensitivity}
     return folders.in_folder(folders.claim(args, out, "check", grid=grid), lambda: _check(args, out))
 
 

@@ -7,6 +7,7 @@ import pathlib
 from hillmt_mj.cli import plausible
 from hillmt_mj.cli.options import (
     CONDITION_OPTIONS,
+    LAW_OPTIONS,
     LOAD_EXTENSION_OPTIONS,
     MEASUREMENT_OPTIONS,
     MUSCLE_EXTENSION_OPTIONS,
@@ -74,11 +75,12 @@ def can_write(directory: pathlib.Path) -> bool:
 def params_of(args):
     from hillmt_mj.params import Params
 
-    options = CONDITION_OPTIONS + MUSCLE_EXTENSION_OPTIONS + LOAD_EXTENSION_OPTIONS + MEASUREMENT_OPTIONS
+    muscle = CONDITION_OPTIONS + MUSCLE_EXTENSION_OPTIONS + LAW_OPTIONS
+    options = muscle + LOAD_EXTENSION_OPTIONS + MEASUREMENT_OPTIONS
     try:
         params = Params(**{p.name: getattr(args, p.name) for p in options})
     except ValueError as err:
-        raise UsageError(str(err)) from None
+        raise UsageError(_with_flags(str(err))) from None
     plausible.warn_idle_options(args, options)
     return params
 
@@ -91,14 +93,26 @@ def timestep_of(args, params):
     return dt
 
 
-def extension_inputs(params) -> dict:
-    """The muscle extensions' fields where any is set, then the sample interval where set.
+def _with_flags(message: str) -> str:
+    """Params' message with the law's fields it names given their options too: `optimal_fiber_length_m
+    (--optimal-fiber-length)`."""
+    for p in LAW_OPTIONS:
+        if p.default is None and p.name in message:
+            message = message.replace(p.name, f"{p.name} ({p.flag})")
+    return message
 
-    A paper run prints neither.
+
+def extension_inputs(params) -> dict:
+    """The muscle extensions' fields where any is set, the law's where it is not the paper's, then the
+    sample interval where set.
+
+    A paper run prints none of them.
     """
     out = {}
     if any(getattr(params, p.name) != p.default for p in MUSCLE_EXTENSION_OPTIONS):
         out = {p.name: getattr(params, p.name) for p in MUSCLE_EXTENSION_OPTIONS}
+    if params.law != PARAMETERS["law"].default:
+        out |= {p.name: getattr(params, p.name) for p in LAW_OPTIONS}
     measured = {p.name: getattr(params, p.name) for p in MEASUREMENT_OPTIONS}
     return out | {name: v for name, v in measured.items() if v != PARAMETERS[name].default}
 
@@ -107,15 +121,29 @@ def grid_jobs(args) -> tuple[dict, list]:
     """The grid's values and jobs from --grid and --sensitivity, with a given --dt checked against them."""
     from hillmt_mj.sweeps import sweep
 
-    values = grid_values(args.grid)
+    values = grid_values_of(args)
     try:
         jobs = sweep.grid_jobs(values, sensitivity=args.sensitivity)
     except ValueError as err:
-        raise UsageError(f"--grid: {err}") from None
+        raise UsageError(f"--grid: {_with_flags(str(err))}") from None
     if args.dt != "auto":
         check_steps(jobs[0].params, args.dt)
         plausible.warn_step(args.dt, getattr(args, "engine", "mujoco"))  # check: both integrators
     return values, jobs
+
+
+def grid_values_of(args) -> dict:
+    """--grid's values with each law option given (`--law degroote2016`, ...) as a grid entry of one value.
+
+    A field both given as an option and named by the grid file is refused: which would apply is unclear.
+    """
+    values = grid_values(args.grid)
+    given = {p.name: [getattr(args, p.name)] for p in LAW_OPTIONS if getattr(args, p.name) != p.default}
+    both = [PARAMETERS[n].flag for n in given if n in values]
+    if both:
+        raise UsageError(f"{', '.join(both)}: the grid file sets it too; give it in one place")
+    plausible.warn_idle_options(args, LAW_OPTIONS)
+    return values | given
 
 
 def grid_values(option_value):

@@ -69,6 +69,9 @@ CONDITION_OPTIONS = _options("load", "muscle", "excitation")
 MUSCLE_EXTENSION_OPTIONS = _options("muscle_extension")
 LOAD_EXTENSION_OPTIONS = _options("load_extension")
 MEASUREMENT_OPTIONS = _options("measurement")
+#: The unit's law and its fields (`--law degroote2016`): on `simulate`, and on `sweep` and `check`,
+#: where each one given is a grid entry of one value (`checks.grid_values_of`).
+LAW_OPTIONS = _options("muscle_law")
 #: The Params fields the muscle extension options set, by argparse destination.
 EXTENSION_DESTS = {p.name: p.name for p in MUSCLE_EXTENSION_OPTIONS}
 
@@ -78,6 +81,16 @@ def _add_option(group, parameter: Parameter) -> None:
     p = parameter
     if p.switch:
         group.add_argument(p.flag, dest=p.name, action="store_true", help=p.help)
+    elif p.choices:
+        group.add_argument(
+            p.flag, dest=p.name, choices=p.choices, default=p.default, metavar=p.metavar,
+            help=f"{p.help}; default {p.default}",
+        )  # fmt: skip
+    elif p.default is None:  # a length not given: the law's own rule (Params says which it needs)
+        group.add_argument(
+            p.flag, dest=p.name, type=_TYPES[p.bound](p.flag), default=None, metavar=p.metavar,
+            help=f"{p.help}; not given by default",
+        )  # fmt: skip
     else:
         group.add_argument(
             p.flag,
@@ -102,6 +115,14 @@ def _add_condition_options(parser, *, load_required: bool):
     ext = parser.add_argument_group("muscle extensions beyond the paper, off by default (docs/model.md)")
     for p in MUSCLE_EXTENSION_OPTIONS:
         _add_option(ext, p)
+
+
+def _add_law_options(parser, *, grid: bool):
+    """The law's options; on a grid's command (`grid`), each given applies to every run of the grid."""
+    where = "; each given applies to every run of the grid" if grid else ""
+    group = parser.add_argument_group(f"the unit's law, the paper's by default (docs/model.md){where}")
+    for p in LAW_OPTIONS:
+        _add_option(group, p)
 
 
 def _add_load_extension_options(parser):

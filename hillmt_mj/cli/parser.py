@@ -12,6 +12,7 @@ from hillmt_mj._version import __version__
 from hillmt_mj.cli.crosscheck import add_crosscheck_command
 from hillmt_mj.cli.options import (
     _add_condition_options,
+    _add_law_options,
     _add_load_extension_options,
     _engine_option,
     _parallel_options,
@@ -63,6 +64,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     sim = sub.add_parser("simulate", help="run one condition and print its summary metrics")
     _add_condition_options(sim, load_required=True)
+    _add_law_options(sim, grid=False)
     _add_load_extension_options(sim)
     _engine_option(sim, auto=False)
     sim.add_argument("--json", action="store_true", help="print one JSON object")
@@ -81,6 +83,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="add one run per grid point with each of mass, beta, EMA raised by 10%%",
     )
+    _add_law_options(sw, grid=True)
     _engine_option(sw, auto=True)
     _parallel_options(sw)
     sw.add_argument("--out", required=True, metavar="DIR", help="output directory")
@@ -159,6 +162,7 @@ def _add_check_command(sub):
         "--against", default=None, metavar="TABLE.csv", help="re-run a sweep table at its own engine and step"
     )
     ck.add_argument("--sensitivity", action="store_true", help="with --grid: add the sensitivity runs")
+    _add_law_options(ck, grid=True)
     ck.add_argument(
         "--tolerance",
         type=positive_float("--tolerance"),

@@ -50,7 +50,9 @@ def warn_idle_options(args, options) -> None:
     changed = [p.name for p in options if getattr(args, p.name) != p.default]
     for p in idle(changed, changed):
         switches = " or ".join(PARAMETERS[s].flag for s in p.acts_with)
-        warn(f"{p.flag} {getattr(args, p.name):g} changes nothing without {switches}: run as if not given")
+        value = getattr(args, p.name)
+        shown = value if isinstance(value, str) else f"{value:g}"  # a named choice, or a number
+        warn(f"{p.flag} {shown} changes nothing without {switches}: run as if not given")
 
 
 def unstable(dt: float, reason) -> str:

@@ -1,4 +1,4 @@
-"""`hillmt simulate`: one condition, its summary metrics, traces and plot."""
+"""`hillmt simulate`: one condition, its summary metrics and energy balance, traces and plot."""
 
 from __future__ import annotations
 
@@ -25,7 +25,7 @@ def cmd_simulate(args) -> int:
     check_writable("--trace", args.trace)
     check_plot("--plot", args.plot)
 
-    from hillmt_mj.physics import muscle
+    from hillmt_mj.sim import energy
     from hillmt_mj.sim.mjstep import SimulationError, counted_warnings
     from hillmt_mj.sim.runs import run
     from hillmt_mj.sweeps import sweep
@@ -42,7 +42,11 @@ def cmd_simulate(args) -> int:
         raise RuntimeError(plausible.unstable(dt, f"MuJoCo: {raw[0]}" if raw else err)) from None
     for line in ([step] if step else []) + [f"MuJoCo: {m}" for m in raw]:
         plausible.warn(line)
-    metrics = result.metrics.as_dict()
+    # The run checks itself: its energy books must close (`sim.energy`), or it failed.
+    residual = energy.residual_1(result.trace)
+    if energy.problem(residual):
+        raise RuntimeError(energy.problem(residual))
+    metrics = result.metrics.as_dict() | {"energy_residual_1": residual}
     inputs = {
         # The condition's options, then the load extensions' (the muscle's only where set).
         **{p.name: getattr(params, p.name) for p in CONDITION_OPTIONS + LOAD_EXTENSION_OPTIONS},
@@ -63,8 +67,9 @@ def cmd_simulate(args) -> int:
         result.trace.to_frame().to_csv(args.trace, index=False, float_format="%.10g")
     if args.plot:
         from hillmt_mj.analysis import plotting
+        from hillmt_mj.sim.metrics import ce_power_limit_W
 
-        limit_W, _ = muscle.ce_power_limit(f_max_N=params.f_max_N, v_max_m_per_s=params.v_max_m_per_s)
+        limit_W = ce_power_limit_W(params)
         title = (
             f"{args.engine}: m = {params.mass_kg * 1e3:g} g, beta = {params.beta_kg_per_m:g} kg/m,"
             f" EMA = {params.ema:g}"

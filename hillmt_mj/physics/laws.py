@@ -89,7 +89,7 @@ class DeGrooteLaw:
     name = "degroote2016"
 
     def ce_power_limit(self, *, f_max_N: float, v_max_m_per_s: float) -> tuple[float, float]:
-        """(W, v / v_max): F_max v_max max_x x f_V(-x), at the optimal length (f_L = 1), about 0.29.
+        """(W, v / v_max): F_max v_max max_x x f_V(-x), at the optimal length (f_L = 1), at x = 0.364.
 
         v_max is the fibre's maximum shortening speed (m/s), OpenSim's
         max_contraction_velocity times L_opt, as `unit_law.rates_kernel` takes it.
@@ -187,7 +187,7 @@ def cumulative(rate, time_s) -> np.ndarray:
 
 @functools.cache
 def _degroote_power_speed_ratio() -> float:
-    """The shortening speed over v_max at which x f_V(-x) is largest (1): about 0.29."""
+    """The shortening speed over v_max at which x f_V(-x) is largest (1): 0.364."""
     from scipy import optimize
 
     res = optimize.minimize_scalar(

@@ -15,7 +15,7 @@ import itertools
 import math
 import sys
 
-from hillmt_mj.sim import integrate, mjstep
+from hillmt_mj.sim import energy, integrate, mjstep
 from hillmt_mj.sim.metrics import read_at, summarize
 from hillmt_mj.sim.states import domain_error
 from hillmt_mj.sim.traces import derive
@@ -155,7 +155,9 @@ def _finish(
     rows.append(_row(job, engine_name, timestep_s, outcome))
     if readings and rows[-1]["status"] == "ok":
         # From the trace in hand: a further reading costs no second stepping (issue 29).
-        read[job.run] = {r: read_at(outcome, *r).as_dict() for r in readings}
+        # The run's energy balance is its own, whatever the reading.
+        residual = {"energy_residual_1": rows[-1]["energy_residual_1"]}
+        read[job.run] = {r: read_at(outcome, *r).as_dict() | residual for r in readings}
     if job.run in keep and not isinstance(outcome, str):
         # Formatted here, so that workers share the cost (a trace is 9,601 rows at dt = 6.25e-5 s).
         traces[keep[job.run]] = csvtext.float_frame_csv(outcome.to_frame(), float_format="%.10g")
@@ -177,5 +179,9 @@ def _row(job: Job, engine_name: str, timestep_s: float, outcome) -> dict:
     bad = [k for k, v in metrics.items() if isinstance(v, float) and not math.isfinite(v)]
     if bad:
         return {**row, "status": "failed", "error": f"non-finite {', '.join(bad)}"}
+    residual = energy.residual_1(outcome)
+    off = energy.problem(residual)
+    if off:  # the run does not check out: its numbers are not written
+        return {**row, "status": "failed", "error": off}
     ended = {"end_reason": outcome.end_reason, "ended_at_s": outcome.ended_at_s}
-    return {**row, "status": "ok", "error": "", **ended, **metrics}
+    return {**row, "status": "ok", "error": "", **ended, **metrics, "energy_residual_1": residual}

@@ -2,7 +2,8 @@
 
 A sweep is a list of `Job`s (a condition plus where it sits in the study); it
 runs on one integrator and gives one table row per job: the inputs, every
-summary metric, the engine and its timestep, and the run's status.
+summary metric, the run's energy balance (`energy_residual_1`, `sim.energy`),
+the engine and its timestep, and the run's status.
 """
 
 from __future__ import annotations
@@ -37,12 +38,19 @@ GRID_PARAMETERS = tuple(f for f in paper_inputs() if PARAMETERS[f].grid)
 #: table columns follow INPUT_COLUMNS only where a sweep sets one away from its
 #: default (`columns`), so that the paper's tables stay as they are.
 EXTENSION_PARAMETERS = tuple(p.name for p in parameters("muscle_extension", "load_extension") if p.grid)
+#: The unit's law and its fields (`law = "degroote2016"`, its lengths), which a grid may set too;
+#: their columns appear only where a sweep sets them.
+LAW_PARAMETERS = tuple(p.name for p in parameters("muscle_law") if p.grid)
 #: How the metrics read the traces (the sample interval), which a grid may set too; its
 #: column appears only where a sweep sets it, as the extensions' do.
 MEASUREMENT_PARAMETERS = tuple(p.name for p in parameters("measurement") if p.grid)
-#: The parameters whose table columns appear only where a sweep sets them.
-OPTIONAL_PARAMETERS = EXTENSION_PARAMETERS + MEASUREMENT_PARAMETERS
+#: The parameters whose table columns appear only where a sweep sets them, in Params' order.
+OPTIONAL_PARAMETERS = tuple(
+    p.name for p in parameters("muscle_extension", "muscle_law", "load_extension", "measurement") if p.grid
+)
 _SWITCHES = tuple(f for f in GRID_PARAMETERS + OPTIONAL_PARAMETERS if PARAMETERS[f].switch)
+#: The named choices a grid may set (the law, the activation dynamics): a name or a list of names.
+_CHOICES = tuple(f for f in GRID_PARAMETERS + OPTIONAL_PARAMETERS if PARAMETERS[f].choices)
 #: The paper's sensitivity analysis (section 2.2): each raised by 10%, and
 #: the `set` its runs carry in the table.
 SENSITIVITY_SETS = {
@@ -62,7 +70,7 @@ COLUMNS = (
     + INPUT_COLUMNS
     + ("engine", "timestep_s", "status", "error")
     + NAMES
-    + ("mt_power_change_pct",)
+    + ("energy_residual_1", "mt_power_change_pct")
 )
 
 #: Why and when each run ended (`states.within_run`: t_end, the crank's dead centre, the CE's
@@ -150,9 +158,12 @@ def read_grid(path: str | pathlib.Path) -> dict[str, list[float]]:
             raise GridError(
                 f"grid file {str(path)!r}: unknown parameter {name!r}; allowed: {', '.join(allowed)}"
             )
-        values[name] = (
-            _switch_values(path, name, spec) if name in _SWITCHES else _grid_values(path, name, spec)
-        )
+        if name in _SWITCHES:
+            values[name] = _switch_values(path, name, spec)
+        elif name in _CHOICES:
+            values[name] = _choice_values(path, name, spec)
+        else:
+            values[name] = _grid_values(path, name, spec)
     for line in grid_warnings(path, values):
         warnings.warn(line, PlausibilityWarning, stacklevel=2)
     return values
@@ -181,6 +192,16 @@ def _switch_values(path, name, spec) -> list[bool]:
     if not isinstance(spec, list) or not spec or not all(isinstance(v, bool) for v in spec):
         raise GridError(f"{where} is a switch: give true, false or a list of them, got {spec!r}")
     return list(spec)
+
+
+def _choice_values(path, name, spec) -> list[str]:
+    where = f"grid file {str(path)!r}: {name}"
+    allowed = PARAMETERS[name].choices
+    listed = [spec] if isinstance(spec, str) else spec
+    if not isinstance(listed, list) or not listed or not all(v in allowed for v in listed):
+        names = ", ".join(map(repr, allowed))
+        raise GridError(f"{where} is one of {names}, or a list of them; got {spec!r}")
+    return list(listed)
 
 
 def _grid_values(path, name, spec) -> list[float]:

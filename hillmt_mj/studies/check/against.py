@@ -22,8 +22,8 @@ import json
 import math
 import pathlib
 
-from hillmt_mj.params import Params
-from hillmt_mj.sim import integrate, reference
+from hillmt_mj.params import PARAMETERS, Params
+from hillmt_mj.sim import energy, integrate, reference
 from hillmt_mj.sim.metrics import AGREEMENT_FLOORS, AGREEMENT_RTOL, NAMES, summarize
 from hillmt_mj.sim.states import domain_error, steps_in
 from hillmt_mj.sim.traces import derive
@@ -142,7 +142,7 @@ def conditions(table) -> list[Params]:
     names = [c for c in INPUT_COLUMNS + OPTIONAL_PARAMETERS if c in table.columns]
     out = []
     for i, row in table.iterrows():
-        values = {n: _value(row[n]) for n in names}
+        values = {n: _value(n, row[n]) for n in names}
         try:
             out.append(Params(**values))
         except (TypeError, ValueError) as err:
@@ -150,9 +150,16 @@ def conditions(table) -> list[Params]:
     return out
 
 
-def _value(x):
-    # pandas reads the switches as numpy bools and the numbers as numpy floats.
-    return bool(x) if isinstance(x, (bool,)) or type(x).__name__ == "bool_" else float(x)
+def _value(name: str, x):
+    # pandas reads the switches as numpy bools, the numbers as numpy floats and the law's names as
+    # strings; a law length not given is an empty cell (NaN), its default None.
+    if isinstance(x, str):
+        return x
+    if isinstance(x, bool) or type(x).__name__ == "bool_":
+        return bool(x)
+    if x != x and PARAMETERS[name].default is None:
+        return None
+    return float(x)
 
 
 def _provenance(meta, table, path: pathlib.Path) -> tuple[list, list[str]]:
@@ -246,12 +253,15 @@ def _row(stored, p: Params, tolerance: float, timestep_s: float | None, floors: 
         problem = domain_error(states)
     except integrate.FAILURES as err:
         problem = str(err)
+    if not problem:  # the run checks itself as the sweep's did (`sim.energy`)
+        trace = derive(states)
+        problem = energy.problem(energy.residual_1(trace))
     now_ok = not problem
     row.update(status_value="ok" if now_ok else "failed", status_truth="ok" if was_ok else "failed")
     row["status_scaled"] = 0.0 if now_ok == was_ok else math.inf
     row["error"] = problem or ""
     if now_ok and was_ok:
-        mine = summarize(derive(states)).as_dict()
+        mine = summarize(trace).as_dict()
         truth = {m: _stored(stored[m]) for m in NAMES}
         score_metrics(row, mine, truth, rtol=tolerance, metrics=NAMES, floors=floors)
     return row

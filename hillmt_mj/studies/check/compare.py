@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from hillmt_mj.params import Params
-from hillmt_mj.sim import integrate
+from hillmt_mj.sim import energy, integrate
 from hillmt_mj.sim.metrics import AGREEMENT_FLOORS, AGREEMENT_RTOL, summarize
 from hillmt_mj.sim.states import domain_error
 from hillmt_mj.sim.traces import derive
@@ -204,8 +204,12 @@ def _reference(p: Params, timestep_s: float):
 
 
 def _traces(states):
+    """A run's traces, or why it failed: outside the model's domain, or its energy books do not close."""
     problem = domain_error(states)
-    return problem if problem else derive(states)
+    if problem:
+        return problem
+    trace = derive(states)
+    return energy.problem(energy.residual_1(trace)) or trace  # the run checks itself (`sim.energy`)
 
 
 def batches(conditions: list[Params], n_jobs: int) -> list[tuple[list[int], list[Params]]]:

@@ -22,7 +22,7 @@ import io
 
 import pandas as pd
 
-from hillmt_mj.sim import integrate
+from hillmt_mj.sim import energy, integrate
 from hillmt_mj.sim.metrics import read_at
 from hillmt_mj.sim.traces import derive
 from hillmt_mj.studies.replication import report
@@ -87,7 +87,8 @@ def reading_tables(
             )
             for job, s in zip(batch, states, strict=True):
                 trace = derive(s)
-                read[job.run] = {r: read_at(trace, *r).as_dict() for r in READINGS}
+                residual = {"energy_residual_1": energy.residual_1(trace)}  # the run's, every reading's
+                read[job.run] = {r: read_at(trace, *r).as_dict() | residual for r in READINGS}
             bar.update(len(batch))
     rows: dict[tuple[float, float], list[dict]] = {r: [] for r in READINGS}
     for job in jobs:
