@@ -11,6 +11,8 @@ two of them share lives here, or as a fixture in tests/conftest.py.
 - `stop_with_recorded_parts`: a running sweep stopped once it has parts that
   a resume keeps, for the tests that kill one (tests/test_durability.py,
   tests/test_reliability.py).
+- `ENERGY`, `as_committed_before_energy`: a made sweep table compared with one committed
+  before its `energy_residual_1` column (tests/test_sweep.py, tests/test_install.py).
 """
 
 import json
@@ -26,7 +28,7 @@ import mujoco
 
 import hillmt_mj
 from hillmt_mj.params import Params
-from hillmt_mj.sim import mjstep
+from hillmt_mj.sim import energy, mjstep
 
 # --- the console script -------------------------------------------------------------------
 
@@ -151,3 +153,22 @@ def hanging_arm(*, unit: bool, timestep_s: float, arm_kg: float = 0.5, arm_m: fl
     if unit:
         hillmt_mj.attach(spec, prefix="u/", joint="hinge", moment_arm_m=-0.02)
     return spec
+
+
+# --- tables committed before the energy balance -------------------------------------------
+
+#: The run's energy balance column (issue 40), which the tables committed before it lack.
+ENERGY = "energy_residual_1"
+
+
+def as_committed_before_energy(made, committed):
+    """The made table (a DataFrame) without `ENERGY` where the committed one predates that column.
+
+    Its residuals are checked first: each ok row's within `energy.ENERGY_RESIDUAL_TOL`. A committed
+    table that has the column is compared with it: the made table is returned as it is.
+    """
+    if ENERGY not in made.columns or ENERGY in committed.columns:
+        return made
+    ok = made.loc[made["status"] == "ok", ENERGY]
+    assert len(ok) and (ok.abs() <= energy.ENERGY_RESIDUAL_TOL).all(), ok.abs().max()
+    return made.drop(columns=[ENERGY])

@@ -16,6 +16,7 @@ import pandas as pd
 import pytest
 
 from hillmt_mj.params import Params
+from hillmt_mj.physics import laws
 from hillmt_mj.sim import energy, integrate
 from hillmt_mj.sim.traces import Trace, derive
 from tests.helpers import hillmt
@@ -151,3 +152,23 @@ def test_simulate_prints_the_residual_and_fails_a_run_beyond_it():
     assert ok.returncode == 0, ok.stderr
     (line,) = [x for x in ok.stdout.splitlines() if x.startswith("energy_residual_1 ")]
     assert abs(float(line.split()[1])) < 1e-5
+
+
+def test_the_fibre_s_damping_is_on_the_books():
+    # With damping 0.1 (OpenSim's default is 0) the fluid of the fibre takes a tenth or more of the work.
+    conditions = [Params(fiber_damping=0.1, **DEGROOTE), Params(mass_kg=0.03, beta_kg_per_m=2.5, ema=0.025,
+                                                                 fiber_damping=0.1, **DEGROOTE)]  # fmt: skip
+    law = laws.BY_NAME["degroote2016"]
+    for s in integrate.simulate(conditions, integrator="reference"):
+        trace = derive(s)
+        b = energy.balance(trace)
+        assert abs(b.residual_1) < 1e-5, (s.params, b.residual_1)  # measured: 1.6e-7 and 3.0e-7
+        # The same trace with the damping left out of the passive work (its stored energy only).
+        stored = law.passive_work_J(
+            dataclasses.replace(s.params, fiber_damping=0.0),
+            time_s=trace.time_s,
+            ce_length_m=trace.ce_length_m,
+            ce_velocity_m_per_s=trace.ce_velocity_m_per_s,
+        )
+        undamped = dataclasses.replace(b, passive_work_J=stored)
+        assert undamped.residual_1 > 10 * TOL, (s.params, undamped.residual_1)  # measured: 0.33 and 0.13

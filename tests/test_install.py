@@ -27,7 +27,7 @@ import pytest
 
 import hillmt_mj
 from hillmt_mj.model import files
-from tests.helpers import hillmt
+from tests.helpers import as_committed_before_energy, hillmt
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 COMMITTED = ROOT / "docs" / "replication"
@@ -266,7 +266,8 @@ def test_installed_package_runs_outside_the_checkout(installed):
     assert rep.returncode == 0, rep.stderr
     out = installed.work / "rep"
     for name in ("sweep_mujoco.csv", "sweep_reference.csv"):
-        pd.testing.assert_frame_equal(_read(out / name), _read(COMMITTED / name))
+        committed = _read(COMMITTED / name)
+        pd.testing.assert_frame_equal(as_committed_before_energy(_read(out / name), committed), committed)
     assert (out / "REPLICATION.md").read_text() == (COMMITTED / "REPLICATION.md").read_text()
     for png in (COMMITTED / "figures").glob("*.png"):
         assert (out / "figures" / png.name).stat().st_size > 10_000, png.name

@@ -144,17 +144,22 @@ def _parameter_options(parser: argparse.ArgumentParser) -> list[argparse.Action]
     return [a for a in parser._actions if a.dest in PARAMETERS]
 
 
-def _default_problems(parser: argparse.ArgumentParser) -> list[str]:
-    """Options whose default or help drifts from Params' default."""
+def _default_problems(parser: argparse.ArgumentParser, *, unset=frozenset()) -> list[str]:
+    """Options whose default or help drifts from Params' default.
+
+    unset: the options whose default is None instead, though their help names Params' (a grid
+    command's law options: one not given is the grid file's, else Params' default).
+    """
     default = Params()
     out = []
     for action in _parameter_options(parser):
         p, value = PARAMETERS[action.dest], getattr(default, action.dest)
+        expected = None if action.dest in unset else value
         if p.kind == "load":  # a run names its load: required, no default
             if not action.required or action.default is not None:
                 out.append(f"{action.option_strings[0]} should be required, without a default")
-        elif action.default != value or type(action.default) is not type(value):
-            out.append(f"{action.option_strings[0]} defaults to {action.default!r}, Params to {value!r}")
+        elif action.default != expected or type(action.default) is not type(expected):
+            out.append(f"{action.option_strings[0]} defaults to {action.default!r}, not {expected!r}")
         elif not p.switch and not (action.help or "").endswith(_default_text(value)):
             out.append(f"{action.option_strings[0]}'s help {action.help!r} lacks the default {value!r}")
     return out
@@ -263,7 +268,8 @@ def test_the_law_s_options_are_the_registry_s_on_each_command(command):
     sub = _subparser(build_parser(), command)
     laws = [a.dest for a in _parameter_options(sub) if PARAMETERS[a.dest].kind == "muscle_law"]
     assert _problems(laws, fields("muscle_law"), command) == []
-    assert _default_problems(sub) == []
+    # On a grid's command, a law option not given is None: `--law paper` is told from no --law.
+    assert _default_problems(sub, unset=set(laws) if command != "simulate" else set()) == []
     assert _option_problems(sub, {a.dest for a in sub._actions if a.dest not in PARAMETERS}) == []
 
 

@@ -17,7 +17,7 @@ from hillmt_mj.studies.check import against, compare
 from hillmt_mj.studies.replication import inconsistency, replicate, report, sampling
 from hillmt_mj.sweeps import provenance, sweep
 from hillmt_mj.sweeps.folder import SweepFolder, read_table
-from tests.helpers import hillmt
+from tests.helpers import ENERGY, as_committed_before_energy, hillmt
 
 #: The sensitivity runs' derived column, 100 (a/b - 1) of two peak MT powers (%).
 POWER_CHANGE = "mt_power_change_pct"
@@ -150,9 +150,6 @@ def _same_scaled(made, committed, *, noise, where):
         assert abs(made - committed) <= noise, (where, made, committed, noise)
 
 
-ENERGY = "energy_residual_1"
-
-
 def _cells_as_committed(made_path, committed_path) -> bool:
     """The made table's cells are the committed one's, string for string (its bytes, as written).
 
@@ -176,9 +173,7 @@ def _assert_reference_tables_agree(made, committed, tolerance):
     """
     floors = against.reference_floors(tolerance)
     inexact = [n for n in NAMES if pd.api.types.is_numeric_dtype(committed[n])]
-    if ENERGY in made and ENERGY not in committed:
-        assert (made.loc[made["status"] == "ok", ENERGY].abs() <= energy.ENERGY_RESIDUAL_TOL).all()
-        made = made.drop(columns=[ENERGY])
+    made = as_committed_before_energy(made, committed)
     assert list(made.columns) == list(committed.columns)
     rest = [c for c in committed.columns if c not in inexact and c != POWER_CHANGE]
     pd.testing.assert_frame_equal(made[rest], committed[rest], check_exact=True)

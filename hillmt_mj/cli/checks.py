@@ -13,7 +13,7 @@ from hillmt_mj.cli.options import (
     MUSCLE_EXTENSION_OPTIONS,
     UsageError,
 )
-from hillmt_mj.params import PARAMETERS
+from hillmt_mj.params import PARAMETERS, idle
 
 
 def check_engine(name):
@@ -138,12 +138,19 @@ def grid_values_of(args) -> dict:
     A field both given as an option and named by the grid file is refused: which would apply is unclear.
     """
     values = grid_values(args.grid)
-    given = {p.name: [getattr(args, p.name)] for p in LAW_OPTIONS if getattr(args, p.name) != p.default}
+    # Not given is None on these commands (`options._add_law_options`): `--law paper` is given.
+    given = {p.name: [getattr(args, p.name)] for p in LAW_OPTIONS if getattr(args, p.name) is not None}
     both = [PARAMETERS[n].flag for n in given if n in values]
     if both:
         raise UsageError(f"{', '.join(both)}: the grid file sets it too; give it in one place")
-    plausible.warn_idle_options(args, LAW_OPTIONS)
-    return values | given
+    merged = values | given
+    # An option is idle where neither it nor the grid switches on what it acts with.
+    on = [n for n, listed in merged.items() if any(v != PARAMETERS[n].default for v in listed)]
+    for p in idle(list(given), on):
+        switches = " or ".join(PARAMETERS[s].flag for s in p.acts_with)
+        shown = plausible.shown(given[p.name][0])
+        plausible.warn(f"{p.flag} {shown} changes nothing without {switches}: run as if not given")
+    return merged
 
 
 def grid_values(option_value):

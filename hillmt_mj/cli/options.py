@@ -76,30 +76,29 @@ LAW_OPTIONS = _options("muscle_law")
 EXTENSION_DESTS = {p.name: p.name for p in MUSCLE_EXTENSION_OPTIONS}
 
 
-def _add_option(group, parameter: Parameter) -> None:
+def _add_option(group, parameter: Parameter) -> argparse.Action:
     """Add a registry field's option: a bare flag for a switch, else a checked number, Params' default."""
     p = parameter
     if p.switch:
-        group.add_argument(p.flag, dest=p.name, action="store_true", help=p.help)
-    elif p.choices:
-        group.add_argument(
+        return group.add_argument(p.flag, dest=p.name, action="store_true", help=p.help)
+    if p.choices:
+        return group.add_argument(
             p.flag, dest=p.name, choices=p.choices, default=p.default, metavar=p.metavar,
             help=f"{p.help}; default {p.default}",
         )  # fmt: skip
-    elif p.default is None:  # a length not given: the law's own rule (Params says which it needs)
-        group.add_argument(
+    if p.default is None:  # a length not given: the law's own rule (Params says which it needs)
+        return group.add_argument(
             p.flag, dest=p.name, type=_TYPES[p.bound](p.flag), default=None, metavar=p.metavar,
             help=f"{p.help}; not given by default",
         )  # fmt: skip
-    else:
-        group.add_argument(
-            p.flag,
-            dest=p.name,
-            type=_TYPES[p.bound](p.flag),
-            default=p.default,
-            metavar=p.metavar,
-            help=f"{p.help}; default {p.default:g}",
-        )
+    return group.add_argument(
+        p.flag,
+        dest=p.name,
+        type=_TYPES[p.bound](p.flag),
+        default=p.default,
+        metavar=p.metavar,
+        help=f"{p.help}; default {p.default:g}",
+    )
 
 
 def _add_condition_options(parser, *, load_required: bool):
@@ -118,11 +117,17 @@ def _add_condition_options(parser, *, load_required: bool):
 
 
 def _add_law_options(parser, *, grid: bool):
-    """The law's options; on a grid's command (`grid`), each given applies to every run of the grid."""
-    where = "; each given applies to every run of the grid" if grid else ""
+    """The law's options; on a grid's command (`grid`), each given applies to every run of the grid.
+
+    There each one not given is None, so that `--law paper` is told from no --law at all: a field
+    not given is the grid file's, else Params' default (`checks.grid_values_of`).
+    """
+    where = "; each given applies to every run of the grid, one not given is the grid file's" if grid else ""
     group = parser.add_argument_group(f"the unit's law, the paper's by default (docs/model.md){where}")
     for p in LAW_OPTIONS:
-        _add_option(group, p)
+        action = _add_option(group, p)
+        if grid:
+            action.default = None
 
 
 def _add_load_extension_options(parser):

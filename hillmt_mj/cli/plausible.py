@@ -50,9 +50,13 @@ def warn_idle_options(args, options) -> None:
     changed = [p.name for p in options if getattr(args, p.name) != p.default]
     for p in idle(changed, changed):
         switches = " or ".join(PARAMETERS[s].flag for s in p.acts_with)
-        value = getattr(args, p.name)
-        shown = value if isinstance(value, str) else f"{value:g}"  # a named choice, or a number
-        warn(f"{p.flag} {shown} changes nothing without {switches}: run as if not given")
+        value = shown(getattr(args, p.name))
+        warn(f"{p.flag} {value} changes nothing without {switches}: run as if not given")
+
+
+def shown(value) -> str:
+    """An option's value as a warning shows it: a named choice as it is, a number by :g."""
+    return value if isinstance(value, str) else f"{value:g}"
 
 
 def unstable(dt: float, reason) -> str:
