@@ -11,10 +11,12 @@ two of them share lives here, or as a fixture in tests/conftest.py.
 - `stop_with_recorded_parts`: a running sweep stopped once it has parts that
   a resume keeps, for the tests that kill one (tests/test_durability.py,
   tests/test_reliability.py).
-- `ENERGY`, `as_committed_before_energy`: a made sweep table compared with one committed
-  before its `energy_residual_1` column (tests/test_sweep.py, tests/test_install.py).
+- `ENERGY`, `as_committed_before_energy`, `cells_as_committed_before_energy`: a made sweep
+  table compared with one committed before its `energy_residual_1` column (tests/test_sweep.py,
+  tests/test_install.py, tests/test_run_end.py).
 """
 
+import csv
 import json
 import os
 import pathlib
@@ -172,3 +174,18 @@ def as_committed_before_energy(made, committed):
     ok = made.loc[made["status"] == "ok", ENERGY]
     assert len(ok) and (ok.abs() <= energy.ENERGY_RESIDUAL_TOL).all(), ok.abs().max()
     return made.drop(columns=[ENERGY])
+
+
+def cells_as_committed_before_energy(made_text: str, committed_text: str) -> tuple[list, list]:
+    """(made, committed): each CSV text's rows of cells, string for string as written.
+
+    Where the committed table predates `ENERGY`, the made one's column is checked (each value
+    written within `energy.ENERGY_RESIDUAL_TOL`) and left out of its rows.
+    """
+    made, committed = (list(csv.reader(t.splitlines())) for t in (made_text, committed_text))
+    if ENERGY in made[0] and ENERGY not in committed[0]:
+        at = made[0].index(ENERGY)
+        residuals = [abs(float(row[at])) for row in made[1:] if row[at]]
+        assert residuals and max(residuals) <= energy.ENERGY_RESIDUAL_TOL, max(residuals, default=None)
+        made = [row[:at] + row[at + 1 :] for row in made]
+    return made, committed

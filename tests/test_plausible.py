@@ -90,8 +90,10 @@ def test_each_switched_parameter_names_fields_that_can_be_off():
         for name in p.acts_with:
             switch = PARAMETERS[name]
             assert name != p.name and switch.kind == p.kind, (p.name, name)
-            # "off" is the default: a switch's False, or a number's 0 (the foot volume).
-            assert switch.switch or switch.default == 0.0, (p.name, name)
+            # "off" is the default: a switch's False, a number's 0 (the foot volume), or a named
+            # choice's first (the paper's law and activation dynamics).
+            off = switch.switch or switch.default == 0.0 or switch.default == (switch.choices or (None,))[0]
+            assert off, (p.name, name)
     assert {n for p in WITH_SWITCHES for n in p.acts_with} >= {
         p.name for p in parameters("muscle_extension", "load_extension") if p.switch
     }
@@ -128,15 +130,25 @@ def test_a_grid_leaving_out_each_load_parameter_is_warned_of(tmp_path):
 
 @pytest.mark.parametrize("p", [p for p in WITH_SWITCHES if p.grid], ids=lambda p: p.name)
 def test_a_grid_setting_a_parameter_without_its_switch_is_warned_of(tmp_path, p):
-    value = f"[{p.default * 1.1!r}]"
+    # Away from the default: a named choice's other name, a length not given (None) a length.
+    value = f'"{p.choices[-1]}"' if p.choices else "[0.02]" if p.default is None else f"[{p.default * 1.1!r}]"
     _, lines = _read(tmp_path, f"[grid]\n{LOAD}{p.name} = {value}\n")
     assert len(lines) == 1 and f"{p.name} changes no run" in lines[0], lines
     switch = PARAMETERS[p.acts_with[0]]
-    on = "true" if switch.switch else "[1e-6]"
-    assert _read(tmp_path, f"[grid]\n{LOAD}{p.name} = {value}\n{switch.name} = {on}\n")[1] == []
+    # On: a switch's true, a number away from 0, a named choice other than the default; and what
+    # that one acts with in turn (the De Groote activation's time constants: its dynamics, its law).
+    chain = [switch]
+    while chain[-1].acts_with:
+        chain.append(PARAMETERS[chain[-1].acts_with[0]])
+    on = "".join(f"{s.name} = {_on(s)}\n" for s in chain)
+    assert _read(tmp_path, f"[grid]\n{LOAD}{p.name} = {value}\n{on}")[1] == []
     # Left off in a list that also turns it on somewhere: it acts in those runs.
     if switch.switch:
         assert _read(tmp_path, f"[grid]\n{LOAD}{p.name} = {value}\n{switch.name} = [false, true]\n")[1] == []
+
+
+def _on(switch) -> str:
+    return "true" if switch.switch else f'"{switch.choices[-1]}"' if switch.choices else "[1e-6]"
 
 
 def test_a_file_whose_native_values_contradict_its_numerics_is_refused(tmp_path):

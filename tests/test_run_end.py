@@ -22,7 +22,7 @@ from hillmt_mj.sim.runs import run_many
 from hillmt_mj.sim.states import MIN_LENGTH_RATIO, length_ratio, within_run
 from hillmt_mj.sim.traces import derive
 from hillmt_mj.sweeps import sweep
-from tests.helpers import hillmt
+from tests.helpers import ENERGY, cells_as_committed_before_energy, hillmt
 
 DT_S = 1e-4
 #: The paper's lightest load: it carries the CE past its minimum length at about 0.16 s.
@@ -175,10 +175,13 @@ def test_the_end_columns_appear_only_where_force_length_is_set():
 
 def test_the_paper_grid_with_force_length_off_is_byte_identical_to_the_committed_table(tmp_path):
     committed = pathlib.Path(__file__).resolve().parents[1] / "docs" / "replication" / "sweep_mujoco.csv"
-    lines = committed.read_text().splitlines(keepends=True)
     step = pd.read_csv(committed)["timestep_s"].iloc[0]
     out = hillmt("sweep", "--out", str(tmp_path / "out"), "--dt", repr(float(step)), "--no-progress")
     assert out.returncode == 0, out.stderr
-    ours = (tmp_path / "out" / "sweep_mujoco.csv").read_text().splitlines(keepends=True)
+    made, text = (tmp_path / "out" / "sweep_mujoco.csv").read_text(), committed.read_text()
+    if ENERGY in text.partition("\n")[0].split(","):
+        ours, rows = made.splitlines(keepends=True), text.splitlines(keepends=True)  # byte for byte
+    else:  # committed before energy_residual_1: compared without it, cell for cell as written
+        ours, rows = cells_as_committed_before_energy(made, text)
     assert "end_reason" not in ours[0]
-    assert ours == lines[: len(ours)] and len(ours) == 46  # the header and the 45 grid rows, byte for byte
+    assert ours == rows[: len(ours)] and len(ours) == 46  # the header and the 45 grid rows

@@ -1,6 +1,5 @@
 """Sweeps through the real console script, grid files, and the claims report."""
 
-import csv
 import json
 import pathlib
 import shutil
@@ -11,13 +10,12 @@ import pytest
 
 from hillmt_mj.analysis import common
 from hillmt_mj.model import files
-from hillmt_mj.sim import energy
 from hillmt_mj.sim.metrics import AGREEMENT_RTOL, NAMES
 from hillmt_mj.studies.check import against, compare
 from hillmt_mj.studies.replication import inconsistency, replicate, report, sampling
 from hillmt_mj.sweeps import provenance, sweep
 from hillmt_mj.sweeps.folder import SweepFolder, read_table
-from tests.helpers import ENERGY, as_committed_before_energy, hillmt
+from tests.helpers import ENERGY, as_committed_before_energy, cells_as_committed_before_energy, hillmt
 
 #: The sensitivity runs' derived column, 100 (a/b - 1) of two peak MT powers (%).
 POWER_CHANGE = "mt_power_change_pct"
@@ -151,18 +149,16 @@ def _same_scaled(made, committed, *, noise, where):
 
 
 def _cells_as_committed(made_path, committed_path) -> bool:
-    """The made table's cells are the committed one's, string for string (its bytes, as written).
+    """The made table is the committed one, byte for byte.
 
     A table committed before the energy balance (issue 40) lacks `energy_residual_1`: the made
-    one's column is checked against the tolerance instead, and left out of the comparison.
+    one's column is checked against the tolerance instead, and the rest compared cell for cell.
     """
-    made, committed = (list(csv.reader(p.read_text().splitlines())) for p in (made_path, committed_path))
-    if ENERGY in made[0] and ENERGY not in committed[0]:
-        at = made[0].index(ENERGY)
-        residuals = [float(row[at]) for row in made[1:] if row[at]]
-        assert residuals and max(map(abs, residuals)) <= energy.ENERGY_RESIDUAL_TOL, made_path
-        made = [row[:at] + row[at + 1 :] for row in made]
-    return made == committed
+    made, committed = made_path.read_text(), committed_path.read_text()
+    if ENERGY in committed.partition("\n")[0].split(","):
+        return made == committed  # a table with the column: byte for byte
+    made_cells, committed_cells = cells_as_committed_before_energy(made, committed)
+    return made_cells == committed_cells
 
 
 def _assert_reference_tables_agree(made, committed, tolerance):
