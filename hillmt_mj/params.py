@@ -121,7 +121,7 @@ class Muscle:
     )
     # A unit on joints or on the paper's load: its own tendon gives length changes only.
     mt_length_at_rest_m: float | None = law_field(
-        None, "m", "De Groote: MT length at rest (m); default slack + L_opt cos(pennation)",
+        None, "m", "De Groote: MT length at rest (m), where not given slack + L_opt cos(pennation)",
         "mt_length_at_rest", "M",
     )
     tendon_strain_at_f_max: float = law_field(
