@@ -68,8 +68,14 @@ def test_sweep_runs_the_law_from_its_options_or_its_grid_file(tmp_path, where):
     assert row["amplification"] == pytest.approx(row["peak_mt_power_W"] / LIMIT_W["degroote2016"], rel=1e-9)
     assert abs(row["energy_residual_1"]) <= energy.ENERGY_RESIDUAL_TOL
     # The table is one `check --against` reruns: the law and its lengths read back from its cells.
-    again = hillmt("check", "--against", str(tmp_path / "o" / "sweep_mujoco.csv"))
+    again = hillmt(
+        "check", "--against", str(tmp_path / "o" / "sweep_mujoco.csv"), "--out", str(tmp_path / "c")
+    )
     assert again.returncode == 0 and again.stdout.splitlines()[-1].startswith("PASS"), again.stdout
+    (checked,) = pd.read_csv(tmp_path / "c" / "check.csv").to_dict("records")
+    # The rerun's energy balance beside the table's: the same run, the same books.
+    assert checked["energy_residual_1_truth"] == pytest.approx(row["energy_residual_1"], rel=1e-9, abs=1e-15)
+    assert checked["energy_residual_1_value"] == pytest.approx(row["energy_residual_1"], rel=1e-6, abs=1e-12)
 
 
 @pytest.mark.parametrize("flag", ["--law paper", "--tendon-slack-length 0.2"])
@@ -104,5 +110,11 @@ def test_check_runs_the_law_on_both_engines_and_fails_a_run_whose_books_do_not_c
     rows = pd.read_csv(tmp_path / "o" / "check.csv")
     assert rows["status"].tolist() == ["failed"] and rows["error"][0].startswith("mujoco: energy balance off")
     # A step that suits it: the books close on both sides and the metrics agree.
-    out = hillmt("check", "--grid", _grid(tmp_path, chatters), *LAW, "--dt", "1e-5")
+    out = hillmt(
+        "check", "--grid", _grid(tmp_path, chatters), *LAW, "--dt", "1e-5", "--out", str(tmp_path / "p")
+    )
     assert out.returncode == 0 and out.stdout.splitlines()[-1].startswith("PASS"), out.stdout
+    (row,) = pd.read_csv(tmp_path / "p" / "check.csv").to_dict("records")
+    # Each side's books, as measured (3.4e-7 on the engine): within the tolerance on both.
+    for side in ("value", "truth"):
+        assert abs(row[f"energy_residual_1_{side}"]) <= energy.ENERGY_RESIDUAL_TOL, row

@@ -46,7 +46,7 @@ def cmd_simulate(args) -> int:
     residual = energy.residual_1(result.trace)
     if energy.problem(residual):
         raise RuntimeError(energy.problem(residual))
-    metrics = result.metrics.as_dict() | {"energy_residual_1": residual}
+    metrics = result.metrics.as_dict() | {energy.ENERGY: residual}
     inputs = {
         # The condition's options, then the load extensions' (the muscle's only where set).
         **{p.name: getattr(params, p.name) for p in CONDITION_OPTIONS + LOAD_EXTENSION_OPTIONS},

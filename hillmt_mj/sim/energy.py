@@ -46,6 +46,8 @@ from hillmt_mj.sim.traces import Trace
 #: the paper grid's worst at 2.5e-4 s, 2.8 times the worst accurate run measured, and some 50 times
 #: below the least of the chattering runs.
 ENERGY_RESIDUAL_TOL = 5e-3
+#: The column a run's residual goes under in a sweep's table (`hillmt simulate` prints it so too).
+ENERGY = "energy_residual_1"
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)

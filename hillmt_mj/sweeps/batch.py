@@ -156,7 +156,7 @@ def _finish(
     if readings and rows[-1]["status"] == "ok":
         # From the trace in hand: a further reading costs no second stepping (issue 29).
         # The run's energy balance is its own, whatever the reading.
-        residual = {"energy_residual_1": rows[-1]["energy_residual_1"]}
+        residual = {energy.ENERGY: rows[-1][energy.ENERGY]}
         read[job.run] = {r: read_at(outcome, *r).as_dict() | residual for r in readings}
     if job.run in keep and not isinstance(outcome, str):
         # Formatted here, so that workers share the cost (a trace is 9,601 rows at dt = 6.25e-5 s).
@@ -184,4 +184,4 @@ def _row(job: Job, engine_name: str, timestep_s: float, outcome) -> dict:
     if off:  # the run does not check out: its numbers are not written
         return {**row, "status": "failed", "error": off}
     ended = {"end_reason": outcome.end_reason, "ended_at_s": outcome.ended_at_s}
-    return {**row, "status": "ok", "error": "", **ended, **metrics, "energy_residual_1": residual}
+    return {**row, "status": "ok", "error": "", **ended, **metrics, energy.ENERGY: residual}

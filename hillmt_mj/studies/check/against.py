@@ -255,7 +255,8 @@ def _row(stored, p: Params, tolerance: float, timestep_s: float | None, floors: 
         problem = str(err)
     if not problem:  # the run checks itself as the sweep's did (`sim.energy`)
         trace = derive(states)
-        problem = energy.problem(energy.residual_1(trace))
+        row[f"{energy.ENERGY}_value"] = residual = energy.residual_1(trace)
+        problem = energy.problem(residual)
     now_ok = not problem
     row.update(status_value="ok" if now_ok else "failed", status_truth="ok" if was_ok else "failed")
     row["status_scaled"] = 0.0 if now_ok == was_ok else math.inf
@@ -264,6 +265,8 @@ def _row(stored, p: Params, tolerance: float, timestep_s: float | None, floors: 
         mine = summarize(trace).as_dict()
         truth = {m: _stored(stored[m]) for m in NAMES}
         score_metrics(row, mine, truth, rtol=tolerance, metrics=NAMES, floors=floors)
+        if energy.ENERGY in stored:  # a table from before the column has none to show
+            row[f"{energy.ENERGY}_truth"] = _stored(stored[energy.ENERGY])
     return row
 
 

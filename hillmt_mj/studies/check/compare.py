@@ -165,6 +165,8 @@ def compare_batch(
             rows.append(row)
             continue
         score_pair(row, mine, truth, rtol)
+        # Each side's energy balance (both within `energy.ENERGY_RESIDUAL_TOL`, or `_traces` failed it).
+        row[f"{energy.ENERGY}_value"], row[f"{energy.ENERGY}_truth"] = map(energy.residual_1, (mine, truth))
         rows.append(row)
     return rows
 

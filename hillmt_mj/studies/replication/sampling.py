@@ -87,7 +87,7 @@ def reading_tables(
             )
             for job, s in zip(batch, states, strict=True):
                 trace = derive(s)
-                residual = {"energy_residual_1": energy.residual_1(trace)}  # the run's, every reading's
+                residual = {energy.ENERGY: energy.residual_1(trace)}  # the run's, every reading's
                 read[job.run] = {r: read_at(trace, *r).as_dict() | residual for r in READINGS}
             bar.update(len(batch))
     rows: dict[tuple[float, float], list[dict]] = {r: [] for r in READINGS}
