@@ -15,7 +15,7 @@ from hillmt_mj.studies.check import against, compare
 from hillmt_mj.studies.replication import inconsistency, replicate, report, sampling
 from hillmt_mj.sweeps import provenance, sweep
 from hillmt_mj.sweeps.folder import SweepFolder, read_table
-from tests.helpers import hillmt
+from tests.helpers import ENERGY, as_committed_before_energy, cells_as_committed_before_energy, hillmt
 
 #: The sensitivity runs' derived column, 100 (a/b - 1) of two peak MT powers (%).
 POWER_CHANGE = "mt_power_change_pct"
@@ -148,10 +148,28 @@ def _same_scaled(made, committed, *, noise, where):
         assert abs(made - committed) <= noise, (where, made, committed, noise)
 
 
+def _cells_as_committed(made_path, committed_path) -> bool:
+    """The made table is the committed one, byte for byte.
+
+    A table committed before the energy balance (issue 40) lacks `energy_residual_1`: the made
+    one's column is checked against the tolerance instead, and the rest compared cell for cell.
+    """
+    made, committed = made_path.read_text(), committed_path.read_text()
+    if ENERGY in committed.partition("\n")[0].split(","):
+        return made == committed  # a table with the column: byte for byte
+    made_cells, committed_cells = cells_as_committed_before_energy(made, committed)
+    return made_cells == committed_cells
+
+
 def _assert_reference_tables_agree(made, committed, tolerance):
-    """Each metric within the reference's own tolerance (`against`'s, floors scaled alike), all else equal."""
+    """Each metric within the reference's own tolerance (`against`'s, floors scaled alike), all else equal.
+
+    A committed table without `energy_residual_1` (made before issue 40): the made one's is checked
+    against the energy tolerance and left out.
+    """
     floors = against.reference_floors(tolerance)
     inexact = [n for n in NAMES if pd.api.types.is_numeric_dtype(committed[n])]
+    made = as_committed_before_energy(made, committed)
     assert list(made.columns) == list(committed.columns)
     rest = [c for c in committed.columns if c not in inexact and c != POWER_CHANGE]
     pd.testing.assert_frame_equal(made[rest], committed[rest], check_exact=True)
@@ -182,7 +200,7 @@ def test_committed_replication_is_what_the_code_produces(tmp_path):
     out = hillmt("replicate", "--out", str(tmp_path), "--no-progress")
     assert out.returncode == 0, out.stderr
     for name in ENGINE_TABLES:
-        assert (tmp_path / name).read_bytes() == (COMMITTED / name).read_bytes(), name
+        assert _cells_as_committed(tmp_path / name, COMMITTED / name), name
     made, committed = (json.loads((d / "metadata.json").read_text()) for d in (tmp_path, COMMITTED))
     tolerance = against.reference_tolerance(committed)
     tables = SweepFolder(COMMITTED)
