@@ -38,23 +38,27 @@ def cmd_simulate(args) -> int:
             result = run(
                 params, engine_name=args.engine, timestep_s=dt, model_path=model_path, warn=step is None
             )
-        # The engine's run again at half the step: a step that does not resolve it fails, never a
-        # confident wrong answer (`sim.resolution`).
-        change = None
-        if args.engine == "mujoco":
-            change = resolution.step_change_1(result, params, timestep_s=dt, engine_name=args.engine,
-                                              model_path=model_path, warn=False)  # fmt: skip
     except SimulationError as err:
         raise RuntimeError(plausible.unstable(dt, f"MuJoCo: {raw[0]}" if raw else err)) from None
-    reason = None if change is None else resolution.unresolved(change, dt)
-    if reason:
-        raise RuntimeError(reason)
-    for line in ([step] if step else []) + [f"MuJoCo: {m}" for m in raw]:
-        plausible.warn(line)
     # The run checks itself: its energy books must close (`sim.energy`), or it failed.
     residual = energy.residual_1(result.trace)
     if energy.problem(residual):
         raise RuntimeError(energy.problem(residual))
+    # Then the engine's run again at half the step: a step that does not resolve it fails, never a
+    # confident wrong answer (`sim.resolution`).
+    change = None
+    if args.engine == "mujoco":
+        try:
+            change = resolution.step_change_1(
+                result, params, timestep_s=dt, engine_name=args.engine, model_path=model_path, warn=False
+            )
+        except SimulationError as err:
+            raise RuntimeError(plausible.unstable(dt / 2, err)) from None
+        reason = resolution.unresolved(change, dt)
+        if reason:
+            raise RuntimeError(reason)
+    for line in ([step] if step else []) + [f"MuJoCo: {m}" for m in raw]:
+        plausible.warn(line)
     metrics = result.metrics.as_dict() | {energy.ENERGY: residual}
     inputs = {
         # The condition's options, then the load extensions' (the muscle's only where set).
