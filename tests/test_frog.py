@@ -21,7 +21,7 @@ from hillmt_mj.sim import metrics
 from hillmt_mj.sim.metrics import summarize
 from hillmt_mj.sim.runs import run
 from hillmt_mj.sim.traces import derive
-from hillmt_mj.studies.frog import anatomy, frog, outputs, period_study, replay
+from hillmt_mj.studies.frog import anatomy, frog, outputs, paper_check, period_study, replay
 from tests.helpers import HILLMT
 
 #: Issue 32's bounds: no joint more than this far past a limit (rad), nor
@@ -214,7 +214,7 @@ def test_the_held_body_does_not_move(fixed):
 @pytest.mark.parametrize("ema", [0.07, pytest.param(0.05, marks=pytest.mark.slow)])
 def test_the_held_plantaris_reproduces_the_reference_within_half_a_percent(ema):
     swim = frog.simulate(frog.Frog(**frog.PAPER_CHECK, ankle_ema=ema))
-    p = frog.paper_equivalent(swim)
+    p = paper_check.paper_equivalent(swim)
     assert p.ema == pytest.approx(ema, rel=0.05)  # R is the ankle to the web's centre of pressure
     truth = run(p, engine_name="reference")
     # The reference ends where the free ankle lets the CE reach its length floor.

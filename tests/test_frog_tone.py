@@ -9,7 +9,7 @@ import pytest
 
 import hillmt_mj
 from hillmt_mj.sim import unit_state
-from hillmt_mj.studies.frog import anatomy, frog
+from hillmt_mj.studies.frog import anatomy, frog, strokes
 
 
 @pytest.mark.parametrize("paper_plantaris", [False, True])
@@ -92,7 +92,7 @@ def test_the_gait_does_not_hang_on_the_flexor_tone_ratio(ratio):
     from hillmt_mj.studies.frog import gait
 
     swim = frog.simulate(frog.Frog(flexor_tone_ratio=ratio))
-    forward = [s["forward"] for s in gait.power_strokes(swim)]
+    forward = [s["forward"] for s in strokes.power_strokes(swim)]
     if ratio == 1.0:
         assert forward == [True, False, True]
     else:

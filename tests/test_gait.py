@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import hillmt_mj
-from hillmt_mj.studies.frog import anatomy, frog, gait, outputs, replay
+from hillmt_mj.studies.frog import anatomy, frog, gait, outputs, replay, strokes
 
 DT_S = 1e-3
 
@@ -27,9 +27,20 @@ def swim():
 
 
 def _synthetic(
-    qvel_by_dof=None, *, n=501, period_s=0.5, states=None, blade_force_N=None, body=None, condition=None
+    qvel_by_dof=None,
+    *,
+    n=501,
+    period_s=0.5,
+    states=None,
+    blade_force_N=None,
+    body=None,
+    condition=None,
+    com=None,
 ):
-    """A Swim of the real frog at its start pose, with hand-made velocities and forces, DT_S apart."""
+    """A Swim of the real frog at its start pose, with hand-made velocities and forces, DT_S apart.
+
+    com: the centre of mass's speed along x (m/s, shape (n,)); default the torso's.
+    """
     condition = condition or frog.Frog(strokes=1, period_s=period_s)
     m = frog.build(condition)
     time_s = np.arange(n) * DT_S
@@ -39,9 +50,13 @@ def _synthetic(
         qvel[:, dof] = v
     act = np.zeros((n, m.na))
     if blade_force_N is None:
-        blade_force_N, velocity, _, _ = replay.kinematics(m, qpos, qvel, act)
+        replayed = replay.kinematics(m, qpos, qvel, act)
+        blade_force_N, velocity = replayed.force, replayed.velocity
     else:
         velocity = {}
+    torso = np.zeros((n, 2)) if body is None else np.gradient(body, time_s, axis=0)
+    com_velocity = np.zeros((n, 3))
+    com_velocity[:, 0] = torso[:, 0] if com is None else com
     return frog.Swim(
         frog=condition,
         model=m,
@@ -55,6 +70,7 @@ def _synthetic(
         blade_force_N=blade_force_N,
         blade_velocity_m_per_s=velocity,
         kinetics={},
+        com_velocity_m_per_s=com_velocity,
     )
 
 
@@ -86,34 +102,49 @@ def test_time_and_excursion_beyond_a_limit_are_the_hand_made_ones():
     assert worst["worst_beyond_limit_rad"] == pytest.approx(0.1, rel=1e-12)
 
 
-def test_a_stroke_runs_from_the_kinematic_onset_to_the_peak_body_speed():
+def test_a_stroke_runs_from_the_kinematic_onset_to_the_peak_centre_of_mass_speed():
     t = np.arange(501) * DT_S
-    # The left hip extends in a half sine from 0.1 to 0.2 s (peak 10 rad/s), the body's speed
-    # peaks at 0.25 s, the left foot's thrust peaks at 0.13 s: all hand-made.
+    # The left hip extends in a half sine from 0.1 to 0.2 s (peak 10 rad/s), the centre of mass's
+    # speed peaks at 0.25 s, dips to 0.1 m/s at 0.35 s and rises to 0.3 m/s at 0.45 s; the
+    # torso's peaks at 0.15 s (not the stroke's end); the left foot's thrust peaks at 0.13 s.
     w = np.where((t > 0.1) & (t < 0.2), 10.0 * np.sin(np.pi * (t - 0.1) / 0.1), 0.0)
-    speed = 0.5 * np.exp(-(((t - 0.25) / 0.05) ** 2))
+    speed = np.interp(t, [0.0, 0.2, 0.25, 0.35, 0.45, 0.5], [0.0, 0.3, 0.5, 0.1, 0.3, 0.3])
+    torso = 0.9 * np.exp(-(((t - 0.15) / 0.02) ** 2))
     thrust = 0.2 * np.exp(-(((t - 0.13) / 0.02) ** 2))
     body = np.stack([np.cumsum(speed) * DT_S, np.zeros_like(t)], axis=1)
     m = frog.build(frog.Frog(strokes=1))
     forces = {m.site(i).name: np.zeros((len(t), 3)) for i in range(m.nsite)}
     forces["frog_left_foot_drag"][:, 0] = thrust
-    s = _synthetic({_dof(m, "frog_left_hip"): w}, blade_force_N=forces, body=body)
-    s = dataclasses.replace(s, body_velocity_m_per_s=np.stack([speed, np.zeros_like(t)], axis=1))
-    (stroke,) = gait.power_strokes(s)
+    s = _synthetic({_dof(m, "frog_left_hip"): w}, blade_force_N=forces, body=body, com=speed)
+    qpos = s.qpos.copy()
+    qpos[:, m.joint("frog_left_hip").qposadr[0]] += frog.cumulative(w, t)
+    s = dataclasses.replace(s, qpos=qpos, body_velocity_m_per_s=np.stack([torso, np.zeros_like(t)], axis=1))
+    (stroke,) = strokes.power_strokes(s)
     # Onset: w first exceeds 0.1 of its peak at 0.1 + asin(0.1) 0.1 / pi s, to the next sample.
     onset = np.ceil((0.1 + np.arcsin(0.1) * 0.1 / np.pi) / DT_S) * DT_S
     assert stroke["onset_s"] == pytest.approx(onset, abs=1e-12)
     assert stroke["extension_end_s"] == pytest.approx(0.2, abs=1e-12)
+    assert stroke["hip_extension_end_s"] == pytest.approx(0.2, abs=1e-12)  # the hip alone extends
+    assert stroke["extension_duration_s"] == pytest.approx(0.2 - onset, abs=1e-12)
+    assert stroke["hip_peak_speed_rad_per_s"] == pytest.approx(10.0, rel=1e-9)
+    assert stroke["knee_excursion_rad"] == 0.0 and stroke["knee_peak_speed_rad_per_s"] == 0.0
     # The extension: the half sine's integral from the onset, 10 (0.1 / pi) (1 + cos(pi (onset - 0.1) / 0.1)).
     angle = 10.0 * 0.1 / np.pi * (1.0 + np.cos(np.pi * (onset - 0.1) / 0.1))
     assert stroke["extension_angle_rad"] == pytest.approx(angle, rel=1e-4)
+    # The hip's angle is w integrated by hand: its excursion over the extension is the same.
+    assert stroke["hip_excursion_rad"] == pytest.approx(angle, rel=1e-4)
     assert stroke["peak_speed_s"] == pytest.approx(0.25, abs=1e-12)
     assert stroke["peak_speed_m_per_s"] == pytest.approx(0.5)
     assert stroke["peak_thrust_share_of_extension"] == pytest.approx((0.13 - onset) / (0.2 - onset))
+    assert stroke["peak_thrust_N"] == pytest.approx(0.2)
+    # After its peak the centre of mass slows to 0.1 m/s and speeds up again by 0.2 m/s.
+    assert stroke["recovery_speed_rise_m_per_s"] == pytest.approx(0.2, rel=1e-9)
     k = (t >= onset - 1e-12) & (t <= 0.25 + 1e-12)
     impulse = np.trapezoid(thrust[k], t[k])
     assert stroke["thrust_impulse_N_s"] == pytest.approx(impulse, rel=1e-12)
     assert stroke["mean_thrust_N"] == pytest.approx(impulse / (0.25 - onset), rel=1e-12)
+    kick = (t >= onset - 1e-12) & (t <= 0.2 + 1e-12)
+    assert stroke["kick_mean_thrust_N"] == pytest.approx(np.trapezoid(thrust[kick], t[kick]) / (0.2 - onset))
     assert stroke["forward"] is True
 
 
@@ -121,27 +152,27 @@ def test_a_foot_that_only_translates_has_no_rotational_thrust_and_one_that_only_
     m = frog.build(frog.Frog(strokes=1))
     # The body sliding backwards, legs still: the foot translates with it.
     sliding = _synthetic({_dof(m, "frog_x"): -0.2}, n=21)
-    split = gait.thrust_split(sliding)
+    split = strokes.thrust_split(sliding)
     assert np.abs(split["thrust_N"]).min() > 1e-4  # the web meets the water at an angle
     assert not split["rotational_N"].any()
     np.testing.assert_allclose(split["translational_N"], split["thrust_N"], rtol=1e-12, atol=0)
     # The foot turning about its tarsometatarsal joint alone: its proximal joint stays put.
     turning = _synthetic({_dof(m, "frog_left_tmt"): 5.0}, n=21)
-    split = gait.thrust_split(turning)
+    split = strokes.thrust_split(turning)
     assert np.abs(split["thrust_N"]).min() > 1e-4
     np.testing.assert_allclose(split["rotational_N"], split["thrust_N"], rtol=1e-9, atol=0)
     assert np.abs(split["translational_N"]).max() <= 1e-9 * np.abs(split["thrust_N"]).max()
 
 
 def test_the_thrust_split_adds_up_to_the_recorded_thrust_in_a_swim(swim):
-    split = gait.thrust_split(swim)
+    split = strokes.thrust_split(swim)
     whole = split["thrust_N"]
     np.testing.assert_allclose(
         split["translational_N"] + split["rotational_N"], whole, rtol=0, atol=1e-9 * np.abs(whole).max()
     )
     assert np.abs(split["rotational_N"]).max() > 0.1 * np.abs(whole).max()  # both parts are at work
     assert np.abs(split["translational_N"]).max() > 0.1 * np.abs(whole).max()
-    (stroke,) = gait.power_strokes(swim)
+    (stroke,) = strokes.power_strokes(swim)
     assert stroke["translational_thrust_impulse_N_s"] + stroke[
         "rotational_thrust_impulse_N_s"
     ] == pytest.approx(stroke["thrust_impulse_N_s"], rel=1e-9)
@@ -196,10 +227,10 @@ def test_the_joint_attached_plantaris_has_its_constant_arm_over_the_law_of_cosin
     np.testing.assert_allclose(run["gear_ratio"] * run["ema"], 1.0, rtol=1e-12)
     # In the start pose, the foot turned 30 deg from the tarsus: 0.07 x 32.8 mm / 31.73 mm.
     assert run["ema"][0] == pytest.approx(0.07 * 0.0328 / 0.031730, rel=1e-4)
-    strokes = gait.power_strokes(swim)
-    summary = gait.plantaris_ankle_ema(swim, strokes)
+    stroke_list = strokes.power_strokes(swim)
+    summary = gait.plantaris_ankle_ema(swim, stroke_list)
     t = swim.time_s
-    inside = (t >= strokes[0]["onset_s"] - 1e-12) & (t <= strokes[0]["extension_end_s"] + 1e-12)
+    inside = (t >= stroke_list[0]["onset_s"] - 1e-12) & (t <= stroke_list[0]["extension_end_s"] + 1e-12)
     assert summary["min"] == pytest.approx(np.min(arm / lever[inside]), rel=1e-9)
     assert summary["max"] == pytest.approx(np.max(arm / lever[inside]), rel=1e-9)
     assert summary["min"] < summary["max"]  # the foot turns at the tarsometatarsal joint

@@ -44,8 +44,8 @@ def test_the_study_shows_a_bar_a_swim_at_a_time(tmp_path, monkeypatch, capfd):
     """swim-study's swims take minutes: a bar names each, and each period of the sweep, and counts them."""
     swum = []
 
-    def simulate_row(ema, body, *, strokes=3, plantaris_path=True):
-        swum.append((ema, body, plantaris_path))
+    def simulate_row(ema, body, *, strokes=3, plantaris_path=True, acceleration_reaction=False):
+        swum.append((ema, body, plantaris_path, acceleration_reaction))
         return {"ema": ema, "body": body}, None, {"strokes": [], "power_strokes": []}, None
 
     def simulate_period(period_s):
@@ -58,9 +58,16 @@ def test_the_study_shows_a_bar_a_swim_at_a_time(tmp_path, monkeypatch, capfd):
     monkeypatch.setattr(frog_study, "report", lambda out: out / "FROG.md")
     frog_study.run(tmp_path, emas=(0.05,), periods=(0.3, 0.5), progress=True)
     err = capfd.readouterr().err
-    # The two bodies, the plantaris on its joints once, then the periods.
-    assert swum == [(0.05, "free", True), (0.05, "fixed", True), (0.07, "free", False), 0.3, 0.5]
-    assert "swim study" in err and "6/6" in err and "EMA 0.05, body fixed" in err and "period 0.5 s" in err
+    # The two bodies, the plantaris on its joints once, the feet's acceleration reaction once, the periods.
+    assert swum == [
+        (0.05, "free", True, False),
+        (0.05, "fixed", True, False),
+        (0.07, "free", False, False),
+        (0.07, "free", True, True),
+        0.3,
+        0.5,
+    ]
+    assert "swim study" in err and "7/7" in err and "EMA 0.05, body fixed" in err and "period 0.5 s" in err
     assert len(pd.read_csv(tmp_path / "study.csv")) == 2
     assert list(pd.read_csv(tmp_path / period_study.TABLE)["period_s"]) == [0.3, 0.5]
     frog_study.run(tmp_path, emas=(0.05,), periods=(0.3,))

@@ -34,7 +34,7 @@ from hillmt_mj.params import Params
 from hillmt_mj.sim import unit_state
 from hillmt_mj.sim.mjstep import record
 from hillmt_mj.sim.states import States
-from hillmt_mj.studies.frog import anatomy, replay
+from hillmt_mj.studies.frog import anatomy, replay, water
 from hillmt_mj.studies.frog import path as plantaris_path
 from hillmt_mj.studies.frog.anatomy import JOINTS, SIDES
 
@@ -88,6 +88,11 @@ class Frog:
             pose, ankle_ema its EMA in the start pose), the default; False: on
             the joints, with constant moment arms (`muscle_specs`), the paper's
             pulley (FROG.md compares them: joints.csv).
+        acceleration_reaction: each foot's added mass along its web's normal
+            alone, an acceleration reaction (`water`); False (the default): the
+            rigid mass it is in mjcf/frog.xml, in every direction. Not the
+            default: with it the legs strike the mirror plane at 2.5 times the
+            peak foot thrust (FROG.md measures both).
     """
 
     body: str = "free"
@@ -102,6 +107,7 @@ class Frog:
     flexor_tone_ratio: float = anatomy.FLEXOR_TONE_RATIO
     timestep_s: float = 2.5e-5
     plantaris_path: bool = True
+    acceleration_reaction: bool = False
 
     def __post_init__(self):
         if self.body not in BODIES:
@@ -316,6 +322,11 @@ class Swim:
             frame), shape (n, 3); the feet's x components are their thrust.
         blade_velocity_m_per_s: per blade site, its velocity through the water (m/s), shape (n, 3).
         kinetics: per sample, the energy terms of `outputs.budget` (J or W), each shape (n,).
+        com_velocity_m_per_s: the frog's centre of mass's velocity (m/s, world), shape (n, 3),
+            its feet's added mass left out (`replay.Replay`).
+        reaction_force_N: per foot web site, the water's acceleration reaction on it (N, world), shape (n, 3).
+        applied_N: each foot's force `water.AccelerationReaction` applied (N, world), shape
+            (n, 2, 3), left then right; None with the rigid added mass.
     """
 
     frog: Frog
@@ -330,6 +341,9 @@ class Swim:
     blade_force_N: dict
     blade_velocity_m_per_s: dict
     kinetics: dict
+    com_velocity_m_per_s: np.ndarray | None = None
+    reaction_force_N: dict | None = None
+    applied_N: np.ndarray | None = None
 
 
 def simulate(frog: Frog) -> Swim:
@@ -341,14 +355,27 @@ def simulate(frog: Frog) -> Swim:
     m = build(frog)
     d = mujoco.MjData(m)
     units = {u.prefix: u for u in hillmt_mj.Controller(m).units}
-    controller = hillmt_mj.Controller(m, excitation=schedules(frog, units))
+    reaction = (
+        water.AccelerationReaction(
+            m, added_mass_kg=anatomy.FOOT_ADDED_MASS_KG, sample_every=frog.sample_every
+        )
+        if frog.acceleration_reaction
+        else None
+    )
+    controller = hillmt_mj.Controller(m, excitation=schedules(frog, units), then=reaction)
     for prefix in units:
         spec = spec_of(frog, prefix)
         hillmt_mj.set_unit_state(m, d, prefix, activation=resting_activation(frog, spec))
     recording = record(m, d, controller, t_end_s=frog.t_end_s, sample_every=frog.sample_every)
     qpos, qvel, act = recording
     time_s = recording.time_s
-    blades, velocities, normals, kinetics = replay.kinematics(m, qpos, qvel, act)
+    applied = None
+    if reaction is not None:
+        with hillmt_mj.installed(controller, d):
+            mujoco.mj_forward(m, d)  # the last sample's step start, which no step follows
+        applied = reaction.applied(len(time_s))
+    replayed = replay.kinematics(m, qpos, qvel, act, applied=applied)
+    blades, velocities, normals = replayed.force, replayed.velocity, replayed.normal
     feet = {side: anatomy.FOOT.site.format(side=side) for side in SIDES}
     states = {}
     for j, (prefix, unit) in enumerate(units.items()):
@@ -395,7 +422,10 @@ def simulate(frog: Frog) -> Swim:
         body_velocity_m_per_s=velocity,
         blade_force_N=blades,
         blade_velocity_m_per_s=velocities,
-        kinetics=kinetics,
+        kinetics=replayed.terms,
+        com_velocity_m_per_s=replayed.com_velocity_m_per_s,
+        reaction_force_N=replayed.reaction_force_N,
+        applied_N=applied,
     )
 
 
@@ -450,43 +480,3 @@ PAPER_CHECK = dict(
     period_s=0.6,
     plantaris_path=False,
 )
-
-
-def paper_equivalent(swim: Swim, *, side: str = "left") -> Params:
-    """The paper's condition that a held plantaris (`PAPER_CHECK`) is, read from its model.
-
-    With only the ankle free, the tarsus and foot turn about it as the
-    paper's pulley: virtual mass m = I / R^2 (I the ankle's inertia, R the
-    ankle to the web's centre of pressure), EMA = r / R. The web's normal
-    makes an angle phi with the arc it sweeps, so its blade feels the speed
-    v cos(phi) and pushes with the arm R cos(phi): beta |cos(phi)|^3.
-
-    Raises:
-        ValueError: the swim is not of the PAPER_CHECK kind.
-    """
-    m = swim.model
-    if m.nv != 2:
-        raise ValueError(f"paper_equivalent needs the ankles alone free (Frog(**PAPER_CHECK)), got nv={m.nv}")
-    d = mujoco.MjData(m)
-    mujoco.mj_forward(m, d)
-    ankle = m.joint(joint_name(side, "ankle"))
-    site = m.site(anatomy.FOOT.site.format(side=side)).id
-    arm = d.site_xpos[site] - d.xanchor[ankle.id]
-    big_r = float(np.linalg.norm(arm))
-    tangent = np.cross(d.xaxis[ankle.id], arm) / big_r
-    normal = d.site_xmat[site].reshape(3, 3) @ np.array(anatomy.FOOT.normal)
-    cos_phi = abs(float(tangent @ normal))
-    full = np.zeros((m.nv, m.nv))
-    mujoco.mj_fullM(m, d, full)
-    inertia = float(full[ankle.dofadr[0], ankle.dofadr[0]])
-    r = swim.frog.ankle_ema * anatomy.ANKLE_OUT_LEVER_M
-    return Params(
-        **dataclasses.asdict(next(s.muscle for s in muscle_specs(swim.frog) if s.name == "plantaris")),
-        mass_kg=inertia / big_r**2,
-        beta_kg_per_m=anatomy.FOOT.beta_kg_per_m * cos_phi**3,
-        ema=r / big_r,
-        in_lever_m=r,
-        onset_s=anatomy.EXTENSOR_ONSET_S,
-        duration_s=swim.frog.extensor_burst_s,
-        t_end_s=swim.frog.t_end_s,
-    )

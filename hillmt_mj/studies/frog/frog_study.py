@@ -35,11 +35,12 @@ UNIT, MIRROR = "left/plantaris/", "right/plantaris/"
 #: Every this many steps go into the trace and budget tables.
 TABLE_EVERY = 10
 #: The budget's parts (`outputs.Budget`) and their labels.
-BUDGET_LABELS = {"see_energy_J": "SEE elastic energy", "kinetic_J": "kinetic (added mass in)",
+BUDGET_LABELS = {"see_energy_J": "SEE elastic energy", "kinetic_J": "kinetic (the frog's)",
                  "spring_J": "joints' springs and tissue", "damping_J": "joints' damping",
-                 "drag_J": "drag (into the water)", "limit_J": "soft stops and contacts"}  # fmt: skip
+                 "drag_J": "drag (into the water)", "added_mass_J": "feet's added mass (into the water)",
+                 "limit_J": "soft stops and contacts"}  # fmt: skip
 BUDGET_PARTS = tuple(BUDGET_LABELS)
-BUDGET_COLORS = (COLORS["see"], COLORS["inertial"], "#984ea3", "0.6", COLORS["drag"], "#1a9641")
+BUDGET_COLORS = (COLORS["see"], COLORS["inertial"], "#984ea3", "0.6", COLORS["drag"], "#80b1d3", "#1a9641")
 BODY_STYLES = {"fixed": {"color": "0.45", "ls": "--"}, "free": {"color": "#1a9641", "ls": "-"}}
 
 
@@ -49,11 +50,26 @@ def _trace_columns(frame: pd.DataFrame) -> pd.DataFrame:
     return frame[keep]
 
 
-def simulate_row(ema: float, body: str, *, strokes: int = 3, plantaris_path: bool = True):
+def simulate_row(
+    ema: float,
+    body: str,
+    *,
+    strokes: int = 3,
+    plantaris_path: bool = True,
+    acceleration_reaction: bool = False,
+):
     """One condition: (its study.csv row, the Swim, its summary, its Budget)."""
     from hillmt_mj.studies.frog import frog, outputs
 
-    swim = frog.simulate(frog.Frog(body=body, ankle_ema=ema, strokes=strokes, plantaris_path=plantaris_path))
+    swim = frog.simulate(
+        frog.Frog(
+            body=body,
+            ankle_ema=ema,
+            strokes=strokes,
+            plantaris_path=plantaris_path,
+            acceleration_reaction=acceleration_reaction,
+        )
+    )
     summary = outputs.summary(swim)
     budget = outputs.budget(swim)
     left, right = summary["units"][UNIT], summary["units"][MIRROR]
@@ -85,6 +101,7 @@ def simulate_row(ema: float, body: str, *, strokes: int = 3, plantaris_path: boo
         "timestep_s": swim.frog.timestep_s,
         "units": len(swim.states),
         "plantaris_path": plantaris_path,
+        "acceleration_reaction": acceleration_reaction,
         "ankle_at_first_cycle_end_rad": float(
             swim.qpos[
                 np.searchsorted(swim.time_s, swim.frog.period_s - 1e-9),
@@ -109,12 +126,16 @@ def run(out: pathlib.Path, *, emas=EMAS, periods=period_study.PERIODS_S, progres
     out.mkdir(parents=True, exist_ok=True)
     rows, stroke_rows = [], []
     conditions = [(ema, body) for ema in emas for body in BODY_NAMES]
-    steps = len(conditions) + len(periods) + 2
+    steps = len(conditions) + len(periods) + 3
     with notice.bar(total=steps, desc="swim study", unit="step", progress=progress) as bar:
         _swims(out, conditions, rows, stroke_rows, outputs, bar)
         bar.set_postfix_str("the plantaris on its joints")
         joints = simulate_row(TRACE_EMA, "free", strokes=JOINTS_STROKES, plantaris_path=False)[0]
         _write_csv(out / "joints.csv", pd.DataFrame([joints]))
+        bar.update(1)
+        bar.set_postfix_str("the feet's added mass along the normal alone")
+        reaction = simulate_row(TRACE_EMA, "free", acceleration_reaction=True)[0]
+        _write_csv(out / "reaction.csv", pd.DataFrame([reaction]))
         bar.update(1)
         period_study.sweep(out, bar, periods=periods)
         bar.set_postfix_str("figures and FROG.md")
@@ -144,7 +165,7 @@ def _swims(out: pathlib.Path, conditions, rows: list, stroke_rows: list, outputs
 
 
 def _power(stroke: dict) -> dict:
-    """A power stroke's fields for strokes.csv (`gait.power_strokes`; NaN where a cycle has no extension)."""
+    """A power stroke's fields for strokes.csv (`strokes.power_strokes`; NaN where there is no extension)."""
     return {k: (np.nan if v is None else v) for k, v in stroke.items() if k != "forward"}
 
 
@@ -368,8 +389,9 @@ def render(out: pathlib.Path) -> str:
         "",
         f"The frog's own mass is {free.body_mass_kg * 1e3:.2f} g; the feet carry"
         f" {free.feet_added_mass_kg * 1e3:.2f} g of added mass more (the",
-        "paper's 3 g virtual foot), which in MuJoCo is real mass in every direction, and the torso's",
-        "added mass is its slide's armature (SOURCES.md).",
+        "paper's 3 g virtual foot), by default real mass in every direction (the acceleration reaction",
+        "along the web's normal alone is measured below, not the default), and the torso's added mass",
+        "is its slide's armature (SOURCES.md).",
         "",
         "## The question: does a moving body move the plantaris between attenuating and amplifying?",
         "",
@@ -386,42 +408,12 @@ def render(out: pathlib.Path) -> str:
         "",
         "![body speed and foot thrust](swim.png)",
         "",
-        "## Against published frogs",
-        "",
-        f"Body free, plantaris EMA {TRACE_EMA:g} (the frog's default); the model's foot numbers are the left",
-        "foot's (the right is its mirror). Thrust is the water's force on the foot web along the torso's",
-        "heading. Every stroke number is under Richards (2008)'s definitions, as `gait.power_strokes`",
-        "reads them: a stroke runs from its onset, read from the joints, to the peak body speed, and",
-        "its extension from that onset until the legs stop extending; the model's value is the mean",
-        "over every stroke after the first (which starts from rest). The *Rana* rows compare across",
-        "species; the Johansson & Lauder row is their synchronous kick, the model's gait.",
-        "",
-        *published.comparison(free),
-        "",
-        "Notes on the comparison:",
-        "",
-        "- Richards 2008's 0.28–1.2 m/s are the speeds of the strokes analysed, not peak stroke speeds;",
-        "  the model's is its peak. Body lengths use the assumed SVL of 65 mm (the BL definition of",
-        "  Richards 2010 was not seen).",
-        "- The foot's thrust impulse is split additively by the source of the web's velocity: the",
-        "  tarsometatarsal joint's own motion (translational) and the foot's turning about it",
-        "  (rotational). Richards 2008's rotation is also the foot's about its long axis, which the",
-        "  planar model lacks; its definitions beyond the abstract could not be read (gait.py says so).",
-        "- Johansson & Lauder's and Stamhuis & Nauwelaerts' are DPIV (vortex) estimates in ranid frogs",
-        "  (*Rana pipiens*, *R. esculenta*); Nauwelaerts et al.'s timing is *R. esculenta*'s. Whether",
-        "  Stamhuis & Nauwelaerts' 0.10 N is per foot or per frog is not stated in the abstract read,",
-        "  nor whether Richards 2008's peak is per foot; both readings are given.",
-        "- Where the model is outside a range, nothing was tuned to bring it in. The likely reasons: the",
-        "  muscles other than the plantaris are assumed in size, the excitation timing and the",
-        "  activation time constant are assumed (no *Xenopus* EMG timing could be read), the foot has",
-        "  no long-axis rotation, and the drag coefficients of legs and torso are assumed (SOURCES.md).",
-        "",
-        "Per stroke, body free, EMA " + f"{TRACE_EMA:g}:",
-        "",
-        *published.power_stroke_rows(
-            strokes[(strokes["body"] == "free") & np.isclose(strokes["ema"], TRACE_EMA)]
+        *published.against(
+            free,
+            strokes[(strokes["body"] == "free") & np.isclose(strokes["ema"], TRACE_EMA)],
+            next(pd.read_csv(out / "reaction.csv").itertuples()),
+            ema=TRACE_EMA,
         ),
-        "",
     ]
     lines += ["", *period_study.section(out, default_s=free.period_s)]
     lines += [
@@ -429,14 +421,15 @@ def render(out: pathlib.Path) -> str:
         "## The energy budget",
         "",
         f"Running totals over the run, all {free.units} units and both legs: the CEs' net work goes into SEE",
-        "elastic energy, the frog's kinetic energy (added masses included), the joints' springs and",
-        "passive tissue, their damping, the water (every blade element) and the soft stops and",
-        "contacts; the residual is what they",
+        "elastic energy, the frog's kinetic energy (the torso's added mass in), the joints' springs and",
+        "passive tissue, their damping, the water (every blade element's drag, and the feet's added",
+        "mass: the work of their acceleration reaction, negative while the water gives it back) and the",
+        "soft stops and contacts; the residual is what they",
         "leave unexplained. At the end of the run (mJ):",
         "",
-        "| EMA | body | CE work | SEE | kinetic | springs | damping | drag | limits | residual"
-        " | closure (max residual / max CE work) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| EMA | body | CE work | SEE | kinetic | springs | damping | drag | feet's added mass | limits"
+        " | residual | closure (max residual / max CE work) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for ema in emas:
         for body in ("fixed", "free"):
@@ -470,7 +463,7 @@ def render(out: pathlib.Path) -> str:
         "- `study.csv`: one row per EMA and body: the left plantaris' metrics (first power stroke) and",
         "  max CE strain, the body's motion, the validation numbers and the energy budget at the end.",
         "- `strokes.csv`: per run and stroke cycle, the body displacement, peak speed and thrust",
-        "  impulse, and the power stroke under Richards 2008's definitions (`gait.power_strokes`).",
+        "  impulse, and the power stroke under Richards 2008's definitions (`strokes.power_strokes`).",
         f"- `traces_{{free,fixed}}.csv`: at EMA {TRACE_EMA:g}, every {TABLE_EVERY}th sample of",
         "  `outputs.trace_frame`: the body, the feet's thrust, the joints and the left plantaris",
         "  (the other units' columns are left out, to keep the tables small).",

@@ -1,21 +1,9 @@
-"""The frog's gait under published definitions: limits, strokes, thrust split, contacts, timing, EMA, mass.
+"""The frog's gait under published definitions: limits, contacts, activation overlap, EMA, mass.
 
 Every function reads only a `frog.Swim`, so it measures any frog that
 describes (joints held or free, units on joints or spatial tendons, the body
-free or fixed), replaying the recorded states in a scratch mjData.
-
-Sources searched for Richards (2008, J Exp Biol 211:3181-3194, "The
-kinematic determinants of anuran swimming performance: an inverse and
-forward dynamics approach"): only its abstract could be read (the journal's
-pages; the library holds no full text). It says: "A blade element approach
-was used to estimate thrust produced by both translational and rotational
-components of foot velocity", net thrust impulse "from rotational foot
-motion ... ranging from 6.1 to 29.3 N ms, compared with a range of -7.0 to
-4.1 N ms from foot translation", and "thrust from the foot was positive for
-the first half of the power stroke, but negative for the second half". The
-Methods' definitions of a stroke's onset, of the extension phase and of the
-translational/rotational split (Fig. 3) were NOT found; the definitions
-here are assumptions, stated in each function.
+free or fixed), replaying the recorded states in a scratch mjData. The
+power strokes (Richards 2008's definitions) are `strokes`'.
 """
 
 from __future__ import annotations
@@ -24,70 +12,17 @@ import mujoco
 import numpy as np
 
 from hillmt_mj.studies.frog import anatomy, replay
-from hillmt_mj.studies.frog.anatomy import JOINTS, SIDES
-from hillmt_mj.studies.frog.frog import PREFIX, Swim, joint_name, resting_activation, spec_of
+from hillmt_mj.studies.frog.anatomy import SIDES
+from hillmt_mj.studies.frog.frog import PREFIX, Swim, resting_activation, spec_of
+from hillmt_mj.studies.frog.strokes import cycles, foot_thrust_N, free_joints, has, power_strokes
 
 #: The mirror plane each leg touches where it would touch the other leg (mjcf/frog.xml: a half-plane a leg).
 MIRROR_GEOMS = ("frog_mirror_left", "frog_mirror_right")
-#: A stroke's onset: the summed extension velocity rises through this share of its cycle's peak (1).
-ONSET_SHARE = 0.1
 #: A unit is "active" while its activation exceeds this share of its own peak over the run (1).
 ACTIVE_SHARE = 0.05
-#: The leg joints whose extension velocities sum to the leg's extension (`power_strokes`).
-EXTENSION_JOINTS = ("hip", "knee", "ankle")
-#: `power_strokes`' fields other than "forward", each None for a cycle with no extension.
-STROKE_FIELDS = tuple(
-    "onset_s extension_end_s extension_angle_rad peak_speed_s peak_speed_m_per_s"
-    " peak_thrust_share_of_extension mean_thrust_N thrust_impulse_N_s"
-    " rotational_thrust_impulse_N_s translational_thrust_impulse_N_s".split()
-)
 #: Richards & Clemente (2013): the plantaris' ankle EMA and its gear ratio 1/EMA in frogs.
 PUBLISHED_ANKLE_EMA = (0.050, 0.087)
 PUBLISHED_GEAR_RATIO = (11.5, 20.0)
-
-
-def heading(swim: Swim) -> np.ndarray:
-    """The torso's forward direction in the world (x, y, 0) at every sample, shape (n, 3).
-
-    Always +x: the torso slides along x alone (the kick is symmetric, mjcf/frog.xml).
-    """
-    return np.tile([1.0, 0.0, 0.0], (len(swim.time_s), 1))
-
-
-def foot_thrust_N(swim: Swim) -> dict[str, np.ndarray]:
-    """Each foot's thrust (N): the water's force on its web along the torso's heading, shape (n,)."""
-    forward = heading(swim)
-    return {
-        side: np.einsum("ij,ij->i", swim.blade_force_N[anatomy.FOOT.site.format(side=side)], forward)
-        for side in SIDES
-    }
-
-
-def body_speed_m_per_s(swim: Swim) -> np.ndarray:
-    """The torso's speed along its heading (m/s), shape (n,)."""
-    v = np.concatenate([swim.body_velocity_m_per_s, np.zeros((len(swim.time_s), 1))], axis=1)
-    return np.einsum("ij,ij->i", v, heading(swim))
-
-
-def _free_joints(swim: Swim, side: str, joints=JOINTS):
-    """The side's leg joints the model still has (held ones are welded away), as MjModel joint views."""
-    m = swim.model
-    return [m.joint(joint_name(side, j)) for j in joints if _has(m.joint, joint_name(side, j))]
-
-
-def _has(find, name: str) -> bool:
-    """Whether the model holds the object `find` (model.joint, .geom, .body) looks up by name."""
-    try:
-        find(name)
-    except KeyError:
-        return False
-    return True
-
-
-def _cycles(swim: Swim) -> list[np.ndarray]:
-    """Each stroke cycle's sample indices, [k period, (k + 1) period] (the last sample shared)."""
-    t, p = swim.time_s, swim.frog.period_s
-    return [np.flatnonzero((t >= k * p - 1e-9) & (t <= (k + 1) * p + 1e-9)) for k in range(swim.frog.strokes)]
 
 
 def _duration_s(flags: np.ndarray, t: np.ndarray) -> float:
@@ -111,7 +46,7 @@ def joint_limits(swim: Swim) -> dict:
     m, t = swim.model, swim.time_s
     out = {}
     for side in SIDES:
-        for j in _free_joints(swim, side):
+        for j in free_joints(swim, side):
             q = swim.qpos[:, j.qposadr[0]]
             low, high = m.jnt_range[j.id]
             past = np.maximum(np.maximum(low - q, q - high), 0.0)
@@ -136,144 +71,9 @@ def worst_limits(limits: dict, swim: Swim) -> dict:
     }
 
 
-def extension_velocity_rad_per_s(swim: Swim, *, side: str = "left") -> np.ndarray:
-    """The leg's summed extension velocity (rad/s), shape (n,): hip + knee + ankle qvel, the free ones.
-
-    Every leg joint of mjcf/frog.xml extends in its positive sense on both sides.
-    """
-    joints = _free_joints(swim, side, EXTENSION_JOINTS)
-    return swim.qvel[:, [j.dofadr[0] for j in joints]].sum(axis=1)
-
-
-def thrust_split(swim: Swim, *, side: str = "left") -> dict[str, np.ndarray]:
-    """The foot's thrust (N) split additively by the source of its web's velocity, each shape (n,).
-
-    The web's centre of pressure c moves at v = v_P + w x (c - P): v_P, the
-    translation of the foot's proximal (tarsometatarsal) joint P, the foot
-    body's frame origin (held or not); w x (c - P), the foot's rotation
-    about it (w its angular velocity, yaw and every leg joint included).
-    The blade's force F(v_n) = -beta |v_n| v_n along its normal n is not
-    linear in v_n = v_P.n + (w x (c - P)).n, so any split is a choice; this
-    one is additive: each part is the thrust times its component's share of
-    v_n (0 where v_n = 0, as the force), so the parts sum to the whole to
-    rounding. Richards 2008's own split was not found (module docstring).
-
-    Returns:
-        {"thrust_N": the recorded thrust (`foot_thrust_N`),
-        "translational_N", "rotational_N": its parts}, along the torso's heading.
-    """
-    from hillmt_mj.model import readback
-    from hillmt_mj.physics import muscle
-
-    m = swim.model
-    site = m.site(anatomy.FOOT.site.format(side=side)).id
-    drag = next(dr for dr in readback.find_drags(m) if dr.site == site)
-    foot = m.body(f"{PREFIX}{side}_foot").id
-    d = mujoco.MjData(m)
-    n = len(swim.time_s)
-    v_p, v_rot, normal = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
-    res = np.zeros(6)
-    for k in range(n):
-        d.qpos[:], d.qvel[:] = swim.qpos[k], swim.qvel[k]
-        mujoco.mj_kinematics(m, d)
-        mujoco.mj_comPos(m, d)
-        mujoco.mj_comVel(m, d)
-        # rot:lin at the foot's frame origin, world orientation
-        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_XBODY, foot, res, 0)
-        v_p[k] = res[3:]
-        v_rot[k] = np.cross(res[:3], d.site_xpos[site] - d.xpos[foot])
-        normal[k] = d.site_xmat[site].reshape(3, 3) @ np.asarray(drag.normal)
-    along_p = np.einsum("ij,ij->i", v_p, normal)
-    along_rot = np.einsum("ij,ij->i", v_rot, normal)
-    along = along_p + along_rot
-    force = muscle.drag_force(along, beta_kg_per_m=drag.beta_kg_per_m) * np.einsum(
-        "ij,ij->i", normal, heading(swim)
-    )
-    moving = along != 0.0
-    return {
-        "thrust_N": foot_thrust_N(swim)[side],
-        "translational_N": force * np.divide(along_p, along, out=np.zeros(n), where=moving),
-        "rotational_N": force * np.divide(along_rot, along, out=np.zeros(n), where=moving),
-    }
-
-
-def power_strokes(swim: Swim) -> list[dict]:
-    """Each cycle's power stroke under Richards 2008's definition: from its onset to the peak body speed.
-
-    From the left leg's and the body's kinematics, never the excitation
-    schedule (assumed definitions: module docstring):
-    - onset_s: w(t), the left leg's summed hip + knee + ankle extension
-      velocity (`extension_velocity_rad_per_s`), peaks in the cycle; the
-      onset is the start of the run of samples around that peak where w
-      exceeds ONSET_SHARE (0.1) of it (the cycle's start if w is above it
-      there already);
-    - extension_end_s: the first sample after the peak where w falls back
-      to <= 0 (the summed extension angle peaks), else the cycle's end;
-    - extension_angle_rad: the summed extension over it, w's integral (rad);
-    - peak_speed_s, peak_speed_m_per_s: the body's peak speed along its
-      heading between the onset and the recovery's onset (the first sample
-      after the extension where w falls below -ONSET_SHARE of its peak),
-      else the cycle's end (s, m/s): the stroke's end (later, the torso's
-      speed spikes as the legs fold: not the power stroke's);
-    - peak_thrust_share_of_extension: (time of the left foot's peak thrust
-      within the extension - onset) / (extension_end - onset) (1);
-    - mean_thrust_N: the left foot's thrust averaged over the stroke, onset
-      to peak speed (N; None for a stroke of no duration: a held body);
-    - thrust_impulse_N_s, translational_thrust_impulse_N_s,
-      rotational_thrust_impulse_N_s: the left foot's thrust and its two
-      parts (`thrust_split`) integrated over the stroke (N s, trapezoid);
-    - forward: whether the body moved forward over the whole cycle (its
-      displacement along its heading at the cycle's start > 0).
-    A cycle whose leg never extends (w <= 0 throughout) has None for all but forward.
-
-    Returns:
-        One dict per cycle.
-    """
-    t = swim.time_s
-    w = extension_velocity_rad_per_s(swim, side="left")
-    speed = body_speed_m_per_s(swim)
-    split = thrust_split(swim, side="left")
-    forward_dir = heading(swim)[:, :2]
-    out = []
-    for k in _cycles(swim):
-        first, last = int(k[0]), int(k[-1])
-        moved = float((swim.body_position_m[last] - swim.body_position_m[first]) @ forward_dir[first])
-        stroke = dict.fromkeys(STROKE_FIELDS)
-        stroke["forward"] = moved > 0.0
-        peak = first + int(np.argmax(w[k]))
-        if w[peak] > 0.0:
-            below = np.flatnonzero(w[first:peak] <= ONSET_SHARE * w[peak])
-            onset = first + (int(below[-1]) + 1 if len(below) else 0)
-            falls = np.flatnonzero(w[peak : last + 1] <= 0.0)
-            end = peak + int(falls[0]) if len(falls) else last
-            folds = np.flatnonzero(w[end : last + 1] < -ONSET_SHARE * w[peak])
-            recovery = end + int(folds[0]) if len(folds) else last
-            fastest = onset + int(np.argmax(speed[onset : recovery + 1]))
-            top = onset + int(np.argmax(split["thrust_N"][onset : end + 1]))
-            s = slice(onset, fastest + 1)
-            duration = float(t[fastest] - t[onset])
-            impulse = {name: float(np.trapezoid(v[s], t[s])) for name, v in split.items()}
-            stroke.update(
-                onset_s=float(t[onset]),
-                extension_end_s=float(t[end]),
-                extension_angle_rad=float(np.trapezoid(w[onset : end + 1], t[onset : end + 1])),
-                peak_speed_s=float(t[fastest]),
-                peak_speed_m_per_s=float(speed[fastest]),
-                peak_thrust_share_of_extension=(
-                    float((t[top] - t[onset]) / (t[end] - t[onset])) if end > onset else None
-                ),
-                mean_thrust_N=impulse["thrust_N"] / duration if duration > 0 else None,
-                thrust_impulse_N_s=impulse["thrust_N"],
-                rotational_thrust_impulse_N_s=impulse["rotational_N"],
-                translational_thrust_impulse_N_s=impulse["translational_N"],
-            )
-        out.append(stroke)
-    return out
-
-
 def mirror_geoms(model: mujoco.MjModel) -> set[int]:
     """The mirror plane's geoms in this model (`MIRROR_GEOMS`, one half-plane a leg)."""
-    return {model.geom(name).id for name in MIRROR_GEOMS if _has(model.geom, name)}
+    return {model.geom(name).id for name in MIRROR_GEOMS if has(model.geom, name)}
 
 
 #: Each leg's contact partners, as `contact_forces` names them.
@@ -314,6 +114,9 @@ def contact_forces(swim: Swim) -> dict[str, dict[str, float]]:
             mujoco.mj_fwdVelocity(m, d)
             for dr in drags:
                 replay.push(d, dr, swim.blade_force_N[m.site(dr.site).name][k])
+            d.qfrc_applied[:] = 0.0
+            if swim.applied_N is not None:
+                replay.apply_feet(m, d, swim.applied_N[k])
             replay.finish(m, d, units)
             now = {side: dict.fromkeys(PARTNERS, 0.0) for side in SIDES}
             for i in range(d.ncon):
@@ -371,7 +174,7 @@ def activation_overlap(swim: Swim) -> list[float]:
         if rise > 0.0:
             active[spec.group] |= a - rest > ACTIVE_SHARE * rise
     both = active["extensor"] & active["flexor"]
-    return [_duration_s(both[k], t[k]) / period for k in _cycles(swim)]
+    return [_duration_s(both[k], t[k]) / period for k in cycles(swim)]
 
 
 def ankle_ema_over_run(swim: Swim, *, side: str = "left") -> dict[str, np.ndarray]:
@@ -395,7 +198,7 @@ def ankle_ema_over_run(swim: Swim, *, side: str = "left") -> dict[str, np.ndarra
     m = swim.model
     units = {u.prefix: u for u in readback.find_units(m)}
     unit = units.get(f"{side}/plantaris/")
-    joints = _free_joints(swim, side, ("ankle",))
+    joints = free_joints(swim, side, ("ankle",))
     if unit is None or not joints:
         raise ValueError(f"ankle_ema_over_run needs the {side} plantaris and a free {side} ankle")
     ankle = joints[0]
@@ -469,11 +272,11 @@ def masses(swim: Swim) -> dict:
         "added_mass_kg": {"feet", "torso_x"}, "model_mass_kg"}.
     """
     m = swim.model
-    feet = sum(_has(m.body, f"{PREFIX}{side}_foot") for side in SIDES)
+    feet = sum(has(m.body, f"{PREFIX}{side}_foot") for side in SIDES)
     total = float(m.body_mass[1:].sum())
     slides = {
         f"torso_{axis}": float(m.dof_armature[m.joint(PREFIX + axis).dofadr[0]])
-        if _has(m.joint, PREFIX + axis)
+        if has(m.joint, PREFIX + axis)
         else None
         for axis in ("x",)
     }

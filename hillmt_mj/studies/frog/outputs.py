@@ -12,7 +12,7 @@ from hillmt_mj.sim.traces import derive
 from hillmt_mj.studies.frog import anatomy, gait
 from hillmt_mj.studies.frog.anatomy import JOINTS, SIDES
 from hillmt_mj.studies.frog.frog import PREFIX, Swim, cumulative, joint_name
-from hillmt_mj.studies.frog.gait import body_speed_m_per_s, foot_thrust_N, heading  # noqa: F401 (their old home)
+from hillmt_mj.studies.frog.strokes import body_speed_m_per_s, com_speed_m_per_s, foot_thrust_N
 
 
 def stroke_windows(swim: Swim) -> list[tuple[float, float]]:
@@ -107,30 +107,51 @@ def strokes(swim: Swim) -> list[dict]:
     return out
 
 
-def validation(swim: Swim, power_strokes: list[dict]) -> dict:
-    """The numbers docs/frog/FROG.md sets beside published frogs (N, N s, 1), the left foot's.
+#: `validation`'s means over the later strokes: its key -> `strokes.power_strokes`' field.
+PER_STROKE = {
+    "com_peak_speed_m_per_s": "peak_speed_m_per_s",
+    "peak_foot_thrust_N": "peak_thrust_N",
+    "mean_foot_thrust_over_stroke_N": "mean_thrust_N",
+    "kick_mean_foot_thrust_N": "kick_mean_thrust_N",
+    "extension_duration_s": "extension_duration_s",
+    "peak_thrust_share_of_extension": "peak_thrust_share_of_extension",
+    "peak_thrust_share_of_hip_extension": "peak_thrust_share_of_hip_extension",
+    "peak_total_force_share_of_hip_extension": "peak_total_force_share_of_hip_extension",
+    "rotational_thrust_impulse_N_s": "rotational_thrust_impulse_N_s",
+    "translational_thrust_impulse_N_s": "translational_thrust_impulse_N_s",
+    "recovery_speed_rise_m_per_s": "recovery_speed_rise_m_per_s",
+    **{f"{j}_{w}": f"{j}_{w}" for j in JOINTS for w in ("excursion_rad", "peak_speed_rad_per_s")},
+}
 
-    Each is under the published definition: the stroke runs from its onset to
-    the peak body speed and the extension is read from the joints
-    (`gait.power_strokes`, Richards 2008). The per-stroke numbers are the
-    mean over every stroke after the first (the first starts from rest);
-    with one stroke, that stroke's.
+
+def validation(swim: Swim, power_strokes: list[dict]) -> dict:
+    """The numbers docs/frog/FROG.md sets beside published frogs (SI), the left foot's.
+
+    Each is under the published definition (`strokes.power_strokes`: the
+    stroke runs from its onset to the peak centre-of-mass speed, Richards
+    2008): the mean over every stroke after the first (the first starts from
+    rest; with one stroke, that stroke's), and for the peak COM speed, the
+    peak foot thrust and the recovery's rise in speed their least and largest
+    over those strokes too.
     """
     later = [s for s in power_strokes[1:] if s["onset_s"] is not None] or [
         s for s in power_strokes if s["onset_s"] is not None
     ]
 
-    def mean(key: str) -> float | None:
-        values = [s[key] for s in later if s[key] is not None]
-        return float(np.mean(values)) if values else None
+    def values(key: str) -> list[float]:
+        return [s[key] for s in later if s[key] is not None]
 
-    return {
-        "peak_foot_thrust_N": float(np.max(foot_thrust_N(swim)["left"])),
-        "mean_foot_thrust_over_stroke_N": mean("mean_thrust_N"),
-        "peak_thrust_share_of_extension": mean("peak_thrust_share_of_extension"),
-        "rotational_thrust_impulse_N_s": mean("rotational_thrust_impulse_N_s"),
-        "translational_thrust_impulse_N_s": mean("translational_thrust_impulse_N_s"),
-    }
+    out = {key: float(np.mean(values(field))) if values(field) else None for key, field in PER_STROKE.items()}
+    for key, field, unit in (
+        ("com_peak_speed", "peak_speed_m_per_s", "m_per_s"),
+        ("peak_foot_thrust", "peak_thrust_N", "N"),
+        ("recovery_speed_rise", "recovery_speed_rise_m_per_s", "m_per_s"),
+    ):
+        for name, pick in (("min", min), ("max", max)):
+            out[f"{key}_{name}_{unit}"] = float(pick(values(field))) if values(field) else None
+    speed = out["com_peak_speed_m_per_s"]
+    out["com_peak_speed_body_lengths_per_s"] = None if speed is None else speed / anatomy.BODY_LENGTH_M
+    return out
 
 
 def summary(swim: Swim) -> dict:
@@ -207,16 +228,19 @@ class Budget:
     """Where the CEs' work went, as running totals over the swim (J), each shape (n,).
 
     ce_work_J = see_energy_J + kinetic_J + spring_J + damping_J + drag_J +
-    limit_J + residual_J, every unit and blade summed.
+    added_mass_J + limit_J + residual_J, every unit and blade summed.
 
     Attributes:
         time_s: sample times (s).
         ce_work_J: net work of every CE (time integral of CE power).
         see_energy_J: elastic energy held in every SEE.
-        kinetic_J: kinetic energy of the frog, its added masses included.
+        kinetic_J: kinetic energy of the frog, the torso's added mass (its slide's
+            armature) in, the feet's out (their kinetic energy is the water's, in added_mass_J).
         spring_J: energy held in the joints' passive springs.
         damping_J: energy the joints' passive damping took.
         drag_J: energy the water took through every blade element.
+        added_mass_J: energy the water took through the feet's acceleration reaction
+            (`water`; negative while it gives it back).
         limit_J: energy the soft joint limits took (negative while they give it back).
         residual_J: what the others leave unexplained: integration error.
     """
@@ -228,6 +252,7 @@ class Budget:
     spring_J: np.ndarray
     damping_J: np.ndarray
     drag_J: np.ndarray
+    added_mass_J: np.ndarray
     limit_J: np.ndarray
     residual_J: np.ndarray
 
@@ -253,6 +278,7 @@ def budget(swim: Swim) -> Budget:
         "spring_J": k["spring_J"] - k["spring_J"][0],
         "damping_J": cumulative(k["damping_W"], t),
         "drag_J": cumulative(k["drag_W"], t),
+        "added_mass_J": cumulative(k["added_mass_W"], t),
         "limit_J": cumulative(k["limit_W"], t),
     }
     residual = parts["ce_work_J"] - sum(v for name, v in parts.items() if name != "ce_work_J")
@@ -316,6 +342,7 @@ def trace_frame(swim: Swim, *, every: int = 1):
         "body_x_m": swim.body_position_m[rows, 0],
         "body_y_m": swim.body_position_m[rows, 1],
         "body_speed_m_per_s": body_speed_m_per_s(swim)[rows],
+        "com_speed_m_per_s": com_speed_m_per_s(swim)[rows],
     }
     for side, thrust in foot_thrust_N(swim).items():
         columns[f"{side}_foot_thrust_N"] = thrust[rows]

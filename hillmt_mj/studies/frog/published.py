@@ -2,7 +2,7 @@
 
 Each published number is set beside the model's under the same definition
 (the stroke from its onset to the peak body speed, the extension from the
-joints: Richards 2008, as `gait.power_strokes` reads them) and for the same
+joints: Richards 2008, as `strokes.power_strokes` reads them) and for the same
 gait: the synchronous kick, both legs together, which is what the model
 swims. `frog_study.render` calls `comparison` and `checks`.
 """
@@ -17,37 +17,53 @@ from hillmt_mj.studies.frog.gait import PUBLISHED_ANKLE_EMA
 #: Issue 32's bounds on a stroke made by the muscles.
 LIMIT_PAST_RAD, LIMIT_TIME_SHARE, OVERLAP_SHARE = 0.05, 0.05, 0.10
 
-#: Each published number the frog is set beside: (what, published, source and species, low, high,
-#: study.csv's column, scale from the column to the published unit, whether per foot or both feet
-#: is in doubt, caveat).
+#: Each published number the frog is set beside: (what, published, source and species, the
+#: source's definition, whether the model's matches, low, high, study.csv's column (a mean over
+#: the strokes after the first), scale from it to the published unit, whether per foot or both
+#: feet is in doubt, the column of its spread over those strokes or None).
 PUBLISHED = (
-    ("swimming speed (m/s)", "0.28–1.2", "Richards 2008, *X. laevis*", 0.28, 1.2,
-     "body_peak_speed_m_per_s", 1.0, False, "the strokes' speeds against the model's peak"),
-    ("peak stroke velocity (BL/s)", "3.3–20.9", "Richards 2010, *X. laevis*", 3.3, 20.9,
-     "body_peak_speed_body_lengths_per_s", 1.0, False,
-     "does not discriminate: the model's speed is inside for any SVL from {svl_low_mm:.0f} to"
-     " {svl_high_mm:.0f} mm"),
-    ("peak foot thrust (N)", "0.09–0.69", "Richards 2008, *X. laevis*", 0.09, 0.69,
-     "peak_foot_thrust_N", 1.0, True, "blade-element estimate; per foot or both unclear"),
-    ("rotational thrust impulse a stroke (N·ms)", "6.1–29.3", "Richards 2008, *X. laevis*", 6.1, 29.3,
-     "rotational_thrust_impulse_N_s", 1e3, False,
-     "Richards' rotation is the foot's about its long axis; the model's, in the plane about the TMT"),
-    ("translational thrust impulse a stroke (N·ms)", "−7.0 to 4.1", "Richards 2008, *X. laevis*", -7.0, 4.1,
-     "translational_thrust_impulse_N_s", 1e3, False, "the TMT joint's own motion"),
+    ("peak centre-of-mass speed (m/s)", "0.28–1.2", "Richards 2008, *X. laevis*",
+     "a stroke runs from its onset to the peak COM velocity (Fig. 3 legend); the range across the"
+     " strokes analysed", "yes: the COM's peak in each stroke", 0.28, 1.2,
+     "com_peak_speed_m_per_s", 1.0, False, "com_peak_speed"),
+    ("peak stroke velocity (BL/s)", "3.3–20.9", "Richards 2010, *X. laevis*",
+     "peak stroke velocity among strokes; its BL not read", "partly: the COM's peak over the assumed"
+     " 65 mm SVL", 3.3, 20.9, "com_peak_speed_body_lengths_per_s", 1.0, False, None),
+    ("peak foot thrust (N)", "0.09–0.69", "Richards 2008, *X. laevis*",
+     "blade-element thrust of the feet; per foot or both not stated in the abstract",
+     "yes: blade element, the left foot's peak in each stroke", 0.09, 0.69,
+     "peak_foot_thrust_N", 1.0, True, "peak_foot_thrust"),
+    ("rotational thrust impulse a stroke (N·ms)", "6.1–29.3", "Richards 2008, *X. laevis*",
+     "net thrust impulse from the foot's rotational velocity; the foot's angle is against the body's"
+     " midline (dorsal view); the point it turns about not read",
+     "partly: the foot's angle against the midline, turning about the TMT joint, over the stroke",
+     6.1, 29.3, "rotational_thrust_impulse_N_s", 1e3, False, None),
+    ("translational thrust impulse a stroke (N·ms)", "−7.0 to 4.1", "Richards 2008, *X. laevis*",
+     "net thrust impulse from the foot's translational velocity", "partly: the TMT joint's velocity",
+     -7.0, 4.1, "translational_thrust_impulse_N_s", 1e3, False, None),
     ("plantaris EMA over the extension (min)", "0.050–0.087", "Richards & Clemente 2013, *X. laevis*",
-     0.050, 0.087, "plantaris_ankle_ema_min", 1.0, False, "the start pose's EMA is set (`--ema`)"),
+     "gear ratio 11.5–20 (EMA its inverse)", "yes (the start pose's EMA is set, `--ema`)", 0.050, 0.087,
+     "plantaris_ankle_ema_min", 1.0, False, None),
     ("plantaris EMA over the extension (max)", "0.050–0.087", "Richards & Clemente 2013, *X. laevis*",
-     0.050, 0.087, "plantaris_ankle_ema_max", 1.0, False, "gear ratio 11.5–20"),
-    ("mean thrust per foot, synchronous kick (N)", "0.071 ± 0.013", "Johansson & Lauder 2004, *Rana pipiens*",
-     0.0577, 0.0843, "mean_foot_thrust_over_stroke_N", 1.0, False,
-     "across species; the synchronous kick's, the model's gait"),
-    ("maximum thrust per foot (N)", "up to 0.264", "Johansson & Lauder 2004, *Rana pipiens*", 0.0, 0.264,
-     "peak_foot_thrust_N", 1.0, False, "across species"),
-    ("mean thrust (N)", "0.10 ± 0.04", "Stamhuis & Nauwelaerts 2005, *Rana esculenta*", 0.06, 0.14,
-     "mean_foot_thrust_over_stroke_N", 1.0, True, "across species; per foot or per frog unclear"),
-    ("peak thrust's share of the extension", "about 0.2 (taken as 0.1–0.3)",
-     "Nauwelaerts et al. 2005, *Rana esculenta*", 0.1, 0.3,
-     "peak_thrust_share_of_extension", 1.0, False, "across species"),
+     "gear ratio 11.5–20 (EMA its inverse)", "yes", 0.050, 0.087, "plantaris_ankle_ema_max", 1.0, False,
+     None),
+    ("kick-averaged thrust per foot, synchronous kick (N)", "0.071 ± 0.013",
+     "Johansson & Lauder 2004, *Rana pipiens*", "DPIV wake momentum over the kick, per foot",
+     "partly: the drag's mean over the extension (no wake)", 0.0577, 0.0843,
+     "kick_mean_foot_thrust_N", 1.0, False, None),
+    ("largest kick-averaged thrust per foot (N)", "up to 0.264", "Johansson & Lauder 2004, *Rana pipiens*",
+     "the largest kick-averaged thrust, as issue 41 reads it (not re-read here)",
+     "partly: the drag's mean over the extension", 0.0, 0.264, "kick_mean_foot_thrust_N", 1.0, False,
+     None),
+    ("mean thrust over the leg's extension (N)", "0.10 ± 0.04",
+     "Stamhuis & Nauwelaerts 2005, *Rana esculenta*",
+     "DPIV over the leg's extension; per foot or per frog not stated", "partly: the drag's mean over the"
+     " extension", 0.06, 0.14, "kick_mean_foot_thrust_N", 1.0, True, None),
+    ("peak force's share of the extension", "about 0.2 (taken as 0.1–0.3)",
+     "Nauwelaerts et al. 2005, *Rana esculenta*",
+     "the total force (impulse-momentum from the wake), its peak's time into the extension phase",
+     "partly: drag plus the acceleration reaction, to the hip's full extension", 0.1, 0.3,
+     "peak_total_force_share_of_hip_extension", 1.0, False, None),
 )  # fmt: skip
 
 
@@ -59,47 +75,160 @@ def _verdict(value: float, low: float, high: float) -> str:
     return "inside"
 
 
+def _every(lo: float, hi: float, low: float, high: float) -> str:
+    """Whether every stroke's value, lo to hi, is inside [low, high]; else which way some are out."""
+    out = [v for v in (_verdict(lo, low, high), _verdict(hi, low, high)) if v != "inside"]
+    return " and ".join(dict.fromkeys(out)) + " in some strokes" if out else "inside in every stroke"
+
+
 def comparison(r) -> list[str]:
     """The table of the model beside published frogs, for one study.csv row (body free)."""
     lines = [
-        "| quantity | published | source, species | model | model vs range | caveat |",
-        "|---|---|---|---|---|---|",
+        "| quantity | published | source, species | the source's definition | the model's matches"
+        " | model (mean over the strokes after the first) | model vs range |",
+        "|---|---|---|---|---|---|---|",
     ]
-    for what, published, source, low, high, column, scale, both, caveat in PUBLISHED:
+    for what, published, source, definition, match, low, high, column, scale, both, spread in PUBLISHED:
         value = getattr(r, column)
         if value is None or not np.isfinite(value):
-            lines.append(f"| {what} | {published} | {source} | none | — | {caveat} |")
+            lines.append(f"| {what} | {published} | {source} | {definition} | {match} | none | — |")
             continue
         value = value * scale
-        speed = r.body_peak_speed_m_per_s
-        caveat = caveat.format(svl_low_mm=speed / high * 1e3, svl_high_mm=speed / low * 1e3 if low else 0.0)
         text, verdict = f"{value:.3g}", _verdict(value, low, high)
+        if spread is not None:
+            unit = "m_per_s" if column.endswith("m_per_s") else "N"
+            lo, hi = (getattr(r, f"{spread}_{k}_{unit}") * scale for k in ("min", "max"))
+            text += f" ({lo:.3g}–{hi:.3g})"
+            verdict = (
+                _verdict(lo, low, high) if _verdict(lo, low, high) != "inside" else _verdict(hi, low, high)
+            )
         if both:
-            text = f"{value:.3g} a foot, {2 * value:.3g} both"
+            text = f"{text} a foot, {2 * value:.3g} both"
             verdict = f"{verdict} (a foot); {_verdict(2 * value, low, high)} (both)"
-        lines.append(f"| {what} | {published} | {source} | {text} | {verdict} | {caveat} |")
+        lines.append(f"| {what} | {published} | {source} | {definition} | {match} | {text} | {verdict} |")
+    return lines
+
+
+def against(free, strokes: pd.DataFrame, reaction, *, ema: float) -> list[str]:
+    """FROG.md's section against published frogs: the table, its notes, the strokes, the reaction's run.
+
+    Args:
+        free: study.csv's row of the default frog, body free; strokes: its strokes.csv rows;
+        reaction: reaction.csv's row, the same frog with `Frog(acceleration_reaction=True)`.
+    """
+    rise = free.recovery_speed_rise_max_m_per_s
+    return [
+        "## Against published frogs",
+        "",
+        f"Body free, plantaris EMA {ema:g} (the frog's default); the model's foot numbers are the left",
+        "foot's (the right is its mirror). Thrust is the water's drag on the foot web along the torso's",
+        "heading. Every stroke number is under Richards (2008)'s definition, as `strokes.power_strokes`",
+        "reads it: a stroke runs from its onset, read from the joints, to the peak centre-of-mass speed",
+        "(MuJoCo's subtree velocity of the torso, the feet's added mass left out), its extension from",
+        "that onset until the legs stop extending; each model value is the mean over every stroke",
+        "after the first (which starts from rest), with its least and largest over them where issue 41",
+        "asks for every stroke. The *Rana* rows compare across species; the Johansson & Lauder rows are",
+        "their synchronous kick, the model's gait.",
+        "",
+        *comparison(free),
+        "",
+        "Notes on the comparison:",
+        "",
+        (
+            f"- **The centre of mass speeds up in the recovery**: by up to {rise:.3f} m/s after the"
+            " stroke's peak"
+            if rise > 0.0
+            else "- The centre of mass does not speed up in the recovery"
+        ),
+        f"  (`recovery_speed_rise_m_per_s`, {free.recovery_speed_rise_min_m_per_s:.3f}–{rise:.3f} m/s over"
+        " the strokes",
+        "  after the first), where a frog's body slows (Gal & Blake 1988, as issue 41 reads them; not",
+        f"  read here). The torso's own peak over the run is {free.body_peak_speed_m_per_s:.3f} m/s.",
+        f"- The extension lasts {free.extension_duration_s * 1e3:.1f} ms; the knee's fastest extension is"
+        f" {np.degrees(free.knee_peak_speed_rad_per_s):.0f} °/s,",
+        f"  the ankle's {np.degrees(free.ankle_peak_speed_rad_per_s):.0f} °/s, the hip's"
+        f" {np.degrees(free.hip_peak_speed_rad_per_s):.0f} °/s. No published *Xenopus* extension duration",
+        "  or joint angular speed could be read here (SOURCES.md), so these stand unjudged.",
+        "- The rotational thrust impulse turns with the foot's angle against the body's midline (the",
+        "  torso does not turn, so the foot's angle in the world), about the TMT joint; the translational",
+        "  part is the TMT joint's own velocity. The point Richards' foot turns about was not read.",
+        f"- The peak thrust's share of the extension is {free.peak_thrust_share_of_extension:.2f} to the",
+        f"  summed extension's end and {free.peak_thrust_share_of_hip_extension:.2f} to the hip's full"
+        " extension; the",
+        "  row above adds the acceleration reaction to the drag, as a wake-derived force holds both.",
+        "- Whether Stamhuis & Nauwelaerts' 0.10 N is per foot or per frog is not stated in the abstract",
+        "  read, nor whether Richards 2008's peak is per foot; both readings are given.",
+        "- Where the model is outside a range, nothing was tuned to bring it in (SOURCES.md lists the",
+        "  assumptions: the muscles other than the plantaris, the excitation timing, the activation).",
+        "",
+        f"Per stroke, body free, EMA {ema:g}:",
+        "",
+        *power_stroke_rows(strokes),
+        "",
+        *reaction_paragraph(free, reaction),
+        "",
+    ]
+
+
+def reaction_paragraph(free, reaction) -> list[str]:
+    """The default frog beside the same frog with its feet's added mass along the normal alone."""
+    rows = [
+        ("peak centre-of-mass speed a stroke (m/s)", "com_peak_speed_min_m_per_s",
+         "com_peak_speed_max_m_per_s"),
+        ("peak foot thrust a stroke (N)", "peak_foot_thrust_min_N", "peak_foot_thrust_max_N"),
+        ("COM speed's rise in the recovery (m/s)", "recovery_speed_rise_min_m_per_s",
+         "recovery_speed_rise_max_m_per_s"),
+    ]  # fmt: skip
+    lines = [
+        "**The feet's added mass along the web's normal alone** (`Frog(acceleration_reaction=True)`,",
+        "`hillmt_mj/studies/frog/water.py`: the acceleration reaction −C_a ρ V (a·n) n, the same",
+        "2.475 g a foot), beside the default's rigid mass in every direction, over the strokes after the",
+        "first:",
+        "",
+        "| quantity | rigid (the default) | along the normal alone |",
+        "|---|---|---|",
+    ]
+    for what, low, high in rows:
+        lines.append(
+            f"| {what} | {getattr(free, low):.3f}–{getattr(free, high):.3f}"
+            f" | {getattr(reaction, low):.3f}–{getattr(reaction, high):.3f} |"
+        )
+    lines += [
+        f"| peak contact force / peak foot thrust | {free.worst_contact_to_thrust_ratio:.2f}"
+        f" | {_mark(reaction.worst_contact_to_thrust_ratio, 1.0, '.2f')} |",
+        f"| budget closure | {free.budget_closure:.1e} | {reaction.budget_closure:.1e} |",
+        f"| feet's added mass: energy into the water at the end (mJ) | {free.budget_added_mass_J * 1e3:.3f}"
+        f" | {reaction.budget_added_mass_J * 1e3:.3f} |",
+        "",
+        "It is not the default: with the feet light across the web the legs strike the mirror plane",
+        "(the other leg) harder than the feet push on the water, against issue 32's bound, and the",
+        "strokes are slower, not faster.",
+    ]
     return lines
 
 
 def power_stroke_rows(strokes: pd.DataFrame) -> list[str]:
     """Per stroke of one run (strokes.csv's rows): Richards 2008's stroke and the cycle's motion."""
     lines = [
-        "| stroke | onset (ms into the cycle) | extension (ms) | peak speed (m/s, ms after onset)"
-        " | peak thrust's share of the extension | mean thrust (mN) | thrust impulse: rotational,"
-        " translational (N·ms) | cycle displacement (mm) | moves forward |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| stroke | onset (ms into the cycle) | extension (ms) | peak COM speed (m/s, ms after onset)"
+        " | peak thrust (mN) | peak thrust's share of the extension | thrust over the extension, mean (mN)"
+        " | thrust impulse: rotational, translational (N·ms) | COM speed's rise in the recovery (m/s)"
+        " | cycle displacement (mm) | moves forward |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for s in strokes.itertuples():
         if not np.isfinite(s.onset_s):
-            lines.append(f"| {s.stroke} | no extension | | | | | | {s.displacement_m * 1e3:.1f} | |")
+            lines.append(f"| {s.stroke} | no extension | | | | | | | | {s.displacement_m * 1e3:.1f} | |")
             continue
         lines.append(
             f"| {s.stroke} | {(s.onset_s - s.start_s) * 1e3:.1f}"
             f" | {(s.extension_end_s - s.onset_s) * 1e3:.1f}"
             f" | {s.peak_speed_m_per_s:.3f}, {(s.peak_speed_s - s.onset_s) * 1e3:.1f}"
-            f" | {s.peak_thrust_share_of_extension:.2f} | {s.mean_thrust_N * 1e3:.1f}"
+            f" | {s.peak_thrust_N * 1e3:.1f} | {s.peak_thrust_share_of_extension:.2f}"
+            f" | {s.kick_mean_thrust_N * 1e3:.1f}"
             f" | {s.rotational_thrust_impulse_N_s * 1e3:.2f}, {s.translational_thrust_impulse_N_s * 1e3:.2f}"
-            f" | {s.displacement_m * 1e3:.1f} | {'yes' if s.forward else '**no**'} |"
+            f" | {s.recovery_speed_rise_m_per_s:.3f} | {s.displacement_m * 1e3:.1f}"
+            f" | {'yes' if s.forward else '**no**'} |"
         )
     return lines
 

@@ -5,6 +5,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import mujoco
 import numpy as np
 
@@ -21,6 +23,14 @@ def push(d: mujoco.MjData, drag, force) -> None:
     """Add a blade's force (N, world frame) at its site to its body's xfrc_applied, as the callback does."""
     d.xfrc_applied[drag.body, :3] += force
     d.xfrc_applied[drag.body, 3:] += np.cross(d.site_xpos[drag.site] - d.xipos[drag.body], force)
+
+
+def apply_feet(m: mujoco.MjModel, d: mujoco.MjData, forces) -> None:
+    """Add each foot's force (N, world, shape (2, 3), left then right) at its web site to qfrc_applied."""
+    from hillmt_mj.studies.frog import water
+
+    for site, f in zip(water.foot_sites(m), forces, strict=True):
+        mujoco.mj_applyFT(m, d, f, np.zeros(3), d.site_xpos[site], m.site_bodyid[site], d.qfrc_applied)
 
 
 def tendon_units(m: mujoco.MjModel) -> list:
@@ -57,19 +67,55 @@ def finish(m: mujoco.MjModel, d: mujoco.MjData, units=()) -> None:
     mujoco.mj_fwdConstraint(m, d)
 
 
-def kinematics(m: mujoco.MjModel, qpos, qvel, act):
-    """Per sample: every blade's velocity, normal and force, and the energy terms of `outputs.budget`.
+@dataclasses.dataclass(frozen=True)
+class Replay:
+    """What `kinematics` gives per sample (n samples).
+
+    Attributes:
+        force: per blade site name, the water's drag on it (N, world frame), shape (n, 3).
+        velocity: per blade site, its velocity through the water (m/s), shape (n, 3).
+        normal: per blade site, its normal (world frame), shape (n, 3).
+        terms: the energy terms of `outputs.budget` (J or W), each shape (n,).
+        com_velocity_m_per_s: the frog's centre of mass's velocity (m/s, world), shape (n, 3):
+            MuJoCo's subtree velocity of the root body (mj_subtreeVel), the feet's added
+            mass taken out (it is water, not frog).
+        reaction_force_N: per foot web site, the water's acceleration reaction on it (N,
+            world): the applied force less m_a times the site's acceleration (`water`).
+    """
+
+    force: dict
+    velocity: dict
+    normal: dict
+    terms: dict
+    com_velocity_m_per_s: np.ndarray
+    reaction_force_N: dict
+
+
+def kinematics(m: mujoco.MjModel, qpos, qvel, act, *, applied=None, added_mass_kg: float | None = None):
+    """Per sample: every blade's velocity, normal and force, the energy terms of `outputs.budget`.
 
     Recomputed from the recorded states in a scratch mjData with no control
     callback installed; the blades' forces are put in xfrc_applied by hand (the
     same law), and the units' SEEs pull through their bias callback (a unit is
     inert without it: `control.see`), so that the limits' constraint forces are
     the run's at each step's start.
+
+    Args:
+        applied: each foot's force at each sample that `water.AccelerationReaction`
+            applied (N, world, shape (n, 2, 3)); None: none (the rigid added mass).
+        added_mass_kg: m_a, each foot's added mass in its inertial at the web site
+            (default `anatomy.FOOT_ADDED_MASS_KG`): its kinetic energy goes to the
+            water's term, not the frog's.
+
+    Returns:
+        A `Replay`.
     """
     from hillmt_mj.control import install
     from hillmt_mj.model import readback
     from hillmt_mj.physics import muscle
+    from hillmt_mj.studies.frog import anatomy, water
 
+    added = anatomy.FOOT_ADDED_MASS_KG if added_mass_kg is None else added_mass_kg
     d = mujoco.MjData(m)
     drags = readback.find_drags(m)
     n = len(qpos)
@@ -77,16 +123,23 @@ def kinematics(m: mujoco.MjModel, qpos, qvel, act):
     force = {name: np.empty((n, 3)) for name in names}
     velocity = {name: np.empty((n, 3)) for name in names}
     normal = {name: np.empty((n, 3)) for name in names}  # world frame
-    terms = {k: np.empty(n) for k in ("kinetic_J", "spring_J", "damping_W", "drag_W", "limit_W")}
+    keys = ("kinetic_J", "spring_J", "damping_W", "drag_W", "limit_W", "added_mass_W")
+    terms = {k: np.empty(n) for k in keys}
+    feet = water.foot_sites(m)
+    reaction = {m.site(s).name: np.empty((n, 3)) for s in feet}
+    com = np.empty((n, 3))
+    root = m.body("frog_torso").id
     res = np.zeros(6)
     stiffness, damping = m.jnt_stiffness, m.dof_damping
     hinge = m.jnt_qposadr
     mv = np.empty(m.nv)
     units = tendon_units(m)
+    zero = np.zeros(3)
     with install.open_loop():  # the SEEs' force; no Controller: the blades' is set by hand
         for k in range(n):
             d.qpos[:], d.qvel[:], d.act[:] = qpos[k], qvel[k], act[k]
             d.xfrc_applied[:] = 0.0
+            d.qfrc_applied[:] = 0.0
             mujoco.mj_fwdPosition(m, d)
             mujoco.mj_fwdVelocity(m, d)
             drag_power = 0.0
@@ -99,12 +152,29 @@ def kinematics(m: mujoco.MjModel, qpos, qvel, act):
                 force[name][k], velocity[name][k], normal[name][k] = f, v, n_w
                 drag_power -= float(f @ v)
                 push(d, dr, f)
+            if applied is not None:
+                apply_feet(m, d, applied[k])
             finish(m, d, units)
             mujoco.mj_mulM(m, d, mv, d.qvel)
-            terms["kinetic_J"][k] = 0.5 * float(d.qvel @ mv)
+            kinetic = 0.5 * float(d.qvel @ mv)
+            water_power = 0.0
+            feet_momentum = np.zeros(3)
+            for i, site in enumerate(feet):
+                name = m.site(site).name
+                v = velocity[name][k]
+                given = applied[k, i] if applied is not None else zero
+                reaction[name][k] = given - added * water.site_acceleration(m, d, site, d.qacc)
+                water_power -= float(reaction[name][k] @ v)
+                kinetic -= 0.5 * added * float(v @ v)
+                feet_momentum += added * v
+            mujoco.mj_subtreeVel(m, d)
+            mass = float(m.body_subtreemass[root])
+            com[k] = (mass * d.subtree_linvel[root] - feet_momentum) / (mass - added * len(feet))
+            terms["kinetic_J"][k] = kinetic
             q = d.qpos[hinge] - m.qpos_spring[hinge]
             terms["spring_J"][k] = 0.5 * float(np.sum(stiffness * q * q)) + tissue_energy_J(m, d.ten_length)
             terms["damping_W"][k] = float(np.sum(damping * d.qvel * d.qvel))
             terms["drag_W"][k] = drag_power
             terms["limit_W"][k] = -float(d.qfrc_constraint @ d.qvel)
-    return force, velocity, normal, terms
+            terms["added_mass_W"][k] = water_power
+    return Replay(force, velocity, normal, terms, com, reaction)
