@@ -122,3 +122,23 @@ def test_the_swims_trace_and_strokes_carry_the_centre_of_mass_speed():
     assert stroke["peak_speed_m_per_s"] == com[k]
     with pytest.raises(ValueError, match="centre-of-mass"):
         strokes.com_speed_m_per_s(dataclasses.replace(swim, com_velocity_m_per_s=None))
+
+
+def test_the_recovery_impulses_are_the_frogs_momentum_change_over_the_rise():
+    # Along the heading only the water pushes the frog (the mirror plane is frictionless, its
+    # normal across): the impulses over the rise are the frog's momentum change, its own 30 g at
+    # the centre of mass's speed and the torso's added mass (its slide's armature) at the torso's.
+    swim = frog.simulate(frog.Frog(strokes=2, period_s=0.3))
+    stroke = strokes.power_strokes(swim)[1]
+    t, com, torso = swim.time_s, strokes.com_speed_m_per_s(swim), strokes.body_speed_m_per_s(swim)
+    first, last = np.searchsorted(t, [stroke["peak_speed_s"] - 1e-9, 0.6 - 1e-9])
+    rise = com[first : last + 1] - np.minimum.accumulate(com[first : last + 1])
+    j = first + int(np.argmax(rise))
+    i = first + int(np.argmin(com[first : j + 1]))
+    assert com[j] - com[i] == pytest.approx(stroke["recovery_speed_rise_m_per_s"], rel=1e-12)
+    armature = float(swim.model.dof_armature[swim.model.joint("frog_x").dofadr[0]])
+    momentum = 0.030 * (com[j] - com[i]) + armature * (torso[j] - torso[i])
+    impulses = sum(
+        stroke[f"recovery_{part}_impulse_N_s"] for part in ("feet_drag", "feet_added_mass", "other_drag")
+    )
+    assert impulses == pytest.approx(momentum, rel=0.02)

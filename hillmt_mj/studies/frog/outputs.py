@@ -12,7 +12,7 @@ from hillmt_mj.sim.traces import derive
 from hillmt_mj.studies.frog import anatomy, gait
 from hillmt_mj.studies.frog.anatomy import JOINTS, SIDES
 from hillmt_mj.studies.frog.frog import PREFIX, Swim, cumulative, joint_name
-from hillmt_mj.studies.frog.strokes import body_speed_m_per_s, com_speed_m_per_s, foot_thrust_N
+from hillmt_mj.studies.frog.strokes import EXTENSORS, body_speed_m_per_s, com_speed_m_per_s, foot_thrust_N
 
 
 def stroke_windows(swim: Swim) -> list[tuple[float, float]]:
@@ -120,6 +120,10 @@ PER_STROKE = {
     "rotational_thrust_impulse_N_s": "rotational_thrust_impulse_N_s",
     "translational_thrust_impulse_N_s": "translational_thrust_impulse_N_s",
     "recovery_speed_rise_m_per_s": "recovery_speed_rise_m_per_s",
+    "recovery_feet_drag_impulse_N_s": "recovery_feet_drag_impulse_N_s",
+    "recovery_feet_added_mass_impulse_N_s": "recovery_feet_added_mass_impulse_N_s",
+    "recovery_other_drag_impulse_N_s": "recovery_other_drag_impulse_N_s",
+    **{f"{m}_peak_mt_shortening_over_v_max": f"{m}_peak_mt_shortening_over_v_max" for m in EXTENSORS},
     **{f"{j}_{w}": f"{j}_{w}" for j in JOINTS for w in ("excursion_rad", "peak_speed_rad_per_s")},
 }
 

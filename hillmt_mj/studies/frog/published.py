@@ -116,7 +116,6 @@ def against(free, strokes: pd.DataFrame, reaction, *, ema: float) -> list[str]:
         free: study.csv's row of the default frog, body free; strokes: its strokes.csv rows;
         reaction: reaction.csv's row, the same frog with `Frog(acceleration_reaction=True)`.
     """
-    rise = free.recovery_speed_rise_max_m_per_s
     return [
         "## Against published frogs",
         "",
@@ -134,21 +133,8 @@ def against(free, strokes: pd.DataFrame, reaction, *, ema: float) -> list[str]:
         "",
         "Notes on the comparison:",
         "",
-        (
-            f"- **The centre of mass speeds up in the recovery**: by up to {rise:.3f} m/s after the"
-            " stroke's peak"
-            if rise > 0.0
-            else "- The centre of mass does not speed up in the recovery"
-        ),
-        f"  (`recovery_speed_rise_m_per_s`, {free.recovery_speed_rise_min_m_per_s:.3f}–{rise:.3f} m/s over"
-        " the strokes",
-        "  after the first), where a frog's body slows (Gal & Blake 1988, as issue 41 reads them; not",
-        f"  read here). The torso's own peak over the run is {free.body_peak_speed_m_per_s:.3f} m/s.",
-        f"- The extension lasts {free.extension_duration_s * 1e3:.1f} ms; the knee's fastest extension is"
-        f" {np.degrees(free.knee_peak_speed_rad_per_s):.0f} °/s,",
-        f"  the ankle's {np.degrees(free.ankle_peak_speed_rad_per_s):.0f} °/s, the hip's"
-        f" {np.degrees(free.hip_peak_speed_rad_per_s):.0f} °/s. No published *Xenopus* extension duration",
-        "  or joint angular speed could be read here (SOURCES.md), so these stand unjudged.",
+        *_recovery_note(free),
+        *_kick_note(free),
         "- The rotational thrust impulse turns with the foot's angle against the body's midline (the",
         "  torso does not turn, so the foot's angle in the world), about the TMT joint; the translational",
         "  part is the TMT joint's own velocity. The point Richards' foot turns about was not read.",
@@ -167,6 +153,57 @@ def against(free, strokes: pd.DataFrame, reaction, *, ema: float) -> list[str]:
         "",
         *reaction_paragraph(free, reaction),
         "",
+    ]
+
+
+def _recovery_note(free) -> list[str]:
+    """Whether the centre of mass speeds up in the recovery, and which forces do it (the study's means)."""
+    rise = free.recovery_speed_rise_max_m_per_s
+    head = (
+        f"- **The centre of mass speeds up in the recovery**: by up to {rise:.3f} m/s after the stroke's peak"
+        if rise > 0.0
+        else "- The centre of mass does not speed up in the recovery"
+    )
+    return [
+        head,
+        f"  (`recovery_speed_rise_m_per_s`, {free.recovery_speed_rise_min_m_per_s:.3f}–{rise:.3f} m/s"
+        " over the strokes after the first),",
+        "  where a frog's body slows (Gal & Blake 1988, as issue 41 reads them; not read here). Over",
+        "  that rise, from its lowest speed to its highest, the water pushes the frog forward with",
+        f"  {free.recovery_feet_added_mass_impulse_N_s * 1e3:.2f} mN·s through the feet's added mass (both"
+        " feet: −m_a a, the",
+        "  feet slowing along the heading and their added mass handing its momentum to the body),"
+        f" {free.recovery_feet_drag_impulse_N_s * 1e3:.2f} mN·s through the feet's drag",
+        f"  and {free.recovery_other_drag_impulse_N_s * 1e3:.2f} mN·s through the legs' and torso's (means"
+        " over the strokes after",
+        "  the first). The acceleration reaction along the normal alone keeps that return (it is the",
+        "  same reversible added mass, only lighter across the web: the table below).",
+        f"  The torso's own peak over the run is {free.body_peak_speed_m_per_s:.3f} m/s.",
+    ]
+
+
+def _kick_note(free) -> list[str]:
+    """How fast the kick is, beside what the extensors' CEs allow (the study's means)."""
+    from hillmt_mj.studies.frog import anatomy
+
+    spec = {s.name: s for s in anatomy.MUSCLES}
+    knee = spec["knee_extensor"]
+    knee_limit = knee.muscle.v_max_m_per_s / knee.moment_arms_m[0]
+    return [
+        f"- The extension lasts {free.extension_duration_s * 1e3:.1f} ms; the knee's fastest extension is"
+        f" {np.degrees(free.knee_peak_speed_rad_per_s):.0f} °/s,",
+        f"  the ankle's {np.degrees(free.ankle_peak_speed_rad_per_s):.0f} °/s, the hip's"
+        f" {np.degrees(free.hip_peak_speed_rad_per_s):.0f} °/s. No published *Xenopus* extension duration",
+        "  or joint angular speed could be read here (SOURCES.md), so these stand unjudged. The knee",
+        f"  turns {free.knee_peak_speed_rad_per_s / knee_limit:.1f} times faster than its extensor's V_max"
+        f" over its arm allows ({np.degrees(knee_limit):.0f} °/s),",
+        "  and the extensors' MTs shorten at up to"
+        f" {free.plantaris_peak_mt_shortening_over_v_max:.1f} (plantaris),"
+        f" {free.knee_extensor_peak_mt_shortening_over_v_max:.1f} (knee) and"
+        f" {free.hip_extensor_peak_mt_shortening_over_v_max:.1f} (hip)",
+        "  times their CEs' V_max: past 1 the leg is flung open by its SEEs' recoil and its own",
+        "  momentum faster than any CE shortens, so the kick's speed is not set by the V_max of the",
+        "  fibre lengths alone.",
     ]
 
 

@@ -32,8 +32,12 @@ STROKE_FIELDS = tuple(
     " peak_speed_s peak_speed_m_per_s peak_thrust_N peak_thrust_share_of_extension"
     " peak_thrust_share_of_hip_extension peak_total_force_share_of_hip_extension"
     " mean_thrust_N kick_mean_thrust_N thrust_impulse_N_s recovery_speed_rise_m_per_s"
+    " recovery_feet_drag_impulse_N_s recovery_feet_added_mass_impulse_N_s recovery_other_drag_impulse_N_s"
     " rotational_thrust_impulse_N_s translational_thrust_impulse_N_s".split()
 ) + tuple(f"{j}_{what}" for j in JOINTS for what in ("excursion_rad", "peak_speed_rad_per_s"))
+#: The left leg's extensors whose MT shortening speed `power_strokes` sets beside their V_max.
+EXTENSORS = ("plantaris", "hip_extensor", "knee_extensor")
+STROKE_FIELDS += tuple(f"{name}_peak_mt_shortening_over_v_max" for name in EXTENSORS)
 
 
 def heading(swim: Swim) -> np.ndarray:
@@ -205,6 +209,15 @@ def power_strokes(swim: Swim) -> list[dict]:
       speed from the stroke's end (its peak) to the cycle's end, the
       recovery and glide: max over t1 < t2 of v(t2) - v(t1) (m/s; 0 where it
       only slows; Gal & Blake 1988: a frog's body slows through recovery);
+    - recovery_feet_drag_impulse_N_s, recovery_feet_added_mass_impulse_N_s,
+      recovery_other_drag_impulse_N_s: over that rise (from its lowest to its
+      highest speed), the impulse along the heading (N s) of both feet's drag,
+      of both feet's acceleration reaction (`foot_reaction_N`; with the rigid
+      added mass, -m_a times the web's acceleration) and of every other blade:
+      what speeds the centre of mass up (None without a reaction recorded);
+    - {muscle}_peak_mt_shortening_over_v_max: each left extensor's (EXTENSORS)
+      fastest MT shortening over the extension over its CE's V_max (1): past
+      1 the joints move faster than the CE can shorten (None without states);
     - forward: whether the body moved forward over the whole cycle (its
       displacement along its heading at the cycle's start > 0).
     A cycle whose leg never extends (w <= 0 throughout) has None for all but forward.
@@ -271,15 +284,44 @@ def power_strokes(swim: Swim) -> list[dict]:
             thrust_impulse_N_s=impulse["thrust_N"],
             rotational_thrust_impulse_N_s=impulse["rotational_N"],
             translational_thrust_impulse_N_s=impulse["translational_N"],
-            recovery_speed_rise_m_per_s=_largest_rise(speed[fastest : last + 1]),
+            recovery_speed_rise_m_per_s=_largest_rise(speed[fastest : last + 1])[0],
         )
+        _recovery_impulses(swim, stroke, fastest + np.array(_largest_rise(speed[fastest : last + 1])[1:]))
+        for name in EXTENSORS:
+            states = swim.states.get(f"left/{name}/")
+            if states is not None:
+                shortening = -states.mt_velocity_m_per_s[kick].min() / states.params.v_max_m_per_s
+                stroke[f"{name}_peak_mt_shortening_over_v_max"] = float(shortening)
         out.append(stroke)
     return out
 
 
-def _largest_rise(v: np.ndarray) -> float:
-    """max over i < j of v[j] - v[i] (v's units), 0 for a v that never rises."""
-    return float(np.max(v - np.minimum.accumulate(v))) if len(v) else 0.0
+def _largest_rise(v: np.ndarray) -> tuple[float, int, int]:
+    """max over i <= j of v[j] - v[i] (v's units, 0 for a v that never rises), and that i and j."""
+    if not len(v):
+        return 0.0, 0, 0
+    rise = v - np.minimum.accumulate(v)
+    j = int(np.argmax(rise))
+    return float(rise[j]), int(np.argmin(v[: j + 1])), j
+
+
+def _recovery_impulses(swim: Swim, stroke: dict, window: np.ndarray) -> None:
+    """Fill `stroke`'s recovery impulses (N s, along the heading) over samples window[0]..window[1]."""
+    if swim.reaction_force_N is None:
+        return
+    t = swim.time_s[window[0] : window[1] + 1]
+    forward = heading(swim)[window[0] : window[1] + 1]
+    feet = {anatomy.FOOT.site.format(side=side) for side in SIDES}
+
+    def impulse(forces) -> float:
+        along = sum(np.einsum("ij,ij->i", f[window[0] : window[1] + 1], forward) for f in forces)
+        return float(np.trapezoid(along, t)) if len(t) > 1 else 0.0
+
+    stroke["recovery_feet_drag_impulse_N_s"] = impulse([swim.blade_force_N[f] for f in feet])
+    stroke["recovery_feet_added_mass_impulse_N_s"] = impulse(list(swim.reaction_force_N.values()))
+    stroke["recovery_other_drag_impulse_N_s"] = impulse(
+        [f for name, f in swim.blade_force_N.items() if name not in feet]
+    )
 
 
 def _falls(v: np.ndarray, peak: int, last: int) -> int:
