@@ -115,9 +115,18 @@ def test_a_stroke_runs_from_the_kinematic_onset_to_the_peak_centre_of_mass_speed
     m = frog.build(frog.Frog(strokes=1))
     forces = {m.site(i).name: np.zeros((len(t), 3)) for i in range(m.nsite)}
     forces["frog_left_foot_drag"][:, 0] = thrust
-    s = _synthetic({_dof(m, "frog_left_hip"): w}, blade_force_N=forces, body=body, com=speed)
+    # In the rise the knee flexes at 3 rad/s for 20 ms and ends it 0.02 rad from its flexion limit.
+    knee = m.joint("frog_left_knee")
+    flexing = np.where((t >= 0.38 - 1e-12) & (t < 0.4 - 1e-12), -3.0, 0.0)
+    s = _synthetic(
+        {_dof(m, "frog_left_hip"): w, _dof(m, "frog_left_knee"): flexing},
+        blade_force_N=forces,
+        body=body,
+        com=speed,
+    )
     qpos = s.qpos.copy()
     qpos[:, m.joint("frog_left_hip").qposadr[0]] += frog.cumulative(w, t)
+    qpos[450, knee.qposadr[0]] = m.jnt_range[knee.id, 0] + 0.02
     s = dataclasses.replace(s, qpos=qpos, body_velocity_m_per_s=np.stack([torso, np.zeros_like(t)], axis=1))
     (stroke,) = strokes.power_strokes(s)
     # Onset: w first exceeds 0.1 of its peak at 0.1 + asin(0.1) 0.1 / pi s, to the next sample.
@@ -139,6 +148,10 @@ def test_a_stroke_runs_from_the_kinematic_onset_to_the_peak_centre_of_mass_speed
     assert stroke["peak_thrust_N"] == pytest.approx(0.2)
     # After its peak the centre of mass slows to 0.1 m/s and speeds up again by 0.2 m/s.
     assert stroke["recovery_speed_rise_m_per_s"] == pytest.approx(0.2, rel=1e-9)
+    assert stroke["recovery_speed_rise_start_s"] == pytest.approx(0.35, abs=1e-12)
+    assert stroke["recovery_speed_rise_end_s"] == pytest.approx(0.45, abs=1e-12)
+    assert stroke["recovery_rise_knee_from_flexion_limit_rad"] == pytest.approx(0.02, rel=1e-9)
+    assert stroke["recovery_rise_knee_peak_flexion_speed_rad_per_s"] == 3.0
     k = (t >= onset - 1e-12) & (t <= 0.25 + 1e-12)
     impulse = np.trapezoid(thrust[k], t[k])
     assert stroke["thrust_impulse_N_s"] == pytest.approx(impulse, rel=1e-12)

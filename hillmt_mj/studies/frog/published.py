@@ -64,6 +64,26 @@ PUBLISHED = (
      "the total force (impulse-momentum from the wake), its peak's time into the extension phase",
      "partly: drag plus the acceleration reaction, to the hip's full extension", 0.1, 0.3,
      "peak_total_force_share_of_hip_extension", 1.0, False, None),
+    ("centre of mass's largest rise in speed in the recovery (m/s)", "≤ 0 (it slows)",
+     "Gal & Blake 1988, *Hymenochirus boettgeri*",
+     "the body's speed from ciné films: it \"generally decelerated during hindlimb flexion\" (abstract)",
+     "partly: the COM's largest rise from the stroke's peak to the cycle's end", -np.inf, 0.0,
+     "recovery_speed_rise_m_per_s", 1.0, False, "recovery_speed_rise"),
+    *(
+        (f"{what} (ms)" if what == "extension duration" else what, "none found", "—",
+         "— (SOURCES.md: searched, no number read)", "—", None, None, column, scale, False, None)
+        for what, column, scale in (
+            ("extension duration", "extension_duration_s", 1e3),
+            *(
+                (f"{joint}'s {label} ({unit})", f"{joint}_{field}", np.degrees(1.0))
+                for joint in ("hip", "knee", "ankle")
+                for label, field, unit in (
+                    ("excursion over the extension", "excursion_rad", "°"),
+                    ("fastest extension", "peak_speed_rad_per_s", "°/s"),
+                )
+            ),
+        )
+    ),
 )  # fmt: skip
 
 
@@ -94,6 +114,11 @@ def comparison(r) -> list[str]:
             lines.append(f"| {what} | {published} | {source} | {definition} | {match} | none | — |")
             continue
         value = value * scale
+        if low is None:
+            lines.append(
+                f"| {what} | {published} | {source} | {definition} | {match} | {value:.3g} | unjudged |"
+            )
+            continue
         text, verdict = f"{value:.3g}", _verdict(value, low, high)
         if spread is not None:
             unit = "m_per_s" if column.endswith("m_per_s") else "N"
@@ -133,7 +158,7 @@ def against(free, strokes: pd.DataFrame, reaction, *, ema: float) -> list[str]:
         "",
         "Notes on the comparison:",
         "",
-        *_recovery_note(free),
+        *_recovery_note(free, strokes),
         *_kick_note(free),
         "- The rotational thrust impulse turns with the foot's angle against the body's midline (the",
         "  torso does not turn, so the foot's angle in the world), about the TMT joint; the translational",
@@ -156,8 +181,14 @@ def against(free, strokes: pd.DataFrame, reaction, *, ema: float) -> list[str]:
     ]
 
 
-def _recovery_note(free) -> list[str]:
-    """Whether the centre of mass speeds up in the recovery, and which forces do it (the study's means)."""
+def _recovery_note(free, strokes: pd.DataFrame) -> list[str]:
+    """Whether the centre of mass speeds up in the recovery, when, and which forces do it.
+
+    free: study.csv's row (the means over the strokes after the first); strokes: its strokes.csv rows.
+    """
+    later = strokes[strokes.stroke > 1] if len(strokes) > 1 else strokes
+    ends = (later.recovery_speed_rise_end_s - later.start_s) * 1e3
+    starts = (later.recovery_speed_rise_start_s - later.start_s) * 1e3
     rise = free.recovery_speed_rise_max_m_per_s
     head = (
         f"- **The centre of mass speeds up in the recovery**: by up to {rise:.3f} m/s after the stroke's peak"
@@ -178,6 +209,16 @@ def _recovery_note(free) -> list[str]:
         " over the strokes after",
         "  the first). The acceleration reaction along the normal alone keeps that return (it is the",
         "  same reversible added mass, only lighter across the web: the table below).",
+        f"  The rise runs from {starts.min():.0f}–{starts.max():.0f} to {ends.min():.0f}–{ends.max():.0f} ms"
+        " into the cycle: from the legs' rebound off",
+        "  their extension stops to the knee's flexion stop, which it ends"
+        f" {free.recovery_rise_knee_from_flexion_limit_rad:.3f} rad from, the knee",
+        "  folding at up to"
+        f" {np.degrees(free.recovery_rise_knee_peak_flexion_speed_rad_per_s):.0f} °/s on the way"
+        " (means over the strokes after the first). Each",
+        "  stop halts the feet, and their added mass, moving with them as real mass in MuJoCo, hands",
+        "  its momentum to the body, where the water a real foot has set moving goes on into the wake.",
+        "  That cause is measured here, not removed.",
         f"  The torso's own peak over the run is {free.body_peak_speed_m_per_s:.3f} m/s.",
     ]
 

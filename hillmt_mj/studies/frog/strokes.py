@@ -32,6 +32,8 @@ STROKE_FIELDS = tuple(
     " peak_speed_s peak_speed_m_per_s peak_thrust_N peak_thrust_share_of_extension"
     " peak_thrust_share_of_hip_extension peak_total_force_share_of_hip_extension"
     " mean_thrust_N kick_mean_thrust_N thrust_impulse_N_s recovery_speed_rise_m_per_s"
+    " recovery_speed_rise_start_s recovery_speed_rise_end_s recovery_rise_knee_from_flexion_limit_rad"
+    " recovery_rise_knee_peak_flexion_speed_rad_per_s"
     " recovery_feet_drag_impulse_N_s recovery_feet_added_mass_impulse_N_s recovery_other_drag_impulse_N_s"
     " rotational_thrust_impulse_N_s translational_thrust_impulse_N_s".split()
 ) + tuple(f"{j}_{what}" for j in JOINTS for what in ("excursion_rad", "peak_speed_rad_per_s"))
@@ -209,6 +211,13 @@ def power_strokes(swim: Swim) -> list[dict]:
       speed from the stroke's end (its peak) to the cycle's end, the
       recovery and glide: max over t1 < t2 of v(t2) - v(t1) (m/s; 0 where it
       only slows; Gal & Blake 1988: a frog's body slows through recovery);
+      recovery_speed_rise_start_s, recovery_speed_rise_end_s: when that rise
+      starts (its lowest speed) and ends (its highest) (s);
+      recovery_rise_knee_from_flexion_limit_rad: the left knee's angle at the
+      rise's end less its flexion limit (rad; 0 at the stop, negative past
+      it); recovery_rise_knee_peak_flexion_speed_rad_per_s: the knee's
+      fastest flexion over the rise (rad/s, positive flexing): what the leg
+      strikes its stop with;
     - recovery_feet_drag_impulse_N_s, recovery_feet_added_mass_impulse_N_s,
       recovery_other_drag_impulse_N_s: over that rise (from its lowest to its
       highest speed), the impulse along the heading (N s) of both feet's drag,
@@ -284,9 +293,24 @@ def power_strokes(swim: Swim) -> list[dict]:
             thrust_impulse_N_s=impulse["thrust_N"],
             rotational_thrust_impulse_N_s=impulse["rotational_N"],
             translational_thrust_impulse_N_s=impulse["translational_N"],
-            recovery_speed_rise_m_per_s=_largest_rise(speed[fastest : last + 1])[0],
         )
-        _recovery_impulses(swim, stroke, fastest + np.array(_largest_rise(speed[fastest : last + 1])[1:]))
+        rise, low, high = _largest_rise(speed[fastest : last + 1])
+        window = fastest + np.array([low, high])
+        stroke.update(
+            recovery_speed_rise_m_per_s=rise,
+            recovery_speed_rise_start_s=float(t[window[0]]),
+            recovery_speed_rise_end_s=float(t[window[1]]),
+        )
+        if "knee" in joints:
+            knee = joints["knee"]
+            q, v = swim.qpos[:, knee.qposadr[0]], swim.qvel[:, knee.dofadr[0]]
+            stroke["recovery_rise_knee_from_flexion_limit_rad"] = float(
+                q[window[1]] - swim.model.jnt_range[knee.id, 0]
+            )
+            stroke["recovery_rise_knee_peak_flexion_speed_rad_per_s"] = float(
+                -np.min(v[window[0] : window[1] + 1])
+            )
+        _recovery_impulses(swim, stroke, window)
         for name in EXTENSORS:
             states = swim.states.get(f"left/{name}/")
             if states is not None:
