@@ -1,7 +1,8 @@
 """The feet's acceleration reaction (hillmt_mj/studies/frog/water.py) and the centre of mass's speed.
 
 Hand values on real MuJoCo: a plate carrying m_a accelerates at F / (m0 + m_a)
-along its web's normal and at F / m0 across it; the lagged feedback's gain
+along its web's normal and at F / m0 across it, and at F / m0 along it too
+when F slows it (its water left in the wake); the lagged feedback's gain
 is below 1 where it is applied and above 1 where the explicit force would
 be; the frog's centre of mass moves at the torso's speed when nothing else
 moves, and at the mass-weighted mean of its bodies' (the water left out)
@@ -29,10 +30,12 @@ PLATES = """<mujoco><compiler angle="radian"/>
 </worldbody></mujoco>"""
 
 
-def _pushed(turn_rad: float, force) -> np.ndarray:
-    """Two plates carrying m_a at their sites, pushed by `force` (N), after 50 RK4 steps: the left's qacc."""
+def _pushed(turn_rad: float, force, velocity=(0.0, 0.0)) -> np.ndarray:
+    """Two plates carrying m_a at their sites, moving at `velocity` (m/s) and pushed by `force` (N),
+    after 50 RK4 steps: the left's qacc."""
     m = mujoco.MjModel.from_xml_string(PLATES.format(m=M0_KG + MA_KG, turn=turn_rad))
     d = mujoco.MjData(m)
+    d.qvel[:] = np.tile(velocity, 2)
     d.xfrc_applied[1:3, :3] = force
     reaction = water.AccelerationReaction(m, added_mass_kg=MA_KG)
     mujoco.set_mjcb_control(reaction)
@@ -48,6 +51,14 @@ def test_a_plate_carries_its_added_mass_along_its_normal_and_none_across_it():
     # The web's normal is the site's local y: here world y.
     assert _pushed(0.0, [0.0, F_N, 0.0]) == pytest.approx([0.0, F_N / (M0_KG + MA_KG)], abs=1e-9)
     assert _pushed(0.0, [F_N, 0.0, 0.0]) == pytest.approx([F_N / M0_KG, 0.0], abs=1e-9)
+
+
+def test_a_plate_slowing_along_its_normal_leaves_its_water_in_the_wake():
+    # Moving along its normal at 0.1 m/s (still forward after the 5 ms): pushed on, it speeds up
+    # its water too, F / (m0 + m_a); held back, the water goes on without it, F / m0.
+    assert _pushed(0.0, [0.0, F_N, 0.0], (0.0, 0.1)) == pytest.approx([0.0, F_N / (M0_KG + MA_KG)], abs=1e-9)
+    assert _pushed(0.0, [0.0, -F_N, 0.0], (0.0, 0.1)) == pytest.approx([0.0, -F_N / M0_KG], abs=1e-9)
+    assert _pushed(0.0, [0.0, F_N, 0.0], (0.0, -0.1)) == pytest.approx([0.0, F_N / M0_KG], abs=1e-9)
 
 
 def test_a_turned_plate_splits_a_push_into_its_normal_and_its_plane():
@@ -71,6 +82,7 @@ def test_the_reaction_is_stable_as_applied_and_the_explicit_force_would_not_be()
     mujoco.mj_forward(m, d)
     gains = water.feedback_gains(m, d, added_mass_kg=anatomy.FOOT_ADDED_MASS_KG)
     assert gains["rigid_minus_tangential"] < 1.0 < gains["explicit"], gains
+    assert gains["rigid_minus_all"] < 1.0, gains
 
 
 def _held_frog(qvel_by_joint: dict):

@@ -114,6 +114,7 @@ OWNS = {
             "budget_free.csv",
             "periods.csv",
             "joints.csv",
+            "reaction.csv",
             "path.csv",  # the plantaris on its path, before it was the default
             "ema.png",
             "workloop.png",

@@ -89,10 +89,15 @@ class Frog:
             the joints, with constant moment arms (`muscle_specs`), the paper's
             pulley (FROG.md compares them: joints.csv).
         acceleration_reaction: each foot's added mass along its web's normal
-            alone, an acceleration reaction (`water`); False (the default): the
-            rigid mass it is in mjcf/frog.xml, in every direction. Not the
-            default: with it the legs strike the mirror plane at 2.5 times the
-            peak foot thrust (FROG.md measures both).
+            alone, an acceleration reaction, and only while the web speeds its
+            water up: the water it leaves goes into the wake (`water`); False
+            (the default): the rigid mass it is in mjcf/frog.xml, in every
+            direction. Not the default: FROG.md measures both. Measured by
+            hand at a 0.3 s period, 10 strokes: with it the frog goes 47.8 mm
+            a stroke (the rigid mass 32.1), but the feet's drag impulse over
+            each cycle after the first is -0.69 N ms, so by issue 32's
+            definition (`period_study.forward`: the drag's impulse, not the
+            reaction's) it would not swim there.
     """
 
     body: str = "free"

@@ -249,7 +249,7 @@ def _kick_note(free) -> list[str]:
 
 
 def reaction_paragraph(free, reaction) -> list[str]:
-    """The default frog beside the same frog with its feet's added mass along the normal alone."""
+    """The default frog beside the same frog with its feet's added mass as an acceleration reaction."""
     rows = [
         ("peak centre-of-mass speed a stroke (m/s)", "com_peak_speed_min_m_per_s",
          "com_peak_speed_max_m_per_s"),
@@ -258,12 +258,13 @@ def reaction_paragraph(free, reaction) -> list[str]:
          "recovery_speed_rise_max_m_per_s"),
     ]  # fmt: skip
     lines = [
-        "**The feet's added mass along the web's normal alone** (`Frog(acceleration_reaction=True)`,",
-        "`hillmt_mj/studies/frog/water.py`: the acceleration reaction −C_a ρ V (a·n) n, the same",
-        "2.475 g a foot), beside the default's rigid mass in every direction, over the strokes after the",
-        "first:",
+        "**The feet's added mass as an acceleration reaction** (`Frog(acceleration_reaction=True)`,",
+        "`hillmt_mj/studies/frog/water.py`): −C_a ρ V (a·n) n along the web's normal alone, the same",
+        "2.475 g a foot, and only while the web speeds its water up; while it slows, the water goes on",
+        "into the wake and the reaction is 0, so the water never hands momentum back. Beside the",
+        "default's rigid mass in every direction, over the strokes after the first:",
         "",
-        "| quantity | rigid (the default) | along the normal alone |",
+        "| quantity | rigid (the default) | the acceleration reaction |",
         "|---|---|---|",
     ]
     for what, low, high in rows:
@@ -272,15 +273,26 @@ def reaction_paragraph(free, reaction) -> list[str]:
             f" | {getattr(reaction, low):.3f}–{getattr(reaction, high):.3f} |"
         )
     lines += [
+        f"| extension (ms) | {free.extension_duration_s * 1e3:.1f}"
+        f" | {reaction.extension_duration_s * 1e3:.1f} |",
         f"| peak contact force / peak foot thrust | {free.worst_contact_to_thrust_ratio:.2f}"
         f" | {_mark(reaction.worst_contact_to_thrust_ratio, 1.0, '.2f')} |",
+        f"| worst joint: time past a limit (share of the run) | {free.worst_time_beyond_limit_share:.3f}"
+        f" | {_mark(reaction.worst_time_beyond_limit_share, LIMIT_TIME_SHARE, '.3f')} |",
         f"| budget closure | {free.budget_closure:.1e} | {reaction.budget_closure:.1e} |",
         f"| feet's added mass: energy into the water at the end (mJ) | {free.budget_added_mass_J * 1e3:.3f}"
         f" | {reaction.budget_added_mass_J * 1e3:.3f} |",
+        "| stroke displacements (mm) | "
+        + _mm([getattr(free, f"stroke_{k}_displacement_m") * 1e3 for k in range(1, free.strokes + 1)])
+        + " | "
+        + _mm([getattr(reaction, f"stroke_{k}_displacement_m") * 1e3 for k in range(1, reaction.strokes + 1)])
+        + " |",
         "",
-        "It is not the default: with the feet light across the web the legs strike the mirror plane",
-        "(the other leg) harder than the feet push on the water, against issue 32's bound, and the",
-        "strokes are slower, not faster.",
+        "It is not the default: its peaks are lower still, its centre of mass still speeds up in the",
+        "recovery (so the rise is not the added mass handing momentum back), and the period sweep",
+        "above is the rigid mass's. Issue 32's definition of swimming counts the feet's drag impulse,",
+        "not the reaction's, which with the reaction is part of the thrust (`frog.Frog`'s docstring",
+        "gives a period where that decides it).",
     ]
     return lines
 

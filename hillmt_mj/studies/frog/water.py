@@ -4,7 +4,12 @@ The water a foot's web accelerates pushes back on it along the web's normal n
 alone: F = -m_a (a . n) n at the web's centre of pressure, m_a = C_a rho V
 (`anatomy.FOOT_ADDED_MASS_KG`, the paper's 3 g virtual foot less the foot's
 0.525 g), a that point's acceleration in the world frame, the water at rest.
-Moving edge-on, along the web, the foot carries no water.
+Moving edge-on, along the web, the foot carries no water. And only while the
+web speeds that water up, (a . n)(v . n) >= 0 (v the point's velocity): when
+the web slows along its normal, the water it set moving goes on into the
+wake (a shed vortex) instead of pushing the foot, and so the body, on; the
+reaction is then 0. So the water only takes energy through it, m_a (a . n)(v . n)
+>= 0, and never hands momentum back to the frog.
 
 How it is applied, and why so. MuJoCo has no mass that acts along one axis
 of a body: a body's mass is a scalar, and its ellipsoid fluid model
@@ -20,11 +25,13 @@ inertial at the web's centre (mjcf/frog.xml), where MuJoCo's mass matrix
 carries it implicitly in every direction, and `AccelerationReaction`, a
 `then=` callback of the Controller, gives back its part across the normal:
 +m_a (a - (a . n) n), from the last evaluation's acceleration (d.qacc when
-the callback runs). Converged, the two sum to -m_a (a . n) n. That feedback's
-gain is below 1 (its matrix is (M + m_a J'J)^-1 m_a J_t'J_t, M positive
-definite, so every eigenvalue is B / (A + B) with A > 0: 0.72 measured in the
-start pose, 0.34-0.37 fully extended), so the lag decays within a few
-evaluations (four a step) instead of growing.
+the callback runs), and all of it, +m_a a, while the web slows along its
+normal. Converged, the two sum to -m_a (a . n) n, or to 0. That feedback's
+gain is below 1 (its matrix is (M + m_a J'J)^-1 m_a J_t'J_t, or with J in
+place of J_t, M positive definite, so every eigenvalue is B / (A + B) with
+A > 0: 0.72 measured in the start pose, 0.34-0.37 fully extended, for the
+part across the normal), so the lag decays within a few evaluations (four a
+step) instead of growing.
 
 Not the frog's default (`frog.Frog.acceleration_reaction`): FROG.md measures
 the swim with it beside the rigid mass.
@@ -71,7 +78,8 @@ class AccelerationReaction:
     """The `then=` callback: the feet's rigid added mass given back across each web's normal.
 
     Every call it sets d.qfrc_applied to sum over the feet of J' m_a (a - (a . n) n),
-    a = J d.qacc + dJ/dt qvel from the last evaluation's acceleration (module docstring).
+    a = J d.qacc + dJ/dt qvel from the last evaluation's acceleration, v = J qvel,
+    or J' m_a a where the web slows along its normal, (a . n)(v . n) < 0 (module docstring).
 
     Args:
         model: the frog (its feet carry m_a at their web sites).
@@ -96,7 +104,9 @@ class AccelerationReaction:
         for i, site in enumerate(self.sites):
             jacp, jdot, n = _point_terms(m, d, site, self._jacp, self._jdot)
             a = jacp @ d.qacc + jdot @ d.qvel
-            forces[i] = self.added_mass_kg * (a - (a @ n) * n)
+            along = float(a @ n)
+            carried = along * float(n @ (jacp @ d.qvel)) >= 0.0  # the web speeds its water up
+            forces[i] = self.added_mass_kg * (a - along * n if carried else a)
             qfrc += jacp.T @ forces[i]
         d.qfrc_applied[:] = qfrc
         # RK4 calls at t, t + h/2 (twice) and t + h; a step's own start comes last at its time.
@@ -124,7 +134,9 @@ def feedback_gains(m: mujoco.MjModel, d: mujoco.MjData, *, added_mass_kg: float)
     normal, across it):
     - "explicit": the mass out of the inertial, -m_a (a_prev . n) n applied:
       (M - m_a J'J)^-1 m_a J_n'J_n;
-    - "rigid_minus_tangential" (`AccelerationReaction`): (M)^-1 m_a J_t'J_t.
+    - "rigid_minus_tangential" (`AccelerationReaction` while the web speeds its
+      water up): (M)^-1 m_a J_t'J_t;
+    - "rigid_minus_all" (while it slows: the water left in the wake): (M)^-1 m_a J'J.
     Below 1 a lag decays; above, it grows each evaluation.
     """
     full = np.zeros((m.nv, m.nv))
@@ -144,4 +156,5 @@ def feedback_gains(m: mujoco.MjModel, d: mujoco.MjData, *, added_mass_kg: float)
     return {
         "explicit": radius(bare, added_mass_kg * jn.T @ jn),
         "rigid_minus_tangential": radius(full, added_mass_kg * jt.T @ jt),
+        "rigid_minus_all": radius(full, added_mass_kg * jall.T @ jall),
     }
