@@ -21,7 +21,7 @@ from hillmt_mj.sim import metrics
 from hillmt_mj.sim.metrics import summarize
 from hillmt_mj.sim.runs import run
 from hillmt_mj.sim.traces import derive
-from hillmt_mj.studies.frog import anatomy, frog, outputs, paper_check, period_study, replay
+from hillmt_mj.studies.frog import anatomy, frog, outputs, paper_check, period_study, replay, strokes
 from tests.helpers import HILLMT
 
 #: Issue 32's bounds: no joint more than this far past a limit (rad), nor
@@ -267,6 +267,16 @@ def test_swim_json_trace_and_plot(tmp_path):
         "stiff_modes",
     }
     assert [s["forward"] for s in out["power_strokes"]] == [s["displacement_m"] > 0 for s in out["strokes"]]
+    # Every power stroke's figures, and their means over the strokes after the first (issue 41).
+    assert all(set(s) == {*strokes.STROKE_FIELDS, "forward"} for s in out["power_strokes"])
+    later = out["power_strokes"][1]
+    assert out["validation"]["extension_duration_s"] == pytest.approx(
+        later["extension_duration_s"], rel=1e-12
+    )
+    assert out["validation"]["com_peak_speed_m_per_s"] == pytest.approx(
+        later["peak_speed_m_per_s"], rel=1e-12
+    )
+    assert set(out["validation"]) >= set(outputs.PER_STROKE)
     assert set(out["units"]) == set(frog.UNIT_PREFIXES)
     for unit in out["units"].values():
         assert tuple(unit) == (*metrics.NAMES, "max_ce_strain")

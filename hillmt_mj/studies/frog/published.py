@@ -158,7 +158,7 @@ def against(free, strokes: pd.DataFrame, reaction, *, ema: float) -> list[str]:
         "",
         "Notes on the comparison:",
         "",
-        *_recovery_note(free, strokes),
+        *_recovery_note(free, strokes, reaction),
         *_kick_note(free),
         "- The rotational thrust impulse turns with the foot's angle against the body's midline (the",
         "  torso does not turn, so the foot's angle in the world), about the TMT joint; the translational",
@@ -181,10 +181,11 @@ def against(free, strokes: pd.DataFrame, reaction, *, ema: float) -> list[str]:
     ]
 
 
-def _recovery_note(free, strokes: pd.DataFrame) -> list[str]:
+def _recovery_note(free, strokes: pd.DataFrame, reaction) -> list[str]:
     """Whether the centre of mass speeds up in the recovery, when, and which forces do it.
 
-    free: study.csv's row (the means over the strokes after the first); strokes: its strokes.csv rows.
+    free: study.csv's row (the means over the strokes after the first); strokes: its strokes.csv rows;
+    reaction: reaction.csv's row (the feet's acceleration reaction).
     """
     later = strokes[strokes.stroke > 1] if len(strokes) > 1 else strokes
     ends = (later.recovery_speed_rise_end_s - later.start_s) * 1e3
@@ -199,7 +200,7 @@ def _recovery_note(free, strokes: pd.DataFrame) -> list[str]:
         head,
         f"  (`recovery_speed_rise_m_per_s`, {free.recovery_speed_rise_min_m_per_s:.3f}–{rise:.3f} m/s"
         " over the strokes after the first),",
-        "  where a frog's body slows (Gal & Blake 1988, as issue 41 reads them; not read here). Over",
+        "  where a frog's body slows (Gal & Blake 1988's *Hymenochirus*, SOURCES.md). Over",
         "  that rise, from its lowest speed to its highest, the water pushes the frog forward with",
         f"  {free.recovery_feet_added_mass_impulse_N_s * 1e3:.2f} mN·s through the feet's added mass (both"
         " feet: −m_a a, the",
@@ -207,8 +208,7 @@ def _recovery_note(free, strokes: pd.DataFrame) -> list[str]:
         f" {free.recovery_feet_drag_impulse_N_s * 1e3:.2f} mN·s through the feet's drag",
         f"  and {free.recovery_other_drag_impulse_N_s * 1e3:.2f} mN·s through the legs' and torso's (means"
         " over the strokes after",
-        "  the first). The acceleration reaction along the normal alone keeps that return (it is the",
-        "  same reversible added mass, only lighter across the web: the table below).",
+        "  the first).",
         f"  The rise runs from {starts.min():.0f}–{starts.max():.0f} to {ends.min():.0f}–{ends.max():.0f} ms"
         " into the cycle: from the legs' rebound off",
         "  their extension stops to the knee's flexion stop, which it ends"
@@ -218,7 +218,13 @@ def _recovery_note(free, strokes: pd.DataFrame) -> list[str]:
         " (means over the strokes after the first). Each",
         "  stop halts the feet, and their added mass, moving with them as real mass in MuJoCo, hands",
         "  its momentum to the body, where the water a real foot has set moving goes on into the wake.",
-        "  That cause is measured here, not removed.",
+        "  With the feet's acceleration reaction, whose water never comes back (the table below), the",
+        f"  rise stays ({reaction.recovery_speed_rise_min_m_per_s:.3f}–"
+        f"{reaction.recovery_speed_rise_max_m_per_s:.3f} m/s), the reaction pushing the frog forward with",
+        f"  {reaction.recovery_feet_added_mass_impulse_N_s * 1e3:.2f} mN·s and the feet's drag with"
+        f" {reaction.recovery_feet_drag_impulse_N_s * 1e3:.2f} mN·s over it: a forward reaction",
+        "  is a web speeding its water up backwards, so the webs, thrown about at the stops, still push",
+        "  water back there. The stops' rebound is the cause measured here, not removed.",
         f"  The torso's own peak over the run is {free.body_peak_speed_m_per_s:.3f} m/s.",
     ]
 
