@@ -209,7 +209,7 @@ def _recovery_note(free, strokes: pd.DataFrame, reaction) -> list[str]:
         f"  and {free.recovery_other_drag_impulse_N_s * 1e3:.2f} mN·s through the legs' and torso's (means"
         " over the strokes after",
         "  the first).",
-        f"  The rise runs from {starts.min():.0f}–{starts.max():.0f} to {ends.min():.0f}–{ends.max():.0f} ms"
+        f"  The rise runs from {_span_ms(starts)} to {_span_ms(ends)} ms"
         " into the cycle: from the legs' rebound off",
         "  their extension stops to the knee's flexion stop, which it ends"
         f" {free.recovery_rise_knee_from_flexion_limit_rad:.3f} rad from, the knee",
@@ -227,6 +227,12 @@ def _recovery_note(free, strokes: pd.DataFrame, reaction) -> list[str]:
         "  water back there. The stops' rebound is the cause measured here, not removed.",
         f"  The torso's own peak over the run is {free.body_peak_speed_m_per_s:.3f} m/s.",
     ]
+
+
+def _span_ms(values: pd.Series) -> str:
+    """The least to the largest of values (ms), or the one value where they round alike."""
+    low, high = f"{values.min():.0f}", f"{values.max():.0f}"
+    return low if low == high else f"{low}–{high}"
 
 
 def _kick_note(free) -> list[str]:
@@ -296,7 +302,7 @@ def reaction_paragraph(free, reaction) -> list[str]:
         "",
         "It is not the default: its peaks are lower still, its centre of mass still speeds up in the",
         "recovery (so the rise is not the added mass handing momentum back), and the period sweep",
-        "above is the rigid mass's. Issue 32's definition of swimming counts the feet's drag impulse,",
+        "below is the rigid mass's. Issue 32's definition of swimming counts the feet's drag impulse,",
         "not the reaction's, which with the reaction is part of the thrust (`frog.Frog`'s docstring",
         "gives a period where that decides it).",
     ]
