@@ -211,12 +211,12 @@ def _recovery_note(free, strokes: pd.DataFrame, reaction) -> list[str]:
         "  the first).",
         f"  The rise runs from {_span_ms(starts)} to {_span_ms(ends)} ms"
         " into the cycle: from the legs' rebound off",
-        "  their extension stops to the knee's flexion stop, which it ends"
-        f" {free.recovery_rise_knee_from_flexion_limit_rad:.3f} rad from, the knee",
-        "  folding at up to"
-        f" {np.degrees(free.recovery_rise_knee_peak_flexion_speed_rad_per_s):.0f} °/s on the way"
+        "  their extension stops to the end of the knee's fold,"
+        f" {free.recovery_rise_knee_from_flexion_limit_rad:.3f} rad short of its flexion limit (the",
+        "  joints' tissue resists folding past the start pose, SOURCES.md), the knee folding at up to",
+        f"  {np.degrees(free.recovery_rise_knee_peak_flexion_speed_rad_per_s):.0f} °/s on the way"
         " (means over the strokes after the first). Each",
-        "  stop halts the feet, and their added mass, moving with them as real mass in MuJoCo, hands",
+        "  halt stops the feet, and their added mass, moving with them as real mass in MuJoCo, hands",
         "  its momentum to the body, where the water a real foot has set moving goes on into the wake.",
         "  With the feet's acceleration reaction, whose water never comes back (the table below), the",
         f"  rise stays ({reaction.recovery_speed_rise_min_m_per_s:.3f}–"
