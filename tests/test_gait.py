@@ -115,9 +115,11 @@ def test_a_stroke_runs_from_the_kinematic_onset_to_the_peak_centre_of_mass_speed
     m = frog.build(frog.Frog(strokes=1))
     forces = {m.site(i).name: np.zeros((len(t), 3)) for i in range(m.nsite)}
     forces["frog_left_foot_drag"][:, 0] = thrust
-    # In the rise the knee flexes at 3 rad/s for 20 ms and ends it 0.02 rad from its flexion limit.
+    # In the rise the knee flexes at 3 rad/s for 20 ms, extends at 2 rad/s for 10 ms and ends it
+    # 0.02 rad from its flexion limit.
     knee = m.joint("frog_left_knee")
     flexing = np.where((t >= 0.38 - 1e-12) & (t < 0.4 - 1e-12), -3.0, 0.0)
+    flexing[(t >= 0.41 - 1e-12) & (t < 0.42 - 1e-12)] = 2.0
     s = _synthetic(
         {_dof(m, "frog_left_hip"): w, _dof(m, "frog_left_knee"): flexing},
         blade_force_N=forces,
@@ -152,6 +154,7 @@ def test_a_stroke_runs_from_the_kinematic_onset_to_the_peak_centre_of_mass_speed
     assert stroke["recovery_speed_rise_end_s"] == pytest.approx(0.45, abs=1e-12)
     assert stroke["recovery_rise_knee_from_flexion_limit_rad"] == pytest.approx(0.02, rel=1e-9)
     assert stroke["recovery_rise_knee_peak_flexion_speed_rad_per_s"] == 3.0
+    assert stroke["recovery_rise_knee_peak_extension_speed_rad_per_s"] == 2.0
     k = (t >= onset - 1e-12) & (t <= 0.25 + 1e-12)
     impulse = np.trapezoid(thrust[k], t[k])
     assert stroke["thrust_impulse_N_s"] == pytest.approx(impulse, rel=1e-12)

@@ -122,6 +122,7 @@ PER_STROKE = {
     "recovery_speed_rise_m_per_s": "recovery_speed_rise_m_per_s",
     "recovery_rise_knee_from_flexion_limit_rad": "recovery_rise_knee_from_flexion_limit_rad",
     "recovery_rise_knee_peak_flexion_speed_rad_per_s": "recovery_rise_knee_peak_flexion_speed_rad_per_s",
+    "recovery_rise_knee_peak_extension_speed_rad_per_s": "recovery_rise_knee_peak_extension_speed_rad_per_s",
     "recovery_feet_drag_impulse_N_s": "recovery_feet_drag_impulse_N_s",
     "recovery_feet_added_mass_impulse_N_s": "recovery_feet_added_mass_impulse_N_s",
     "recovery_other_drag_impulse_N_s": "recovery_other_drag_impulse_N_s",

@@ -210,21 +210,23 @@ def _recovery_note(free, strokes: pd.DataFrame, reaction) -> list[str]:
         " over the strokes after",
         "  the first).",
         f"  The rise runs from {_span_ms(starts)} to {_span_ms(ends)} ms"
-        " into the cycle: from the legs' rebound off",
-        "  their extension stops to the end of the knee's fold,"
-        f" {free.recovery_rise_knee_from_flexion_limit_rad:.3f} rad short of its flexion limit (the",
-        "  joints' tissue resists folding past the start pose, SOURCES.md), the knee folding at up to",
-        f"  {np.degrees(free.recovery_rise_knee_peak_flexion_speed_rad_per_s):.0f} °/s on the way"
-        " (means over the strokes after the first). Each",
-        "  halt stops the feet, and their added mass, moving with them as real mass in MuJoCo, hands",
-        "  its momentum to the body, where the water a real foot has set moving goes on into the wake.",
+        " into the cycle: from the extension's end to",
+        f"  the knee's rebound off the end of its fold, which it leaves"
+        f" {free.recovery_rise_knee_from_flexion_limit_rad:.3f} rad short of its flexion limit, having",
+        f"  folded at up to {np.degrees(free.recovery_rise_knee_peak_flexion_speed_rad_per_s):.0f} °/s and"
+        " re-extending at up to"
+        f" {np.degrees(free.recovery_rise_knee_peak_extension_speed_rad_per_s):.0f} °/s (means over the",
+        "  strokes after the first; the joints' tissue, which resists folding past the start pose, is",
+        "  an undamped spring: SOURCES.md). Each halt stops the feet, and their added mass, moving",
+        "  with them as real mass in MuJoCo, hands its momentum to the body, where the water a real",
+        "  foot has set moving goes on into the wake.",
         "  With the feet's acceleration reaction, whose water never comes back (the table below), the",
         f"  rise stays ({reaction.recovery_speed_rise_min_m_per_s:.3f}–"
         f"{reaction.recovery_speed_rise_max_m_per_s:.3f} m/s), the reaction pushing the frog forward with",
         f"  {reaction.recovery_feet_added_mass_impulse_N_s * 1e3:.2f} mN·s and the feet's drag with"
         f" {reaction.recovery_feet_drag_impulse_N_s * 1e3:.2f} mN·s over it: a forward reaction",
-        "  is a web speeding its water up backwards, so the webs, thrown about at the stops, still push",
-        "  water back there. The stops' rebound is the cause measured here, not removed.",
+        "  is a web speeding its water up backwards, so the webs, thrown about, still push water back",
+        "  there. The rebound is the cause measured here, not removed.",
         f"  The torso's own peak over the run is {free.body_peak_speed_m_per_s:.3f} m/s.",
     ]
 

@@ -33,7 +33,7 @@ STROKE_FIELDS = tuple(
     " peak_thrust_share_of_hip_extension peak_total_force_share_of_hip_extension"
     " mean_thrust_N kick_mean_thrust_N thrust_impulse_N_s recovery_speed_rise_m_per_s"
     " recovery_speed_rise_start_s recovery_speed_rise_end_s recovery_rise_knee_from_flexion_limit_rad"
-    " recovery_rise_knee_peak_flexion_speed_rad_per_s"
+    " recovery_rise_knee_peak_flexion_speed_rad_per_s recovery_rise_knee_peak_extension_speed_rad_per_s"
     " recovery_feet_drag_impulse_N_s recovery_feet_added_mass_impulse_N_s recovery_other_drag_impulse_N_s"
     " rotational_thrust_impulse_N_s translational_thrust_impulse_N_s".split()
 ) + tuple(f"{j}_{what}" for j in JOINTS for what in ("excursion_rad", "peak_speed_rad_per_s"))
@@ -217,7 +217,8 @@ def power_strokes(swim: Swim) -> list[dict]:
       rise's end less its flexion limit (rad; 0 at the stop, negative past
       it); recovery_rise_knee_peak_flexion_speed_rad_per_s: the knee's
       fastest flexion over the rise (rad/s, positive flexing): what the leg
-      strikes its stop with;
+      strikes its stop with; recovery_rise_knee_peak_extension_speed_rad_per_s:
+      its fastest extension over the rise (rad/s): how fast it rebounds;
     - recovery_feet_drag_impulse_N_s, recovery_feet_added_mass_impulse_N_s,
       recovery_other_drag_impulse_N_s: over that rise (from its lowest to its
       highest speed), the impulse along the heading (N s) of both feet's drag,
@@ -309,6 +310,9 @@ def power_strokes(swim: Swim) -> list[dict]:
             )
             stroke["recovery_rise_knee_peak_flexion_speed_rad_per_s"] = float(
                 -np.min(v[window[0] : window[1] + 1])
+            )
+            stroke["recovery_rise_knee_peak_extension_speed_rad_per_s"] = float(
+                np.max(v[window[0] : window[1] + 1])
             )
         _recovery_impulses(swim, stroke, window)
         for name in EXTENSORS:
