@@ -115,8 +115,8 @@ def test_a_stroke_runs_from_the_kinematic_onset_to_the_peak_centre_of_mass_speed
     m = frog.build(frog.Frog(strokes=1))
     forces = {m.site(i).name: np.zeros((len(t), 3)) for i in range(m.nsite)}
     forces["frog_left_foot_drag"][:, 0] = thrust
-    # In the rise the knee flexes at 3 rad/s for 20 ms, extends at 2 rad/s for 10 ms and ends it
-    # 0.02 rad from its flexion limit.
+    # In the rise the knee flexes at 3 rad/s for 20 ms, ending its fold 0.02 rad from its flexion
+    # limit at 0.4 s, then rebounds at 2 rad/s for 10 ms.
     knee = m.joint("frog_left_knee")
     flexing = np.where((t >= 0.38 - 1e-12) & (t < 0.4 - 1e-12), -3.0, 0.0)
     flexing[(t >= 0.41 - 1e-12) & (t < 0.42 - 1e-12)] = 2.0
@@ -128,7 +128,7 @@ def test_a_stroke_runs_from_the_kinematic_onset_to_the_peak_centre_of_mass_speed
     )
     qpos = s.qpos.copy()
     qpos[:, m.joint("frog_left_hip").qposadr[0]] += frog.cumulative(w, t)
-    qpos[450, knee.qposadr[0]] = m.jnt_range[knee.id, 0] + 0.02
+    qpos[400, knee.qposadr[0]] = m.jnt_range[knee.id, 0] + 0.02
     s = dataclasses.replace(s, qpos=qpos, body_velocity_m_per_s=np.stack([torso, np.zeros_like(t)], axis=1))
     (stroke,) = strokes.power_strokes(s)
     # Onset: w first exceeds 0.1 of its peak at 0.1 + asin(0.1) 0.1 / pi s, to the next sample.

@@ -211,13 +211,14 @@ def _recovery_note(free, strokes: pd.DataFrame, reaction) -> list[str]:
         "  the first).",
         f"  The rise runs from {_span_ms(starts)} to {_span_ms(ends)} ms"
         " into the cycle: from the extension's end to",
-        f"  the knee's rebound off the end of its fold, which it leaves"
-        f" {free.recovery_rise_knee_from_flexion_limit_rad:.3f} rad short of its flexion limit, having",
-        f"  folded at up to {np.degrees(free.recovery_rise_knee_peak_flexion_speed_rad_per_s):.0f} °/s and"
-        " re-extending at up to"
-        f" {np.degrees(free.recovery_rise_knee_peak_extension_speed_rad_per_s):.0f} °/s (means over the",
-        "  strokes after the first; the joints' tissue, which resists folding past the start pose, is",
-        "  an undamped spring: SOURCES.md). Each halt stops the feet, and their added mass, moving",
+        "  the knee's rebound off the end of its fold: it folds at up to"
+        f" {np.degrees(free.recovery_rise_knee_peak_flexion_speed_rad_per_s):.0f} °/s,",
+        f"  ends the fold {free.recovery_rise_knee_from_flexion_limit_rad:.3f} rad from its flexion limit"
+        " (negative: past it) and re-extends at up to",
+        f"  {np.degrees(free.recovery_rise_knee_peak_extension_speed_rad_per_s):.0f} °/s (means over the"
+        " strokes after the first; the joints' tissue, which",
+        "  resists folding past the start pose, is an undamped spring: SOURCES.md). Each halt stops",
+        "  the feet, and their added mass, moving",
         "  with them as real mass in MuJoCo, hands its momentum to the body, where the water a real",
         "  foot has set moving goes on into the wake.",
         "  With the feet's acceleration reaction, whose water never comes back (the table below), the",

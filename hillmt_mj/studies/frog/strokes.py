@@ -214,11 +214,13 @@ def power_strokes(swim: Swim) -> list[dict]:
       recovery_speed_rise_start_s, recovery_speed_rise_end_s: when that rise
       starts (its lowest speed) and ends (its highest) (s);
       recovery_rise_knee_from_flexion_limit_rad: the left knee's angle at the
-      rise's end less its flexion limit (rad; 0 at the stop, negative past
-      it); recovery_rise_knee_peak_flexion_speed_rad_per_s: the knee's
-      fastest flexion over the rise (rad/s, positive flexing): what the leg
-      strikes its stop with; recovery_rise_knee_peak_extension_speed_rad_per_s:
-      its fastest extension over the rise (rad/s): how fast it rebounds;
+      end of its fold (its most flexed over the rise) less its flexion limit
+      (rad; 0 at the limit, negative past it);
+      recovery_rise_knee_peak_flexion_speed_rad_per_s: its fastest flexion
+      from the rise's start to that sample (rad/s, positive flexing): what it
+      folds into its tissue and limit with;
+      recovery_rise_knee_peak_extension_speed_rad_per_s: its fastest extension
+      from there to the rise's end (rad/s): how fast it rebounds;
     - recovery_feet_drag_impulse_N_s, recovery_feet_added_mass_impulse_N_s,
       recovery_other_drag_impulse_N_s: over that rise (from its lowest to its
       highest speed), the impulse along the heading (N s) of both feet's drag,
@@ -305,14 +307,15 @@ def power_strokes(swim: Swim) -> list[dict]:
         if "knee" in joints:
             knee = joints["knee"]
             q, v = swim.qpos[:, knee.qposadr[0]], swim.qvel[:, knee.dofadr[0]]
+            folded = window[0] + int(np.argmin(q[window[0] : window[1] + 1]))  # the fold's end
             stroke["recovery_rise_knee_from_flexion_limit_rad"] = float(
-                q[window[1]] - swim.model.jnt_range[knee.id, 0]
+                q[folded] - swim.model.jnt_range[knee.id, 0]
             )
             stroke["recovery_rise_knee_peak_flexion_speed_rad_per_s"] = float(
-                -np.min(v[window[0] : window[1] + 1])
+                -np.min(v[window[0] : folded + 1])
             )
             stroke["recovery_rise_knee_peak_extension_speed_rad_per_s"] = float(
-                np.max(v[window[0] : window[1] + 1])
+                np.max(v[folded : window[1] + 1])
             )
         _recovery_impulses(swim, stroke, window)
         for name in EXTENSORS:
