@@ -389,9 +389,9 @@ def render(out: pathlib.Path) -> str:
         "",
         f"The frog's own mass is {free.body_mass_kg * 1e3:.2f} g; the feet carry"
         f" {free.feet_added_mass_kg * 1e3:.2f} g of added mass more (the",
-        "paper's 3 g virtual foot), by default real mass in every direction (the acceleration reaction",
-        "along the web's normal alone is measured below, not the default), and the torso's added mass",
-        "is its slide's armature (SOURCES.md).",
+        "paper's 3 g virtual foot), by default real mass in every direction (their acceleration",
+        "reaction, along the web's normal only and only while the web speeds its water up, is measured",
+        "below, not the default), and the torso's added mass is its slide's armature (SOURCES.md).",
         "",
         "## The question: does a moving body move the plantaris between attenuating and amplifying?",
         "",

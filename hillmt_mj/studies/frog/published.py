@@ -304,7 +304,7 @@ def reaction_paragraph(free, reaction) -> list[str]:
         + " |",
         "",
         "It is not the default: its peaks are lower still, its centre of mass still speeds up in the",
-        "recovery (so the rise is not the added mass handing momentum back), and the period sweep",
+        "recovery (so the rise does not need the added mass to hand momentum back), and the period sweep",
         "below is the rigid mass's. Issue 32's definition of swimming counts the feet's drag impulse,",
         "not the reaction's, which with the reaction is part of the thrust (`frog.Frog`'s docstring",
         "gives a period where that decides it).",
