@@ -21,7 +21,7 @@ from hillmt_mj.sim import metrics
 from hillmt_mj.sim.metrics import summarize
 from hillmt_mj.sim.runs import run
 from hillmt_mj.sim.traces import derive
-from hillmt_mj.studies.frog import anatomy, frog, outputs, period_study, replay
+from hillmt_mj.studies.frog import anatomy, frog, outputs, paper_check, period_study, replay, strokes
 from tests.helpers import HILLMT
 
 #: Issue 32's bounds: no joint more than this far past a limit (rad), nor
@@ -214,7 +214,7 @@ def test_the_held_body_does_not_move(fixed):
 @pytest.mark.parametrize("ema", [0.07, pytest.param(0.05, marks=pytest.mark.slow)])
 def test_the_held_plantaris_reproduces_the_reference_within_half_a_percent(ema):
     swim = frog.simulate(frog.Frog(**frog.PAPER_CHECK, ankle_ema=ema))
-    p = frog.paper_equivalent(swim)
+    p = paper_check.paper_equivalent(swim)
     assert p.ema == pytest.approx(ema, rel=0.05)  # R is the ankle to the web's centre of pressure
     truth = run(p, engine_name="reference")
     # The reference ends where the free ankle lets the CE reach its length floor.
@@ -267,6 +267,16 @@ def test_swim_json_trace_and_plot(tmp_path):
         "stiff_modes",
     }
     assert [s["forward"] for s in out["power_strokes"]] == [s["displacement_m"] > 0 for s in out["strokes"]]
+    # Every power stroke's figures, and their means over the strokes after the first (issue 41).
+    assert all(set(s) == {*strokes.STROKE_FIELDS, "forward"} for s in out["power_strokes"])
+    later = out["power_strokes"][1]
+    assert out["validation"]["extension_duration_s"] == pytest.approx(
+        later["extension_duration_s"], rel=1e-12
+    )
+    assert out["validation"]["com_peak_speed_m_per_s"] == pytest.approx(
+        later["peak_speed_m_per_s"], rel=1e-12
+    )
+    assert set(out["validation"]) >= set(outputs.PER_STROKE)
     assert set(out["units"]) == set(frog.UNIT_PREFIXES)
     for unit in out["units"].values():
         assert tuple(unit) == (*metrics.NAMES, "max_ce_strain")

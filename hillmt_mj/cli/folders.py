@@ -140,6 +140,7 @@ OWNS = {
             "budget_free.csv",
             "periods.csv",
             "joints.csv",
+            "reaction.csv",
             "path.csv",  # the plantaris on its path, before it was the default
             "swim-study-steps.json",  # the finished steps of a study stopped midway (`frog.steps`)
             "ema.png",
