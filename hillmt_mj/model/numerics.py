@@ -10,6 +10,7 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
+from hillmt_mj.model import names
 from hillmt_mj.model.files import (
     DRAG_MARK,
     DYNAMIC_EMA,
@@ -232,11 +233,7 @@ def read_muscle(model: mujoco.MjModel, *, prefix: str = "") -> Muscle:
 
 def has_force_actuator(model: mujoco.MjModel, name: str) -> bool:
     """Whether the unit `name` (its prefix + PREFIX) carries its MT force on a force actuator."""
-    try:
-        model.actuator(name + FORCE_ACTUATOR)
-    except KeyError:
-        return False
-    return True
+    return names.find(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name + FORCE_ACTUATOR) >= 0
 
 
 def _check_force_actuator(model: mujoco.MjModel, name: str) -> None:
@@ -282,13 +279,8 @@ def _lookup(source: mujoco.MjModel | mujoco.MjSpec) -> Callable[[str], float | N
 
         return in_spec
 
-    def in_model(name):
-        try:
-            return float(source.numeric(name).data[0])
-        except KeyError:
-            return None
-
-    return in_model
+    # Through the model's name table: a miss asked of MuJoCo costs a KeyError listing every name.
+    return lambda name: names.numeric(source, name)
 
 
 def _numeric(source: mujoco.MjModel | mujoco.MjSpec, name: str) -> float:

@@ -7,8 +7,9 @@ import math
 
 import mujoco
 
+from hillmt_mj.model import names
 from hillmt_mj.model.files import DRAG_MARK, FORCE_ACTUATOR, MT_REST_LENGTH, PREFIX, ModelError
-from hillmt_mj.model.numerics import SAVED_RTOL, has_force_actuator, numeric_or, read_muscle, read_params
+from hillmt_mj.model.numerics import SAVED_RTOL, numeric_or, read_muscle, read_params
 from hillmt_mj.params import Muscle, Params
 from hillmt_mj.physics import unit_law
 
@@ -105,8 +106,7 @@ def find_units(model: mujoco.MjModel, *, template: Params | None = None) -> list
     """
     units = []
     marker = PREFIX + "f_max"
-    for i in range(model.nnumeric):
-        full = model.numeric(i).name
+    for full in names.table(model, mujoco.mjtObj.mjOBJ_NUMERIC):  # in id order
         if not full.endswith(marker):
             continue
         prefix = full[: -len(marker)]
@@ -114,37 +114,33 @@ def find_units(model: mujoco.MjModel, *, template: Params | None = None) -> list
         try:
             ids = {
                 "excitation": _excitation_id(model, name),
-                "activation": model.actuator(name + "activation").id,
-                "ce": model.actuator(name + "ce").id,
-                "work": model.actuator(name + "ce_work").id,
+                "activation": _actuator_id(model, name + "activation"),
+                "ce": _actuator_id(model, name + "ce"),
+                "work": _actuator_id(model, name + "ce_work"),
             }
         except KeyError as err:
-            raise ModelError(f"muscle-tendon unit {prefix!r} lacks an element: {err}") from None
+            raise ModelError(f"muscle-tendon unit {prefix!r} lacks an element: {err.args[0]}") from None
         if model.actuator_trntype[ids["ce"]] != mujoco.mjtTrn.mjTRN_TENDON:
             raise ModelError(f"muscle-tendon unit {prefix!r}: its CE actuator acts on no tendon")
         ids["tendon"] = int(model.actuator_trnid[ids["ce"], 0])
-        if has_force_actuator(model, name):
-            ids["force"] = int(model.actuator(name + FORCE_ACTUATOR).id)
+        force = names.find(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name + FORCE_ACTUATOR)
+        if force >= 0:
+            ids["force"] = force
         paper_load = {}
-        try:
-            plate = model.body(name + "plate")
-        except KeyError:
-            plate = None
-        if plate is not None:
-            try:
-                slide = model.joint(name + "plate_slide")
-            except KeyError as err:
-                raise ModelError(f"muscle-tendon unit {prefix!r} lacks an element: {err}") from None
+        plate = names.find(model, mujoco.mjtObj.mjOBJ_BODY, name + "plate")
+        if plate >= 0:
+            slide = names.find(model, mujoco.mjtObj.mjOBJ_JOINT, name + "plate_slide")
+            if slide < 0:
+                missing = name + "plate_slide"
+                raise ModelError(f"muscle-tendon unit {prefix!r} lacks an element: joint {missing!r}")
             paper_load = {
                 "params": read_params(model, prefix=prefix, template=template),
-                "plate_body": int(plate.id),
-                "plate_dof": int(slide.dofadr[0]),
-                "plate_qpos": int(slide.qposadr[0]),
+                "plate_body": plate,
+                "plate_dof": int(model.jnt_dofadr[slide]),
+                "plate_qpos": int(model.jnt_qposadr[slide]),
             }
-        try:
-            clock = int(model.sensor_adr[model.sensor(name + "clock").id])
-        except KeyError:
-            clock = -1
+        clock = names.find(model, mujoco.mjtObj.mjOBJ_SENSOR, name + "clock")
+        clock = -1 if clock < 0 else int(model.sensor_adr[clock])
         muscle = read_muscle(model, prefix=prefix)
         rest = numeric_or(model, name + MT_REST_LENGTH, 0.0)
         length0 = float(model.tendon_length0[ids["tendon"]])
@@ -206,6 +202,18 @@ def _at_rest(prefix: str, muscle: Muscle, length0: float, fiber0: float, *, own:
     return muscle, fiber0, offset
 
 
+def _actuator_id(model: mujoco.MjModel, name: str) -> int:
+    """The id of the actuator `name`.
+
+    Raises:
+        KeyError: the model has none (naming it alone, not MuJoCo's list of every actuator).
+    """
+    found = names.find(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
+    if found < 0:
+        raise KeyError(f"actuator {name!r}")
+    return found
+
+
 def _excitation_id(model: mujoco.MjModel, name: str) -> int:
     """A unit's excitation actuator: ``name + "excitation"``, or the one its alias numeric names.
 
@@ -216,15 +224,14 @@ def _excitation_id(model: mujoco.MjModel, name: str) -> int:
     Raises:
         KeyError: neither is there.
     """
-    try:
-        return model.actuator(name + "excitation").id
-    except KeyError:
-        mark = name + EXCITATION_ALIAS
-        for i in range(model.nnumeric):
-            numeric = model.numeric(i).name
-            if numeric.startswith(mark):
-                return model.actuator(numeric[len(mark) :]).id
-        raise
+    own = names.find(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name + "excitation")
+    if own >= 0:
+        return own
+    mark = name + EXCITATION_ALIAS
+    for numeric in names.table(model, mujoco.mjtObj.mjOBJ_NUMERIC):
+        if numeric.startswith(mark):
+            return _actuator_id(model, numeric[len(mark) :])
+    raise KeyError(f"actuator {name + 'excitation'!r} (and no numeric {mark + '...'!r})")
 
 
 def find_drags(model: mujoco.MjModel) -> list[Drag]:
