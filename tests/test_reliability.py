@@ -150,13 +150,20 @@ def _start(args):
     )
 
 
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory):
+    """(grid file, its table's sha256): the kill tests' grid swept whole at KILL_DT, once for both signals."""
+    root = tmp_path_factory.mktemp("uninterrupted")
+    grid = _grid(root, RESUME_GRID)
+    done = hillmt(*_sweep_args(grid, root / "whole", dt=KILL_DT))
+    assert done.returncode == 0, done.stderr
+    return grid, _sha256(root / "whole" / "sweep_mujoco.csv")
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
-def test_killed_sweep_resumes_to_the_same_table(tmp_path, sig):
-    grid = _grid(tmp_path, RESUME_GRID)
-    whole = tmp_path / "whole"
-    assert hillmt(*_sweep_args(grid, whole, dt=KILL_DT)).returncode == 0
-
+def test_killed_sweep_resumes_to_the_same_table(tmp_path, uninterrupted, sig):
+    grid, whole_sha256 = uninterrupted
     out = tmp_path / "killed"
     proc = _start(_sweep_args(grid, out, dt=KILL_DT))
     # Signalled while stopped with two parts recorded and the table not yet written.
@@ -176,7 +183,7 @@ def test_killed_sweep_resumes_to_the_same_table(tmp_path, sig):
     resumed = hillmt(*_sweep_args(grid, out, dt=KILL_DT), "--resume")
     assert resumed.returncode == 0, resumed.stderr
     assert "kept from before" in resumed.stdout
-    assert _sha256(out / "sweep_mujoco.csv") == _sha256(whole / "sweep_mujoco.csv")
+    assert _sha256(out / "sweep_mujoco.csv") == whole_sha256
 
 
 def test_resume_refuses_a_different_sweep(tmp_path):
