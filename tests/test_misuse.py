@@ -519,9 +519,10 @@ def _fake_study(monkeypatch, calls):
         row = {"ema": ema, "body": body, "x": 0.1 + ema}
         return {"row": row, "strokes": [{"ema": ema, "stroke": 1}]}, tuple(written)
 
-    def joints(ema, body, **options):
-        calls.append(("joints",))
-        return ({"ema": ema, "strokes": options["strokes"]},)
+    def joints(ema, body, **options):  # the joints' swim, and the feet's acceleration reaction's
+        reaction = options.get("acceleration_reaction", False)
+        calls.append(("reaction",) if reaction else ("joints",))
+        return ({"ema": ema, "strokes": options.get("strokes", 3), "reaction": reaction},)
 
     def period(period_s):
         calls.append(("period", period_s))
@@ -547,7 +548,7 @@ def test_a_stopped_swim_study_resumes_from_its_finished_steps(tmp_path, monkeypa
     run(whole)
     tables = {p.name: p.read_bytes() for p in whole.iterdir()}
     assert steps.STEPS_FILE not in tables  # a finished study leaves no record
-    assert len(calls) == 4 + 1 + 2
+    assert len(calls) == 4 + 1 + 1 + 2
 
     calls[:] = [("stop",)]
     out = tmp_path / "o"
@@ -557,8 +558,8 @@ def test_a_stopped_swim_study_resumes_from_its_finished_steps(tmp_path, monkeypa
     calls[:] = []
     warned = []
     run(out, resume=True, warn=warned.append)
-    assert calls == [("period", 0.6)]  # the four swims, the joints and the 0.5 s period are kept
-    assert warned == ["--resume: 6 of 7 steps kept from before"]
+    assert calls == [("period", 0.6)]  # the four swims, the joints, the reaction, the 0.5 s period kept
+    assert warned == ["--resume: 7 of 8 steps kept from before"]
     assert {p.name: p.read_bytes() for p in out.iterdir()} == tables
 
     # A table a kept step wrote that has changed since: that step runs again; a plain run runs all.
@@ -583,7 +584,7 @@ def test_a_swim_study_record_of_other_code_is_not_resumed(tmp_path, monkeypatch)
     monkeypatch.setattr(steps, "fingerprint", lambda: {"package_sources_sha256": "edited"})
     calls[:], warned = [], []
     run(out, resume=True, warn=warned.append)
-    assert len(calls) == 7
+    assert len(calls) == 8
     assert warned == [f"--resume: {out / steps.STEPS_FILE} was written by other code; every step runs"]
 
 
