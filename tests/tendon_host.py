@@ -55,3 +55,16 @@ def flexor_length_m() -> float:
     """The flexor's length at qpos0 (m)."""
     model = host_spec().compile()
     return float(model.tendon_length0[model.tendon("flexor").id])
+
+
+def degroote_flexor():
+    """A De Groote unit for the flexor: its fibre near L_opt at qpos0, the rest between tendon and fibre."""
+    from hillmt_mj.params import Muscle
+
+    return Muscle(
+        law="degroote2016",
+        f_max_N=10.0,
+        v_max_m_per_s=0.3,
+        optimal_fiber_length_m=0.03,
+        tendon_slack_length_m=flexor_length_m() - 0.029,
+    )

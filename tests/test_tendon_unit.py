@@ -18,17 +18,11 @@ from hillmt_mj.physics import degroote, unit_law
 from hillmt_mj.physics import muscle as muscle_law
 from hillmt_mj.sim import mjstep, unit_state
 from hillmt_mj.testing import assert_matches_reference, assert_unit_matches_reference
-from tests.tendon_host import flexor_length_m, host_spec
+from tests.tendon_host import degroote_flexor, flexor_length_m, host_spec
 
 L0 = flexor_length_m()
 #: A De Groote unit whose fibre is near L_opt at qpos0: the rest between tendon and fibre.
-DEGROOTE = Muscle(
-    law="degroote2016",
-    f_max_N=10.0,
-    v_max_m_per_s=0.3,
-    optimal_fiber_length_m=0.03,
-    tendon_slack_length_m=L0 - 0.029,
-)
+DEGROOTE = degroote_flexor()
 PAPER = Muscle(f_max_N=5.0)
 BURST = hillmt_mj.Bursts(0.02, 0.1)
 

@@ -29,17 +29,10 @@ from hillmt_mj.physics import unit_law, unit_step
 from hillmt_mj.sim import mjstep, resolution
 from hillmt_mj.testing import assert_unit_matches_reference
 from tests.helpers import hillmt
-from tests.tendon_host import flexor_length_m, host_spec
+from tests.tendon_host import degroote_flexor, host_spec
 
 PAPER = Params(mass_kg=0.003, beta_kg_per_m=0.25, ema=0.1)
-L0 = flexor_length_m()
-DEGROOTE = Muscle(
-    law="degroote2016",
-    f_max_N=10.0,
-    v_max_m_per_s=0.3,
-    optimal_fiber_length_m=0.03,
-    tendon_slack_length_m=L0 - 0.029,
-)
+DEGROOTE = degroote_flexor()
 DEGROOTE_ACTIVATION = Muscle(**{**DEGROOTE.__dict__, "activation_dynamics": "degroote2016"})
 
 
