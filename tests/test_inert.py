@@ -49,8 +49,11 @@ def test_a_compiled_controller_called_directly_first_thing_in_a_process_works():
             d.qpos[0] = 0.3  # rad: the MT stretched by 6 mm, so the rates are not zero
             d.ctrl[m.actuator("u/hillmt_excitation").id] = 1.0
             mujoco.mj_forward(m, d)
-        hillmt_mj.Controller(m)(m, ours)  # compiled, before any installed() block
-        hillmt_mj.Controller(m, compiled=False)(m, plain)
+        # Called directly (a Controller runs only inside its block), the first Controllers of the process.
+        pairs = ((hillmt_mj.Controller(m), ours), (hillmt_mj.Controller(m, compiled=False), plain))
+        for controller, d in pairs:
+            with hillmt_mj.installed(controller, d):
+                controller(m, d)
         assert np.array_equal(ours.ctrl, plain.ctrl), (ours.ctrl, plain.ctrl)
         print("rates", *ours.ctrl)
         """
