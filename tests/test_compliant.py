@@ -17,6 +17,7 @@ import warnings
 
 import mujoco
 import numpy as np
+import pandas as pd
 import pytest
 
 import hillmt_mj
@@ -408,6 +409,72 @@ def test_the_paper_activation_warns_of_u_over_b(leg):
         make_compliant(spec.copy(), muscles="soleus_r", activation_dynamics="paper", model=model)
     ours = [w for w in caught if "make_compliant" in str(w.message)]
     assert len(ours) == 1 and "\n" not in str(ours[0].message)
+
+
+def test_skip_converts_what_it_can_and_names_the_rest():
+    """unconvertible="skip" on the toy: "auto" converts; the geared, on_joint and motor stay, with why."""
+    spec = mujoco.MjSpec.from_string(_TOY)
+    with pytest.warns(UserWarning, match="make_compliant: 3 of 4 selected muscles") as caught:
+        table = make_compliant(spec, muscles="*", unconvertible="skip")
+    ours = [str(w.message) for w in caught if "make_compliant" in str(w.message)]
+    assert len(ours) == 1 and "\n" not in ours[0]
+    for name in ("geared", "on_joint", "motor"):
+        assert f"{name}: " in ours[0]
+    assert list(table["actuator"]) == ["auto", "geared", "on_joint", "motor"]  # the model's order
+    assert list(table["converted"]) == [True, False, False, False]
+    reasons = dict(zip(table["actuator"], table["reason"], strict=True))
+    assert reasons["auto"] == ""
+    assert reasons["geared"].startswith("muscle 'geared' has gear 2")
+    assert reasons["on_joint"].startswith("muscle 'on_joint' does not pull a tendon")
+    assert reasons["motor"].startswith("actuator 'motor' is not a MuJoCo muscle")
+    assert table.loc[1:, "prefix"].isna().all() and table.loc[1:, "tendon_strain_at_f_max_1"].isna().all()
+    assert table.loc[0, "prefix"] == "auto/" and table.loc[0, "tendon_strain_at_f_max_1"] == 0.049
+    model = spec.compile()
+    assert [u.prefix for u in find_units(model)] == ["auto/"]
+    kept = {n: model.actuator(n).id for n in ("geared", "on_joint", "motor")}
+    assert [model.actuator_gaintype[i] for i in kept.values()] == [
+        mujoco.mjtGain.mjGAIN_MUSCLE, mujoco.mjtGain.mjGAIN_MUSCLE, mujoco.mjtGain.mjGAIN_FIXED,
+    ]  # fmt: skip
+    # "raise", the default, refuses at the first it cannot convert, and changes nothing.
+    spec = mujoco.MjSpec.from_string(_TOY)
+    with pytest.raises(ModelError, match="muscle 'geared' has gear 2"):
+        make_compliant(spec, muscles="*")
+    assert spec.numeric("auto/hillmt_f_max") is None
+    with pytest.raises(ValueError, match="unconvertible must be one of raise, skip, got 'ignore'"):
+        make_compliant(spec, muscles="*", unconvertible="ignore")
+    # A parameter out of range is the call's own: refused under "skip" too.
+    with pytest.raises(ValueError, match="tendon_strain_at_f_max must be a number > 0"):
+        _quiet(make_compliant, spec, muscles="*", unconvertible="skip", tendon_strain_at_f_max=-1.0)
+
+
+def test_raise_converts_every_row(triceps):
+    _, _, table = triceps
+    assert list(table["converted"]) == [True] * 3 and list(table["reason"]) == [""] * 3
+
+
+@pytest.mark.slow
+def test_skip_converts_78_of_the_leg_s_80(leg):
+    """muscles="*", unconvertible="skip": every leg muscle but glmax3_r and glmax3_l, each named with why."""
+    spec, native = leg
+    spec = spec.copy()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        table = make_compliant(spec, muscles="*", unconvertible="skip", model=native)
+    ours = [str(w.message) for w in caught if "make_compliant" in str(w.message)]
+    assert len(ours) == 1 and "\n" not in ours[0], ours
+    assert ours[0].startswith("make_compliant: 2 of 80 selected muscles cannot be converted and stay native:")
+    assert len(table) == 80 and int(table["converted"].sum()) == 78
+    skipped = table[~table["converted"]]
+    assert list(skipped["actuator"]) == ["glmax3_r", "glmax3_l"]
+    for row in skipped.itertuples():
+        # Its XML lengthrange's range0 x L_opt exceeds lengthrange0: no tendon is left.
+        assert row.reason.startswith(f"muscle {row.actuator!r} maps to a tendon slack length of -")
+        assert f"{row.actuator}: {row.reason}" in ours[0]
+        assert row.tendon_slack_length_m < 0 and pd.isna(row.prefix)
+    model = _quiet(spec.compile)
+    assert len(find_units(model)) == 78
+    native_left = [model.actuator(i).name for i in range(model.nu) if model.actuator_gaintype[i] == 2]
+    assert native_left == ["glmax3_r", "glmax3_l"]
 
 
 @pytest.mark.slow

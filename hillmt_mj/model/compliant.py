@@ -4,7 +4,9 @@ Each selected `muscle` actuator is read as a unit's parameters
 (model/native.py: F_max, optimal fibre length, tendon slack length, V_max),
 deleted, and a unit with the De Groote (2016) law is attached in its place on
 the tendon it pulled (`attach(tendon=...)`), so MuJoCo keeps supplying the
-path's length and moment arms. Muscles left out stay native.
+path's length and moment arms. Muscles left out stay native, and so, under
+``unconvertible="skip"``, do selected ones the mapping refuses (myoLeg's
+glmax3_r and glmax3_l), each with its reason in the mapping table.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ import mujoco
 
 from hillmt_mj.model.components import attach
 from hillmt_mj.model.files import PREFIX, ModelError
-from hillmt_mj.model.native import NativeMuscle, compiled, mapping_table, native_muscles
+from hillmt_mj.model.native import NativeMuscle, compiled, mapping_table, read_muscle, select_actuators
 from hillmt_mj.model.readback import EXCITATION_ALIAS
 from hillmt_mj.params import Muscle
 from hillmt_mj.physics import unit_law
@@ -26,6 +28,8 @@ from hillmt_mj.physics import unit_law
 DEFAULT_TENDON_STRAIN_AT_F_MAX = 0.049
 #: Each unit's attach prefix, from its native actuator's name.
 DEFAULT_PREFIX = "{actuator}/"
+#: What `make_compliant` does with a selected muscle it cannot convert: refuse the call, or leave it native.
+UNCONVERTIBLE = ("raise", "skip")
 
 
 def make_compliant(
@@ -37,6 +41,7 @@ def make_compliant(
     activation_dynamics: str = "degroote2016",
     prefix: str = DEFAULT_PREFIX,
     model: mujoco.MjModel | None = None,
+    unconvertible: str = "raise",
     **muscle_fields,
 ):
     """Replace native MuJoCo muscles by muscle-tendon units with elastic tendons, on their own tendons.
@@ -72,23 +77,32 @@ def make_compliant(
             native actuator's name.
         model: the spec compiled as it is now, to spare compiling it again
             (about 3.6 s for myoLeg); default: compiled here.
+        unconvertible: what a selected muscle that cannot be converted (a
+            refusal below that is a ModelError) does: "raise" (default)
+            refuses the call, changing nothing; "skip" leaves it native,
+            converts the others, and names the skipped ones, each with its
+            reason, in one warning line.
         muscle_fields: further `Muscle` fields for every unit (e.g.
             fiber_damping, passive_strain_at_f_max).
 
     Returns:
-        The mapping (a pandas DataFrame, one row per converted muscle, units
-        in the column names; model/native.py's `mapping_table`), with the
-        unit's prefix, excitation actuator, law, activation law and tendon
-        strain at F_max.
+        The mapping (a pandas DataFrame, one row per selected muscle in the
+        model's order, units in the column names; model/native.py's
+        `mapping_table`), with the unit's prefix, excitation actuator, law,
+        activation law and tendon strain at F_max, and `converted` (bool)
+        and `reason` (why not, "" where converted). A skipped muscle's unit
+        columns are None or NaN (and its mapping's too where it could not be
+        read: not a muscle, say).
 
     Raises:
-        ModelError: a selected actuator is not a muscle on a tendon with
-            gear 1 and a length range; its mapping gives a tendon slack
+        ModelError: (under unconvertible="raise") a selected actuator is not
+            a muscle on a tendon with gear 1 and a length range; its mapping gives a tendon slack
             length <= 0 or no force equilibrium at qpos0 (the MT length
             shorter than the slack length plus the shortest fibre); a strain
             is given for a muscle not selected; or `model` is not the spec
-            compiled (its actuators differ).
-        ValueError: a unit's parameters are out of range (naming the muscle).
+            compiled (its actuators differ); those two under "skip" too.
+        ValueError: a unit's parameters are out of range (naming the muscle),
+            under "skip" too (the call's own fields are the usual cause).
     """
     if not isinstance(spec, mujoco.MjSpec):
         raise ValueError(
@@ -100,17 +114,39 @@ def make_compliant(
                 else ""
             )
         )
+    if unconvertible not in UNCONVERTIBLE:
+        raise ValueError(f"unconvertible must be one of {', '.join(UNCONVERTIBLE)}, got {unconvertible!r}")
     if model is not None:
         _check_is_compiled(spec, model)
-    mapped = native_muscles(model if model is not None else compiled(spec), muscles=muscles)
-    strains = _strains(tendon_strain_at_f_max, [m.actuator for m in mapped])
-    if "{actuator}" not in prefix and len(mapped) > 1:
-        raise ValueError(f"prefix {prefix!r} must hold {{actuator}} when several muscles are converted")
+    model = model if model is not None else compiled(spec)
+    names = select_actuators(model, muscles)
+    reasons: dict[str, str] = {}  # muscle name -> why it stays native ("skip")
+    read: dict[str, NativeMuscle] = {}
+    for name in names:
+        try:
+            read[name] = read_muscle(model, name)
+        except ModelError as err:
+            if unconvertible == "raise":
+                raise
+            reasons[name] = str(err)
+    strains = _strains(tendon_strain_at_f_max, names)
     units = []
-    for m in mapped:
-        unit_prefix = prefix.format(actuator=m.actuator)
-        units.append(
-            (m, unit_prefix, _muscle(m, law, strains[m.actuator], activation_dynamics, muscle_fields))
+    for m in read.values():
+        try:
+            muscle = _muscle(m, law, strains[m.actuator], activation_dynamics, muscle_fields)
+        except ModelError as err:
+            if unconvertible == "raise":
+                raise
+            reasons[m.actuator] = str(err)
+            continue
+        units.append((m, prefix.format(actuator=m.actuator), muscle))
+    if "{actuator}" not in prefix and len(units) > 1:
+        raise ValueError(f"prefix {prefix!r} must hold {{actuator}} when several muscles are converted")
+    if reasons:
+        warnings.warn(
+            f"make_compliant: {len(reasons)} of {len(names)} selected muscles cannot be converted and stay"
+            " native: " + "; ".join(f"{name}: {why}" for name, why in reasons.items()),
+            stacklevel=2,
         )
     if activation_dynamics == "paper":
         b = units[0][2].act_b if units else 0.625
@@ -130,14 +166,26 @@ def make_compliant(
         # The unit's excitation takes the native name: ctrl written by it drives the unit.
         spec.actuator(unit_prefix + PREFIX + "excitation").name = m.actuator
         spec.add_numeric(name=unit_prefix + PREFIX + EXCITATION_ALIAS + m.actuator, data=[0.0])
+    converted = {m.actuator: unit_prefix for m, unit_prefix, _ in units}
+    return _table(names, read, converted, reasons, strains, law, activation_dynamics)
+
+
+def _table(names, read, units, reasons, strains, law, activation_dynamics):
+    """The mapping table: a row per selected muscle, in the model's order, converted or not."""
+    strain = {n: strains[n] for n in units}
+    nan = float("nan")
     return mapping_table(
-        [m for m, _, _ in units],
-        prefix=[p for _, p, _ in units],
-        excitation_actuator=[m.actuator for m, _, _ in units],
-        law=[law] * len(units),
-        activation_dynamics=[activation_dynamics] * len(units),
-        tendon_strain_at_f_max_1=[strains[m.actuator] for m, _, _ in units],
-        tendon_length_at_f_max_m=[m.tendon_slack_length_m * (1 + strains[m.actuator]) for m, _, _ in units],
+        [read.get(n, n) for n in names],
+        prefix=[units.get(n) for n in names],
+        excitation_actuator=[n if n in units else None for n in names],
+        law=[law if n in units else None for n in names],
+        activation_dynamics=[activation_dynamics if n in units else None for n in names],
+        tendon_strain_at_f_max_1=[strain.get(n, nan) for n in names],
+        tendon_length_at_f_max_m=[
+            read[n].tendon_slack_length_m * (1 + strain[n]) if n in units else nan for n in names
+        ],
+        converted=[n in units for n in names],
+        reason=[reasons.get(n, "") for n in names],
     )
 
 

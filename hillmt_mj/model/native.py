@@ -149,7 +149,16 @@ def native_muscles(
             gear != 1, or has no length range; each names the actuator.
     """
     model = compiled(source)
-    return [_read(model, model.actuator(name).id) for name in select_actuators(model, muscles)]
+    return [read_muscle(model, name) for name in select_actuators(model, muscles)]
+
+
+def read_muscle(model: mujoco.MjModel, name: str) -> NativeMuscle:
+    """One actuator of a compiled model read as a unit's parameters (`native_muscles` for one name).
+
+    Raises:
+        ModelError: as `native_muscles`, for this actuator.
+    """
+    return _read(model, model.actuator(name).id)
 
 
 def _muscle_names(model: mujoco.MjModel) -> list[str]:
@@ -224,11 +233,13 @@ def _read(model: mujoco.MjModel, i: int) -> NativeMuscle:
     )
 
 
-def mapping_table(mapped: Iterable[NativeMuscle], **extra_columns):
+def mapping_table(mapped: Iterable[NativeMuscle | str], **extra_columns):
     """The mapping as a pandas DataFrame: one row per muscle, units in the column names.
 
     Args:
-        mapped: the muscles, e.g. from `native_muscles`.
+        mapped: the muscles, e.g. from `native_muscles`; an actuator's name
+            stands for one that could not be read (its row has its name, the
+            rest NaN).
         extra_columns: column name -> one value per muscle, appended after
             the derived numbers (make_compliant adds the unit's own).
     """
@@ -236,6 +247,9 @@ def mapping_table(mapped: Iterable[NativeMuscle], **extra_columns):
 
     rows = []
     for m in mapped:
+        if isinstance(m, str):
+            rows.append({"actuator": m})
+            continue
         rows.append(
             {
                 "actuator": m.actuator,
