@@ -28,11 +28,9 @@ def check_model(path):
     if path is None:
         return None
     from hillmt_mj.model import files, numerics, pulley
-    from hillmt_mj.sim.mjstep import counted_warnings
 
     try:
-        with counted_warnings():  # MuJoCo's notice of build_model's empty prefix
-            pulley.build_model(path=path)
+        pulley.build_model(path=path)  # it silences MuJoCo's notice of its empty prefix itself
         # build_model writes the numerics into the native values; the file's own must agree.
         numerics.check_file(path)
     except (files.ModelError, ValueError) as err:

@@ -7,12 +7,12 @@ from __future__ import annotations
 import collections
 import pathlib
 import threading
-import warnings
 
 import mujoco
 
 from hillmt_mj.model.components import attach
 from hillmt_mj.model.files import PREFIX, load_spec, model_hash
+from hillmt_mj.model.notices import empty_prefix_quiet
 from hillmt_mj.model.numerics import write_values
 from hillmt_mj.params import Params
 
@@ -52,11 +52,10 @@ def build_model(
     """
     host = _host(path)
     host.modelname = "hillmt"
-    attach(host, prefix="", params=params, path=path)
-    _set_timestep(host, timestep_s)
-    with warnings.catch_warnings():
-        # Unprefixed names are the point here: the model is the file's own.
-        warnings.filterwarnings("ignore", message="Attaching a spec with an empty prefix")
+    # Unprefixed names are the point here (the model is the file's own): MuJoCo's notice of them is not.
+    with empty_prefix_quiet():
+        attach(host, prefix="", params=params, path=path)
+        _set_timestep(host, timestep_s)
         return host.compile()
 
 

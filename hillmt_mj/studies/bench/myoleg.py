@@ -16,13 +16,13 @@ raised, and every state is finite. A run that fails the check gives no ratio.
 from __future__ import annotations
 
 import time
-import warnings
 
 import mujoco
 import numpy as np
 
 from hillmt_mj.control.callback import Controller, installed
 from hillmt_mj.model.compliant import make_compliant
+from hillmt_mj.model.notices import empty_prefix_quiet
 
 #: Issue 31's and 38's targets: the converted triceps at most 1.1x the native step, every leg muscle
 #: at most 2x (38 aims for 1.5x).
@@ -37,14 +37,12 @@ EXCITATION = 0.2
 def _leg():
     import myo_sim
 
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message="Attaching a spec with an empty prefix")
+    with empty_prefix_quiet():
         return myo_sim.load_spec("myolegs")
 
 
 def _compile(spec):
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message="Attaching a spec with an empty prefix")
+    with empty_prefix_quiet():
         return spec.compile()
 
 

@@ -16,13 +16,13 @@ The model runs in the unit's validated range, RK4 at 2.5e-4 s.
 from __future__ import annotations
 
 import dataclasses
-import warnings
 
 import mujoco
 import numpy as np
 
 from hillmt_mj.model.compliant import make_compliant
 from hillmt_mj.model.components import add_drag
+from hillmt_mj.model.notices import empty_prefix_quiet
 
 TRICEPS = ("soleus_r", "gasmed_r", "gaslat_r")
 ANKLE = "ankle_angle_r"
@@ -36,17 +36,15 @@ LOADS = ("inertial", "fluid")
 
 
 def leg_spec() -> mujoco.MjSpec:
-    """The myoLeg's spec as myo-sim composes it (its empty-prefix warning silenced)."""
+    """The myoLeg's spec as myo-sim composes it (its empty-prefix notice silenced: model/notices.py)."""
     import myo_sim
 
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message="Attaching a spec with an empty prefix")
+    with empty_prefix_quiet():
         return myo_sim.load_spec("myolegs")
 
 
 def _compile(spec: mujoco.MjSpec) -> mujoco.MjModel:
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message="Attaching a spec with an empty prefix")
+    with empty_prefix_quiet():
         return spec.compile()
 
 
@@ -170,8 +168,7 @@ def build(*, load: str, strain: float, mass_kg: float = 0.0, beta_kg_per_m: floa
     calcn.add_site(name=LOAD_SITE, pos=pos)
     if load == "fluid":
         add_drag(spec, site=LOAD_SITE, beta_kg_per_m=beta_kg_per_m)
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message="Attaching a spec with an empty prefix")
+    with empty_prefix_quiet():
         table = make_compliant(spec, muscles=list(TRICEPS), tendon_strain_at_f_max=strain)
         model = spec.compile()
     model.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
