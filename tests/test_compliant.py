@@ -540,6 +540,83 @@ def test_the_whole_leg_runs_10_s_at_its_own_step(leg):
     assert any(w.number for w in explicit.warning) or not np.isfinite(explicit.act).all()
 
 
+def _random_pose(model, rng):
+    """A random pose: every independent limited hinge uniform over the middle 80% of its range.
+
+    The free root stays at qpos0; a joint an equality couples to another (the knee's patella and
+    tibia coordinates) follows its polynomial (MuJoCo's polycoef), as `_pose` sets it.
+    """
+    qpos = model.qpos0.copy()
+    coupled = {
+        int(model.eq_obj1id[i]): i for i in range(model.neq) if model.eq_type[i] == mujoco.mjtEq.mjEQ_JOINT
+    }
+    for j in range(model.njnt):
+        if model.jnt_type[j] != mujoco.mjtJoint.mjJNT_HINGE or not model.jnt_limited[j] or j in coupled:
+            continue
+        lo, hi = model.jnt_range[j]
+        qpos[model.jnt_qposadr[j]] = rng.uniform(lo + 0.1 * (hi - lo), hi - 0.1 * (hi - lo))
+    for y, i in coupled.items():
+        x = int(model.eq_obj2id[i])
+        dx = qpos[model.jnt_qposadr[x]] - model.qpos0[model.jnt_qposadr[x]]
+        c = model.eq_data[i, :5]
+        qpos[model.jnt_qposadr[y]] = model.qpos0[model.jnt_qposadr[y]] + sum(c[k] * dx**k for k in range(5))
+    return qpos
+
+
+def _tension_drift(model, qpos, *, balanced_at: float, steps: int):
+    """Each unit's largest tension change over `steps` steps at the held pose and tone, over F_max.
+
+    The fibres are equilibrated at the activation `balanced_at`, then the activation set to the tone.
+    """
+    controller = _quiet(hillmt_mj.Controller, model)
+    units = controller.units
+    d = mujoco.MjData(model)
+    d.qpos[:] = qpos
+    for activation in (balanced_at, TONE):
+        for unit in units:
+            hillmt_mj.set_unit_state(model, d, unit.prefix, activation=activation)
+        if activation == balanced_at:
+            hillmt_mj.equilibrate(model, d)
+    exc = [model.actuator(name).id for name in _native_names(units)]
+    forces = []
+    with hillmt_mj.installed(controller, d):
+        for k in range(steps + 1):
+            d.qpos[:], d.qvel[:] = qpos, 0.0
+            d.ctrl[exc] = TONE
+            forces.append([hillmt_mj.unit_state(model, d, u.prefix, driven=True).force_N for u in units])
+            if k < steps:
+                mujoco.mj_step(model, d)
+    forces = np.array(forces)
+    f_max = np.array([u.muscle.f_max_N for u in units])
+    return dict(zip(_native_names(units), np.max(np.abs(forces - forces[0]), axis=0) / f_max, strict=True))
+
+
+@pytest.mark.slow
+def test_equilibrate_at_random_poses_holds_every_unit_s_tension(leg):
+    """At 3 random poses held still, activation at the tone (0.05), Euler 2 ms with the implicit step:
+    after `equilibrate` every unit's tension moves by less than 1% of its F_max over 20 ms.
+
+    Equilibrated at rest instead (activation 0) and then set to the tone, some unit's does not: the
+    balance is the activation's. (From the qpos0 rest fibre, not equilibrated at all, some tendons
+    at these poses are strained so far that their force is 1e9 F_max and more: MuJoCo flags it.)
+    """
+    held = _held(_whole_leg(leg), timestep_s=2e-3, integrator=mujoco.mjtIntegrator.mjINT_EULER)
+    rng = np.random.default_rng(39)
+    worst, unbalanced = [], []
+    for _ in range(3):
+        qpos = _random_pose(held, rng)
+        drift = _tension_drift(held, qpos, balanced_at=TONE, steps=10)
+        assert len(drift) == 78
+        name = max(drift, key=drift.get)
+        worst.append((name, drift[name]))
+        at_rest = _tension_drift(held, qpos, balanced_at=0.0, steps=10)
+        name = max(at_rest, key=at_rest.get)
+        unbalanced.append((name, at_rest[name]))
+    print("equilibrated, worst per pose:", worst, "equilibrated at rest:", unbalanced)
+    assert all(w < 0.01 for _, w in worst), worst
+    assert max(w for _, w in unbalanced) > 0.01, unbalanced
+
+
 def _burst_from_tone(t_s):
     """A tone until 0.2 s, a burst of 0.6 to 0.5 s, then 0 (the excitation falls to rest)."""
     return TONE if t_s < 0.2 else 0.6 if t_s < 0.5 else 0.0
