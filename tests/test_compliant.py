@@ -628,9 +628,10 @@ def test_every_leg_unit_matches_the_reference_at_the_leg_s_own_step(leg):
 
     The units first settle for 0.1 s at the tone, at the motion's first pose held (qpos0 with
     the knee's couplings): they are attached in equilibrium at qpos0 with no activation
-    (`hillmt_mj.equilibrate` is issue 39). At raw qpos0, which breaks the patella's couplings,
-    the vasti's tendons are slack and go taut in the motion's first steps: the step where one
-    does is off by up to 4.9% of peak force (vaslat_r; docs/model.md).
+    (settled so, not by `hillmt_mj.equilibrate`, as its numbers were measured). At raw qpos0,
+    which breaks the patella's couplings, the vasti's tendons are slack and go taut in the
+    motion's first steps: the step where one does is off by up to 4.9% of peak force
+    (vaslat_r; docs/model.md).
     """
     settle_s, dt = 0.1, 2e-3
     held = _held(_whole_leg(leg), timestep_s=dt, integrator=mujoco.mjtIntegrator.mjINT_EULER)
