@@ -11,9 +11,8 @@ Why the static balance (zero fibre velocity): it is the one state in which the
 tendon is held, its length and force constant, while the MT length is held
 (qvel = 0, a pose held still, a keyframe, `mj_resetData`): any other fibre
 velocity would stretch or slacken the tendon at once. With the joints moving
-(qvel != 0) it is still the static balance at the pose, as OpenSim's
-DeGrooteFregly2016Muscle's default (its fibre velocity taken as zero): the
-fibre then follows the MT's motion from the next step on.
+(qvel != 0) it is still the static balance at the pose, not one whose fibre
+takes the MT's velocity: the fibre follows the motion from the next step on.
 """
 
 from __future__ import annotations
