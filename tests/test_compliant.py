@@ -17,6 +17,7 @@ import warnings
 
 import mujoco
 import numpy as np
+import pandas as pd
 import pytest
 
 import hillmt_mj
@@ -410,6 +411,72 @@ def test_the_paper_activation_warns_of_u_over_b(leg):
     assert len(ours) == 1 and "\n" not in str(ours[0].message)
 
 
+def test_skip_converts_what_it_can_and_names_the_rest():
+    """unconvertible="skip" on the toy: "auto" converts; the geared, on_joint and motor stay, with why."""
+    spec = mujoco.MjSpec.from_string(_TOY)
+    with pytest.warns(UserWarning, match="make_compliant: 3 of 4 selected muscles") as caught:
+        table = make_compliant(spec, muscles="*", unconvertible="skip")
+    ours = [str(w.message) for w in caught if "make_compliant" in str(w.message)]
+    assert len(ours) == 1 and "\n" not in ours[0]
+    for name in ("geared", "on_joint", "motor"):
+        assert f"{name}: " in ours[0]
+    assert list(table["actuator"]) == ["auto", "geared", "on_joint", "motor"]  # the model's order
+    assert list(table["converted"]) == [True, False, False, False]
+    reasons = dict(zip(table["actuator"], table["reason"], strict=True))
+    assert reasons["auto"] == ""
+    assert reasons["geared"].startswith("muscle 'geared' has gear 2")
+    assert reasons["on_joint"].startswith("muscle 'on_joint' does not pull a tendon")
+    assert reasons["motor"].startswith("actuator 'motor' is not a MuJoCo muscle")
+    assert table.loc[1:, "prefix"].isna().all() and table.loc[1:, "tendon_strain_at_f_max_1"].isna().all()
+    assert table.loc[0, "prefix"] == "auto/" and table.loc[0, "tendon_strain_at_f_max_1"] == 0.049
+    model = spec.compile()
+    assert [u.prefix for u in find_units(model)] == ["auto/"]
+    kept = {n: model.actuator(n).id for n in ("geared", "on_joint", "motor")}
+    assert [model.actuator_gaintype[i] for i in kept.values()] == [
+        mujoco.mjtGain.mjGAIN_MUSCLE, mujoco.mjtGain.mjGAIN_MUSCLE, mujoco.mjtGain.mjGAIN_FIXED,
+    ]  # fmt: skip
+    # "raise", the default, refuses at the first it cannot convert, and changes nothing.
+    spec = mujoco.MjSpec.from_string(_TOY)
+    with pytest.raises(ModelError, match="muscle 'geared' has gear 2"):
+        make_compliant(spec, muscles="*")
+    assert spec.numeric("auto/hillmt_f_max") is None
+    with pytest.raises(ValueError, match="unconvertible must be one of raise, skip, got 'ignore'"):
+        make_compliant(spec, muscles="*", unconvertible="ignore")
+    # A parameter out of range is the call's own: refused under "skip" too.
+    with pytest.raises(ValueError, match="tendon_strain_at_f_max must be a number > 0"):
+        _quiet(make_compliant, spec, muscles="*", unconvertible="skip", tendon_strain_at_f_max=-1.0)
+
+
+def test_raise_converts_every_row(triceps):
+    _, _, table = triceps
+    assert list(table["converted"]) == [True] * 3 and list(table["reason"]) == [""] * 3
+
+
+@pytest.mark.slow
+def test_skip_converts_78_of_the_leg_s_80(leg):
+    """muscles="*", unconvertible="skip": every leg muscle but glmax3_r and glmax3_l, each named with why."""
+    spec, native = leg
+    spec = spec.copy()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        table = make_compliant(spec, muscles="*", unconvertible="skip", model=native)
+    ours = [str(w.message) for w in caught if "make_compliant" in str(w.message)]
+    assert len(ours) == 1 and "\n" not in ours[0], ours
+    assert ours[0].startswith("make_compliant: 2 of 80 selected muscles cannot be converted and stay native:")
+    assert len(table) == 80 and int(table["converted"].sum()) == 78
+    skipped = table[~table["converted"]]
+    assert list(skipped["actuator"]) == ["glmax3_r", "glmax3_l"]
+    for row in skipped.itertuples():
+        # Its XML lengthrange's range0 x L_opt exceeds lengthrange0: no tendon is left.
+        assert row.reason.startswith(f"muscle {row.actuator!r} maps to a tendon slack length of -")
+        assert f"{row.actuator}: {row.reason}" in ours[0]
+        assert row.tendon_slack_length_m < 0 and pd.isna(row.prefix)
+    model = _quiet(spec.compile)
+    assert len(find_units(model)) == 78
+    native_left = [model.actuator(i).name for i in range(model.nu) if model.actuator_gaintype[i] == 2]
+    assert native_left == ["glmax3_r", "glmax3_l"]
+
+
 @pytest.mark.slow
 def test_every_leg_muscle_converts(leg):
     """All 78 leg muscles whose mapping has a tendon (glmax3_l and _r have none) become units that step."""
@@ -473,6 +540,83 @@ def test_the_whole_leg_runs_10_s_at_its_own_step(leg):
     assert any(w.number for w in explicit.warning) or not np.isfinite(explicit.act).all()
 
 
+def _random_pose(model, rng):
+    """A random pose: every independent limited hinge uniform over the middle 80% of its range.
+
+    The free root stays at qpos0; a joint an equality couples to another (the knee's patella and
+    tibia coordinates) follows its polynomial (MuJoCo's polycoef), as `_pose` sets it.
+    """
+    qpos = model.qpos0.copy()
+    coupled = {
+        int(model.eq_obj1id[i]): i for i in range(model.neq) if model.eq_type[i] == mujoco.mjtEq.mjEQ_JOINT
+    }
+    for j in range(model.njnt):
+        if model.jnt_type[j] != mujoco.mjtJoint.mjJNT_HINGE or not model.jnt_limited[j] or j in coupled:
+            continue
+        lo, hi = model.jnt_range[j]
+        qpos[model.jnt_qposadr[j]] = rng.uniform(lo + 0.1 * (hi - lo), hi - 0.1 * (hi - lo))
+    for y, i in coupled.items():
+        x = int(model.eq_obj2id[i])
+        dx = qpos[model.jnt_qposadr[x]] - model.qpos0[model.jnt_qposadr[x]]
+        c = model.eq_data[i, :5]
+        qpos[model.jnt_qposadr[y]] = model.qpos0[model.jnt_qposadr[y]] + sum(c[k] * dx**k for k in range(5))
+    return qpos
+
+
+def _tension_drift(model, qpos, *, balanced_at: float, steps: int):
+    """Each unit's largest tension change over `steps` steps at the held pose and tone, over F_max.
+
+    The fibres are equilibrated at the activation `balanced_at`, then the activation set to the tone.
+    """
+    controller = _quiet(hillmt_mj.Controller, model)
+    units = controller.units
+    d = mujoco.MjData(model)
+    d.qpos[:] = qpos
+    for activation in (balanced_at, TONE):
+        for unit in units:
+            hillmt_mj.set_unit_state(model, d, unit.prefix, activation=activation)
+        if activation == balanced_at:
+            hillmt_mj.equilibrate(model, d)
+    exc = [model.actuator(name).id for name in _native_names(units)]
+    forces = []
+    with hillmt_mj.installed(controller, d):
+        for k in range(steps + 1):
+            d.qpos[:], d.qvel[:] = qpos, 0.0
+            d.ctrl[exc] = TONE
+            forces.append([hillmt_mj.unit_state(model, d, u.prefix, driven=True).force_N for u in units])
+            if k < steps:
+                mujoco.mj_step(model, d)
+    forces = np.array(forces)
+    f_max = np.array([u.muscle.f_max_N for u in units])
+    return dict(zip(_native_names(units), np.max(np.abs(forces - forces[0]), axis=0) / f_max, strict=True))
+
+
+@pytest.mark.slow
+def test_equilibrate_at_random_poses_holds_every_unit_s_tension(leg):
+    """At 3 random poses held still, activation at the tone (0.05), Euler 2 ms with the implicit step:
+    after `equilibrate` every unit's tension moves by less than 1% of its F_max over 20 ms.
+
+    Equilibrated at rest instead (activation 0) and then set to the tone, some unit's does not: the
+    balance is the activation's. (From the qpos0 rest fibre, not equilibrated at all, some tendons
+    at these poses are strained so far that their force is 1e9 F_max and more: MuJoCo flags it.)
+    """
+    held = _held(_whole_leg(leg), timestep_s=2e-3, integrator=mujoco.mjtIntegrator.mjINT_EULER)
+    rng = np.random.default_rng(39)
+    worst, unbalanced = [], []
+    for _ in range(3):
+        qpos = _random_pose(held, rng)
+        drift = _tension_drift(held, qpos, balanced_at=TONE, steps=10)
+        assert len(drift) == 78
+        name = max(drift, key=drift.get)
+        worst.append((name, drift[name]))
+        at_rest = _tension_drift(held, qpos, balanced_at=0.0, steps=10)
+        name = max(at_rest, key=at_rest.get)
+        unbalanced.append((name, at_rest[name]))
+    print("equilibrated, worst per pose:", worst, "equilibrated at rest:", unbalanced)
+    assert all(w < 0.01 for _, w in worst), worst
+    assert max(w for _, w in unbalanced) > 0.01, unbalanced
+
+
 def _burst_from_tone(t_s):
     """A tone until 0.2 s, a burst of 0.6 to 0.5 s, then 0 (the excitation falls to rest)."""
     return TONE if t_s < 0.2 else 0.6 if t_s < 0.5 else 0.0
@@ -484,9 +628,10 @@ def test_every_leg_unit_matches_the_reference_at_the_leg_s_own_step(leg):
 
     The units first settle for 0.1 s at the tone, at the motion's first pose held (qpos0 with
     the knee's couplings): they are attached in equilibrium at qpos0 with no activation
-    (`hillmt_mj.equilibrate` is issue 39). At raw qpos0, which breaks the patella's couplings,
-    the vasti's tendons are slack and go taut in the motion's first steps: the step where one
-    does is off by up to 4.9% of peak force (vaslat_r; docs/model.md).
+    (settled so, not by `hillmt_mj.equilibrate`, as its numbers were measured). At raw qpos0,
+    which breaks the patella's couplings, the vasti's tendons are slack and go taut in the
+    motion's first steps: the step where one does is off by up to 4.9% of peak force
+    (vaslat_r; docs/model.md).
     """
     settle_s, dt = 0.1, 2e-3
     held = _held(_whole_leg(leg), timestep_s=dt, integrator=mujoco.mjtIntegrator.mjINT_EULER)
