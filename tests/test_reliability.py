@@ -97,18 +97,19 @@ def _grid(tmp_path, text):
 
 def test_failed_runs_are_flagged_and_the_sweep_goes_on(tmp_path):
     grid = _grid(tmp_path, "[grid]\nmass_kg = [0.0003, 0.03]\nbeta_kg_per_m = [2.5e-4]\nema = [0.1]\n")
-    # 0.05 s steps are far too long for the 0.3 g plate: MuJoCo warns. The 30 g one survives them,
-    # but its energy books do not close (`sim.energy`): its own reason, in its own row.
+    # 0.05 s steps are far too long for both plates. The 0.3 g plate's unit, stiff at that step, takes
+    # the implicit step (`control.plan.implicit_units`) and survives it, and so does the 30 g one: the
+    # energy books of neither close (`sim.energy`), each failure in its own row. (MuJoCo's own warning
+    # on a blown-up run: test_timestep_cache, test_perf_paths.)
     out = hillmt("sweep", "--grid", grid, "--dt", "0.05", "--out", str(tmp_path / "o"), "--no-progress")
     assert out.returncode == 1, out.stderr
     assert "2 runs, 2 failed" in out.stdout
     assert "Traceback" not in out.stderr
     table = pd.read_csv(tmp_path / "o" / "sweep_mujoco.csv", keep_default_na=False, na_values=[""])
-    unstable, survived = table.iloc[0], table.iloc[1]
-    assert unstable.status == "failed" and "MuJoCo warned" in unstable.error
-    assert np.isnan(unstable.peak_mt_power_W) and pd.isna(unstable.classification)  # empty cells
-    assert survived.status == "failed" and survived.error.startswith("energy balance off by")
-    assert np.isnan(survived.peak_mt_power_W) and np.isnan(survived.energy_residual_1)
+    for row in (table.iloc[0], table.iloc[1]):
+        assert row.status == "failed" and row.error.startswith("energy balance off by"), row.error
+        assert np.isnan(row.peak_mt_power_W) and pd.isna(row.classification)  # empty cells
+        assert np.isnan(row.energy_residual_1)
     # At 1 ms the 30 g plate's run checks out beside the 0.3 g one's, which still does not.
     out = hillmt("sweep", "--grid", grid, "--dt", "0.001", "--out", str(tmp_path / "p"), "--no-progress")
     assert out.returncode == 1 and "2 runs, 1 failed" in out.stdout, out.stdout + out.stderr
