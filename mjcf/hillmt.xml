@@ -14,7 +14,7 @@
   tendon hillmt_mt.
 
   What MuJoCo integrates (RK4): the pulley angle, the plate position, and
-  three actuator states (dyntype="user"): the CE activation, the CE length
+  the unit actuator's three states (dyntype="user"): the CE activation, the CE length
   change and the CE work of shortening deactivation (0 while that is off).
   The CE is massless, so its length is an actuator state rather than a body.
   The Hill force-velocity law, the activation law (Eq. 7), the SEE's force
@@ -27,7 +27,7 @@
   docs/model.md maps each paper element to what is here.
 -->
 <mujoco model="hillmt">
-  <!-- The muscle-tendon unit: numerics, actuators on hillmt_mt. -->
+  <!-- The muscle-tendon unit: numerics, its one actuator hillmt_mtu on hillmt_mt. -->
   <include file="hillmt_muscle.xml"/>
 
   <compiler angle="radian" autolimits="true"/>

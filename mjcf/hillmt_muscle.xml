@@ -1,7 +1,7 @@
 <!--
   The muscle-tendon unit alone: excitation input, activation, contractile
   element (CE) and series elastic element (SEE) of Richards & Sawicki (2012),
-  Eqs. 5-10. It holds no body and no joint: its three actuators act on the
+  Eqs. 5-10. It holds no body and no joint: its one actuator acts on the
   fixed tendon hillmt_mt, which whoever attaches the unit supplies.
   hillmt_mj.attach(spec, prefix=..., joint=NAME, moment_arm_m=r) spans the
   host's joint NAME with it (length change -r q, m); mjcf/hillmt.xml, the
@@ -12,13 +12,17 @@
   hillmt_* numerics below, and so do the optional CE force-length law and
   shortening deactivation (hillmt_mj/physics/muscle.py).
 
-  The three states are dyntype="user": their rates reach MuJoCo only through
-  the Controller's mjcb_act_dyn (d(act)/dt = ctrl, exactly what "integrator"
-  would do), and the SEE's force only through its mjcb_act_bias. With no
-  Controller installed the states hold still, so a rate left in ctrl by an
-  earlier Controller is never integrated, and the SEE applies no force: the
-  saved model loads and steps in plain MuJoCo, and the unit is then inert
-  (no force on the host, whatever its pose).
+  The unit is one actuator, hillmt_mtu, as a MuJoCo muscle is: its ctrl is
+  the excitation, its actuator_force the MT force (N, negative: tension), and
+  its three states (actdim="3", dyntype="user") sit in act from its
+  actuator_actadr on: the CE activation, the CE length change and the CE
+  work of shortening deactivation. Their rates reach MuJoCo only through the
+  Controller's mjcb_act_dyn and the MT force only through its mjcb_act_bias,
+  both copied from the unit's four words of mjData.userdata (from dynprm[0]
+  on: the three rates, then the force), which the Controller's mjcb_control
+  writes. With no Controller installed the states hold still and the unit
+  applies no force: the saved model loads and steps in plain MuJoCo, and
+  the unit is then inert (no force on the host, whatever its pose).
 -->
 <mujoco model="hillmt_muscle">
   <custom>
@@ -37,36 +41,21 @@
     <numeric name="hillmt_deactivation_coefficient" data="1"/>  <!-- c of D = c W / (F_max L_opt) (1) -->
   </custom>
 
-  <default>
-    <default class="hillmt_muscle">
-      <general ctrllimited="false" actlimited="false"/>
-      <default class="hillmt_state">
-        <!-- A state that applies no force: d(act)/dt = ctrl, under the Controller only. -->
-        <general dyntype="user" gaintype="fixed" gainprm="0" biastype="none"/>
-      </default>
-    </default>
-  </default>
+  <!-- The unit's four words of mjData.userdata (hillmt_mj.attach gives each unit its own). -->
+  <size nuserdata="4"/>
 
   <actuator>
-    <!-- Neural excitation u(t) (1): an input, held over each step by the driver. -->
-    <general name="hillmt_excitation" class="hillmt_muscle" tendon="hillmt_mt" gainprm="0" ctrlrange="0 1" ctrllimited="true"/>
-    <!-- CE activation act (1); its rate d(act)/dt (1/s) is set by the callback (Eq. 7). -->
-    <general name="hillmt_activation" class="hillmt_state" tendon="hillmt_mt"/>
-    <!-- CE length change l_ce (m), rate (m/s) set by the callback (Eq. 8).
-         The SEE in series: force (N) = k l_ce + k rest - k L_mt = -k * stretch,
-         with k = 1250 N/m; forcerange makes it tension-only (Eq. 10). Its lower
-         bound, 1e10 N, is never reached; it is finite because MuJoCo saves
-         -inf as 0, and would then refuse the saved model.
-         The force is a user bias, biasprm = [k rest, -k, 0, k], that the
-         Controller's mjcb_act_bias computes (hillmt_mj/control/see.py), with
-         no gain: with no Controller installed MuJoCo's user bias is 0, so the
-         SEE does not pull and the unit is inert. -->
-    <general name="hillmt_ce" class="hillmt_muscle" tendon="hillmt_mt" dyntype="user"
-             gaintype="fixed" gainprm="0" biastype="user" biasprm="0 -1250 0 1250"
-             forcelimited="true" forcerange="-1e10 0"/>
-    <!-- CE work done while shortening W (J), the state of shortening deactivation;
-         its rate F max(v_CE, 0) (W) is set by the callback, 0 while that is off. -->
-    <general name="hillmt_ce_work" class="hillmt_state" tendon="hillmt_mt"/>
+    <!-- The muscle-tendon unit. ctrl: the neural excitation u(t) (1), held over
+         each step by the driver. act: activation (1), CE length change l_ce (m),
+         CE work while shortening W (J). dynprm[0]: the unit's first word in
+         mjData.userdata. No gain; the user bias is the MT force (N), tension-only
+         through forcerange: the SEE in series, -k * stretch (Eq. 10, k = 1250 N/m
+         here, the hillmt_stiffness numeric). The force's lower bound, 1e10 N, is
+         never reached; it is finite because MuJoCo saves -inf as 0, and would then
+         refuse the saved model. -->
+    <general name="hillmt_mtu" tendon="hillmt_mt" dyntype="user" actdim="3" dynprm="0"
+             gaintype="fixed" gainprm="0" biastype="user" actlimited="false"
+             ctrlrange="0 1" ctrllimited="true" forcelimited="true" forcerange="-1e10 0"/>
   </actuator>
 
   <sensor>

@@ -48,7 +48,7 @@ def test_whole_state_is_in_mjdata():
     spec = mujoco.mjtState.mjSTATE_INTEGRATION
     restored = mujoco.MjData(m)
     with callback.installed(callback.Controller(m), d, restored):
-        d.ctrl[m.actuator("hillmt_excitation").id] = 1.0
+        d.ctrl[m.actuator("hillmt_mtu").id] = 1.0
         mujoco.mj_step(m, d, 500)
         saved = np.empty(mujoco.mj_stateSize(m, spec))
         mujoco.mj_getState(m, d, saved, spec)

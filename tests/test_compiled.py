@@ -115,7 +115,7 @@ def test_a_copy_it_has_read_runs_in_threads_like_the_plain_path(host):
     n = 1500  # 0.15 s: the excitation is on from 0.1 s
     ctrl = np.zeros((2, n, host.nu))
     for u in hillmt_mj.Controller(host).units:
-        ctrl[:, 1000:, u.excitation] = 1.0
+        ctrl[:, 1000:, u.actuator] = 1.0
     state0 = np.zeros(mujoco.mj_stateSize(host, mujoco.mjtState.mjSTATE_FULLPHYSICS))
     mujoco.mj_getState(host, mujoco.MjData(host), state0, mujoco.mjtState.mjSTATE_FULLPHYSICS)
     out = {}

@@ -323,7 +323,7 @@ def test_triceps_become_units_on_their_own_tendons(leg, triceps):
         # The native name is now the unit's excitation: ctrl written by it drives the unit.
         assert row.excitation_actuator == row.actuator
         excitation = model.actuator(row.actuator)
-        assert excitation.id == unit.excitation
+        assert excitation.id == unit.actuator
         assert model.actuator_gaintype[excitation.id] == mujoco.mjtGain.mjGAIN_FIXED
         assert model.actuator_gainprm[excitation.id, 0] == 0.0  # an input: it applies no force itself
         assert model.tendon(int(unit.tendon)).name == m.tendon  # on the native muscle's own tendon

@@ -79,7 +79,7 @@ def test_a_balanced_unit_holds_its_force(muscle):
     forces = []
     with hillmt_mj.installed(hillmt_mj.Controller(model), data):
         for _ in range(200):  # 20 ms
-            data.ctrl[model.actuator("m/hillmt_excitation").id] = u
+            data.ctrl[model.actuator("m/hillmt_mtu").id] = u
             data.qpos[:], data.qvel[:] = POSE, 0.0
             mujoco.mj_step(model, data)
             forces.append(hillmt_mj.unit_state(model, data, "m/", driven=True).force_N)

@@ -373,7 +373,7 @@ def test_the_drawn_unit_of_the_pulley_scene_changes_no_physics():
     for m in (plain, scene):
         d = mujoco.MjData(m)
         with hillmt_mj.installed(hillmt_mj.Controller(m), d):
-            d.ctrl[m.actuator("hillmt_excitation").id] = 1.0
+            d.ctrl[m.actuator("hillmt_mtu").id] = 1.0
             mujoco.mj_step(m, d, 2000)
         runs.append((d.qpos.copy(), d.act.copy()))
     assert np.array_equal(runs[0][0], runs[1][0]) and np.array_equal(runs[0][1], runs[1][1])

@@ -1,4 +1,4 @@
-"""The unit without a Controller: inert, and said so; a compiled Controller called directly; the SEE's bias.
+"""The unit without a Controller: inert, and said so; a compiled Controller called directly; its callbacks.
 
 Issue 29: a compiled `Controller(m)(m, d)` called before any `installed`
 block crashed the process (the compiled table held no byte offsets yet), and
@@ -47,15 +47,15 @@ def test_a_compiled_controller_called_directly_first_thing_in_a_process_works():
         ours, plain = mujoco.MjData(m), mujoco.MjData(m)
         for d in (ours, plain):
             d.qpos[0] = 0.3  # rad: the MT stretched by 6 mm, so the rates are not zero
-            d.ctrl[m.actuator("u/hillmt_excitation").id] = 1.0
+            d.ctrl[m.actuator("u/hillmt_mtu").id] = 1.0
             mujoco.mj_forward(m, d)
         # Called directly (a Controller runs only inside its block), the first Controllers of the process.
         pairs = ((hillmt_mj.Controller(m), ours), (hillmt_mj.Controller(m, compiled=False), plain))
         for controller, d in pairs:
             with hillmt_mj.installed(controller, d):
                 controller(m, d)
-        assert np.array_equal(ours.ctrl, plain.ctrl), (ours.ctrl, plain.ctrl)
-        print("rates", *ours.ctrl)
+        assert np.array_equal(ours.userdata, plain.userdata), (ours.userdata, plain.userdata)
+        print("rates", *ours.userdata)
         """
     )
     out = subprocess.run(
@@ -64,7 +64,7 @@ def test_a_compiled_controller_called_directly_first_thing_in_a_process_works():
     assert out.returncode == 0, out.stderr[-2000:]
     rates = [float(x) for x in out.stdout.split()[1:]]
     # Activation rate (u - b act) / a at act = 0, u = 1: 1 / 0.0625 s = 16 /s; the CE lengthens (> 0).
-    assert rates[1] == pytest.approx(16.0, rel=1e-12) and rates[2] > 0.0
+    assert rates[0] == pytest.approx(16.0, rel=1e-12) and rates[1] > 0.0
 
 
 def test_without_a_controller_the_unit_is_inert_and_the_arm_swings_as_if_it_had_none():
@@ -94,76 +94,78 @@ def test_under_a_controller_the_same_arm_is_held_by_its_unit():
     # The other side of the test above: with the Controller the SEE pulls, and unit_state says so.
     m = arm(unit=True).compile()
     d = mujoco.MjData(m)
-    d.ctrl[m.actuator("u/hillmt_excitation").id] = 1.0  # at rest the massless CE would follow the arm
+    d.ctrl[m.actuator("u/hillmt_mtu").id] = 1.0  # at rest the massless CE would follow the arm
     with hillmt_mj.installed(hillmt_mj.Controller(m), d):
         held = _swing(m, d, round(0.2 / DT_S))
         mujoco.mj_forward(m, d)  # actuator_force at the integrated state, not an RK4 stage's
         state = hillmt_mj.unit_state(m, d, "u/")
-        force = -d.actuator_force[m.actuator("u/hillmt_ce").id]
+        force = -d.actuator_force[m.actuator("u/hillmt_mtu").id]
     assert state.driven and state.force_N == pytest.approx(force, rel=1e-12) and force > 0.0
     assert state.force_N == pytest.approx(1250.0 * state.see_stretch_m, rel=1e-12)
     plain = arm(unit=False).compile()
     assert np.max(held) < np.max(_swing(plain, mujoco.MjData(plain), round(0.2 / DT_S)))
 
 
-def _legacy(spec: mujoco.MjSpec) -> mujoco.MjSpec:
-    """The unit as it was before it was inert: the SEE's k in a fixed gain, an affine bias."""
-    ce = spec.actuator("u/hillmt_ce")
-    k = ce.biasprm[3]
-    ce.gaintype, ce.biastype = mujoco.mjtGain.mjGAIN_FIXED, mujoco.mjtBias.mjBIAS_AFFINE
-    ce.gainprm[0], ce.biasprm[3] = k, 0.0
-    return spec
-
-
 @pytest.mark.parametrize("compiled", [True, False])
-def test_the_see_bias_is_the_affine_force_to_the_bit(compiled):
-    # Under a Controller the user bias gives MuJoCo's own fixed gain times act plus affine bias,
-    # operation for operation: every force and state the same bits (the paper's tables stay as they were).
-    runs = []
-    for spec in (arm(unit=True), _legacy(arm(unit=True))):
-        m = spec.compile()
-        d = mujoco.MjData(m)
-        d.ctrl[m.actuator("u/hillmt_excitation").id] = 1.0
-        forces = []
-        with hillmt_mj.installed(hillmt_mj.Controller(m, compiled=compiled), d):
-            for _ in range(3000):
-                mujoco.mj_step(m, d)
-                forces.append(d.actuator_force.copy())
-        runs.append((np.array(forces), d.qpos.copy(), d.act.copy()))
-    (f_new, q_new, a_new), (f_old, q_old, a_old) = runs
-    assert np.max(-f_new) > 1.0  # N: the SEE pulled
-    np.testing.assert_array_equal(f_new, f_old)
-    np.testing.assert_array_equal(q_new, q_old)
-    np.testing.assert_array_equal(a_new, a_old)
-
-
-def test_a_model_saved_before_the_unit_was_inert_still_runs_and_still_pulls_without_a_controller():
-    m = _legacy(arm(unit=True)).compile()
-    assert [u.prefix for u in hillmt_mj.Controller(m).units] == ["u/"]  # its numerics check out
+def test_the_unit_s_force_is_the_hand_see_and_its_rates_reach_act_dot(compiled):
+    # The unit actuator's force under a Controller is Eq. 10 by hand, -k max(L - l_CE0 - l_ce, 0),
+    # at the integrated state; its act_dot is its three words of userdata (control/see.py).
+    m = arm(unit=True).compile()
     d = mujoco.MjData(m)
-    d.qpos[0] = 0.3  # rad
-    mujoco.mj_forward(m, d)
-    state = hillmt_mj.unit_state(m, d, "u/")
-    # Its SEE is MuJoCo's own affine force: it pulls at k on the frozen CE, as it always did.
-    assert -d.actuator_force[m.actuator("u/hillmt_ce").id] == pytest.approx(1250.0 * 0.02 * 0.3, rel=1e-12)
-    assert state.force_N == pytest.approx(1250.0 * 0.02 * 0.3, rel=1e-12) and state.ce_velocity_m_per_s == 0.0
+    unit = m.actuator("u/hillmt_mtu")
+    adr, store = unit.actadr[0], int(unit.dynprm[0])
+    d.ctrl[unit.id] = 1.0
+    d.qpos[0] = 0.3  # rad: the MT stretched by 6 mm
+    pulled = []
+    with hillmt_mj.installed(hillmt_mj.Controller(m, compiled=compiled), d):
+        for _ in range(300):
+            mujoco.mj_step(m, d)
+            mujoco.mj_forward(m, d)  # the force at the integrated state, not at an RK4 stage's
+            stretch = d.actuator_length[unit.id] - d.act[adr + 1]  # the fixed tendon's change, less l_ce
+            assert d.actuator_force[unit.id] == -1250.0 * max(stretch, 0.0)
+            assert d.userdata[store + 3] == d.actuator_force[unit.id]
+            np.testing.assert_array_equal(d.act_dot[adr : adr + 3], d.userdata[store : store + 3])
+            pulled.append(-d.actuator_force[unit.id])
+    assert max(pulled) > 1.0  # N: the SEE pulled
 
 
-def test_a_ce_actuator_with_a_gain_besides_its_bias_is_refused():
+def test_a_model_in_the_layout_of_four_actuators_a_unit_is_refused_in_one_line():
     spec = arm(unit=True)
-    spec.actuator("u/hillmt_ce").gainprm[0] = 1250.0  # the SEE counted twice
-    with pytest.raises(hillmt_mj.ModelError, match="CE actuator's gain"):
+    spec.actuator("u/hillmt_mtu").name = "u/hillmt_ce"  # the old CE actuator's name
+    with pytest.raises(hillmt_mj.ModelError) as err:
         hillmt_mj.Controller(spec.compile())
+    message = str(err.value)
+    assert "layout of four actuators a unit" in message
+    assert "rebuild the model with hillmt_mj.attach" in message
+    assert "\n" not in message
 
 
 @pytest.mark.parametrize(
     ("field", "value"),
-    [("biastype", mujoco.mjtBias.mjBIAS_NONE), ("gaintype", mujoco.mjtGain.mjGAIN_AFFINE)],
+    [
+        ("biastype", mujoco.mjtBias.mjBIAS_NONE),
+        ("gaintype", mujoco.mjtGain.mjGAIN_AFFINE),
+        ("actdim", 1),
+    ],
 )
-def test_a_ce_actuator_that_is_not_the_see_is_refused(field, value):
+def test_a_unit_actuator_that_is_not_a_unit_s_is_refused(field, value):
     spec = arm(unit=True)
-    setattr(spec.actuator("u/hillmt_ce"), field, value)
-    with pytest.raises(hillmt_mj.ModelError, match="the CE actuator u/hillmt_ce is not the SEE"):
+    setattr(spec.actuator("u/hillmt_mtu"), field, value)
+    with pytest.raises(hillmt_mj.ModelError, match="actuator 'u/hillmt_mtu' is not a unit's"):
+        hillmt_mj.Controller(spec.compile())
+
+
+def test_a_unit_actuator_with_a_gain_besides_its_bias_is_refused():
+    spec = arm(unit=True)
+    spec.actuator("u/hillmt_mtu").gainprm[0] = 1250.0  # the SEE counted twice
+    with pytest.raises(hillmt_mj.ModelError, match="is not a unit's"):
+        hillmt_mj.Controller(spec.compile())
+
+
+def test_a_unit_whose_words_lie_outside_userdata_is_refused():
+    spec = arm(unit=True)
+    spec.actuator("u/hillmt_mtu").dynprm[0] = 4.0  # the arm has 4 words: 4 to 7 lie outside
+    with pytest.raises(hillmt_mj.ModelError, match=r"userdata\[4\], outside the model's 4"):
         hillmt_mj.Controller(spec.compile())
 
 
@@ -176,35 +178,30 @@ def test_the_see_callback_is_installed_with_the_controller_only():
     assert not see.installed() and mujoco.get_mjcb_act_bias() is None
 
 
-def test_the_see_bias_of_any_user_bias_actuator_is_its_hand_formula():
-    # Under a Controller every biastype="user" actuator is taken for a unit's CE (control/see.py):
-    # bias = prm[3] act + (prm[0] + prm[1] L + prm[2] V); without a state it is a unit's force
-    # actuator (model/tendons.py), whose bias is its ctrl, the force the Controller wrote.
+def test_any_user_actuator_reads_its_words_and_one_outside_userdata_none():
+    # Under a Controller every dyntype="user" (biastype="user") actuator is taken for a unit's
+    # (control/see.py): its act_dot and bias are its words of userdata; words outside it give 0.
     spec = arm(unit=False)
-    for name, dyntype in (
-        ("stateful", mujoco.mjtDyn.mjDYN_INTEGRATOR),
-        ("stateless", mujoco.mjtDyn.mjDYN_NONE),
-    ):
+    spec.nuserdata = 4
+    for name, first in (("inside", 0.0), ("outside", 6.0)):  # 6 to 9: past the 8 words after attach
         a = spec.add_actuator(name=name, target="hinge", trntype=mujoco.mjtTrn.mjTRN_JOINT)
-        a.dyntype, a.gaintype, a.biastype = dyntype, mujoco.mjtGain.mjGAIN_FIXED, mujoco.mjtBias.mjBIAS_USER
+        a.dyntype, a.actdim, a.dynprm[0] = mujoco.mjtDyn.mjDYN_USER, 3, first
+        a.gaintype, a.biastype = mujoco.mjtGain.mjGAIN_FIXED, mujoco.mjtBias.mjBIAS_USER
         a.gainprm[0] = 0.0
-        a.biasprm[:4] = [0.5, -2.0, 0.3, 4.0]
-    hillmt_mj.attach(spec, prefix="u/", joint="hinge", moment_arm_m=-0.02)  # after: the host's state first
+    hillmt_mj.attach(spec, prefix="u/", joint="hinge", moment_arm_m=-0.02)  # after: the host's words first
     m = spec.compile()
+    assert m.nuserdata == 8 and m.actuator("u/hillmt_mtu").dynprm[0] == 4.0
     d = mujoco.MjData(m)
-    d.qpos[0], d.qvel[0] = 0.2, -1.5  # rad, rad/s
-    stateful, stateless = m.actuator("stateful").id, m.actuator("stateless").id
-    assert m.actuator_actadr[stateful] == 0 and m.actuator_actadr[stateless] == -1
-    d.act[0] = 0.7
-    d.ctrl[stateless] = -3.25  # N
+    inside, outside = m.actuator("inside"), m.actuator("outside")
     with hillmt_mj.installed(hillmt_mj.Controller(m), d):
-        mujoco.mj_forward(m, d)
-    length, velocity = d.actuator_length, d.actuator_velocity
-    assert length[stateful] == 0.2 and velocity[stateful] == -1.5
-    assert d.actuator_force[stateful] == 4.0 * 0.7 + (0.5 + -2.0 * 0.2 + 0.3 * -1.5)
-    assert d.actuator_force[stateless] == -3.25
-    mujoco.mj_forward(m, d)  # no Controller: MuJoCo's user bias is 0
-    assert d.actuator_force[stateful] == 0.0 and d.actuator_force[stateless] == 0.0
+        d.userdata[:4] = [0.5, -2.0, 0.25, -3.25]
+        mujoco.mj_fwdActuation(m, d)  # the Controller's mjcb_control is not called: the words stay
+    np.testing.assert_array_equal(d.act_dot[inside.actadr[0] : inside.actadr[0] + 3], [0.5, -2.0, 0.25])
+    assert d.actuator_force[inside.id] == -3.25
+    np.testing.assert_array_equal(d.act_dot[outside.actadr[0] : outside.actadr[0] + 3], [0.0, 0.0, 0.0])
+    assert d.actuator_force[outside.id] == 0.0
+    mujoco.mj_fwdActuation(m, d)  # no Controller: MuJoCo's user dynamics and bias are 0
+    assert d.actuator_force[inside.id] == 0.0 and not d.act_dot.any()
 
 
 def test_installed_refuses_while_something_else_holds_mjcb_act_bias():

@@ -66,14 +66,14 @@ def test_mujoco_tendon_is_the_closed_form_at_every_angle():
     m = pulley.build_model(p)
     d = mujoco.MjData(m)
     hinge = m.joint("hillmt_pulley_hinge")
-    tendon, ce = m.tendon("hillmt_mt").id, m.actuator("hillmt_ce").id
+    tendon, ce = m.tendon("hillmt_mt").id, m.actuator("hillmt_mtu").id
     kw = {"origin_distance_m": p.origin_distance_m, "insertion_radius_m": p.in_lever_m}
     for theta in (0.0, 0.3, 1.0, p.insertion_angle_rad - load.tangent_angle_rad(**kw), 2.0, 2.45, 3.0, -0.4):
         d.qpos[hinge.qposadr[0]] = theta
         mujoco.mj_forward(m, d)
         phi = p.insertion_angle_rad - theta
         assert d.ten_length[tendon] == pytest.approx(load.crank_length(phi, **kw), rel=1e-12, abs=1e-15)
-        # dL/dtheta = -h(phi): shortening turns the pulley positively. The CE
+        # dL/dtheta = -h(phi): shortening turns the pulley positively. The unit
         # actuator's moment (gear 1) is the tendon's, stored sparse by row.
         row = slice(d.moment_rowadr[ce], d.moment_rowadr[ce] + d.moment_rownnz[ce])
         moment = dict(zip(d.moment_colind[row], d.actuator_moment[row], strict=True))
@@ -100,12 +100,11 @@ def test_numerics_round_trip_and_contradictions_are_refused():
     assert m.body("hillmt_plate").mass[0] + m.body("hillmt_pulley").inertia[2] / big_r**2 == pytest.approx(
         p.virtual_mass_kg, rel=1e-12
     )
-    m.actuator_biasprm[m.actuator("hillmt_ce").id, 0] = 0.0
-    with pytest.raises(files.ModelError, match="rest length in the CE actuator's bias"):
+    m.numeric("hillmt_mt_rest_length").data[0] = 0.0
+    with pytest.raises(files.ModelError, match="the MT rest length"):
         readback.find_units(m)
     off = pulley.build_model(Params())
     assert off.ntendon == 1 and off.wrap_type[0] == mujoco.mjtWrap.mjWRAP_JOINT
-    assert off.actuator_biasprm[off.actuator("hillmt_ce").id, 0] == 0.0
     assert readback.find_units(off)[0].mt_rest_length_m == 0.0
 
 

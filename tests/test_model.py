@@ -20,7 +20,7 @@ def test_plain_load_steps_one_second_without_warnings(path):
     m = mujoco.MjModel.from_xml_path(str(path))
     d = mujoco.MjData(m)
     with callback.installed(callback.Controller(m), d):
-        d.ctrl[m.actuator("hillmt_excitation").id] = 1.0
+        d.ctrl[m.actuator("hillmt_mtu").id] = 1.0
         mujoco.mj_step(m, d, round(1.0 / m.opt.timestep))
     assert _warnings(d) == {}
     assert np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.act))
@@ -68,12 +68,15 @@ def test_callback_drives_another_model_by_structure():
     ours = mujoco.MjModel.from_xml_path(str(files.MODEL_XML))
     other = mujoco.MjModel.from_xml_path(str(files.MODEL_XML))
     d = mujoco.MjData(other)
-    d.ctrl[:] = [1.0, 5.0, 7.0, 9.0]
+    d.ctrl[:] = [1.0]
+    d.userdata[:] = [5.0, 7.0, 9.0, 11.0]  # overwritten
     with callback.installed(callback.Controller(ours), d):
         mujoco.mj_forward(other, d)
     # Eq. 7 at act = 0, u = 1: d act/dt = u / a = 16 /s; at rest the CE does not move;
-    # with shortening deactivation off, the CE work state has no rate.
-    np.testing.assert_array_equal(d.ctrl, [1.0, 1.0 / 0.0625, 0.0, 0.0])
+    # with shortening deactivation off, the CE work state has no rate; the SEE is slack.
+    np.testing.assert_array_equal(d.userdata, [1.0 / 0.0625, 0.0, 0.0, 0.0])
+    np.testing.assert_array_equal(d.act_dot, [1.0 / 0.0625, 0.0, 0.0])
+    assert d.actuator_force[0] == 0.0
 
 
 def test_batch_copies_carry_their_own_conditions():
@@ -90,12 +93,12 @@ def test_batch_copies_carry_their_own_conditions():
 @pytest.mark.parametrize(("off", "refused"), [(1e-5, False), (-1e-5, False), (1e-4, True), (-1e-4, True)])
 def test_a_native_value_may_stray_by_a_saved_models_rounding_and_no_more(off, refused):
     # A saved model keeps 6 significant digits (numerics.SAVED_RTOL = 2e-5 of the value);
-    # an SEE stiffness of 1250 N/m written 1e-4 off is an edit, not a rounding.
+    # the 3 g virtual mass, plate and pulley, written 1e-4 off is an edit, not a rounding.
     m = pulley.build_model()
-    ce = m.actuator(files.PREFIX + "ce").id
-    m.actuator_biasprm[ce, 3] *= 1.0 + off  # the SEE's stiffness, in its user bias (control/see.py)
+    m.body_mass[m.body(files.PREFIX + "plate").id] *= 1.0 + off
+    m.body_inertia[m.body(files.PREFIX + "pulley").id] *= 1.0 + off
     if refused:
-        with pytest.raises(files.ModelError, match="SEE stiffness in the CE actuator's bias"):
+        with pytest.raises(files.ModelError, match="mass carried by plate and pulley"):
             callback.Controller(m)
     else:
         callback.Controller(m)

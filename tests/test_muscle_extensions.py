@@ -131,7 +131,8 @@ def test_the_numerics_carry_the_extensions():
     assert m.numeric("hillmt_force_length").data[0] == 1.0
     (unit,) = readback.find_units(m)
     assert unit.muscle == p.muscle
-    assert m.actuator_dyntype[unit.work] == mujoco.mjtDyn.mjDYN_USER  # d(act)/dt = ctrl, under the Controller
+    assert m.actuator_dyntype[unit.actuator] == mujoco.mjtDyn.mjDYN_USER  # its rates: the Controller's
+    assert unit.work_adr == m.actuator_actadr[unit.actuator] + 2  # the CE work, its third state
 
 
 def test_a_switch_numeric_must_be_0_or_1():

@@ -71,7 +71,7 @@ def test_the_table_is_built_once_per_model_and_dropped_with_it(monkeypatch):
     assert len(names._TABLES) <= held - 2
 
 
-@pytest.mark.parametrize("element", ["excitation", "activation", "ce", "ce_work", "plate_slide"])
+@pytest.mark.parametrize("element", ["mtu", "plate_slide"])
 def test_a_unit_lacking_an_element_is_refused_in_a_short_line(element):
     spec = files.load_spec(files.MODEL_XML)
     if element == "plate_slide":  # renamed: the belt's equality holds it by name

@@ -226,7 +226,7 @@ def test_rollout_over_a_model_and_its_copy():
     twin = copy.copy(m)
     n = 2000  # 0.2 s: the excitation is on from 0.1 s
     ctrl = np.zeros((2, n, m.nu))
-    ctrl[:, 1000:, m.actuator("u0/hillmt_excitation").id] = 1.0
+    ctrl[:, 1000:, m.actuator("u0/hillmt_mtu").id] = 1.0
     d = mujoco.MjData(m)
     state0 = np.empty(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS))
     mujoco.mj_getState(m, d, state0, mujoco.mjtState.mjSTATE_FULLPHYSICS)

@@ -41,17 +41,16 @@ def _run(model, *, qvel=(0.0, 0.0), t_end_s: float = 0.2, compiled: bool = True)
 
 
 @pytest.mark.parametrize("muscle", [PAPER, DEGROOTE], ids=["paper", "degroote"])
-def test_every_actuator_of_the_unit_acts_on_the_host_s_tendon(muscle):
+def test_the_unit_is_one_actuator_on_the_host_s_tendon(muscle):
     model = _model(muscle)
     flexor = model.tendon("flexor").id
-    names = ["excitation", "activation", "ce", "ce_work", files.FORCE_ACTUATOR]
-    for name in names:
-        actuator = model.actuator("m/" + files.PREFIX + name)
-        assert model.actuator_trntype[actuator.id] == mujoco.mjtTrn.mjTRN_TENDON
-        assert model.actuator_trnid[actuator.id, 0] == flexor
-    assert model.nu == len(names) and model.ntendon == 2  # no placeholder tendon left
+    actuator = model.actuator("m/" + files.PREFIX + files.UNIT_ACTUATOR)
+    assert model.actuator_trntype[actuator.id] == mujoco.mjtTrn.mjTRN_TENDON
+    assert model.actuator_trnid[actuator.id, 0] == flexor
+    assert model.nu == 1 and model.na == 3 and model.ntendon == 2  # no placeholder tendon left
     (unit,) = readback.find_units(model)
-    assert unit.tendon == flexor and unit.force == model.actuator("m/hillmt_force").id
+    assert unit.tendon == flexor and unit.actuator == actuator.id
+    assert (unit.activation_adr, unit.ce_adr, unit.work_adr) == (0, 1, 2) and unit.store_adr == 0
     assert unit.mt_rest_length_m == model.tendon_length0[flexor]
     assert read_muscle(model, prefix="m/") == muscle
 
@@ -71,13 +70,13 @@ def test_the_mt_length_and_joint_torques_are_mujoco_s_over_a_moving_run(muscle):
         for k in range(0, len(qpos), 50):
             d.qpos[:], d.qvel[:], d.act[:] = qpos[k], qvel[k], act[k]
             d.ctrl[:] = 0.0
-            d.ctrl[model.actuator("m/hillmt_excitation").id] = states["excitation"][k]
+            d.ctrl[model.actuator("m/hillmt_mtu").id] = states["excitation"][k]
             mujoco.mj_forward(model, d)
             assert abs(states["mt_length_m"][k] - d.ten_length[flexor]) <= 1e-12
             arm = unit_state.tendon_moment_arms(model, d, flexor)
             force = states["force_N"][k]
             np.testing.assert_allclose(d.qfrc_actuator, -force * arm, rtol=0, atol=1e-9)
-            assert d.actuator_force[model.actuator("m/hillmt_force").id] == pytest.approx(-force, abs=1e-12)
+            assert d.actuator_force[model.actuator("m/hillmt_mtu").id] == pytest.approx(-force, abs=1e-12)
             arms.append(arm.copy())
             forces.append(force)
     arms = np.array(arms)
@@ -185,7 +184,7 @@ def _first_step_ce_speed(model) -> float:
     speeds = []
 
     def watch(m, data):
-        speeds.append(abs(data.ctrl[unit.ce]))
+        speeds.append(abs(data.userdata[unit.store_adr + 1]))  # the CE's rate
 
     controller = hillmt_mj.Controller(model, then=watch)
     with hillmt_mj.installed(controller, d):
@@ -311,8 +310,8 @@ def test_a_tendon_driven_already_gets_a_one_line_warning_naming_it():
         hillmt_mj.attach(spec, prefix="m/", tendon="flexor", params=PAPER)
     assert len(caught) == 1 and "\n" not in str(caught[0].message)
     assert caught[0].filename == __file__  # it points at the attach call
-    # A second unit on it is named too; a unit's state actuators drive nothing.
-    with pytest.warns(UserWarning, match="'m/hillmt_force'"):
+    # A second unit on it is named too.
+    with pytest.warns(UserWarning, match="'m/hillmt_mtu'"):
         hillmt_mj.attach(host_spec_with(spec), prefix="n/", tendon="flexor", params=PAPER)
 
 
@@ -326,9 +325,10 @@ def test_without_a_controller_the_unit_on_a_tendon_is_inert():
     recording = _run(model, qvel=(0.0, 0.0), t_end_s=0.05)
     d = mujoco.MjData(model)
     d.qpos[:], d.qvel[:], d.act[:] = recording[0][-1], recording[1][-1], recording[2][-1]
-    d.ctrl[model.actuator("m/hillmt_force").id] = -5.0  # a force left in ctrl is never applied
+    d.ctrl[model.actuator("m/hillmt_mtu").id] = 1.0
+    d.userdata[:] = [3.0, -4.0, 5.0, -5.0]  # rates and a force left in userdata are never applied
     mujoco.mj_forward(model, d)
-    assert np.all(d.actuator_force == 0.0) and np.all(d.qfrc_actuator == 0.0)
+    assert np.all(d.actuator_force == 0.0) and np.all(d.qfrc_actuator == 0.0) and not d.act_dot.any()
 
 
 def test_the_law_s_defaults_are_opensim_s_as_physics_degroote_cites_them():
@@ -402,7 +402,7 @@ def test_a_degroote_unit_drives_the_paper_s_load_as_the_reference_does():
     assert result.worst and all(w.scaled_error <= 1.0 for w in result.worst)
     model = pulley.build_model(conditions[0])
     (unit,) = readback.find_units(model)
-    assert unit.force >= 0 and unit.fiber_length0_m == pytest.approx(0.018, rel=0.05)
+    assert unit.fiber_length0_m == pytest.approx(0.018, rel=0.05)
     assert unit.mt_offset_m == pytest.approx(0.163 + 0.018, rel=1e-12)
 
 
@@ -501,7 +501,7 @@ def test_a_unit_on_its_own_tendon_starts_with_the_fibre_at_l_opt_along_the_slack
     assert unit_law.at_rest(m, L0, own_tendon=False) == (unit_law.rest_fiber_length(m, L0), 0.0)
 
 
-def test_a_degroote_unit_on_joints_carries_its_force_on_a_force_actuator_and_a_paper_one_does_not():
+def test_units_of_either_law_on_joints_are_one_actuator_each_with_their_own_words():
     spec = host_spec()
     hillmt_mj.attach(
         spec, prefix="m/", joint=("shoulder", "elbow"), moment_arm_m=(0.01, 0.008), params=DEGROOTE
@@ -509,7 +509,8 @@ def test_a_degroote_unit_on_joints_carries_its_force_on_a_force_actuator_and_a_p
     hillmt_mj.attach(spec, prefix="p/", joint="elbow", moment_arm_m=0.01, params=PAPER)
     model = spec.compile()
     degroote_unit, paper_unit = readback.find_units(model)
-    assert degroote_unit.force == model.actuator("m/hillmt_force").id and paper_unit.force == -1
+    assert degroote_unit.actuator == model.actuator("m/hillmt_mtu").id and model.nu == 2
+    assert (degroote_unit.store_adr, paper_unit.store_adr, model.nuserdata) == (0, 4, 8)
     assert degroote_unit.mt_offset_m == pytest.approx(DEGROOTE.tendon_slack_length_m + 0.03, rel=1e-12)
     recording = _run(model, t_end_s=0.06)
     assert recording.unit_states()["m/"]["force_N"].max() > 0.5

@@ -50,7 +50,7 @@ def crank(*, f_max_N: float = 10.0, ref_rad: float = 0.0, degree: bool = False) 
 
 def steps(m, d, controller, n, *, u=None):
     """n steps under `controller`, the excitation held at u (None: as set); activations per step."""
-    exc = m.actuator("leg/hillmt_excitation").id
+    exc = m.actuator("leg/hillmt_mtu").id
     out = []
     with hillmt_mj.installed(controller, d):
         for _ in range(n):
@@ -67,8 +67,8 @@ def test_no_rate_is_integrated_once_the_controller_is_gone(compiled):
     d = mujoco.MjData(m)
     steps(m, d, hillmt_mj.Controller(m, compiled=compiled), 2000, u=1.0)
     held = d.act.copy()
-    assert held[m.actuator("leg/hillmt_activation").actadr[0]] > 0.5
-    d.ctrl[m.actuator("leg/hillmt_excitation").id] = 0.0
+    assert held[m.actuator("leg/hillmt_mtu").actadr[0]] > 0.5
+    d.ctrl[m.actuator("leg/hillmt_mtu").id] = 0.0
     mujoco.mj_step(m, d, 5000)  # a viewer-style loop, with no Controller installed
     np.testing.assert_array_equal(d.act, held)
     assert mujoco.get_mjcb_control() is None and mujoco.get_mjcb_act_dyn() is None
@@ -114,7 +114,7 @@ def test_excitation_is_clamped_to_its_ctrlrange(compiled, outside, inside):
         d = mujoco.MjData(m)
         runs.append(steps(m, d, hillmt_mj.Controller(m, compiled=compiled), 1500, u=u))
     np.testing.assert_array_equal(runs[0], runs[1])
-    assert runs[0][:, m.actuator("leg/hillmt_activation").actadr[0]].min() >= 0.0
+    assert runs[0][:, m.actuator("leg/hillmt_mtu").actadr[0]].min() >= 0.0
 
 
 @pytest.mark.parametrize("compiled", [False, True])
@@ -197,7 +197,7 @@ def test_the_paper_model_file_saved_reloads():
     path_xml = mujoco.MjSpec.from_file(str(hillmt_mj.model.files.MODEL_XML)).to_xml()
     assert "-inf" not in path_xml and 'forcerange="0 0"' not in path_xml
     mujoco.MjModel.from_xml_string(path_xml)
-    assert m.actuator_forcerange[m.actuator("hillmt_ce").id][0] < -1e9
+    assert m.actuator_forcerange[m.actuator("hillmt_mtu").id][0] < -1e9
 
 
 def two_joint_limb(*, r_knee_m: float, r_ankle_m: float, knee_inertia_kg_m2: float) -> mujoco.MjSpec:
@@ -224,7 +224,7 @@ def test_a_two_joint_unit_puts_force_times_each_moment_arm_on_each_joint():
     with hillmt_mj.installed(hillmt_mj.Controller(m), d):
         mujoco.mj_forward(m, d)
         state = hillmt_mj.unit_state(m, d, "pl/")
-    tension_N = -d.actuator_force[m.actuator("pl/hillmt_ce").id]
+    tension_N = -d.actuator_force[m.actuator("pl/hillmt_mtu").id]
     # The MT length change is -sum r_i q_i; the SEE pulls k times it.
     assert state.mt_length_change_m == -(0.003 * -0.2 + R_M * -0.3)
     assert tension_N == pytest.approx(1250.0 * state.mt_length_change_m, rel=1e-12)
@@ -274,8 +274,8 @@ def test_unit_state_is_the_raw_arrays_through_the_laws():
     with hillmt_mj.installed(controller, d):
         s = hillmt_mj.unit_state(m, d, "leg/")  # driven: inside the block
     assert s == hillmt_mj.unit_state(m, d, "leg/", driven=True)  # the same, read after the block
-    act = d.act[m.actuator("leg/hillmt_activation").actadr[0]]
-    l_ce = d.act[m.actuator("leg/hillmt_ce").actadr[0]]
+    act = d.act[m.actuator("leg/hillmt_mtu").actadr[0]]
+    l_ce = d.act[m.actuator("leg/hillmt_mtu").actadr[0] + 1]
     q, w = d.qpos[0], d.qvel[0]
     stretch = -R_M * q - l_ce
     force = 1250.0 * stretch if stretch > 0 else 0.0
@@ -367,7 +367,7 @@ def test_record_returns_every_units_state_as_arrays_and_a_frame():
 
 def _hand_run(m, u_of_step, n):
     d = mujoco.MjData(m)
-    exc = m.actuator("leg/hillmt_excitation").id
+    exc = m.actuator("leg/hillmt_mtu").id
     out = []
     with hillmt_mj.installed(hillmt_mj.Controller(m), d):
         for k in range(n):
@@ -437,7 +437,7 @@ def test_sustained_excitation_warns_once_that_activation_passed_1_05():
         steps(m, d, controller, 10000, u=1.0)
         steps(m, d, controller, 100, u=1.0)
     assert sum("u/b" in str(w.message) for w in caught) == 1
-    activation = d.act[m.actuator("leg/hillmt_activation").actadr[0]]
+    activation = d.act[m.actuator("leg/hillmt_mtu").actadr[0]]
     assert activation == pytest.approx(1.0 / 0.625, rel=1e-3)  # u/b after 1 s, 10 time constants
 
 
@@ -449,7 +449,7 @@ def test_a_saturating_activation_settles_at_one():
     m = spec.compile()
     d = mujoco.MjData(m)
     steps(m, d, hillmt_mj.Controller(m), 10000, u=1.0)
-    assert d.act[m.actuator("leg/hillmt_activation").actadr[0]] == pytest.approx(1.0, rel=1e-4)
+    assert d.act[m.actuator("leg/hillmt_mtu").actadr[0]] == pytest.approx(1.0, rel=1e-4)
 
 
 def test_the_small_ones():
@@ -475,7 +475,7 @@ def test_other_models_named_through_their_data_are_driven_from_the_first_step():
     # mujoco.rollout over two different models: naming their mjData reads both before any step.
     rollout = pytest.importorskip("mujoco.rollout")
     ten, twenty = crank().compile(), crank(f_max_N=20.0).compile()
-    exc = ten.actuator("leg/hillmt_excitation").id
+    exc = ten.actuator("leg/hillmt_mtu").id
     n = 1500
     ctrl = np.zeros((2, n, ten.nu))
     ctrl[:, :, exc] = 1.0

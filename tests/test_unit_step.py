@@ -163,11 +163,11 @@ def test_a_host_step_lands_the_states_on_the_implicit_map(integrator, muscle):
     adr = [unit.activation_adr, unit.ce_adr, unit.work_adr]
     with hillmt_mj.installed(controller, d):
         for _ in range(3):  # some steps first, from rest, so the states are not at their start
-            d.ctrl[unit.excitation] = 0.7
+            d.ctrl[unit.actuator] = 0.7
             mujoco.mj_step(model, d)
         mujoco.mj_forward(model, d)
         before = d.act[adr].copy()
-        length, velocity = d.actuator_length[unit.ce], d.actuator_velocity[unit.ce]
+        length, velocity = d.actuator_length[unit.actuator], d.actuator_velocity[unit.actuator]
         mujoco.mj_step(model, d)
     expected = unit_step.step_kernel(int(plan.laws[0]), plan.blocks[0], 2e-3, 0.7, *before, length, velocity)
     np.testing.assert_allclose(d.act[adr], expected, rtol=1e-12, atol=1e-15)

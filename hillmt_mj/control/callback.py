@@ -136,7 +136,7 @@ class Controller:
     @property
     def _excitation(self):
         """ctrl indices of the excitation inputs of its model's units."""
-        return self._plan.excitation
+        return self._plan.actuator
 
     def plan(self, m: mujoco.MjModel) -> plan_lib.Plan:
         """What the callback does to model m (read once per model)."""

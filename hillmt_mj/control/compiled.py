@@ -47,6 +47,7 @@ MAX_DATA = 64
 # The table's layout (int64 words).
 _OFFSETS = 0  # byte offset in mjData of each DATA_FIELDS pointer (room for 16)
 _MODEL_OFFSETS = 16  # byte offsets in mjModel of MODEL_SIZES, then of MODEL_ARRAYS' pointers
+_N_SIZES = len(layout.MODEL_SIZES)
 _UNKNOWN = 32  # calls with an unregistered model
 _LAST_UNKNOWN = 33  # the last such model's address
 _N_DATA = 34  # mjData addresses recorded
@@ -60,18 +61,19 @@ _DATA = _SLOTS + _SLOT * MAX_MODELS
 TABLE_LEN = _DATA + MAX_DATA
 
 # The plan's header (ints); then _UNIT ints per unit, 3 per drag, the drag rows.
-# n_units, n_drags, shared, n_rows, nu, na, nbody, nsite, nsensordata, then whether any
-# unit takes the implicit step (`unit_step`) and whether the host is RK4. The plan's last
+# n_units, n_drags, shared, n_rows, nu, na, nbody, nsite, nsensordata, nuserdata, then whether
+# any unit takes the implicit step (`unit_step`) and whether the host is RK4. The plan's last
 # float is the host's timestep (s).
-_HEADER = 11
-# Per unit, ints: excitation, activation, ce, activation_adr, ce_adr, work, work_adr,
-# clock_adr (the unit's clock sensor in sensordata), schedule kind, its first float, its length,
-# the force actuator (-1: none), the law (0: the paper's, unit_law.LAW_DEGROOTE), its step
+_HEADER = 12
+# Per unit, ints: its actuator, its first word in userdata (`files.STORE_WORDS`: the three
+# states' rates, then its actuator's bias, minus the MT force), its states' addresses in act
+# (activation, CE length change, CE work), clock_adr (its clock sensor in sensordata), schedule
+# kind, its first float, its length, the law (0: the paper's, unit_law.LAW_DEGROOTE), its step
 # (1: implicit, `unit_step`; 0: the explicit rates);
-# floats: f_max, v_max, k, a, b, the extensions (muscle.EXTENSION_FIELDS less f_max),
-# MT rest length, the excitation's ctrlrange (lo, hi), then the De Groote law's
-# `unit_law.parameters` (_LAW_FLOATS; zeros for a paper unit). Schedules' floats come last.
-_UNIT = 14
+# floats: the unit's block (`unit_step.block`): f_max, v_max, k, a, b, the extensions
+# (muscle.EXTENSION_FIELDS less f_max), MT rest length, the excitation's ctrlrange (lo, hi),
+# then the De Groote law's `unit_law.parameters`. Schedules' floats come last.
+_UNIT = 11
 _LAW_FLOATS = unit_law.N_PARAMETERS
 _UNIT_FLOATS = unit_step.BLOCK
 #: An activation above this is reported once (the paper's settles at u/b = 1.6).
@@ -136,47 +138,50 @@ def _field(data, table, k, n):
 @_native
 def _apply(ints, floats, data, table):
     n_units, n_drags, shared, n_rows = ints[0], ints[1], ints[2], ints[3]
-    nu, na, nbody, nsite, nsensor = ints[4], ints[5], ints[6], ints[7], ints[8]
+    nu, na, nbody, nsite, nsensor, nuser = ints[4], ints[5], ints[6], ints[7], ints[8], ints[9]
     if n_units:
         ctrl = _field(data, table, 0, nu)
         act = _field(data, table, 1, na)
         length = _field(data, table, 2, nu)
         sensordata = _field(data, table, 8, nsensor)
         velocity = _field(data, table, 10, nu)
-        implicit = ints[9] != 0
+        store = _field(data, table, 11, nuser)
+        implicit = ints[10] != 0
         h = floats[floats.shape[0] - 1]
         # Under RK4 the implicit rate, read at the step's first stage, is held over its later three
         # (d.time is past the clock's step-start time there), so that RK4 lands on the map too.
         later = False
-        if implicit and ints[10] != 0 and n_units:
+        if implicit and ints[11] != 0 and n_units:
             time = numba.carray(_f64(data + table[_TIME]), (1,))[0]
-            later = time - sensordata[ints[_HEADER + 7]] > 0.25 * h
+            later = time - sensordata[ints[_HEADER + 5]] > 0.25 * h
         for j in range(n_units):
             i, f = _HEADER + _UNIT * j, _UNIT_FLOATS * j
-            activation = act[ints[i + 3]]
+            actuator, w, a = ints[i], ints[i + 1], ints[i + 2]
+            activation = act[a]
             if activation > HIGH_ACTIVATION:
                 table[_HIGH_ACTIVATION] = 1
-            if ints[i + 8] != schedule.NONE:
+            if ints[i + 6] != schedule.NONE:
                 # The step's start time: the clock sensor, computed once per step.
-                start = ints[i + 9]
-                ctrl[ints[i]] = schedule.value_kernel(
-                    ints[i + 8], floats[start : start + ints[i + 10]], sensordata[ints[i + 7]]
+                start = ints[i + 7]
+                ctrl[actuator] = schedule.value_kernel(
+                    ints[i + 6], floats[start : start + ints[i + 8]], sensordata[ints[i + 5]]
                 )
             # The excitation within its actuator's ctrlrange, as MuJoCo would clamp it.
-            u = min(max(ctrl[ints[i]], floats[f + 12]), floats[f + 13])
-            if ints[i + 13] != 0:
-                _implicit(ints, floats, i, f, ctrl, act, length, velocity, activation, u, h, later)
+            u = min(max(ctrl[actuator], floats[f + 12]), floats[f + 13])
+            if ints[i + 10] != 0:
+                _implicit(ints[i + 9], floats[f : f + _UNIT_FLOATS], store, w, act, a, length[actuator],
+                          velocity[actuator], u, h, later)  # fmt: skip
                 continue
-            if ints[i + 12] == unit_law.LAW_DEGROOTE:
-                _degroote(ints, floats, i, f + 14, ctrl, act, length[ints[i + 2]], activation, u)
+            if ints[i + 9] == unit_law.LAW_DEGROOTE:
+                _degroote(floats, f + 14, store, w, act[a + 1], length[actuator], activation, u)
                 continue
-            # The CE actuator's length is the MT tendon's (gear 1), less its rest length.
-            stretch = length[ints[i + 2]] - floats[f + 11] - act[ints[i + 4]]
+            # The actuator's length is the MT tendon's (gear 1), less its rest length.
+            stretch = length[actuator] - floats[f + 11] - act[a + 1]
             force = muscle.see_force_kernel(stretch, floats[f + 2])
-            ctrl[ints[i + 1]] = muscle.activation_rate_kernel(u, activation, floats[f + 3], floats[f + 4])
+            store[w] = muscle.activation_rate_kernel(u, activation, floats[f + 3], floats[f + 4])
             scale = muscle.capacity_scale_kernel(
-                act[ints[i + 4]],
-                act[ints[i + 6]],
+                act[a + 1],
+                act[a + 2],
                 floats[f + 5],
                 floats[f + 6],
                 floats[f + 7],
@@ -188,13 +193,12 @@ def _apply(ints, floats, data, table):
             shortening = muscle.ce_shortening_velocity_kernel(
                 force, activation, floats[f], floats[f + 1], scale
             )
-            ctrl[ints[i + 2]] = -shortening
+            store[w + 1] = -shortening
             work_rate = 0.0
             if floats[f + 9] != 0.0:
                 work_rate = muscle.shortening_work_rate_kernel(force, shortening)
-            ctrl[ints[i + 5]] = work_rate
-            if ints[i + 11] >= 0:  # a force actuator carries the SEE force
-                ctrl[ints[i + 11]] = -force
+            store[w + 2] = work_rate
+            store[w + 3] = -force
     if n_drags:
         cvel = _field(data, table, 3, 6 * nbody)
         com = _field(data, table, 4, 3 * nbody)
@@ -248,36 +252,30 @@ def _apply(ints, floats, data, table):
 
 
 @_native
-def _implicit(ints, floats, i, f, ctrl, act, length, velocity, activation, u, h, later):
-    """A unit's implicit step rates (`unit_step.step_rates_kernel`) and its force actuator's MT force."""
-    p = floats[f : f + _UNIT_FLOATS]
-    law = ints[i + 12]
-    mt_length = length[ints[i + 2]]
+def _implicit(law, p, store, w, act, a, mt_length, mt_velocity, u, h, later):
+    """A unit's implicit step rates (`unit_step.step_rates_kernel`) and its MT force at this stage."""
+    activation, state, work = act[a], act[a + 1], act[a + 2]
     if not later:
-        r = unit_step.step_rates_kernel(
-            law, p, h, u, activation, act[ints[i + 4]], act[ints[i + 6]], mt_length, velocity[ints[i + 2]]
-        )
-        ctrl[ints[i + 1]] = r[0]
-        ctrl[ints[i + 2]] = r[1]
-        ctrl[ints[i + 5]] = r[2]
-    if ints[i + 11] >= 0:  # the MT force at this stage's states
-        state, work = act[ints[i + 4]], act[ints[i + 6]]
-        ctrl[ints[i + 11]] = -unit_step.fiber_velocity_kernel(law, p, state, activation, mt_length, work)[1]
+        r = unit_step.step_rates_kernel(law, p, h, u, activation, state, work, mt_length, mt_velocity)
+        store[w] = r[0]
+        store[w + 1] = r[1]
+        store[w + 2] = r[2]
+    store[w + 3] = -unit_step.fiber_velocity_kernel(law, p, state, activation, mt_length, work)[1]
 
 
 @_native
-def _degroote(ints, floats, i, g, ctrl, act, mt_length, activation, u):
+def _degroote(floats, g, store, w, fiber, mt_length, activation, u):
     """A De Groote unit's rates and MT force (`unit_law.rates_kernel`), its parameters at floats[g:]."""
     rate, fiber_rate, force = unit_law.rates_kernel(
-        mt_length, activation, act[ints[i + 4]], u,
+        mt_length, activation, fiber, u,
         floats[g], floats[g + 1], floats[g + 2], floats[g + 3], floats[g + 4], floats[g + 5],
         floats[g + 6], floats[g + 7], floats[g + 8], floats[g + 9], floats[g + 10], floats[g + 11],
         floats[g + 12], floats[g + 13], floats[g + 14], floats[g + 15],
     )  # fmt: skip
-    ctrl[ints[i + 1]] = rate
-    ctrl[ints[i + 2]] = fiber_rate
-    ctrl[ints[i + 5]] = 0.0
-    ctrl[ints[i + 11]] = -force
+    store[w] = rate
+    store[w + 1] = fiber_rate
+    store[w + 2] = 0.0
+    store[w + 3] = -force
 
 
 @_native
@@ -302,12 +300,12 @@ def _size(model, table, k):
 @_native
 def _same_structure(a, b, table):
     """Whether model a is a copy of model b: MODEL_SIZES and MODEL_ARRAYS equal."""
-    for k in range(8):
+    for k in range(_N_SIZES):
         if _size(a, table, k) != _size(b, table, k):
             return False
     lengths = (_size(b, table, 7), 10 * _size(b, table, 2), 10 * _size(b, table, 2))
     for k in range(3):
-        offset = table[_MODEL_OFFSETS + 8 + k]
+        offset = table[_MODEL_OFFSETS + _N_SIZES + k]
         x = numba.carray(_f64(numba.carray(_i64(a + offset), (1,))[0]), (lengths[k],))
         y = numba.carray(_f64(numba.carray(_i64(b + offset), (1,))[0]), (lengths[k],))
         for i in range(lengths[k]):
@@ -370,16 +368,16 @@ def native_callback():
 def pack(plan, model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
     """A `_Plan`'s indices and parameters as the flat (int64, float64) arrays `apply` reads."""
     header = [len(plan.units), len(plan.drags), int(plan.drag_shared), len(plan.drag_rows)]
-    ints = header + [model.nu, model.na, model.nbody, model.nsite, model.nsensordata]
+    ints = header + [model.nu, model.na, model.nbody, model.nsite, model.nsensordata, model.nuserdata]
     ints += [int(plan.implicit), int(model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4)]
     floats = []
     tail = []  # the schedules' floats, placed after the drags'
     tail_start = _UNIT_FLOATS * len(plan.units) + _DRAG_FLOATS * len(plan.drags)
     for j, u in enumerate(plan.units):
         kind, data = plan.schedule_codes[j]
-        ints += [u.excitation, u.activation, u.ce, u.activation_adr, u.ce_adr, u.work, u.work_adr]
+        ints += [u.actuator, u.store_adr, u.activation_adr, u.ce_adr, u.work_adr]
         ints += [u.clock_adr, kind, tail_start + len(tail), len(data)]
-        ints += [u.force, int(plan.laws[j]), int(plan.implicit_units[j])]
+        ints += [int(plan.laws[j]), int(plan.implicit_units[j])]
         tail += data
         floats += list(plan.blocks[j])
     for d in plan.drags:
@@ -459,31 +457,6 @@ def copy_calls() -> int:
 def high_activation() -> bool:
     """Whether a unit's activation passed HIGH_ACTIVATION since `reset_counters`."""
     return bool(_TABLE[_HIGH_ACTIVATION])
-
-
-@_native
-def _act_dyn(data, i):
-    table = numba.carray(_i64(_table_address()), (TABLE_LEN,))
-    return _field(data, table, 0, i + 1)[i]
-
-
-@functools.cache
-def native_act_dyn():
-    """mjcb_act_dyn as a ctypes function pointer: d(act)/dt = ctrl for the units' user-dyntype states.
-
-    The units' activation, CE length and CE work are dyntype="user", so their
-    rates reach MuJoCo only through this callback, installed with the
-    Controller: with no Controller installed they hold still.
-    """
-    data_offsets()
-
-    @numba.cfunc(
-        types.float64(types.voidptr, types.voidptr, types.int32), nogil=True, cache=True, error_model="numpy"
-    )
-    def act_dyn(model, data, i):
-        return _act_dyn(_address(data), i)
-
-    return act_dyn.ctypes
 
 
 def unknown_calls() -> int:

@@ -63,7 +63,7 @@ def shared():
     from hillmt_mj.control import compiled, see
 
     # The pointers first, made in this thread: making them compiles probe models.
-    act_dyn = compiled.native_act_dyn()
+    act_dyn = see.native_act_dyn()
     control = compiled.native_callback()
     act_bias = see.native_see_bias()
     holder = _Shared()
@@ -212,7 +212,7 @@ def installed(callback, *data: mujoco.MjData):
         finally:
             mujoco.set_mjcb_control(previous)
         return
-    from hillmt_mj.control import compiled, see
+    from hillmt_mj.control import see
 
     for d in data:
         callback.bind(d)
@@ -240,12 +240,12 @@ def installed(callback, *data: mujoco.MjData):
     problem = None
     try:
         # The pointers first: making them compiles probe models, which calls any installed callback.
-        act_dyn = compiled.native_act_dyn()
+        act_dyn = see.native_act_dyn()
         act_bias = see.native_see_bias()
         control = install()
         mujoco.set_mjcb_control(control)
         mujoco.set_mjcb_act_dyn(act_dyn)
-        # The units' MT force: the SEE's, or a force actuator's ctrl (control/see.py).
+        # The units' MT force (control/see.py).
         mujoco.set_mjcb_act_bias(act_bias)
         yield callback
     finally:
@@ -264,20 +264,22 @@ def installed(callback, *data: mujoco.MjData):
 
 @contextlib.contextmanager
 def open_loop():
-    """A block in which the units' states integrate the rates in ctrl, with no Controller.
+    """A block in which the units' states integrate the rates in their words of userdata, with no Controller.
 
-    For replaying recorded ctrl open loop (the benchmark's floor): only the
-    `native_act_dyn`, d(act)/dt = ctrl, which is what a dyntype="integrator"
-    state would do, and the SEE's force (`see.native_see_bias`) are installed.
+    For replaying recorded ctrl and userdata open loop (the benchmark's
+    floor): only the units' actuator callbacks (`see.native_act_dyn`, d(act)/dt
+    = the recorded rates, which is what a dyntype="integrator" state would do
+    with them in ctrl, and `see.native_see_bias`, the recorded MT force) are
+    installed.
 
     Raises:
         RuntimeError: mjcb_act_dyn is installed already (a Controller's block, say).
     """
-    from hillmt_mj.control import compiled, see
+    from hillmt_mj.control import see
 
     if mujoco.get_mjcb_act_dyn() is not None:
         raise RuntimeError("open_loop: mjcb_act_dyn is installed already (inside a Controller's block?)")
-    mujoco.set_mjcb_act_dyn(compiled.native_act_dyn())
+    mujoco.set_mjcb_act_dyn(see.native_act_dyn())
     mujoco.set_mjcb_act_bias(see.native_see_bias())
     try:
         yield

@@ -26,13 +26,15 @@ DATA_FIELDS = (
     "sensordata",
     "site_xmat",
     "actuator_velocity",
+    "userdata",
+    "act_dot",
 )
 #: What makes an unregistered model a copy of a registered one: these sizes
 #: and arrays equal (the plan's ids follow from them; the numerics are the units').
-MODEL_SIZES = ("nq", "nv", "nu", "na", "nbody", "nsite", "nsensordata", "nnumericdata")
+MODEL_SIZES = ("nq", "nv", "nu", "na", "nbody", "nsite", "nsensordata", "nnumericdata", "nuserdata")
 MODEL_ARRAYS = ("numeric_data", "actuator_gainprm", "actuator_biasprm")
-#: mjModel's arrays the SEE's bias callback (`see`) reads besides MODEL_ARRAYS' biasprm.
-BIAS_ARRAYS = ("actuator_actadr",)
+#: mjModel's arrays the unit actuators' callbacks (`see`) read: where each one's states and words are.
+CALLBACK_ARRAYS = ("actuator_actadr", "actuator_dynprm")
 
 
 @functools.cache
@@ -118,14 +120,16 @@ def _probe_model(n: int) -> mujoco.MjModel:
     sensors = "".join(f'<clock name="c{i}"/>' for i in range(n))
     numerics = "".join(f'<numeric name="n{i}" data="{i}"/>' for i in range(n))
     return mujoco.MjModel.from_xml_string(
-        f"<mujoco><worldbody>{bodies}</worldbody><actuator>{actuators}</actuator>"
+        f'<mujoco><size nuserdata="{n}"/><worldbody>{bodies}</worldbody><actuator>{actuators}</actuator>'
         f"<sensor>{sensors}</sensor><custom>{numerics}</custom></mujoco>"
     )
 
 
 @functools.cache
 def model_offsets() -> tuple[int, ...]:
-    """Byte offsets in mjModel of MODEL_SIZES, then of MODEL_ARRAYS' and BIAS_ARRAYS' pointers, found once.
+    """Byte offsets in mjModel of MODEL_SIZES, then of MODEL_ARRAYS' and CALLBACK_ARRAYS' pointers.
+
+    Found once per process.
 
     The sizes are the struct's first fields, one int64 each in MuJoCo's field
     order; each array's pointer is found by its value in a probe model. Both
@@ -149,7 +153,7 @@ def model_offsets() -> tuple[int, ...]:
     if base is None:
         raise RuntimeError("hillmt_mj.compiled: cannot find mjModel's array pointers")
     arrays = {}
-    for name in MODEL_ARRAYS + BIAS_ARRAYS:
+    for name in MODEL_ARRAYS + CALLBACK_ARRAYS:
         offset = _find_word(m._address, getattr(m, name).ctypes.data, start=base)
         if offset is None:
             raise RuntimeError(f"hillmt_mj.compiled: cannot find mjModel.{name}'s pointer")
@@ -161,7 +165,7 @@ def model_offsets() -> tuple[int, ...]:
         for name, offset in arrays.items():
             if ctypes.c_uint64.from_address(m._address + offset).value != getattr(m, name).ctypes.data:
                 raise RuntimeError(f"hillmt_mj.compiled: mjModel.{name} is not where the callback reads it")
-    return tuple(sizes[n] for n in MODEL_SIZES) + tuple(arrays[n] for n in MODEL_ARRAYS + BIAS_ARRAYS)
+    return tuple(sizes[n] for n in MODEL_SIZES) + tuple(arrays[n] for n in MODEL_ARRAYS + CALLBACK_ARRAYS)
 
 
 def _find_word(address: int, value: int, *, start: int, limit: int = 1 << 16) -> int | None:

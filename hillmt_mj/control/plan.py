@@ -13,6 +13,7 @@ import numpy as np
 
 from hillmt_mj.control import schedule as schedule_lib
 from hillmt_mj.model import readback
+from hillmt_mj.model.files import STORE_WORDS
 from hillmt_mj.physics import muscle, unit_law, unit_step
 
 #: How a Controller advances its units' states (`Controller(unit_step=...)`).
@@ -74,7 +75,7 @@ class Plan:
         self.schedules = [schedules.get(u.prefix) for u in units]
         self.schedule_codes = [schedule_lib.encode(sc, model.opt.timestep) for sc in self.schedules]
         self.schedule_data = [np.array(data, dtype=np.float64) for _, data in self.schedule_codes]
-        exc = np.array([u.excitation for u in units], dtype=int)
+        exc = np.array([u.actuator for u in units], dtype=int)
         limited = model.actuator_ctrllimited[exc].astype(bool) if units else np.zeros(0, bool)
         ranges = model.actuator_ctrlrange[exc] if units else np.zeros((0, 2))
         self.u_lo = np.where(limited, ranges[:, 0], -np.inf)
@@ -120,11 +121,15 @@ class Plan:
 
         # Copies attached in order sit at regular strides: slices are views,
         # far cheaper than fancy indexing at four calls per step.
-        self.excitation = _as_index(ids("excitation"))
-        self.activation = _as_index(ids("activation"))
-        self.ce = _as_index(ids("ce"))
+        self.actuator = _as_index(ids("actuator"))  # ctrl: the excitation; actuator_length: the MT's
         self.activation_adr = _as_index(ids("activation_adr"))
         self.ce_adr = _as_index(ids("ce_adr"))
+        self.work_adr = _as_index(ids("work_adr"))
+        # Each unit's words of userdata (`files.STORE_WORDS`): its three rates, then its bias.
+        store = ids("store_adr")
+        self.rate_activation, self.rate_ce, self.rate_work, self.bias = (
+            _as_index(store + k) for k in range(STORE_WORDS)
+        )
         self.f_max = values("f_max_N")
         self.v_max = values("v_max_m_per_s")
         self.k = values("stiffness_N_per_m")
@@ -132,21 +137,14 @@ class Plan:
         self.b = values("act_b")
         self.mt_rest = np.array([u.mt_rest_length_m for u in units], dtype=float)
         # The muscle extensions (off: a factor of exactly 1 and no work rate).
-        self.work = _as_index(ids("work"))
-        self.work_adr = _as_index(ids("work_adr"))
         self.extensions = {name: values(name) for name in muscle.EXTENSION_FIELDS}
         self.deactivation = self.extensions["shortening_deactivation"] != 0.0
-        # The force actuators (units on a host's tendon, De Groote units): ctrl = -F each stage.
-        self.force_of = np.array(
-            [j for j, u in enumerate(units) if u.force >= 0 and u.muscle.law == "paper"], int
-        )
-        self.force = np.array([units[j].force for j in self.force_of], dtype=int)
         # The De Groote units: their own rates (`unit_law`), written over the paper law's.
         self.degroote = np.array([j for j, u in enumerate(units) if u.muscle.law == "degroote2016"], int)
         group = [units[j] for j in self.degroote]
         self.dg_ids = {
             field: np.array([getattr(u, field) for u in group], dtype=int)
-            for field in ("excitation", "activation", "ce", "work", "force", "activation_adr", "ce_adr")
+            for field in ("actuator", "activation_adr", "ce_adr", "store_adr")
         }
         self.dg_parameters = np.array(
             [unit_law.parameters(u.muscle, u.fiber_length0_m, u.mt_offset_m) for u in group], dtype=float
@@ -165,11 +163,10 @@ class Plan:
         self._packed = None
         if self.implicit:
             self.clock = units[0].clock_adr
-            j = np.flatnonzero(self.implicit_units)
-            # The implicit units' rate actuators: what the explicit rates of the others must not overwrite.
-            self.held = np.concatenate([ids(f)[j] for f in ("activation", "ce", "work")])
-            self.force_units = np.array([i for i in j if units[i].force >= 0], dtype=int)
-            self.force_ids = np.array([units[i].force for i in self.force_units], dtype=int)
+            self.implicit_index = np.flatnonzero(self.implicit_units)
+            # The implicit units' rate words: what the explicit rates of the others must not overwrite.
+            self.implicit_store = store[self.implicit_index]
+            self.held = (self.implicit_store[:, None] + np.arange(3)).ravel()
 
     def packed(self, model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
         """The plan as the compiled callback reads it (`compiled.pack`), built once."""
@@ -189,18 +186,16 @@ class Plan:
                 if kind != schedule_lib.NONE:
                     # The step's start time: the clock sensor, computed once per step.
                     t = d.sensordata[self.units[j].clock_adr]
-                    d.ctrl[self.units[j].excitation] = schedule_lib.value_kernel(
-                        kind, self.schedule_data[j], t
-                    )
+                    d.ctrl[self.units[j].actuator] = schedule_lib.value_kernel(kind, self.schedule_data[j], t)
             # The excitation within its actuator's ctrlrange, as MuJoCo would clamp it.
-            u = np.minimum(np.maximum(d.ctrl[self.excitation], self.u_lo), self.u_hi)
+            u = np.minimum(np.maximum(d.ctrl[self.actuator], self.u_lo), self.u_hi)
             if not self.implicit:
                 self._explicit(d, u, act)
             else:
                 if not self.implicit_units.all():
-                    held = d.ctrl[self.held]
+                    held = d.userdata[self.held]
                     self._explicit(d, u, act)
-                    d.ctrl[self.held] = held
+                    d.userdata[self.held] = held
                 self._implicit(d, u, act)
         if self.drags:
             # cvel is [angular; linear at the subtree centre of mass of the
@@ -225,20 +220,20 @@ class Plan:
         return high
 
     def _explicit(self, d: mujoco.MjData, u: np.ndarray, act: np.ndarray) -> None:
-        """The states' rates from the laws at this stage (the explicit step), and the force actuators'."""
-        # The CE actuator's length is the MT tendon's (gear 1): less its rest
-        # length (0 for a fixed tendon, whose length is the change), the MT length change.
-        stretch = d.actuator_length[self.ce] - self.mt_rest - d.act[self.ce_adr]
+        """The states' rates from the laws at this stage (the explicit step), and the MT forces."""
+        # The actuator's length is the MT tendon's (gear 1): less its rest length
+        # (0 for a fixed tendon, whose length is the change), the MT length change.
+        stretch = d.actuator_length[self.actuator] - self.mt_rest - d.act[self.ce_adr]
         force = muscle.see_force(stretch, stiffness_N_per_m=self.k)
-        d.ctrl[self.activation] = muscle.activation_rate(u, act, a=self.a, b=self.b)
+        d.userdata[self.rate_activation] = muscle.activation_rate(u, act, a=self.a, b=self.b)
         scale = muscle.capacity_scale(d.act[self.ce_adr], d.act[self.work_adr], **self.extensions)
         shortening = muscle.ce_shortening_velocity(
             force, act, f_max_N=self.f_max, v_max_m_per_s=self.v_max, capacity_scale=scale
         )
-        d.ctrl[self.ce] = -shortening
-        d.ctrl[self.work] = np.where(self.deactivation, muscle.shortening_work_rate(force, shortening), 0.0)
-        if self.force.size:
-            d.ctrl[self.force] = -force[self.force_of]
+        d.userdata[self.rate_ce] = -shortening
+        work_rate = muscle.shortening_work_rate(force, shortening)
+        d.userdata[self.rate_work] = np.where(self.deactivation, work_rate, 0.0)
+        d.userdata[self.bias] = -force
         if self.degroote.size:
             self._degroote(d, u[self.degroote])
 
@@ -246,40 +241,39 @@ class Plan:
         """The implicit step's rates (`unit_step.step_rates`), held over RK4's later stages; the MT forces.
 
         Under RK4 a later stage's d.time is past the clock sensor's step-start
-        time: the rates written at the first stage stay in ctrl, so that all
-        four stages carry one rate and RK4 lands on the map.
+        time: the rates written at the first stage stay in userdata, so that
+        all four stages carry one rate and RK4 lands on the map.
         """
-        ce_state, work = d.act[self.ce_adr], d.act[self.work_adr]
-        length = d.actuator_length[self.ce]
+        j = self.implicit_index
+        act = act[j]
+        ce_state, work = d.act[self.ce_adr][j], d.act[self.work_adr][j]
+        length = d.actuator_length[self.actuator][j]
+        store = self.implicit_store
         later = self.rk4 and d.time - d.sensordata[self.clock] > 0.25 * self.timestep_s
         if not later:
             rates = unit_step.step_rates(
-                self.laws, self.blocks, self.timestep_s, u, act, ce_state, work, length,
-                d.actuator_velocity[self.ce],
+                self.laws[j], self.blocks[j], self.timestep_s, u[j], act, ce_state, work, length,
+                d.actuator_velocity[self.actuator][j],
             )  # fmt: skip
-            d.ctrl[self.activation] = rates[:, 0]
-            d.ctrl[self.ce] = rates[:, 1]
-            d.ctrl[self.work] = rates[:, 2]
-        if self.force_units.size:
-            j = self.force_units
-            d.ctrl[self.force_ids] = -unit_step.forces(
-                self.laws[j], self.blocks[j], ce_state[j], act[j], length[j], work[j]
-            )
+            for k in range(3):
+                d.userdata[store + k] = rates[:, k]
+        d.userdata[store + 3] = -unit_step.forces(self.laws[j], self.blocks[j], ce_state, act, length, work)
 
     def _degroote(self, d: mujoco.MjData, u: np.ndarray) -> None:
         """The De Groote units' rates and MT force (`unit_law.rates_kernel`), over the paper law's."""
         ids = self.dg_ids
         rates = unit_law.rates(
-            d.actuator_length[ids["ce"]],
+            d.actuator_length[ids["actuator"]],
             d.act[ids["activation_adr"]],
             d.act[ids["ce_adr"]],
             u,
             self.dg_parameters,
         )
-        d.ctrl[ids["activation"]] = rates[0]
-        d.ctrl[ids["ce"]] = rates[1]
-        d.ctrl[ids["work"]] = 0.0
-        d.ctrl[ids["force"]] = -rates[2]
+        store = ids["store_adr"]
+        d.userdata[store] = rates[0]
+        d.userdata[store + 1] = rates[1]
+        d.userdata[store + 2] = 0.0
+        d.userdata[store + 3] = -rates[2]
 
     def clear(self, d: mujoco.MjData) -> None:
         """Take the drag this plan wrote out of d.xfrc_applied."""

@@ -1,24 +1,22 @@
-"""The SEE's force as MuJoCo's `mjcb_act_bias`: a unit's series elastic element pulls under a Controller only.
+"""The unit actuators' MuJoCo callbacks: `mjcb_act_dyn` moves their states, `mjcb_act_bias` pulls.
 
-A unit's CE actuator (``hillmt_ce``, mjcf/hillmt_muscle.xml) has no gain and a
-user bias, whose parameters are those of the affine SEE and its stiffness:
-biasprm = [k rest, -k, 0, k]. This callback, installed with the Controller
-(`install.installed`, `install.shared`, `install.open_loop`), returns
+A unit is one actuator (``hillmt_mtu``, mjcf/hillmt_muscle.xml, or a host's
+muscle in its place): user dynamics with three states, no gain, a user bias.
+Its four words of mjData.userdata, from its dynprm[0] on (`files.STORE_WORDS`),
+hold what the Controller's mjcb_control computed at this stage: the rates of
+its activation, CE length change and CE work, then its bias, minus the MT
+force (N). These callbacks, installed with the Controller
+(`install.installed`, `install.shared`, `install.open_loop`), only copy them:
 
-    bias = k l_CE + (k rest - k L + 0 V)  (N; -k times the SEE stretch),
+- `native_act_dyn`: act_dot of the three states = the three rates;
+- `native_see_bias`: the bias = the fourth word (tension-only through the
+  actuator's forcerange), so actuator_force is the MT force.
 
-the very operations MuJoCo's fixed gain k times act plus an affine bias
-performs, so the force is the same to the bit. With no callback installed
-MuJoCo's user bias is 0, so the unit applies no force: the unit is inert in
-plain MuJoCo, its CE frozen (its state is dyntype="user") and its SEE slack.
-
-A unit on a host's tendon, or with the De Groote law, has instead a force
-actuator (``hillmt_force``, model/tendons.py): no state, no gain, a user
-bias that is its ctrl, the MT force the control callback writes at each
-stage. The same callback serves both, told apart by the state: every
-actuator of a model with biastype="user" is taken for a unit's CE (with a
-state) or force actuator (without) while a Controller is installed, as every
-dyntype="user" state is by `compiled.native_act_dyn`.
+With no callbacks installed MuJoCo's user dynamics leave act still and its
+user bias is 0: the unit is inert in plain MuJoCo, its CE frozen and its SEE
+slack. Every actuator of a model with dyntype="user" (biastype="user") is
+taken for a unit's while a Controller is installed; one whose words would lie
+outside userdata is left still (and pulls not).
 """
 
 from __future__ import annotations
@@ -31,18 +29,17 @@ from numba import types
 from numba.extending import intrinsic
 
 from hillmt_mj.control import compiled, layout
+from hillmt_mj.model.files import BIAS_WORD, STORE_WORDS
 
-#: Where the callback's arrays sit in the compiled table's offsets.
-_CTRL = compiled._OFFSETS + layout.DATA_FIELDS.index("ctrl")
-_ACT = compiled._OFFSETS + layout.DATA_FIELDS.index("act")
-_LENGTH = compiled._OFFSETS + layout.DATA_FIELDS.index("actuator_length")
-_VELOCITY = compiled._OFFSETS + layout.DATA_FIELDS.index("actuator_velocity")
-_BIASPRM = compiled._MODEL_OFFSETS + len(layout.MODEL_SIZES) + layout.MODEL_ARRAYS.index("actuator_biasprm")
-_ACTADR = compiled._MODEL_OFFSETS + len(layout.MODEL_SIZES) + len(layout.MODEL_ARRAYS)
-#: MuJoCo's biasprm per actuator (mjNBIAS).
-NBIAS = 10
-#: biasprm's slot that holds the SEE's stiffness k (N/m); slots 0-2 are the affine bias's.
-STIFFNESS_SLOT = 3
+#: Where the callbacks' arrays sit in the compiled table's offsets.
+_USERDATA = compiled._OFFSETS + layout.DATA_FIELDS.index("userdata")
+_ACT_DOT = compiled._OFFSETS + layout.DATA_FIELDS.index("act_dot")
+_NUSERDATA = compiled._MODEL_OFFSETS + layout.MODEL_SIZES.index("nuserdata")
+_CALLBACK = compiled._MODEL_OFFSETS + len(layout.MODEL_SIZES) + len(layout.MODEL_ARRAYS)
+_ACTADR = _CALLBACK + layout.CALLBACK_ARRAYS.index("actuator_actadr")
+_DYNPRM = _CALLBACK + layout.CALLBACK_ARRAYS.index("actuator_dynprm")
+#: MuJoCo's dynprm per actuator (mjNDYN).
+NDYN = 10
 
 
 @intrinsic
@@ -60,25 +57,56 @@ def _array(struct, table, k):
 
 
 @compiled._native
-def _see_bias(model, data, i):
+def _words(model, data, table, i):
+    """The address of actuator i's first word in userdata; 0 where its words lie outside it."""
+    first = compiled._f64(_array(model, table, _DYNPRM))[NDYN * i]
+    n = compiled._i64(model + table[_NUSERDATA])[0]
+    if not (first >= 0.0 and first + STORE_WORDS <= n and first == int(first)):
+        return 0
+    return _array(data, table, _USERDATA) + 8 * int(first)
+
+
+@compiled._native
+def _act_dyn(model, data, i):
     table = numba.carray(compiled._i64(compiled._table_address()), (compiled.TABLE_LEN,))
-    prm = compiled._f64(_array(model, table, _BIASPRM) + 8 * NBIAS * i)  # this actuator's biasprm
+    words = _words(model, data, table, i)
+    if words == 0:
+        return 0.0
     adr = _i32(_array(model, table, _ACTADR))[i]
-    if adr < 0:
-        # No state: a unit's force actuator (model/tendons.py), whose bias is its ctrl, the MT
-        # force (N, negative: tension) the control callback wrote at this stage.
-        return compiled._f64(_array(data, table, _CTRL))[i]
-    length = compiled._f64(_array(data, table, _LENGTH))[i]
-    velocity = compiled._f64(_array(data, table, _VELOCITY))[i]
-    # MuJoCo's affine bias, term for term: prm[0] + prm[1]*length + prm[2]*velocity.
-    bias = prm[0] + prm[1] * length + prm[2] * velocity
-    # MuJoCo's fixed gain times act, then plus the bias.
-    return prm[STIFFNESS_SLOT] * compiled._f64(_array(data, table, _ACT))[adr] + bias
+    act_dot = compiled._f64(_array(data, table, _ACT_DOT))
+    rates = compiled._f64(words)
+    for k in range(3):
+        act_dot[adr + k] = rates[k]
+    return 0.0
+
+
+@compiled._native
+def _bias(model, data, i):
+    table = numba.carray(compiled._i64(compiled._table_address()), (compiled.TABLE_LEN,))
+    words = _words(model, data, table, i)
+    if words == 0:
+        return 0.0
+    return compiled._f64(words)[BIAS_WORD]
+
+
+@functools.cache
+def native_act_dyn():
+    """mjcb_act_dyn as a ctypes function pointer: a unit actuator's three rates, from its words."""
+    compiled.data_offsets()  # the table must hold the offsets before any call
+    compiled.model_offsets()
+
+    @numba.cfunc(
+        types.float64(types.voidptr, types.voidptr, types.int32), nogil=True, cache=True, error_model="numpy"
+    )
+    def act_dyn(model, data, i):
+        return _act_dyn(compiled._address(model), compiled._address(data), i)
+
+    return act_dyn.ctypes
 
 
 @functools.cache
 def native_see_bias():
-    """mjcb_act_bias as a ctypes function pointer: the SEE's force for the units' CE actuators."""
+    """mjcb_act_bias as a ctypes function pointer: a unit actuator's bias, -(MT force), from its words."""
     compiled.data_offsets()  # the table must hold the offsets before any call
     compiled.model_offsets()
 
@@ -86,7 +114,7 @@ def native_see_bias():
         types.float64(types.voidptr, types.voidptr, types.int32), nogil=True, cache=True, error_model="numpy"
     )
     def see_bias(model, data, i):
-        return _see_bias(compiled._address(model), compiled._address(data), i)
+        return _bias(compiled._address(model), compiled._address(data), i)
 
     return see_bias.ctypes
 

@@ -2,9 +2,10 @@
 
 Each selected `muscle` actuator is read as a unit's parameters
 (model/native.py: F_max, optimal fibre length, tendon slack length, V_max),
-deleted, and a unit with the De Groote (2016) law is attached in its place on
-the tendon it pulled (`attach(tendon=...)`), so MuJoCo keeps supplying the
-path's length and moment arms. Muscles left out stay native, and so, under
+and becomes a unit with the De Groote (2016) law on the tendon it pulled
+(`components.attach_in_place`), so MuJoCo keeps supplying the path's length
+and moment arms, and the model keeps its actuator layout: nu, names, order.
+Muscles left out stay native, and so, under
 ``unconvertible="skip"``, do selected ones the mapping refuses (myoLeg's
 glmax3_r and glmax3_l), each with its reason in the mapping table.
 """
@@ -17,10 +18,9 @@ from collections.abc import Iterable, Mapping
 
 import mujoco
 
-from hillmt_mj.model.components import attach
+from hillmt_mj.model.components import attach_in_place
 from hillmt_mj.model.files import PREFIX, ModelError
 from hillmt_mj.model.native import NativeMuscle, compiled, mapping_table, read_muscle, select_actuators
-from hillmt_mj.model.readback import EXCITATION_ALIAS
 from hillmt_mj.params import Muscle
 from hillmt_mj.physics import unit_law
 
@@ -50,15 +50,17 @@ def make_compliant(
     F_max = `force` (or scale/acc0 where force < 0), L_opt = (lengthrange1 -
     lengthrange0)/(range1 - range0), tendon slack length = lengthrange0 -
     range0 L_opt, V_max = vmax L_opt; its activation time constants are its
-    dynprm's. The native actuator is deleted and a unit is attached under
-    ``prefix`` on the same tendon; it starts in force equilibrium at qpos0.
+    dynprm's. The native actuator becomes the unit's one actuator, on the
+    same tendon, under ``prefix``'s numerics and clock; the unit starts in
+    force equilibrium at qpos0.
 
-    Drive a unit as the native muscle was driven: its excitation actuator
-    takes the native muscle's name (0 to 1, within the native ctrlrange's
-    clamp [0, 1]), so a controller that wrote ``data.actuator("soleus_r").ctrl``
-    or ``data.ctrl`` by that name's id drives the unit; the unit's other
-    elements are under ``prefix`` ("soleus_r/" by default). Units move only
-    under a `Controller` (hillmt_mj.installed).
+    Drive a unit as the native muscle was driven: it keeps the native
+    actuator's name, index and ctrlrange (its ctrl is the excitation, 0 to
+    1), so a policy that wrote ``data.ctrl`` for the native model drives the
+    same muscles; its actuator_force is the MT force (N, negative: tension),
+    as a native muscle's is, and its act holds activation, fibre length
+    change and CE work. nu is the native model's. Units move only under a
+    `Controller` (hillmt_mj.installed).
 
     The default activation law is De Groote's (activation tends to the
     excitation, as a native muscle's does). ``activation_dynamics="paper"``
@@ -161,11 +163,7 @@ def make_compliant(
                 f"the prefix {unit_prefix!r} is already taken by a muscle-tendon unit of this spec"
             )
     for m, unit_prefix, muscle in units:
-        spec.delete(spec.actuator(m.actuator))
-        attach(spec, prefix=unit_prefix, tendon=m.tendon, params=muscle)
-        # The unit's excitation takes the native name: ctrl written by it drives the unit.
-        spec.actuator(unit_prefix + PREFIX + "excitation").name = m.actuator
-        spec.add_numeric(name=unit_prefix + PREFIX + EXCITATION_ALIAS + m.actuator, data=[0.0])
+        attach_in_place(spec, prefix=unit_prefix, params=muscle, actuator=m.actuator)
     converted = {m.actuator: unit_prefix for m, unit_prefix, _ in units}
     return _table(names, read, converted, reasons, strains, law, activation_dynamics)
 

@@ -1,8 +1,10 @@
 """`attach` and `add_drag`: the one way to put a muscle-tendon unit or drag into a spec.
 
-mjcf/hillmt_muscle.xml is the unit alone (excitation, activation, CE and SEE as
-actuators on a fixed tendon ``hillmt_mt``); `attach` copies it, or the paper's
-pulley-and-plate unit of mjcf/hillmt.xml, into any host spec under a prefix.
+mjcf/hillmt_muscle.xml is the unit alone (one actuator on a fixed tendon
+``hillmt_mt``: excitation in, MT force out, activation, CE length and CE work
+as its three states); `attach` copies it, or the paper's pulley-and-plate unit
+of mjcf/hillmt.xml, into any host spec under a prefix, and gives it its own
+words of mjData.userdata (`files.STORE_WORDS`).
 """
 
 from __future__ import annotations
@@ -15,11 +17,13 @@ import mujoco
 
 from hillmt_mj.model import tendons
 from hillmt_mj.model.files import (
+    ACTUATOR_ALIAS,
     DRAG_MARK,
     MODEL_XML,
     MT_REST_LENGTH,
     MUSCLE_XML,
     PREFIX,
+    UNIT_ACTUATOR,
     ModelError,
     load_spec,
 )
@@ -41,11 +45,12 @@ def attach(
 ) -> None:
     """Attach a muscle-tendon unit to a host spec, every name under `prefix`.
 
-    The unit keeps its file's names after the prefix: drive it through ctrl
-    of ``prefix + "hillmt_excitation"`` (0 to 1), and read the MT force (N,
-    negative: tension) from actuator_force of ``prefix + "hillmt_ce"``, or of
-    ``prefix + "hillmt_force"`` for a unit on a host's tendon or under the De
-    Groote law (inside a Controller's block: outside one the unit is inert).
+    The unit keeps its file's names after the prefix. It is one actuator,
+    ``prefix + "hillmt_mtu"``, as a MuJoCo muscle is: drive it through its
+    ctrl (the excitation, 0 to 1), and read the MT force (N, negative:
+    tension) from its actuator_force (inside a Controller's block: outside one
+    the unit is inert). Its three states sit in act from its actuator_actadr
+    on: activation (1), CE length change (m), CE work (J).
     The host keeps its own options (timestep, integrator); `Controller`
     warns where they lie outside what the unit was validated for.
 
@@ -131,11 +136,9 @@ def attach(
         _span_joints(spec, name=prefix + PREFIX + "mt", span=span)
         # The SEE's rest at the host's reference pose: stretch = L - rest - l_ce.
         set_numeric(child, PREFIX + MT_REST_LENGTH, rest)
-        if child.actuator(PREFIX + "force") is None:
-            k = float(child.numeric(PREFIX + "stiffness").data[0])
-            child.actuator(PREFIX + "ce").biasprm[0] = k * rest
     if isinstance(frame, mujoco.MjsBody):
         frame = frame.add_frame()
+    make_room(spec, child)
     spec.attach(child, prefix=prefix, frame=frame if frame is not None else spec.worldbody.add_frame())
 
 
@@ -144,8 +147,50 @@ def _kind(value) -> str:
     return "None" if value is None else type(value).__name__
 
 
-def _attach_on_tendon(spec, *, prefix: str, params, tendon: str, frame, path) -> None:
-    """`attach(tendon=...)`: the muscle alone on a host's tendon, every check before any change."""
+def attach_in_place(spec: mujoco.MjSpec, *, prefix: str, params: Muscle, actuator: str) -> None:
+    """A unit in a host actuator's place (`make_compliant`): its name, index, ctrlrange and tendon kept.
+
+    The unit is attached on the actuator's tendon under `prefix`, and the
+    host's actuator then takes the unit actuator's settings (user dynamics
+    with three states, no gain, the MT force as its user bias), so that the
+    host's layout (nu, names, order) stays; the numeric ``prefix +
+    hillmt_actuator_is:`` + its name (`readback.ACTUATOR_ALIAS`) tells
+    `readback.find_units` which actuator is the unit's.
+    """
+    host = spec.actuator(actuator)
+    _attach_on_tendon(
+        spec, prefix=prefix, params=params, tendon=host.target, frame=None, path=None, besides=actuator
+    )
+    unit = spec.actuator(prefix + PREFIX + UNIT_ACTUATOR)
+    for field in _UNIT_ACTUATOR_FIELDS:
+        setattr(host, field, getattr(unit, field))
+    host.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE  # a native muscle's [0, 1] clamp, as it was
+    spec.delete(unit)
+    spec.add_numeric(name=prefix + PREFIX + ACTUATOR_ALIAS + actuator, data=[0.0])
+
+
+#: What makes an actuator a unit's (mjcf/hillmt_muscle.xml), besides its name, ctrlrange and tendon.
+_UNIT_ACTUATOR_FIELDS = (
+    "dyntype",
+    "actdim",
+    "dynprm",
+    "gaintype",
+    "gainprm",
+    "biastype",
+    "biasprm",
+    "actlimited",
+    "actearly",
+    "forcelimited",
+    "forcerange",
+    "gear",
+)
+
+
+def _attach_on_tendon(spec, *, prefix: str, params, tendon: str, frame, path, besides=None) -> None:
+    """`attach(tendon=...)`: the muscle alone on a host's tendon, every check before any change.
+
+    `besides`: a host actuator on that tendon not to warn about (the one `attach_in_place` replaces).
+    """
     if frame is not None:
         raise ValueError(
             "frame= goes with the paper unit (joint=None); a unit on a tendon has no body to place"
@@ -156,7 +201,6 @@ def _attach_on_tendon(spec, *, prefix: str, params, tendon: str, frame, path) ->
     child = load_spec(path if path is not None else MUSCLE_XML)
     if child.worldbody.first_body() is not None:
         raise ModelError("with tendon=, the unit's model file must hold the muscle alone (no bodies)")
-    tendons.add_force_actuator(child)
     _prepare(child, params)
     if params is not None and params.mt_length_at_rest_m is not None:
         raise ValueError(
@@ -165,16 +209,39 @@ def _attach_on_tendon(spec, *, prefix: str, params, tendon: str, frame, path) ->
     rest = tendons.length_at_rest(spec, tendon)
     _check_rest(params, rest, own=False)
     set_numeric(child, PREFIX + MT_REST_LENGTH, rest)
-    tendons.warn_if_driven(spec, tendon)
+    tendons.warn_if_driven(spec, tendon, besides=besides)
+    make_room(spec, child)
     tendons.attach_on(spec, child, prefix=prefix, tendon=tendon, frame=spec.worldbody.add_frame())
 
 
 def _prepare(child: mujoco.MjSpec, muscle: Muscle | None) -> None:
-    """Write a muscle into the unit's spec; a De Groote unit's MT force goes on a force actuator."""
-    if muscle is not None and muscle.law != "paper" and child.actuator(PREFIX + "force") is None:
-        tendons.add_force_actuator(child)
+    """Write a muscle into the unit's spec."""
     if muscle is not None:
         apply_muscle(child, muscle)
+
+
+def make_room(spec: mujoco.MjSpec, child: mujoco.MjSpec) -> None:
+    """Move the words of userdata of `child`'s units, about to be attached to `spec`, past the host's.
+
+    Each unit actuator's dynprm[0] (where its `files.STORE_WORDS` words start)
+    grows by the host's nuserdata, and the host's grows by the child's. The
+    child's is set to the same, since `MjSpec.attach` keeps the host's and
+    warns about a child's that differs.
+    """
+    first = int(spec.nuserdata)
+    for actuator in child.actuators:
+        if _is_unit_actuator(actuator):
+            actuator.dynprm[0] += first
+    spec.nuserdata = child.nuserdata = first + int(child.nuserdata)
+
+
+def _is_unit_actuator(actuator: mujoco.MjsActuator) -> bool:
+    """Whether a spec's actuator is a unit's: user dynamics with three states and a user bias."""
+    return (
+        actuator.dyntype == mujoco.mjtDyn.mjDYN_USER
+        and actuator.actdim == 3
+        and actuator.biastype == mujoco.mjtBias.mjBIAS_USER
+    )
 
 
 def _check_rest(muscle: Muscle | None, tendon_length_m: float, *, own: bool) -> None:

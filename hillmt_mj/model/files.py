@@ -52,11 +52,21 @@ DYNAMIC_EMA = PARAMETERS["dynamic_ema"].numeric
 #: A unit's MT rest length (m), subtracted from its tendon's length in the SEE
 #: stretch: 0 (or absent) for a fixed tendon, L(phi0) for the crank's spatial one.
 MT_REST_LENGTH = "mt_rest_length"
-#: The actuator (after PREFIX) that carries the MT force of a unit on a host's tendon, or of a
-#: De Groote unit: its bias is user-computed (mjcb_act_bias), the force the Controller writes
-#: into its ctrl each stage; with no Controller installed it is 0. A paper unit on joints has
-#: none: its CE actuator's affine bias is the linear SEE.
-FORCE_ACTUATOR = "force"
+#: A unit's one actuator (after PREFIX): ctrl the excitation, actuator_force the MT force,
+#: three states in act (activation, CE length change, CE work), mjcf/hillmt_muscle.xml.
+UNIT_ACTUATOR = "mtu"
+#: The unit's words of mjData.userdata, from its actuator's dynprm[0] on: the rates of its three
+#: states, then its MT force (N, negative: tension), written by the Controller's mjcb_control
+#: and read by its mjcb_act_dyn and mjcb_act_bias.
+STORE_WORDS = 4
+#: Which of them is the bias (the other three are the states' rates, in act's order).
+BIAS_WORD = 3
+#: A unit whose actuator is a host's, under the host's name (`make_compliant`): the numeric
+#: prefix + PREFIX + ACTUATOR_ALIAS + that actuator's name, as DRAG_MARK + a site's name marks drag.
+ACTUATOR_ALIAS = "actuator_is:"
+#: The elements of the layout before one actuator a unit (after PREFIX): a model saved in it is
+#: refused, with how to rebuild it.
+OLD_LAYOUT_ACTUATORS = ("excitation", "ce", "force")
 #: The crank's sites: the MT origin on the frame, its insertion on the pulley.
 MT_ORIGIN_SITE = PREFIX + "mt_origin"
 MT_INSERTION_SITE = PREFIX + "mt_insertion"

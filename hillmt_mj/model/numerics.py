@@ -8,14 +8,12 @@ import math
 from collections.abc import Callable
 
 import mujoco
-import numpy as np
 
 from hillmt_mj.model import names
 from hillmt_mj.model.files import (
     DRAG_MARK,
     DYNAMIC_EMA,
     EXTENSION_NUMERICS,
-    FORCE_ACTUATOR,
     LAW_NUMERICS,
     LOAD_NUMERICS,
     MT_INSERTION_SITE,
@@ -42,16 +40,12 @@ def apply_params(spec: mujoco.MjSpec, params: Params) -> None:
     """Write a paper condition into a paper unit's spec: numerics and native values."""
     write_values(spec, params)
     r = params.in_lever_m
-    rest = load.mt_rest_length_m(params)
     # MjsWrap.coef is read-only: rebuild the tendon. Deleting it would take
     # its actuators along, so the new one goes in under the name first.
     old = spec.tendon(PREFIX + "mt")
     old.name = PREFIX + "mt_old"
     if params.dynamic_ema:
         _add_crank(spec, params)
-        # The SEE force -k (L - rest - l_ce): the bias's constant term carries k rest.
-        if spec.actuator(PREFIX + FORCE_ACTUATOR) is None:
-            spec.actuator(PREFIX + "ce").biasprm[0] = params.stiffness_N_per_m * rest
     else:
         spec.add_tendon(name=PREFIX + "mt").wrap_joint(PREFIX + "pulley_hinge", -r)
     spec.delete(old)
@@ -126,12 +120,6 @@ def apply_muscle(spec: mujoco.MjSpec, muscle: Muscle, *, name: str = PREFIX) -> 
     for numeric, field in MUSCLE_NUMERICS.items():
         spec.numeric(name + numeric).data = [float(getattr(muscle, field))]  # a switch as 0.0/1.0
     _write_law(spec, muscle, name)
-    k = muscle.stiffness_N_per_m
-    ce = spec.actuator(name + "ce")
-    if spec.actuator(name + FORCE_ACTUATOR) is not None:
-        return  # the force actuator carries the MT force: the CE actuator is a state alone
-    # The SEE's force is a user bias (control/see.py), k in its fourth slot; the file's gain is 0.
-    ce.biasprm[:4] = [0.0, -k, 0.0, k]
 
 
 def _write_law(spec: mujoco.MjSpec, muscle: Muscle, name: str) -> None:
@@ -224,33 +212,7 @@ def read_muscle(model: mujoco.MjModel, *, prefix: str = "") -> Muscle:
         muscle = Muscle(**values)
     except ValueError as err:
         raise ModelError(f"unit {prefix!r}'s numerics are not a muscle: {err}") from None
-    if has_force_actuator(model, name):
-        _check_force_actuator(model, name)
-    else:
-        _check_see(model, name, muscle.stiffness_N_per_m, numeric_or(model, name + MT_REST_LENGTH, 0.0))
     return muscle
-
-
-def has_force_actuator(model: mujoco.MjModel, name: str) -> bool:
-    """Whether the unit `name` (its prefix + PREFIX) carries its MT force on a force actuator."""
-    return names.find(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name + FORCE_ACTUATOR) >= 0
-
-
-def _check_force_actuator(model: mujoco.MjModel, name: str) -> None:
-    """Refuse a unit whose CE actuator also applies a force, or whose force actuator is not the callback's."""
-    ce = model.actuator(name + "ce").id
-    force = model.actuator(name + FORCE_ACTUATOR).id
-    if np.any(model.actuator_gainprm[ce, :3] != 0.0) or np.any(model.actuator_biasprm[ce, :3] != 0.0):
-        raise ModelError(
-            f"unit {name!r} has a force actuator, but its CE actuator applies a force too; attach it again"
-        )
-    if (
-        model.actuator_biastype[force] != mujoco.mjtBias.mjBIAS_USER
-        or model.actuator_gainprm[force, 0] != 0.0
-    ):
-        raise ModelError(f"unit {name!r}'s force actuator is not the Controller's (user bias, no gain)")
-    if model.actuator_trnid[force, 0] != model.actuator_trnid[ce, 0]:
-        raise ModelError(f"unit {name!r}'s force actuator and CE act on different tendons; attach it again")
 
 
 def _field_value(numeric: str, parameter: Parameter, value: float):
@@ -313,30 +275,6 @@ def _refuse(what: str, native: float, numeric: float, name: str) -> None:
         )
 
 
-def _check_see(model: mujoco.MjModel, name: str, k: float, rest: float) -> None:
-    ce = model.actuator(name + "ce").id
-    bias = int(model.actuator_biastype[ce])
-    user, affine = int(mujoco.mjtBias.mjBIAS_USER), int(mujoco.mjtBias.mjBIAS_AFFINE)
-    if int(model.actuator_gaintype[ce]) != int(mujoco.mjtGain.mjGAIN_FIXED) or bias not in (user, affine):
-        raise ModelError(
-            f"the CE actuator {name}ce is not the SEE (a fixed gain and a user bias);"
-            " build it through hillmt_mj.attach"
-        )
-    if bias == user:
-        # The SEE's force is the Controller's bias (control/see.py): k in its fourth slot, no gain.
-        _refuse("the SEE stiffness in the CE actuator's bias (N/m)", model.actuator_biasprm[ce, 3], k, name)
-        _refuse("the CE actuator's gain", model.actuator_gainprm[ce, 0], 0.0, name)
-    else:  # a model saved before the unit was inert: an affine bias and k in the gain
-        _refuse("the SEE stiffness in the CE actuator's gain (N/m)", model.actuator_gainprm[ce, 0], k, name)
-    _refuse("the SEE stiffness in the CE actuator's bias (N/m)", -model.actuator_biasprm[ce, 1], k, name)
-    _refuse(
-        "k times the MT rest length in the CE actuator's bias (N)",
-        model.actuator_biasprm[ce, 0],
-        k * rest,
-        name,
-    )
-
-
 def _check_native(model: mujoco.MjModel, name: str, params: Params) -> None:
     """Refuse a paper unit whose native values contradict its numerics."""
     m, r, big_r = params.virtual_mass_kg, params.in_lever_m, params.out_lever_m
@@ -362,10 +300,6 @@ def _check_native(model: mujoco.MjModel, name: str, params: Params) -> None:
             raise ModelError(f"unit {name!r} has dynamic EMA off, but its MT tendon does not span one joint")
         _refuse("the MT tendon's in-lever r (m)", -model.wrap_prm[wrap], r, name)
     _refuse("the MT rest length (m)", numeric_or(model, name + MT_REST_LENGTH, 0.0), rest, name)
-    if has_force_actuator(model, name):
-        _check_force_actuator(model, name)
-    else:
-        _check_see(model, name, params.stiffness_N_per_m, rest)
 
 
 def check_file(path) -> None:

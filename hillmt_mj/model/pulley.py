@@ -10,7 +10,7 @@ import threading
 
 import mujoco
 
-from hillmt_mj.model.components import attach
+from hillmt_mj.model.components import attach, make_room
 from hillmt_mj.model.files import PREFIX, load_spec, model_hash
 from hillmt_mj.model.notices import empty_prefix_quiet
 from hillmt_mj.model.numerics import write_values
@@ -144,6 +144,7 @@ def _batch_spec(conditions: list[Params], path, timestep_s: float | None) -> muj
         group = _host(path)
         for i in range(start, min(start + GROUP, len(conditions))):
             attach(group, prefix=f"{i}/", params=conditions[i], path=path)
+        make_room(host, group)
         host.attach(group, prefix=_BATCH_LETTER, frame=host.worldbody.add_frame())
     _set_timestep(host, timestep_s)
     return host

@@ -8,14 +8,22 @@ import math
 import mujoco
 
 from hillmt_mj.model import names
-from hillmt_mj.model.files import DRAG_MARK, FORCE_ACTUATOR, MT_REST_LENGTH, PREFIX, ModelError
+from hillmt_mj.model.files import (
+    ACTUATOR_ALIAS,
+    DRAG_MARK,
+    MT_REST_LENGTH,
+    OLD_LAYOUT_ACTUATORS,
+    PREFIX,
+    STORE_WORDS,
+    UNIT_ACTUATOR,
+    ModelError,
+)
 from hillmt_mj.model.numerics import SAVED_RTOL, numeric_or, read_muscle, read_params
 from hillmt_mj.params import Muscle, Params
 from hillmt_mj.physics import unit_law
 
-#: A unit's excitation under another name (after its prefix + PREFIX): the numeric
-#: EXCITATION_ALIAS + that actuator's name, as DRAG_MARK + a site's name marks drag.
-EXCITATION_ALIAS = "excitation_is:"
+#: A unit's states, in its actuator's act from actuator_actadr on.
+STATES = ("activation", "ce_change_m", "ce_work_J")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -24,11 +32,18 @@ class Unit:
 
     Attributes:
         prefix: the unit's attach prefix ("" for the plain model file).
-        excitation, activation, ce, work: actuator ids (work: the CE work
-            state of shortening deactivation).
-        activation_adr, ce_adr, work_adr: their addresses in mjData.act.
-        tendon: id of the MT tendon: the one its CE actuator acts on (its
-            own fixed tendon, or a host's tendon, `attach(tendon=...)`).
+        actuator: the unit's one actuator (mjcf/hillmt_muscle.xml, or a
+            host's muscle in its place, `make_compliant`): its ctrl is the
+            excitation, its actuator_length the MT tendon's length, its
+            actuator_force the MT force.
+        store_adr: the unit's first word in mjData.userdata (its actuator's
+            dynprm[0]): the rates of its three states, then its MT force (N,
+            negative: tension), `files.STORE_WORDS` words.
+        activation_adr, ce_adr, work_adr: its states' addresses in mjData.act
+            (STATES: activation, CE length change, CE work of shortening
+            deactivation), its actuator_actadr and the next two.
+        tendon: id of the MT tendon its actuator acts on (its own fixed
+            tendon, or a host's tendon, `attach(tendon=...)`).
         muscle: the unit's parameters, read from its numerics; for the paper
             law with a slack length given, with L_opt the optimal fibre
             length (if given) and lambda0 the rest fibre length over it.
@@ -39,9 +54,6 @@ class Unit:
             host's tendon or joints, MuJoCo's own tendon length at qpos0
             (tendon_length0, which its numeric matches to rounding): so the
             stretch there is exactly 0, whatever the numeric's rounding.
-        force: the force actuator's id (`files.FORCE_ACTUATOR`), whose ctrl
-            the Controller sets to minus the MT force; -1 where the CE
-            actuator's affine bias is the SEE (a paper-law unit on joints).
         fiber_length0_m: the fibre's (CE's) length at rest (m): lambda0 L_opt,
             or with a slack length given, the force equilibrium's at qpos0.
         mt_offset_m: the MT length less the tendon's length (m): 0 on a host's
@@ -55,12 +67,10 @@ class Unit:
     """
 
     prefix: str
-    excitation: int
-    activation: int
-    ce: int
+    actuator: int
+    store_adr: int
     activation_adr: int
     ce_adr: int
-    work: int
     work_adr: int
     tendon: int
     muscle: Muscle
@@ -70,7 +80,6 @@ class Unit:
     plate_qpos: int | None = None
     mt_rest_length_m: float = 0.0
     clock_adr: int = -1
-    force: int = -1
     fiber_length0_m: float = 0.0
     mt_offset_m: float = 0.0
 
@@ -120,26 +129,18 @@ def find_units(model: mujoco.MjModel, *, template: Params | None = None) -> list
     require_model(model)
     units = []
     marker = PREFIX + "f_max"
+    # The host actuators units took over (`make_compliant`): unit name -> actuator name.
+    aliases = {}
+    for numeric in names.table(model, mujoco.mjtObj.mjOBJ_NUMERIC):
+        head, mark, tail = numeric.partition(PREFIX + ACTUATOR_ALIAS)
+        if mark:
+            aliases[head + PREFIX] = tail
     for full in names.table(model, mujoco.mjtObj.mjOBJ_NUMERIC):  # in id order
         if not full.endswith(marker):
             continue
         prefix = full[: -len(marker)]
         name = prefix + PREFIX
-        try:
-            ids = {
-                "excitation": _excitation_id(model, name),
-                "activation": _actuator_id(model, name + "activation"),
-                "ce": _actuator_id(model, name + "ce"),
-                "work": _actuator_id(model, name + "ce_work"),
-            }
-        except KeyError as err:
-            raise ModelError(f"muscle-tendon unit {prefix!r} lacks an element: {err.args[0]}") from None
-        if model.actuator_trntype[ids["ce"]] != mujoco.mjtTrn.mjTRN_TENDON:
-            raise ModelError(f"muscle-tendon unit {prefix!r}: its CE actuator acts on no tendon")
-        ids["tendon"] = int(model.actuator_trnid[ids["ce"], 0])
-        force = names.find(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name + FORCE_ACTUATOR)
-        if force >= 0:
-            ids["force"] = force
+        actuator = _unit_actuator(model, prefix, aliases.get(name))
         paper_load = {}
         plate = names.find(model, mujoco.mjtObj.mjOBJ_BODY, name + "plate")
         if plate >= 0:
@@ -157,9 +158,10 @@ def find_units(model: mujoco.MjModel, *, template: Params | None = None) -> list
         clock = -1 if clock < 0 else int(model.sensor_adr[clock])
         muscle = read_muscle(model, prefix=prefix)
         rest = numeric_or(model, name + MT_REST_LENGTH, 0.0)
-        length0 = float(model.tendon_length0[ids["tendon"]])
+        tendon = int(model.actuator_trnid[actuator, 0])
+        length0 = float(model.tendon_length0[tendon])
         fiber0, offset = muscle.start_length_ratio * muscle.optimal_length_m, 0.0
-        own = model.tendon(ids["tendon"]).name == name + "mt"
+        own = model.tendon(tendon).name == name + "mt"
         if paper_load:
             muscle, fiber0, offset = _at_rest(prefix, muscle, length0, fiber0, own=own)
         else:
@@ -174,22 +176,21 @@ def find_units(model: mujoco.MjModel, *, template: Params | None = None) -> list
             # rounded (a 1e-17 m stretch at activation 0 would send the CE off at its cap).
             rest = length0
             muscle, fiber0, offset = _at_rest(prefix, muscle, length0, fiber0, own=own)
-        if muscle.law != "paper" and "force" not in ids:
-            raise ModelError(
-                f"unit {prefix!r} has the {muscle.law} law but no force actuator; attach it again"
-            )
+        act = int(model.actuator_actadr[actuator])
         units.append(
             Unit(
                 prefix=prefix,
-                activation_adr=int(model.actuator_actadr[ids["activation"]]),
-                ce_adr=int(model.actuator_actadr[ids["ce"]]),
-                work_adr=int(model.actuator_actadr[ids["work"]]),
+                actuator=actuator,
+                store_adr=int(model.actuator_dynprm[actuator, 0]),
+                activation_adr=act,
+                ce_adr=act + 1,
+                work_adr=act + 2,
+                tendon=tendon,
                 muscle=muscle,
                 mt_rest_length_m=rest,
                 clock_adr=clock,
                 fiber_length0_m=fiber0,
                 mt_offset_m=offset,
-                **ids,
                 **paper_load,
             )
         )
@@ -216,36 +217,53 @@ def _at_rest(prefix: str, muscle: Muscle, length0: float, fiber0: float, *, own:
     return muscle, fiber0, offset
 
 
-def _actuator_id(model: mujoco.MjModel, name: str) -> int:
-    """The id of the actuator `name`.
+def _unit_actuator(model: mujoco.MjModel, prefix: str, alias: str | None) -> int:
+    """The id of unit `prefix`'s actuator, checked to be a unit's: ``prefix + hillmt_mtu``, or the
+    host's actuator `alias` that its ACTUATOR_ALIAS numeric names (`make_compliant`).
 
     Raises:
-        KeyError: the model has none (naming it alone, not MuJoCo's list of every actuator).
+        ModelError: the unit has no actuator, one saved in the layout before one actuator a
+            unit, or one that is not a unit's (user dynamics with three states, no gain, a user
+            bias, its words of userdata in the model).
     """
-    found = names.find(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
+    name = prefix + PREFIX
+    old = [a for a in OLD_LAYOUT_ACTUATORS if names.find(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name + a) >= 0]
+    if old:
+        raise ModelError(
+            f"unit {prefix!r} is in the layout of four actuators a unit ({name + old[0]!r}), which this"
+            " hillmt_mj no longer reads: rebuild the model with hillmt_mj.attach (or make_compliant)"
+        )
+    found = names.find(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name + UNIT_ACTUATOR)
     if found < 0:
-        raise KeyError(f"actuator {name!r}")
+        mark = name + ACTUATOR_ALIAS
+        alias = next((n for n in names.table(model, mujoco.mjtObj.mjOBJ_NUMERIC) if n.startswith(mark)), None)
+        found = -1 if alias is None else names.find(model, mujoco.mjtObj.mjOBJ_ACTUATOR, alias[len(mark) :])
+        if found < 0:
+            what = f"actuator {name + UNIT_ACTUATOR!r}" + (
+                "" if alias is None else f" (nor {alias[len(mark) :]!r})"
+            )
+            raise ModelError(f"muscle-tendon unit {prefix!r} lacks an element: {what}")
+    label = model.actuator(found).name
+    store = float(model.actuator_dynprm[found, 0])
+    if (
+        model.actuator_dyntype[found] != mujoco.mjtDyn.mjDYN_USER
+        or model.actuator_actnum[found] != len(STATES)
+        or model.actuator_gaintype[found] != mujoco.mjtGain.mjGAIN_FIXED
+        or model.actuator_gainprm[found, 0] != 0.0
+        or model.actuator_biastype[found] != mujoco.mjtBias.mjBIAS_USER
+    ):
+        raise ModelError(
+            f"unit {prefix!r}'s actuator {label!r} is not a unit's (user dynamics with three states, no"
+            " gain, a user bias): build it through hillmt_mj.attach"
+        )
+    if model.actuator_trntype[found] != mujoco.mjtTrn.mjTRN_TENDON:
+        raise ModelError(f"unit {prefix!r}'s actuator {label!r} acts on no tendon")
+    if not (store == int(store) and 0 <= store <= model.nuserdata - STORE_WORDS):
+        raise ModelError(
+            f"unit {prefix!r}'s actuator {label!r} keeps its words at userdata[{store:g}], outside the"
+            f" model's {model.nuserdata}: build it through hillmt_mj.attach"
+        )
     return found
-
-
-def _excitation_id(model: mujoco.MjModel, name: str) -> int:
-    """A unit's excitation actuator: ``name + "excitation"``, or the one its alias numeric names.
-
-    `make_compliant` gives a unit the native muscle's name, so that ctrl written
-    by that name drives it; the numeric ``name + EXCITATION_ALIAS + actuator``
-    records which (`name` is the unit's prefix + PREFIX).
-
-    Raises:
-        KeyError: neither is there.
-    """
-    own = names.find(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name + "excitation")
-    if own >= 0:
-        return own
-    mark = name + EXCITATION_ALIAS
-    for numeric in names.table(model, mujoco.mjtObj.mjOBJ_NUMERIC):
-        if numeric.startswith(mark):
-            return _actuator_id(model, numeric[len(mark) :])
-    raise KeyError(f"actuator {name + 'excitation'!r} (and no numeric {mark + '...'!r})")
 
 
 def find_drags(model: mujoco.MjModel) -> list[Drag]:

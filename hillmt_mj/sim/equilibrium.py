@@ -54,7 +54,7 @@ def equilibrate(model: mujoco.MjModel, data: mujoco.MjData) -> None:
     slack = []
     for unit in readback.find_units(model):
         activation = float(data.act[unit.activation_adr])
-        length = float(data.actuator_length[unit.ce])
+        length = float(data.actuator_length[unit.actuator])
         if unit.muscle.law == "degroote2016":
             state, balanced = _degroote_state(unit, activation, length + unit.mt_offset_m)
         else:

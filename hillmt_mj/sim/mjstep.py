@@ -262,7 +262,7 @@ def record(
     units = controller.units if model is controller.model else readback.find_units(model)
     scheduled = controller.schedules
     driven = [u for u in units if u.prefix not in scheduled] if clock is not None else []
-    exc = _as_index(np.array([u.excitation for u in driven], dtype=int))
+    exc = _as_index(np.array([u.actuator for u in driven], dtype=int))
     on = off = 0
     if driven:
         on = steps_in(clock.onset_s, dt, "onset_s")
@@ -278,7 +278,7 @@ def record(
         # Every unit's excitation runs inside the callback: MuJoCo steps the whole run, no Python per step.
         with installed(controller, data):
             qpos, qvel, act, times = _roll_out(model, data, n_steps, sample_every)
-        held[:] = data.ctrl[[u.excitation for u in units]]
+        held[:] = data.ctrl[[u.actuator for u in units]]
     _check(data, qpos, qvel, act)
     columns = {}
     for j, unit in enumerate(units):
@@ -300,7 +300,7 @@ def _step_in_python(model, data, out, units, exc, on, off, n_steps: int, sample_
             i = k // sample_every
             qpos[i], qvel[i], act[i] = data.qpos, data.qvel, data.act
             times[i] = data.time
-            held[i] = data.ctrl[[u.excitation for u in units]]
+            held[i] = data.ctrl[[u.actuator for u in units]]
         if k == n_steps:
             break
         mujoco.mj_step(model, data)

@@ -173,8 +173,8 @@ def states_of(
     """
     m = unit.muscle
     lo, hi = (
-        model.actuator_ctrlrange[unit.excitation]
-        if model.actuator_ctrllimited[unit.excitation]
+        model.actuator_ctrlrange[unit.actuator]
+        if model.actuator_ctrllimited[unit.actuator]
         else (-np.inf, np.inf)
     )
     u = np.minimum(np.maximum(excitation, lo), hi)
@@ -191,8 +191,7 @@ def states_of(
     )
     if not driven:
         shortening = np.zeros_like(shortening)  # the CE's state holds still without the Controller
-        if int(model.actuator_biastype[unit.ce]) == int(mujoco.mjtBias.mjBIAS_USER):
-            force = np.zeros_like(force)  # the SEE's force is the Controller's bias (`control.see`)
+        force = np.zeros_like(force)  # the MT force is the Controller's bias (`control.see`)
     mt_power = force * -mt_velocity_m_per_s
     ce_power = force * shortening
     rest_m = m.start_length_ratio * m.optimal_length_m
@@ -305,7 +304,7 @@ def unit_state(
         qpos=data.qpos,
         qvel=data.qvel,
         act=data.act,
-        excitation=float(data.ctrl[unit.excitation]),
+        excitation=float(data.ctrl[unit.actuator]),
         driven=driven,
     )
     return UnitState(**{k: float(v) for k, v in fields.items()}, driven=driven)

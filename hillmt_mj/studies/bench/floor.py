@@ -43,8 +43,14 @@ def _grid_toml(grid: dict, path: str) -> None:
         f.write("\n".join(lines) + "\n")
 
 
+#: What the floor replays each step: the excitations, the drag, and the units' rates and forces.
+REPLAYED = (
+    mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_XFRC_APPLIED | mujoco.mjtState.mjSTATE_USERDATA
+)
+
+
 def _replayed(batch, dt: float) -> tuple[mujoco.MjModel, np.ndarray, np.ndarray, int]:
-    """A batch's model, its initial state, and the ctrl and xfrc_applied of the engine's run, step by step."""
+    """A batch's model, its initial state, and the REPLAYED state of the engine's run, step by step."""
     conditions = [j.params for j in batch]
     clock = conditions[0]
     model = pulley.build_batch(conditions, timestep_s=dt)
@@ -56,12 +62,11 @@ def _replayed(batch, dt: float) -> tuple[mujoco.MjModel, np.ndarray, np.ndarray,
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     state0 = np.empty(mujoco.mj_stateSize(model, spec))
     mujoco.mj_getState(model, data, state0, spec)
-    control = np.empty((n_steps, model.nu + 6 * model.nbody))
+    control = np.empty((n_steps, mujoco.mj_stateSize(model, REPLAYED)))
     with callback.installed(controller, data):
         for k in range(n_steps):
             mujoco.mj_step(model, data)
-            control[k, : model.nu] = data.ctrl
-            control[k, model.nu :] = data.xfrc_applied.ravel()
+            mujoco.mj_getState(model, data, control[k], REPLAYED)
     return model, state0, control, n_steps
 
 
@@ -81,13 +86,12 @@ def _open_loop_s(roller, batch, dt: float, repeats: int) -> float:
     model, state0, control, n_steps = _replayed(batch, dt)
     data = mujoco.MjData(model)
     out = np.empty((1, n_steps, state0.size))
-    spec = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_XFRC_APPLIED
 
     def replay():
-        # The units' states are user-dyntype: mjcb_act_dyn alone integrates the recorded
-        # rates (d act/dt = ctrl), as an integrator state would natively.
+        # The units' states are user-dyntype: mjcb_act_dyn alone integrates the recorded rates
+        # (in userdata), as an integrator state would natively integrate them from ctrl.
         with install.open_loop():
-            roller.rollout(model, data, state0[None], control[None], control_spec=spec, state=out)
+            roller.rollout(model, data, state0[None], control[None], control_spec=REPLAYED, state=out)
 
     return min(_timed(replay)[1] for _ in range(repeats))
 

@@ -44,6 +44,7 @@ def step_cost(dt: float, *, steps: int = 2000, repeats: int = 3) -> dict:
     excitation = controller._excitation
     ctrl = np.empty((steps, m.nu))
     xfrc = np.empty((steps, m.nbody, 6))
+    userdata = np.empty((steps, m.nuserdata))
 
     def closed_loop(record: bool) -> tuple[float, np.ndarray]:
         d = mujoco.MjData(m)
@@ -56,19 +57,20 @@ def step_cost(dt: float, *, steps: int = 2000, repeats: int = 3) -> dict:
                 d.ctrl[excitation] = 1.0
                 mujoco.mj_step(m, d)
                 if record:
-                    ctrl[k], xfrc[k] = d.ctrl, d.xfrc_applied
+                    ctrl[k], xfrc[k], userdata[k] = d.ctrl, d.xfrc_applied, d.userdata
             seconds = time.perf_counter() - start
         return seconds / steps, d.qpos.copy()
 
     def open_loop() -> tuple[float, np.ndarray]:
         d = mujoco.MjData(m)
-        # The units' states are user-dyntype: the replay integrates its recorded rates through
-        # mjcb_act_dyn alone (d act/dt = ctrl), what an integrator state would do natively.
+        # The units' states are user-dyntype: the replay integrates its recorded rates (userdata)
+        # through mjcb_act_dyn alone, what an integrator state would do natively from ctrl.
         with install.open_loop():
             start = time.perf_counter()
             for k in range(steps):
                 d.ctrl[:] = ctrl[k]
                 d.xfrc_applied[:] = xfrc[k]
+                d.userdata[:] = userdata[k]
                 mujoco.mj_step(m, d)
             seconds = time.perf_counter() - start
         return seconds / steps, d.qpos.copy()

@@ -34,14 +34,14 @@ def apply_feet(m: mujoco.MjModel, d: mujoco.MjData, forces) -> None:
 
 
 def tendon_units(m: mujoco.MjModel) -> list:
-    """The units that pull through a force actuator (a host's tendon: `hillmt_mj.attach(tendon=...)`).
+    """The model's units, whose MT force a replay writes by hand (`finish`).
 
     Raises:
         ValueError: one has the De Groote law, whose force needs its own solve (the frog has none).
     """
     from hillmt_mj.model import readback
 
-    units = [u for u in readback.find_units(m) if u.force >= 0]
+    units = readback.find_units(m)
     for u in units:
         if u.muscle.law != "paper":
             raise ValueError(
@@ -53,15 +53,19 @@ def tendon_units(m: mujoco.MjModel) -> list:
 def finish(m: mujoco.MjModel, d: mujoco.MjData, units=()) -> None:
     """The rest of mj_forward after the blades' forces are in: actuation, acceleration, constraints.
 
-    `units` (`tendon_units`) get their force actuators' ctrl as the control
-    callback writes it, minus the SEE force (N), from the recorded CE state:
-    with no Controller installed nothing else sets it, and the unit would not pull.
+    `units` (`tendon_units`) get their actuators' bias word in userdata as the
+    control callback writes it, minus the SEE force (N), from the recorded CE
+    state: with no Controller installed nothing else sets it, and the unit
+    would not pull.
     """
+    from hillmt_mj.model.files import BIAS_WORD
     from hillmt_mj.physics import muscle
 
     for u in units:
-        stretch = d.actuator_length[u.ce] - u.mt_rest_length_m - d.act[u.ce_adr]
-        d.ctrl[u.force] = -muscle.see_force(stretch, stiffness_N_per_m=u.muscle.stiffness_N_per_m)
+        stretch = d.actuator_length[u.actuator] - u.mt_rest_length_m - d.act[u.ce_adr]
+        d.userdata[u.store_adr + BIAS_WORD] = -muscle.see_force(
+            stretch, stiffness_N_per_m=u.muscle.stiffness_N_per_m
+        )
     mujoco.mj_fwdActuation(m, d)
     mujoco.mj_fwdAcceleration(m, d)
     mujoco.mj_fwdConstraint(m, d)
