@@ -320,12 +320,14 @@ def test_triceps_become_units_on_their_own_tendons(leg, triceps):
     mapped = {m.actuator: m for m in native_muscles(native, muscles=list(TRICEPS))}
     for row in table.itertuples():
         unit, m = units[row.prefix], mapped[row.actuator]
-        # The native name is now the unit's excitation: ctrl written by it drives the unit.
+        # The native actuator is now the unit's: its name, index and ctrlrange, ctrl the excitation.
         assert row.excitation_actuator == row.actuator
-        excitation = model.actuator(row.actuator)
-        assert excitation.id == unit.actuator
-        assert model.actuator_gaintype[excitation.id] == mujoco.mjtGain.mjGAIN_FIXED
-        assert model.actuator_gainprm[excitation.id, 0] == 0.0  # an input: it applies no force itself
+        actuator = model.actuator(row.actuator)
+        assert actuator.id == unit.actuator == native.actuator(row.actuator).id
+        assert model.actuator_gaintype[actuator.id] == mujoco.mjtGain.mjGAIN_FIXED
+        assert model.actuator_gainprm[actuator.id, 0] == 0.0  # its force is the MT force, a user bias
+        assert model.actuator_dyntype[actuator.id] == mujoco.mjtDyn.mjDYN_USER
+        assert model.actuator_actnum[actuator.id] == 3
         assert model.tendon(int(unit.tendon)).name == m.tendon  # on the native muscle's own tendon
         assert unit.muscle.law == "degroote2016"
         assert unit.muscle.activation_dynamics == "degroote2016"
@@ -472,9 +474,39 @@ def test_skip_converts_78_of_the_leg_s_80(leg):
         assert f"{row.actuator}: {row.reason}" in ours[0]
         assert row.tendon_slack_length_m < 0 and pd.isna(row.prefix)
     model = _quiet(spec.compile)
-    assert len(find_units(model)) == 78
+    units = find_units(model)
+    assert len(units) == 78
     native_left = [model.actuator(i).name for i in range(model.nu) if model.actuator_gaintype[i] == 2]
     assert native_left == ["glmax3_r", "glmax3_l"]
+    # The native layout kept: nu, the names and their order, each unit in its muscle's place.
+    assert model.nu == native.nu == 80
+    assert [model.actuator(i).name for i in range(80)] == [native.actuator(i).name for i in range(80)]
+    np.testing.assert_array_equal(model.actuator_ctrlrange, native.actuator_ctrlrange)
+    np.testing.assert_array_equal(model.actuator_trnid, native.actuator_trnid)
+    assert sorted(u.actuator for u in units) == [i for i in range(80) if model.actuator_gaintype[i] != 2]
+    assert model.na == 78 * 3 + 2 and model.nuserdata == 78 * 4  # three states a unit, two native
+
+
+def test_a_policy_s_ctrl_lands_on_the_same_muscles_and_force_reads_as_a_native_muscle_s(leg):
+    """soleus_r keeps its index: ctrl written there drives it alone; its actuator_force is its pull (< 0)."""
+    spec, native = leg
+    spec = spec.copy()
+    make_compliant(spec, muscles=list(TRICEPS), model=native)
+    model = _held(_quiet(spec.compile), timestep_s=RK4_STEP_S)
+    soleus = native.actuator("soleus_r").id
+    assert model.actuator("soleus_r").id == soleus
+    d = mujoco.MjData(model)
+    with hillmt_mj.installed(_quiet(hillmt_mj.Controller, model), d):
+        d.ctrl[soleus] = 1.0  # by index, as a policy for the native model writes it
+        mujoco.mj_step(model, d, 200)
+        mujoco.mj_forward(model, d)
+        state = {p: hillmt_mj.unit_state(model, d, p + "/") for p in TRICEPS}
+    assert state["soleus_r"].activation > 0.5 and state["gasmed_r"].activation == 0.0
+    assert d.actuator_force[soleus] == pytest.approx(-state["soleus_r"].force_N, rel=1e-12)
+    assert d.actuator_force[soleus] < -10.0  # N: it pulls
+    assert d.actuator_force[model.actuator("gasmed_r").id] == pytest.approx(
+        -state["gasmed_r"].force_N, rel=1e-12
+    )
 
 
 @pytest.mark.slow

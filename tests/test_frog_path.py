@@ -196,7 +196,7 @@ def test_the_replay_pulls_the_path_plantaris_as_the_controller_does(swim):
         replay.finish(m, replayed, replay.tendon_units(m))
     ankle = m.joint(frog.joint_name("left", "ankle")).dofadr[0]
     pulling = [u for u in replay.tendon_units(m) if u.prefix == "left/plantaris/"][0]
-    assert -replayed.actuator_force[pulling.force] > 1.0  # N: the plantaris pulls hard here
+    assert -replayed.actuator_force[pulling.actuator] > 1.0  # N: the plantaris pulls hard here
     np.testing.assert_allclose(replayed.qfrc_actuator, live.qfrc_actuator, rtol=1e-12, atol=1e-15)
     assert replayed.qfrc_actuator[ankle] != 0.0
     replay.finish(m, replayed)  # without the units: the plantaris is slack, its pull missing

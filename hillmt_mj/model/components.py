@@ -164,7 +164,10 @@ def attach_in_place(spec: mujoco.MjSpec, *, prefix: str, params: Muscle, actuato
     unit = spec.actuator(prefix + PREFIX + UNIT_ACTUATOR)
     for field in _UNIT_ACTUATOR_FIELDS:
         setattr(host, field, getattr(unit, field))
-    host.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE  # a native muscle's [0, 1] clamp, as it was
+    # Its ctrlrange, within the [0, 1] a MuJoCo muscle clamps its ctrl to whatever its range.
+    limited = host.ctrllimited != mujoco.mjtLimited.mjLIMITED_FALSE and host.ctrlrange[0] < host.ctrlrange[1]
+    low, high = (max(host.ctrlrange[0], 0.0), min(host.ctrlrange[1], 1.0)) if limited else (0.0, 1.0)
+    host.ctrllimited, host.ctrlrange = mujoco.mjtLimited.mjLIMITED_TRUE, [low, high]
     spec.delete(unit)
     spec.add_numeric(name=prefix + PREFIX + ACTUATOR_ALIAS + actuator, data=[0.0])
 

@@ -9,7 +9,7 @@ the three share one law; `rest_fiber_length` finds the fibre length at which
 a unit starts in force equilibrium at qpos0.
 
 The state is the fibre length, as the change Delta L_f from that rest length
-(the CE actuator's state; 0 at the start), not the normalised tendon force:
+(the unit actuator's second state; 0 at the start), not the normalised tendon force:
 with the fibre length known, a slack tendon (force 0 over a whole range of
 tendon lengths) is still a definite state, and the fibre's velocity follows
 from the force balance; with the tendon force as the state, a slack tendon

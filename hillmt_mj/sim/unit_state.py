@@ -223,7 +223,7 @@ def _degroote_states(unit, u, activation, fiber_change_m, mt_length_m, mt_veloci
 
     The CE's length and velocity are the fibre's own (not along the tendon);
     its power is the fibre's along the tendon, F d(L_f cos alpha)/dt. Inert
-    (not driven): the fibre holds still and the force actuator pulls nothing.
+    (not driven): the fibre holds still and the unit pulls nothing.
     """
     m = unit.muscle
     _, fiber_rate, force = unit_law.rates(

@@ -5,7 +5,7 @@ over a wrapping cylinder at its elbow and a De Groote unit on it
 (`attach(tendon=...)`), each with a burst as its schedule: the Controller's
 whole work (the units' rates and MT forces at every RK4 stage) in a plain
 ``mj_step`` loop, timed against the same model stepped with no callback at
-all (its units then inert: their states hold and their force actuators' user
+all (its units then inert: their states hold and their actuators' user
 bias is 0, while MuJoCo still computes every tendon and its wrapping).
 """
 
