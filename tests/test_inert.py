@@ -122,7 +122,10 @@ def test_the_unit_s_force_is_the_hand_see_and_its_rates_reach_act_dot(compiled):
             mujoco.mj_step(m, d)
             mujoco.mj_forward(m, d)  # the force at the integrated state, not at an RK4 stage's
             stretch = d.actuator_length[unit.id] - d.act[adr + 1]  # the fixed tendon's change, less l_ce
-            assert d.actuator_force[unit.id] == -1250.0 * max(stretch, 0.0)
+            # Eq. 10 to rounding: the bias is k l_ce + (k rest - k L), MuJoCo's affine arithmetic.
+            assert d.actuator_force[unit.id] == pytest.approx(
+                -1250.0 * max(stretch, 0.0), rel=1e-12, abs=1e-12
+            )
             assert d.userdata[store + 3] == d.actuator_force[unit.id]
             np.testing.assert_array_equal(d.act_dot[adr : adr + 3], d.userdata[store : store + 3])
             pulled.append(-d.actuator_force[unit.id])

@@ -37,6 +37,7 @@ from numba import types
 from numba.extending import intrinsic
 
 from hillmt_mj.control import layout, schedule
+from hillmt_mj.control.plan import HIGH_ACTIVATION
 from hillmt_mj.physics import muscle, unit_law, unit_step
 
 #: Models the native callback can hold at once.
@@ -76,8 +77,6 @@ _HEADER = 12
 _UNIT = 11
 _LAW_FLOATS = unit_law.N_PARAMETERS
 _UNIT_FLOATS = unit_step.BLOCK
-#: An activation above this is reported once (the paper's settles at u/b = 1.6).
-HIGH_ACTIVATION = 1.05
 _DRAG = 3  # site, body, root body
 _DRAG_FLOATS = 4  # beta, then a blade's unit normal in the site's frame (zeros: every direction)
 
@@ -198,7 +197,7 @@ def _apply(ints, floats, data, table):
             if floats[f + 9] != 0.0:
                 work_rate = muscle.shortening_work_rate_kernel(force, shortening)
             store[w + 2] = work_rate
-            store[w + 3] = -force
+            store[w + 3] = muscle.see_bias_kernel(act[a + 1], length[actuator], floats[f + 11], floats[f + 2])
     if n_drags:
         cvel = _field(data, table, 3, 6 * nbody)
         com = _field(data, table, 4, 3 * nbody)
@@ -260,7 +259,7 @@ def _implicit(law, p, store, w, act, a, mt_length, mt_velocity, u, h, later):
         store[w] = r[0]
         store[w + 1] = r[1]
         store[w + 2] = r[2]
-    store[w + 3] = -unit_step.fiber_velocity_kernel(law, p, state, activation, mt_length, work)[1]
+    store[w + 3] = unit_step.bias_kernel(law, p, state, activation, mt_length, work)
 
 
 @_native

@@ -13,7 +13,7 @@ import numpy as np
 
 from hillmt_mj.control import schedule as schedule_lib
 from hillmt_mj.model import readback
-from hillmt_mj.model.files import STORE_WORDS
+from hillmt_mj.model.files import BIAS_WORD, STORE_WORDS
 from hillmt_mj.physics import muscle, unit_law, unit_step
 
 #: How a Controller advances its units' states (`Controller(unit_step=...)`).
@@ -233,7 +233,9 @@ class Plan:
         d.userdata[self.rate_ce] = -shortening
         work_rate = muscle.shortening_work_rate(force, shortening)
         d.userdata[self.rate_work] = np.where(self.deactivation, work_rate, 0.0)
-        d.userdata[self.bias] = -force
+        d.userdata[self.bias] = muscle.see_bias(
+            d.act[self.ce_adr], d.actuator_length[self.actuator], self.mt_rest, stiffness_N_per_m=self.k
+        )
         if self.degroote.size:
             self._degroote(d, u[self.degroote])
 
@@ -257,7 +259,9 @@ class Plan:
             )  # fmt: skip
             for k in range(3):
                 d.userdata[store + k] = rates[:, k]
-        d.userdata[store + 3] = -unit_step.forces(self.laws[j], self.blocks[j], ce_state, act, length, work)
+        d.userdata[store + BIAS_WORD] = unit_step.biases(
+            self.laws[j], self.blocks[j], ce_state, act, length, work
+        )
 
     def _degroote(self, d: mujoco.MjData, u: np.ndarray) -> None:
         """The De Groote units' rates and MT force (`unit_law.rates_kernel`), over the paper law's."""
@@ -273,7 +277,7 @@ class Plan:
         d.userdata[store] = rates[0]
         d.userdata[store + 1] = rates[1]
         d.userdata[store + 2] = 0.0
-        d.userdata[store + 3] = -rates[2]
+        d.userdata[store + BIAS_WORD] = -rates[2]
 
     def clear(self, d: mujoco.MjData) -> None:
         """Take the drag this plan wrote out of d.xfrc_applied."""

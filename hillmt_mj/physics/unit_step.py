@@ -329,19 +329,31 @@ def step_rates(laws, blocks, h, u, a, x, w, mt_length, mt_velocity):
     return out
 
 
+@_kernel
+def bias_kernel(law, p, length, activation, mt_length, work):
+    """A unit actuator's bias at its states (N, <= 0): minus its MT force.
+
+    The paper law's in MuJoCo's affine arithmetic (`muscle.see_bias_kernel`),
+    De Groote's the tendon force of `fiber_velocity_kernel`.
+    """
+    if law == unit_law.LAW_DEGROOTE:
+        return -fiber_velocity_kernel(law, p, length, activation, mt_length, work)[1]
+    return muscle.see_bias_kernel(length, mt_length, p[MT_REST], p[STIFFNESS])
+
+
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def _forces_loop(out, laws, blocks, x, a, mt_length, w):
+def _biases_loop(out, laws, blocks, x, a, mt_length, w):
     for i in range(out.shape[0]):
-        out[i] = fiber_velocity_kernel(laws[i], blocks[i], x[i], a[i], mt_length[i], w[i])[1]
+        out[i] = bias_kernel(laws[i], blocks[i], x[i], a[i], mt_length[i], w[i])
 
 
-def forces(laws, blocks, x, a, mt_length, w):
-    """Each unit's MT force (N, >= 0: tension) at its states: (n,) floats, `fiber_velocity_kernel`'s."""
+def biases(laws, blocks, x, a, mt_length, w):
+    """Each unit actuator's bias at its states (N, <= 0: minus the MT force): (n,) floats, `bias_kernel`'s."""
     import numpy as np
 
     out = np.empty(len(laws))
     if len(laws):
-        _forces_loop(
+        _biases_loop(
             out, np.asarray(laws, dtype=np.int64), np.ascontiguousarray(blocks, dtype=float),
             *(np.ascontiguousarray(v, dtype=float) for v in (x, a, mt_length, w)),
         )  # fmt: skip

@@ -54,18 +54,18 @@ def finish(m: mujoco.MjModel, d: mujoco.MjData, units=()) -> None:
     """The rest of mj_forward after the blades' forces are in: actuation, acceleration, constraints.
 
     `units` (`tendon_units`) get their actuators' bias word in userdata as the
-    control callback writes it, minus the SEE force (N), from the recorded CE
-    state: with no Controller installed nothing else sets it, and the unit
-    would not pull.
+    control callback writes it (`muscle.see_bias`, minus the SEE force, N),
+    from the recorded CE state: with no Controller installed nothing else
+    sets it, and the unit would not pull.
     """
     from hillmt_mj.model.files import BIAS_WORD
     from hillmt_mj.physics import muscle
 
     for u in units:
-        stretch = d.actuator_length[u.actuator] - u.mt_rest_length_m - d.act[u.ce_adr]
-        d.userdata[u.store_adr + BIAS_WORD] = -muscle.see_force(
-            stretch, stiffness_N_per_m=u.muscle.stiffness_N_per_m
-        )
+        d.userdata[u.store_adr + BIAS_WORD] = muscle.see_bias(
+            d.act[u.ce_adr], d.actuator_length[u.actuator], u.mt_rest_length_m,
+            stiffness_N_per_m=u.muscle.stiffness_N_per_m,
+        )  # fmt: skip
     mujoco.mj_fwdActuation(m, d)
     mujoco.mj_fwdAcceleration(m, d)
     mujoco.mj_fwdConstraint(m, d)
