@@ -130,6 +130,11 @@ def test_the_unit_s_force_is_the_hand_see_and_its_rates_reach_act_dot(compiled):
             np.testing.assert_array_equal(d.act_dot[adr : adr + 3], d.userdata[store : store + 3])
             pulled.append(-d.actuator_force[unit.id])
     assert max(pulled) > 1.0  # N: the SEE pulled
+    # Slack (the MT 6 mm short of the CE): no push, the force is 0, not k times the shortfall.
+    d.qpos[0], d.qvel[0], d.act[adr + 1] = -0.3, 0.0, 0.0
+    with hillmt_mj.installed(hillmt_mj.Controller(m, compiled=compiled), d):
+        mujoco.mj_forward(m, d)
+    assert d.actuator_force[unit.id] == 0.0 and d.userdata[store + 3] == 0.0
 
 
 def test_a_model_in_the_layout_of_four_actuators_a_unit_is_refused_in_one_line():

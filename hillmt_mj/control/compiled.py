@@ -37,7 +37,6 @@ from numba import types
 from numba.extending import intrinsic
 
 from hillmt_mj.control import layout, schedule
-from hillmt_mj.control.plan import HIGH_ACTIVATION
 from hillmt_mj.physics import muscle, unit_law, unit_step
 
 #: Models the native callback can hold at once.
@@ -77,6 +76,9 @@ _HEADER = 12
 _UNIT = 11
 _LAW_FLOATS = unit_law.N_PARAMETERS
 _UNIT_FLOATS = unit_step.BLOCK
+#: An activation above this is reported once per Controller: the paper's law
+#: settles at u/b = 1.6 under sustained excitation (docs/reuse.md).
+HIGH_ACTIVATION = 1.05
 _DRAG = 3  # site, body, root body
 _DRAG_FLOATS = 4  # beta, then a blade's unit normal in the site's frame (zeros: every direction)
 

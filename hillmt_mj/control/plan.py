@@ -12,6 +12,7 @@ import mujoco
 import numpy as np
 
 from hillmt_mj.control import schedule as schedule_lib
+from hillmt_mj.control.compiled import HIGH_ACTIVATION
 from hillmt_mj.model import readback
 from hillmt_mj.model.files import BIAS_WORD, STORE_WORDS
 from hillmt_mj.physics import muscle, unit_law, unit_step
@@ -46,11 +47,6 @@ def implicit_units(unit_step_: str, integrator: int, laws: np.ndarray, blocks: n
     pairs = zip(laws, blocks, strict=True)
     bounds = np.array([unit_step.explicit_rate_bound_per_s(int(w), b) for w, b in pairs])
     return bounds * timestep_s > unit_step.RK4_STABILITY_LIMIT
-
-
-#: An activation above this is reported once per Controller: the paper's law
-#: settles at u/b = 1.6 under sustained excitation (docs/reuse.md).
-HIGH_ACTIVATION = 1.05
 
 
 class Plan:
@@ -233,8 +229,13 @@ class Plan:
         d.userdata[self.rate_ce] = -shortening
         work_rate = muscle.shortening_work_rate(force, shortening)
         d.userdata[self.rate_work] = np.where(self.deactivation, work_rate, 0.0)
-        d.userdata[self.bias] = muscle.see_bias(
-            d.act[self.ce_adr], d.actuator_length[self.actuator], self.mt_rest, stiffness_N_per_m=self.k
+        d.userdata[self.bias] = unit_step.biases(
+            self.laws,
+            self.blocks,
+            d.act[self.ce_adr],
+            act,
+            d.actuator_length[self.actuator],
+            d.act[self.work_adr],
         )
         if self.degroote.size:
             self._degroote(d, u[self.degroote])

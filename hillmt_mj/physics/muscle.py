@@ -129,13 +129,7 @@ def see_force_kernel(stretch, stiffness):
 
 @_kernel
 def see_bias_kernel(ce_change, mt_length, rest, stiffness):
-    """Eq. 10 as a paper unit actuator's bias (N, <= 0: minus the tension): k l_CE + (k rest - k L_MT).
-
-    The arithmetic of MuJoCo's fixed gain k on the CE state plus an affine
-    bias [k rest, -k], which carried the SEE's force before a unit was one
-    actuator: the paper's tables stayed the same to the bit through that
-    change. Tension-only as the actuator's forcerange made it.
-    """
+    """Eq. 10 as a unit's bias (N, <= 0) in MuJoCo's affine arithmetic, as before one actuator a unit."""
     return min(stiffness * ce_change + (stiffness * rest + -stiffness * mt_length), 0.0)
 
 
@@ -211,12 +205,6 @@ def _activation_rate_loop(out, excitation, activation, a, b):
 def _see_force_loop(out, stretch, stiffness):
     for i in range(out.size):
         out[i] = see_force_kernel(stretch[i], stiffness[i])
-
-
-@_kernel
-def _see_bias_loop(out, ce_change, mt_length, rest, stiffness):
-    for i in range(out.size):
-        out[i] = see_bias_kernel(ce_change[i], mt_length[i], rest[i], stiffness[i])
 
 
 @_kernel
@@ -466,18 +454,6 @@ def see_force(stretch_m, *, stiffness_N_per_m):
         SEE tension (N, >= 0); zero while the SEE is slack.
     """
     return _apply(see_force_kernel, _see_force_loop, stretch_m, stiffness_N_per_m)
-
-
-def see_bias(ce_change_m, mt_length_m, rest_m, *, stiffness_N_per_m):
-    """Eq. 10 as a paper unit actuator's bias, minus the SEE's tension (N, <= 0): `see_bias_kernel`.
-
-    Args:
-        ce_change_m: the CE length change l_CE (m).
-        mt_length_m: the MT tendon's length L_MT (m), as the unit's actuator measures it.
-        rest_m: the MT tendon's length at rest (m), 0 for a fixed tendon.
-        stiffness_N_per_m: SEE stiffness k (N/m).
-    """
-    return _apply(see_bias_kernel, _see_bias_loop, ce_change_m, mt_length_m, rest_m, stiffness_N_per_m)
 
 
 def drag_force(velocity_m_per_s, *, beta_kg_per_m, axis=None):

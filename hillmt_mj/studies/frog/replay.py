@@ -54,7 +54,7 @@ def finish(m: mujoco.MjModel, d: mujoco.MjData, units=()) -> None:
     """The rest of mj_forward after the blades' forces are in: actuation, acceleration, constraints.
 
     `units` (`tendon_units`) get their actuators' bias word in userdata as the
-    control callback writes it (`muscle.see_bias`, minus the SEE force, N),
+    control callback writes it (`muscle.see_bias_kernel`, minus the SEE force, N),
     from the recorded CE state: with no Controller installed nothing else
     sets it, and the unit would not pull.
     """
@@ -62,10 +62,9 @@ def finish(m: mujoco.MjModel, d: mujoco.MjData, units=()) -> None:
     from hillmt_mj.physics import muscle
 
     for u in units:
-        d.userdata[u.store_adr + BIAS_WORD] = muscle.see_bias(
-            d.act[u.ce_adr], d.actuator_length[u.actuator], u.mt_rest_length_m,
-            stiffness_N_per_m=u.muscle.stiffness_N_per_m,
-        )  # fmt: skip
+        d.userdata[u.store_adr + BIAS_WORD] = muscle.see_bias_kernel(
+            d.act[u.ce_adr], d.actuator_length[u.actuator], u.mt_rest_length_m, u.muscle.stiffness_N_per_m
+        )
     mujoco.mj_fwdActuation(m, d)
     mujoco.mj_fwdAcceleration(m, d)
     mujoco.mj_fwdConstraint(m, d)
