@@ -128,6 +128,12 @@ def see_force_kernel(stretch, stiffness):
 
 
 @_kernel
+def see_bias_kernel(ce_change, mt_length, rest, stiffness):
+    """Eq. 10 as a unit's bias (N, <= 0) in MuJoCo's affine arithmetic, as before one actuator a unit."""
+    return min(stiffness * ce_change + (stiffness * rest + -stiffness * mt_length), 0.0)
+
+
+@_kernel
 def drag_kernel(velocity, speed, beta):
     """One component of Eq. 2's drag, (-beta v) |v| (N), given the speed |v| (m/s)."""
     return (-beta * velocity) * speed
