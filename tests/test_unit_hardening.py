@@ -146,7 +146,7 @@ def test_an_edit_of_another_model_it_drives_is_seen():
 
 
 def crank_of_geoms() -> mujoco.MjSpec:
-    """A crank with its inertia from a geom (MuJoCo 4.0.1's to_xml drops an API body's explicit inertial)."""
+    """A crank with its inertia from a geom (MuJoCo 4.0.1's and 4.2.0's to_xml drop an API body's own)."""
     spec = empty_host(degree=True)
     body = spec.worldbody.add_body(name="crank")
     body.add_joint(name="hinge", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0.0, 0.0, 1.0])

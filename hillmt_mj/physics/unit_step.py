@@ -214,15 +214,19 @@ def explicit_rate_bound_per_s(law: int, p) -> float:
     reference to 2e-6 while this rate x h <= 2.8, and is 50-140% off at 4.2
     and above. Lower activations give faster rates still, but there the CE's
     speed saturates at its caps and the explicit step holds. De Groote's law
-    has no such bound here (0.0): under RK4 its units keep the explicit rates,
-    as its crosscheck validated them (docs/model.md).
+    has no finite bound (infinity: its units take the implicit step under RK4
+    too): its fibre's stiffness grows as 1 / (a f_L), without bound as f_L
+    falls at the activation floor, and on the crosscheck's 45 loads explicit
+    RK4 at the default 1e-4 s chatters between the fibre's speed caps on two
+    (their class flips to attenuating), where the implicit step gives 45 of
+    45 (docs/model.md).
 
     Args:
         law: 0 for the paper's law, `unit_law.LAW_DEGROOTE`.
         p: the unit's float block.
     """
     if law == unit_law.LAW_DEGROOTE:
-        return 0.0
+        return math.inf
     # An unlimited excitation is read at 1, the paper's full excitation.
     steady = (p[U_HI] if p[U_HI] < math.inf else 1.0) / p[ACT_B]
     return p[STIFFNESS] * p[V_MAX] * _STEEPEST_SLOPE / (p[F_MAX] * steady) if steady > 0.0 else 0.0
