@@ -131,7 +131,8 @@ def run_loads(unit: Unit, *, progress=print) -> tuple[pd.DataFrame, dict]:
         f"crosscheck: {len(loads)} paper loads: ours at {ours.LOAD_TIMESTEP_S:g} s and {ours.TIMESTEP_S:g} s"
     )
     mine_all = ours.run_loads(unit, loads)
-    coarse_all = ours.run_loads(unit, loads, timestep_s=ours.TIMESTEP_S)
+    same_step = ours.LOAD_TIMESTEP_S == ours.TIMESTEP_S  # the default step's column is then the same runs
+    coarse_all = mine_all if same_step else ours.run_loads(unit, loads, timestep_s=ours.TIMESTEP_S)
     rows, frames = [], {}
     progress(f"crosscheck: {len(loads)} paper loads: OpenSim, at two accuracies")
     for i, (load, mine, coarse) in enumerate(zip(loads, mine_all, coarse_all, strict=True)):
