@@ -117,7 +117,7 @@ TARGETS = {
     # now in four modules of hillmt_mj/model/.
     "hillmt_mj/model/files.py": (["PULLEY_MASS_SHARE="], MODEL_TESTS),
     "hillmt_mj/model/numerics.py": (
-        ["apply_params", "apply_muscle", "_refuse", "_check_see"],
+        ["apply_params", "apply_muscle", "_refuse"],
         [*MODEL_TESTS, "tests/test_inert.py"],
     ),
     "hillmt_mj/model/components.py": (
@@ -161,13 +161,16 @@ TARGETS = {
         ["tests/test_unit_hardening.py", "tests/test_blade.py"],
     ),
     # The blade element's normal, as written and read back.
-    "hillmt_mj/model/readback.py": (["find_drags"], ["tests/test_blade.py", "tests/test_reuse.py"]),
+    "hillmt_mj/model/readback.py": (
+        ["find_drags", "_unit_actuator"],
+        ["tests/test_blade.py", "tests/test_reuse.py", "tests/test_inert.py", "tests/test_names.py"],
+    ),
     "hillmt_mj/sim/unit_state.py": (
         ["states_of", "mt_kinematics", "unit_state"],
         ["tests/test_inert.py", "tests/test_unit_hardening.py"],
     ),
-    # The SEE's force as the Controller's user bias: judged bit for bit against MuJoCo's affine one.
-    "hillmt_mj/control/see.py": (["_see_bias", "installed"], ["tests/test_inert.py"]),
+    # The unit actuator's callbacks: its words of userdata into act_dot and into its bias.
+    "hillmt_mj/control/see.py": (["_words", "_act_dyn", "_bias", "installed"], ["tests/test_inert.py"]),
     "hillmt_mj/sim/mjstep.py": (
         ["_tendon_joints", "simulate", "each", "_states_of", "record", "_roll_out"],
         [*ENGINE_TESTS, "tests/test_scale.py"],
