@@ -121,4 +121,4 @@ def law_field(default, unit: str, help: str, numeric: str, metavar: str, *, boun
 #: The laws (the paper's, the default; De Groote et al. 2016's, as OpenSim's DeGrooteFregly2016Muscle)
 #: and activation laws: a named choice's numeric holds its name's index.
 LAWS = ("paper", "degroote2016")
-CHOICES = {"law": LAWS, "activation_dynamics": ("paper", "degroote2016")}
+CHOICES = {"law": LAWS, "activation_dynamics": ("paper", "degroote2016", "mujoco")}

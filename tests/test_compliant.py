@@ -330,7 +330,8 @@ def test_triceps_become_units_on_their_own_tendons(leg, triceps):
         assert model.actuator_actnum[actuator.id] == 3
         assert model.tendon(int(unit.tendon)).name == m.tendon  # on the native muscle's own tendon
         assert unit.muscle.law == "degroote2016"
-        assert unit.muscle.activation_dynamics == "degroote2016"
+        assert unit.muscle.activation_dynamics == "mujoco"  # make_compliant's default
+        assert unit.muscle.activation_smoothing_width == m.activation_smoothing_width == 0.0
         assert unit.muscle.f_max_N == pytest.approx(m.f_max_N, rel=1e-6)
         assert unit.muscle.v_max_m_per_s == pytest.approx(m.v_max_m_per_s, rel=1e-6)
         assert unit.muscle.optimal_fiber_length_m == pytest.approx(m.optimal_fiber_length_m, rel=1e-6)

@@ -64,7 +64,7 @@ SIMULATE_FLAGS = (
     " --shortening-deactivation --optimal-length --fl-shape --start-length-ratio --deactivation-coefficient"
     " --law --optimal-fiber-length --tendon-slack-length --mt-length-at-rest --tendon-strain-at-f-max"
     " --passive-strain-at-f-max --pennation-at-optimal --fiber-damping --min-activation --activation-dynamics"
-    " --activation-time-constant --deactivation-time-constant"
+    " --activation-time-constant --deactivation-time-constant --activation-smoothing-width"
     " --dynamic-ema --origin-distance --insertion-angle --added-mass-coefficient --fluid-density"
     " --foot-volume --sample-interval-s"
 ).split()
@@ -105,6 +105,7 @@ LAW_VALUES = {
     "activation_dynamics": "degroote2016",
     "activation_time_constant_s": 0.02,
     "deactivation_time_constant_s": 0.05,
+    "activation_smoothing_width": 0.2,
 }
 
 

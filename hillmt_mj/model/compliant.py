@@ -2,7 +2,8 @@
 
 Each selected `muscle` actuator is read as a unit's parameters
 (model/native.py: F_max, optimal fibre length, tendon slack length, V_max),
-and becomes a unit with the De Groote (2016) law on the tendon it pulled
+and becomes a unit with the De Groote (2016) law, activating by the native
+muscle's own MuJoCo law and dynprm, on the tendon it pulled
 (`components.attach_in_place`), so MuJoCo keeps supplying the path's length
 and moment arms, and the model keeps its actuator layout: nu, names, order.
 Muscles left out stay native, and so, under
@@ -38,7 +39,7 @@ def make_compliant(
     muscles: str | Iterable[str],
     law: str = "degroote2016",
     tendon_strain_at_f_max: float | Mapping[str, float] = DEFAULT_TENDON_STRAIN_AT_F_MAX,
-    activation_dynamics: str = "degroote2016",
+    activation_dynamics: str = "mujoco",
     prefix: str = DEFAULT_PREFIX,
     model: mujoco.MjModel | None = None,
     unconvertible: str = "raise",
@@ -50,7 +51,7 @@ def make_compliant(
     F_max = `force` (or scale/acc0 where force < 0), L_opt = (lengthrange1 -
     lengthrange0)/(range1 - range0), tendon slack length = lengthrange0 -
     range0 L_opt, V_max = vmax L_opt; its activation time constants are its
-    dynprm's. The native actuator becomes the unit's one actuator, on the
+    dynprm's (tau_act, tau_deact, tausmooth). The native actuator becomes the unit's one actuator, on the
     same tendon, under ``prefix``'s numerics and clock; the unit starts in
     force equilibrium at qpos0.
 
@@ -62,9 +63,11 @@ def make_compliant(
     change and CE work. nu is the native model's. Units move only under a
     `Controller` (hillmt_mj.installed).
 
-    The default activation law is De Groote's (activation tends to the
-    excitation, as a native muscle's does). ``activation_dynamics="paper"``
-    (Eq. 7) settles at u/b = 1.6 u: that is warned about, in one line.
+    The default activation law is MuJoCo's own muscle's (`mujoco_activation`,
+    the native dynprm), so a unit activates as its native muscle did;
+    ``activation_dynamics="degroote2016"`` is De Groote's (it too tends to the
+    excitation, with other rise and fall times: docs/reuse.md), and
+    ``"paper"`` (Eq. 7) settles at u/b = 1.6 u: that is warned about, in one line.
 
     Args:
         spec: the host, changed in place (nothing is changed if a muscle is refused).
@@ -74,7 +77,8 @@ def make_compliant(
             "paper", gets the stiffness F_max / (strain x slack length)).
         tendon_strain_at_f_max: the tendon's strain at F_max (1), one for
             all, or a dict muscle name -> strain (others keep the default 0.049).
-        activation_dynamics: "degroote2016" (default) or "paper" (Eq. 7).
+        activation_dynamics: "mujoco" (default: MuJoCo's muscle activation,
+            with the native dynprm), "degroote2016" or "paper" (Eq. 7).
         prefix: each unit's attach prefix, ``{actuator}`` standing for the
             native actuator's name.
         model: the spec compiled as it is now, to spare compiling it again
@@ -233,6 +237,7 @@ def _muscle(m: NativeMuscle, law: str, strain, activation_dynamics: str, fields:
         "activation_dynamics": activation_dynamics,
         "activation_time_constant_s": m.activation_time_constant_s,
         "deactivation_time_constant_s": m.deactivation_time_constant_s,
+        "activation_smoothing_width": m.activation_smoothing_width,
         # The paper's linear tendon, where chosen: F_max at the given strain.
         "stiffness_N_per_m": m.f_max_N / (float(strain) * m.tendon_slack_length_m),
     }

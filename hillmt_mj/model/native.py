@@ -52,6 +52,8 @@ class NativeMuscle:
         fpmax_1: passive force at lmax, over f_max (1).
         fvmax_1: peak lengthening force, over f_max (1).
         activation_time_constant_s, deactivation_time_constant_s: dynprm[0:2] (s).
+        activation_smoothing_width: dynprm[2], MuJoCo's tausmooth (1, in
+            excitation less activation; 0: the time constants switch as a step).
         mt_length_qpos0_m: the tendon's length at qpos0 (m).
         fiber_length_qpos0_norm: MuJoCo's normalised fibre length at qpos0
             (rigid tendon), range0 + (L_MT(qpos0) - lengthrange0)/L_opt (1).
@@ -76,6 +78,7 @@ class NativeMuscle:
     fvmax_1: float
     activation_time_constant_s: float
     deactivation_time_constant_s: float
+    activation_smoothing_width: float
     mt_length_qpos0_m: float
     fiber_length_qpos0_norm: float
     ctrlrange: tuple[float, float]
@@ -227,6 +230,7 @@ def _read(model: mujoco.MjModel, i: int) -> NativeMuscle:
         fvmax_1=prm[8],
         activation_time_constant_s=float(model.actuator_dynprm[i, 0]),
         deactivation_time_constant_s=float(model.actuator_dynprm[i, 1]),
+        activation_smoothing_width=float(model.actuator_dynprm[i, 2]),
         mt_length_qpos0_m=length0,
         fiber_length_qpos0_norm=range0 + (length0 - lo) / l_opt,
         ctrlrange=ctrl,
@@ -272,6 +276,7 @@ def mapping_table(mapped: Iterable[NativeMuscle | str], **extra_columns):
                 "fvmax_1": m.fvmax_1,
                 "activation_time_constant_s": m.activation_time_constant_s,
                 "deactivation_time_constant_s": m.deactivation_time_constant_s,
+                "activation_smoothing_width_1": m.activation_smoothing_width,
                 "mt_length_qpos0_m": m.mt_length_qpos0_m,
                 "fiber_length_qpos0_norm": m.fiber_length_qpos0_norm,
             }

@@ -27,15 +27,18 @@ import math
 import numba
 
 from hillmt_mj.params import CHOICES
-from hillmt_mj.physics import degroote, muscle
+from hillmt_mj.physics import degroote, mujoco_activation, muscle
 
 #: Normalised fibre speed cap (in v_max L_opt per second), the paper law's
 #: MAX_LENGTHENING_SPEED: beyond it a massless fibre at a tiny active force
 #: would move without bound; the cap keeps the ODE Lipschitz.
 MAX_SPEED_NORM = muscle.MAX_LENGTHENING_SPEED
-#: Index of the De Groote law and of its activation dynamics among their names (params.CHOICES).
+#: Index of the De Groote law, and of each activation law, among their names (params.CHOICES):
+#: the paper's Eq. 7 (0), De Groote's and MuJoCo's muscle's (`mujoco_activation`).
 LAW_DEGROOTE = CHOICES["law"].index("degroote2016")
+ACTIVATION_PAPER = CHOICES["activation_dynamics"].index("paper")
 ACTIVATION_DEGROOTE = CHOICES["activation_dynamics"].index("degroote2016")
+ACTIVATION_MUJOCO = CHOICES["activation_dynamics"].index("mujoco")
 #: Newton iterations of the damped force balance (it converges in 4 to 6).
 _NEWTON_ITERATIONS = 40
 
@@ -127,10 +130,13 @@ def rates_kernel(
         pennation_at_optimal: alpha_opt (rad).
         damping: fibre damping (1).
         min_activation: the activation floor of the active force (1).
-        activation_law: 0 for Eq. 7 (a, b), ACTIVATION_DEGROOTE for De
-            Groote's (tau_a, tau_d; smoothing `degroote`'s default).
-        act_a, act_b: Eq. 7's a (s) and b (1).
-        tau_a, tau_d: De Groote's time constants (s).
+        activation_law: ACTIVATION_PAPER (0) for Eq. 7 (a, b),
+            ACTIVATION_DEGROOTE for De Groote's (tau_a, tau_d; smoothing
+            `degroote`'s default), ACTIVATION_MUJOCO for MuJoCo's muscle's
+            (tau_a, tau_d, the smoothing width in act_a's place).
+        act_a, act_b: Eq. 7's a (s) and b (1); under ACTIVATION_MUJOCO, act_a
+            is MuJoCo's smoothing width (1, its dynprm[2]) instead (`parameters`).
+        tau_a, tau_d: De Groote's or MuJoCo's time constants (s).
         fiber_length0: the fibre's rest length (m), `rest_fiber_length`.
         mt_offset: the MT length less the tendon's (m), `at_rest`: 0 on a
             host's tendon, which is the MT; on joints or the paper's load, the
@@ -150,11 +156,18 @@ def rates_kernel(
 
 @_kernel
 def activation_rate_kernel(excitation, activation, activation_law, act_a, act_b, tau_a, tau_d):
-    """d activation / dt (1/s) of a De Groote unit: De Groote's dynamics or Eq. 7 (`rates_kernel`'s args)."""
+    """d activation / dt (1/s) of a De Groote unit by its activation law (`rates_kernel`'s args).
+
+    The one place the activation laws are told apart: the engine (explicit
+    rates and `unit_step`'s implicit map), the compiled callback and the
+    scipy reference all come here.
+    """
     if activation_law == ACTIVATION_DEGROOTE:
         return degroote.activation_rate_kernel(
             excitation, activation, tau_a, tau_d, degroote.DEFAULT_ACTIVATION_SMOOTHING
         )
+    if activation_law == ACTIVATION_MUJOCO:
+        return mujoco_activation.activation_rate_kernel(excitation, activation, tau_a, tau_d, act_a)
     return muscle.activation_rate_kernel(excitation, activation, act_a, act_b)
 
 
@@ -209,7 +222,13 @@ N_PARAMETERS = 16
 
 
 def parameters(m, fiber_length0_m: float, mt_offset_m: float = 0.0) -> tuple[float, ...]:
-    """`rates_kernel`'s arguments after the states, from a `Muscle` (or Params) and its fibre's rest (m)."""
+    """`rates_kernel`'s arguments after the states, from a `Muscle` (or Params) and its fibre's rest (m).
+
+    The activation law's code is its index among the names; under MuJoCo's law
+    the smoothing width takes Eq. 7's a's place (Eq. 7 is not used there), so the block keeps
+    its N_PARAMETERS floats, which the compiled callback unpacks one by one.
+    """
+    code = CHOICES["activation_dynamics"].index(m.activation_dynamics)
     return (
         float(m.f_max_N),
         float(m.v_max_m_per_s),
@@ -220,8 +239,8 @@ def parameters(m, fiber_length0_m: float, mt_offset_m: float = 0.0) -> tuple[flo
         float(m.pennation_at_optimal_rad),
         float(m.fiber_damping),
         float(m.min_activation),
-        float(ACTIVATION_DEGROOTE if m.activation_dynamics == "degroote2016" else 0),
-        float(m.act_a_s),
+        float(code),
+        float(m.activation_smoothing_width if code == ACTIVATION_MUJOCO else m.act_a_s),
         float(m.act_b),
         float(m.activation_time_constant_s),
         float(m.deactivation_time_constant_s),

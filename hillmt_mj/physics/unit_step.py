@@ -6,7 +6,7 @@ converted myoLeg, so that an explicit step of a host's size (Euler at 2 ms)
 rings and diverges. `step_kernel` advances a unit over one host step h with
 
 - the activation integrated exactly for the step's excitation, held over the
-  step as MuJoCo holds ctrl: Eq. 7 in closed form, De Groote's (or MuJoCo's)
+  step as MuJoCo holds ctrl: Eq. 7 in closed form, De Groote's or MuJoCo's muscle's
   nonlinear law by RK4 on [0, gamma h] and [gamma h, h], three steps each
   (at h = 2 ms from rest, within 1e-6 of the activation);
 - the fibre by Alexander's (1977) two-stage SDIRK method, gamma = 1 - 1/sqrt 2:
@@ -126,7 +126,7 @@ def _rk4(law, p, u, a, h):
 @_kernel
 def activation_at_kernel(law, p, u, a0, h):
     """The activation at the first stage (gamma h) and at the step's end (h) for excitation u held."""
-    eq7 = law != unit_law.LAW_DEGROOTE or p[LAW + 9] != unit_law.ACTIVATION_DEGROOTE
+    eq7 = law != unit_law.LAW_DEGROOTE or p[LAW + 9] == unit_law.ACTIVATION_PAPER
     if eq7:
         a_s, b = (p[ACT_A], p[ACT_B]) if law != unit_law.LAW_DEGROOTE else (p[LAW + 10], p[LAW + 11])
         # Eq. 7, a da/dt + b act = u, in closed form: it relaxes onto u/b at rate b/a.
