@@ -529,11 +529,11 @@ def test_every_leg_muscle_converts(leg):
 TONE = 0.05
 
 
-def _whole_leg(leg):
+def _whole_leg(leg, **kwargs):
     """myoLeg with every convertible muscle (78: all but glmax3_r, glmax3_l) made compliant."""
     _, native = leg
     names = [native.actuator(i).name for i in range(native.nu)]
-    return _converted(leg, [n for n in names if not n.startswith("glmax3")])[1]
+    return _converted(leg, [n for n in names if not n.startswith("glmax3")], **kwargs)[1]
 
 
 def _free_run(model, *, t_end_s, unit_step="auto", seed=0):
@@ -656,7 +656,13 @@ def _burst_from_tone(t_s):
 
 
 @pytest.mark.slow
-def test_every_leg_unit_matches_the_reference_at_the_leg_s_own_step(leg):
+@pytest.mark.parametrize(
+    ("activation_dynamics", "ce_power_bound"),
+    # CE power's worst, measured: 4.1% under MuJoCo's activation (make_compliant's default; glmin1_l,
+    # the step after the burst's end, from which it falls slower than De Groote's), 1.4% under De Groote's.
+    [("mujoco", 0.05), ("degroote2016", 0.02)],
+)
+def test_every_leg_unit_matches_the_reference_at_the_leg_s_own_step(leg, activation_dynamics, ce_power_bound):
     """Knee 0 -> 2 rad, ankle +-0.4 rad over 1 s, Euler at 2 ms: force within 1% of peak, median <= 0.2%.
 
     The units first settle for 0.1 s at the tone, at the motion's first pose held (qpos0 with
@@ -667,7 +673,11 @@ def test_every_leg_unit_matches_the_reference_at_the_leg_s_own_step(leg):
     (vaslat_r; docs/model.md).
     """
     settle_s, dt = 0.1, 2e-3
-    held = _held(_whole_leg(leg), timestep_s=dt, integrator=mujoco.mjtIntegrator.mjINT_EULER)
+    held = _held(
+        _whole_leg(leg, activation_dynamics=activation_dynamics),
+        timestep_s=dt,
+        integrator=mujoco.mjtIntegrator.mjINT_EULER,
+    )
     recording = _run(
         held, t_end_s=1.0 + settle_s, excitation=_burst_from_tone, motion=True, activation0=TONE,
         pose_delay_s=settle_s,
@@ -687,12 +697,13 @@ def test_every_leg_unit_matches_the_reference_at_the_leg_s_own_step(leg):
     report = {name: (p, errors[p][name]) for name, p in worst.items()}
     force = np.array([e["force_N"] for e in errors.values()])
     assert len(force) == 78
-    # Measured: force median 0.038%, max 0.064%; CE length max 0.094%.
+    # Measured, De Groote's activation: force median 0.038%, max 0.064%; CE length max 0.094%.
+    # MuJoCo's: force median 0.036%, max 0.21% (glmin1_r); CE length max 0.12%.
     assert force.max() <= 0.01 and np.median(force) <= 0.002, report
     assert max(e["ce_length_m"] for e in errors.values()) <= 0.01, report
-    # CE power, force x the fibre's velocity over a step, is not asked for: 1.4% at most (glmin1_r),
-    # median 0.3%, where a burst's onset or end falls within a step (docs/model.md).
-    assert max(e["ce_power_W"] for e in errors.values()) <= 0.02, report
+    # CE power, force x the fibre's velocity over a step, is not asked for: at most `ce_power_bound`
+    # (median 0.3%), where a burst's onset or end falls within a step (docs/model.md).
+    assert max(e["ce_power_W"] for e in errors.values()) <= ce_power_bound, report
 
 
 def _excitation(t_s):
