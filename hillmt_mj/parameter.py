@@ -118,6 +118,11 @@ def law_field(default, unit: str, help: str, numeric: str, metavar: str, *, boun
     )  # fmt: skip
 
 
+def activation_field(default, unit: str, help: str, numeric: str, metavar: str, *, bound="> 0"):
+    """A field of the unit's activation law (a `law_field` that acts with activation_dynamics)."""
+    return law_field(default, unit, help, numeric, metavar, bound=bound, acts_with=("activation_dynamics",))
+
+
 #: The laws (the paper's, the default; De Groote et al. 2016's, as OpenSim's DeGrooteFregly2016Muscle)
 #: and activation laws: a named choice's numeric holds its name's index.
 LAWS = ("paper", "degroote2016")

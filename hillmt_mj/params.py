@@ -25,6 +25,7 @@ from hillmt_mj.parameter import (  # noqa: F401 (re-exported: the registry's ent
     PLAUSIBLE_FACTOR,
     Parameter,
     PlausibilityWarning,
+    activation_field,
     entry,
     law_field,
 )
@@ -63,115 +64,53 @@ class Muscle:
     """
 
     f_max_N: float = entry(
-        10.0,
-        kind="muscle",
-        unit="N",
-        help="CE max isometric force (N)",
-        numeric="f_max",
-        flag="--f-max",
-        metavar="N",
-        grid=True,
-        column=4,
+        10.0, kind="muscle", unit="N", help="CE max isometric force (N)", numeric="f_max",
+        flag="--f-max", metavar="N", grid=True, column=4,
     )
     v_max_m_per_s: float = entry(
-        0.18,
-        kind="muscle",
-        unit="m/s",
-        help="CE max shortening velocity (m/s)",
-        numeric="v_max",
-        flag="--v-max",
-        metavar="M_PER_S",
-        grid=True,
-        column=5,
+        0.18, kind="muscle", unit="m/s", help="CE max shortening velocity (m/s)", numeric="v_max",
+        flag="--v-max", metavar="M_PER_S", grid=True, column=5,
     )
     stiffness_N_per_m: float = entry(
-        1250.0,
-        kind="muscle",
-        unit="N/m",
-        help="SEE stiffness k (N/m)",
-        numeric="stiffness",
-        flag="--stiffness",
-        metavar="N_PER_M",
-        grid=True,
-        column=3,
+        1250.0, kind="muscle", unit="N/m", help="SEE stiffness k (N/m)", numeric="stiffness",
+        flag="--stiffness", metavar="N_PER_M", grid=True, column=3,
     )
     act_a_s: float = entry(0.0625, kind="muscle", unit="s", help="Eq. 7's coefficient a (s)", numeric="act_a")
     act_b: float = entry(0.625, kind="muscle", unit="1", help="Eq. 7's coefficient b (1)", numeric="act_b")
     force_length: bool = entry(
-        False,
-        kind="muscle_extension",
-        unit="",
-        help="scale the CE force by Thelen's f_L",
-        numeric="force_length",
-        flag="--force-length",
-        grid=True,
+        False, kind="muscle_extension", unit="", help="scale the CE force by Thelen's f_L",
+        numeric="force_length", flag="--force-length", grid=True,
     )
     optimal_length_m: float = entry(
-        0.02,
-        kind="muscle_extension",
-        unit="m",
-        help="CE optimal length L_opt (m)",
-        numeric="optimal_length",
-        flag="--optimal-length",
-        metavar="M",
-        grid=True,
+        0.02, kind="muscle_extension", unit="m", help="CE optimal length L_opt (m)",
+        numeric="optimal_length", flag="--optimal-length", metavar="M", grid=True,
         acts_with=("force_length", "shortening_deactivation"),  # f_L's scale; D's work scale
     )
     fl_shape: float = entry(
-        0.45,
-        kind="muscle_extension",
-        unit="1",
-        help="force-length shape factor gamma",
-        numeric="fl_shape",
-        flag="--fl-shape",
-        metavar="GAMMA",
-        grid=True,
-        acts_with=("force_length",),
+        0.45, kind="muscle_extension", unit="1", help="force-length shape factor gamma",
+        numeric="fl_shape", flag="--fl-shape", metavar="GAMMA", grid=True, acts_with=("force_length",),
     )
     start_length_ratio: float = entry(
-        1.0,
-        kind="muscle_extension",
-        unit="1",
-        help="CE rest length over L_opt",
-        numeric="start_length_ratio",
-        flag="--start-length-ratio",
-        metavar="RATIO",
-        grid=True,
+        1.0, kind="muscle_extension", unit="1", help="CE rest length over L_opt",
+        numeric="start_length_ratio", flag="--start-length-ratio", metavar="RATIO", grid=True,
         acts_with=("force_length",),
     )
     shortening_deactivation: bool = entry(
-        False,
-        kind="muscle_extension",
-        unit="",
-        help="work-dependent shortening deactivation",
-        numeric="shortening_deactivation",
-        flag="--shortening-deactivation",
-        grid=True,
+        False, kind="muscle_extension", unit="", help="work-dependent shortening deactivation",
+        numeric="shortening_deactivation", flag="--shortening-deactivation", grid=True,
     )
     deactivation_coefficient: float = entry(
-        1.0,
-        kind="muscle_extension",
-        unit="1",
-        help="c of D = c W / (F_max L_opt)",
-        numeric="deactivation_coefficient",
-        flag="--deactivation-coefficient",
-        metavar="C",
-        bound=">= 0",
-        grid=True,
-        acts_with=("shortening_deactivation",),
+        1.0, kind="muscle_extension", unit="1", help="c of D = c W / (F_max L_opt)",
+        numeric="deactivation_coefficient", flag="--deactivation-coefficient", metavar="C",
+        bound=">= 0", grid=True, acts_with=("shortening_deactivation",),
     )
     # The unit's law and a modeller's lengths (docs/model.md, "The De Groote law"); the defaults are
     # OpenSim 4.6's DeGrooteFregly2016Muscle's (physics/degroote.py; tests/test_tendon_unit.py).
     # Each has an option and a grid name; each acts only with the De Groote law (the time constants:
     # with its activation dynamics).
     law: str = law_field(
-        "paper",
-        "name",
-        "the unit's law: 'paper' or 'degroote2016' (De Groote et al. 2016)",
-        "law",
-        "NAME",
-        bound=None,
-        acts_with=(),
+        "paper", "name", "the unit's law: 'paper' or 'degroote2016' (De Groote et al. 2016)", "law", "NAME",
+        bound=None, acts_with=(),
     )
     optimal_fiber_length_m: float | None = law_field(
         None, "m", "De Groote: optimal fibre length (m)", "optimal_fiber_length", "M"
@@ -181,11 +120,8 @@ class Muscle:
     )
     # A unit on joints or on the paper's load: its own tendon gives length changes only.
     mt_length_at_rest_m: float | None = law_field(
-        None,
-        "m",
-        "De Groote: MT length at rest (m), where not given slack + L_opt cos(pennation)",
-        "mt_length_at_rest",
-        "M",
+        None, "m", "De Groote: MT length at rest (m), where not given slack + L_opt cos(pennation)",
+        "mt_length_at_rest", "M",
     )
     tendon_strain_at_f_max: float = law_field(
         0.049, "1", "De Groote: tendon strain at F_max", "tendon_strain_at_f_max", "RATIO"
@@ -194,11 +130,7 @@ class Muscle:
         0.6, "1", "De Groote: fibre strain at F_max", "passive_strain_at_f_max", "RATIO"
     )
     pennation_at_optimal_rad: float = law_field(
-        0.0,
-        "rad",
-        "De Groote: pennation at L_opt (rad), in [0, pi/2)",
-        "pennation_at_optimal",
-        "RAD",
+        0.0, "rad", "De Groote: pennation at L_opt (rad), in [0, pi/2)", "pennation_at_optimal", "RAD",
         bound=">= 0",
     )
     fiber_damping: float = law_field(
@@ -208,38 +140,17 @@ class Muscle:
         0.01, "1", "De Groote: activation floor (1)", "min_activation", "RATIO", bound=">= 0"
     )
     activation_dynamics: str = law_field(
-        "paper",
-        "name",
-        "activation law: 'paper' (Eq. 7), 'degroote2016' or 'mujoco' (MuJoCo's muscle's)",
-        "activation_dynamics",
-        "NAME",
-        bound=None,
+        "paper", "name", "activation law: 'paper' (Eq. 7), 'degroote2016' or 'mujoco' (MuJoCo's muscle's)",
+        "activation_dynamics", "NAME", bound=None,
     )
-    activation_time_constant_s: float = law_field(
-        0.015,
-        "s",
-        "De Groote's or MuJoCo's activation time constant (s)",
-        "activation_time_constant",
-        "S",
-        acts_with=("activation_dynamics",),
+    activation_time_constant_s: float = activation_field(
+        0.015, "s", "De Groote's/MuJoCo's activation time constant (s)", "activation_time_constant", "S"
     )
-    deactivation_time_constant_s: float = law_field(
-        0.060,
-        "s",
-        "De Groote's or MuJoCo's deactivation time constant (s)",
-        "deactivation_time_constant",
-        "S",
-        acts_with=("activation_dynamics",),
+    deactivation_time_constant_s: float = activation_field(
+        0.060, "s", "De Groote's/MuJoCo's deactivation time constant (s)", "deactivation_time_constant", "S"
     )
-    # MuJoCo's tausmooth (dynprm[2]), in units of excitation less activation; MuJoCo's default, 0.
-    activation_smoothing_width: float = law_field(
-        0.0,
-        "1",
-        "MuJoCo activation: width (1, excitation - activation) of the time constants' switch; 0: a step",
-        "activation_smoothing_width",
-        "WIDTH",
-        bound=">= 0",
-        acts_with=("activation_dynamics",),
+    activation_smoothing_width: float = activation_field(
+        0.0, "1", "MuJoCo's tausmooth (1, of u - a; 0: step)", "activation_smoothing_width", "W", bound=">= 0"
     )
 
     def __post_init__(self):
@@ -299,42 +210,19 @@ class Params:
     """
 
     mass_kg: float = entry(
-        3e-3,
-        kind="load",
-        unit="kg",
-        help="plate virtual mass m (kg)",
-        numeric="mass",
-        flag="--mass",
-        metavar="KG",
-        grid=True,
-        column=0,
-        paper=PAPER_MASSES_KG,
+        3e-3, kind="load", unit="kg", help="plate virtual mass m (kg)", numeric="mass",
+        flag="--mass", metavar="KG", grid=True, column=0, paper=PAPER_MASSES_KG,
     )
     # Held by the plate's drag element, not a numeric of the unit's own.
     beta_kg_per_m: float = entry(
-        0.25,
-        kind="load",
-        unit="kg/m",
-        help="drag multiplier beta (kg/m)",
-        flag="--beta",
-        metavar="KG_PER_M",
-        grid=True,
-        column=1,
-        paper=PAPER_BETAS_KG_PER_M,
+        0.25, kind="load", unit="kg/m", help="drag multiplier beta (kg/m)",
+        flag="--beta", metavar="KG_PER_M", grid=True, column=1, paper=PAPER_BETAS_KG_PER_M,
         warn_small=False,
     )
     # The files hold the out-lever R instead: EMA = r / R.
     ema: float = entry(
-        0.1,
-        kind="load",
-        unit="1",
-        help="effective mechanical advantage r/R, in (0, 1]",
-        flag="--ema",
-        metavar="RATIO",
-        bound="(0, 1]",
-        grid=True,
-        column=2,
-        paper=PAPER_EMAS,
+        0.1, kind="load", unit="1", help="effective mechanical advantage r/R, in (0, 1]",
+        flag="--ema", metavar="RATIO", bound="(0, 1]", grid=True, column=2, paper=PAPER_EMAS,
     )
     # The muscle's defaults and metadata are Muscle's: one source for both.
     f_max_N: float = _muscle_field("f_max_N")
@@ -363,102 +251,51 @@ class Params:
     activation_smoothing_width: float = _muscle_field("activation_smoothing_width")
     in_lever_m: float = entry(0.005, kind="load", unit="m", help="in-lever radius r (m)", numeric="in_lever")
     onset_s: float = entry(
-        0.1,
-        kind="excitation",
-        unit="s",
-        help="excitation onset (s)",
-        flag="--onset",
-        metavar="S",
-        bound=">= 0",
-        column=6,
+        0.1, kind="excitation", unit="s", help="excitation onset (s)",
+        flag="--onset", metavar="S", bound=">= 0", column=6,
     )
     duration_s: float = entry(
-        0.1,
-        kind="excitation",
-        unit="s",
-        help="excitation duration (s)",
-        flag="--duration",
-        metavar="S",
-        column=7,
+        0.1, kind="excitation", unit="s", help="excitation duration (s)",
+        flag="--duration", metavar="S", column=7,
     )
     t_end_s: float = entry(
         0.6, kind="excitation", unit="s", help="simulated time (s)", flag="--t-end", metavar="S", column=8
     )
     dynamic_ema: bool = entry(
-        False,
-        kind="load_extension",
-        unit="",
+        False, kind="load_extension", unit="",
         help="the in-lever is a crank: the EMA varies with the pulley angle, starting at --ema",
-        numeric="dynamic_ema",
-        flag="--dynamic-ema",
-        grid=True,
+        numeric="dynamic_ema", flag="--dynamic-ema", grid=True,
     )
     origin_distance_m: float = entry(
-        0.015,
-        kind="load_extension",
-        unit="m",
-        help="crank: MT origin's distance D from the axis (m)",
-        numeric="origin_distance",
-        flag="--origin-distance",
-        metavar="M",
-        grid=True,
+        0.015, kind="load_extension", unit="m", help="crank: MT origin's distance D from the axis (m)",
+        numeric="origin_distance", flag="--origin-distance", metavar="M", grid=True,
         acts_with=("dynamic_ema",),
     )
     insertion_angle_rad: float = entry(
-        2.45,
-        kind="load_extension",
-        unit="rad",
+        2.45, kind="load_extension", unit="rad",
         help="crank: angle phi0 origin-axis-insertion at rest (rad)",
-        numeric="insertion_angle",
-        flag="--insertion-angle",
-        metavar="RAD",
-        grid=True,
+        numeric="insertion_angle", flag="--insertion-angle", metavar="RAD", grid=True,
         acts_with=("dynamic_ema",),
     )
     added_mass_coefficient: float = entry(
-        1.0,
-        kind="load_extension",
-        unit="1",
-        help="foot added mass coefficient C_a (1)",
-        numeric="added_mass_coefficient",
-        flag="--added-mass-coefficient",
-        metavar="RATIO",
-        bound=">= 0",
-        grid=True,
-        acts_with=("foot_volume_m3",),
+        1.0, kind="load_extension", unit="1", help="foot added mass coefficient C_a (1)",
+        numeric="added_mass_coefficient", flag="--added-mass-coefficient", metavar="RATIO",
+        bound=">= 0", grid=True, acts_with=("foot_volume_m3",),
     )
     fluid_density_kg_per_m3: float = entry(
-        1000.0,
-        kind="load_extension",
-        unit="kg/m^3",
-        help="fluid density rho (kg/m^3)",
-        numeric="fluid_density",
-        flag="--fluid-density",
-        metavar="KG_PER_M3",
-        grid=True,
+        1000.0, kind="load_extension", unit="kg/m^3", help="fluid density rho (kg/m^3)",
+        numeric="fluid_density", flag="--fluid-density", metavar="KG_PER_M3", grid=True,
         acts_with=("foot_volume_m3",),
     )
     foot_volume_m3: float = entry(
-        0.0,
-        kind="load_extension",
-        unit="m^3",
-        help="foot volume V_foot (m^3); 0: no added mass",
-        numeric="foot_volume",
-        flag="--foot-volume",
-        metavar="M3",
-        bound=">= 0",
-        grid=True,
+        0.0, kind="load_extension", unit="m^3", help="foot volume V_foot (m^3); 0: no added mass",
+        numeric="foot_volume", flag="--foot-volume", metavar="M3", bound=">= 0", grid=True,
     )
     # How the metrics read the traces: no numeric, since the model never sees it.
     sample_interval_s: float = entry(
-        0.0,
-        kind="measurement",
-        unit="s",
+        0.0, kind="measurement", unit="s",
         help="read the metrics from the traces sampled every S seconds from t = 0 (s); 0: every step",
-        flag="--sample-interval-s",
-        metavar="S",
-        bound=">= 0",
-        grid=True,
+        flag="--sample-interval-s", metavar="S", bound=">= 0", grid=True,
     )
 
     def __post_init__(self):
