@@ -25,6 +25,7 @@ from hillmt_mj.parameter import (  # noqa: F401 (re-exported: the registry's ent
     PLAUSIBLE_FACTOR,
     Parameter,
     PlausibilityWarning,
+    activation_field,
     entry,
     law_field,
 )
@@ -74,9 +75,7 @@ class Muscle:
         1250.0, kind="muscle", unit="N/m", help="SEE stiffness k (N/m)", numeric="stiffness",
         flag="--stiffness", metavar="N_PER_M", grid=True, column=3,
     )
-    act_a_s: float = entry(
-        0.0625, kind="muscle", unit="s", help="Eq. 7's coefficient a (s)", numeric="act_a"
-    )
+    act_a_s: float = entry(0.0625, kind="muscle", unit="s", help="Eq. 7's coefficient a (s)", numeric="act_a")
     act_b: float = entry(0.625, kind="muscle", unit="1", help="Eq. 7's coefficient b (1)", numeric="act_b")
     force_length: bool = entry(
         False, kind="muscle_extension", unit="", help="scale the CE force by Thelen's f_L",
@@ -141,16 +140,17 @@ class Muscle:
         0.01, "1", "De Groote: activation floor (1)", "min_activation", "RATIO", bound=">= 0"
     )
     activation_dynamics: str = law_field(
-        "paper", "name", "activation law: 'paper' (Eq. 7) or 'degroote2016'", "activation_dynamics", "NAME",
-        bound=None,
+        "paper", "name", "activation law: 'paper' (Eq. 7), 'degroote2016' or 'mujoco' (MuJoCo's muscle's)",
+        "activation_dynamics", "NAME", bound=None,
     )
-    activation_time_constant_s: float = law_field(
-        0.015, "s", "De Groote activation time constant (s)", "activation_time_constant", "S",
-        acts_with=("activation_dynamics",),
+    activation_time_constant_s: float = activation_field(
+        0.015, "s", "De Groote's/MuJoCo's activation time constant (s)", "activation_time_constant", "S"
     )
-    deactivation_time_constant_s: float = law_field(
-        0.060, "s", "De Groote deactivation time constant (s)", "deactivation_time_constant", "S",
-        acts_with=("activation_dynamics",),
+    deactivation_time_constant_s: float = activation_field(
+        0.060, "s", "De Groote's/MuJoCo's deactivation time constant (s)", "deactivation_time_constant", "S"
+    )
+    activation_smoothing_width: float = activation_field(
+        0.0, "1", "MuJoCo's tausmooth (1, of u - a; 0: step)", "activation_smoothing_width", "W", bound=">= 0"
     )
 
     def __post_init__(self):
@@ -248,6 +248,7 @@ class Params:
     activation_dynamics: str = _muscle_field("activation_dynamics")
     activation_time_constant_s: float = _muscle_field("activation_time_constant_s")
     deactivation_time_constant_s: float = _muscle_field("deactivation_time_constant_s")
+    activation_smoothing_width: float = _muscle_field("activation_smoothing_width")
     in_lever_m: float = entry(0.005, kind="load", unit="m", help="in-lever radius r (m)", numeric="in_lever")
     onset_s: float = entry(
         0.1, kind="excitation", unit="s", help="excitation onset (s)",
