@@ -28,7 +28,6 @@ T = np.linspace(0.0, 1.0, 4001)
 #: The crosscheck's De Groote unit (docs/crosscheck): the paper's F_max, V_max and SEE stretch at F_max.
 DEGROOTE = {"law": "degroote2016", "optimal_fiber_length_m": 0.02, "tendon_slack_length_m": 0.1633}
 #: The paper's lightest, least loaded condition, where that unit chatters at the default step.
-#: The paper's lightest load: a De Groote fibre's explicit rates chattered there at 1e-4 s.
 CHATTERS = ["--mass", "0.0003", "--beta", "0.00025", "--ema", "0.1"]
 
 
@@ -134,22 +133,19 @@ def test_a_chattering_run_fails_its_sweep_row_with_the_reason(tmp_path):
         "[grid]\nmass_kg = [0.0003, 0.003]\nbeta_kg_per_m = [0.00025]\nema = [0.1]\n"
         'law = "degroote2016"\noptimal_fiber_length_m = [0.02]\ntendon_slack_length_m = [0.1633]\n'
     )
-    # At 1e-4 s the 0.3 g run's explicit fibre chattered at its speed cap; the implicit step (De Groote's
-    # units under RK4) ends that, and it takes 1e-3 s to leave its books 0.9% open.
-    out = hillmt("sweep", "--grid", str(grid), "--dt", "1e-3", "--out", str(tmp_path / "o"), "--no-progress")
+    out = hillmt("sweep", "--grid", str(grid), "--dt", "1e-4", "--out", str(tmp_path / "o"), "--no-progress")
     assert out.returncode == 1, out.stderr
     assert "2 runs, 1 failed" in out.stdout
     table = pd.read_csv(tmp_path / "o" / "sweep_mujoco.csv", keep_default_na=False, na_values=[""])
     assert list(table["status"]) == ["failed", "ok"]
     assert table["error"][0].startswith("energy balance off by ") and np.isnan(table["energy_residual_1"][0])
     assert np.isnan(table["peak_mt_power_W"][0])  # a failed run's numbers are not written
-    # The 3 g run's books at 1e-3 s: 2.7e-4 measured, within the tolerance.
-    assert abs(table["energy_residual_1"][1]) < TOL and table["law"][1] == "degroote2016"
+    assert abs(table["energy_residual_1"][1]) < 1e-4 and table["law"][1] == "degroote2016"
 
 
 def test_simulate_prints_the_residual_and_fails_a_run_beyond_it():
     lengths = ["--law", "degroote2016", "--optimal-fiber-length", "0.02", "--tendon-slack-length", "0.1633"]
-    out = hillmt("simulate", *CHATTERS, *lengths, "--dt", "1e-3")
+    out = hillmt("simulate", *CHATTERS, *lengths)
     assert out.returncode == 1 and out.stdout == ""
     assert out.stderr.count("\n") == 1 and "hillmt: run failed: energy balance off by" in out.stderr
     ok = hillmt("simulate", "--mass", "0.003", "--beta", "0.25", "--ema", "0.1", "--engine", "reference")

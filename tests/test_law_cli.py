@@ -100,23 +100,21 @@ def test_a_law_field_without_the_law_warns_unless_the_grid_sets_the_law(tmp_path
 
 
 def test_check_runs_the_law_on_both_engines_and_fails_a_run_whose_books_do_not_close(tmp_path):
-    # The paper's lightest, least loaded condition. Its explicit fibre chattered at its speed cap at
-    # 1e-4 s; the implicit step (De Groote's units under RK4) ends that, and only at 1e-3 s do its
-    # engine's books stay open (by 0.9% of the CE work).
+    # The paper's lightest, least loaded condition: the fibre chatters at its speed cap at 1e-4 s.
     chatters = "[grid]\nmass_kg = [0.0003]\nbeta_kg_per_m = [0.00025]\nema = [0.1]\n"
     out = hillmt(
-        "check", "--grid", _grid(tmp_path, chatters), *LAW, "--dt", "1e-3", "--out", str(tmp_path / "o")
+        "check", "--grid", _grid(tmp_path, chatters), *LAW, "--dt", "1e-4", "--out", str(tmp_path / "o")
     )
     assert out.returncode == 1, out.stdout + out.stderr
     assert "law='degroote2016'" in out.stdout and "engine energy balance off by" in out.stdout
     rows = pd.read_csv(tmp_path / "o" / "check.csv")
     assert rows["status"].tolist() == ["failed"] and rows["error"][0].startswith("mujoco: energy balance off")
-    # The default step suits it: the books close on both sides and the metrics agree.
+    # A step that suits it: the books close on both sides and the metrics agree.
     out = hillmt(
-        "check", "--grid", _grid(tmp_path, chatters), *LAW, "--dt", "1e-4", "--out", str(tmp_path / "p")
+        "check", "--grid", _grid(tmp_path, chatters), *LAW, "--dt", "1e-5", "--out", str(tmp_path / "p")
     )
     assert out.returncode == 0 and out.stdout.splitlines()[-1].startswith("PASS"), out.stdout
     (row,) = pd.read_csv(tmp_path / "p" / "check.csv").to_dict("records")
-    # Each side's books, as measured: within the tolerance on both.
+    # Each side's books, as measured (3.4e-7 on the engine): within the tolerance on both.
     for side in ("value", "truth"):
         assert abs(row[f"energy_residual_1_{side}"]) <= energy.ENERGY_RESIDUAL_TOL, row

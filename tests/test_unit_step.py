@@ -203,14 +203,15 @@ def test_auto_is_implicit_off_rk4_and_under_rk4_where_the_explicit_rate_cannot_h
     rk4, euler = mujoco.mjtIntegrator.mjINT_RK4, mujoco.mjtIntegrator.mjINT_EULER
     choose = plan_lib.implicit_units
     np.testing.assert_array_equal(choose("auto", rk4, laws, blocks, 1e-4), [False, True])
-    # De Groote's fibre has no finite bound (1 / (a f_L)): implicit under RK4 at any step.
+    # De Groote's units have no bound here: under RK4 they keep the explicit rates (docs/model.md).
     muscle = Muscle(law="degroote2016", optimal_fiber_length_m=0.02, tendon_slack_length_m=0.1633)
     block = unit_step.block(
         muscle, mt_rest_length_m=0.0, u_lo=0.0, u_hi=1.0, fiber_length0_m=0.02, mt_offset_m=0.18
     )
     dg_law, dg = unit_law.LAW_DEGROOTE, np.array(block)
-    assert unit_step.explicit_rate_bound_per_s(dg_law, dg) == math.inf
-    np.testing.assert_array_equal(choose("auto", rk4, np.array([dg_law]), dg[None], 1e-6), [True])
+    assert unit_step.explicit_rate_bound_per_s(dg_law, dg) == 0.0
+    np.testing.assert_array_equal(choose("auto", rk4, np.array([dg_law]), dg[None], 1e-3), [False])
+    np.testing.assert_array_equal(choose("auto", euler, np.array([dg_law]), dg[None], 1e-3), [True])
     np.testing.assert_array_equal(choose("auto", euler, laws, blocks, 1e-4), [True, True])
     np.testing.assert_array_equal(choose("explicit", euler, laws, blocks, 1e-4), [False, False])
     # At the bound's edge: 2.785 / 70.3125 /s = 39.6 ms.

@@ -31,8 +31,7 @@ def implicit_units(unit_step_: str, integrator: int, laws: np.ndarray, blocks: n
     for each unit whose fastest relaxation RK4 holds
     (`unit_step.explicit_rate_bound_per_s` x step <= `unit_step.RK4_STABILITY_LIMIT`),
     and takes the implicit step for the others (a stiff tendon, 1e6 N/m on the
-    paper's unit at 0.1 ms; every De Groote unit, whose bound is infinite).
-    Per unit, so a run never depends on its batch.
+    paper's unit at 0.1 ms). Per unit, so a run never depends on its batch.
 
     Args:
         unit_step_: one of UNIT_STEPS.

@@ -214,19 +214,20 @@ def explicit_rate_bound_per_s(law: int, p) -> float:
     reference to 2e-6 while this rate x h <= 2.8, and is 50-140% off at 4.2
     and above. Lower activations give faster rates still, but there the CE's
     speed saturates at its caps and the explicit step holds. De Groote's law
-    has no finite bound (infinity: its units take the implicit step under RK4
-    too): its fibre's stiffness grows as 1 / (a f_L), without bound as f_L
-    falls at the activation floor, and on the crosscheck's 45 loads explicit
-    RK4 at the default 1e-4 s chatters between the fibre's speed caps on two
-    (their class flips to attenuating), where the implicit step gives 45 of
-    45 (docs/model.md).
+    has no bound here (0.0: under RK4 its units keep the explicit rates). Its
+    fibre's stiffness grows as 1 / (a f_L), and measured both ways it is a
+    trade (docs/model.md): on the crosscheck's 45 loads at the default 1e-4 s
+    the explicit rates chatter between the speed caps on two (their class
+    flips) and the implicit step gives 45 of 45, but on the myo study's
+    triceps at RK4 2.5e-4 s the implicit step's second order leaves CE power
+    0.60% off the reference against the explicit rates' 0.37%.
 
     Args:
         law: 0 for the paper's law, `unit_law.LAW_DEGROOTE`.
         p: the unit's float block.
     """
     if law == unit_law.LAW_DEGROOTE:
-        return math.inf
+        return 0.0
     # An unlimited excitation is read at 1, the paper's full excitation.
     steady = (p[U_HI] if p[U_HI] < math.inf else 1.0) / p[ACT_B]
     return p[STIFFNESS] * p[V_MAX] * _STEEPEST_SLOPE / (p[F_MAX] * steady) if steady > 0.0 else 0.0

@@ -39,9 +39,8 @@ from hillmt_mj.sim.traces import Trace
 #: the books closed to the 0.5% the engine is held to against the reference (metrics.AGREEMENT_RTOL).
 #: Measured (docs/reliability.md, "A run checks itself"): on the paper's 45 conditions at the default
 #: step (1e-4 s) at most 4.6e-5 on the engine and 4.0e-6 on the reference (paper law), 3.5e-5 and
-#: 4.8e-6 with the De Groote law but for two engine runs whose fibre chattered at its speed cap
-#: (0.26 and 2.4; under explicit rates, which the implicit step has since replaced for De Groote
-#: units under RK4); at the largest step the automatic choice tries (2.5e-4 s) 2.9e-4 on the engine.
+#: 4.8e-6 with the De Groote law but for two engine runs whose fibre chatters at its speed cap
+#: (0.26 and 2.4); at the largest step the automatic choice tries (2.5e-4 s) 2.9e-4 on the engine.
 #: The residual falls as dt^2 (the trapezoid rule, RK4's error): the extensions' 0.03 g inertial-only
 #: crank reads 1.8e-3 at 1e-4 s, its metrics still within 0.4% of the reference. So 5e-3: 17 times
 #: the paper grid's worst at 2.5e-4 s, 2.8 times the worst accurate run measured, and some 50 times

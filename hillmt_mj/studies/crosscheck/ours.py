@@ -40,12 +40,11 @@ from hillmt_mj.sim import mjstep
 from hillmt_mj.sim import unit_state as unit_state_lib
 from hillmt_mj.studies.crosscheck.unit import ACTIVATION_FLOOR, SAMPLE_INTERVAL_S, Load, Trajectory, Unit
 
-#: The MuJoCo step (s): the project's default, on the prescribed lengths and on the loads. There
-#: the unit is stiffest (a short fibre at the floor's activation: its stiffness grows as 1 / (a f_L))
-#: and explicit RK4 chattered at the default (2 of the 45 classes flipped; docs/crosscheck), so a
-#: quarter of it was used, until De Groote's units took the implicit step under RK4 (docs/model.md).
+#: The MuJoCo step (s): the project's default on the prescribed lengths; on the loads a quarter of
+#: it, where the unit is stiffest (a short fibre at the floor's activation: its stiffness grows as
+#: 1 / (a f_L)) and RK4 at the default chatters (docs/crosscheck).
 TIMESTEP_S = mjstep.DEFAULT_TIMESTEP_S
-LOAD_TIMESTEP_S = TIMESTEP_S
+LOAD_TIMESTEP_S = TIMESTEP_S / 4
 SAMPLE_EVERY = round(SAMPLE_INTERVAL_S / TIMESTEP_S)
 PREFIX = "unit/"
 #: The driven slider's mass (kg): the unit's few newtons move it by nothing within a step.

@@ -123,17 +123,16 @@ def _loads_summary(loads: pd.DataFrame) -> list[str]:
             else []
         ),
         "",
-        f"Our side runs the loads at {step * 1e6:g} µs (the project's default step is"
-        f" {coarse * 1e6:g} µs, the column before the target). The unit is stiffest where its fibre is"
-        " short and its activation at the floor (the fibre's velocity follows the inverse force-velocity"
-        " curve of F / (a f_L), so its stiffness grows as 1 / (a f_L)). There explicit RK4 at the"
-        " default step chattered, its fibre velocity jumping between the ±10 V_max caps, and the"
-        " spurious negative fibre power turned two classes to attenuating; the Controller's default"
-        " now takes the implicit unit step for De Groote units under RK4 (docs/model.md)"
+        f"Our side runs the loads at {step * 1e6:g} µs, a quarter of the project's default step"
+        f" ({coarse * 1e6:g} µs, the column before the target). The unit is stiffest where its fibre is short"
+        " and its activation at the floor (the fibre's velocity follows the inverse force-velocity curve"
+        " of F / (a f_L), so its stiffness grows as 1 / (a f_L)). There RK4 at the default step can"
+        " chatter, its fibre velocity jumping between the ±10 V_max caps, and the spurious negative fibre"
+        " power turns a class to attenuating"
         + (
             f": at {coarse * 1e6:g} µs, {flipped_text}."
             if len(flipped)
-            else f": at {coarse * 1e6:g} µs, none flips."
+            else f"; at {coarse * 1e6:g} µs, none does."
         ),
     ]
     return lines
@@ -259,7 +258,7 @@ def render(prescribed: pd.DataFrame, loads: pd.DataFrame, timing: pd.DataFrame |
         " their peaks written. OpenSim integrates adaptively (Runge-Kutta-Merson at"
         f" {opensim_side.ACCURACY:g}),"
         f" stopped at each 1 ms sample; ours takes {round(0.5 / ours.LOAD_TIMESTEP_S):,} fixed RK4 steps of"
-        f" {ours.LOAD_TIMESTEP_S * 1e6:g} µs per run, the project's default step (above)."
+        f" {ours.LOAD_TIMESTEP_S * 1e6:g} µs per run, a quarter of the project's default step (above)."
         " Timed on a shared machine (2 cores among several users): noisy, for the order of magnitude.",
         "",
         "## Figures",
