@@ -30,11 +30,12 @@ def step_cost(dt: float, *, steps: int = 2000, repeats: int = 3) -> dict:
     """(2): cost per step of the paper-grid batch, the engine's against open-loop stepping.
 
     The engine steps with its compiled callback installed, as
-    `engine.simulate` does. Its ctrl and xfrc_applied are recorded after
-    every step and replayed open-loop on the same compiled model with no
-    control callback (only the units' mjcb_act_dyn, d act/dt = ctrl): the
-    same Python loop and the same mj_step, so the difference is the
-    callback's. The callback sets ctrl at each of RK4's four stages;
+    `engine.simulate` does. Its ctrl, xfrc_applied and userdata (the units'
+    rates) are recorded after every step and replayed open-loop on the same
+    compiled model with no control callback (only the units' mjcb_act_dyn
+    and mjcb_act_bias, which read userdata): the same Python loop and the
+    same mj_step, so the difference is the callback's. The callback sets the
+    rates at each of RK4's four stages;
     the replay holds each step's last value through the step, so it tracks
     the run closely but not bit for bit (`replay_max_qpos_diff`).
     """
