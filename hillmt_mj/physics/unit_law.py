@@ -338,7 +338,15 @@ def rest_fiber_length(m, mt_length_m: float, *, activation: float = 0.0) -> floa
         )
     lo = shortest
     hi = float(degroote.fiber_length_from_along_tendon_kernel(mt_length_m - slack, l_opt, alpha))
-    for _ in range(200):
+    return bisect_falling(rate, lo, hi)
+
+
+def bisect_falling(rate, lo: float, hi: float, *, iterations: int = 200) -> float:
+    """The root of a falling `rate` bracketed by rate(lo) > 0 > rate(hi), by bisection to the last bit.
+
+    Returns the end of the final bracket where |rate| is the smaller.
+    """
+    for _ in range(iterations):
         mid = 0.5 * (lo + hi)
         if mid in (lo, hi):
             break

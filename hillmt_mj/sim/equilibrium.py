@@ -110,12 +110,4 @@ def _paper_state(
     lo = at_slack - 2.0 * max(activation, 1.0) * m.f_max_N / m.stiffness_N_per_m
     if not (rate(lo) > 0.0 > rate(hi)):
         return at_slack, True
-    for _ in range(_BISECTIONS):
-        mid = 0.5 * (lo + hi)
-        if mid in (lo, hi):
-            break
-        if rate(mid) > 0.0:
-            lo = mid
-        else:
-            hi = mid
-    return (lo if abs(rate(lo)) <= abs(rate(hi)) else hi), True
+    return unit_law.bisect_falling(rate, lo, hi, iterations=_BISECTIONS), True
