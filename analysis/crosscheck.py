@@ -86,7 +86,7 @@ def draw_loads(table: pd.DataFrame) -> Figure:
     Args:
         table: the crosscheck table's load rows, with `peak_mt_power_W_opensim`,
             `peak_mt_power_W_ours`, `peak_mt_power_error` (signed, 1) and, where
-            present, `peak_mt_power_error_default_step` (ours at the project's default step).
+            present, `peak_mt_power_error_explicit` (ours on the explicit rates).
 
     Returns:
         The matplotlib Figure.
@@ -109,14 +109,14 @@ def draw_loads(table: pd.DataFrame) -> Figure:
             color="black",
             label="ours",
         )
-        if "peak_mt_power_error_default_step" in table:
+        if "peak_mt_power_error_explicit" in table:
             right.scatter(
                 index,
-                np.maximum(table["peak_mt_power_error_default_step"].abs() * 100.0, floor),
+                np.maximum(table["peak_mt_power_error_explicit"].abs() * 100.0, floor),
                 s=14,
                 facecolors="none",
                 edgecolors="0.5",
-                label="ours at the default step",
+                label="ours, the explicit rates",
             )
         right.axhline(0.5, color="#d73027", ls="--", lw=0.8, label="target 0.5%")
         right.set_yscale("log")

@@ -27,6 +27,7 @@ from hillmt_mj.model.files import ModelError
 from hillmt_mj.model.native import mapping_table, native_muscles
 from hillmt_mj.model.readback import find_units
 from hillmt_mj.physics import degroote
+from hillmt_mj.sim import unit_state as unit_state_lib
 
 myo_sim = pytest.importorskip("myo_sim")
 
@@ -611,15 +612,25 @@ def _tension_drift(model, qpos, *, balanced_at: float, steps: int):
         if activation == balanced_at:
             hillmt_mj.equilibrate(model, d)
     exc = [model.actuator(name).id for name in _native_names(units)]
-    forces = []
+    acts = []
     with hillmt_mj.installed(controller, d):
         for k in range(steps + 1):
             d.qpos[:], d.qvel[:] = qpos, 0.0
             d.ctrl[exc] = TONE
-            forces.append([hillmt_mj.unit_state(model, d, u.prefix, driven=True).force_N for u in units])
+            acts.append(d.act.copy())
             if k < steps:
                 mujoco.mj_step(model, d)
-    forces = np.array(forces)
+    # `unit_state(..., driven=True).force_N` at every step, read for all the steps at once.
+    samples = np.array(acts)
+    held_q, held_v = np.tile(qpos, (len(samples), 1)), np.zeros((len(samples), model.nv))
+    forces = np.column_stack(
+        [
+            unit_state_lib.state_fields(model, u, qpos=held_q, qvel=held_v, act=samples, excitation=TONE)[
+                "force_N"
+            ]
+            for u in units
+        ]
+    )
     f_max = np.array([u.muscle.f_max_N for u in units])
     return dict(zip(_native_names(units), np.max(np.abs(forces - forces[0]), axis=0) / f_max, strict=True))
 

@@ -114,12 +114,16 @@ def require_model(model) -> None:
         raise ValueError(f"expected a compiled mujoco.MjModel, got {got}{compile_it}")
 
 
-def find_units(model: mujoco.MjModel, *, template: Params | None = None) -> list[Unit]:
-    """Every muscle-tendon unit in a compiled model, in id order.
+def find_units(
+    model: mujoco.MjModel, *, template: Params | None = None, prefix: str | None = None
+) -> list[Unit]:
+    """Every muscle-tendon unit in a compiled model, in id order; with `prefix`, only the one under it.
 
     A unit is found by its ``*hillmt_f_max`` numeric; a model with none (any
     other MuJoCo model) gives an empty list. A unit with a body
-    ``PREFIX hillmt_plate`` drives the paper load.
+    ``PREFIX hillmt_plate`` drives the paper load. Reading a unit costs
+    about 1 ms (its rest fibre's equilibrium among it): `prefix` reads one
+    (`unit_state`, `set_unit_state`), not all 78 of a converted leg.
 
     Raises:
         ModelError: a unit lacks an element, or its native values contradict
@@ -135,10 +139,13 @@ def find_units(model: mujoco.MjModel, *, template: Params | None = None) -> list
         head, mark, tail = numeric.partition(PREFIX + ACTUATOR_ALIAS)
         if mark:
             aliases[head + PREFIX] = tail
+    wanted = prefix
     for full in names.table(model, mujoco.mjtObj.mjOBJ_NUMERIC):  # in id order
         if not full.endswith(marker):
             continue
         prefix = full[: -len(marker)]
+        if wanted is not None and prefix != wanted:
+            continue
         name = prefix + PREFIX
         actuator = _unit_actuator(model, prefix, aliases.get(name))
         paper_load = {}

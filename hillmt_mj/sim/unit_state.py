@@ -88,10 +88,10 @@ def find_unit(model: mujoco.MjModel, prefix: str) -> readback.Unit:
     Raises:
         ModelError: the model has no unit with that prefix.
     """
+    found = readback.find_units(model, prefix=prefix)
+    if found:
+        return found[0]
     units = readback.find_units(model)
-    for unit in units:
-        if unit.prefix == prefix:
-            return unit
     raise ModelError(
         f"the model has no muscle-tendon unit {prefix!r} (its units: {[u.prefix for u in units]})"
     )

@@ -12,11 +12,13 @@ imports it (tests/test_architecture.py).
 - The paper's loads: mjcf/hillmt.xml's load built again (its pulley, plate,
   belt and drag), the unit on a fixed tendon of the pulley, as a user puts a
   unit on a host's own tendon (`attach(tendon=...)`, its MT length that
-  tendon's), one model per load, run by `mjstep.record`. (`pulley.build_model`
-  runs a De Groote unit on the paper's load too, with its slack length, on the
-  unit's own tendon of MT length changes, `mt_length_at_rest_m` at qpos0; that
-  is the path `hillmt simulate --law degroote2016` takes. Here the crosscheck
-  takes the user's path instead, and its own step, LOAD_TIMESTEP_S.)
+  tendon's), all 45 in one model (a sparse Jacobian, as `pulley.build_batch`),
+  run by one `mjstep.record` at the project's default step with the implicit
+  unit step (LOAD_UNIT_STEP). (`pulley.build_model` runs a De Groote unit on
+  the paper's load too, with its slack length, on the unit's own tendon of MT
+  length changes, `mt_length_at_rest_m` at qpos0; that is the path
+  `hillmt simulate --law degroote2016` takes. Here the crosscheck takes the
+  user's path instead.)
 
 Both under the Controller, with the excitation a `Bursts` over the activation
 floor, each unit started at the floor's activation (`set_unit_state`): it is
@@ -26,11 +28,13 @@ force). Both sampled every SAMPLE_INTERVAL_S.
 
 from __future__ import annotations
 
+import concurrent.futures
 import math
 
 import mujoco
 import numpy as np
 
+from hillmt_mj.control import install
 from hillmt_mj.control import schedule as schedule_lib
 from hillmt_mj.control.callback import Controller, installed
 from hillmt_mj.control.schedule import Bursts
@@ -40,11 +44,13 @@ from hillmt_mj.sim import mjstep
 from hillmt_mj.sim import unit_state as unit_state_lib
 from hillmt_mj.studies.crosscheck.unit import ACTIVATION_FLOOR, SAMPLE_INTERVAL_S, Load, Trajectory, Unit
 
-#: The MuJoCo step (s): the project's default on the prescribed lengths; on the loads a quarter of
-#: it, where the unit is stiffest (a short fibre at the floor's activation: its stiffness grows as
-#: 1 / (a f_L)) and RK4 at the default chatters (docs/crosscheck).
+#: The MuJoCo step (s): the project's default, on the prescribed lengths and the loads.
 TIMESTEP_S = mjstep.DEFAULT_TIMESTEP_S
-LOAD_TIMESTEP_S = TIMESTEP_S / 4
+#: How the loads' units advance (`Controller(unit_step=...)`): the implicit step. On a load the
+#: unit is stiffest (a short fibre at the floor's activation: its stiffness grows as 1 / (a f_L)),
+#: and there the explicit rates chatter under RK4 at the default step (docs/crosscheck), while
+#: "auto" keeps a De Groote unit explicit under RK4 (`plan.implicit_units`).
+LOAD_UNIT_STEP = "implicit"
 SAMPLE_EVERY = round(SAMPLE_INTERVAL_S / TIMESTEP_S)
 PREFIX = "unit/"
 #: The driven slider's mass (kg): the unit's few newtons move it by nothing within a step.
@@ -213,31 +219,74 @@ def _add_pulley(spec: mujoco.MjSpec, prefix: str, load: Load, unit: Unit) -> Non
     attach(spec, prefix=prefix, tendon=prefix + "mt", params=muscle(unit))
 
 
-def load_model(unit: Unit, load: Load, *, timestep_s: float) -> mujoco.MjModel:
-    """One paper load with the unit (prefix PREFIX): its pulley, plate, drag and tendon."""
+def loads_model(unit: Unit, loads, *, timestep_s: float) -> mujoco.MjModel:
+    """The paper loads in one model, load i under `load_prefix(i)`: its pulley, plate, drag and tendon.
+
+    The loads share no element, so each evolves as alone; a sparse Jacobian keeps the
+    belts' solver cost per load flat (`pulley.build_batch`).
+    """
     spec = mujoco.MjSpec()
-    spec.compiler.degree = False  # the hinge's reference angle is in radians
+    spec.compiler.degree = False  # the hinges' reference angles are in radians
     spec.option.timestep = timestep_s
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
     spec.option.gravity = [0.0, 0.0, 0.0]
-    _add_pulley(spec, PREFIX, load, unit)
+    spec.option.jacobian = mujoco.mjtJacobian.mjJAC_SPARSE
+    for i, load in enumerate(loads):
+        _add_pulley(spec, load_prefix(i), load, unit)
     return spec.compile()
 
 
-def run_load(unit: Unit, load: Load, *, timestep_s: float = LOAD_TIMESTEP_S) -> dict:
-    """One paper load with the unit under the Controller, sampled every 1 ms; `opensim_side.COLUMNS`."""
-    model = load_model(unit, load, timestep_s=timestep_s)
+def load_prefix(i: int) -> str:
+    """The prefix of load i's elements in `loads_model`."""
+    return f"load{i}/"
+
+
+def run_loads(
+    unit: Unit, loads, *, timestep_s: float = TIMESTEP_S, unit_step: str = LOAD_UNIT_STEP, threads: int = 1
+) -> list[dict]:
+    """The paper loads under the Controller, sampled every 1 ms; `opensim_side.COLUMNS` each, in order.
+
+    Args:
+        unit: the unit, on every load.
+        loads: `Load`s sharing one burst and t_end.
+        timestep_s: the MuJoCo step (s).
+        unit_step: `Controller(unit_step=...)`.
+        threads: the loads split into this many models, each stepped in its own thread at once
+            (`mujoco.rollout` and the compiled callback hold no GIL; `install.shared`).
+    """
+    if threads == 1:
+        return _run_batch(unit, loads, timestep_s=timestep_s, unit_step=unit_step)
+    parts = [list(loads[i::threads]) for i in range(threads)]
+    with install.shared(), concurrent.futures.ThreadPoolExecutor(threads) as pool:
+        futures = [
+            pool.submit(_run_batch, unit, part, timestep_s=timestep_s, unit_step=unit_step) for part in parts
+        ]
+        runs = [future.result() for future in futures]
+    # Load i ran as part i % threads's (i // threads)-th.
+    return [runs[i % threads][i // threads] for i in range(len(loads))]
+
+
+def _run_batch(unit: Unit, loads, *, timestep_s: float, unit_step: str) -> list[dict]:
+    """`run_loads` in one model under one Controller."""
+    clocks = {(load.onset_s, load.duration_s, load.t_end_s) for load in loads}
+    if len(clocks) != 1:
+        raise ValueError(f"the loads of one run share their burst and t_end, got {sorted(clocks)}")
+    onset_s, duration_s, t_end_s = clocks.pop()
+    model = loads_model(unit, loads, timestep_s=timestep_s)
     data = mujoco.MjData(model)
-    controller = Controller(model, excitation={PREFIX: _bursts(((load.onset_s, load.duration_s),))})
-    unit_state_lib.set_unit_state(model, data, PREFIX, activation=ACTIVATION_FLOOR)
+    prefixes = [load_prefix(i) for i in range(len(loads))]
+    bursts = _bursts(((onset_s, duration_s),))
+    controller = Controller(model, excitation=dict.fromkeys(prefixes, bursts), unit_step=unit_step)
+    for prefix in prefixes:
+        unit_state_lib.set_unit_state(model, data, prefix, activation=ACTIVATION_FLOOR)
     every = round(SAMPLE_INTERVAL_S / timestep_s)
-    recording = mjstep.record(model, data, controller, t_end_s=load.t_end_s, sample_every=every)
-    fields = recording.unit_states()[PREFIX]
+    recording = mjstep.record(model, data, controller, t_end_s=t_end_s, sample_every=every)
+    fields = recording.unit_states()
     qpos, qvel, _ = recording
-    _, mt_velocity = unit_state_lib.mt_kinematics(model, recording.units[0], qpos, qvel)
-    return _samples(fields, recording.time_s, mt_velocity, _cos(unit, fields["ce_length_m"]))
-
-
-def run_loads(unit: Unit, loads, *, timestep_s: float = LOAD_TIMESTEP_S) -> list[dict]:
-    """`run_load` of each load, one model each (a batch's equality constraints would be solved together)."""
-    return [run_load(unit, load, timestep_s=timestep_s) for load in loads]
+    runs = []
+    for prefix in prefixes:
+        unit_ = next(u for u in recording.units if u.prefix == prefix)
+        _, mt_velocity = unit_state_lib.mt_kinematics(model, unit_, qpos, qvel)
+        samples = fields[prefix]
+        runs.append(_samples(samples, recording.time_s, mt_velocity, _cos(unit, samples["ce_length_m"])))
+    return runs

@@ -84,26 +84,26 @@ def _loads_summary(loads: pd.DataFrame) -> list[str]:
     n = len(loads)
     same = int((loads["class_ours"] == loads["class_opensim"]).sum())
     same_tight = int((loads["class_ours"] == loads["class_opensim_tight"]).sum())
-    same_coarse = int((loads["class_ours_default_step"] == loads["class_opensim_tight"]).sum())
+    same_explicit = int((loads["class_ours_explicit"] == loads["class_opensim_tight"]).sum())
     counts = loads["class_opensim"].value_counts()
     slack = loads[loads["opensim_end"] != "t_end"]
     whole = int((loads["ours_whole_run_class"] == loads["class_ours"]).sum())
-    step, coarse = ours.LOAD_TIMESTEP_S, ours.TIMESTEP_S
-    flipped = loads[loads["class_ours_default_step"] != loads["class_opensim_tight"]]
+    step = ours.TIMESTEP_S
+    flipped = loads[loads["class_ours_explicit"] != loads["class_opensim_tight"]]
     flipped_text = "; ".join(
         f"m = {r['mass_kg'] * 1e3:g} g, β = {r['beta_kg_per_m']:g} kg/m, EMA = {r['ema']:g}"
-        f" ({r['class_ours_default_step']} against {r['class_opensim_tight']})"
+        f" ({r['class_ours_explicit']} against {r['class_opensim_tight']})"
         for _, r in flipped.iterrows()
     )
     lines = [
         f"| measure | ours at {step * 1e6:g} µs against OpenSim at {opensim_side.ACCURACY:g} |"
-        f" at {opensim_side.TIGHT_ACCURACY:g} | ours at {coarse * 1e6:g} µs, against OpenSim at"
+        f" at {opensim_side.TIGHT_ACCURACY:g} | the explicit rates at {step * 1e6:g} µs, against OpenSim at"
         f" {opensim_side.TIGHT_ACCURACY:g} | target |",
         "|---|---|---|---|---|",
-        f"| same class | {same} of {n} | {same_tight} of {n} | {same_coarse} of {n} | {n} of {n} |",
+        f"| same class | {same} of {n} | {same_tight} of {n} | {same_explicit} of {n} | {n} of {n} |",
     ]
     for name, label in (("peak_mt_power_error", "peak MT power"), ("amplification_error", "amplification")):
-        worst = [100 * loads[f"{name}{suffix}"].abs().max() for suffix in ("", "_tight", "_default_step")]
+        worst = [100 * loads[f"{name}{suffix}"].abs().max() for suffix in ("", "_tight", "_explicit")]
         lines.append(f"| worst abs(Δ {label}) | {worst[0]:.4f}% | {worst[1]:.4f}% | {worst[2]:.4f}% | 0.5% |")
     lines += [
         "",
@@ -123,17 +123,14 @@ def _loads_summary(loads: pd.DataFrame) -> list[str]:
             else []
         ),
         "",
-        f"Our side runs the loads at {step * 1e6:g} µs, a quarter of the project's default step"
-        f" ({coarse * 1e6:g} µs, the column before the target). The unit is stiffest where its fibre is short"
-        " and its activation at the floor (the fibre's velocity follows the inverse force-velocity curve"
-        " of F / (a f_L), so its stiffness grows as 1 / (a f_L)). There RK4 at the default step can"
-        " chatter, its fibre velocity jumping between the ±10 V_max caps, and the spurious negative fibre"
-        " power turns a class to attenuating"
-        + (
-            f": at {coarse * 1e6:g} µs, {flipped_text}."
-            if len(flipped)
-            else f"; at {coarse * 1e6:g} µs, none does."
-        ),
+        f"Our side runs the 45 loads in one model at the project's default step ({step * 1e6:g} µs), its"
+        f' units under the {ours.LOAD_UNIT_STEP} unit step (`Controller(unit_step="{ours.LOAD_UNIT_STEP}")`,'
+        " docs/model.md). The unit is stiffest where its fibre is short and its activation at the floor (the"
+        " fibre's velocity follows the inverse force-velocity curve of F / (a f_L), so its stiffness grows"
+        " as 1 / (a f_L)). There RK4 on the explicit rates (the column before the target, which"
+        ' `unit_step="auto"` keeps for a De Groote unit under RK4) can chatter, its fibre velocity jumping'
+        " between the ±10 V_max caps, and the spurious negative fibre power turns a class to attenuating"
+        + (f": {flipped_text}." if len(flipped) else "; here none does."),
     ]
     return lines
 
@@ -171,9 +168,13 @@ def _timing_section(timing: pd.DataFrame | None) -> list[str]:
         per_load = f"{r['wall_s'] / r['runs']:.3g}" if r["runs"] else "—"
         lines.append(f"| {r['side']} | {r['wall_s']:.3g} | {per_load} | `{r['command']}` |")
     by_side = dict(zip(timing["side"], timing["wall_s"], strict=True))
-    if "opensim" in by_side and "hillmt_mj" in by_side and by_side["hillmt_mj"] > 0:
-        ratio = by_side["opensim"] / by_side["hillmt_mj"]
-        lines += ["", f"OpenSim's whole process over hillmt_mj's: {ratio:.3g}×."]
+    ratios = [
+        f"{by_side['opensim'] / by_side[side]:.3g}× {label}"
+        for side, label in (("hillmt_mj", "hillmt_mj's in one thread"), ("hillmt_mj_2_threads", "in two"))
+        if "opensim" in by_side and by_side.get(side, 0) > 0
+    ]
+    if ratios:
+        lines += ["", f"OpenSim's whole process over {', and '.join(ratios)} (OpenSim's runs one thread)."]
     return lines
 
 
@@ -257,8 +258,8 @@ def render(prescribed: pd.DataFrame, loads: pd.DataFrame, timing: pd.DataFrame |
         "Each whole process: Python's start, the imports, the models built, the 45 runs and a table of"
         " their peaks written. OpenSim integrates adaptively (Runge-Kutta-Merson at"
         f" {opensim_side.ACCURACY:g}),"
-        f" stopped at each 1 ms sample; ours takes {round(0.5 / ours.LOAD_TIMESTEP_S):,} fixed RK4 steps of"
-        f" {ours.LOAD_TIMESTEP_S * 1e6:g} µs per run, a quarter of the project's default step (above)."
+        f" stopped at each 1 ms sample; ours takes {round(0.5 / ours.TIMESTEP_S):,} fixed RK4 steps of"
+        f" {ours.TIMESTEP_S * 1e6:g} µs, the 45 loads in one model (above)."
         " Timed on a shared machine (2 cores among several users): noisy, for the order of magnitude.",
         "",
         "## Figures",

@@ -87,14 +87,14 @@ def run_prescribed(unit: Unit, *, progress=print) -> tuple[pd.DataFrame, dict]:
 
 
 def _load_row(
-    load, unit, mine: dict, coarse: dict, theirs: dict, end: str, tight: dict, tight_end: str
+    load, unit, mine: dict, explicit: dict, theirs: dict, end: str, tight: dict, tight_end: str
 ) -> dict:
-    common_end = min(theirs["time_s"][-1], tight["time_s"][-1], mine["time_s"][-1], coarse["time_s"][-1])
+    common_end = min(theirs["time_s"][-1], tight["time_s"][-1], mine["time_s"][-1], explicit["time_s"][-1])
     sides = {
         "opensim": compare.measures(compare.window(theirs, common_end), unit),
         "opensim_tight": compare.measures(compare.window(tight, common_end), unit),
         "ours": compare.measures(compare.window(mine, common_end), unit),
-        "ours_default_step": compare.measures(compare.window(coarse, common_end), unit),
+        "ours_explicit": compare.measures(compare.window(explicit, common_end), unit),
     }
     row = {
         "mass_kg": load.mass_kg,
@@ -110,11 +110,11 @@ def _load_row(
         row[f"amplification_{side}"] = m.amplification
         row[f"class_{side}"] = m.classification
         row[f"min_recoil_fiber_power_W_{side}"] = m.min_fiber_power_after_peak_force_W
-    # Ours against OpenSim at its accuracy and the tighter one; ours at the default step against the latter.
+    # Ours against OpenSim at its accuracy and the tighter one; the explicit rates against the latter.
     for suffix, mine_side, truth in (
         ("", "ours", "opensim"),
         ("_tight", "ours", "opensim_tight"),
-        ("_default_step", "ours_default_step", "opensim_tight"),
+        ("_explicit", "ours_explicit", "opensim_tight"),
     ):
         for metric in ("peak_mt_power_W", "amplification"):
             name = "peak_mt_power_error" if metric == "peak_mt_power_W" else "amplification_error"
@@ -128,17 +128,17 @@ def run_loads(unit: Unit, *, progress=print) -> tuple[pd.DataFrame, dict]:
     """The paper's 45 loads on both sides: the table and each run's trace frame."""
     loads = paper_loads()
     progress(
-        f"crosscheck: {len(loads)} paper loads: ours at {ours.LOAD_TIMESTEP_S:g} s and {ours.TIMESTEP_S:g} s"
+        f"crosscheck: {len(loads)} paper loads: ours at {ours.TIMESTEP_S:g} s, the {ours.LOAD_UNIT_STEP}"
+        " unit step and the explicit rates"
     )
     mine_all = ours.run_loads(unit, loads)
-    same_step = ours.LOAD_TIMESTEP_S == ours.TIMESTEP_S  # the default step's column is then the same runs
-    coarse_all = mine_all if same_step else ours.run_loads(unit, loads, timestep_s=ours.TIMESTEP_S)
+    explicit_all = ours.run_loads(unit, loads, unit_step="explicit")
     rows, frames = [], {}
     progress(f"crosscheck: {len(loads)} paper loads: OpenSim, at two accuracies")
-    for i, (load, mine, coarse) in enumerate(zip(loads, mine_all, coarse_all, strict=True)):
+    for i, (load, mine, explicit) in enumerate(zip(loads, mine_all, explicit_all, strict=True)):
         theirs, end = opensim_side.run_load(unit, load)
         tight, tight_end = opensim_side.run_load(unit, load, accuracy=opensim_side.TIGHT_ACCURACY)
-        rows.append(_load_row(load, unit, mine, coarse, theirs, end, tight, tight_end))
+        rows.append(_load_row(load, unit, mine, explicit, theirs, end, tight, tight_end))
         common_end = rows[-1]["window_end_s"]
         frames[i] = _trace_frame(compare.window(mine, common_end), compare.window(tight, common_end))
     return pd.DataFrame(rows), frames

@@ -1,8 +1,9 @@
 """The 45 paper loads as whole processes on each side: OpenSim 4.6 against hillmt_mj.
 
-`python -m hillmt_mj.studies.crosscheck.timing opensim|hillmt_mj OUT.csv` runs
-one side's 45 loads (OpenSim at its crosscheck accuracy, 1 ms samples; ours
-through the MuJoCo engine, 1 ms samples) and writes each run's peak MT power;
+`python -m hillmt_mj.studies.crosscheck.timing SIDE OUT.csv` runs one side's
+45 loads (OpenSim at its crosscheck accuracy, 1 ms samples; ours through the
+MuJoCo engine as `hillmt crosscheck` runs them, 1 ms samples, in one thread
+and in two) and writes each run's peak MT power;
 `measure` times each as a whole process, python's start and imports included.
 Both processes import hillmt_mj (the OpenSim side reads the unit and the loads
 from it): `measure` also times that import alone, so that OpenSim's own share
@@ -18,7 +19,8 @@ import time
 
 import pandas as pd
 
-SIDES = ("opensim", "hillmt_mj")
+#: Each side, and for ours the threads its loads are stepped in (`ours.run_loads(threads=...)`).
+SIDES = {"opensim": None, "hillmt_mj": 1, "hillmt_mj_2_threads": 2}
 _MODULE = "hillmt_mj.studies.crosscheck.timing"
 
 
@@ -30,7 +32,7 @@ def _peaks(side: str) -> list[float]:
     if side == "opensim":
         runs = [opensim_side.run_load(unit, load)[0] for load in loads]
     else:
-        runs = ours.run_loads(unit, loads)
+        runs = ours.run_loads(unit, loads, threads=SIDES[side])
     return [float(compare.mt_power_W(samples).max()) for samples in runs]
 
 
