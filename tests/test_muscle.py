@@ -91,6 +91,7 @@ def test_inverse_force_velocity_slope_on_hand_values_and_the_laws_own_difference
     hand = [-5.0, -5.0 / 9.0, -0.2, -0.8 * (1 + c) / (0.8 + c * 0.6) ** 2, -0.8 * (1 + c) / 0.64]
     np.testing.assert_allclose(muscle.inverse_force_velocity_slope(f), hand, rtol=1e-12)
     assert muscle.inverse_force_velocity_slope(1.8) == pytest.approx(-39.05, rel=1e-12)
+    assert muscle.INVERSE_SLOPE_AT_ZERO_FORCE == -5.0 == muscle.inverse_force_velocity_slope(0.0)
     # Past the cap the speed is held: no slope.
     assert muscle.inverse_force_velocity_slope(muscle.LENGTHENING_FORCE_ASYMPTOTE) == 0.0
     h = 1e-7

@@ -52,6 +52,20 @@ def test_the_sweep_path_does_not_import_scipy_integrate_or_matplotlib():
     assert out.stdout.strip() == "[]"
 
 
+def test_importing_the_package_and_its_cli_calls_no_numba_kernel():
+    """numba's first call in a process costs ~0.5 s: `hillmt --help` and a refusal pay none of it."""
+    code = (
+        "import sys, numba, hillmt_mj, hillmt_mj.cli;"
+        "from numba.core.registry import CPUDispatcher;"
+        "mods = [m for n, m in list(sys.modules.items()) if n.startswith('hillmt_mj')];"
+        "kernels = [k for m in mods for k in vars(m).values() if isinstance(k, CPUDispatcher)];"
+        "print(len(kernels), sorted(k.__name__ for k in kernels if k.overloads))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    count, called = out.stdout.strip().split(" ", 1)
+    assert int(count) > 20 and called == "[]", out.stdout
+
+
 def test_the_reference_still_imports_its_solver_when_it_runs():
     from hillmt_mj.params import Params
     from hillmt_mj.sim import reference

@@ -58,7 +58,7 @@ _ITERATIONS = 60
 #: RK4's stability limit on the real axis: an explicit step h holds a mode of rate r while r h <= this.
 RK4_STABILITY_LIMIT = 2.785
 #: Eq. 8's inverse's steepest slope, |g'| at F = 0 (1 + c_s = 5, `muscle.inverse_force_velocity_slope`).
-_STEEPEST_SLOPE = float(abs(muscle.inverse_force_velocity_slope(0.0)))
+_STEEPEST_SLOPE = abs(muscle.INVERSE_SLOPE_AT_ZERO_FORCE)
 
 _kernel = numba.njit(cache=True, nogil=True, error_model="numpy")
 
