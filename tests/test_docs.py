@@ -24,8 +24,9 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 DOCS = ("README.md", "docs/reuse.md")
 FENCE = re.compile(r"^```(bash|python)\n(.*?)^```$", re.M | re.S)
 NOT_RUN = re.compile(r"<!-- tests/test_docs.py does not run the next block: (.+?) -->\n$")
-#: Blocks that run longer than a few seconds: sweeps, the reference, a frog's 10,000 steps.
-SLOW = {("README.md", 2), ("README.md", 4), ("README.md", 5)}
+#: Blocks that run longer than a few seconds: sweeps, the reference, a frog's 10,000 steps, MyoSuite's
+#: leg converted.
+SLOW = {("README.md", 2), ("README.md", 4), ("README.md", 5), ("docs/reuse.md", 4)}
 TIMEOUT_S = 600
 
 
