@@ -161,12 +161,13 @@ def _timing_section(timing: pd.DataFrame | None) -> list[str]:
     if timing is None:
         return ["Not measured in this folder (`hillmt crosscheck --no-timing`)."]
     lines = [
-        "| side | whole process, 45 loads (s) | per load (s) | command |",
-        "|---|---|---|---|",
+        "| side | whole process, 45 loads (s) | per load (s) | worst peak MT power against OpenSim's process | command |",
+        "|---|---|---|---|---|",
     ]
     for _, r in timing.iterrows():
         per_load = f"{r['wall_s'] / r['runs']:.3g}" if r["runs"] else "—"
-        lines.append(f"| {r['side']} | {r['wall_s']:.3g} | {per_load} | `{r['command']}` |")
+        error = "—" if pd.isna(r["worst_peak_mt_power_error"]) else _pct(r["worst_peak_mt_power_error"])
+        lines.append(f"| {r['side']} | {r['wall_s']:.3g} | {per_load} | {error} | `{r['command']}` |")
     by_side = dict(zip(timing["side"], timing["wall_s"], strict=True))
     ratios = [
         f"{by_side['opensim'] / by_side[side]:.3g}× {label}"

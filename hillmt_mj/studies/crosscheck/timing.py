@@ -17,6 +17,7 @@ import sys
 import tempfile
 import time
 
+import numpy as np
 import pandas as pd
 
 #: Each side, and for ours the threads its loads are stepped in (`ours.run_loads(threads=...)`).
@@ -42,30 +43,64 @@ def _timed(command: list[str]) -> float:
     return time.perf_counter() - start
 
 
+def _checked_peaks_W(path: str, *, side: str, runs: int) -> np.ndarray:
+    """The peak MT powers a timed process wrote, refused unless every one of its runs gave one."""
+    peaks = pd.read_csv(path)["peak_mt_power_W"].to_numpy()
+    if len(peaks) != runs or not (np.isfinite(peaks) & (peaks > 0)).all():
+        raise RuntimeError(f"timing: the {side} process did not give a finite peak MT power for each of {runs} loads")
+    return peaks
+
+
 def measure(*, repeats: int = 1) -> pd.DataFrame:
-    """Each side's 45 loads as a whole process, best of `repeats`; and `import hillmt_mj` alone.
+    """Each side's 45 loads as a whole process, best of `repeats` (interleaved); and `import hillmt_mj` alone.
+
+    What was timed is checked to have run: every process gives a finite peak MT power for
+    each load, and each of ours is within the crosscheck's `compare.METRIC_RTOL` of OpenSim's.
 
     Returns:
-        One row per side (and the import): side, runs, wall_s, command.
+        One row per side (and the import): side, runs, wall_s, command, and for ours
+        `worst_peak_mt_power_error` (relative, against OpenSim's process; NaN for OpenSim's
+        own row and the import).
     """
+    from hillmt_mj.studies.crosscheck.compare import METRIC_RTOL
     from hillmt_mj.studies.crosscheck.unit import paper_loads
 
-    n, rows = len(paper_loads()), []
-    with tempfile.TemporaryDirectory() as tmp:
-        for side in SIDES:
-            command = [sys.executable, "-m", _MODULE, side, f"{tmp}/{side}.csv"]
-            wall = min(_timed(command) for _ in range(repeats))
-            rows.append(
-                {"side": side, "runs": n, "wall_s": wall, "command": f"python -m {_MODULE} {side} OUT.csv"}
-            )
+    n = len(paper_loads())
     import_only = [sys.executable, "-c", "import hillmt_mj"]
-    wall = min(_timed(import_only) for _ in range(repeats))
+    best = dict.fromkeys([*SIDES, "import"], np.inf)
+    peaks: dict[str, np.ndarray] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for _ in range(repeats):
+            for side in SIDES:
+                out = f"{tmp}/{side}.csv"
+                best[side] = min(best[side], _timed([sys.executable, "-m", _MODULE, side, out]))
+                peaks[side] = _checked_peaks_W(out, side=side, runs=n)
+            best["import"] = min(best["import"], _timed(import_only))
+    rows = []
+    for side in SIDES:
+        error = np.nan
+        if side != "opensim":
+            error = float(np.max(np.abs(peaks[side] / peaks["opensim"] - 1.0)))
+            if error > METRIC_RTOL:
+                raise RuntimeError(
+                    f"timing: {side}'s peak MT powers are {error:.2%} off OpenSim's, past {METRIC_RTOL:.1%}"
+                )
+        rows.append(
+            {
+                "side": side,
+                "runs": n,
+                "wall_s": best[side],
+                "command": f"python -m {_MODULE} {side} OUT.csv",
+                "worst_peak_mt_power_error": error,
+            }
+        )
     rows.append(
         {
             "side": "import hillmt_mj alone",
             "runs": 0,
-            "wall_s": wall,
+            "wall_s": best["import"],
             "command": 'python -c "import hillmt_mj"',
+            "worst_peak_mt_power_error": np.nan,
         }
     )
     return pd.DataFrame(rows)
