@@ -173,6 +173,10 @@ OWNS = {
             "paper_central.csv",
             "myo_*.png",
             "MYO.md",
+            "validation.csv",
+            "validation_traces.csv",
+            "validation_timing.csv",
+            "VALIDATION.md",
         ),
     ),
 }

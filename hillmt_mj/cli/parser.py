@@ -54,7 +54,8 @@ DESCRIPTIONS = {
     "crosscheck": "Runs the De Groote unit in OpenSim 4.6 and in hillmt_mj, on prescribed MT lengths and"
     " the paper's 45 loads, and writes CROSSCHECK.md with its tables and figures (needs opensim).",
     "myo": "Asks the paper's question at the human ankle: myoLeg's triceps surae made compliant push an"
-    " inertial or a fluid load across Achilles strains, and MYO.md says where the tendon amplifies.",
+    " inertial or a fluid load across Achilles strains, and MYO.md says where the tendon amplifies;"
+    " with --validate, every converted muscle against OpenSim 4.6 on a gait (VALIDATION.md).",
 }
 
 
@@ -145,6 +146,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     myo.add_argument("--out", required=True, metavar="DIR", help="output directory (e.g. docs/myo)")
     myo.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    myo.add_argument(
+        "--validate",
+        action="store_true",
+        help="instead: every converted myoLeg muscle against OpenSim 4.6's DeGrooteFregly2016Muscle on one"
+        " recorded gait: validation.csv, myo_validation.png, VALIDATION.md (needs opensim)",
+    )
     overwrite_option(myo)
     for name, command in sub.choices.items():  # tests/test_docs.py checks every command has one
         command.description = DESCRIPTIONS.get(name, command.description)

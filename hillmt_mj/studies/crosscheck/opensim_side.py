@@ -57,7 +57,9 @@ def import_opensim():
 
 
 @dataclasses.dataclass
-class _Built:
+class Built:
+    """A built OpenSim model of one unit, as `run` takes it: its Model, muscle, slider coordinate, bursts."""
+
     model: object
     muscle: object
     coordinate: object
@@ -115,7 +117,7 @@ def _model(osim, unit: Unit, *, body_mass_kg: float, bursts, t_end_s):
     return model, muscle, coordinate
 
 
-def build_prescribed(unit: Unit, trajectory: Trajectory) -> _Built:
+def build_prescribed(unit: Unit, trajectory: Trajectory) -> Built:
     """The unit on a prescribed MT length L(t) (`unit.Trajectory`): its motion term as an OpenSim function."""
     osim = import_opensim()
     model, muscle, coordinate = _model(
@@ -140,10 +142,10 @@ def build_prescribed(unit: Unit, trajectory: Trajectory) -> _Built:
     coordinate.setDefaultValue(rest)
     coordinate.set_prescribed(True)
     coordinate.setPrescribedFunction(function)
-    return _Built(model, muscle, coordinate, trajectory.bursts)
+    return Built(model, muscle, coordinate, trajectory.bursts)
 
 
-def build_load(unit: Unit, load: Load) -> _Built:
+def build_load(unit: Unit, load: Load) -> Built:
     """The unit pulling one of the paper's loads, mapped onto the muscle line (`unit.Load`)."""
     osim = import_opensim()
     bursts = ((load.onset_s, load.duration_s),)
@@ -154,16 +156,16 @@ def build_load(unit: Unit, load: Load) -> _Built:
     drag.setName("drag")
     model.addForce(drag)
     coordinate.setDefaultValue(unit.rest_mt_length_m)
-    return _Built(model, muscle, coordinate, bursts)
+    return Built(model, muscle, coordinate, bursts)
 
 
-def _initial_state(built: _Built):
+def _initial_state(built: Built):
     state = built.model.initSystem()
     built.model.equilibrateMuscles(state)
     return state
 
 
-def _read(built: _Built, state) -> tuple:
+def _read(built: Built, state) -> tuple:
     """One sample of COLUMNS from the muscle's own getters."""
     built.model.realizeDynamics(state)
     m = built.muscle
@@ -187,7 +189,7 @@ def _read(built: _Built, state) -> tuple:
 END_REASONS = ("t_end", "slack", "stalled")
 
 
-def run(built: _Built, *, t_end_s: float, accuracy: float = ACCURACY, interval_s: float = SAMPLE_INTERVAL_S):
+def run(built: Built, *, t_end_s: float, accuracy: float = ACCURACY, interval_s: float = SAMPLE_INTERVAL_S):
     """Integrate a built model to t_end, sampled every `interval_s`.
 
     The Manager stops at every sample; the bursts' edges are samples, so that
