@@ -1,8 +1,9 @@
 """The figure of `hillmt myo --validate`, from its saved tables only (validation.csv, validation_traces.csv).
 
 myo_validation.png: left, each converted muscle's worst and RMS force error
-against OpenSim over its peak force, sorted, on a log axis with the 0.5% target; right, the
-traced muscles' tendon force on both sides over the gait, with the bursts.
+against OpenSim over its peak force at the validated settings, sorted, and its worst at the
+host's step (ticks), on a log axis with the target; right, the traced muscles' tendon
+force on both sides over the gait (MuJoCo at both steps), with the bursts.
 """
 
 from __future__ import annotations
@@ -14,12 +15,10 @@ import pandas as pd
 from hillmt_mj.analysis.plotting import LIMIT_STYLE, STYLE, plt, save
 
 FIGURES = ("myo_validation.png",)
-#: The force error target over the peak force (1), as the crosscheck's (issue 30).
-TARGET_OF_PEAK = 5e-3
 
 
-def draw(table: pd.DataFrame, traces: pd.DataFrame):
-    """The errors per muscle (left) and the traced muscles' forces on both sides (right)."""
+def draw(table: pd.DataFrame, traces: pd.DataFrame, *, target_of_peak: float):
+    """The errors per muscle (left), the target over the peak force (1), and the traced muscles' forces."""
     rows = table[table["converted"].astype(bool)].sort_values("force_error_max_of_peak")
     muscles = list(dict.fromkeys(traces["muscle"]))
     with plt.rc_context(STYLE):
@@ -29,7 +28,14 @@ def draw(table: pd.DataFrame, traces: pd.DataFrame):
         y = range(len(rows))
         ax.barh(y, 100 * rows["force_error_max_of_peak"], color="#4575b4", label="worst")
         ax.barh(y, 100 * rows["force_error_rms_of_peak"], color="#fd8d3c", height=0.4, label="RMS")
-        ax.axvline(100 * TARGET_OF_PEAK, **LIMIT_STYLE, label="0.5% target")
+        ax.plot(
+            100 * rows["host_step_force_error_max_of_peak"],
+            list(y),
+            "k|",
+            markersize=4,
+            label="worst, at the host's step",
+        )
+        ax.axvline(100 * target_of_peak, **LIMIT_STYLE, label=f"{100 * target_of_peak:g}% target")
         ax.set_yticks(list(y), rows["muscle"], fontsize=5)
         ax.set_ylim(-0.7, len(rows) - 0.3)
         ax.set_xscale("log")  # the errors lie decades below the target
@@ -46,6 +52,15 @@ def draw(table: pd.DataFrame, traces: pd.DataFrame):
             )
             axi.plot(r["time_s"], r["opensim_force_N"], color="black", linewidth=2.0, label="OpenSim")
             axi.plot(r["time_s"], r["mujoco_force_N"], color="#d73027", linewidth=0.8, label="MuJoCo")
+            host = r.dropna(subset=["mujoco_host_step_force_N"])
+            axi.plot(
+                host["time_s"],
+                host["mujoco_host_step_force_N"],
+                color="#4575b4",
+                linewidth=0.8,
+                linestyle="--",
+                label="MuJoCo, host's step",
+            )
             axi.set_ylabel(f"{name}\nF (N)", fontsize=7)
             if i < len(muscles) - 1:
                 axi.tick_params(labelbottom=False)
@@ -55,8 +70,12 @@ def draw(table: pd.DataFrame, traces: pd.DataFrame):
     return fig
 
 
-def make(tables_dir, out_dir) -> list[str]:
+def make(tables_dir, out_dir, *, target_of_peak: float) -> list[str]:
     """Draw the figure from validation.csv and validation_traces.csv in tables_dir into out_dir.
+
+    Args:
+        tables_dir, out_dir: folders.
+        target_of_peak: the force error's target over the peak force (1), the study's.
 
     Returns:
         The paths written.
@@ -65,4 +84,4 @@ def make(tables_dir, out_dir) -> list[str]:
     out_dir.mkdir(parents=True, exist_ok=True)
     table = pd.read_csv(tables_dir / "validation.csv")
     traces = pd.read_csv(tables_dir / "validation_traces.csv")
-    return save(draw(table, traces), out_dir / FIGURES[0])
+    return save(draw(table, traces, target_of_peak=target_of_peak), out_dir / FIGURES[0])

@@ -23,6 +23,7 @@ REPORTS = {
     "docs/frog/FROG.md": "swim-study",
     "docs/crosscheck/CROSSCHECK.md": "crosscheck",
     "docs/myo/MYO.md": "myo",
+    "docs/myo/VALIDATION.md": "myo --validate",
 }
 
 

@@ -35,11 +35,11 @@ def _validate(args, out) -> int:
     # Found before any work: opensim is an extra, imported by OpenSim's side only.
     if importlib.util.find_spec("opensim") is None:
         raise UsageError("hillmt myo --validate needs OpenSim 4.6: pip install 'hillmt_mj[test]'")
-    from hillmt_mj.studies.myo import validate
+    from hillmt_mj.studies.myo import validate_study
 
     progress = (lambda line: None) if args.no_progress else print
     path = folders.in_folder(
-        folders.claim(args, out, "myo", grid=None), lambda: validate.run(out, progress=progress)
+        folders.claim(args, out, "myo", grid=None), lambda: validate_study.run(out, progress=progress)
     )
     print(f"wrote {path}")
     return 0

@@ -66,20 +66,46 @@ class Built:
     bursts: tuple
 
 
-def _excitation(osim, bursts, t_end_s):
-    """The bursts as a PiecewiseConstantFunction: 1 on each (onset, onset + duration], else the floor."""
+def excitation_function(osim, bursts, t_end_s, *, tone: float = ACTIVATION_FLOOR):
+    """The bursts as a PiecewiseConstantFunction: 1 on each (onset, onset + duration], else the tone."""
     function = osim.PiecewiseConstantFunction()
-    function.addPoint(0.0, ACTIVATION_FLOOR)
+    function.addPoint(0.0, tone)
     for onset, duration in bursts:
         function.addPoint(onset, 1.0)
-        function.addPoint(onset + duration, ACTIVATION_FLOOR)
-    function.addPoint(max(t_end_s, bursts[-1][0] + bursts[-1][1]) + 1.0, ACTIVATION_FLOOR)
+        function.addPoint(onset + duration, tone)
+    function.addPoint(max(t_end_s, bursts[-1][0] + bursts[-1][1]) + 1.0, tone)
     return function
 
 
-def _model(osim, unit: Unit, *, body_mass_kg: float, bursts, t_end_s):
+def slider_model(
+    osim,
+    unit: Unit,
+    *,
+    body_mass_kg: float,
+    bursts,
+    t_end_s: float,
+    tone: float = ACTIVATION_FLOOR,
+    activation_time_constants_s: tuple[float, float] | None = None,
+    name: str = "hillmt_crosscheck",
+):
+    """The unit as a DeGrooteFregly2016Muscle from the ground to a body on a slider along its line.
+
+    Args:
+        osim: the `opensim` module (`import_opensim`).
+        unit: the unit's parameters, under OpenSim's names.
+        body_mass_kg: the slider body's mass (kg).
+        bursts: ((onset, duration), ...) of full excitation over the tone (s, s).
+        t_end_s: the run's end (s).
+        tone: the excitation outside the bursts, and the starting activation (1).
+        activation_time_constants_s: (activation, deactivation) time constants (s); None keeps
+            OpenSim's defaults (15 and 60 ms).
+        name: the model's name.
+
+    Returns:
+        (Model, muscle, the slider's coordinate).
+    """
     model = osim.Model()
-    model.setName("hillmt_crosscheck")
+    model.setName(name)
     model.setGravity(osim.Vec3(0.0))
     zero = osim.Vec3(0.0)
     body = osim.Body("load", body_mass_kg, zero, osim.Inertia(1e-6))
@@ -101,9 +127,12 @@ def _model(osim, unit: Unit, *, body_mass_kg: float, bursts, t_end_s):
     muscle.set_passive_fiber_strain_at_one_norm_force(unit.passive_strain_at_f_max)
     muscle.set_pennation_angle_at_optimal(unit.pennation_at_optimal_rad)
     muscle.set_fiber_damping(unit.fiber_damping)
+    if activation_time_constants_s is not None:
+        muscle.set_activation_time_constant(activation_time_constants_s[0])
+        muscle.set_deactivation_time_constant(activation_time_constants_s[1])
     muscle.set_tendon_compliance_dynamics_mode("explicit")
-    muscle.set_min_control(0.0)  # its default 0.01 would clip the floor
-    muscle.set_default_activation(ACTIVATION_FLOOR)
+    muscle.set_min_control(0.0)  # its default 0.01 would clip a tone below it
+    muscle.set_default_activation(tone)
     # The path runs from the ground's origin to the body: its length is the coordinate.
     muscle.addNewPathPoint("origin", model.getGround(), zero)
     muscle.addNewPathPoint("insertion", body, zero)
@@ -112,7 +141,7 @@ def _model(osim, unit: Unit, *, body_mass_kg: float, bursts, t_end_s):
     controller = osim.PrescribedController()
     controller.setName("excitation")
     controller.addActuator(muscle)
-    controller.prescribeControlForActuator("unit", _excitation(osim, bursts, t_end_s))
+    controller.prescribeControlForActuator("unit", excitation_function(osim, bursts, t_end_s, tone=tone))
     model.addController(controller)
     return model, muscle, coordinate
 
@@ -120,7 +149,7 @@ def _model(osim, unit: Unit, *, body_mass_kg: float, bursts, t_end_s):
 def build_prescribed(unit: Unit, trajectory: Trajectory) -> Built:
     """The unit on a prescribed MT length L(t) (`unit.Trajectory`): its motion term as an OpenSim function."""
     osim = import_opensim()
-    model, muscle, coordinate = _model(
+    model, muscle, coordinate = slider_model(
         osim, unit, body_mass_kg=1.0, bursts=trajectory.bursts, t_end_s=trajectory.t_end_s
     )
     rest = unit.rest_mt_length_m
@@ -149,7 +178,7 @@ def build_load(unit: Unit, load: Load) -> Built:
     """The unit pulling one of the paper's loads, mapped onto the muscle line (`unit.Load`)."""
     osim = import_opensim()
     bursts = ((load.onset_s, load.duration_s),)
-    model, muscle, coordinate = _model(
+    model, muscle, coordinate = slider_model(
         osim, unit, body_mass_kg=load.slider_mass_kg, bursts=bursts, t_end_s=load.t_end_s
     )
     drag = osim.ExpressionBasedCoordinateForce("mt_length", f"-{load.slider_drag_kg_per_m!r}*qdot*abs(qdot)")

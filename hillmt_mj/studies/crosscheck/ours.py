@@ -116,21 +116,74 @@ def _cos(unit: Unit, fiber_length_m) -> np.ndarray:
     ) * np.ones(np.shape(fiber_length_m))
 
 
+def add_driven_slider(spec: mujoco.MjSpec, *, name: str = "", start_m: float, y_m: float = 0.0) -> str:
+    """A spatial tendon from a site at (0, y, 0) to a heavy slider along x, its end at x = start_m.
+
+    The elements are named name + origin, slider, slide (the joint), insertion and mt (the
+    tendon), so that several can share a model; the slider's qpos is the tendon's length
+    change from start_m. Returns the tendon's name.
+    """
+    spec.worldbody.add_site(name=f"{name}origin", pos=[0.0, y_m, 0.0])
+    body = spec.worldbody.add_body(name=f"{name}slider", pos=[float(start_m), y_m, 0.0])
+    body.add_joint(name=f"{name}slide", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1.0, 0.0, 0.0])
+    body.add_geom(
+        type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.005, 0, 0], mass=_DRIVEN_MASS_KG, contype=0, conaffinity=0
+    )
+    body.add_site(name=f"{name}insertion", pos=[0.0, 0.0, 0.0])
+    tendon = spec.add_tendon(name=f"{name}mt")
+    tendon.wrap_site(f"{name}origin")
+    tendon.wrap_site(f"{name}insertion")
+    return f"{name}mt"
+
+
+def driven_spec(*, timestep_s: float, integrator: int = int(mujoco.mjtIntegrator.mjINT_RK4)) -> mujoco.MjSpec:
+    """An empty host for driven sliders: gravity off, at this step and integrator."""
+    spec = mujoco.MjSpec()
+    spec.option.timestep = timestep_s
+    spec.option.integrator = integrator
+    spec.option.gravity = [0.0, 0.0, 0.0]
+    return spec
+
+
+def drive(model, data, *, sliders, starts_m, lengths_m, speeds_m_per_s, sample_every: int) -> tuple:
+    """Step a model of driven sliders through recorded MT lengths, under an installed Controller.
+
+    Before every step each slider's position and speed are set to its MT length less its
+    start (`add_driven_slider`'s start_m) and its speed at that step's start (a kinematic
+    drive: the body is heavy, so the units' pull cannot move it within a step).
+
+    Args:
+        sliders: the sliders' names (`add_driven_slider`'s name + "slide"), one per column.
+        starts_m: each slider's start (m), as built.
+        lengths_m, speeds_m_per_s: (n steps + 1, len(sliders)): each slider's MT length (m) and
+            speed (m/s) at each step's start.
+        sample_every: steps per sample.
+
+    Returns:
+        (qpos, qvel, act) at every sample_every-th step from the first: arrays (samples, nq / nv / na).
+    """
+    starts_m = np.asarray(starts_m, dtype=float)
+    qadr = np.array([model.joint(n).qposadr[0] for n in sliders])
+    dadr = np.array([model.joint(n).dofadr[0] for n in sliders])
+    n_steps = len(lengths_m) - 1
+    n_samples = n_steps // sample_every + 1
+    qpos, qvel, act = (np.empty((n_samples, n)) for n in (model.nq, model.nv, model.na))
+    for k in range(n_steps + 1):
+        data.qpos[qadr] = lengths_m[k] - starts_m
+        data.qvel[dadr] = speeds_m_per_s[k]
+        if k % sample_every == 0:
+            i = k // sample_every
+            qpos[i], qvel[i], act[i] = data.qpos, data.qvel, data.act
+        if k < n_steps:
+            mujoco.mj_step(model, data)
+    return qpos, qvel, act
+
+
 def driven_host(unit: Unit) -> mujoco.MjModel:
     """The prescribed-length host: a spatial tendon from the origin to a heavy slider, with the unit."""
-    spec = mujoco.MjSpec()
-    spec.option.timestep = TIMESTEP_S
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
-    spec.option.gravity = [0.0, 0.0, 0.0]
-    spec.worldbody.add_site(name="origin", pos=[0.0, 0.0, 0.0])
-    body = spec.worldbody.add_body(name="slider", pos=[unit.rest_mt_length_m, 0.0, 0.0])
-    body.add_joint(name="slide", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1.0, 0.0, 0.0])
-    body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.005, 0, 0], mass=_DRIVEN_MASS_KG)
-    body.add_site(name="insertion", pos=[0.0, 0.0, 0.0])
-    tendon = spec.add_tendon(name="mt")
-    tendon.wrap_site("origin")
-    tendon.wrap_site("insertion")
-    attach(spec, prefix=PREFIX, tendon="mt", params=muscle(unit))
+    spec = driven_spec(timestep_s=TIMESTEP_S)
+    tendon = add_driven_slider(spec, start_m=unit.rest_mt_length_m)
+    attach(spec, prefix=PREFIX, tendon=tendon, params=muscle(unit))
     return spec.compile()
 
 
@@ -153,29 +206,28 @@ def run_prescribed(unit: Unit, trajectory: Trajectory) -> dict:
     data = mujoco.MjData(model)
     controller = Controller(model, excitation={PREFIX: _bursts(trajectory.bursts)})
     unit_state_lib.set_unit_state(model, data, PREFIX, activation=ACTIVATION_FLOOR)
-    joint = model.joint("slide")
-    qpos_adr, dof_adr = int(joint.qposadr[0]), int(joint.dofadr[0])
     rest = unit.rest_mt_length_m
     n_steps = round(trajectory.t_end_s / TIMESTEP_S)
-    times = np.arange(0, n_steps + 1, SAMPLE_EVERY) * TIMESTEP_S
-    qpos, qvel, act = (np.empty((len(times), n)) for n in (model.nq, model.nv, model.na))
+    step_times = np.arange(n_steps + 1) * TIMESTEP_S
+    times = step_times[::SAMPLE_EVERY]
+    # The kinematic drive: L(t) and L'(t) at each step's start.
+    lengths = np.array([[float(trajectory.length_m(t, rest))] for t in step_times])
+    speeds = np.array([[_speed(trajectory, t)] for t in step_times])
     with installed(controller, data):
-        for k in range(n_steps + 1):
-            t = k * TIMESTEP_S
-            # The kinematic drive: L(t) and L'(t) at the step's start.
-            data.qpos[qpos_adr] = float(trajectory.length_m(t, rest)) - rest
-            data.qvel[dof_adr] = _speed(trajectory, t)
-            if k % SAMPLE_EVERY == 0:
-                i = k // SAMPLE_EVERY
-                qpos[i], qvel[i], act[i] = data.qpos, data.qvel, data.act
-            if k < n_steps:
-                mujoco.mj_step(model, data)
+        qpos, qvel, act = drive(
+            model,
+            data,
+            sliders=["slide"],
+            starts_m=[rest],
+            lengths_m=lengths,
+            speeds_m_per_s=speeds,
+            sample_every=SAMPLE_EVERY,
+        )
     # The excitation over the step that starts at each sample, as the schedule gives it.
     excitation = schedule_lib.values(controller.schedules[PREFIX], times, timestep_s=TIMESTEP_S)
     unit_ = unit_state_lib.find_unit(model, PREFIX)
     fields = unit_state_lib.state_fields(model, unit_, qpos=qpos, qvel=qvel, act=act, excitation=excitation)
-    speeds = [_speed(trajectory, t) for t in times]
-    return _samples(fields, times, speeds, _cos(unit, fields["ce_length_m"]))
+    return _samples(fields, times, speeds[::SAMPLE_EVERY, 0], _cos(unit, fields["ce_length_m"]))
 
 
 #: The paper's in-lever r (m), `Params.in_lever_m`: the out-lever is R = r / EMA.

@@ -1,12 +1,12 @@
 """The validation's OpenSim side: each converted muscle as OpenSim 4.6's DeGrooteFregly2016Muscle.
 
-The crosscheck's model (studies/crosscheck/opensim_side.py: a muscle from
-the ground to a body on a slider along its line, gravity off, explicit
-tendon compliance, `min_control` 0), with three changes: the slider's
-coordinate is prescribed by a SimmSpline (OpenSim's natural cubic spline)
-through the recorded MT length at every sample; the excitation is the bursts
-over the tone (`Excitation`); and the activation time constants are the
-muscle's own (myoLeg's dynprm).
+The crosscheck's model (`opensim_side.slider_model`: a muscle from the
+ground to a body on a slider along its line, gravity off, explicit tendon
+compliance, `min_control` 0), with three changes: the slider's coordinate is
+prescribed by a SimmSpline (OpenSim's natural cubic spline) through the
+recorded MT length at every sample; the excitation is the bursts over the
+tone (`Excitation`); and the activation time constants are the muscle's own
+(myoLeg's dynprm).
 
 OpenSim 4.6 reads the activation time constants into function-local statics
 on the first evaluation in a process (DeGrooteFregly2016Muscle.cpp,
@@ -73,64 +73,25 @@ class Case:
     mt_length_m: np.ndarray
 
 
-def _excitation_function(osim, excitation: Excitation, t_end_s: float):
-    function = osim.PiecewiseConstantFunction()
-    function.addPoint(0.0, excitation.tone)
-    for onset, duration in excitation.bursts:
-        function.addPoint(onset, 1.0)
-        function.addPoint(onset + duration, excitation.tone)
-    function.addPoint(t_end_s + 1.0, excitation.tone)
-    return function
-
-
 def build(case: Case, excitation: Excitation) -> opensim_side.Built:
-    """The muscle on a slider prescribed by a SimmSpline through its recorded MT length."""
+    """The crosscheck's slider model (`opensim_side.slider_model`), its coordinate the case's SimmSpline."""
     osim = opensim_side.import_opensim()
-    unit = case.unit
-    model = osim.Model()
-    model.setName("hillmt_myo_validation")
-    model.setGravity(osim.Vec3(0.0))
-    zero = osim.Vec3(0.0)
-    body = osim.Body("end", 1.0, zero, osim.Inertia(1e-6))
-    model.addBody(body)
-    joint = osim.SliderJoint("slider", model.getGround(), zero, zero, body, zero, zero)
-    coordinate = joint.updCoordinate()
-    coordinate.setName("mt_length")
-    coordinate.setRangeMin(0.0)
-    coordinate.setRangeMax(10.0)
-    model.addJoint(joint)
+    model, muscle, coordinate = opensim_side.slider_model(
+        osim,
+        case.unit,
+        body_mass_kg=1.0,
+        bursts=excitation.bursts,
+        t_end_s=float(case.time_s[-1]),
+        tone=excitation.tone,
+        activation_time_constants_s=(case.activation_time_constant_s, case.deactivation_time_constant_s),
+        name="hillmt_myo_validation",
+    )
     spline = osim.SimmSpline()
     for t, length in zip(case.time_s, case.mt_length_m, strict=True):
         spline.addPoint(float(t), float(length))
     coordinate.setDefaultValue(float(case.mt_length_m[0]))
     coordinate.set_prescribed(True)
     coordinate.setPrescribedFunction(spline)
-
-    muscle = osim.DeGrooteFregly2016Muscle()
-    muscle.setName("unit")
-    muscle.set_max_isometric_force(unit.f_max_N)
-    muscle.set_optimal_fiber_length(unit.optimal_fiber_length_m)
-    muscle.set_tendon_slack_length(unit.tendon_slack_length_m)
-    muscle.set_max_contraction_velocity(unit.max_contraction_velocity_L_opt_per_s)
-    muscle.set_tendon_strain_at_one_norm_force(unit.tendon_strain_at_f_max)
-    muscle.set_passive_fiber_strain_at_one_norm_force(unit.passive_strain_at_f_max)
-    muscle.set_pennation_angle_at_optimal(unit.pennation_at_optimal_rad)
-    muscle.set_fiber_damping(unit.fiber_damping)
-    muscle.set_activation_time_constant(case.activation_time_constant_s)
-    muscle.set_deactivation_time_constant(case.deactivation_time_constant_s)
-    muscle.set_tendon_compliance_dynamics_mode("explicit")
-    muscle.set_min_control(0.0)  # its default 0.01 would clip a tone below it
-    muscle.set_default_activation(excitation.tone)
-    muscle.addNewPathPoint("origin", model.getGround(), zero)
-    muscle.addNewPathPoint("insertion", body, zero)
-    model.addForce(muscle)
-
-    controller = osim.PrescribedController()
-    controller.setName("excitation")
-    controller.addActuator(muscle)
-    t_end_s = float(case.time_s[-1])
-    controller.prescribeControlForActuator("unit", _excitation_function(osim, excitation, t_end_s))
-    model.addController(controller)
     return opensim_side.Built(model, muscle, coordinate, excitation.bursts)
 
 
