@@ -41,13 +41,11 @@ MAX_LENGTHENING_SPEED = 10.0
 _LENGTHENING_CURVATURE = 7.56 / 0.25
 # Eq. 8a's 1 / 0.25: Hill's a/F_max = 0.25.
 _SHORTENING_CURVATURE = 1.0 / 0.25
-#: `inverse_force_velocity_slope` at f = 0, Eq. 8's steepest: -(1 + c_s) (dimensionless). A constant,
-#: so that importing the package calls no kernel (numba's first call costs 0.5 s).
+#: `inverse_force_velocity_slope` at f = 0, Eq. 8's steepest (1): a constant, so importing calls no kernel.
 INVERSE_SLOPE_AT_ZERO_FORCE = -(1.0 + _SHORTENING_CURVATURE)
 
-# Native scalar kernels: IEEE division semantics (inf, nan) rather than
-# Python's ZeroDivisionError, and no fast-math, so that results are the bits
-# numpy's own arithmetic gives.
+# Native scalar kernels: IEEE division (inf, nan), not Python's ZeroDivisionError, and no
+# fast-math, so that results are the bits numpy's own arithmetic gives.
 _kernel = numba.njit(cache=True, nogil=True, error_model="numpy")
 
 
