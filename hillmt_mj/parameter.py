@@ -9,10 +9,25 @@ that the registry's module holds only the parameters.
 from __future__ import annotations
 
 import dataclasses
+import math
+import numbers
 
 #: A load this many times beyond the paper's grid (above its largest value, below its
 #: smallest) is warned of (`PlausibilityWarning`): 3 for 3 g is a 3 kg plate, 100x the paper's.
 PLAUSIBLE_FACTOR = 10.0
+
+
+def is_real(value) -> bool:
+    """A finite real number, numpy scalars included (np.float32(10.0) is one); a bool is not."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def require_positive(obj, names) -> None:
+    """Refuse (ValueError, naming it) any of `obj`'s fields `names` that is not a finite number > 0."""
+    for name in names:
+        value = getattr(obj, name)
+        if not is_real(value) or not value > 0.0:
+            raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
 
 
 class PlausibilityWarning(UserWarning):
@@ -123,7 +138,18 @@ def activation_field(default, unit: str, help: str, numeric: str, metavar: str, 
     return law_field(default, unit, help, numeric, metavar, bound=bound, acts_with=("activation_dynamics",))
 
 
-#: The laws (the paper's, the default; De Groote et al. 2016's, as OpenSim's DeGrooteFregly2016Muscle)
-#: and activation laws: a named choice's numeric holds its name's index.
+def passive_field(default, help: str, word: str, *, bound="> 0"):
+    """A number (1) of MuJoCo's passive fibre curve: numeric ``passive_<word>``, acting with passive_curve."""
+    return law_field(
+        default, "1", help, "passive_" + word, word.upper(), bound=bound, acts_with=("passive_curve",)
+    )
+
+
+#: The laws (the paper's, the default; De Groote et al. 2016's, as OpenSim's DeGrooteFregly2016Muscle),
+#: activation laws and passive fibre curves: a named choice's numeric holds its name's index.
 LAWS = ("paper", "degroote2016")
-CHOICES = {"law": LAWS, "activation_dynamics": ("paper", "degroote2016", "mujoco")}
+CHOICES = {
+    "law": LAWS,
+    "activation_dynamics": ("paper", "degroote2016", "mujoco"),
+    "passive_curve": ("degroote2016", "mujoco"),
+}

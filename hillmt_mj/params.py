@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import numbers
 import warnings
 
 from hillmt_mj.parameter import (  # noqa: F401 (re-exported: the registry's entries and bounds)
@@ -27,7 +26,10 @@ from hillmt_mj.parameter import (  # noqa: F401 (re-exported: the registry's ent
     PlausibilityWarning,
     activation_field,
     entry,
+    is_real,
     law_field,
+    passive_field,
+    require_positive,
 )
 from hillmt_mj.physics import load
 
@@ -129,6 +131,13 @@ class Muscle:
     passive_strain_at_f_max: float = law_field(
         0.6, "1", "De Groote: fibre strain at F_max", "passive_strain_at_f_max", "RATIO"
     )
+    # The passive fibre curve: De Groote's (its strain above) or MuJoCo's muscle's (lmax, fpmax).
+    passive_curve: str = law_field(
+        "degroote2016", "name", "passive fibre curve: 'degroote2016' or 'mujoco' (MuJoCo's muscle's)",
+        "passive_curve", "NAME", bound=None,
+    )
+    passive_lmax: float = passive_field(1.6, "MuJoCo passive curve's lmax (1), > 1", "lmax")
+    passive_fpmax: float = passive_field(1.3, "MuJoCo passive curve's fpmax (1), >= 0", "fpmax", bound=">= 0")
     pennation_at_optimal_rad: float = law_field(
         0.0, "rad", "De Groote: pennation at L_opt (rad), in [0, pi/2)", "pennation_at_optimal", "RAD",
         bound=">= 0",
@@ -242,6 +251,9 @@ class Params:
     mt_length_at_rest_m: float | None = _muscle_field("mt_length_at_rest_m")
     tendon_strain_at_f_max: float = _muscle_field("tendon_strain_at_f_max")
     passive_strain_at_f_max: float = _muscle_field("passive_strain_at_f_max")
+    passive_curve: str = _muscle_field("passive_curve")
+    passive_lmax: float = _muscle_field("passive_lmax")
+    passive_fpmax: float = _muscle_field("passive_fpmax")
     pennation_at_optimal_rad: float = _muscle_field("pennation_at_optimal_rad")
     fiber_damping: float = _muscle_field("fiber_damping")
     min_activation: float = _muscle_field("min_activation")
@@ -299,12 +311,12 @@ class Params:
     )
 
     def __post_init__(self):
-        _require_positive(self, ("mass_kg", "beta_kg_per_m"))
+        require_positive(self, ("mass_kg", "beta_kg_per_m"))
         _check_muscle(self)
-        _require_positive(self, ("in_lever_m", "duration_s", "t_end_s"))
-        if not _is_real(self.ema) or not 0.0 < self.ema <= 1.0:
+        require_positive(self, ("in_lever_m", "duration_s", "t_end_s"))
+        if not is_real(self.ema) or not 0.0 < self.ema <= 1.0:
             raise ValueError(f"ema must be in (0, 1], got {self.ema!r}")
-        if not _is_real(self.onset_s) or self.onset_s < 0.0:
+        if not is_real(self.onset_s) or self.onset_s < 0.0:
             raise ValueError(f"onset_s must be a finite number >= 0, got {self.onset_s!r}")
         # A tolerance: 0.1 + 0.2 > 0.3 in floating point, yet the burst ends at t_end.
         if self.onset_s + self.duration_s > self.t_end_s * (1.0 + 1e-12):
@@ -320,7 +332,7 @@ class Params:
     def _check_load_extensions(self) -> None:
         if not isinstance(self.dynamic_ema, bool):
             raise ValueError(f"dynamic_ema must be True or False, got {self.dynamic_ema!r}")
-        _require_positive(self, ("origin_distance_m", "fluid_density_kg_per_m3"))
+        require_positive(self, ("origin_distance_m", "fluid_density_kg_per_m3"))
         # Checked only when on: the insertion radius is in_lever_m, which hosts scale freely.
         if self.dynamic_ema and not self.origin_distance_m > self.in_lever_m:
             raise ValueError(
@@ -328,11 +340,11 @@ class Params:
                 f" got {self.origin_distance_m!r}"
             )
         phi0 = self.insertion_angle_rad
-        if not _is_real(phi0) or not 0.0 < phi0 < math.pi:
+        if not is_real(phi0) or not 0.0 < phi0 < math.pi:
             raise ValueError(f"insertion_angle_rad must be in (0, pi) rad, got {phi0!r}")
         for name in ("added_mass_coefficient", "foot_volume_m3", "sample_interval_s"):
             value = getattr(self, name)
-            if not _is_real(value) or value < 0.0:
+            if not is_real(value) or value < 0.0:
                 raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
 
     @property
@@ -449,10 +461,10 @@ def _check_muscle(obj) -> None:
             names = ", ".join(map(repr, allowed))
             raise ValueError(f"{name} must be one of {names}, got {getattr(obj, name)!r}")
     given = tuple(f for f in _OPTIONAL_MUSCLE_FIELDS if getattr(obj, f) is not None)
-    _require_positive(obj, _POSITIVE_MUSCLE_FIELDS + given)
+    require_positive(obj, _POSITIVE_MUSCLE_FIELDS + given)
     for name in _NON_NEGATIVE_MUSCLE_FIELDS:
         value = getattr(obj, name)
-        if not _is_real(value) or value < 0.0:
+        if not is_real(value) or value < 0.0:
             raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
     if not obj.pennation_at_optimal_rad < math.pi / 2:
         angle = obj.pennation_at_optimal_rad
@@ -473,21 +485,8 @@ def _check_degroote(obj) -> None:
             f"min_activation must be in (0, 1), or 0 with fiber_damping > 0, got {obj.min_activation!r}:"
             " with neither, a fibre at activation 0 has no finite velocity"
         )
-
-
-def _require_positive(obj, names) -> None:
-    for name in names:
-        value = getattr(obj, name)
-        if not _is_real(value) or not value > 0.0:
-            raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-
-
-def is_real(value) -> bool:
-    """A finite real number, numpy scalars included (np.float32(10.0) is one); a bool is not."""
-    return isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
-
-
-_is_real = is_real
+    if obj.passive_curve == "mujoco" and not obj.passive_lmax > 1.0:
+        raise ValueError(f"passive_lmax must be > 1 (knee at (1 + lmax)/2), got {obj.passive_lmax!r}")
 
 
 def paper_grid(**common) -> list[Params]:

@@ -23,10 +23,11 @@ import pytest
 import hillmt_mj
 import hillmt_mj.testing as hillmt_testing
 from hillmt_mj import make_compliant
+from hillmt_mj.model.compliant import DEFAULT_TENDON_STRAIN_AT_F_MAX
 from hillmt_mj.model.files import ModelError
 from hillmt_mj.model.native import mapping_table, native_muscles
 from hillmt_mj.model.readback import find_units
-from hillmt_mj.physics import degroote
+from hillmt_mj.physics import degroote, passive
 from hillmt_mj.sim import unit_state as unit_state_lib
 
 myo_sim = pytest.importorskip("myo_sim")
@@ -746,6 +747,7 @@ def test_triceps_match_the_reference_under_prescribed_knee_and_ankle_motion(leg)
 #: The isometric check's activation (1), and the stiff tendon's strain at F_max (1).
 ISOMETRIC_ACTIVATION = 0.2
 STIFF_STRAIN = 1e-4
+DEFAULT_STRAIN = DEFAULT_TENDON_STRAIN_AT_F_MAX
 
 
 def _native_force_N(model, name, activation):
@@ -763,25 +765,24 @@ def _native_force_N(model, name, activation):
     return -(activation * gain + bias)
 
 
-def _degroote_force_N(m, activation, fiber_length_m):
-    """De Groote's isometric fibre force (N) at a fibre length: F_max (a f_L + f_PE), no pennation."""
-    return float(
-        degroote.fiber_force(
-            activation,
-            fiber_length_m,
-            0.0,
-            f_max_N=m.f_max_N,
-            optimal_fiber_length_m=m.optimal_fiber_length_m,
-        )
-    )
+def _unit_curves_force_N(m, activation, fiber_length_m):
+    """A converted unit's isometric fibre force (N) at a fibre length, no pennation: F_max (a f_L + f_PE).
+
+    De Groote's active curve, the native muscle's passive one (`make_compliant`'s default, passive="native").
+    """
+    x = fiber_length_m / m.optimal_fiber_length_m
+    active = activation * degroote.active_force_length_kernel(x)
+    return m.f_max_N * (active + passive.mujoco_force_kernel(x, m.lmax_1, m.fpmax_1))
 
 
 def test_isometric_force_at_qpos0_with_a_stiff_tendon(leg, record_property):
     """Each triceps unit's steady force at qpos0 against the native muscle's, at the same activation.
 
     Within 3% where the two laws' curves agree that well at the muscle's
-    length; where they do not, the unit is held to the De Groote curve (0.5%)
-    and the curves' difference is stated: the conversion is exact, the laws differ.
+    length; where they do not, the unit is held to its curves (0.5%: De
+    Groote's active curves, the native passive one, `make_compliant`'s
+    default) and the curves' difference is stated: the conversion is exact,
+    the laws differ.
     """
     _, native = leg
     _, model, table = _converted(leg, list(TRICEPS), tendon_strain_at_f_max=STIFF_STRAIN)
@@ -809,21 +810,81 @@ def test_isometric_force_at_qpos0_with_a_stiff_tendon(leg, record_property):
             m.mt_length_qpos0_m - m.tendon_slack_length_m, abs=2 * STIFF_STRAIN * 0.5
         )
         native_N = _native_force_N(native, name, a)
-        curve_N = _degroote_force_N(m, a, m.mt_length_qpos0_m - m.tendon_slack_length_m)
+        curve_N = _unit_curves_force_N(m, a, m.mt_length_qpos0_m - m.tendon_slack_length_m)
         curves = curve_N / native_N - 1
         unit = force / native_N - 1
         line = (
             f"{name}: l/L_opt {m.fiber_length_qpos0_norm:.4f}, unit {force:.1f} N, native {native_N:.1f} N"
-            f" ({100 * unit:+.2f}%), De Groote curve {curve_N:.1f} N (curves differ {100 * curves:+.2f}%)"
+            f" ({100 * unit:+.2f}%), unit's curves {curve_N:.1f} N (curves differ {100 * curves:+.2f}%)"
         )
         lines.append(line)
         record_property(name, line)
-        assert force == pytest.approx(_degroote_force_N(m, a, fiber), rel=5e-3), line
+        assert force == pytest.approx(_unit_curves_force_N(m, a, fiber), rel=5e-3), line
         if abs(curves) <= 0.03:
             assert abs(unit) <= 0.03, line
         else:
             assert abs(unit - curves) <= 0.005, line
     print("\n".join(lines))
+
+
+#: At qpos0 and rest, myoLeg's 78 convertible muscles: (passive, tendon strain at F_max) -> the units' total
+#: tension (N), its activation floor's share (a_min F_max f_L, N) and the right ankle's actuator torque (N m),
+#: measured. The native muscles, the same 78: 1107.0 N, -7.53 N m (all 80: 1131.4 N).
+RESTING = {
+    ("native", DEFAULT_STRAIN): (1708.5, 811.0, -8.91),
+    ("degroote2016", DEFAULT_STRAIN): (2815.7, 815.0, -21.29),
+    ("native", STIFF_STRAIN): (1912.6, 806.1, -10.20),
+}
+NATIVE_RESTING = (1107.0, -7.53)
+
+
+@pytest.mark.parametrize(("choice", "strain"), list(RESTING))
+def test_the_leg_s_resting_tension_and_ankle_torque_by_passive_curve(leg, choice, strain, record_property):
+    """Each unit at rest at qpos0 holds F_max (a_min f_L + f_PE) of its own passive curve, by the callback.
+
+    The units' tension beyond the activation floor is the passive fibres': under the native curve it is
+    the native muscles' own where the tendon is stiff (strain 1e-4), and less with the default Achilles-like
+    strain (the tendon takes up some of the stretch); under De Groote's it is nearly twice theirs.
+    """
+    _, native = leg
+    with warnings.catch_warnings():
+        warnings.filterwarnings(
+            "ignore", message="make_compliant: 2 of 80 selected muscles cannot be converted"
+        )
+        _, model, table = _converted(
+            leg, "*", unconvertible="skip", passive=choice, tendon_strain_at_f_max=strain
+        )
+    data = mujoco.MjData(model)
+    with hillmt_mj.installed(hillmt_mj.Controller(model), data):
+        mujoco.mj_forward(model, data)
+    units = find_units(model)
+    assert len(units) == 78 and list(table.loc[table["converted"], "passive"].unique()) == [choice]
+    names = _native_names(units)
+    tension = -data.actuator_force[[model.actuator(n).id for n in names]]
+    floor = np.empty(len(units))
+    for k, unit in enumerate(units):
+        m = unit.muscle
+        x = unit.fiber_length0_m / m.optimal_fiber_length_m
+        floor[k] = m.f_max_N * m.min_activation * degroote.active_force_length_kernel(x)
+        curve, lmax, fpmax = passive.curve_parameters(m)
+        f_pe = passive.force_kernel(x, int(curve), m.passive_strain_at_f_max, lmax, fpmax)
+        assert tension[k] == pytest.approx(floor[k] + m.f_max_N * f_pe, rel=1e-9), unit.prefix
+    d = mujoco.MjData(native)
+    mujoco.mj_forward(native, d)
+    native_N = float(-d.actuator_force[[native.actuator(n).id for n in names]].sum())
+    ankle = float(data.qfrc_actuator[model.joint(ANKLE).dofadr[0]])
+    native_ankle = float(d.qfrc_actuator[native.joint(ANKLE).dofadr[0]])
+    line = (
+        f"passive={choice}, strain {strain:g}: tension {tension.sum():.1f} N (floor {floor.sum():.1f} N,"
+        f" passive {tension.sum() - floor.sum():.1f} N), ankle {ankle:.2f} N m;"
+        f" native {native_N:.1f} N, {native_ankle:.2f} N m"
+    )
+    record_property("resting", line)
+    print(line)
+    assert (native_N, native_ankle) == pytest.approx(NATIVE_RESTING, abs=0.05)
+    assert (tension.sum(), floor.sum(), ankle) == pytest.approx(RESTING[choice, strain], abs=0.05), line
+    if choice == "native" and strain == STIFF_STRAIN:
+        assert tension.sum() - floor.sum() == pytest.approx(native_N, rel=2e-3), line
 
 
 @pytest.mark.slow

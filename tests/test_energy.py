@@ -172,3 +172,29 @@ def test_the_fibre_s_damping_is_on_the_books():
         )
         undamped = dataclasses.replace(b, passive_work_J=stored)
         assert undamped.residual_1 > 10 * TOL, (s.params, undamped.residual_1)  # measured: 0.33 and 0.13
+
+
+def test_mujocos_passive_curve_is_on_the_books_and_de_grootes_in_its_place_is_not():
+    # The crosscheck unit with MuJoCo's muscle's passive curve (lmax 1.6, fpmax 1.3: MuJoCo's defaults),
+    # its MT at rest long enough that the fibre starts on the curve (1.2 L_opt with a rigid tendon).
+    stretched = dict(DEGROOTE, passive_curve="mujoco", mt_length_at_rest_m=0.1633 + 1.2 * 0.02)
+    conditions = [Params(**stretched), Params(mass_kg=0.03, beta_kg_per_m=2.5, ema=0.025, **stretched)]
+    law = laws.BY_NAME["degroote2016"]
+    for s in integrate.simulate(conditions, integrator="reference"):
+        trace = derive(s)
+        b = energy.balance(trace)
+        assert abs(b.residual_1) < 1e-5, (s.params, b.residual_1)  # measured: 5.3e-7 and 4.9e-7
+        # Measured: dropped, -0.061 and -0.043; booked on De Groote's curve, 0.071 and 0.033.
+        for spoilt in (np.zeros_like(b.time_s), _passive_work(law, s, trace, passive_curve="degroote2016")):
+            wrong = dataclasses.replace(b, passive_work_J=spoilt)
+            assert abs(wrong.residual_1) > 2 * TOL, (s.params, wrong.residual_1)
+
+
+def _passive_work(law, s, trace, **changes):
+    """The run's passive work (J) as `law` books it for its Params with `changes`."""
+    return law.passive_work_J(
+        dataclasses.replace(s.params, **changes),
+        time_s=trace.time_s,
+        ce_length_m=trace.ce_length_m,
+        ce_velocity_m_per_s=trace.ce_velocity_m_per_s,
+    )

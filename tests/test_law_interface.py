@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from hillmt_mj.params import LAWS, Params
-from hillmt_mj.physics import laws
+from hillmt_mj.physics import laws, passive
 from hillmt_mj.sim import metrics
 from hillmt_mj.sim.traces import Trace
 
@@ -81,12 +81,10 @@ def test_the_degroote_passive_energy_is_the_integral_of_its_force():
     offset = math.exp(4.0 * (0.2 - 1.0) / e0)
     lengths = np.linspace(0.5, 1.6, 12) * l_opt
     h = 1e-7
-    slope = (laws.passive_energy_J(DEGROOTE, lengths + h) - laws.passive_energy_J(DEGROOTE, lengths - h)) / (
-        2 * h
-    )
+    slope = (passive.energy_J(DEGROOTE, lengths + h) - passive.energy_J(DEGROOTE, lengths - h)) / (2 * h)
     hand = 10.0 * (np.exp(4.0 * (lengths / l_opt - 1.0) / e0) - offset) / (math.exp(4.0) - offset)
     assert slope == pytest.approx(hand, rel=1e-6)
-    assert laws.passive_energy_J(DEGROOTE, 0.2 * l_opt) == pytest.approx(0.0, abs=1e-15)
+    assert passive.energy_J(DEGROOTE, 0.2 * l_opt) == pytest.approx(0.0, abs=1e-15)
 
 
 def test_the_paper_law_has_no_passive_work():

@@ -63,7 +63,8 @@ SIMULATE_FLAGS = (
     "--mass --beta --ema --stiffness --f-max --v-max --onset --duration --t-end --force-length"
     " --shortening-deactivation --optimal-length --fl-shape --start-length-ratio --deactivation-coefficient"
     " --law --optimal-fiber-length --tendon-slack-length --mt-length-at-rest --tendon-strain-at-f-max"
-    " --passive-strain-at-f-max --pennation-at-optimal --fiber-damping --min-activation --activation-dynamics"
+    " --passive-strain-at-f-max --passive-curve --passive-lmax --passive-fpmax --pennation-at-optimal"
+    " --fiber-damping --min-activation --activation-dynamics"
     " --activation-time-constant --deactivation-time-constant --activation-smoothing-width"
     " --dynamic-ema --origin-distance --insertion-angle --added-mass-coefficient --fluid-density"
     " --foot-volume --sample-interval-s"
@@ -99,6 +100,9 @@ LAW_VALUES = {
     "mt_length_at_rest_m": 0.184,
     "tendon_strain_at_f_max": 0.04,
     "passive_strain_at_f_max": 0.5,
+    "passive_curve": "mujoco",
+    "passive_lmax": 1.7,
+    "passive_fpmax": 1.2,
     "pennation_at_optimal_rad": 0.1,
     "fiber_damping": 0.01,
     "min_activation": 0.02,

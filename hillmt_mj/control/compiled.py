@@ -271,7 +271,8 @@ def _degroote(floats, g, store, w, fiber, mt_length, activation, u):
         mt_length, activation, fiber, u,
         floats[g], floats[g + 1], floats[g + 2], floats[g + 3], floats[g + 4], floats[g + 5],
         floats[g + 6], floats[g + 7], floats[g + 8], floats[g + 9], floats[g + 10], floats[g + 11],
-        floats[g + 12], floats[g + 13], floats[g + 14], floats[g + 15],
+        floats[g + 12], floats[g + 13], floats[g + 14], floats[g + 15], floats[g + 16], floats[g + 17],
+        floats[g + 18],
     )  # fmt: skip
     store[w] = rate
     store[w + 1] = fiber_rate

@@ -31,6 +31,10 @@ DEFAULT_TENDON_STRAIN_AT_F_MAX = 0.049
 DEFAULT_PREFIX = "{actuator}/"
 #: What `make_compliant` does with a selected muscle it cannot convert: refuse the call, or leave it native.
 UNCONVERTIBLE = ("raise", "skip")
+#: A unit's passive fibre curve: the native muscle's own (MuJoCo's, its lmax and fpmax), or De Groote's.
+PASSIVE = ("native", "degroote2016")
+#: The `Muscle` fields that `passive=` sets, which `muscle_fields` may not.
+_PASSIVE_FIELDS = ("passive_curve", "passive_lmax", "passive_fpmax")
 
 
 def make_compliant(
@@ -40,6 +44,7 @@ def make_compliant(
     law: str = "degroote2016",
     tendon_strain_at_f_max: float | Mapping[str, float] = DEFAULT_TENDON_STRAIN_AT_F_MAX,
     activation_dynamics: str = "mujoco",
+    passive: str = "native",
     prefix: str = DEFAULT_PREFIX,
     model: mujoco.MjModel | None = None,
     unconvertible: str = "raise",
@@ -69,6 +74,12 @@ def make_compliant(
     excitation, with other rise and fall times: docs/reuse.md), and
     ``"paper"`` (Eq. 7) settles at u/b = 1.6 u: that is warned about, in one line.
 
+    The default passive fibre curve is the native muscle's own (MuJoCo's
+    `mju_muscleBias`, with its lmax and fpmax, `physics/passive.py`), so the
+    converted model keeps the native resting tone; ``passive="degroote2016"``
+    is De Groote's (OpenSim's DeGrooteFregly2016Muscle's), which on myoLeg
+    nearly doubles the passive tension (docs/reuse.md, "Passive curve").
+
     Args:
         spec: the host, changed in place (nothing is changed if a muscle is refused).
         muscles: an actuator's name, an fnmatch pattern (``"*"``: every one),
@@ -79,6 +90,10 @@ def make_compliant(
             all, or a dict muscle name -> strain (others keep the default 0.049).
         activation_dynamics: "mujoco" (default: MuJoCo's muscle activation,
             with the native dynprm), "degroote2016" or "paper" (Eq. 7).
+        passive: the units' passive fibre curve (De Groote law only): "native"
+            (default: MuJoCo's muscle's, the native lmax and fpmax, in the
+            fibre's normalised length) or "degroote2016" (De Groote's, its
+            strain at F_max ``passive_strain_at_f_max``, 0.6 unless given).
         prefix: each unit's attach prefix, ``{actuator}`` standing for the
             native actuator's name.
         model: the spec compiled as it is now, to spare compiling it again
@@ -95,7 +110,7 @@ def make_compliant(
         The mapping (a pandas DataFrame, one row per selected muscle in the
         model's order, units in the column names; model/native.py's
         `mapping_table`), with the unit's prefix, excitation actuator, law,
-        activation law and tendon strain at F_max, and `converted` (bool)
+        activation law, passive curve and tendon strain at F_max, and `converted` (bool)
         and `reason` (why not, "" where converted). A skipped muscle's unit
         columns are None or NaN (and its mapping's too where it could not be
         read: not a muscle, say).
@@ -122,6 +137,7 @@ def make_compliant(
         )
     if unconvertible not in UNCONVERTIBLE:
         raise ValueError(f"unconvertible must be one of {', '.join(UNCONVERTIBLE)}, got {unconvertible!r}")
+    _check_passive(passive, muscle_fields)
     if model is not None:
         _check_is_compiled(spec, model)
     model = model if model is not None else compiled(spec)
@@ -139,7 +155,7 @@ def make_compliant(
     units = []
     for m in read.values():
         try:
-            muscle = _muscle(m, law, strains[m.actuator], activation_dynamics, muscle_fields)
+            muscle = _muscle(m, law, strains[m.actuator], activation_dynamics, passive, muscle_fields)
         except ModelError as err:
             if unconvertible == "raise":
                 raise
@@ -169,10 +185,10 @@ def make_compliant(
     for m, unit_prefix, muscle in units:
         attach_in_place(spec, prefix=unit_prefix, params=muscle, actuator=m.actuator)
     converted = {m.actuator: unit_prefix for m, unit_prefix, _ in units}
-    return _table(names, read, converted, reasons, strains, law, activation_dynamics)
+    return _table(names, read, converted, reasons, strains, law, activation_dynamics, passive)
 
 
-def _table(names, read, units, reasons, strains, law, activation_dynamics):
+def _table(names, read, units, reasons, strains, law, activation_dynamics, passive):
     """The mapping table: a row per selected muscle, in the model's order, converted or not."""
     strain = {n: strains[n] for n in units}
     nan = float("nan")
@@ -182,6 +198,7 @@ def _table(names, read, units, reasons, strains, law, activation_dynamics):
         excitation_actuator=[n if n in units else None for n in names],
         law=[law if n in units else None for n in names],
         activation_dynamics=[activation_dynamics if n in units else None for n in names],
+        passive=[passive if n in units and law == "degroote2016" else None for n in names],
         tendon_strain_at_f_max_1=[strain.get(n, nan) for n in names],
         tendon_length_at_f_max_m=[
             read[n].tendon_slack_length_m * (1 + strain[n]) if n in units else nan for n in names
@@ -214,7 +231,21 @@ def _strains(strain: float | Mapping[str, float], names: list[str]) -> dict[str,
     return dict.fromkeys(names, strain)
 
 
-def _muscle(m: NativeMuscle, law: str, strain, activation_dynamics: str, fields: dict) -> Muscle:
+def _check_passive(passive: str, fields: dict) -> None:
+    """Refuse an unknown `passive`, a curve field given beside it, and De Groote's strain off its curve."""
+    if passive not in PASSIVE:
+        raise ValueError(f"passive must be one of {', '.join(PASSIVE)}, got {passive!r}")
+    if given := [f for f in _PASSIVE_FIELDS if f in fields]:
+        raise ValueError(f"{', '.join(given)}: set by passive= ('native': the native lmax and fpmax)")
+    if passive == "native" and "passive_strain_at_f_max" in fields:
+        raise ValueError(
+            "passive_strain_at_f_max is De Groote's passive curve's: pass passive='degroote2016'"
+        )
+
+
+def _muscle(
+    m: NativeMuscle, law: str, strain, activation_dynamics: str, passive: str, fields: dict
+) -> Muscle:
     """The unit's `Muscle` for one native muscle; a refusal names it."""
     if not m.tendon_slack_length_m > 0:
         lo = m.lengthrange_m[0]
@@ -238,6 +269,10 @@ def _muscle(m: NativeMuscle, law: str, strain, activation_dynamics: str, fields:
         "activation_time_constant_s": m.activation_time_constant_s,
         "deactivation_time_constant_s": m.deactivation_time_constant_s,
         "activation_smoothing_width": m.activation_smoothing_width,
+        # The native muscle's passive curve (MuJoCo's, in the fibre's normalised length), where chosen.
+        "passive_curve": "mujoco" if passive == "native" else "degroote2016",
+        "passive_lmax": m.lmax_1,
+        "passive_fpmax": m.fpmax_1,
         # The paper's linear tendon, where chosen: F_max at the given strain.
         "stiffness_N_per_m": m.f_max_N / (float(strain) * m.tendon_slack_length_m),
     }

@@ -21,11 +21,10 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import math
 
 import numpy as np
 
-from hillmt_mj.physics import degroote, muscle, unit_law
+from hillmt_mj.physics import degroote, muscle, passive, unit_law
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -105,9 +104,9 @@ class DeGrooteLaw:
         """
         args = unit_law.on_paper_load(p)
         _, fiber_rate, force = unit_law.rates(mt_length_m, activation, ce_length_m, excitation, args)
-        fiber = args[-2] + ce_length_m
+        fiber = args[unit_law.FIBER_LENGTH0] + ce_length_m
         cos_alpha = self._cos(p, fiber)
-        tendon = mt_length_m + args[-1] - fiber * cos_alpha
+        tendon = mt_length_m + args[unit_law.MT_OFFSET] - fiber * cos_alpha
         return UnitTraces(
             force_N=force,
             ce_velocity_m_per_s=fiber_rate / cos_alpha,
@@ -139,12 +138,12 @@ class DeGrooteLaw:
     def passive_work_J(self, p, *, time_s, ce_length_m, ce_velocity_m_per_s) -> np.ndarray:
         """Work done on the fibre's passive element and damping since the first sample (J), shape (n,).
 
-        E_PE(l(t)) - E_PE(l(t_0)), E_PE(l) = F_max L_opt int_0.2^(l / L_opt) f_PE
-        in closed form (`passive_energy_J`), plus what the damping F_max d v / v_max
-        has dissipated, F_max d v^2 / v_max integrated by the trapezoid rule.
+        E_PE(l(t)) - E_PE(l(t_0)), E_PE(l) = F_max L_opt int^(l / L_opt) f_PE of the
+        unit's passive curve in closed form (`passive.energy_J`), plus what the damping
+        F_max d v / v_max has dissipated, F_max d v^2 / v_max integrated by the trapezoid rule.
         """
         fiber, fiber_rate = self._fiber(p, ce_length_m, ce_velocity_m_per_s)
-        stored = passive_energy_J(p, fiber) - passive_energy_J(p, fiber[0])
+        stored = passive.energy_J(p, fiber) - passive.energy_J(p, fiber[0])
         damping = p.f_max_N * p.fiber_damping * fiber_rate**2 / p.v_max_m_per_s
         return stored + cumulative(damping, time_s)
 
@@ -158,24 +157,8 @@ class DeGrooteLaw:
 
     def _fiber(self, p, ce_length_m, ce_velocity_m_per_s):
         """The fibre's length (m) and lengthening rate (m/s) from the traced CE length change and velocity."""
-        fiber = unit_law.on_paper_load(p)[-2] + np.asarray(ce_length_m, dtype=float)
+        fiber = unit_law.on_paper_load(p)[unit_law.FIBER_LENGTH0] + np.asarray(ce_length_m, dtype=float)
         return fiber, np.asarray(ce_velocity_m_per_s, dtype=float) * self._cos(p, fiber)
-
-
-def passive_energy_J(p, fiber_length_m):
-    """Energy (J) in a De Groote fibre's passive element at a length (m), from 0 at 0.2 L_opt.
-
-    F_max L_opt times the integral of f_PE (`degroote.passive_force_length_kernel`):
-    [(e0 / kPE) exp(kPE (x - 1) / e0) - c x] / (exp(kPE) - c), c its offset, x = l / L_opt.
-    """
-    k, e0, low = degroote._KPE, p.passive_strain_at_f_max, degroote.MIN_FIBER_LENGTH_NORM
-    offset = math.exp(k * (low - 1.0) / e0)
-
-    def primitive(x):
-        return ((e0 / k) * np.exp(k * (x - 1.0) / e0) - offset * x) / (math.exp(k) - offset)
-
-    x = np.asarray(fiber_length_m, dtype=float) / p.optimal_fiber_length_m
-    return p.f_max_N * p.optimal_fiber_length_m * (primitive(x) - primitive(low))
 
 
 def cumulative(rate, time_s) -> np.ndarray:

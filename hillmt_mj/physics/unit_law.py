@@ -27,7 +27,7 @@ import math
 import numba
 
 from hillmt_mj.params import CHOICES
-from hillmt_mj.physics import degroote, mujoco_activation, muscle
+from hillmt_mj.physics import degroote, mujoco_activation, muscle, passive
 
 #: Normalised fibre speed cap (in v_max L_opt per second), the paper law's
 #: MAX_LENGTHENING_SPEED: beyond it a massless fibre at a tiny active force
@@ -112,6 +112,9 @@ def rates_kernel(
     tau_d,
     fiber_length0,
     mt_offset,
+    passive_curve,
+    passive_lmax,
+    passive_fpmax,
 ):
     """A De Groote unit's (activation rate (1/s), fibre lengthening rate (m/s), MT force (N)).
 
@@ -141,11 +144,14 @@ def rates_kernel(
         mt_offset: the MT length less the tendon's (m), `at_rest`: 0 on a
             host's tendon, which is the MT; on joints or the paper's load, the
             MT length at qpos0 less the unit's own tendon's.
+        passive_curve: the passive fibre curve, `passive.DEGROOTE` (its strain
+            passive_strain) or `passive.MUJOCO` (MuJoCo's muscle's, with
+            passive_lmax and passive_fpmax, both (1)).
     """
     fiber_rate, force = fiber_rate_kernel(
         mt_length, activation, fiber_change, f_max, v_max, optimal_fiber_length, tendon_slack_length,
         tendon_stiffness, passive_strain, pennation_at_optimal, damping, min_activation, fiber_length0,
-        mt_offset,
+        mt_offset, passive_curve, passive_lmax, passive_fpmax,
     )  # fmt: skip
     return (
         activation_rate_kernel(excitation, activation, activation_law, act_a, act_b, tau_a, tau_d),
@@ -187,6 +193,9 @@ def fiber_rate_kernel(
     min_activation,
     fiber_length0,
     mt_offset,
+    passive_curve,
+    passive_lmax,
+    passive_fpmax,
 ):
     """A De Groote unit's (fibre lengthening rate (m/s), MT force (N)) from the force balance.
 
@@ -198,7 +207,9 @@ def fiber_rate_kernel(
     cos_alpha = degroote.cos_pennation_kernel(fiber, optimal_fiber_length, pennation_at_optimal)
     tendon_norm = (mt_length - fiber * cos_alpha) / tendon_slack_length
     tendon_force = degroote.tendon_force_length_kernel(tendon_norm, tendon_stiffness)
-    residual = tendon_force / cos_alpha - degroote.passive_force_length_kernel(length_norm, passive_strain)
+    residual = tendon_force / cos_alpha - passive.force_kernel(
+        length_norm, passive_curve, passive_strain, passive_lmax, passive_fpmax
+    )
     active = muscle.maximum_kernel(activation, min_activation) * degroote.active_force_length_kernel(
         length_norm
     )
@@ -212,13 +223,15 @@ def _rates_loop(out, args):
         a = args[i]
         r = rates_kernel(
             a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10],
-            a[11], a[12], a[13], a[14], a[15], a[16], a[17], a[18], a[19],
+            a[11], a[12], a[13], a[14], a[15], a[16], a[17], a[18], a[19], a[20], a[21], a[22],
         )  # fmt: skip
         out[i, 0], out[i, 1], out[i, 2] = r[0], r[1], r[2]
 
 
-#: How many parameters follow the four states in `rates_kernel`.
-N_PARAMETERS = 16
+#: How many parameters follow the four states in `rates_kernel`, and where among them the fibre's
+#: rest length, the MT offset and the passive curve's three sit.
+N_PARAMETERS = 19
+FIBER_LENGTH0, MT_OFFSET, PASSIVE = 14, 15, 16
 
 
 def parameters(m, fiber_length0_m: float, mt_offset_m: float = 0.0) -> tuple[float, ...]:
@@ -246,6 +259,7 @@ def parameters(m, fiber_length0_m: float, mt_offset_m: float = 0.0) -> tuple[flo
         float(m.deactivation_time_constant_s),
         float(fiber_length0_m),
         float(mt_offset_m),
+        *passive.curve_parameters(m),
     )
 
 

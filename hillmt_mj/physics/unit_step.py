@@ -74,7 +74,7 @@ def fiber_velocity_kernel(law, p, length, activation, mt_length, work):
         rate, force = unit_law.fiber_rate_kernel(
             mt_length, activation, length,
             p[LAW], p[LAW + 1], p[LAW + 2], p[LAW + 3], p[LAW + 4], p[LAW + 5], p[LAW + 6],
-            p[LAW + 7], p[LAW + 8], p[LAW + 14], p[LAW + 15],
+            p[LAW + 7], p[LAW + 8], p[LAW + 14], p[LAW + 15], p[LAW + 16], p[LAW + 17], p[LAW + 18],
         )  # fmt: skip
         return rate, force, -rate
     force = muscle.see_force_kernel(mt_length - p[MT_REST] - length, p[STIFFNESS])

@@ -169,11 +169,12 @@ def build(*, load: str, strain: float, mass_kg: float = 0.0, beta_kg_per_m: floa
     if load == "fluid":
         add_drag(spec, site=LOAD_SITE, beta_kg_per_m=beta_kg_per_m)
     with empty_prefix_quiet():
-        # De Groote's activation, as the committed study was run and its report states (make_compliant's
-        # default is now MuJoCo's own muscle activation).
+        # De Groote's activation and passive curve, as the committed study was run and its report states
+        # (make_compliant's defaults are now MuJoCo's own muscle activation and passive curve).
         table = make_compliant(
-            spec, muscles=list(TRICEPS), tendon_strain_at_f_max=strain, activation_dynamics="degroote2016"
-        )
+            spec, muscles=list(TRICEPS), tendon_strain_at_f_max=strain, activation_dynamics="degroote2016",
+            passive="degroote2016",
+        )  # fmt: skip
         model = spec.compile()
     model.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
     model.opt.timestep = TIMESTEP_S
