@@ -559,7 +559,8 @@ def _free_run(model, *, t_end_s, unit_step="auto", seed=0):
 def test_the_whole_leg_runs_10_s_at_its_own_step(leg):
     """78 units at myoLeg's own options (Euler, 2 ms; gravity, contact, equalities): finite, no warning.
 
-    The explicit unit step diverges there within a few steps (MuJoCo warns and resets the data).
+    The explicit unit step diverges there (MuJoCo warns and resets the data): measured, at 0.90 s under
+    the native passive curve (the default), at 0.010 s under De Groote's.
     """
     model = _whole_leg(leg)
     _, native = leg
@@ -571,7 +572,7 @@ def test_the_whole_leg_runs_10_s_at_its_own_step(leg):
     assert d.time == pytest.approx(10.0, abs=1e-9)
     assert np.isfinite(d.act).all() and np.isfinite(d.qpos).all()
     assert np.ptp(d.act) > 0.0
-    explicit = _free_run(model, t_end_s=0.1, unit_step="explicit")
+    explicit = _free_run(model, t_end_s=1.0, unit_step="explicit")
     assert any(w.number for w in explicit.warning) or not np.isfinite(explicit.act).all()
 
 
