@@ -195,7 +195,7 @@ def test_a_unit_at_rest_holds_its_curves_force(choice):
     assert native_N == pytest.approx(50.0, rel=1e-12)
     if choice == "native":
         assert force - floor == pytest.approx(native_N, rel=2e-3)
-    else:  # De Groote's: 0.0118 F_max at L_opt... 0.027 at 1.1 (strain 0.6), far from MuJoCo's 0.1
+    else:  # De Groote's: 0.036 F_max at 1.1 L_opt (strain 0.6), far from MuJoCo's 0.1 there
         assert abs(force - floor - native_N) > 0.5 * native_N
 
 

@@ -10,14 +10,17 @@ in each of the two and a name in `hillmt_mj.parameter.CHOICES["passive_curve"]`.
 
 - "degroote2016": `degroote.passive_force_length_kernel` (OpenSim 4.6's
   DeGrooteFregly2016Muscle), its strain at F_max the unit's
-  passive_strain_at_f_max; 0.0118 at l = 1, 0 at l = 0.2.
+  passive_strain_at_f_max; 0.018 at l = 1 (strain 0.6), 0 at l = 0.2.
 - "mujoco": MuJoCo's muscle's passive force (`mju_muscleBias`,
-  src/engine/engine_util_misc.c, the same in MuJoCo 2.x to 4.2), in the
+  src/engine/engine_util_misc.c; tests/test_passive.py checks it against
+  MuJoCo's own, 4.2.0 here), in the
   fibre's normalised length where MuJoCo's rigid tendon puts the whole MT's:
   with b = (1 + lmax) / 2, 0 up to l = 1, half a quadratic fpmax x^2 / 2,
   x = (l - 1) / (b - 1), up to the knee b (fpmax / 2 there), then the tangent
   line fpmax (1/2 + (l - b) / (b - 1)) beyond (1.5 fpmax at l = lmax, not the
-  fpmax that MuJoCo's documentation says). MuJoCo divides by max(mjMINVAL, b - 1);
+  fpmax "at lmax" of MuJoCo's documentation, whose FLV.m plot script draws a
+  cubic, 0.25 fpmax x^3 then 0.25 fpmax (1 + 3x), that reaches it; the engine
+  does not). MuJoCo divides by max(mjMINVAL, b - 1);
   `Muscle` takes lmax > 1, so b - 1 > 0 and the guard never acts.
 """
 
