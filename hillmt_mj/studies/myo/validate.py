@@ -63,12 +63,17 @@ TIMESTEP_S = ankle.TIMESTEP_S
 #: - activation_dynamics="degroote2016": OpenSim's activation law (make_compliant's default, "mujoco",
 #:   is MuJoCo's own, which OpenSim does not have);
 #: - law: make_compliant's default, De Groote's, OpenSim's muscle;
-#: - the passive fibre curve: De Groote's, OpenSim's (make_compliant at 0ca60bf has no other; where it
-#:   gains a choice, name De Groote's here: `refuse_unlike_opensim` refuses a unit whose fields it
-#:   does not know, so a new Muscle field cannot slip past);
+#: - passive="degroote2016": OpenSim's passive fibre curve (make_compliant's default, "native", is
+#:   MuJoCo's; `refuse_unlike_opensim` refuses a unit whose fields it does not know, so a new Muscle
+#:   field cannot slip past);
 #: - tendon strain at F_max, pennation (0), fibre damping (0), passive strain (0.6): make_compliant's
 #:   defaults, carried over to OpenSim field by field (`opensim_unit`).
-MAKE_COMPLIANT = {"unconvertible": "skip", "activation_dynamics": "degroote2016", "law": "degroote2016"}
+MAKE_COMPLIANT = {
+    "unconvertible": "skip",
+    "activation_dynamics": "degroote2016",
+    "law": "degroote2016",
+    "passive": "degroote2016",
+}
 #: The excitation: a tone of 0.05 (over OpenSim's floor, 0.01: crosscheck/unit.py) and two bursts of 1,
 #: 150 ms each, in the cycle's first and second half.
 EXCITATION = Excitation(tone=0.05, onset_s=0.35, duration_s=0.15, period_s=0.5, count=2)
@@ -81,7 +86,7 @@ TRACED = ("soleus_r", "vasmed_r", "recfem_r", "bflh_r")
 
 #: Muscle fields OpenSim's muscle is given (`opensim_unit`), and those that must hold these values
 #: for OpenSim's muscle to be the same one; the rest act only with the paper law, its extensions or
-#: MuJoCo's activation (none of which is on), or are checked where they act (min_activation: the
+#: MuJoCo's activation or passive curve (none of which is on), or are checked where they act (min_activation: the
 #: tone is above it, so the active force's floor never binds; mt_length_at_rest_m: unused on a host's
 #: tendon).
 _CARRIED = (
@@ -99,6 +104,7 @@ _CARRIED = (
 _REQUIRED = {
     "law": "degroote2016",
     "activation_dynamics": "degroote2016",
+    "passive_curve": "degroote2016",
     "force_length": False,
     "shortening_deactivation": False,
 }
@@ -113,6 +119,8 @@ _INERT = (
     "mt_length_at_rest_m",
     "min_activation",
     "activation_smoothing_width",
+    "passive_lmax",
+    "passive_fpmax",
 )
 
 
