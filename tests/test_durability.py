@@ -293,7 +293,9 @@ def test_metadata_records_the_commit_and_whether_the_tree_was_changed(undisturbe
 def test_provenance_outside_a_checkout_is_null(tmp_path, inside_a_repo):
     # A copy of the package, as a wheel installs it: no git checkout of its own.
     copy = tmp_path / "site"
-    shutil.copytree(REPO / "hillmt_mj", copy / "hillmt_mj", ignore=shutil.ignore_patterns("__pycache__"))
+    # numba's caches travel with it (keyed by each source's name and stamp, which copytree keeps), so
+    # the copy does not compile every kernel again; the bytecode does not.
+    shutil.copytree(REPO / "hillmt_mj", copy / "hillmt_mj", ignore=shutil.ignore_patterns("*.pyc"))
     if (REPO / "mjcf").is_dir():
         shutil.copytree(REPO / "mjcf", copy / "mjcf")
     if inside_a_repo:  # e.g. a venv inside some other project's checkout
