@@ -161,7 +161,8 @@ def _timing_section(timing: pd.DataFrame | None) -> list[str]:
     if timing is None:
         return ["Not measured in this folder (`hillmt crosscheck --no-timing`)."]
     lines = [
-        "| side | whole process, 45 loads (s) | per load (s) | worst peak MT power against OpenSim's process | command |",
+        "| side | whole process, 45 loads (s) | per load (s) | worst peak MT power against OpenSim's process"
+        " | command |",
         "|---|---|---|---|---|",
     ]
     for _, r in timing.iterrows():

@@ -47,7 +47,9 @@ def _checked_peaks_W(path: str, *, side: str, runs: int) -> np.ndarray:
     """The peak MT powers a timed process wrote, refused unless every one of its runs gave one."""
     peaks = pd.read_csv(path)["peak_mt_power_W"].to_numpy()
     if len(peaks) != runs or not (np.isfinite(peaks) & (peaks > 0)).all():
-        raise RuntimeError(f"timing: the {side} process did not give a finite peak MT power for each of {runs} loads")
+        raise RuntimeError(
+            f"timing: the {side} process did not give a finite peak MT power for each of {runs} loads"
+        )
     return peaks
 
 

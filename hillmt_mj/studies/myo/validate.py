@@ -86,9 +86,9 @@ TRACED = ("soleus_r", "vasmed_r", "recfem_r", "bflh_r")
 
 #: Muscle fields OpenSim's muscle is given (`opensim_unit`), and those that must hold these values
 #: for OpenSim's muscle to be the same one; the rest act only with the paper law, its extensions or
-#: MuJoCo's activation or passive curve (none of which is on), or are checked where they act (min_activation: the
-#: tone is above it, so the active force's floor never binds; mt_length_at_rest_m: unused on a host's
-#: tendon).
+#: MuJoCo's activation or passive curve (none of which is on), or are checked where they act
+#: (min_activation: the tone is above it, so the active force's floor never binds;
+#: mt_length_at_rest_m: unused on a host's tendon).
 _CARRIED = (
     "f_max_N",
     "v_max_m_per_s",
