@@ -116,6 +116,56 @@ def test_a_tendon_stiff_beyond_any_step_lands_on_its_force_balance_in_one_step()
     assert work == 0.0
 
 
+def _degroote_block(*, pennation_rad):
+    model = _tendon_model(Muscle(**{**DEGROOTE.__dict__, "pennation_at_optimal_rad": pennation_rad}))
+    plan = _plan(model)
+    return int(plan.laws[0]), plan.blocks[0].copy()
+
+
+@pytest.mark.parametrize("pennation_rad", [0.0, 0.3])
+def test_de_groote_s_rate_slope_is_its_finite_difference_and_its_bias_its_force(pennation_rad):
+    """The closed-form d rate / d fibre length against a central difference, taut and slack, both limbs."""
+    law, p = _degroote_block(pennation_rad=pennation_rad)
+    l_opt, slack = p[unit_step.LAW + 2], p[unit_step.LAW + 3]
+    mt0 = p[unit_step.LAW + 14] * math.cos(pennation_rad) + slack
+    kernel, checked = unit_step.fiber_velocity_kernel, 0
+    for activation in (0.02, 0.4, 1.0):
+        for mt_stretch in (-0.01, 0.004, 0.03):  # the tendon slack, then taut
+            for change in np.linspace(-0.3, 0.3, 7) * l_opt:  # ascending limb to descending
+                mt_length = mt0 + mt_stretch * slack
+                rate, force, _, slope = unit_step.fiber_velocity_kernel(
+                    law, p, change, activation, mt_length, 0.0
+                )
+                assert -unit_step.bias_kernel(law, p, change, activation, mt_length, 0.0) == force
+                if abs(rate) >= 0.999 * unit_law.MAX_SPEED_NORM * p[unit_step.LAW + 1]:
+                    assert slope == 0.0  # at a speed cap the rate does not move
+                    continue
+                step = 1e-7 * l_opt
+                up = kernel(law, p, change + step, activation, mt_length, 0.0)[0]
+                down = kernel(law, p, change - step, activation, mt_length, 0.0)[0]
+                assert slope == pytest.approx((up - down) / (2.0 * step), rel=1e-5, abs=1e-6)
+                checked += 1
+    assert checked > 30
+
+
+def test_a_stage_lands_within_its_tolerance_of_the_force_balance():
+    """Each stage's iterate, the ones taken without a last law evaluation included: |g| <= 1e-10 bracket."""
+    rng = np.random.default_rng(0)
+    law, p = _degroote_block(pennation_rad=0.2)
+    shortening, lengthening = unit_step._speed_caps(law, p)
+    l_opt, slack = p[unit_step.LAW + 2], p[unit_step.LAW + 3]
+    mt0 = p[unit_step.LAW + 14] * math.cos(0.2) + slack
+    for _ in range(300):
+        gh = unit_step.GAMMA * rng.choice([1e-4, 2e-3, 1e-2])
+        base, activation = rng.uniform(-0.2, 0.2) * l_opt, rng.uniform(0.0, 1.0)
+        mt_length = mt0 + rng.uniform(-0.01, 0.04) * slack
+        x, v, _ = unit_step._stage(law, p, base, gh, activation, mt_length, 0.0, base, 0.0)
+        tolerance = 1e-10 * gh * (shortening + lengthening)
+        assert abs(x - base - gh * v) <= tolerance  # the V it returns
+        law_v = unit_step.fiber_velocity_kernel(law, p, x, activation, mt_length, 0.0)[0]
+        assert abs(x - base - gh * law_v) <= tolerance  # the law's own V there
+
+
 def _fibre_error(law, p, n_steps, *, t_end=0.02, u=1.0, a0=1.5, mt_velocity=-0.02, l0=-2e-4):
     """The CE state's error at t_end after n_steps implicit steps, against Radau on the same law."""
     mt0 = p[unit_step.MT_REST]

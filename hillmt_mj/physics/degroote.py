@@ -64,20 +64,26 @@ _kernel = numba.njit(cache=True, nogil=True, error_model="numpy")
 
 @_kernel
 def _gaussian_like(x, b1, b2, b3, b4):
-    # The header's calcGaussianLikeCurve (the supplement's denominator, squared as corrected there).
+    """(value, slope in x) of the header's calcGaussianLikeCurve (the supplement's denominator, squared)."""
     d = b3 + b4 * x
-    return b1 * math.exp(-0.5 * (x - b2) * (x - b2) / (d * d))
+    y = b1 * math.exp(-0.5 * (x - b2) * (x - b2) / (d * d))
+    return y, -y * (x - b2) / (d * d) * (1.0 - b4 * (x - b2) / d)
+
+
+@_kernel
+def active_force_length_and_slope_kernel(fiber_length_norm):
+    """(f_L (1), d f_L / d l (1)) at l = fibre length / L_opt, sharing the three exponentials."""
+    x = fiber_length_norm
+    y1, s1 = _gaussian_like(x, _B11, _B21, _B31, _B41)
+    y2, s2 = _gaussian_like(x, _B12, _B22, _B32, _B42)
+    y3, s3 = _gaussian_like(x, _B13, _B23, _B33, _B43)
+    return y1 + y2 + y3, s1 + s2 + s3
 
 
 @_kernel
 def active_force_length_kernel(fiber_length_norm):
     """Active force-length multiplier f_L (1) at l = fibre length / L_opt: 1 at l = 1."""
-    x = fiber_length_norm
-    return (
-        _gaussian_like(x, _B11, _B21, _B31, _B41)
-        + _gaussian_like(x, _B12, _B22, _B32, _B42)
-        + _gaussian_like(x, _B13, _B23, _B33, _B43)
-    )
+    return active_force_length_and_slope_kernel(fiber_length_norm)[0]
 
 
 @_kernel
@@ -89,9 +95,17 @@ def passive_force_length_kernel(fiber_length_norm, strain_at_one_norm_force):
     l = 1 to l = MIN_FIBER_LENGTH_NORM, so it is small but positive at l = 1
     (0.0118 at e0 = 0.6) and negative only below l = 0.2, as in OpenSim.
     """
+    return passive_force_length_and_slope_kernel(fiber_length_norm, strain_at_one_norm_force)[0]
+
+
+@_kernel
+def passive_force_length_and_slope_kernel(fiber_length_norm, strain_at_one_norm_force):
+    """(f_PE (1), d f_PE / d l (1)) at l (`passive_force_length_kernel`), sharing the exponential."""
     e0 = strain_at_one_norm_force
     offset = math.exp(_KPE * (MIN_FIBER_LENGTH_NORM - 1.0) / e0)
-    return (math.exp(_KPE * (fiber_length_norm - 1.0) / e0) - offset) / (math.exp(_KPE) - offset)
+    grow = math.exp(_KPE * (fiber_length_norm - 1.0) / e0)
+    scale = math.exp(_KPE) - offset
+    return (grow - offset) / scale, (_KPE / e0) * grow / scale
 
 
 @_kernel
@@ -103,6 +117,13 @@ def force_velocity_kernel(velocity_norm):
     """
     t = _D2 * velocity_norm + _D3
     return _D1 * math.log(t + math.sqrt(t * t + 1.0)) + _D4
+
+
+@_kernel
+def force_velocity_slope_kernel(velocity_norm):
+    """d f_V / d v (1) at v (`force_velocity_kernel`): d1 d2 / sqrt((d2 v + d3)^2 + 1), > 0."""
+    t = _D2 * velocity_norm + _D3
+    return _D1 * _D2 / math.sqrt(t * t + 1.0)
 
 
 @_kernel
@@ -135,7 +156,15 @@ def tendon_force_length_kernel(tendon_length_norm, tendon_stiffness):
     tendon. Here it is clamped at 0 (tension only, as the paper's Eq. 10), so
     the two differ only while the tendon is shorter than its slack length.
     """
-    return maximum_kernel(_C1 * math.exp(tendon_stiffness * (tendon_length_norm - _C2)) - _C3, 0.0)
+    return tendon_force_length_and_slope_kernel(tendon_length_norm, tendon_stiffness)[0]
+
+
+@_kernel
+def tendon_force_length_and_slope_kernel(tendon_length_norm, tendon_stiffness):
+    """(f_T (1), d f_T / d l_T (1)) at l_T (`tendon_force_length_kernel`, the slope kernel's), one exp."""
+    grow = math.exp(tendon_stiffness * (tendon_length_norm - _C2))
+    slope = 0.0 if tendon_length_norm < 1.0 else _C1 * tendon_stiffness * grow
+    return maximum_kernel(_C1 * grow - _C3, 0.0), slope
 
 
 @_kernel

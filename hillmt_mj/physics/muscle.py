@@ -75,6 +75,16 @@ def inverse_force_velocity_kernel(f):
 
 
 @_kernel
+def inverse_force_velocity_slope_kernel(f):
+    """d(speed ratio) / d(force ratio) of `inverse_force_velocity_kernel` (`inverse_force_velocity_slope`)."""
+    if f <= 1.0:
+        return -(1.0 + _SHORTENING_CURVATURE) / (1.0 + _SHORTENING_CURVATURE * f) ** 2
+    if inverse_force_velocity_kernel(f) <= -MAX_LENGTHENING_SPEED:
+        return 0.0  # the lengthening cap holds the speed
+    return -0.8 * (1.0 + _LENGTHENING_CURVATURE) / (0.8 + _LENGTHENING_CURVATURE * (1.8 - f)) ** 2
+
+
+@_kernel
 def ce_shortening_velocity_kernel(force, activation, f_max, v_max, capacity_scale):
     """CE shortening velocity (m/s) of a massless CE (see `ce_shortening_velocity`)."""
     # capacity_scale is exactly 1.0 with the extensions off: the same bits as F_max act.
@@ -320,14 +330,9 @@ def ce_shortening_velocity(force_N, activation, *, f_max_N, v_max_m_per_s, capac
         CE shortening velocity (m/s); negative when the CE lengthens.
     """
     return _apply(
-        ce_shortening_velocity_kernel,
-        _ce_shortening_velocity_loop,
-        force_N,
-        activation,
-        f_max_N,
-        v_max_m_per_s,
-        capacity_scale,
-    )
+        ce_shortening_velocity_kernel, _ce_shortening_velocity_loop, force_N, activation, f_max_N,
+        v_max_m_per_s, capacity_scale,
+    )  # fmt: skip
 
 
 def force_length(length_ratio, *, shape):
@@ -403,18 +408,9 @@ def capacity_scale(
         s (dimensionless); exactly 1.0 where both are off.
     """
     return _apply(
-        capacity_scale_kernel,
-        _capacity_scale_loop,
-        ce_length_m,
-        work_J,
-        force_length,
-        optimal_length_m,
-        fl_shape,
-        start_length_ratio,
-        shortening_deactivation,
-        deactivation_coefficient,
-        f_max_N,
-    )
+        capacity_scale_kernel, _capacity_scale_loop, ce_length_m, work_J, force_length, optimal_length_m,
+        fl_shape, start_length_ratio, shortening_deactivation, deactivation_coefficient, f_max_N,
+    )  # fmt: skip
 
 
 def shortening_work_rate(force_N, shortening_velocity_m_per_s):

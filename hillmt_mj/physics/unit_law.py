@@ -142,7 +142,7 @@ def rates_kernel(
             host's tendon, which is the MT; on joints or the paper's load, the
             MT length at qpos0 less the unit's own tendon's.
     """
-    fiber_rate, force = fiber_rate_kernel(
+    fiber_rate, force, _ = fiber_rate_kernel(
         mt_length, activation, fiber_change, f_max, v_max, optimal_fiber_length, tendon_slack_length,
         tendon_stiffness, passive_strain, pennation_at_optimal, damping, min_activation, fiber_length0,
         mt_offset,
@@ -188,22 +188,50 @@ def fiber_rate_kernel(
     fiber_length0,
     mt_offset,
 ):
-    """A De Groote unit's (fibre lengthening rate (m/s), MT force (N)) from the force balance.
+    """A De Groote unit's (fibre lengthening rate (m/s), MT force (N), the rate's slope (1/s)).
 
-    The arguments are `rates_kernel`'s, less the excitation and the activation law's.
+    The rate from the force balance; its slope is d rate / d fiber_change at
+    the MT length and activation held, in closed form from the curves' own
+    slopes (0 at the speed caps), for `unit_step`'s Newton solve. The
+    arguments are `rates_kernel`'s, less the excitation and the activation law's.
     """
     fiber = fiber_length0 + fiber_change
     mt_length = mt_length + mt_offset
     length_norm = fiber / optimal_fiber_length
     cos_alpha = degroote.cos_pennation_kernel(fiber, optimal_fiber_length, pennation_at_optimal)
     tendon_norm = (mt_length - fiber * cos_alpha) / tendon_slack_length
-    tendon_force = degroote.tendon_force_length_kernel(tendon_norm, tendon_stiffness)
-    residual = tendon_force / cos_alpha - degroote.passive_force_length_kernel(length_norm, passive_strain)
-    active = muscle.maximum_kernel(activation, min_activation) * degroote.active_force_length_kernel(
-        length_norm
-    )
+    tendon_force, tendon_slope = degroote.tendon_force_length_and_slope_kernel(tendon_norm, tendon_stiffness)
+    passive, passive_slope = degroote.passive_force_length_and_slope_kernel(length_norm, passive_strain)
+    residual = tendon_force / cos_alpha - passive
+    floor = muscle.maximum_kernel(activation, min_activation)
+    active_fl, active_fl_slope = degroote.active_force_length_and_slope_kernel(length_norm)
+    active = floor * active_fl
     velocity = fiber_velocity_norm_kernel(residual, active, damping)
-    return velocity * v_max, f_max * tendon_force
+    slope = 0.0
+    if abs(velocity) < MAX_SPEED_NORM:
+        # d/dL of the balance active f_V(v) + damping v = residual, L the fibre length:
+        # sin(alpha) = h / L gives d cos / dL = sin^2 / (L cos), so d l_T / dL = -1 / (L_s cos).
+        cos_slope = (1.0 - cos_alpha * cos_alpha) / (fiber * cos_alpha)
+        residual_slope = (
+            -tendon_slope / (tendon_slack_length * cos_alpha * cos_alpha)
+            - tendon_force * cos_slope / (cos_alpha * cos_alpha)
+            - passive_slope / optimal_fiber_length
+        )
+        multiplier = residual / active if damping == 0.0 else degroote.force_velocity_kernel(velocity)
+        active_slope = floor * active_fl_slope / optimal_fiber_length
+        stiffness = active * degroote.force_velocity_slope_kernel(velocity) + damping
+        slope = v_max * (residual_slope - multiplier * active_slope) / stiffness
+    return velocity * v_max, f_max * tendon_force, slope
+
+
+@_kernel
+def tendon_force_kernel(mt_length, fiber_change, f_max, optimal_fiber_length, tendon_slack_length,
+                        tendon_stiffness, pennation_at_optimal, fiber_length0, mt_offset):  # fmt: skip
+    """A De Groote unit's MT force (N): `fiber_rate_kernel`'s, without the force balance."""
+    fiber = fiber_length0 + fiber_change
+    cos_alpha = degroote.cos_pennation_kernel(fiber, optimal_fiber_length, pennation_at_optimal)
+    tendon_norm = (mt_length + mt_offset - fiber * cos_alpha) / tendon_slack_length
+    return f_max * degroote.tendon_force_length_kernel(tendon_norm, tendon_stiffness)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")

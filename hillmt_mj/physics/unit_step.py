@@ -65,25 +65,28 @@ _kernel = numba.njit(cache=True, nogil=True, error_model="numpy")
 
 @_kernel
 def fiber_velocity_kernel(law, p, length, activation, mt_length, work):
-    """(lengthening rate of the CE state (m/s), MT force (N), CE shortening velocity (m/s)).
+    """(lengthening rate of the CE state (m/s), MT force (N), CE shortening velocity (m/s), rate's slope).
 
     The paper law's state is the CE length change (its rate minus Eq. 8's
-    shortening velocity); De Groote's the fibre length change.
+    shortening velocity); De Groote's the fibre length change. The slope is
+    d rate / d length (1/s) where the law gives it in closed form (De
+    Groote's, `unit_law.fiber_rate_kernel`), NaN otherwise (the paper law's:
+    `_stage` then takes secant slopes).
     """
     if law == unit_law.LAW_DEGROOTE:
-        rate, force = unit_law.fiber_rate_kernel(
+        rate, force, slope = unit_law.fiber_rate_kernel(
             mt_length, activation, length,
             p[LAW], p[LAW + 1], p[LAW + 2], p[LAW + 3], p[LAW + 4], p[LAW + 5], p[LAW + 6],
             p[LAW + 7], p[LAW + 8], p[LAW + 14], p[LAW + 15],
         )  # fmt: skip
-        return rate, force, -rate
+        return rate, force, -rate, slope
     force = muscle.see_force_kernel(mt_length - p[MT_REST] - length, p[STIFFNESS])
     e = EXTENSIONS
     scale = muscle.capacity_scale_kernel(
         length, work, p[e], p[e + 1], p[e + 2], p[e + 3], p[e + 4], p[e + 5], p[F_MAX]
     )
     shortening = muscle.ce_shortening_velocity_kernel(force, activation, p[F_MAX], p[V_MAX], scale)
-    return -shortening, force, shortening
+    return -shortening, force, shortening, math.nan
 
 
 @_kernel
@@ -145,24 +148,34 @@ def _stage(law, p, base, gh, activation, mt_length, work, guess, slope):
 
     V falls as x grows wherever the tendon is taut (a longer CE, a slacker
     tendon, a slower lengthening), so g(x) = x - base - gh V(x) rises; its root
-    lies within base + gh [-shortening cap, +lengthening cap]. The secant
-    method, seeded with a finite-difference slope, one law evaluation an
-    iteration, kept inside a bracket that each iterate narrows: a step that
-    would leave it (at the tendon's slack kink, say) bisects instead. A
-    slope > 0 given (the previous stage's) seeds it in place of the
-    finite difference: one evaluation fewer.
+    lies within base + gh [-shortening cap, +lengthening cap]. Newton's method
+    on the law's own slope where it has one (De Groote's), else the secant
+    method seeded with a finite-difference slope (or with a slope > 0 given,
+    the previous stage's), one law evaluation an iteration, kept inside a
+    bracket that each iterate narrows: a step that would leave it (at the
+    tendon's slack kink, say) bisects instead.
+
+    It stops where |g| is within the tolerance, or where the iterate a step
+    would give is estimated to be (Hairer & Wanner 1996, IV.8, eq. 8.10:
+    theta / (1 - theta) |step| with theta the steps' contraction, an upper
+    estimate for a superlinear iteration): that iterate is taken without
+    evaluating the law there, its V from the stage's own relation, V = (x - base) / gh.
     """
     shortening, lengthening = _speed_caps(law, p)
     lo, hi = base - gh * shortening, base + gh * lengthening
     # 1e-10 of the bracket: ~1e-12 m at a 2 ms step, a force error below 1e-9 F_max on a stiff tendon.
     tolerance = 1e-10 * (hi - lo) + 1e-300
     x = min(max(guess, lo), hi)
-    v = fiber_velocity_kernel(law, p, x, activation, mt_length, work)[0]
+    v, _, _, dv = fiber_velocity_kernel(law, p, x, activation, mt_length, work)
     g = x - base - gh * v
-    if not slope > 0.0:
+    newton = dv == dv
+    if newton:
+        slope = 1.0 - gh * dv
+    elif not slope > 0.0:
         dx = 1e-7 * (hi - lo) + 1e-300
         dx = -dx if x + dx > hi else dx
         slope = 1.0 - gh * (fiber_velocity_kernel(law, p, x + dx, activation, mt_length, work)[0] - v) / dx
+    last = math.inf
     for _ in range(_ITERATIONS):
         if abs(g) <= tolerance:
             break
@@ -173,9 +186,16 @@ def _stage(law, p, base, gh, activation, mt_length, work, guess, slope):
         new = x - g / slope if slope > 0.0 else 0.5 * (lo + hi)
         if not lo < new < hi:
             new = 0.5 * (lo + hi)
-        v_new = fiber_velocity_kernel(law, p, new, activation, mt_length, work)[0]
+        step = abs(new - x)
+        theta = step / last
+        if last < math.inf and theta < 1.0 and theta / (1.0 - theta) * step <= tolerance:
+            return new, (new - base) / gh, slope
+        last = step
+        v_new, _, _, dv = fiber_velocity_kernel(law, p, new, activation, mt_length, work)
         g_new = new - base - gh * v_new
-        if new != x:
+        if newton:
+            slope = 1.0 - gh * dv
+        elif new != x:
             slope = (g_new - g) / (new - x)
         x, v, g = new, v_new, g_new
         if hi - lo <= tolerance:
@@ -277,14 +297,14 @@ def _sdirk2(law, p, h, a0, a1, a2, l0, w0, mt_length, mt_velocity):
     # Stage 1, at gamma h: x1 = l0 + gamma h V1.
     w1 = w0
     if deactivation:
-        _, force, shortening = fiber_velocity_kernel(law, p, l0, a0, mt_length, w0)
+        _, force, shortening, _ = fiber_velocity_kernel(law, p, l0, a0, mt_length, w0)
         w1 = w0 + gh * muscle.shortening_work_rate_kernel(force, shortening)
     x1, v1, slope = _stage(law, p, l0, gh, a1, mt_length + gh * mt_velocity, w1, l0, 0.0)
     # Stage 2, at h: x2 = l0 + (1 - gamma) h V1 + gamma h V2; the step ends there (stiffly accurate).
     p1 = 0.0
     w2 = w0
     if deactivation:
-        _, force, shortening = fiber_velocity_kernel(law, p, x1, a1, mt_length + gh * mt_velocity, w1)
+        _, force, shortening, _ = fiber_velocity_kernel(law, p, x1, a1, mt_length + gh * mt_velocity, w1)
         p1 = muscle.shortening_work_rate_kernel(force, shortening)
         w2 = w0 + h * p1
     base = l0 + (1.0 - GAMMA) * h * v1
@@ -296,7 +316,7 @@ def _sdirk2(law, p, h, a0, a1, a2, l0, w0, mt_length, mt_velocity):
         # L-stability fails there, and a backward-Euler step from stage 1 lands instead.
         x2 = _stage(law, p, x1, (1.0 - GAMMA) * h, a2, mt_length + h * mt_velocity, w2, x1, 0.0)[0]
     if deactivation:
-        _, force, shortening = fiber_velocity_kernel(law, p, x2, a2, mt_length + h * mt_velocity, w2)
+        _, force, shortening, _ = fiber_velocity_kernel(law, p, x2, a2, mt_length + h * mt_velocity, w2)
         w2 = w0 + h * ((1.0 - GAMMA) * p1 + GAMMA * muscle.shortening_work_rate_kernel(force, shortening))
     return a2, x2, w2
 
@@ -339,10 +359,13 @@ def bias_kernel(law, p, length, activation, mt_length, work):
     """A unit actuator's bias at its states (N, <= 0): minus its MT force.
 
     The paper law's in MuJoCo's affine arithmetic (`muscle.see_bias_kernel`),
-    De Groote's the tendon force of `fiber_velocity_kernel`.
+    De Groote's its tendon force (`unit_law.tendon_force_kernel`, `fiber_velocity_kernel`'s).
     """
     if law == unit_law.LAW_DEGROOTE:
-        return -fiber_velocity_kernel(law, p, length, activation, mt_length, work)[1]
+        q = LAW
+        return -unit_law.tendon_force_kernel(
+            mt_length, length, p[q], p[q + 2], p[q + 3], p[q + 4], p[q + 6], p[q + 14], p[q + 15]
+        )
     return muscle.see_bias_kernel(length, mt_length, p[MT_REST], p[STIFFNESS])
 
 
