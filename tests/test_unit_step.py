@@ -25,6 +25,7 @@ import hillmt_mj
 from hillmt_mj.control import plan as plan_lib
 from hillmt_mj.model import pulley
 from hillmt_mj.params import Muscle, Params
+from hillmt_mj.physics import muscle as muscle_lib
 from hillmt_mj.physics import unit_law, unit_step
 from hillmt_mj.sim import mjstep, resolution
 from hillmt_mj.testing import assert_unit_matches_reference
@@ -148,6 +149,33 @@ def test_de_groote_s_rate_slope_is_its_finite_difference_and_its_bias_its_force(
     assert checked > 30
 
 
+@pytest.mark.parametrize("force_length", [False, True], ids=["paper", "thelen_force_length"])
+def test_the_paper_law_s_rate_slope_is_its_finite_difference(force_length):
+    """Eq. 8's inverse through the SEE force and the capacity, both branches, against a central difference."""
+    law, p = _paper_block()
+    e = unit_step.EXTENSIONS
+    if force_length:  # Thelen's f_L in the capacity: it moves with the CE length too
+        p[e], p[e + 1], p[e + 2], p[e + 3] = 1.0, 0.02, 0.45, 1.0
+    k, f_max = p[unit_step.STIFFNESS], p[unit_step.F_MAX]
+    kernel, checked = unit_step.fiber_velocity_kernel, 0
+    for activation in (0.05, 0.5, 1.5):
+        for ratio in (0.1, 0.6, 0.95, 1.2, 1.7, 1.83):  # shortening, lengthening, past the cap
+            for change in (-2e-3, 0.0, 2e-3):
+                stretch = ratio * f_max * activation / k
+                mt_length = p[unit_step.MT_REST] + change + stretch
+                rate, _, _, slope = kernel(law, p, change, activation, mt_length, 0.0)
+                if rate >= 0.999 * muscle_lib.MAX_LENGTHENING_SPEED * p[unit_step.V_MAX]:
+                    assert slope == 0.0
+                    continue
+                step = 1e-6 * stretch
+                up = kernel(law, p, change + step, activation, mt_length, 0.0)[0]
+                down = kernel(law, p, change - step, activation, mt_length, 0.0)[0]
+                assert slope == pytest.approx((up - down) / (2.0 * step), rel=1e-5)
+                assert slope < 0.0
+                checked += 1
+    assert checked > 40
+
+
 def test_a_stage_lands_within_its_tolerance_of_the_force_balance():
     """Each stage's iterate, the ones taken without a last law evaluation included: |g| <= 1e-10 bracket."""
     rng = np.random.default_rng(0)
@@ -159,7 +187,7 @@ def test_a_stage_lands_within_its_tolerance_of_the_force_balance():
         gh = unit_step.GAMMA * rng.choice([1e-4, 2e-3, 1e-2])
         base, activation = rng.uniform(-0.2, 0.2) * l_opt, rng.uniform(0.0, 1.0)
         mt_length = mt0 + rng.uniform(-0.01, 0.04) * slack
-        x, v, _ = unit_step._stage(law, p, base, gh, activation, mt_length, 0.0, base, 0.0)
+        x, v = unit_step._stage(law, p, base, gh, activation, mt_length, 0.0, base)
         tolerance = 1e-10 * gh * (shortening + lengthening)
         assert abs(x - base - gh * v) <= tolerance  # the V it returns
         law_v = unit_step.fiber_velocity_kernel(law, p, x, activation, mt_length, 0.0)[0]

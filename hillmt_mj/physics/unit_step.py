@@ -53,7 +53,7 @@ MAX_SUBSTEPS = 8
 #: RK4 steps per stage of a nonlinear activation law: at a 2 ms step from rest, 5e-7 of the
 #: activation (one step: 4e-5; `tests/test_unit_step.py` against Radau).
 _RK4_STEPS = 3
-#: Secant iterations at most per stage (a stage converges in 3 to 6).
+#: Newton iterations at most per stage (a stage takes 1 to 4 law evaluations on myoLeg).
 _ITERATIONS = 60
 #: RK4's stability limit on the real axis: an explicit step h holds a mode of rate r while r h <= this.
 RK4_STABILITY_LIMIT = 2.785
@@ -69,9 +69,9 @@ def fiber_velocity_kernel(law, p, length, activation, mt_length, work):
 
     The paper law's state is the CE length change (its rate minus Eq. 8's
     shortening velocity); De Groote's the fibre length change. The slope is
-    d rate / d length (1/s) where the law gives it in closed form (De
-    Groote's, `unit_law.fiber_rate_kernel`), NaN otherwise (the paper law's:
-    `_stage` then takes secant slopes).
+    d rate / d length (1/s) at the MT length, activation and work held, in
+    closed form (De Groote's: `unit_law.fiber_rate_kernel`; 0 where the speed is capped), for
+    `_stage`'s Newton solve.
     """
     if law == unit_law.LAW_DEGROOTE:
         rate, force, slope = unit_law.fiber_rate_kernel(
@@ -80,13 +80,26 @@ def fiber_velocity_kernel(law, p, length, activation, mt_length, work):
             p[LAW + 7], p[LAW + 8], p[LAW + 14], p[LAW + 15],
         )  # fmt: skip
         return rate, force, -rate, slope
-    force = muscle.see_force_kernel(mt_length - p[MT_REST] - length, p[STIFFNESS])
+    stretch = mt_length - p[MT_REST] - length
+    force = muscle.see_force_kernel(stretch, p[STIFFNESS])
     e = EXTENSIONS
     scale = muscle.capacity_scale_kernel(
         length, work, p[e], p[e + 1], p[e + 2], p[e + 3], p[e + 4], p[e + 5], p[F_MAX]
     )
     shortening = muscle.ce_shortening_velocity_kernel(force, activation, p[F_MAX], p[V_MAX], scale)
-    return -shortening, force, shortening, math.nan
+    slope = 0.0
+    capacity = p[F_MAX] * activation * scale
+    if capacity > 0.0:
+        # d(F / C) / dL_CE: F = k stretch falls by k while taut; Thelen's f_L in C moves by
+        # -2 (lambda - 1) / (gamma L_opt) of itself (1 - D depends on the work only).
+        ratio = force / capacity
+        scale_slope = 0.0
+        if p[e] != 0.0:
+            optimal = p[e + 1]
+            scale_slope = -2.0 * ((p[e + 3] * optimal + length) / optimal - 1.0) / (p[e + 2] * optimal)
+        ratio_slope = ((-p[STIFFNESS] if stretch > 0.0 else 0.0) - ratio * capacity * scale_slope) / capacity
+        slope = -p[V_MAX] * muscle.inverse_force_velocity_slope_kernel(ratio) * ratio_slope
+    return -shortening, force, shortening, slope
 
 
 @_kernel
@@ -143,23 +156,22 @@ def activation_at_kernel(law, p, u, a0, h):
 
 
 @_kernel
-def _stage(law, p, base, gh, activation, mt_length, work, guess, slope):
-    """The root x of x = base + gh V(x) (V: `fiber_velocity_kernel`), V(x) there, and g's last slope.
+def _stage(law, p, base, gh, activation, mt_length, work, guess):
+    """The root x of x = base + gh V(x) (V: `fiber_velocity_kernel`), and V(x) there.
 
     V falls as x grows wherever the tendon is taut (a longer CE, a slacker
     tendon, a slower lengthening), so g(x) = x - base - gh V(x) rises; its root
     lies within base + gh [-shortening cap, +lengthening cap]. Newton's method
-    on the law's own slope where it has one (De Groote's), else the secant
-    method seeded with a finite-difference slope (or with a slope > 0 given,
-    the previous stage's), one law evaluation an iteration, kept inside a
+    on the law's own slope, one law evaluation an iteration, kept inside a
     bracket that each iterate narrows: a step that would leave it (at the
-    tendon's slack kink, say) bisects instead.
+    tendon's slack kink, say), or a slope <= 0 (a descending limb), bisects instead.
 
     It stops where |g| is within the tolerance, or where the iterate a step
     would give is estimated to be (Hairer & Wanner 1996, IV.8, eq. 8.10:
-    theta / (1 - theta) |step| with theta the steps' contraction, an upper
-    estimate for a superlinear iteration): that iterate is taken without
-    evaluating the law there, its V from the stage's own relation, V = (x - base) / gh.
+    theta / (1 - theta) |step|, theta the steps' contraction, an upper estimate
+    for an iteration that converges faster than linearly): that iterate is
+    taken without evaluating the law there, its V from the stage's own
+    relation, V = (x - base) / gh.
     """
     shortening, lengthening = _speed_caps(law, p)
     lo, hi = base - gh * shortening, base + gh * lengthening
@@ -168,13 +180,6 @@ def _stage(law, p, base, gh, activation, mt_length, work, guess, slope):
     x = min(max(guess, lo), hi)
     v, _, _, dv = fiber_velocity_kernel(law, p, x, activation, mt_length, work)
     g = x - base - gh * v
-    newton = dv == dv
-    if newton:
-        slope = 1.0 - gh * dv
-    elif not slope > 0.0:
-        dx = 1e-7 * (hi - lo) + 1e-300
-        dx = -dx if x + dx > hi else dx
-        slope = 1.0 - gh * (fiber_velocity_kernel(law, p, x + dx, activation, mt_length, work)[0] - v) / dx
     last = math.inf
     for _ in range(_ITERATIONS):
         if abs(g) <= tolerance:
@@ -183,24 +188,20 @@ def _stage(law, p, base, gh, activation, mt_length, work, guess, slope):
             hi = x
         else:
             lo = x
+        slope = 1.0 - gh * dv
         new = x - g / slope if slope > 0.0 else 0.5 * (lo + hi)
         if not lo < new < hi:
             new = 0.5 * (lo + hi)
         step = abs(new - x)
         theta = step / last
         if last < math.inf and theta < 1.0 and theta / (1.0 - theta) * step <= tolerance:
-            return new, (new - base) / gh, slope
+            return new, (new - base) / gh
         last = step
-        v_new, _, _, dv = fiber_velocity_kernel(law, p, new, activation, mt_length, work)
-        g_new = new - base - gh * v_new
-        if newton:
-            slope = 1.0 - gh * dv
-        elif new != x:
-            slope = (g_new - g) / (new - x)
-        x, v, g = new, v_new, g_new
+        v, _, _, dv = fiber_velocity_kernel(law, p, new, activation, mt_length, work)
+        x, g = new, new - base - gh * v
         if hi - lo <= tolerance:
             break
-    return x, v, slope
+    return x, v
 
 
 def block(
@@ -299,7 +300,7 @@ def _sdirk2(law, p, h, a0, a1, a2, l0, w0, mt_length, mt_velocity):
     if deactivation:
         _, force, shortening, _ = fiber_velocity_kernel(law, p, l0, a0, mt_length, w0)
         w1 = w0 + gh * muscle.shortening_work_rate_kernel(force, shortening)
-    x1, v1, slope = _stage(law, p, l0, gh, a1, mt_length + gh * mt_velocity, w1, l0, 0.0)
+    x1, v1 = _stage(law, p, l0, gh, a1, mt_length + gh * mt_velocity, w1, l0)
     # Stage 2, at h: x2 = l0 + (1 - gamma) h V1 + gamma h V2; the step ends there (stiffly accurate).
     p1 = 0.0
     w2 = w0
@@ -309,12 +310,12 @@ def _sdirk2(law, p, h, a0, a1, a2, l0, w0, mt_length, mt_velocity):
         w2 = w0 + h * p1
     base = l0 + (1.0 - GAMMA) * h * v1
     guess = x1 + (1.0 - GAMMA) * h * v1
-    x2, v2, _ = _stage(law, p, base, gh, a2, mt_length + h * mt_velocity, w2, guess, slope)
+    x2, v2 = _stage(law, p, base, gh, a2, mt_length + h * mt_velocity, w2, guess)
     if _at_cap(law, p, v2):
         # Stage 1's mean speed carried a transient that stage 2 could cancel only beyond the law's
         # speed cap (a tendon far from its balance, or going slack): the linear theory behind
         # L-stability fails there, and a backward-Euler step from stage 1 lands instead.
-        x2 = _stage(law, p, x1, (1.0 - GAMMA) * h, a2, mt_length + h * mt_velocity, w2, x1, 0.0)[0]
+        x2 = _stage(law, p, x1, (1.0 - GAMMA) * h, a2, mt_length + h * mt_velocity, w2, x1)[0]
     if deactivation:
         _, force, shortening, _ = fiber_velocity_kernel(law, p, x2, a2, mt_length + h * mt_velocity, w2)
         w2 = w0 + h * ((1.0 - GAMMA) * p1 + GAMMA * muscle.shortening_work_rate_kernel(force, shortening))
