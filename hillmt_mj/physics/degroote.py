@@ -67,7 +67,8 @@ def _gaussian_like(x, b1, b2, b3, b4):
     """(value, slope in x) of the header's calcGaussianLikeCurve (the supplement's denominator, squared)."""
     d = b3 + b4 * x
     y = b1 * math.exp(-0.5 * (x - b2) * (x - b2) / (d * d))
-    return y, -y * (x - b2) / (d * d) * (1.0 - b4 * (x - b2) / d)
+    q = (x - b2) / d
+    return y, -y * q * (1.0 - b4 * q) / d
 
 
 @_kernel
@@ -119,11 +120,14 @@ def force_velocity_kernel(velocity_norm):
     return _D1 * math.log(t + math.sqrt(t * t + 1.0)) + _D4
 
 
+#: d f_V / d v = FORCE_VELOCITY_SLOPE / sqrt(t^2 + 1), t = `force_velocity_argument_kernel(v)` (d1 d2 > 0).
+FORCE_VELOCITY_SLOPE = _D1 * _D2
+
+
 @_kernel
-def force_velocity_slope_kernel(velocity_norm):
-    """d f_V / d v (1) at v (`force_velocity_kernel`): d1 d2 / sqrt((d2 v + d3)^2 + 1), > 0."""
-    t = _D2 * velocity_norm + _D3
-    return _D1 * _D2 / math.sqrt(t * t + 1.0)
+def force_velocity_argument_kernel(velocity_norm):
+    """t = d2 v + d3 (1): f_V = d1 asinh(t) + d4, so d f_V / d v = d1 d2 / sqrt(t^2 + 1)."""
+    return _D2 * velocity_norm + _D3
 
 
 @_kernel

@@ -211,16 +211,19 @@ def fiber_rate_kernel(
     if abs(velocity) < MAX_SPEED_NORM:
         # d/dL of the balance active f_V(v) + damping v = residual, L the fibre length:
         # sin(alpha) = h / L gives d cos / dL = sin^2 / (L cos), so d l_T / dL = -1 / (L_s cos).
-        cos_slope = (1.0 - cos_alpha * cos_alpha) / (fiber * cos_alpha)
-        residual_slope = (
-            -tendon_slope / (tendon_slack_length * cos_alpha * cos_alpha)
-            - tendon_force * cos_slope / (cos_alpha * cos_alpha)
-            - passive_slope / optimal_fiber_length
-        )
+        # Arranged for few divisions: this is the inner loop of `unit_step`'s Newton solve.
+        sin_squared = 1.0 - cos_alpha * cos_alpha
+        along = tendon_slope / tendon_slack_length + tendon_force * sin_squared / (fiber * cos_alpha)
+        tendon_slope = along / (cos_alpha * cos_alpha)
+        # f_V(v) is residual / active exactly without damping; d f_V / dv = d1 d2 / sqrt(t^2 + 1).
         multiplier = residual / active if damping == 0.0 else degroote.force_velocity_kernel(velocity)
-        active_slope = floor * active_fl_slope / optimal_fiber_length
-        stiffness = active * degroote.force_velocity_slope_kernel(velocity) + damping
-        slope = v_max * (residual_slope - multiplier * active_slope) / stiffness
+        length_slope = (passive_slope + multiplier * floor * active_fl_slope) / optimal_fiber_length
+        root = math.sqrt(1.0 + degroote.force_velocity_argument_kernel(velocity) ** 2)
+        balance_slope = -v_max * (tendon_slope + length_slope)
+        if damping == 0.0:
+            slope = balance_slope * root / (active * degroote.FORCE_VELOCITY_SLOPE)
+        else:
+            slope = balance_slope / (active * degroote.FORCE_VELOCITY_SLOPE / root + damping)
     return velocity * v_max, f_max * tendon_force, slope
 
 
