@@ -25,6 +25,7 @@ import hillmt_mj
 from hillmt_mj.control import plan as plan_lib
 from hillmt_mj.model import pulley
 from hillmt_mj.params import Muscle, Params
+from hillmt_mj.physics import muscle as muscle_lib
 from hillmt_mj.physics import unit_law, unit_step
 from hillmt_mj.sim import mjstep, resolution
 from hillmt_mj.testing import assert_unit_matches_reference
@@ -114,6 +115,86 @@ def test_a_tendon_stiff_beyond_any_step_lands_on_its_force_balance_in_one_step()
     assert force == pytest.approx(PAPER.f_max_N * a, rel=2e-3)
     assert x == pytest.approx(balance, abs=1e-10)
     assert work == 0.0
+
+
+def _degroote_block(*, pennation_rad, passive_curve="degroote2016"):
+    fields = {"pennation_at_optimal_rad": pennation_rad, "passive_curve": passive_curve}
+    model = _tendon_model(Muscle(**{**DEGROOTE.__dict__, **fields}))
+    plan = _plan(model)
+    return int(plan.laws[0]), plan.blocks[0].copy()
+
+
+@pytest.mark.parametrize("passive_curve", ["degroote2016", "mujoco"])
+@pytest.mark.parametrize("pennation_rad", [0.0, 0.3])
+def test_de_groote_s_rate_slope_is_its_finite_difference_and_its_bias_its_force(pennation_rad, passive_curve):
+    """The closed-form d rate / d fibre length against a central difference, taut and slack, both limbs,
+    on either passive curve (MuJoCo's: its quadratic and its line, both C1, from 1 L_opt to its knee)."""
+    law, p = _degroote_block(pennation_rad=pennation_rad, passive_curve=passive_curve)
+    l_opt, slack = p[unit_step.LAW + 2], p[unit_step.LAW + 3]
+    mt0 = p[unit_step.LAW + 14] * math.cos(pennation_rad) + slack
+    kernel, checked = unit_step.fiber_velocity_kernel, 0
+    for activation in (0.02, 0.4, 1.0):
+        for mt_stretch in (-0.01, 0.004, 0.03):  # the tendon slack, then taut
+            for change in np.linspace(-0.3, 0.3, 9) * l_opt:  # ascending limb to descending
+                mt_length = mt0 + mt_stretch * slack
+                rate, force, _, slope = unit_step.fiber_velocity_kernel(
+                    law, p, change, activation, mt_length, 0.0
+                )
+                assert -unit_step.bias_kernel(law, p, change, activation, mt_length, 0.0) == force
+                if abs(rate) >= 0.999 * unit_law.MAX_SPEED_NORM * p[unit_step.LAW + 1]:
+                    assert slope == 0.0  # at a speed cap the rate does not move
+                    continue
+                step = 1e-7 * l_opt
+                up = kernel(law, p, change + step, activation, mt_length, 0.0)[0]
+                down = kernel(law, p, change - step, activation, mt_length, 0.0)[0]
+                assert slope == pytest.approx((up - down) / (2.0 * step), rel=1e-5, abs=1e-6)
+                checked += 1
+    assert checked > 30
+
+
+@pytest.mark.parametrize("force_length", [False, True], ids=["paper", "thelen_force_length"])
+def test_the_paper_law_s_rate_slope_is_its_finite_difference(force_length):
+    """Eq. 8's inverse through the SEE force and the capacity, both branches, against a central difference."""
+    law, p = _paper_block()
+    e = unit_step.EXTENSIONS
+    if force_length:  # Thelen's f_L in the capacity: it moves with the CE length too
+        p[e], p[e + 1], p[e + 2], p[e + 3] = 1.0, 0.02, 0.45, 1.0
+    k, f_max = p[unit_step.STIFFNESS], p[unit_step.F_MAX]
+    kernel, checked = unit_step.fiber_velocity_kernel, 0
+    for activation in (0.05, 0.5, 1.5):
+        for ratio in (0.1, 0.6, 0.95, 1.2, 1.7, 1.83):  # shortening, lengthening, past the cap
+            for change in (-2e-3, 0.0, 2e-3):
+                stretch = ratio * f_max * activation / k
+                mt_length = p[unit_step.MT_REST] + change + stretch
+                rate, _, _, slope = kernel(law, p, change, activation, mt_length, 0.0)
+                if rate >= 0.999 * muscle_lib.MAX_LENGTHENING_SPEED * p[unit_step.V_MAX]:
+                    assert slope == 0.0
+                    continue
+                step = 1e-6 * stretch
+                up = kernel(law, p, change + step, activation, mt_length, 0.0)[0]
+                down = kernel(law, p, change - step, activation, mt_length, 0.0)[0]
+                assert slope == pytest.approx((up - down) / (2.0 * step), rel=1e-5)
+                assert slope < 0.0
+                checked += 1
+    assert checked > 40
+
+
+def test_a_stage_lands_within_its_tolerance_of_the_force_balance():
+    """Each stage's iterate, the ones taken without a last law evaluation included: |g| <= 1e-10 bracket."""
+    rng = np.random.default_rng(0)
+    law, p = _degroote_block(pennation_rad=0.2)
+    shortening, lengthening = unit_step._speed_caps(law, p)
+    l_opt, slack = p[unit_step.LAW + 2], p[unit_step.LAW + 3]
+    mt0 = p[unit_step.LAW + 14] * math.cos(0.2) + slack
+    for _ in range(300):
+        gh = unit_step.GAMMA * rng.choice([1e-4, 2e-3, 1e-2])
+        base, activation = rng.uniform(-0.2, 0.2) * l_opt, rng.uniform(0.0, 1.0)
+        mt_length = mt0 + rng.uniform(-0.01, 0.04) * slack
+        x, v = unit_step._stage(law, p, base, gh, activation, mt_length, 0.0, base)
+        tolerance = 1e-10 * gh * (shortening + lengthening)
+        assert abs(x - base - gh * v) <= tolerance  # the V it returns
+        law_v = unit_step.fiber_velocity_kernel(law, p, x, activation, mt_length, 0.0)[0]
+        assert abs(x - base - gh * law_v) <= tolerance  # the law's own V there
 
 
 def _fibre_error(law, p, n_steps, *, t_end=0.02, u=1.0, a0=1.5, mt_velocity=-0.02, l0=-2e-4):

@@ -42,28 +42,41 @@ _kernel = numba.njit(cache=True, nogil=True, error_model="numpy")
 
 
 @_kernel
-def mujoco_force_kernel(fiber_length_norm, lmax, fpmax):
-    """MuJoCo's muscle passive force over F_max (1) at l = L_f / L_opt (`mju_muscleBias`, less -force)."""
+def mujoco_force_and_slope_kernel(fiber_length_norm, lmax, fpmax):
+    """MuJoCo's muscle passive force over F_max (1) at l = L_f / L_opt (`mju_muscleBias`, less -force),
+    and its slope d f / d l (1)."""
     knee = 0.5 * (1.0 + lmax)
     if fiber_length_norm <= 1.0:
-        return 0.0
+        return 0.0, 0.0
     if fiber_length_norm <= knee:
         x = (fiber_length_norm - 1.0) / (knee - 1.0)
-        return fpmax * 0.5 * x * x
+        return fpmax * 0.5 * x * x, fpmax * x / (knee - 1.0)
     x = (fiber_length_norm - knee) / (knee - 1.0)
-    return fpmax * (0.5 + x)
+    return fpmax * (0.5 + x), fpmax / (knee - 1.0)
 
 
 @_kernel
-def force_kernel(fiber_length_norm, curve, strain_at_one_norm_force, lmax, fpmax):
-    """The passive fibre force over F_max (1) at l = L_f / L_opt, by the unit's curve (DEGROOTE, MUJOCO).
+def mujoco_force_kernel(fiber_length_norm, lmax, fpmax):
+    """MuJoCo's muscle passive force over F_max (1) at l = L_f / L_opt (`mju_muscleBias`, less -force)."""
+    return mujoco_force_and_slope_kernel(fiber_length_norm, lmax, fpmax)[0]
+
+
+@_kernel
+def force_and_slope_kernel(fiber_length_norm, curve, strain_at_one_norm_force, lmax, fpmax):
+    """(f_PE (1), d f_PE / d l (1)) at l = L_f / L_opt, by the unit's curve (DEGROOTE, MUJOCO).
 
     strain_at_one_norm_force is De Groote's (unused by MuJoCo's); lmax and
     fpmax MuJoCo's (unused by De Groote's).
     """
     if curve == MUJOCO:
-        return mujoco_force_kernel(fiber_length_norm, lmax, fpmax)
-    return degroote.passive_force_length_kernel(fiber_length_norm, strain_at_one_norm_force)
+        return mujoco_force_and_slope_kernel(fiber_length_norm, lmax, fpmax)
+    return degroote.passive_force_length_and_slope_kernel(fiber_length_norm, strain_at_one_norm_force)
+
+
+@_kernel
+def force_kernel(fiber_length_norm, curve, strain_at_one_norm_force, lmax, fpmax):
+    """The passive fibre force over F_max (1) at l = L_f / L_opt (`force_and_slope_kernel`'s force)."""
+    return force_and_slope_kernel(fiber_length_norm, curve, strain_at_one_norm_force, lmax, fpmax)[0]
 
 
 def curve_parameters(m) -> tuple[float, float, float]:

@@ -148,7 +148,7 @@ def rates_kernel(
             passive_strain) or `passive.MUJOCO` (MuJoCo's muscle's, with
             passive_lmax and passive_fpmax, both (1)).
     """
-    fiber_rate, force = fiber_rate_kernel(
+    fiber_rate, force, _ = fiber_rate_kernel(
         mt_length, activation, fiber_change, f_max, v_max, optimal_fiber_length, tendon_slack_length,
         tendon_stiffness, passive_strain, pennation_at_optimal, damping, min_activation, fiber_length0,
         mt_offset, passive_curve, passive_lmax, passive_fpmax,
@@ -197,24 +197,55 @@ def fiber_rate_kernel(
     passive_lmax,
     passive_fpmax,
 ):
-    """A De Groote unit's (fibre lengthening rate (m/s), MT force (N)) from the force balance.
+    """A De Groote unit's (fibre lengthening rate (m/s), MT force (N), the rate's slope (1/s)).
 
-    The arguments are `rates_kernel`'s, less the excitation and the activation law's.
+    The rate from the force balance; its slope is d rate / d fiber_change at
+    the MT length and activation held, in closed form from the curves' own
+    slopes (0 at the speed caps), for `unit_step`'s Newton solve. The
+    arguments are `rates_kernel`'s, less the excitation and the activation law's.
     """
     fiber = fiber_length0 + fiber_change
     mt_length = mt_length + mt_offset
     length_norm = fiber / optimal_fiber_length
     cos_alpha = degroote.cos_pennation_kernel(fiber, optimal_fiber_length, pennation_at_optimal)
     tendon_norm = (mt_length - fiber * cos_alpha) / tendon_slack_length
-    tendon_force = degroote.tendon_force_length_kernel(tendon_norm, tendon_stiffness)
-    residual = tendon_force / cos_alpha - passive.force_kernel(
+    tendon_force, tendon_slope = degroote.tendon_force_length_and_slope_kernel(tendon_norm, tendon_stiffness)
+    passive_force, passive_slope = passive.force_and_slope_kernel(
         length_norm, passive_curve, passive_strain, passive_lmax, passive_fpmax
     )
-    active = muscle.maximum_kernel(activation, min_activation) * degroote.active_force_length_kernel(
-        length_norm
-    )
+    residual = tendon_force / cos_alpha - passive_force
+    floor = muscle.maximum_kernel(activation, min_activation)
+    active_fl, active_fl_slope = degroote.active_force_length_and_slope_kernel(length_norm)
+    active = floor * active_fl
     velocity = fiber_velocity_norm_kernel(residual, active, damping)
-    return velocity * v_max, f_max * tendon_force
+    slope = 0.0
+    if abs(velocity) < MAX_SPEED_NORM:
+        # d/dL of the balance active f_V(v) + damping v = residual, L the fibre length:
+        # sin(alpha) = h / L gives d cos / dL = sin^2 / (L cos), so d l_T / dL = -1 / (L_s cos).
+        # Arranged for few divisions: this is the inner loop of `unit_step`'s Newton solve.
+        sin_squared = 1.0 - cos_alpha * cos_alpha
+        along = tendon_slope / tendon_slack_length + tendon_force * sin_squared / (fiber * cos_alpha)
+        tendon_slope = along / (cos_alpha * cos_alpha)
+        # f_V(v) is residual / active exactly without damping; d f_V / dv = d1 d2 / sqrt(t^2 + 1).
+        multiplier = residual / active if damping == 0.0 else degroote.force_velocity_kernel(velocity)
+        length_slope = (passive_slope + multiplier * floor * active_fl_slope) / optimal_fiber_length
+        root = math.sqrt(1.0 + degroote.force_velocity_argument_kernel(velocity) ** 2)
+        balance_slope = -v_max * (tendon_slope + length_slope)
+        if damping == 0.0:
+            slope = balance_slope * root / (active * degroote.FORCE_VELOCITY_SLOPE)
+        else:
+            slope = balance_slope / (active * degroote.FORCE_VELOCITY_SLOPE / root + damping)
+    return velocity * v_max, f_max * tendon_force, slope
+
+
+@_kernel
+def tendon_force_kernel(mt_length, fiber_change, f_max, optimal_fiber_length, tendon_slack_length,
+                        tendon_stiffness, pennation_at_optimal, fiber_length0, mt_offset):  # fmt: skip
+    """A De Groote unit's MT force (N): `fiber_rate_kernel`'s, without the force balance."""
+    fiber = fiber_length0 + fiber_change
+    cos_alpha = degroote.cos_pennation_kernel(fiber, optimal_fiber_length, pennation_at_optimal)
+    tendon_norm = (mt_length + mt_offset - fiber * cos_alpha) / tendon_slack_length
+    return f_max * degroote.tendon_force_length_kernel(tendon_norm, tendon_stiffness)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
