@@ -52,7 +52,8 @@ PUBLISHED = (
      "partly: the drag's mean over the extension (no wake)", 0.0577, 0.0843,
      "kick_mean_foot_thrust_N", 1.0, False, None),
     ("largest kick-averaged thrust per foot (N)", "up to 0.264", "Johansson & Lauder 2004, *Rana pipiens*",
-     "the largest kick-averaged thrust, as issue 41 reads it (not re-read here)",
+     "the largest of the wake-derived thrusts whose mean is the row above (abstract: \"maximum thrust"
+     " calculated was 264 mN foot−1\"); how each is averaged over the kick not read",
      "partly: the drag's mean over the extension", 0.0, 0.264, "kick_mean_foot_thrust_N", 1.0, False,
      None),
     ("mean thrust over the leg's extension (N)", "0.10 ± 0.04",
