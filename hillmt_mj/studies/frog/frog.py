@@ -491,4 +491,5 @@ PAPER_CHECK = dict(
     strokes=1,
     period_s=0.6,
     plantaris_path=False,
+    added_mass="rigid",  # the paper's 3 g virtual mass, rigid
 )

@@ -149,6 +149,9 @@ class ImplicitReaction:
         self.shed = shed
         self.sample_every = sample_every
         self.sites = foot_sites(model)
+        # Each web's chain of dofs, root to foot: the left and right feet's sums then run over the
+        # same terms in the same order, so that a mirrored frog's two feet stay equal to the bit.
+        self.chains = [chain_dofs(model, site) for site in self.sites]
         self._jacp = [np.zeros((3, model.nv)) for _ in self.sites]
         self._jdot = [np.zeros((3, model.nv)) for _ in self.sites]
         #: sample index -> each foot's force (N, world frame, shape (2, 3)) at that sample's step start.
@@ -159,37 +162,59 @@ class ImplicitReaction:
         d.qfrc_applied[:] = pushes
         mujoco.mj_fwdAcceleration(m, d)
         mujoco.mj_fwdConstraint(m, d)
-        return np.array([n @ (j @ d.qacc) for j, n in zip(self._jacp, normals, strict=True)]) + bias
+        return np.array(
+            [n @ (j[:, c] @ d.qacc[c]) for j, n, c in zip(self._jacp, normals, self.chains, strict=True)]
+        ) + np.asarray(bias)
 
-    def solve(self, m: mujoco.MjModel, d: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _spread(self, m, parts) -> np.ndarray:
+        """sum_i J_i' n_i f_i (nv) from each foot's parts, J_i' n_i f_i over its chain."""
+        out = np.zeros(m.nv)
+        for c, part in zip(self.chains, parts, strict=True):
+            out[c] += part
+        return out
+
+    def solve(self, m: mujoco.MjModel, d: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, list]:
         """(f, n, J'n): each foot's force along its normal (N), f_i = -m_a n_i . a_i (class docstring),
-        its normal (world) and J_i' n_i (nv); leaves d.qfrc_applied 0."""
+        its normal (world) and J_i' n_i over its chain; leaves d.qfrc_applied 0."""
         normals, bias, pulls, speeds = [], [], [], []
         for i, site in enumerate(self.sites):
             jacp, jdot, n = _point_terms(m, d, site, self._jacp[i], self._jdot[i])
+            c = self.chains[i]
             normals.append(n)
-            bias.append(float(n @ (jdot @ d.qvel)))
-            pulls.append(jacp.T @ n)
-            speeds.append(float(n @ (jacp @ d.qvel)))
-        bias, pulls = np.array(bias), np.array(pulls)
+            bias.append(float(n @ (jdot[:, c] @ d.qvel[c])))
+            pulls.append(jacp[0, c] * n[0] + jacp[1, c] * n[1] + jacp[2, c] * n[2])
+            speeds.append(float(n @ (jacp[:, c] @ d.qvel[c])))
         mujoco.mj_fwdActuation(m, d)
         b0 = self._along(m, d, np.zeros(m.nv), normals, bias)
-        response = np.empty((len(self.sites), len(self.sites)))
+        feet = len(self.sites)
+        response = np.empty((feet, feet))
         if d.nefc == 0:  # no constraint answers: the response is the mass matrix's alone, n J M^-1 J' n
-            solved = np.empty_like(pulls)
-            mujoco.mj_solveM(m, d, solved, pulls)
-            response[:] = pulls @ solved.T
+            solved = np.empty((feet, m.nv))
+            mujoco.mj_solveM(
+                m,
+                d,
+                solved,
+                np.array(
+                    [
+                        self._spread(m, [p if k == j else 0.0 * p for k, p in enumerate(pulls)])
+                        for j in range(feet)
+                    ]
+                ),
+            )
+            for i, (p, c) in enumerate(zip(pulls, self.chains, strict=True)):
+                response[i] = [float(p @ solved[j, c]) for j in range(feet)]
         else:
-            for j in range(len(self.sites)):
-                response[:, j] = (self._along(m, d, PROBE_N * pulls[j], normals, bias) - b0) / PROBE_N
-        free = np.ones(len(self.sites), dtype=bool)
-        f = np.zeros(len(self.sites))
-        for _ in range(len(self.sites) + 1):
-            k = np.flatnonzero(free)
+            for j in range(feet):
+                push = self._spread(m, [PROBE_N * p if k == j else 0.0 * p for k, p in enumerate(pulls)])
+                response[:, j] = (self._along(m, d, push, normals, bias) - b0) / PROBE_N
+        free = np.ones(feet, dtype=bool)
+        f = np.zeros(feet)
+        for _ in range(feet + 1):
             f[:] = 0.0
-            if len(k):
-                system = np.eye(len(k)) + self.added_mass_kg * response[np.ix_(k, k)]
-                f[k] = np.linalg.solve(system, -self.added_mass_kg * b0[k])
+            k = np.flatnonzero(free)
+            f[k] = _solve_mirrored(
+                np.eye(len(k)) + self.added_mass_kg * response[np.ix_(k, k)], -self.added_mass_kg * b0[k]
+            )
             pushing_on = free & (f * np.array(speeds) > 0.0)
             if not self.shed or not pushing_on.any():
                 break
@@ -201,7 +226,7 @@ class ImplicitReaction:
         if m.nv != self.model.nv:
             return  # another model under the same Controller: not the frog's
         f, normals, pulls = self.solve(m, d)
-        d.qfrc_applied[:] = pulls.T @ f
+        d.qfrc_applied[:] = self._spread(m, [p * fi for p, fi in zip(pulls, f, strict=True)])
         #: The last evaluation's forces (N, world, (2, 3)) and whether a constraint answered the probes.
         self.last, self.constrained = f[:, None] * normals, d.nefc > 0
         # RK4 calls at t, t + h/2 (twice) and t + h; a step's own start comes last at its time.
@@ -219,6 +244,30 @@ class ImplicitReaction:
         if missing:
             raise ValueError(f"no acceleration reaction logged at sample {missing[0]}")
         return np.stack([self.log[k] for k in range(n)])
+
+
+def chain_dofs(m: mujoco.MjModel, site: int) -> np.ndarray:
+    """The dofs a site moves with, root to the site's body (MuJoCo's dof tree)."""
+    body = m.site_bodyid[site]
+    while m.body_dofnum[body] == 0 and body > 0:
+        body = m.body_parentid[body]
+    dof, chain = m.body_dofadr[body] + m.body_dofnum[body] - 1, []
+    while dof >= 0:
+        chain.append(int(dof))
+        dof = m.dof_parentid[dof]
+    return np.array(chain[::-1], dtype=int)
+
+
+def _solve_mirrored(a: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """a x = r for up to two unknowns by Cramer's rule: swapping them swaps x exactly (a mirrored frog)."""
+    if len(r) == 0:
+        return np.zeros(0)
+    if len(r) == 1:
+        return r / a[0, 0]
+    if len(r) == 2:
+        det = a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0]
+        return np.array([a[1, 1] * r[0] - a[0, 1] * r[1], a[0, 0] * r[1] - a[1, 0] * r[0]]) / det
+    return np.linalg.solve(a, r)
 
 
 def consistency(m: mujoco.MjModel, d: mujoco.MjData, forces: np.ndarray, *, added_mass_kg: float) -> float:
