@@ -171,7 +171,7 @@ def run(out_dir, *, progress=print, with_timing: bool = True) -> Outcome:
         _write_frame(folder, name, load_frames[index])
     if with_timing:
         progress("crosscheck: timing the 45 loads as whole processes")
-        folder.write(TIMING_CSV, timing.measure().to_csv(index=False, float_format="%.6g"))
+        folder.write(TIMING_CSV, timing.measure(repeats=3).to_csv(index=False, float_format="%.6g"))
     write_report(out)
     return Outcome(prescribed, loads)
 
