@@ -360,11 +360,15 @@ def test_swim_video_is_written_and_rendering_does_not_change_the_run(tmp_path):
 def test_swim_video_without_gl_is_one_line_and_exit_2(tmp_path):
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     env["MUJOCO_GL"] = "glfw"  # needs a display, which this environment no longer has
-    done = _hillmt("swim", "--strokes", "1", "--video", str(tmp_path / "k.mp4"), env=env)
+    trace = tmp_path / "t.csv"
+    done = _hillmt(
+        "swim", "--strokes", "1", "--video", str(tmp_path / "k.mp4"), "--trace", str(trace), env=env
+    )
     if done.returncode == 0:
         pytest.skip("GLFW found a display here: no way to take GL away")
     assert done.returncode == 2, done.stderr
     assert done.stderr.count("\n") == 1 and "no offscreen OpenGL" in done.stderr
+    assert not trace.exists()  # refused before the swim, whose trace is written first
 
 
 def test_the_drawn_unit_of_the_pulley_scene_changes_no_physics():

@@ -34,6 +34,8 @@ def cmd_swim(args) -> int:
             f"--period {args.period:g}: the frog swims only at {period_study.served_text()}"
             " (docs/frog/periods.csv: there every stroke after the first moves it forward)"
         )
+    if args.video:
+        _render("probe")  # no offscreen OpenGL: refused now, not after the swim
     swim = frog.simulate(condition)
     summary = outputs.summary(swim)
     if args.trace:
@@ -101,9 +103,7 @@ def _line(label: str, value) -> None:
 
 
 def _render_video(swim, path):
-    """Render in a child process (studies.frog.render), whose MUJOCO_GL is set before MuJoCo loads."""
-    import os
-    import subprocess
+    """Render the swim into path (`_render`'s child process)."""
     import tempfile
 
     from hillmt_mj.studies.frog import render
@@ -111,21 +111,27 @@ def _render_video(swim, path):
     with tempfile.TemporaryDirectory() as tmp:
         run_file = pathlib.Path(tmp) / "run.npz"
         render.save_run(swim, run_file)
-        done = subprocess.run(
-            [
-                sys.executable,
-                "-m",
-                "hillmt_mj.studies.frog.render",
-                "video",
-                "--run",
-                str(run_file),
-                "--out",
-                str(path),
-            ],
-            env={**os.environ, "MUJOCO_GL": render.gl_backend()},
-            capture_output=True,
-            text=True,
-        )
+        _render("video", "--run", str(run_file), "--out", str(path))
+
+
+def _render(*args: str) -> None:
+    """Run studies.frog.render in a child process, whose MUJOCO_GL is set before MuJoCo loads.
+
+    Raises:
+        UsageError: the child's one-line refusal (exit 2: no offscreen OpenGL, say).
+        RuntimeError: it failed otherwise.
+    """
+    import os
+    import subprocess
+
+    from hillmt_mj.studies.frog import render
+
+    done = subprocess.run(
+        [sys.executable, "-m", "hillmt_mj.studies.frog.render", *args],
+        env={**os.environ, "MUJOCO_GL": render.gl_backend()},
+        capture_output=True,
+        text=True,
+    )
     if done.returncode == EXIT_USAGE:
         lines = done.stderr.strip().splitlines() or ["rendering failed"]
         raise UsageError(lines[-1].removeprefix("hillmt: error: "))

@@ -249,12 +249,19 @@ def main(argv=None) -> int:
     sub = parser.add_subparsers(dest="command", required=True)
     stills = sub.add_parser("stills", help="docs/frog/frog.png and docs/pulley.png under --out")
     stills.add_argument("--out", required=True, metavar="DIR")
+    sub.add_parser(
+        "probe", help="open an offscreen renderer and close it: exit 2 with the reason if none opens"
+    )
     video = sub.add_parser("video", help="render a swim saved by hillmt swim")
     video.add_argument("--run", required=True, metavar="RUN.npz")
     video.add_argument("--out", required=True, metavar="FILE.mp4")
     args = parser.parse_args(argv)
     try:
-        if args.command == "stills":
+        if args.command == "probe":
+            import mujoco
+
+            open_renderer(mujoco.MjModel.from_xml_string("<mujoco/>"), size=(16, 16)).close()
+        elif args.command == "stills":
             out = pathlib.Path(args.out)
             (out / "frog").mkdir(parents=True, exist_ok=True)
             frog_still(out / "frog" / "frog.png")
