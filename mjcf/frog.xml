@@ -153,9 +153,7 @@
               <joint name="frog_left_tmt" axis="0 0 1" ref="-0.5236" springref="-0.5236" range="-0.6981 0"/>
               <!-- 3 g (kg): 0.525 g of foot, a uniform 33 x 15 mm plate, and its 2.475 g of
                    added mass at the web's centre of pressure (0.6 of the foot's length), making
-                   the paper's 3 g virtual mass; kg m^2 about the centre of both. By default
-                   frog.build_spec takes the 2.475 g out: the water's acceleration reaction
-                   along the web's normal carries it (hillmt_mj/studies/frog/water.py). -->
+                   the paper's 3 g virtual mass; kg m^2 about the centre of both. -->
               <inertial pos="0.0192225 0 0" mass="0.003" diaginertia="1.0e-8 6.2204e-8 5.2360e-8"/>
               <geom name="frog_left_web" class="frog_web" contype="2" conaffinity="9" size="0.0165 0.0006 0.0075" pos="0.0165 0 0"/>
               <!-- The web's centre of pressure, its blade element's normal along local y. -->

@@ -209,7 +209,6 @@ def test_the_held_body_does_not_move(fixed):
         assert not d.xpos[torso].any()
     summary = outputs.summary(fixed)
     assert summary["body_displacement_m"] == 0.0 and summary["body_peak_speed_m_per_s"] == 0.0
-    assert summary["torso_peak_speed_over_run_m_per_s"] == 0.0
 
 
 @pytest.mark.parametrize("ema", [0.07, pytest.param(0.05, marks=pytest.mark.slow)])
@@ -290,15 +289,10 @@ def test_swim_json_trace_and_plot(tmp_path):
         "end_s",
         "displacement_m",
         "peak_speed_m_per_s",
-        "torso_peak_speed_m_per_s",
         "thrust_impulse_N_s",
     }
     speed = out["body_peak_speed_m_per_s"]
     assert out["body_peak_speed_body_lengths_per_s"] == pytest.approx(speed / out["body_length_m"])
-    # The summary's speed is the stroke's under Richards 2008's definition, after the first stroke:
-    # not the torso's fastest over the run, which the recovery's rebound sets.
-    assert speed == out["validation"]["com_peak_speed_m_per_s"]
-    assert out["torso_peak_speed_over_run_m_per_s"] > speed
     frame = pd.read_csv(trace)
     assert frame["body_x_m"].iloc[-1] == pytest.approx(out["body_displacement_m"], rel=1e-8)
     assert plot.stat().st_size > 0

@@ -88,17 +88,13 @@ def test_the_resting_tones_flex_every_leg_joint_in_the_start_pose(on_path, ema):
 def test_the_gait_does_not_hang_on_the_flexor_tone_ratio(ratio):
     # anatomy.FLEXOR_TONE_RATIO is a qualitative assumption (the flexors hold the glide's pose),
     # not a tuned number: over 1.5-3 every stroke moves the body forward with no contact. With
-    # equal tones and the feet's rigid 3 g (the model it was chosen on) nothing holds the pose,
-    # the ankle unfolds in the glide, and stroke 2 goes back; with the water's reaction (issue 41,
-    # the default) every stroke goes forward even so (measured; why, not examined).
+    # equal tones nothing holds the pose, the ankle unfolds in the glide, and stroke 2 goes back.
     from hillmt_mj.studies.frog import gait
 
     swim = frog.simulate(frog.Frog(flexor_tone_ratio=ratio))
     forward = [s["forward"] for s in strokes.power_strokes(swim)]
     if ratio == 1.0:
-        assert all(forward), forward
-        rigid = frog.simulate(frog.Frog(flexor_tone_ratio=ratio, added_mass="rigid"))
-        assert [s["forward"] for s in strokes.power_strokes(rigid)] == [True, False, True]
+        assert forward == [True, False, True]
     else:
         assert all(forward), forward
         assert gait.contacts_summary(swim)["worst_contact_to_thrust_ratio"] == 0.0

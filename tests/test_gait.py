@@ -288,14 +288,15 @@ def test_the_masses_sum_as_in_the_xml_and_the_real_frog_is_30_g(swim):
     in_file = sum(float(e.get("mass")) for e in root.iter("inertial"))
     armature = {e.get("name"): float(e.get("armature")) for e in root.iter("joint") if e.get("armature")}
     mass = gait.masses(swim)
+    assert mass["model_mass_kg"] == pytest.approx(in_file, rel=1e-12)
     assert mass["added_mass_kg"] == {
         "feet": pytest.approx(2 * 2.475e-3, rel=1e-12),
         "torso_x": armature["frog_x"],
     }
-    # The file's feet carry their water (the rigid frog's); the default takes it out, as the water's.
-    assert mass["model_mass_kg"] == pytest.approx(in_file - mass["added_mass_kg"]["feet"], rel=1e-12)
     assert mass["body_mass_kg"] == pytest.approx(0.030, rel=1e-12)
-    assert mass["model_mass_kg"] == pytest.approx(mass["body_mass_kg"], rel=1e-12)
+    assert mass["model_mass_kg"] - mass["added_mass_kg"]["feet"] == pytest.approx(
+        mass["body_mass_kg"], rel=1e-12
+    )
 
 
 def test_contacts_are_mirror_symmetric_and_none_without_contacts(swim):

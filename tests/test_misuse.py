@@ -423,12 +423,8 @@ def test_swim_help_names_the_periods_its_refusal_allows(capsys):
     shown = hillmt("swim", "--help")
     assert shown.returncode == 0
     assert f"within {served}: the periods the frog swims at" in " ".join(shown.stdout.split())
-    below = f"{period_study.SERVED_PERIODS_S[0] - 0.02:g}"  # just short of the served range
-    assert cli.main(["swim", "--period", below]) == 2
-    err = capsys.readouterr().err
-    assert served in err  # the served range, or the published one where every period is served
-    if period_study.SERVED_PERIODS_S[0] > min(period_study.PERIODS_S):
-        assert f"--period {below}: the frog swims only at {served}" in err
+    assert cli.main(["swim", "--period", "0.25"]) == 2
+    assert f"--period 0.25: the frog swims only at {served}" in capsys.readouterr().err
 
 
 def test_a_plot_path_without_an_extension_is_written_as_given(tmp_path):
@@ -523,10 +519,10 @@ def _fake_study(monkeypatch, calls):
         row = {"ema": ema, "body": body, "x": 0.1 + ema}
         return {"row": row, "strokes": [{"ema": ema, "stroke": 1}]}, tuple(written)
 
-    def joints(ema, body, **options):  # the joints' swim, and the feet's other added masses'
-        kind = options.get("added_mass")
-        calls.append(("reaction", kind) if kind else ("joints",))
-        return ({"ema": ema, "strokes": options.get("strokes", 3), "added_mass": kind or "shed"},)
+    def joints(ema, body, **options):  # the joints' swim, and the feet's acceleration reaction's
+        reaction = options.get("acceleration_reaction", False)
+        calls.append(("reaction",) if reaction else ("joints",))
+        return ({"ema": ema, "strokes": options.get("strokes", 3), "reaction": reaction},)
 
     def period(period_s):
         calls.append(("period", period_s))
@@ -544,7 +540,7 @@ def _fake_study(monkeypatch, calls):
 
 def test_a_stopped_swim_study_resumes_from_its_finished_steps(tmp_path, monkeypatch):
     # Item 9: the study runs past 5 min, and a stopped one started over.
-    from hillmt_mj.studies.frog import frog_study, steps
+    from hillmt_mj.studies.frog import steps
 
     calls = []
     run = _fake_study(monkeypatch, calls)
@@ -552,7 +548,7 @@ def test_a_stopped_swim_study_resumes_from_its_finished_steps(tmp_path, monkeypa
     run(whole)
     tables = {p.name: p.read_bytes() for p in whole.iterdir()}
     assert steps.STEPS_FILE not in tables  # a finished study leaves no record
-    assert len(calls) == 4 + 1 + len(frog_study.OTHER_ADDED_MASSES) + 2
+    assert len(calls) == 4 + 1 + 1 + 2
 
     calls[:] = [("stop",)]
     out = tmp_path / "o"
@@ -578,7 +574,7 @@ def test_a_stopped_swim_study_resumes_from_its_finished_steps(tmp_path, monkeypa
 
 
 def test_a_swim_study_record_of_other_code_is_not_resumed(tmp_path, monkeypatch):
-    from hillmt_mj.studies.frog import frog_study, steps
+    from hillmt_mj.studies.frog import steps
 
     calls = [("stop",)]
     run = _fake_study(monkeypatch, calls)
@@ -588,7 +584,7 @@ def test_a_swim_study_record_of_other_code_is_not_resumed(tmp_path, monkeypatch)
     monkeypatch.setattr(steps, "fingerprint", lambda: {"package_sources_sha256": "edited"})
     calls[:], warned = [], []
     run(out, resume=True, warn=warned.append)
-    assert len(calls) == 4 + 1 + len(frog_study.OTHER_ADDED_MASSES) + 2
+    assert len(calls) == 8
     assert warned == [f"--resume: {out / steps.STEPS_FILE} was written by other code; every step runs"]
 
 

@@ -44,8 +44,8 @@ def test_the_study_shows_a_bar_a_swim_at_a_time(tmp_path, monkeypatch, capfd):
     """swim-study's swims take minutes: a bar names each, and each period of the sweep, and counts them."""
     swum = []
 
-    def simulate_row(ema, body, *, strokes=3, plantaris_path=True, added_mass=None):
-        swum.append((ema, body, plantaris_path, added_mass))
+    def simulate_row(ema, body, *, strokes=3, plantaris_path=True, acceleration_reaction=False):
+        swum.append((ema, body, plantaris_path, acceleration_reaction))
         return {"ema": ema, "body": body}, None, {"strokes": [], "power_strokes": []}, None
 
     def simulate_period(period_s):
@@ -58,13 +58,12 @@ def test_the_study_shows_a_bar_a_swim_at_a_time(tmp_path, monkeypatch, capfd):
     monkeypatch.setattr(frog_study, "report", lambda out: out / "FROG.md")
     frog_study.run(tmp_path, emas=(0.05,), periods=(0.3, 0.5), progress=True)
     err = capfd.readouterr().err
-    # The two bodies, the plantaris on its joints once, the feet's other added masses once each, the periods.
+    # The two bodies, the plantaris on its joints once, the feet's acceleration reaction once, the periods.
     assert swum == [
-        (0.05, "free", True, None),
-        (0.05, "fixed", True, None),
-        (0.07, "free", False, None),
-        (0.07, "free", True, "rigid"),
-        (0.07, "free", True, "normal"),
+        (0.05, "free", True, False),
+        (0.05, "fixed", True, False),
+        (0.07, "free", False, False),
+        (0.07, "free", True, True),
         0.3,
         0.5,
     ]

@@ -261,7 +261,7 @@ def _add_swim_commands(sub):
         default=0.5,
         metavar="S",
         # The range `period_study.SERVED_PERIODS_S` accepts (not imported here: it pulls in matplotlib).
-        help="one stroke cycle (s; default 0.5), within 0.23-0.76 s: the periods the frog swims at"
+        help="one stroke cycle (s; default 0.5), within 0.3-0.76 s: the periods the frog swims at"
         " (docs/frog/periods.csv), of the published 0.23-0.76 s (Richards & Biewener 2007)",
     )
     swim.add_argument(

@@ -47,8 +47,6 @@ SAMPLE_S = 1e-4
 #: Names in mjcf/frog.xml start with this.
 PREFIX = "frog_"
 BODIES = ("free", "fixed")
-#: How the feet's added mass is carried (`Frog.added_mass`).
-ADDED_MASS = ("shed", "normal", "rigid")
 #: The torso's one joint: the forward slide (the kick is symmetric: mjcf/frog.xml).
 BODY_JOINTS = ("frog_x",)
 #: Every unit's prefix, "{side}/{muscle}/": mirrored units carry their side.
@@ -90,14 +88,16 @@ class Frog:
             pose, ankle_ema its EMA in the start pose), the default; False: on
             the joints, with constant moment arms (`muscle_specs`), the paper's
             pulley (FROG.md compares them: joints.csv).
-        added_mass: how each foot carries its added mass m_a (ADDED_MASS):
-            "shed" (the default), out of its inertial, the water's acceleration
-            reaction -m_a (a . n) n along the web's normal alone while the web
-            speeds its water up, and 0 while it slows, its water going on into
-            the wake (`water.ImplicitReaction`, solved in each evaluation);
-            "normal", the same reaction always (a potential flow's: the water
-            hands its momentum back when the web stops); "rigid", real mass in
-            the inertial in every direction (mjcf/frog.xml), as before issue 41.
+        acceleration_reaction: each foot's added mass along its web's normal
+            alone, an acceleration reaction, and only while the web speeds its
+            water up: the water it leaves goes into the wake (`water`); False
+            (the default): the rigid mass it is in mjcf/frog.xml, in every
+            direction. Not the default: FROG.md measures both. Measured by
+            hand at a 0.3 s period, 10 strokes: with it the frog goes 47.8 mm
+            a stroke (the rigid mass 32.1), but the feet's drag impulse over
+            each cycle after the first is -0.69 N ms, so by issue 32's
+            definition (`period_study.forward`: the drag's impulse, not the
+            reaction's) it would not swim there.
     """
 
     body: str = "free"
@@ -112,7 +112,7 @@ class Frog:
     flexor_tone_ratio: float = anatomy.FLEXOR_TONE_RATIO
     timestep_s: float = 2.5e-5
     plantaris_path: bool = True
-    added_mass: str = "shed"
+    acceleration_reaction: bool = False
 
     def __post_init__(self):
         if self.body not in BODIES:
@@ -134,8 +134,6 @@ class Frog:
             raise ValueError(f"resting_force_N must be in [0, 0.5] N, got {self.resting_force_N!r}")
         if not _real(self.flexor_tone_ratio) or not 0.0 <= self.flexor_tone_ratio <= 5.0:
             raise ValueError(f"flexor_tone_ratio must be in [0, 5], got {self.flexor_tone_ratio!r}")
-        if self.added_mass not in ADDED_MASS:
-            raise ValueError(f"added_mass must be one of {', '.join(ADDED_MASS)}, got {self.added_mass!r}")
         unknown = [j for j in self.held if j not in JOINTS]
         if unknown:
             raise ValueError(f"held joints must be among {', '.join(JOINTS)}, got {unknown[0]!r}")
@@ -211,9 +209,6 @@ def build_spec(frog: Frog, *, path=None) -> mujoco.MjSpec:
         ankle_arm_m=frog.ankle_ema * anatomy.ANKLE_OUT_LEVER_M,
         xml=str(path or FROG_XML),
     )
-    if frog.added_mass != "rigid":
-        for side in SIDES:
-            water.drop_added_mass(spec, side)
     if frog.body == "fixed":
         # No joint: the torso is welded to the world, its displacement exactly 0.
         for name in BODY_JOINTS:
@@ -335,7 +330,7 @@ class Swim:
         com_velocity_m_per_s: the frog's centre of mass's velocity (m/s, world), shape (n, 3),
             its feet's added mass left out (`replay.Replay`).
         reaction_force_N: per foot web site, the water's acceleration reaction on it (N, world), shape (n, 3).
-        applied_N: each foot's force `water.ImplicitReaction` applied (N, world), shape
+        applied_N: each foot's force `water.AccelerationReaction` applied (N, world), shape
             (n, 2, 3), left then right; None with the rigid added mass.
     """
 
@@ -365,14 +360,13 @@ def simulate(frog: Frog) -> Swim:
     m = build(frog)
     d = mujoco.MjData(m)
     units = {u.prefix: u for u in hillmt_mj.Controller(m).units}
-    reaction = None
-    if frog.added_mass != "rigid":
-        reaction = water.ImplicitReaction(
-            m,
-            added_mass_kg=anatomy.FOOT_ADDED_MASS_KG,
-            shed=frog.added_mass == "shed",
-            sample_every=frog.sample_every,
+    reaction = (
+        water.AccelerationReaction(
+            m, added_mass_kg=anatomy.FOOT_ADDED_MASS_KG, sample_every=frog.sample_every
         )
+        if frog.acceleration_reaction
+        else None
+    )
     controller = hillmt_mj.Controller(m, excitation=schedules(frog, units), then=reaction)
     for prefix in units:
         spec = spec_of(frog, prefix)
@@ -385,8 +379,7 @@ def simulate(frog: Frog) -> Swim:
         with hillmt_mj.installed(controller, d):
             mujoco.mj_forward(m, d)  # the last sample's step start, which no step follows
         applied = reaction.applied(len(time_s))
-    lumped = anatomy.FOOT_ADDED_MASS_KG if frog.added_mass == "rigid" else 0.0  # in the feet's inertials
-    replayed = replay.kinematics(m, qpos, qvel, act, applied=applied, added_mass_kg=lumped)
+    replayed = replay.kinematics(m, qpos, qvel, act, applied=applied)
     blades, velocities, normals = replayed.force, replayed.velocity, replayed.normal
     feet = {side: anatomy.FOOT.site.format(side=side) for side in SIDES}
     states = {}
@@ -491,5 +484,4 @@ PAPER_CHECK = dict(
     strokes=1,
     period_s=0.6,
     plantaris_path=False,
-    added_mass="rigid",  # the paper's 3 g virtual mass, rigid
 )

@@ -28,8 +28,6 @@ EMAS = (0.05, 0.07, 0.087)
 #: The EMA of the trace and budget tables (the frog's default, `anatomy.PLANTARIS_ANKLE_EMA`).
 TRACE_EMA = 0.07
 BODY_NAMES = ("free", "fixed")
-#: The feet's other added masses, set beside the default's (`frog.Frog.added_mass`): reaction.csv.
-OTHER_ADDED_MASSES = ("rigid", "normal")
 #: Strokes the frog with the plantaris on its joints swims (joints.csv, beside the default's
 #: path): enough to tell a start's transient from the steady cycle.
 JOINTS_STROKES = 10
@@ -47,7 +45,14 @@ BUDGET_COLORS = (COLORS["see"], COLORS["inertial"], "#984ea3", "0.6", COLORS["dr
 BODY_STYLES = {"fixed": {"color": "0.45", "ls": "--"}, "free": {"color": "#1a9641", "ls": "-"}}
 
 
-def simulate_row(ema: float, body: str, *, strokes=3, plantaris_path=True, added_mass: str | None = None):
+def simulate_row(
+    ema: float,
+    body: str,
+    *,
+    strokes: int = 3,
+    plantaris_path: bool = True,
+    acceleration_reaction: bool = False,
+):
     """One condition: (its study.csv row, the Swim, its summary, its Budget)."""
     from hillmt_mj.studies.frog import frog, outputs
 
@@ -57,7 +62,7 @@ def simulate_row(ema: float, body: str, *, strokes=3, plantaris_path=True, added
             ankle_ema=ema,
             strokes=strokes,
             plantaris_path=plantaris_path,
-            **({} if added_mass is None else {"added_mass": added_mass}),
+            acceleration_reaction=acceleration_reaction,
         )
     )
     summary = outputs.summary(swim)
@@ -73,7 +78,6 @@ def simulate_row(ema: float, body: str, *, strokes=3, plantaris_path=True, added
         "body_displacement_m": summary["body_displacement_m"],
         "body_peak_speed_m_per_s": summary["body_peak_speed_m_per_s"],
         "body_peak_speed_body_lengths_per_s": summary["body_peak_speed_body_lengths_per_s"],
-        "torso_peak_speed_over_run_m_per_s": summary["torso_peak_speed_over_run_m_per_s"],
         **summary["validation"],
         "worst_time_beyond_limit_share": summary["worst_time_beyond_limit_share"],
         "worst_beyond_limit_rad": summary["worst_beyond_limit_rad"],
@@ -92,7 +96,7 @@ def simulate_row(ema: float, body: str, *, strokes=3, plantaris_path=True, added
         "timestep_s": swim.frog.timestep_s,
         "units": len(swim.states),
         "plantaris_path": plantaris_path,
-        "added_mass": swim.frog.added_mass,
+        "acceleration_reaction": acceleration_reaction,
         "ankle_at_first_cycle_end_rad": float(
             swim.qpos[
                 np.searchsorted(swim.time_s, swim.frog.period_s - 1e-9),
@@ -131,7 +135,7 @@ def run(out, *, emas=EMAS, periods=period_study.PERIODS_S, progress=False, resum
         bar.set_postfix_str("the plantaris on its joints")
         done.run("joints", functools.partial(_joints, out))
         bar.update(1)
-        bar.set_postfix_str("the feet's rigid and reversible added masses")
+        bar.set_postfix_str("the feet's added mass along the normal alone")
         done.run("reaction", functools.partial(_reaction, out))
         bar.update(1)
         period_study.sweep(out, bar, periods=periods, done=done)
@@ -163,9 +167,9 @@ def _swim(out: pathlib.Path, ema: float, body: str, outputs) -> tuple[dict, tupl
 
 
 def _reaction(out: pathlib.Path) -> tuple[dict, tuple[str, ...]]:
-    """The feet's other added masses (OTHER_ADDED_MASSES), TRACE_EMA, body free: reaction.csv's rows."""
-    rows = [simulate_row(TRACE_EMA, "free", added_mass=kind)[0] for kind in OTHER_ADDED_MASSES]
-    return {"rows": rows}, (_write_csv(out / "reaction.csv", pd.DataFrame(rows)),)
+    """The feet's added mass as an acceleration reaction (`water.py`): reaction.csv's row, written."""
+    reaction = simulate_row(TRACE_EMA, "free", acceleration_reaction=True)[0]
+    return reaction, (_write_csv(out / "reaction.csv", pd.DataFrame([reaction])),)
 
 
 def _joints(out: pathlib.Path) -> tuple[dict, tuple[str, ...]]:
@@ -398,10 +402,11 @@ def render(out: pathlib.Path) -> str:
         "",
         *published.path_paragraph(free, next(pd.read_csv(out / "joints.csv").itertuples())),
         "",
-        f"The frog's own mass is {free.body_mass_kg * 1e3:.2f} g; its feet's"
-        f" {free.feet_added_mass_kg * 1e3:.2f} g of added mass (the paper's 3 g virtual foot less its foot)",
-        "is the water's acceleration reaction along each web's normal while the web speeds its water up",
-        "(*The feet's added mass*, below); the torso's added mass is its slide's armature (SOURCES.md).",
+        f"The frog's own mass is {free.body_mass_kg * 1e3:.2f} g; the feet carry"
+        f" {free.feet_added_mass_kg * 1e3:.2f} g of added mass more (the",
+        "paper's 3 g virtual foot), by default real mass in every direction (their acceleration",
+        "reaction, along the web's normal only and only while the web speeds its water up, is measured",
+        "below, not the default), and the torso's added mass is its slide's armature (SOURCES.md).",
         "",
         "## The question: does a moving body move the plantaris between attenuating and amplifying?",
         "",
@@ -421,8 +426,7 @@ def render(out: pathlib.Path) -> str:
         *published.against(
             free,
             strokes[(strokes["body"] == "free") & np.isclose(strokes["ema"], TRACE_EMA)],
-            pd.read_csv(out / "reaction.csv"),
-            pd.read_csv(out / "traces_free.csv"),
+            next(pd.read_csv(out / "reaction.csv").itertuples()),
             ema=TRACE_EMA,
         ),
     ]

@@ -263,20 +263,17 @@ def plantaris_ankle_ema(swim: Swim, strokes: list[dict]) -> dict | None:
 def masses(swim: Swim) -> dict:
     """The frog's real mass and its added masses (kg).
 
-    The feet's added mass (`anatomy.FOOT_ADDED_MASS_KG` each) is the water's
-    acceleration reaction along each web's normal (`water`, the default), or,
-    with `Frog(added_mass="rigid")`, lumped into their inertials in
-    mjcf/frog.xml, real mass in every direction; the torso's is its slides'
-    armature (None with the body fixed: no slides).
+    The feet's added mass (`anatomy.FOOT_ADDED_MASS_KG` each) is lumped into their
+    inertials in mjcf/frog.xml, real mass in every direction; the torso's is
+    its slides' armature (None with the body fixed: no slides).
 
     Returns:
-        {"body_mass_kg": the model's mass less any added mass in the feet's inertials,
+        {"body_mass_kg": the model's mass less the feet's added mass,
         "added_mass_kg": {"feet", "torso_x"}, "model_mass_kg"}.
     """
     m = swim.model
     feet = sum(has(m.body, f"{PREFIX}{side}_foot") for side in SIDES)
     total = float(m.body_mass[1:].sum())
-    lumped = feet * anatomy.FOOT_ADDED_MASS_KG if swim.frog.added_mass == "rigid" else 0.0
     slides = {
         f"torso_{axis}": float(m.dof_armature[m.joint(PREFIX + axis).dofadr[0]])
         if has(m.joint, PREFIX + axis)
@@ -284,7 +281,7 @@ def masses(swim: Swim) -> dict:
         for axis in ("x",)
     }
     return {
-        "body_mass_kg": total - lumped,
+        "body_mass_kg": total - feet * anatomy.FOOT_ADDED_MASS_KG,
         "added_mass_kg": {"feet": feet * anatomy.FOOT_ADDED_MASS_KG, **slides},
         "model_mass_kg": total,
     }

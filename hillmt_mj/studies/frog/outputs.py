@@ -12,13 +12,7 @@ from hillmt_mj.sim.traces import derive
 from hillmt_mj.studies.frog import anatomy, gait
 from hillmt_mj.studies.frog.anatomy import JOINTS, SIDES
 from hillmt_mj.studies.frog.frog import PREFIX, Swim, cumulative, joint_name
-from hillmt_mj.studies.frog.strokes import (
-    EXTENSORS,
-    body_speed_m_per_s,
-    com_speed_m_per_s,
-    foot_reaction_N,
-    foot_thrust_N,
-)
+from hillmt_mj.studies.frog.strokes import EXTENSORS, body_speed_m_per_s, com_speed_m_per_s, foot_thrust_N
 
 
 def stroke_windows(swim: Swim) -> list[tuple[float, float]]:
@@ -90,17 +84,11 @@ def joint_ranges(swim: Swim) -> dict:
 def strokes(swim: Swim) -> list[dict]:
     """Each stroke cycle's start and end (s), body displacement (m), peak speed (m/s), thrust impulse (N s).
 
-    The peak speed is the centre of mass's (`strokes.com_speed_m_per_s`, Richards
-    2008's), its fastest along the heading in the cycle; torso_peak_speed_m_per_s
-    is the torso's. The thrust impulse is both feet's, integrated over the cycle
-    (trapezoid): the water's whole force on them along the heading, drag and
-    acceleration reaction (`strokes.foot_reaction_N`; with the rigid added mass,
-    -m_a times the web's acceleration).
+    The thrust impulse is both feet's, integrated over the cycle (trapezoid).
     """
     t, x = swim.time_s, swim.body_position_m
-    speed = com_speed_m_per_s(swim)
-    torso = body_speed_m_per_s(swim)
-    thrust = sum(foot_thrust_N(swim).values()) + sum(foot_reaction_N(swim).values())
+    speed = body_speed_m_per_s(swim)
+    thrust = sum(foot_thrust_N(swim).values())
     out = []
     for start, end in stroke_windows(swim):
         k = (t >= start - 1e-9) & (t <= end + 1e-9)
@@ -113,7 +101,6 @@ def strokes(swim: Swim) -> list[dict]:
                     np.linalg.norm(x[last] - x[first]) * np.sign((x[last] - x[first])[0])
                 ),
                 "peak_speed_m_per_s": float(np.max(speed[k])),
-                "torso_peak_speed_m_per_s": float(np.max(torso[k])),
                 "thrust_impulse_N_s": float(np.trapezoid(thrust[k], t[k])),
             }
         )
@@ -152,8 +139,7 @@ def validation(swim: Swim, power_strokes: list[dict]) -> dict:
     2008): the mean over every stroke after the first (the first starts from
     rest; with one stroke, that stroke's), and for the peak COM speed, the
     peak foot thrust and the recovery's rise in speed their least and largest
-    over those strokes too, and the largest kick-averaged thrust (Johansson &
-    Lauder 2004's 264 mN is the largest of their kick-averaged thrusts).
+    over those strokes too.
     """
     later = [s for s in power_strokes[1:] if s["onset_s"] is not None] or [
         s for s in power_strokes if s["onset_s"] is not None
@@ -166,7 +152,6 @@ def validation(swim: Swim, power_strokes: list[dict]) -> dict:
     for key, field, unit in (
         ("com_peak_speed", "peak_speed_m_per_s", "m_per_s"),
         ("peak_foot_thrust", "peak_thrust_N", "N"),
-        ("kick_mean_foot_thrust", "kick_mean_thrust_N", "N"),
         ("recovery_speed_rise", "recovery_speed_rise_m_per_s", "m_per_s"),
     ):
         for name, pick in (("min", min), ("max", max)):
@@ -177,19 +162,10 @@ def validation(swim: Swim, power_strokes: list[dict]) -> dict:
 
 
 def summary(swim: Swim) -> dict:
-    """The `hillmt swim --json` object (SI units).
-
-    body_peak_speed_m_per_s is the stroke's peak centre-of-mass speed under
-    Richards 2008's definition (`strokes.power_strokes`), the mean over every
-    stroke after the first (`validation`, FROG.md's definition), not a maximum
-    over the run; with the body fixed it is 0 (the torso held, the frog does
-    not swim: its centre of mass only swings with the legs).
-    torso_peak_speed_over_run_m_per_s is the torso's fastest over the whole run.
-    """
+    """The `hillmt swim --json` object (SI units)."""
     x = swim.body_position_m
+    speed = float(np.max(body_speed_m_per_s(swim)))
     extra = gait.summary_fields(swim)
-    checks = validation(swim, extra["power_strokes"])
-    speed = checks["com_peak_speed_m_per_s"] if swim.frog.body == "free" else 0.0
     limits = extra.pop("joint_limits")
     joints = {name: {**joint, **limits[name]} for name, joint in joint_ranges(swim).items()}
     return {
@@ -201,8 +177,7 @@ def summary(swim: Swim) -> dict:
         "body_displacement_m": float(x[-1, 0] - x[0, 0]),
         "body_peak_speed_m_per_s": speed,
         "body_peak_speed_body_lengths_per_s": speed / anatomy.BODY_LENGTH_M,
-        "torso_peak_speed_over_run_m_per_s": float(np.max(body_speed_m_per_s(swim))),
-        "validation": checks,
+        "validation": validation(swim, extra["power_strokes"]),
         "period_s": swim.frog.period_s,
         "ankle_ema": swim.frog.ankle_ema,
         "timestep_s": swim.frog.timestep_s,

@@ -22,7 +22,7 @@ Definitions (each row):
       by at most `STEADY_TOLERANCE` of it (`stroke_length_change`).
     - `steady_stroke_length_m`: the steady strokes' mean displacement;
       `mean_speed_m_per_s`: their displacement over their duration;
-      `peak_speed_m_per_s`: the centre of mass's peak speed along the heading in them.
+      `peak_speed_m_per_s`: the body's peak speed along its heading in them.
     - `cost_of_transport_J_per_kg_m`: every CE's positive work (the time
       integral of its CE power where positive, summed over every unit)
       over the steady strokes, over `FROG_MASS_KG` times their displacement;
@@ -54,7 +54,7 @@ STEADY_TOLERANCE = 0.05
 FROG_MASS_KG = 0.030
 #: The periods `hillmt swim --period` accepts (s), (lo, hi): those the committed periods.csv shows
 #: the frog swims at (`served`); update it from that table when the model changes.
-SERVED_PERIODS_S = (0.23, 0.76)
+SERVED_PERIODS_S = (0.3, 0.76)
 TABLE = "periods.csv"
 SWIM_COLOR, NO_SWIM_COLOR = "#1a9641", "#d7191c"
 FIGURE = "periods.png"
@@ -268,19 +268,16 @@ def section(out: pathlib.Path, *, default_s: float) -> list[str]:
         "the muscles timed for that period by `frog.Frog`. The definitions (`period_study`):",
         "",
         "- A stroke *moves the body forward* when both its body displacement and its thrust impulse",
-        "  (both feet: the water's drag and acceleration reaction on them) are positive: a body that",
-        "  only coasts on an earlier stroke moves forward too, since",
+        "  (both feet) are positive: a body that only coasts on an earlier stroke moves forward too, since",
         "  a drag of βv² never stops it.",
         "- The frog *swims* at a period when every stroke after the first moves it forward.",
         f"- The steady strokes are the last {int(first.steady_strokes)}: the steady stroke length is their"
         " mean displacement, the",
-        "  mean speed their displacement over their duration, the peak speed the centre of mass's fastest"
-        " in them.",
+        "  mean speed their displacement over their duration, the peak speed the body's fastest in them.",
         f"  The stroke is *steady* when the last stroke's length is within {STEADY_TOLERANCE:.0%} of the one"
         " before.",
         "- Cost of transport: every CE's positive work over the steady strokes, over the frog's real mass",
-        f"  ({FROG_MASS_KG * 1e3:g} g, the feet's added mass, the water's, left out) times their"
-        " displacement; none where"
+        f"  ({FROG_MASS_KG * 1e3:g} g, the feet's added mass left out) times their displacement; none where"
         " that is not",
         "  positive.",
         "",

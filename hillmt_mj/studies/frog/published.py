@@ -1,8 +1,8 @@
 """FROG.md's comparison with published frogs, and its stroke checks, from the saved tables only.
 
 Each published number is set beside the model's under the same definition
-(the stroke from its onset to the peak centre-of-mass speed, the extension
-from the joints: Richards 2008, as `strokes.power_strokes` reads them) and for the same
+(the stroke from its onset to the peak body speed, the extension from the
+joints: Richards 2008, as `strokes.power_strokes` reads them) and for the same
 gait: the synchronous kick, both legs together, which is what the model
 swims. `frog_study.render` calls `comparison` and `checks`.
 """
@@ -52,10 +52,9 @@ PUBLISHED = (
      "partly: the drag's mean over the extension (no wake)", 0.0577, 0.0843,
      "kick_mean_foot_thrust_N", 1.0, False, None),
     ("largest kick-averaged thrust per foot (N)", "up to 0.264", "Johansson & Lauder 2004, *Rana pipiens*",
-     "the largest of the wake-derived thrusts whose mean is the row above (abstract: \"maximum thrust"
-     " calculated was 264 mN foot−1\"); how each is averaged over the kick not read",
-     "partly: the largest over the strokes of the drag's mean over the extension", 0.0, 0.264,
-     "kick_mean_foot_thrust_max_N", 1.0, False, None),
+     "the largest kick-averaged thrust, as issue 41 reads it (not re-read here)",
+     "partly: the drag's mean over the extension", 0.0, 0.264, "kick_mean_foot_thrust_N", 1.0, False,
+     None),
     ("mean thrust over the leg's extension (N)", "0.10 ± 0.04",
      "Stamhuis & Nauwelaerts 2005, *Rana esculenta*",
      "DPIV over the leg's extension; per foot or per frog not stated", "partly: the drag's mean over the"
@@ -135,16 +134,12 @@ def comparison(r) -> list[str]:
     return lines
 
 
-def against(
-    free, strokes: pd.DataFrame, others: pd.DataFrame, traces: pd.DataFrame, *, ema: float
-) -> list[str]:
-    """FROG.md's section against published frogs: the table, its notes, the strokes, the added masses.
+def against(free, strokes: pd.DataFrame, reaction, *, ema: float) -> list[str]:
+    """FROG.md's section against published frogs: the table, its notes, the strokes, the reaction's run.
 
     Args:
         free: study.csv's row of the default frog, body free; strokes: its strokes.csv rows;
-        others: reaction.csv's rows, the same frog with its feet's other added masses
-            (`frog_study.OTHER_ADDED_MASSES`), one per `added_mass`; traces: traces_free.csv
-            (the same frog, every 10th sample).
+        reaction: reaction.csv's row, the same frog with `Frog(acceleration_reaction=True)`.
     """
     return [
         "## Against published frogs",
@@ -153,18 +148,17 @@ def against(
         "foot's (the right is its mirror). Thrust is the water's drag on the foot web along the torso's",
         "heading. Every stroke number is under Richards (2008)'s definition, as `strokes.power_strokes`",
         "reads it: a stroke runs from its onset, read from the joints, to the peak centre-of-mass speed",
-        "(MuJoCo's subtree velocity of the torso: the frog's own 30 g, its feet carrying no water),",
-        "its extension from that onset until the legs stop extending; each model value is the mean over",
-        "every stroke after the first (which starts from rest), with its least and largest over them",
-        "where issue 41 asks for every stroke. The *Rana* rows compare across species; the Johansson &",
-        "Lauder rows are their synchronous kick, the model's gait, set beside the model's kick-averaged",
-        "drag (its mean over the extension), not an instantaneous peak.",
+        "(MuJoCo's subtree velocity of the torso, the feet's added mass left out), its extension from",
+        "that onset until the legs stop extending; each model value is the mean over every stroke",
+        "after the first (which starts from rest), with its least and largest over them where issue 41",
+        "asks for every stroke. The *Rana* rows compare across species; the Johansson & Lauder rows are",
+        "their synchronous kick, the model's gait.",
         "",
         *comparison(free),
         "",
         "Notes on the comparison:",
         "",
-        *_recovery_note(free, strokes, others, traces),
+        *_recovery_note(free, strokes, reaction),
         *_kick_note(free),
         "- The rotational thrust impulse turns with the foot's angle against the body's midline (the",
         "  torso does not turn, so the foot's angle in the world), about the TMT joint; the translational",
@@ -173,8 +167,6 @@ def against(
         f"  summed extension's end and {free.peak_thrust_share_of_hip_extension:.2f} to the hip's full"
         " extension; the",
         "  row above adds the acceleration reaction to the drag, as a wake-derived force holds both.",
-        "- The kick-averaged rows set the drag alone beside wake-derived thrusts, which hold the",
-        "  acceleration reaction too; the model's kick-averaged total force was not tabled.",
         "- Whether Stamhuis & Nauwelaerts' 0.10 N is per foot or per frog is not stated in the abstract",
         "  read, nor whether Richards 2008's peak is per foot; both readings are given.",
         "- Where the model is outside a range, nothing was tuned to bring it in (SOURCES.md lists the",
@@ -184,16 +176,16 @@ def against(
         "",
         *power_stroke_rows(strokes),
         "",
-        *added_mass_paragraph(free, others),
+        *reaction_paragraph(free, reaction),
         "",
     ]
 
 
-def _recovery_note(free, strokes: pd.DataFrame, others: pd.DataFrame, traces: pd.DataFrame) -> list[str]:
+def _recovery_note(free, strokes: pd.DataFrame, reaction) -> list[str]:
     """Whether the centre of mass speeds up in the recovery, when, and which forces do it.
 
     free: study.csv's row (the means over the strokes after the first); strokes: its strokes.csv rows;
-    others: reaction.csv's rows (the feet's other added masses); traces: traces_free.csv.
+    reaction: reaction.csv's row (the feet's acceleration reaction).
     """
     later = strokes[strokes.stroke > 1] if len(strokes) > 1 else strokes
     ends = (later.recovery_speed_rise_end_s - later.start_s) * 1e3
@@ -204,79 +196,46 @@ def _recovery_note(free, strokes: pd.DataFrame, others: pd.DataFrame, traces: pd
         if rise > 0.0
         else "- The centre of mass does not speed up in the recovery"
     )
-    elsewhere = "; ".join(
-        f"{r.added_mass} {r.recovery_speed_rise_min_m_per_s:.3f}–{r.recovery_speed_rise_max_m_per_s:.3f} m/s"
-        for r in others.itertuples()
-    )
     return [
         head,
         f"  (`recovery_speed_rise_m_per_s`, {free.recovery_speed_rise_min_m_per_s:.3f}–{rise:.3f} m/s"
         " over the strokes after the first),",
         "  where a frog's body slows (Gal & Blake 1988's *Hymenochirus*, SOURCES.md). Over",
         "  that rise, from its lowest speed to its highest, the water pushes the frog forward with",
-        f"  {free.recovery_feet_added_mass_impulse_N_s * 1e3:.2f} mN·s through the feet's acceleration"
-        " reaction (both feet: a forward reaction is a web speeding its water up backwards),"
+        f"  {free.recovery_feet_added_mass_impulse_N_s * 1e3:.2f} mN·s through the feet's added mass (both"
+        " feet: −m_a a, the",
+        "  feet slowing along the heading and their added mass handing its momentum to the body),"
         f" {free.recovery_feet_drag_impulse_N_s * 1e3:.2f} mN·s through the feet's drag",
         f"  and {free.recovery_other_drag_impulse_N_s * 1e3:.2f} mN·s through the legs' and torso's (means"
         " over the strokes after",
         "  the first).",
-        f"  The rise runs from {_span_ms(starts)} to {_span_ms(ends)} ms into the cycle, from the"
-        " extension's",
-        "  end (the summed hip, knee and ankle extension velocity back to 0, the knee and ankle at their",
-        "  stops).",
-        *_rise_joints(free, later, traces),
-        "  The feet's added mass is not its cause: the rise is there with every way of carrying it (the",
-        f"  table below: {elsewhere}).",
-        f"  The torso's own peak over the run is {free.torso_peak_speed_over_run_m_per_s:.3f} m/s.",
+        f"  The rise runs from {_span_ms(starts)} to {_span_ms(ends)} ms"
+        " into the cycle: from the extension's end to",
+        "  the knee's rebound off the end of its fold: it folds at up to"
+        f" {np.degrees(free.recovery_rise_knee_peak_flexion_speed_rad_per_s):.0f} °/s,",
+        f"  ends the fold {free.recovery_rise_knee_from_flexion_limit_rad:.3f} rad from its flexion limit"
+        " (negative: past it) and re-extends at up to",
+        f"  {np.degrees(free.recovery_rise_knee_peak_extension_speed_rad_per_s):.0f} °/s (means over the"
+        " strokes after the first; the joints' tissue, which",
+        "  resists folding past the start pose, is an undamped spring: SOURCES.md). Each halt stops",
+        "  the feet, and their added mass, moving",
+        "  with them as real mass in MuJoCo, hands its momentum to the body, where the water a real",
+        "  foot has set moving goes on into the wake.",
+        "  With the feet's acceleration reaction, whose water never comes back (the table below), the",
+        f"  rise stays ({reaction.recovery_speed_rise_min_m_per_s:.3f}–"
+        f"{reaction.recovery_speed_rise_max_m_per_s:.3f} m/s), the reaction pushing the frog forward with",
+        f"  {reaction.recovery_feet_added_mass_impulse_N_s * 1e3:.2f} mN·s and the feet's drag with"
+        f" {reaction.recovery_feet_drag_impulse_N_s * 1e3:.2f} mN·s over it: a forward reaction",
+        "  is a web speeding its water up backwards, so the webs, thrown about, still push water back",
+        "  there. The rebound is the cause measured here, not removed.",
+        f"  The torso's own peak over the run is {free.body_peak_speed_m_per_s:.3f} m/s.",
     ]
 
 
-def _rise_joints(free, later: pd.DataFrame, traces: pd.DataFrame) -> list[str]:
-    """What the leg does over the recovery's rise in COM speed, per later stroke, read from the traces."""
-    t = traces["time_s"].to_numpy()
-
-    def change(joint: str) -> list[float]:
-        q = traces[f"frog_left_{joint}_rad"].to_numpy()
-        at = [
-            np.interp([a, b], t, q)
-            for a, b in zip(later.recovery_speed_rise_start_s, later.recovery_speed_rise_end_s, strict=True)
-        ]
-        return [float(np.degrees(b - a)) for a, b in at]
-
-    hip, knee, ankle = change("hip"), change("knee"), change("ankle")
-    top = later.peak_speed_m_per_s + later.recovery_speed_rise_m_per_s
-    lines = [
-        f"  Over it the hip extends by {_span_ms(hip, ' to ')}°, the knee by {_span_ms(knee, ' to ')}°"
-        f" and the ankle by {_span_ms(ankle, ' to ')}° (positive extending; the traces): "
-        + (
-            "the hip's extension goes on after the knee and ankle have locked and drives the webs back, a"
-            " second, slower phase of the kick."
-            if min(hip) > 0.0
-            else "the hip does not go on extending."
-        ),
-        f"  The centre of mass then peaks at {top.min():.3f}–{top.max():.3f} m/s, inside Richards 2008's"
-        " 0.28–1.2 m/s"
-        if 0.28 <= top.min() and top.max() <= 1.2
-        else f"  The centre of mass then peaks at {top.min():.3f}–{top.max():.3f} m/s",
-        "  where the stroke is run to the end of that second phase; under the definition here (the stroke",
-        "  ends at the COM's first peak, the end of its first positive acceleration) it ends before it.",
-    ]
-    if free.recovery_rise_knee_peak_extension_speed_rad_per_s > 0.0:
-        lines += [
-            "  The knee also rebounds off the end of its fold: it folds at up to"
-            f" {np.degrees(free.recovery_rise_knee_peak_flexion_speed_rad_per_s):.0f} °/s, ends the fold"
-            f" {free.recovery_rise_knee_from_flexion_limit_rad:.3f} rad from its flexion limit",
-            "  (negative: past it) and re-extends at up to"
-            f" {np.degrees(free.recovery_rise_knee_peak_extension_speed_rad_per_s):.0f} °/s (the joints'"
-            " tissue, which resists folding past the start pose, is an undamped spring).",
-        ]
-    return lines
-
-
-def _span_ms(values, sep: str = "–") -> str:
-    """The least to the largest of values (to 1), or the one value where they round alike."""
-    low, high = f"{min(values):.0f}", f"{max(values):.0f}"
-    return low if low == high else f"{low}{sep}{high}"
+def _span_ms(values: pd.Series) -> str:
+    """The least to the largest of values (ms), or the one value where they round alike."""
+    low, high = f"{values.min():.0f}", f"{values.max():.0f}"
+    return low if low == high else f"{low}–{high}"
 
 
 def _kick_note(free) -> list[str]:
@@ -304,76 +263,51 @@ def _kick_note(free) -> list[str]:
     ]
 
 
-def added_mass_paragraph(free, others: pd.DataFrame) -> list[str]:
-    """The default frog (the feet's reaction with the wake rule) beside its other added masses."""
+def reaction_paragraph(free, reaction) -> list[str]:
+    """The default frog beside the same frog with its feet's added mass as an acceleration reaction."""
     rows = [
         ("peak centre-of-mass speed a stroke (m/s)", "com_peak_speed_min_m_per_s",
-         "com_peak_speed_max_m_per_s", 1.0, ".3f"),
-        ("peak foot thrust a stroke (N)", "peak_foot_thrust_min_N", "peak_foot_thrust_max_N", 1.0, ".3f"),
-        ("kick-averaged foot thrust a stroke (mN)", "kick_mean_foot_thrust_min_N",
-         "kick_mean_foot_thrust_max_N", 1e3, ".1f"),
+         "com_peak_speed_max_m_per_s"),
+        ("peak foot thrust a stroke (N)", "peak_foot_thrust_min_N", "peak_foot_thrust_max_N"),
         ("COM speed's rise in the recovery (m/s)", "recovery_speed_rise_min_m_per_s",
-         "recovery_speed_rise_max_m_per_s", 1.0, ".3f"),
+         "recovery_speed_rise_max_m_per_s"),
     ]  # fmt: skip
-    runs = [("shed, the default", free)] + [(r.added_mass, r) for r in others.itertuples()]
     lines = [
-        "**The feet's added mass** (`Frog(added_mass=...)`, `water.py`): by default (*shed*) the water's",
-        "acceleration reaction −C_a ρ V (a·n) n along the web's normal alone, 2.475 g a foot, at the web's",
-        "centre of pressure like the drag, only while the web speeds its water up (while it slows, the",
-        "water goes on into the wake: the reaction is 0, the water never hands momentum back). It is",
-        "solved in each evaluation (`water.ImplicitReaction`), where the last evaluation's acceleration",
-        "would feed back with a gain past 1 (tests/test_frog_water.py checks both). *normal*: the same",
-        "reaction always, a potential flow's, its momentum back when the web stops; *rigid*: the mass in",
-        "the feet's inertials, every direction (before issue 41). Over the strokes after the first:",
+        "**The feet's added mass as an acceleration reaction** (`Frog(acceleration_reaction=True)`,",
+        "`hillmt_mj/studies/frog/water.py`): −C_a ρ V (a·n) n along the web's normal alone, the same",
+        "2.475 g a foot, and only while the web speeds its water up; while it slows, the water goes on",
+        "into the wake and the reaction is 0, so the water never hands momentum back. Beside the",
+        "default's rigid mass in every direction, over the strokes after the first:",
         "",
-        "| quantity | " + " | ".join(name for name, _ in runs) + " |",
-        "|---|" + "---|" * len(runs),
+        "| quantity | rigid (the default) | the acceleration reaction |",
+        "|---|---|---|",
     ]
-    for what, low, high, scale, fmt in rows:
+    for what, low, high in rows:
         lines.append(
-            f"| {what} | "
-            + " | ".join(f"{getattr(r, low) * scale:{fmt}}–{getattr(r, high) * scale:{fmt}}" for _, r in runs)
-            + " |"
+            f"| {what} | {getattr(free, low):.3f}–{getattr(free, high):.3f}"
+            f" | {getattr(reaction, low):.3f}–{getattr(reaction, high):.3f} |"
         )
     lines += [
-        "| extension (ms) | " + " | ".join(f"{r.extension_duration_s * 1e3:.1f}" for _, r in runs) + " |",
-        "| thrust impulse a stroke: rotational, translational (N·ms) | "
-        + " | ".join(
-            f"{r.rotational_thrust_impulse_N_s * 1e3:.2f}, {r.translational_thrust_impulse_N_s * 1e3:.2f}"
-            for _, r in runs
-        )
-        + " |",
-        "| peak contact force / peak foot thrust | "
-        + " | ".join(_mark(r.worst_contact_to_thrust_ratio, 1.0, ".2f") for _, r in runs)
-        + " |",
-        "| worst joint: time past a limit (share of the run) | "
-        + " | ".join(_mark(r.worst_time_beyond_limit_share, LIMIT_TIME_SHARE, ".3f") for _, r in runs)
-        + " |",
-        "| budget closure | " + " | ".join(f"{r.budget_closure:.1e}" for _, r in runs) + " |",
-        "| feet's added mass: energy into the water at the end (mJ) | "
-        + " | ".join(f"{r.budget_added_mass_J * 1e3:.3f}" for _, r in runs)
-        + " |",
+        f"| extension (ms) | {free.extension_duration_s * 1e3:.1f}"
+        f" | {reaction.extension_duration_s * 1e3:.1f} |",
+        f"| peak contact force / peak foot thrust | {free.worst_contact_to_thrust_ratio:.2f}"
+        f" | {_mark(reaction.worst_contact_to_thrust_ratio, 1.0, '.2f')} |",
+        f"| worst joint: time past a limit (share of the run) | {free.worst_time_beyond_limit_share:.3f}"
+        f" | {_mark(reaction.worst_time_beyond_limit_share, LIMIT_TIME_SHARE, '.3f')} |",
+        f"| budget closure | {free.budget_closure:.1e} | {reaction.budget_closure:.1e} |",
+        f"| feet's added mass: energy into the water at the end (mJ) | {free.budget_added_mass_J * 1e3:.3f}"
+        f" | {reaction.budget_added_mass_J * 1e3:.3f} |",
         "| stroke displacements (mm) | "
-        + " | ".join(
-            _mm([getattr(r, f"stroke_{k}_displacement_m") * 1e3 for k in range(1, r.strokes + 1)])
-            for _, r in runs
-        )
+        + _mm([getattr(free, f"stroke_{k}_displacement_m") * 1e3 for k in range(1, free.strokes + 1)])
+        + " | "
+        + _mm([getattr(reaction, f"stroke_{k}_displacement_m") * 1e3 for k in range(1, reaction.strokes + 1)])
         + " |",
-    ]
-    giving = [name for name, r in runs if r.budget_added_mass_J < 0.0]
-    lines += [
         "",
-        *(
-            [
-                f"With the {', '.join(giving)} added mass the water has given the frog energy on balance"
-                " by the end (its",
-                "energy is negative): −m_a (a·n) n alone is not a potential flow's whole force on a web",
-                "that turns (turning changes v·n with no a·n), so it is not the default.",
-            ]
-            if giving
-            else []
-        ),
-        "The wake rule only ever takes energy (f (v·n) ≤ 0).",
+        "It is not the default: its peaks are lower still, its centre of mass still speeds up in the",
+        "recovery (so the rise does not need the added mass to hand momentum back), and the period sweep",
+        "below is the rigid mass's. Issue 32's definition of swimming counts the feet's drag impulse,",
+        "not the reaction's, which with the reaction is part of the thrust (`frog.Frog`'s docstring",
+        "gives a period where that decides it).",
     ]
     return lines
 

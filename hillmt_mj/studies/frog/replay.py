@@ -70,21 +70,6 @@ def finish(m: mujoco.MjModel, d: mujoco.MjData, units=()) -> None:
     mujoco.mj_fwdConstraint(m, d)
 
 
-def com_velocity_m_per_s(
-    m: mujoco.MjModel, d: mujoco.MjData, root: int, *, less_kg: float = 0.0, less_momentum=(0.0, 0.0, 0.0)
-) -> np.ndarray:
-    """The centre of mass's velocity of root's subtree (m/s, world), less a mass lumped into it.
-
-    MuJoCo's subtree linear velocity (mj_subtreeVel) times the subtree's mass
-    is its momentum; less_kg and less_momentum (kg m/s, world) take out mass
-    that is not the body's (the rigid feet's water) before dividing. Needs d's
-    positions and velocities (mj_fwdPosition, mj_fwdVelocity).
-    """
-    mujoco.mj_subtreeVel(m, d)
-    mass = float(m.body_subtreemass[root])
-    return (mass * d.subtree_linvel[root] - np.asarray(less_momentum)) / (mass - less_kg)
-
-
 @dataclasses.dataclass(frozen=True)
 class Replay:
     """What `kinematics` gives per sample (n samples).
@@ -109,7 +94,7 @@ class Replay:
     reaction_force_N: dict
 
 
-def kinematics(m: mujoco.MjModel, qpos, qvel, act, *, applied=None, added_mass_kg: float = 0.0):
+def kinematics(m: mujoco.MjModel, qpos, qvel, act, *, applied=None, added_mass_kg: float | None = None):
     """Per sample: every blade's velocity, normal and force, the energy terms of `outputs.budget`.
 
     Recomputed from the recorded states in a scratch mjData with no control
@@ -119,11 +104,10 @@ def kinematics(m: mujoco.MjModel, qpos, qvel, act, *, applied=None, added_mass_k
     the run's at each step's start.
 
     Args:
-        applied: each foot's force at each sample that `water.ImplicitReaction`
+        applied: each foot's force at each sample that `water.AccelerationReaction`
             applied (N, world, shape (n, 2, 3)); None: none (the rigid added mass).
         added_mass_kg: m_a, each foot's added mass in its inertial at the web site
-            (`frog.Frog(added_mass="rigid")`: `anatomy.FOOT_ADDED_MASS_KG`; default 0,
-            the feet carrying their own mass only): its kinetic energy goes to the
+            (default `anatomy.FOOT_ADDED_MASS_KG`): its kinetic energy goes to the
             water's term, not the frog's.
 
     Returns:
@@ -132,9 +116,9 @@ def kinematics(m: mujoco.MjModel, qpos, qvel, act, *, applied=None, added_mass_k
     from hillmt_mj.control import install
     from hillmt_mj.model import readback
     from hillmt_mj.physics import muscle
-    from hillmt_mj.studies.frog import water
+    from hillmt_mj.studies.frog import anatomy, water
 
-    added = added_mass_kg
+    added = anatomy.FOOT_ADDED_MASS_KG if added_mass_kg is None else added_mass_kg
     d = mujoco.MjData(m)
     drags = readback.find_drags(m)
     n = len(qpos)
@@ -186,7 +170,9 @@ def kinematics(m: mujoco.MjModel, qpos, qvel, act, *, applied=None, added_mass_k
                 water_power -= float(reaction[name][k] @ v)
                 kinetic -= 0.5 * added * float(v @ v)
                 feet_momentum += added * v
-            com[k] = com_velocity_m_per_s(m, d, root, less_kg=added * len(feet), less_momentum=feet_momentum)
+            mujoco.mj_subtreeVel(m, d)
+            mass = float(m.body_subtreemass[root])
+            com[k] = (mass * d.subtree_linvel[root] - feet_momentum) / (mass - added * len(feet))
             terms["kinetic_J"][k] = kinetic
             q = d.qpos[hinge] - m.qpos_spring[hinge]
             terms["spring_J"][k] = 0.5 * float(np.sum(stiffness * q * q)) + tissue_energy_J(m, d.ten_length)

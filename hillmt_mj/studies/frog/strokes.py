@@ -250,11 +250,16 @@ def power_strokes(swim: Swim) -> list[dict]:
         moved = float((swim.body_position_m[last] - swim.body_position_m[first]) @ forward_dir[first])
         stroke = dict.fromkeys(STROKE_FIELDS)
         stroke["forward"] = moved > 0.0
-        window = stroke_window(w, speed, first, last)
-        if window is None:
+        peak = first + int(np.argmax(w[k]))
+        if w[peak] <= 0.0:
             out.append(stroke)
             continue
-        onset, end, recovery, fastest = window
+        below = np.flatnonzero(w[first:peak] <= ONSET_SHARE * w[peak])
+        onset = first + (int(below[-1]) + 1 if len(below) else 0)
+        end = _falls(w, peak, last)
+        folds = np.flatnonzero(w[end : last + 1] < -ONSET_SHARE * w[peak])
+        recovery = end + int(folds[0]) if len(folds) else last
+        fastest = onset + int(np.argmax(speed[onset : recovery + 1]))
         hip_end = end
         if "hip" in joints:
             hip_v = swim.qvel[:, joints["hip"].dofadr[0]]
@@ -320,32 +325,6 @@ def power_strokes(swim: Swim) -> list[dict]:
                 stroke[f"{name}_peak_mt_shortening_over_v_max"] = float(shortening)
         out.append(stroke)
     return out
-
-
-def stroke_window(
-    w: np.ndarray, speed: np.ndarray, first: int, last: int
-) -> tuple[int, int, int, int] | None:
-    """One cycle's stroke, samples first..last: (onset, extension's end, recovery's onset, peak speed).
-
-    Richards 2008's stroke runs from its onset to the peak centre-of-mass
-    speed (`power_strokes`): w, the leg's summed extension velocity, peaks in
-    the cycle; the onset starts the run of samples before that peak where w
-    exceeds ONSET_SHARE of it; the extension ends where w first falls to
-    <= 0 after it; the recovery starts where w first falls below -ONSET_SHARE
-    of it after that (else the cycle's last sample); the stroke ends at
-    speed's largest sample from the onset to the recovery's onset (the first,
-    if several tie). None where w <= 0 throughout (the leg never extends).
-    """
-    peak = first + int(np.argmax(w[first : last + 1]))
-    if w[peak] <= 0.0:
-        return None
-    below = np.flatnonzero(w[first:peak] <= ONSET_SHARE * w[peak])
-    onset = first + (int(below[-1]) + 1 if len(below) else 0)
-    end = _falls(w, peak, last)
-    folds = np.flatnonzero(w[end : last + 1] < -ONSET_SHARE * w[peak])
-    recovery = end + int(folds[0]) if len(folds) else last
-    fastest = onset + int(np.argmax(speed[onset : recovery + 1]))
-    return onset, end, recovery, fastest
 
 
 def _largest_rise(v: np.ndarray) -> tuple[float, int, int]:
