@@ -276,13 +276,10 @@ def inverse_force_velocity_slope(force_ratio):
     Args:
         force_ratio: CE force over F_max * activation (dimensionless, >= 0).
     """
-    f = np.asarray(force_ratio, dtype=float)
-    shortening = -(1.0 + _SHORTENING_CURVATURE) / (1.0 + _SHORTENING_CURVATURE * f) ** 2
-    denominator = 0.8 + _LENGTHENING_CURVATURE * (1.8 - f)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        lengthening = -0.8 * (1.0 + _LENGTHENING_CURVATURE) / denominator**2
-    capped = inverse_force_velocity(f) <= -MAX_LENGTHENING_SPEED
-    return np.where(f <= 1.0, shortening, np.where(capped, 0.0, lengthening))
+    # The kernel's formula, element by element: written once (`inverse_force_velocity_slope_kernel`).
+    return np.vectorize(inverse_force_velocity_slope_kernel, otypes=[float])(
+        np.asarray(force_ratio, dtype=float)
+    )
 
 
 def ce_relaxation_rate_per_s(

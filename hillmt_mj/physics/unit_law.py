@@ -204,11 +204,11 @@ def fiber_rate_kernel(
     slopes (0 at the speed caps), for `unit_step`'s Newton solve. The
     arguments are `rates_kernel`'s, less the excitation and the activation law's.
     """
-    fiber = fiber_length0 + fiber_change
-    mt_length = mt_length + mt_offset
+    fiber, cos_alpha, tendon_norm = _geometry_kernel(
+        mt_length, fiber_change, optimal_fiber_length, tendon_slack_length, pennation_at_optimal,
+        fiber_length0, mt_offset,
+    )  # fmt: skip
     length_norm = fiber / optimal_fiber_length
-    cos_alpha = degroote.cos_pennation_kernel(fiber, optimal_fiber_length, pennation_at_optimal)
-    tendon_norm = (mt_length - fiber * cos_alpha) / tendon_slack_length
     tendon_force, tendon_slope = degroote.tendon_force_length_and_slope_kernel(tendon_norm, tendon_stiffness)
     passive_force, passive_slope = passive.force_and_slope_kernel(
         length_norm, passive_curve, passive_strain, passive_lmax, passive_fpmax
@@ -242,10 +242,20 @@ def fiber_rate_kernel(
 def tendon_force_kernel(mt_length, fiber_change, f_max, optimal_fiber_length, tendon_slack_length,
                         tendon_stiffness, pennation_at_optimal, fiber_length0, mt_offset):  # fmt: skip
     """A De Groote unit's MT force (N): `fiber_rate_kernel`'s, without the force balance."""
+    tendon_norm = _geometry_kernel(
+        mt_length, fiber_change, optimal_fiber_length, tendon_slack_length, pennation_at_optimal,
+        fiber_length0, mt_offset,
+    )[2]  # fmt: skip
+    return f_max * degroote.tendon_force_length_kernel(tendon_norm, tendon_stiffness)
+
+
+@_kernel
+def _geometry_kernel(mt_length, fiber_change, optimal_fiber_length, tendon_slack_length,
+                     pennation_at_optimal, fiber_length0, mt_offset):  # fmt: skip
+    """(fibre length (m), cos pennation (1), tendon length / slack length (1)) at a fibre state."""
     fiber = fiber_length0 + fiber_change
     cos_alpha = degroote.cos_pennation_kernel(fiber, optimal_fiber_length, pennation_at_optimal)
-    tendon_norm = (mt_length + mt_offset - fiber * cos_alpha) / tendon_slack_length
-    return f_max * degroote.tendon_force_length_kernel(tendon_norm, tendon_stiffness)
+    return fiber, cos_alpha, ((mt_length + mt_offset) - fiber * cos_alpha) / tendon_slack_length
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
